@@ -1,0 +1,62 @@
+"""Pass/fail limits: defaults in a data file per procedure, overridable per station.
+
+File format (TOML), one table per measurement name::
+
+    ["accel.zero_g_offset.x"]
+    unit = "mg"        # must match the unit the procedure declares
+    low = -60.0        # inclusive; leave out for no lower limit
+    high = 60.0
+
+A default limit file must give every measurement the procedure declares; an
+override file may give any subset, and may not name a measurement that the
+procedure does not take.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from pathlib import Path
+
+from bench.errors import ConfigError
+from bench.records import MeasurementSpec
+from bench.tomlconfig import Table, load_toml
+from fixtures import LIMITS_DIR
+
+
+def default_limits_path(procedure: str) -> Path:
+    return LIMITS_DIR / f"{procedure.replace('-', '_')}.toml"
+
+
+def _read_limits(path: Path, specs: dict[str, MeasurementSpec]) -> dict[str, tuple[float | None, float | None]]:
+    root = Table(load_toml(path, "limits"), path)
+    out = {}
+    for name in list(root.data):
+        if name not in specs:
+            raise ConfigError(f"{path}: limit '{name}' names no measurement of this procedure "
+                              f"(known: {', '.join(sorted(specs))})")
+        t = root.table(name)
+        unit = t.string("unit", required=True)
+        if unit != specs[name].unit:
+            raise ConfigError(f"{path}: limit '{name}' is given in '{unit}' but the measurement is in "
+                              f"'{specs[name].unit}': give it in {specs[name].unit}")
+        low, high = t.number("low"), t.number("high")
+        t.done()
+        if low is not None and high is not None and low > high:
+            raise ConfigError(f"{path}: limit '{name}' has low {low} above high {high}")
+        out[name] = (low, high)
+    root.done()
+    return out
+
+
+def apply_limits(specs: Iterable[MeasurementSpec], procedure: str,
+                 overrides: Iterable[Path] = ()) -> dict[str, MeasurementSpec]:
+    """The procedure's measurement specs with their limits filled in from the files."""
+    by_name = {s.name: s for s in specs}
+    path = default_limits_path(procedure)
+    defaults = _read_limits(path, by_name)
+    missing = sorted(set(by_name) - set(defaults))
+    if missing:
+        raise ConfigError(f"{path}: no default limit for {', '.join(missing)}")
+    for override in overrides:
+        defaults.update(_read_limits(Path(override), by_name))
+    return {name: spec.with_limits(*defaults[name]) for name, spec in by_name.items()}

@@ -1,0 +1,115 @@
+"""The technician's side of a run: messages shown, questions asked, answers read.
+
+A procedure talks to an :class:`Operator` and never to a terminal, so the same
+procedure runs interactively, with scripted answers in tests, and with
+``--auto`` on the emulator.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Protocol, TextIO
+
+from rich.console import Console
+
+from bench.errors import OperatorAbort
+
+ABORT_WORDS = {"abort", "quit", "q", "stop"}
+
+
+@dataclass(frozen=True)
+class Prompt:
+    kind: str  # "placement", "serial", "confirm", ...
+    text: str
+    default: str = ""
+    context: dict[str, Any] = field(default_factory=dict)
+
+
+class Operator(Protocol):
+    def say(self, text: str, level: str = "info") -> None:
+        """Show a message (level: info, warning, error, success)."""
+
+    def ask(self, prompt: Prompt) -> str:
+        """Ask and return the answer, stripped; raise OperatorAbort if the technician stops the run."""
+
+    def status(self, text: str) -> None:
+        """A transient status line (capture progress, waiting for stillness)."""
+
+
+_STYLES = {"info": "", "warning": "bold yellow", "error": "bold red", "success": "bold green",
+           "instruction": "bold cyan"}
+
+
+class ConsoleOperator:
+    """A technician at a terminal: rich output, answers typed (or scanned) on standard input."""
+
+    def __init__(self, console: Console | None = None, stdin: TextIO | None = None):
+        self.console = console or Console(highlight=False)
+        self.stdin = stdin or sys.stdin
+
+    def say(self, text: str, level: str = "info") -> None:
+        self.console.print(text, style=_STYLES.get(level, ""), markup=False)
+
+    def ask(self, prompt: Prompt) -> str:
+        self.console.print(prompt.text, style=_STYLES["instruction"], markup=False)
+        hint = " [abort to stop]" if prompt.kind != "serial" else ""
+        self.console.print(f"> {hint}", end=" ", markup=False)
+        line = self.stdin.readline()
+        if line == "":
+            raise OperatorAbort("standard input closed while the bench was waiting for the technician's answer")
+        answer = line.strip()
+        if answer.lower() in ABORT_WORDS:
+            raise OperatorAbort(f"the technician typed '{answer}'")
+        return answer or prompt.default
+
+    def status(self, text: str) -> None:
+        self.console.print(f"  {text}", style="dim", markup=False)
+
+
+class AutoOperator:
+    """Confirms every prompt with its default answer (emulation only); optionally echoes to a console."""
+
+    def __init__(self, console: Console | None = None):
+        self.console = console
+
+    def say(self, text: str, level: str = "info") -> None:
+        if self.console is not None:
+            self.console.print(text, style=_STYLES.get(level, ""), markup=False)
+
+    def ask(self, prompt: Prompt) -> str:
+        if self.console is not None:
+            self.console.print(f"{prompt.text}\n> (auto) {prompt.default}", style="dim", markup=False)
+        return prompt.default
+
+    def status(self, text: str) -> None:
+        if self.console is not None:
+            self.console.print(f"  {text}", style="dim", markup=False)
+
+
+class ScriptedOperator:
+    """Answers from a list, in order, for tests; records everything it was shown."""
+
+    def __init__(self, answers: list[str] | Callable[[Prompt], str]):
+        self._answers = answers
+        self.prompts: list[Prompt] = []
+        self.messages: list[tuple[str, str]] = []
+
+    def say(self, text: str, level: str = "info") -> None:
+        self.messages.append((level, text))
+
+    def ask(self, prompt: Prompt) -> str:
+        self.prompts.append(prompt)
+        if callable(self._answers):
+            answer = self._answers(prompt)
+        elif self._answers:
+            answer = self._answers.pop(0)
+        else:
+            answer = prompt.default
+        if answer.strip().lower() in ABORT_WORDS:
+            raise OperatorAbort(f"the technician typed '{answer.strip()}'")
+        return answer.strip() or prompt.default
+
+    def status(self, text: str) -> None:
+        self.messages.append(("status", text))

@@ -1,0 +1,38 @@
+"""What a procedure is: named steps, each declaring the measurements it takes.
+
+A procedure module builds a list of :class:`Step`; the runner executes them
+against a :class:`~bench.context.RunContext`. A step function may only record
+the measurements it declared, and a recorded value outside its limits fails
+the step by itself.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
+
+from bench.records import MeasurementSpec
+
+if TYPE_CHECKING:
+    from bench.context import RunContext
+
+
+@dataclass(frozen=True)
+class Step:
+    name: str
+    title: str
+    run: Callable[[RunContext], None]
+    measurements: tuple[MeasurementSpec, ...] = ()
+
+
+class Procedure(Protocol):
+    name: str  # as typed on the command line: "six-position"
+    title: str
+    summary: str  # one line for `bench procedures`
+
+    def steps(self) -> list[Step]: ...
+
+
+def declared_measurements(procedure: Procedure) -> list[MeasurementSpec]:
+    return [spec for step in procedure.steps() for spec in step.measurements]

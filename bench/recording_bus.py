@@ -1,0 +1,49 @@
+"""An I2CBus wrapper that writes every transaction, and its outcome, to the run log.
+
+It sits between the drivers and whatever transport the station uses, so the
+log holds the byte-level truth of the run whatever the hardware was.
+"""
+
+from __future__ import annotations
+
+import base64
+
+from bench.log_schema import BUS_TRANSACTION
+from drivers.i2c import BusDisconnected, I2CBus, I2CError, I2CNack, I2CTimeout
+
+
+def _b64(data: bytes) -> str:
+    return base64.b64encode(data).decode("ascii")
+
+
+class RecordingBus:
+    def __init__(self, bus: I2CBus, log, clock, name: str):
+        self.inner = bus
+        self.log = log
+        self.clock = clock
+        self.name = name
+        self.transactions = 0
+
+    def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
+        t = self.clock.now()
+        seq = self.transactions
+        self.transactions += 1
+        try:
+            data = self.inner.transfer(address, write, read_length)
+        except I2CError as exc:
+            status = ("nack" if isinstance(exc, I2CNack) else "timeout" if isinstance(exc, I2CTimeout)
+                      else "disconnected" if isinstance(exc, BusDisconnected) else "error")
+            self._record(seq, t, address, write, read_length, b"", status, str(exc))
+            raise
+        self._record(seq, t, address, write, read_length, data, "ok", "")
+        return data
+
+    def _record(self, seq, t, address, write, read_length, data, status, error) -> None:
+        message = {"seq": seq, "time": t, "bus": self.name, "address": address, "write": _b64(bytes(write)),
+                   "read_length": read_length, "read": _b64(data), "status": status}
+        if error:
+            message["error"] = error
+        self.log.write(BUS_TRANSACTION, message, at=t)
+
+    def close(self) -> None:
+        self.inner.close()

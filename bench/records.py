@@ -1,0 +1,123 @@
+"""What a run records, and the one pure function that decides its outcome.
+
+A :class:`MeasurementSpec` is declared by the step that takes it (name, unit,
+what it means); its limits come from the limit files. Judging a value against
+its limits happens when the value is recorded, so a value outside its limits
+fails its step by itself. :func:`decide_outcome` reads a finished record and
+nothing else.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Any
+
+
+class Outcome(StrEnum):
+    PASS = "PASS"
+    FAIL = "FAIL"
+    ERROR = "ERROR"
+    ABORTED = "ABORTED"
+    SKIPPED = "SKIPPED"  # a step that never ran because an earlier one ended the run
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True)
+class MeasurementSpec:
+    """A measurement as a step declares it. Limits are inclusive; None means unbounded."""
+
+    name: str
+    unit: str
+    description: str
+    low: float | None = None
+    high: float | None = None
+
+    def with_limits(self, low: float | None, high: float | None) -> MeasurementSpec:
+        return MeasurementSpec(self.name, self.unit, self.description, low, high)
+
+    def judge(self, value: float, step: str) -> Measurement:
+        value = float(value)
+        ok = math.isfinite(value) and (self.low is None or value >= self.low) and (
+            self.high is None or value <= self.high)
+        return Measurement(self.name, value, self.unit, self.low, self.high,
+                           Outcome.PASS if ok else Outcome.FAIL, self.description, step)
+
+
+@dataclass(frozen=True)
+class Measurement:
+    name: str
+    value: float
+    unit: str
+    low: float | None
+    high: float | None
+    outcome: Outcome
+    description: str = ""
+    step: str = ""
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "value": _finite_or_none(self.value), "unit": self.unit,
+                "low": self.low, "high": self.high, "outcome": self.outcome.value,
+                "description": self.description, "step": self.step}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Measurement:
+        value = d.get("value")
+        return cls(d["name"], float("nan") if value is None else float(value), d["unit"], d.get("low"),
+                   d.get("high"), Outcome(d["outcome"]), d.get("description", ""), d.get("step", ""))
+
+
+def _finite_or_none(x: float) -> float | None:
+    return x if math.isfinite(x) else None
+
+
+@dataclass
+class StepRecord:
+    name: str
+    title: str
+    outcome: Outcome = Outcome.SKIPPED
+    started: float | None = None
+    ended: float | None = None
+    message: str = ""
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "title": self.title, "outcome": self.outcome.value,
+                "started": self.started, "ended": self.ended, "message": self.message}
+
+
+@dataclass
+class RunRecord:
+    procedure: str
+    serial: str
+    station: str
+    software_version: str
+    started: float
+    title: str = ""
+    ended: float | None = None
+    steps: list[StepRecord] = field(default_factory=list)
+    measurements: list[Measurement] = field(default_factory=list)
+    error: str | None = None  # one sentence: what failed, where, what to do
+    aborted: str | None = None  # why the run was stopped by the operator
+    data: dict[str, Any] = field(default_factory=dict)  # procedure-specific results
+    calibration: dict[str, Any] | None = None
+    warnings: list[str] = field(default_factory=list)
+
+
+def decide_outcome(record: RunRecord) -> Outcome:
+    """ABORTED beats ERROR beats FAIL: a run that was stopped or broke proves nothing about the unit.
+
+    A run that completed with no measurement at all is an ERROR too: PASS has
+    to be earned by values inside their limits.
+    """
+    if record.aborted is not None:
+        return Outcome.ABORTED
+    if record.error is not None or any(s.outcome is Outcome.ERROR for s in record.steps):
+        return Outcome.ERROR
+    if not record.measurements:
+        return Outcome.ERROR
+    if any(m.outcome is not Outcome.PASS for m in record.measurements):
+        return Outcome.FAIL
+    return Outcome.PASS

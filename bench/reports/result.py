@@ -1,0 +1,37 @@
+"""The result document (result.json), built from a run record. Every report is made from it."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from bench.records import Outcome, RunRecord
+
+RESULT_SCHEMA = "adcs-bench/result/1"
+
+
+def iso_time(t: float | None) -> str | None:
+    if t is None:
+        return None
+    return time.strftime("%Y-%m-%dT%H:%M:%S", time.gmtime(t)) + f".{int((t % 1) * 1000):03d}Z"
+
+
+def build_result(record: RunRecord, outcome: Outcome) -> dict[str, Any]:
+    return {
+        "schema": RESULT_SCHEMA,
+        "procedure": record.procedure,
+        "title": record.title,
+        "outcome": outcome.value,
+        "dut": {"serial": record.serial},
+        "station": {"name": record.station},
+        "software": {"name": "adcs-bench", "version": record.software_version},
+        "started": iso_time(record.started),
+        "ended": iso_time(record.ended),
+        "duration_s": None if record.ended is None else round(record.ended - record.started, 6),
+        "error": record.error,
+        "aborted": record.aborted,
+        "warnings": list(record.warnings),
+        "steps": [s.as_dict() for s in record.steps],
+        "measurements": [m.as_dict() for m in record.measurements],
+        "data": record.data,
+    }

@@ -1,0 +1,18 @@
+"""Report sections per procedure, looked up by procedure name."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from bench.reports.section import ReportSection
+from bench.reports.sections.six_position import six_position_section
+
+SECTIONS: dict[str, Callable[[dict[str, Any]], ReportSection | None]] = {
+    "six-position": six_position_section,
+}
+
+
+def section_for(result: dict[str, Any]) -> ReportSection | None:
+    make = SECTIONS.get(result["procedure"])
+    return make(result) if make is not None else None

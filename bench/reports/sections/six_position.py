@@ -1,0 +1,77 @@
+"""The six-position report section: per-position table and the raw-versus-calibrated plot."""
+
+from __future__ import annotations
+
+import io
+from typing import Any
+
+import numpy as np
+
+from bench.reports.section import ReportFigure, ReportSection, ReportTable
+from bench.reports.text import format_value
+
+
+def _vector(v) -> str:
+    return "[" + ", ".join(f"{x:+.4f}" for x in v) + "]"
+
+
+def six_position_section(result: dict[str, Any]) -> ReportSection | None:
+    data = result.get("data") or {}
+    positions = data.get("positions") or []
+    if not positions:
+        return None
+    rows = []
+    for p in positions:
+        rows.append([
+            p["key"], p["seed_label"], _vector(p["expected_g"]), _vector(p["raw_g"]),
+            _vector(p["calibrated_g"]) if p.get("calibrated_g") else "n/a",
+            format_value(p.get("residual_mg")), str(p["samples"]), format_value(p["temperature_c"]),
+            str(p.get("attempts", 1)), str(p.get("captures_discarded", 0)),
+        ])
+    tables = [ReportTable("Positions", ["position", "seed Table 1", "expected (g)", "raw / S (g)",
+                                        "calibrated (g)", "residual (mg)", "samples", "T (°C)",
+                                        "placements", "captures discarded"], rows)]
+    cal = data.get("calibration")
+    paragraphs = []
+    if cal:
+        m = np.array(cal["matrix"])
+        tables.append(ReportTable("Calibration: calibrated_g = matrix · raw_counts + offset",
+                                  ["row", "matrix (g/count)", "offset (g)", "offset std error (g)"],
+                                  [[str(i), "  ".join(f"{x:.6e}" for x in m[i]), f"{cal['offset'][i]:+.6f}",
+                                    f"{cal['offset_std_error'][i]:.2e}"] for i in range(3)]))
+    figures = []
+    if all(p.get("calibrated_g") for p in positions):
+        figures.append(ReportFigure("Raw and calibrated readings per position", _plot(positions),
+                                    "Error of each axis against the seed's Table 1 reading, before "
+                                    "(raw counts / nominal sensitivity) and after calibration."))
+    else:
+        paragraphs.append("No calibration was computed, so there is no before/after plot.")
+    return ReportSection("Six-position calibration", paragraphs, tables, figures)
+
+
+def _plot(positions) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = [p["key"] for p in positions]
+    expected = np.array([p["expected_g"] for p in positions])
+    raw = np.array([p["raw_g"] for p in positions]) - expected
+    cal = np.array([p["calibrated_g"] for p in positions]) - expected
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), constrained_layout=True)
+    x = np.arange(len(keys))
+    for ax, values, title in ((axes[0], raw, "raw / nominal sensitivity − expected"),
+                              (axes[1], cal, "calibrated − expected")):
+        for i, axis in enumerate("xyz"):
+            ax.bar(x + (i - 1) * 0.27, values[:, i] * 1000.0, width=0.27, label=axis)
+        ax.set_xticks(x, keys)
+        ax.set_ylabel("mg")
+        ax.set_title(title)
+        ax.axhline(0.0, color="black", linewidth=0.6)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].legend(title="axis")
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    return buf.getvalue()

@@ -1,0 +1,80 @@
+"""The MCAP run log: everything a run observed, written as it happens.
+
+Chunked and zstd-compressed (the TypeScript reader needs chunks), flushed at
+least once per second of log time and of wall time, so that a crash loses at
+most the last second. Message times come from the run's clock.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+from mcap.writer import CompressionType, Writer
+
+from bench.log_schema import ALL_TOPICS, RESULT_METADATA, RUN_METADATA, Topic
+
+FLUSH_INTERVAL_S = 1.0
+PROFILE = ""  # no ROS profile: plain JSON channels
+
+
+class RunLog:
+    def __init__(self, path: str | Path, clock, metadata: dict[str, str]):
+        self.path = Path(path)
+        self.clock = clock
+        self._file = self.path.open("wb")
+        self._writer = Writer(self._file, compression=CompressionType.ZSTD, chunk_size=512 * 1024)
+        self._writer.start(profile=PROFILE, library="adcs-bench")
+        self._channels: dict[str, int] = {}
+        self._sequence: dict[str, int] = {}
+        for topic in ALL_TOPICS:
+            self._register(topic)
+        self._writer.add_metadata(RUN_METADATA, {k: str(v) for k, v in metadata.items()})
+        self._last_flush_log_ns = 0
+        self._last_flush_wall = time.monotonic()
+        self.closed = False
+        self.message_count = 0
+
+    def _register(self, topic: Topic) -> None:
+        schema_id = self._writer.register_schema(
+            name=topic.schema_name, encoding="jsonschema", data=json.dumps(topic.schema).encode())
+        self._channels[topic.name] = self._writer.register_channel(
+            topic=topic.name, message_encoding="json", schema_id=schema_id)
+        self._sequence[topic.name] = 0
+
+    def write(self, topic: Topic, message: dict[str, Any], at: float | None = None) -> None:
+        """Log ``message`` on ``topic`` at time ``at`` (seconds; default: the clock's now)."""
+        if self.closed:
+            return
+        t_ns = int(round((self.clock.now() if at is None else at) * 1e9))
+        seq = self._sequence[topic.name]
+        self._sequence[topic.name] = seq + 1
+        self._writer.add_message(channel_id=self._channels[topic.name], log_time=t_ns, publish_time=t_ns,
+                                 sequence=seq, data=json.dumps(message, separators=(",", ":")).encode())
+        self.message_count += 1
+        self._maybe_flush(t_ns)
+
+    def _maybe_flush(self, t_ns: int) -> None:
+        if self._last_flush_log_ns == 0:
+            self._last_flush_log_ns = t_ns
+        wall = time.monotonic()
+        if t_ns - self._last_flush_log_ns >= FLUSH_INTERVAL_S * 1e9 or wall - self._last_flush_wall >= FLUSH_INTERVAL_S:
+            self.flush()
+            self._last_flush_log_ns = t_ns
+            self._last_flush_wall = wall
+
+    def flush(self) -> None:
+        if not self.closed:
+            self._writer.flush()
+
+    def close(self, result_metadata: dict[str, str] | None = None) -> None:
+        """Finish the file (summary, index, footer). Safe to call twice."""
+        if self.closed:
+            return
+        if result_metadata is not None:
+            self._writer.add_metadata(RESULT_METADATA, {k: str(v) for k, v in result_metadata.items()})
+        self._writer.finish()
+        self._file.close()
+        self.closed = True

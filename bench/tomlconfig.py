@@ -1,0 +1,137 @@
+"""Strict reading of the bench's TOML files (profiles, limits, stations).
+
+A typo in a key must not be silently ignored, so every table is read through
+a :class:`Table` that checks types, names the file and the dotted key in its
+errors, and complains about keys nobody asked for.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from bench.errors import ConfigError
+
+
+def load_toml(path: str | Path, what: str) -> dict[str, Any]:
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"the {what} file {path} does not exist: check the path") from None
+    except IsADirectoryError:
+        raise ConfigError(f"the {what} path {path} is a folder, not a TOML file: name the file") from None
+    except PermissionError:
+        raise ConfigError(f"the {what} file {path} cannot be read (permission denied)") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"the {what} file {path} is not UTF-8 text: save it as UTF-8 TOML") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"the {what} file {path} is not valid TOML ({exc}): fix the syntax") from None
+
+
+class Table:
+    """One TOML table being read. Call :meth:`done` when finished to reject unknown keys."""
+
+    def __init__(self, data: dict[str, Any], source: str | Path, prefix: str = ""):
+        if not isinstance(data, dict):
+            raise ConfigError(f"{source}: '{prefix or 'the file'}' must be a table")
+        self.data = data
+        self.source = str(source)
+        self.prefix = prefix
+        self._used: set[str] = set()
+
+    def key(self, name: str) -> str:
+        return f"{self.prefix}.{name}" if self.prefix else name
+
+    def _fail(self, name: str, problem: str) -> ConfigError:
+        return ConfigError(f"{self.source}: key '{self.key(name)}' {problem}")
+
+    def has(self, name: str) -> bool:
+        return name in self.data
+
+    def _take(self, name: str, required: bool) -> Any:
+        self._used.add(name)
+        if name not in self.data:
+            if required:
+                raise self._fail(name, "is required but missing")
+            return None
+        return self.data[name]
+
+    def table(self, name: str, required: bool = False) -> Table:
+        value = self._take(name, required)
+        if value is None:
+            value = {}
+        if not isinstance(value, dict):
+            raise self._fail(name, f"must be a table, not {type(value).__name__}")
+        return Table(value, self.source, self.key(name))
+
+    def tables(self, name: str) -> list[Table]:
+        """An array of tables (``[[name]]``)."""
+        value = self._take(name, False) or []
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            raise self._fail(name, "must be an array of tables ([[...]])")
+        return [Table(v, self.source, f"{self.key(name)}[{i}]") for i, v in enumerate(value)]
+
+    def string(self, name: str, default: str | None = None, required: bool = False) -> str | None:
+        value = self._take(name, required)
+        if value is None:
+            return default
+        if not isinstance(value, str):
+            raise self._fail(name, f"must be a string, not {value!r}")
+        return value
+
+    def number(self, name: str, default: float | None = None, required: bool = False,
+               low: float | None = None, high: float | None = None) -> float | None:
+        value = self._take(name, required)
+        if value is None:
+            return default
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise self._fail(name, f"must be a finite number, not {value!r}")
+        if low is not None and value < low:
+            raise self._fail(name, f"must be at least {low}, not {value!r}")
+        if high is not None and value > high:
+            raise self._fail(name, f"must be at most {high}, not {value!r}")
+        return float(value)
+
+    def integer(self, name: str, default: int | None = None, required: bool = False,
+                low: int | None = None, high: int | None = None) -> int | None:
+        value = self._take(name, required)
+        if value is None:
+            return default
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self._fail(name, f"must be a whole number, not {value!r}")
+        if (low is not None and value < low) or (high is not None and value > high):
+            raise self._fail(name, f"must be within {low}..{high}, not {value!r}")
+        return value
+
+    def vector(self, name: str, length: int, default: list[float] | None = None) -> list[float] | None:
+        value = self._take(name, False)
+        if value is None:
+            return default
+        if (not isinstance(value, list) or len(value) != length
+                or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                       for v in value)):
+            raise self._fail(name, f"must be a list of {length} numbers, not {value!r}")
+        return [float(v) for v in value]
+
+    def matrix(self, name: str, rows: int, cols: int,
+               default: list[list[float]] | None = None) -> list[list[float]] | None:
+        value = self._take(name, False)
+        if value is None:
+            return default
+        ok = isinstance(value, list) and len(value) == rows and all(
+            isinstance(r, list) and len(r) == cols
+            and all(not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v) for v in r)
+            for r in value)
+        if not ok:
+            raise self._fail(name, f"must be a {rows}x{cols} list of lists of numbers, not {value!r}")
+        return [[float(v) for v in r] for r in value]
+
+    def done(self) -> None:
+        unknown = sorted(set(self.data) - self._used)
+        if unknown:
+            names = ", ".join(f"'{self.key(k)}'" for k in unknown)
+            raise ConfigError(f"{self.source}: unknown key {names}: check the spelling against the documentation")

@@ -1,0 +1,1 @@
+"""Register-level emulated chips behind an emulated I2C bus."""

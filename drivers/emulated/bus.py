@@ -1,0 +1,63 @@
+"""An in-process I2C bus with emulated devices on it.
+
+It implements :class:`drivers.i2c.I2CBus` exactly as a real adapter would be
+seen by a driver: an address nobody answers is NACKed, and each transaction
+costs the virtual clock its bit time on the wire, so polling loops and
+timeouts behave as they would on a 400 kHz bus.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+from drivers.i2c import BusDisconnected, I2CNack, check_address
+
+BITS_PER_BYTE_ON_WIRE = 9  # 8 data bits and the acknowledge bit
+START_STOP_BITS = 2
+
+
+class DeviceNack(Exception):
+    """Raised by an emulated device that does not acknowledge a byte."""
+
+
+class EmulatedDevice(Protocol):
+    def transaction(self, write: bytes, read_length: int, now: float) -> bytes:
+        """Handle one combined transaction at virtual time ``now``; raise DeviceNack to NACK."""
+
+
+class TimeSink(Protocol):
+    def now(self) -> float: ...
+
+    def advance(self, seconds: float) -> None: ...
+
+
+class EmulatedI2CBus:
+    def __init__(self, clock: TimeSink, speed_hz: float = 400_000.0):
+        self.clock = clock
+        self.speed_hz = speed_hz
+        self.devices: dict[int, EmulatedDevice] = {}
+        self._closed = False
+
+    def attach(self, address: int, device: EmulatedDevice) -> None:
+        check_address(address)
+        self.devices[address] = device
+
+    def wire_time_s(self, write_length: int, read_length: int) -> float:
+        frames = 1 + write_length + ((1 + read_length) if read_length else 0)
+        return (frames * BITS_PER_BYTE_ON_WIRE + START_STOP_BITS) / self.speed_hz
+
+    def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
+        check_address(address)
+        if self._closed:
+            raise BusDisconnected("the emulated bus was closed", address)
+        self.clock.advance(self.wire_time_s(len(write), read_length))
+        device = self.devices.get(address)
+        if device is None:
+            raise I2CNack(f"no device acknowledged address 0x{address:02x}", address)
+        try:
+            return device.transaction(bytes(write), read_length, self.clock.now())
+        except DeviceNack as exc:
+            raise I2CNack(f"device 0x{address:02x} did not acknowledge: {exc}", address) from None
+
+    def close(self) -> None:
+        self._closed = True

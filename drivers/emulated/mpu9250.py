@@ -1,0 +1,182 @@
+"""Register-level emulated MPU-9250.
+
+Samples are produced on the chip's own sample clock (1 kHz / (1 + SMPLRT_DIV)
+with the DLPF on): before each transaction the chip catches up to the
+virtual time, latching the newest sample into the data registers and pushing
+every sample into the FIFO when it is enabled. The values come from the
+emulated world through the unit's error model (see ``fixtures/profile.py``):
+
+    counts = round(S · diag(1 + scale_error) · misalignment · x + S · offset + n)
+
+clipped to int16, with n white noise of standard deviation
+noise_density · √(bandwidth of the configured filter).
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from drivers import mpu9250_registers as regs
+from drivers.emulated.register_device import RegisterDevice
+from fixtures.profile import ImuProfile
+
+_ACCEL_FS = {v: k for k, v in regs.ACCEL_RANGE_G_TO_FS_SEL.items()}
+_GYRO_FS = {v: k for k, v in regs.GYRO_RANGE_DPS_TO_FS_SEL.items()}
+_MAX_FIFO_FRAMES = regs.FIFO_DEPTH_BYTES // 2 + 1  # more samples than the FIFO could ever hold
+
+
+class ImuTruth(Protocol):
+    def imu_truth(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+
+
+class EmulatedMPU9250(RegisterDevice):
+    def __init__(self, world: ImuTruth, profile: ImuProfile, rng: np.random.Generator):
+        self.world = world
+        self.profile = profile
+        self.rng = rng
+        self.fifo = bytearray()
+        self._last_tick = None  # index of the newest sample produced, on the current sample clock
+        self._tick_origin_s = 0.0
+        self._tick_period_s = 1e-3
+        super().__init__(regs.MAP)
+        self.registers[regs.MAP["WHO_AM_I"].address] = profile.who_am_i
+
+    # -- configuration as the registers say it -------------------------------------
+    def _field(self, register: str, field: str) -> int:
+        r = regs.MAP[register]
+        return r.field(field).decode(self.registers[r.address])
+
+    @property
+    def sample_rate_hz(self) -> float:
+        return regs.sample_rate_hz(self._field("CONFIG", "DLPF_CFG"), self._field("GYRO_CONFIG", "FCHOICE_B"),
+                                   self.registers[regs.MAP["SMPLRT_DIV"].address])
+
+    @property
+    def sleeping(self) -> bool:
+        return bool(self._field("PWR_MGMT_1", "SLEEP"))
+
+    # -- register side effects -----------------------------------------------------
+    def on_self_clearing(self, register: str, field: str) -> None:
+        if field == "H_RESET":
+            self.reset_registers()
+            self.registers[regs.MAP["WHO_AM_I"].address] = self.profile.who_am_i
+            self.fifo.clear()
+            self._last_tick = None
+        elif field == "FIFO_RST":
+            self.fifo.clear()
+
+    def write_byte(self, address: int, value: int) -> None:
+        timing = ("SMPLRT_DIV", "CONFIG", "GYRO_CONFIG")
+        before = self.sample_rate_hz
+        super().write_byte(address, value)
+        reg = regs.MAP.at(address)
+        if reg is not None and reg.name in timing and self.sample_rate_hz != before:
+            self._last_tick = None  # the sample clock restarts at the new rate
+        if reg is not None and reg.name == "FIFO_R_W":
+            self._push_fifo(bytes([value]))
+
+    def next_pointer(self, address: int) -> int:
+        if address == regs.MAP["FIFO_R_W"].address:
+            return address  # burst reads of FIFO_R_W keep popping the FIFO
+        return super().next_pointer(address)
+
+    def read_byte(self, address: int) -> int:
+        m = regs.MAP
+        if address == m["FIFO_R_W"].address:
+            return self.fifo.pop(0) if self.fifo else 0xFF
+        if address == m["FIFO_COUNTH"].address:
+            return (len(self.fifo) >> 8) & 0x1F
+        if address == m["FIFO_COUNTL"].address:
+            return len(self.fifo) & 0xFF
+        value = self.registers[address]
+        if address == m["INT_STATUS"].address:
+            self.registers[address] = 0  # clear on read
+        return value
+
+    # -- the sample clock ----------------------------------------------------------
+    def update(self, now: float) -> None:
+        if self.sleeping:
+            self._last_tick = None
+            return
+        if self._last_tick is None:
+            self._tick_origin_s = now
+            self._tick_period_s = 1.0 / self.sample_rate_hz
+            self._last_tick = 0
+            self._produce(np.array([now]))
+            return
+        newest = int(np.floor((now - self._tick_origin_s) / self._tick_period_s + 1e-9))
+        if newest <= self._last_tick:
+            return
+        fifo_on = self._fifo_enabled()
+        first = max(self._last_tick + 1, newest - (_MAX_FIFO_FRAMES if fifo_on else 0))
+        if first > self._last_tick + 1 and fifo_on:
+            self._overflow()  # more samples came and went than the FIFO holds
+        ticks = np.arange(first, newest + 1)
+        self._produce(self._tick_origin_s + ticks * self._tick_period_s)
+        self._last_tick = newest
+
+    def _fifo_enabled(self) -> bool:
+        return bool(self._field("USER_CTRL", "FIFO_EN")) and self.registers[regs.MAP["FIFO_EN"].address] != 0
+
+    def _produce(self, times: np.ndarray) -> None:
+        """Generate samples at ``times``; latch the newest, queue all of them in the FIFO if enabled."""
+        frames = self._sample_frames(times)
+        self.registers[regs.DATA_START:regs.DATA_START + regs.DATA_LENGTH_BYTES] = frames[-1].tobytes()
+        self.registers[regs.MAP["INT_STATUS"].address] |= regs.MAP["INT_STATUS"].compose(RAW_DATA_RDY_INT=1)
+        if self._fifo_enabled():
+            self._push_fifo(self._fifo_bytes(frames))
+
+    def _fifo_bytes(self, frames: np.ndarray) -> bytes:
+        """The enabled parts of each frame, in register order (accel, temperature, gyro x, y, z)."""
+        enabled = regs.MAP["FIFO_EN"].decode(self.registers[regs.MAP["FIFO_EN"].address])
+        columns = []
+        if enabled["ACCEL"]:
+            columns += [0, 1, 2]
+        if enabled["TEMP_OUT"]:
+            columns.append(3)
+        for i, name in enumerate(("GYRO_XOUT", "GYRO_YOUT", "GYRO_ZOUT")):
+            if enabled[name]:
+                columns.append(4 + i)
+        return frames[:, columns].tobytes() if columns else b""
+
+    def _push_fifo(self, data: bytes) -> None:
+        self.fifo += data
+        excess = len(self.fifo) - regs.FIFO_DEPTH_BYTES
+        if excess > 0:
+            if self._field("CONFIG", "FIFO_MODE"):
+                del self.fifo[regs.FIFO_DEPTH_BYTES:]  # FIFO_MODE = 1: new data is dropped
+            else:
+                del self.fifo[:excess]  # FIFO_MODE = 0: the oldest bytes are overwritten
+            self._overflow()
+
+    def _overflow(self) -> None:
+        self.registers[regs.MAP["INT_STATUS"].address] |= regs.MAP["INT_STATUS"].compose(FIFO_OFLOW_INT=1)
+
+    def _sample_frames(self, times: np.ndarray) -> np.ndarray:
+        """Big-endian int16 frames (n, 7): accel x,y,z, temperature, gyro x,y,z."""
+        force_g, rate_dps, temp_c = self.world.imu_truth(times)
+        accel_range = _ACCEL_FS[self._field("ACCEL_CONFIG", "ACCEL_FS_SEL")]
+        gyro_range = _GYRO_FS[self._field("GYRO_CONFIG", "GYRO_FS_SEL")]
+        accel_lsb_per_g = regs.ACCEL_SENSITIVITY_LSB_PER_G[accel_range]
+        gyro_lsb_per_dps = regs.GYRO_SENSITIVITY_LSB_PER_DPS[gyro_range]
+        accel_bw_hz = regs.accel_bandwidth_hz(self._field("ACCEL_CONFIG2", "A_DLPF_CFG"),
+                                              self._field("ACCEL_CONFIG2", "ACCEL_FCHOICE_B"))
+        gyro_bw_hz = regs.gyro_bandwidth_hz(self._field("CONFIG", "DLPF_CFG"),
+                                            self._field("GYRO_CONFIG", "FCHOICE_B"))
+        accel = self._counts(self.profile.accel, force_g, accel_lsb_per_g, accel_bw_hz)
+        gyro = self._counts(self.profile.gyro, rate_dps, gyro_lsb_per_dps, gyro_bw_hz)
+        temp = np.round((temp_c - regs.TEMPERATURE_OFFSET_C) * regs.TEMPERATURE_LSB_PER_C)
+        frames = np.empty((len(times), 7), dtype=np.int64)
+        frames[:, 0:3] = accel
+        frames[:, 3] = np.clip(temp, -32768, 32767)
+        frames[:, 4:7] = gyro
+        return frames.astype(">i2")
+
+    def _counts(self, model, truth: np.ndarray, lsb_per_unit: float, bandwidth_hz: float) -> np.ndarray:
+        ideal = lsb_per_unit * (truth @ model.gain.T + model.offset)
+        if model.noise_density > 0:
+            sigma_counts = lsb_per_unit * model.noise_density * np.sqrt(bandwidth_hz)
+            ideal = ideal + self.rng.normal(0.0, sigma_counts, size=ideal.shape)
+        return np.clip(np.round(ideal), -32768, 32767)

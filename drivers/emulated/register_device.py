@@ -1,0 +1,61 @@
+"""A register-pointer I2C device built from a :class:`~drivers.registers.RegisterMap`.
+
+The first byte of a write sets the register pointer, further bytes are
+written at it with auto-increment; a read returns bytes from the pointer with
+auto-increment. Chips override the hooks for registers with side effects
+(self-clearing resets, FIFO pops, clear-on-read status).
+"""
+
+from __future__ import annotations
+
+from drivers.registers import RegisterMap
+
+
+class RegisterDevice:
+    def __init__(self, register_map: RegisterMap):
+        self.map = register_map
+        self.registers = bytearray(256)
+        self.pointer = 0
+        self.reset_registers()
+
+    def reset_registers(self) -> None:
+        self.registers[:] = bytes(256)
+        for address, value in self.map.reset_values().items():
+            self.registers[address] = value
+
+    # -- the I2C side -------------------------------------------------------------
+    def transaction(self, write: bytes, read_length: int, now: float) -> bytes:
+        self.update(now)
+        if write:
+            self.pointer = write[0]
+            for value in write[1:]:
+                self.write_byte(self.pointer, value)
+                self.pointer = self.next_pointer(self.pointer)
+        out = bytearray()
+        for _ in range(read_length):
+            out.append(self.read_byte(self.pointer) & 0xFF)
+            self.pointer = self.next_pointer(self.pointer)
+        return bytes(out)
+
+    # -- hooks for chips ----------------------------------------------------------
+    def update(self, now: float) -> None:
+        """Bring the chip's internal state up to virtual time ``now`` before a transaction."""
+
+    def next_pointer(self, address: int) -> int:
+        return (address + 1) & 0xFF
+
+    def read_byte(self, address: int) -> int:
+        return self.registers[address]
+
+    def write_byte(self, address: int, value: int) -> None:
+        register = self.map.at(address)
+        if register is None or not register.writable:
+            return  # unmapped or read-only: the chip ignores the write
+        self.registers[address] = value
+        for name in register.self_clearing:
+            if register.field(name).decode(value):
+                self.on_self_clearing(register.name, name)
+                self.registers[address] &= ~register.field(name).mask & 0xFF
+
+    def on_self_clearing(self, register: str, field: str) -> None:
+        """A self-clearing bit was set: perform the action it names."""

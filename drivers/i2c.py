@@ -1,0 +1,70 @@
+"""The I2C bus interface every transport implements, and its typed errors.
+
+A bus knows nothing about chips: it moves bytes to and from a 7-bit address.
+One call is one combined transaction (write, repeated start, read), which is
+what register reads need and what every bridge the bench uses can express.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+
+class I2CError(Exception):
+    """A transaction that did not complete. Carries the 7-bit address involved."""
+
+    def __init__(self, message: str, address: int | None = None):
+        super().__init__(message)
+        self.address = address
+
+
+class I2CNack(I2CError):
+    """The addressed device (or a data byte) was not acknowledged."""
+
+
+class I2CTimeout(I2CError):
+    """The transport did not answer in time; the device may or may not have seen the request."""
+
+
+class BusDisconnected(I2CError):
+    """The transport itself is gone (adapter unplugged, port closed)."""
+
+
+@runtime_checkable
+class I2CBus(Protocol):
+    """A host-side I2C bus.
+
+    ``transfer`` writes ``write`` to ``address`` and then, if ``read_length``
+    is non-zero, reads that many bytes back in the same transaction (repeated
+    start). It returns the bytes read (empty when nothing was read) or raises
+    an :class:`I2CError` subclass.
+    """
+
+    def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes: ...
+
+    def close(self) -> None: ...
+
+
+def check_address(address: int) -> None:
+    """Reject anything that is not a 7-bit address; a bug upstream, not a bus fault."""
+    if not 0 <= address <= 0x7F:
+        raise ValueError(f"I2C address {address!r} is not a 7-bit address")
+
+
+def read_registers(bus: I2CBus, address: int, register: int, length: int) -> bytes:
+    """Read ``length`` bytes starting at ``register`` (the usual register-pointer protocol)."""
+    data = bus.transfer(address, bytes([register]), length)
+    if len(data) != length:
+        raise I2CError(
+            f"device 0x{address:02x} returned {len(data)} bytes for a {length}-byte read",
+            address,
+        )
+    return data
+
+
+def read_register(bus: I2CBus, address: int, register: int) -> int:
+    return read_registers(bus, address, register, 1)[0]
+
+
+def write_register(bus: I2CBus, address: int, register: int, value: int) -> None:
+    bus.transfer(address, bytes([register, value & 0xFF]))

@@ -1,0 +1,205 @@
+"""MPU-9250 accelerometer/gyroscope driver.
+
+Speaks only through an :class:`~drivers.i2c.I2CBus`, so the same code runs on
+i2c-dev, a serial bridge, a CAN bridge, the emulator or a replayed log.
+Register facts come from :mod:`drivers.mpu9250_registers`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from drivers import mpu9250_registers as regs
+from drivers.i2c import I2CBus, read_register, read_registers, write_register
+
+RESET_SETTLE_S = 0.1  # H_RESET needs 100 ms before the chip answers normally
+FIFO_READ_CHUNK_BYTES = 18 * regs.FIFO_FRAME_BYTES  # 252 bytes: fits every transport's read limit
+
+
+class Sleeper(Protocol):
+    def sleep(self, seconds: float) -> None: ...
+
+
+class DeviceIdentityError(Exception):
+    """The device at the expected address is not the chip the bench expects."""
+
+
+@dataclass(frozen=True)
+class ChipIdentity:
+    part: str
+    who_am_i: int
+    address: int
+    warning: str | None = None
+
+
+@dataclass(frozen=True)
+class ImuConfig:
+    """Measurement set-up. Defaults suit static capture: ±2 g, ±250 °/s, ~41-45 Hz filters, 1 kHz."""
+
+    accel_range_g: int = 2
+    gyro_range_dps: int = 250
+    dlpf_cfg: int = 3  # gyro/temperature DLPF: 41 Hz bandwidth, 1 kHz internal rate
+    accel_dlpf_cfg: int = 3  # accelerometer DLPF: 44.8 Hz bandwidth
+    sample_rate_divider: int = 0  # output rate = 1 kHz / (1 + divider) with the DLPF on
+
+    def __post_init__(self) -> None:
+        if self.accel_range_g not in regs.ACCEL_RANGE_G_TO_FS_SEL:
+            raise ValueError(f"accelerometer range must be one of 2, 4, 8, 16 g, not {self.accel_range_g}")
+        if self.gyro_range_dps not in regs.GYRO_RANGE_DPS_TO_FS_SEL:
+            raise ValueError(f"gyro range must be one of 250, 500, 1000, 2000 °/s, not {self.gyro_range_dps}")
+        if not 0 <= self.dlpf_cfg <= 7 or not 0 <= self.accel_dlpf_cfg <= 7:
+            raise ValueError("DLPF settings take 0..7")
+        if not 0 <= self.sample_rate_divider <= 255:
+            raise ValueError("the sample-rate divider takes 0..255")
+
+    @property
+    def accel_lsb_per_g(self) -> float:
+        return regs.ACCEL_SENSITIVITY_LSB_PER_G[self.accel_range_g]
+
+    @property
+    def gyro_lsb_per_dps(self) -> float:
+        return regs.GYRO_SENSITIVITY_LSB_PER_DPS[self.gyro_range_dps]
+
+    @property
+    def sample_rate_hz(self) -> float:
+        return regs.sample_rate_hz(self.dlpf_cfg, 0, self.sample_rate_divider)
+
+
+@dataclass(frozen=True)
+class ImuCounts:
+    """Raw samples: arrays of shape (n, 3) for accel and gyro, (n,) for temperature, in LSB."""
+
+    accel: np.ndarray
+    gyro: np.ndarray
+    temperature: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.temperature)
+
+
+@dataclass(frozen=True)
+class FifoRead:
+    counts: ImuCounts
+    overflowed: bool  # the FIFO filled up and lost data since the previous read; it was reset
+
+
+def _decode_frames(data: bytes) -> ImuCounts:
+    frames = np.frombuffer(data, dtype=">i2").reshape(-1, 7).astype(np.int64)
+    return ImuCounts(accel=frames[:, 0:3], temperature=frames[:, 3], gyro=frames[:, 4:7])
+
+
+class MPU9250:
+    """Driver for one MPU-9250 at ``address`` on ``bus``."""
+
+    def __init__(self, bus: I2CBus, clock: Sleeper, address: int = regs.ADDRESS_AD0_LOW):
+        self.bus = bus
+        self.clock = clock
+        self.address = address
+        self.config = ImuConfig()
+        self.written: dict[str, int] = {}  # last value written to each configuration register
+
+    # -- identity and set-up -------------------------------------------------
+    def probe(self) -> ChipIdentity:
+        """Read WHO_AM_I; accept an MPU-9250, accept an MPU-9255 with a warning, refuse the rest."""
+        value = read_register(self.bus, self.address, regs.MAP["WHO_AM_I"].address)
+        if value == regs.WHO_AM_I_MPU9250:
+            return ChipIdentity("MPU-9250", value, self.address)
+        if value == regs.WHO_AM_I_MPU9255:
+            return ChipIdentity(
+                "MPU-9255", value, self.address,
+                warning=f"the device at 0x{self.address:02x} is an MPU-9255 (WHO_AM_I 0x73), "
+                        "not an MPU-9250; it is register-compatible and the run continues",
+            )
+        known = regs.KNOWN_WHO_AM_I.get(value)
+        what = f" (an {known})" if known else ""
+        raise DeviceIdentityError(
+            f"the device at I2C address 0x{self.address:02x} answered WHO_AM_I = 0x{value:02x}{what}, "
+            f"not 0x{regs.WHO_AM_I_MPU9250:02x} (MPU-9250): check which chip is fitted and its address"
+        )
+
+    def reset(self) -> None:
+        """Hardware reset, then wake with the PLL clock (the datasheet's start-up sequence)."""
+        pwr = regs.MAP["PWR_MGMT_1"]
+        write_register(self.bus, self.address, pwr.address, pwr.compose(H_RESET=1))
+        self.clock.sleep(RESET_SETTLE_S)
+        write_register(self.bus, self.address, pwr.address, pwr.compose(CLKSEL=1))
+        write_register(self.bus, self.address, regs.MAP["PWR_MGMT_2"].address, 0x00)
+
+    def configure(self, config: ImuConfig) -> None:
+        m = regs.MAP
+        w = self._write
+        w("CONFIG", m["CONFIG"].compose(DLPF_CFG=config.dlpf_cfg))
+        w("SMPLRT_DIV", config.sample_rate_divider)
+        w("GYRO_CONFIG", m["GYRO_CONFIG"].compose(
+            GYRO_FS_SEL=regs.GYRO_RANGE_DPS_TO_FS_SEL[config.gyro_range_dps], FCHOICE_B=0))
+        w("ACCEL_CONFIG", m["ACCEL_CONFIG"].compose(
+            ACCEL_FS_SEL=regs.ACCEL_RANGE_G_TO_FS_SEL[config.accel_range_g]))
+        w("ACCEL_CONFIG2", m["ACCEL_CONFIG2"].compose(ACCEL_FCHOICE_B=0, A_DLPF_CFG=config.accel_dlpf_cfg))
+        self.config = config
+
+    def read_back_config(self) -> dict[str, int]:
+        """The configuration registers as the chip holds them (for the log and for checks)."""
+        names = ("CONFIG", "SMPLRT_DIV", "GYRO_CONFIG", "ACCEL_CONFIG", "ACCEL_CONFIG2", "PWR_MGMT_1")
+        return {n: read_register(self.bus, self.address, regs.MAP[n].address) for n in names}
+
+    # -- polled samples --------------------------------------------------------
+    def read_counts(self) -> ImuCounts:
+        """One 14-byte burst from ACCEL_XOUT_H: accel, temperature and gyro of the same sample."""
+        data = read_registers(self.bus, self.address, regs.DATA_START, regs.DATA_LENGTH_BYTES)
+        return _decode_frames(data)
+
+    def accel_g(self, counts: ImuCounts) -> np.ndarray:
+        return counts.accel / self.config.accel_lsb_per_g
+
+    def gyro_dps(self, counts: ImuCounts) -> np.ndarray:
+        return counts.gyro / self.config.gyro_lsb_per_dps
+
+    @staticmethod
+    def temperature_c(counts: ImuCounts) -> np.ndarray:
+        return regs.temperature_c(counts.temperature)
+
+    # -- FIFO streaming ----------------------------------------------------------
+    def start_fifo(self) -> None:
+        """Empty the FIFO and start queueing every sample (accel, temperature, gyro)."""
+        m = regs.MAP
+        self._write("FIFO_EN", 0x00)
+        self._write("USER_CTRL", m["USER_CTRL"].compose(FIFO_RST=1))
+        read_register(self.bus, self.address, m["INT_STATUS"].address)  # clear a stale overflow flag
+        self._write("USER_CTRL", m["USER_CTRL"].compose(FIFO_EN=1))
+        self._write("FIFO_EN", regs.FIFO_EN_ALL_SENSORS)
+
+    def stop_fifo(self) -> None:
+        self._write("FIFO_EN", 0x00)
+        self._write("USER_CTRL", 0x00)
+
+    def fifo_count_bytes(self) -> int:
+        high, low = read_registers(self.bus, self.address, regs.MAP["FIFO_COUNTH"].address, 2)
+        return ((high & 0x1F) << 8) | low
+
+    def read_fifo(self) -> FifoRead:
+        """Every whole frame queued so far.
+
+        On overflow the FIFO holds a broken frame boundary, so its contents are
+        discarded and it is reset; the caller learns that samples were lost.
+        """
+        m = regs.MAP
+        status = m["INT_STATUS"].decode(read_register(self.bus, self.address, m["INT_STATUS"].address))
+        if status["FIFO_OFLOW_INT"]:
+            self._write("USER_CTRL", m["USER_CTRL"].compose(FIFO_EN=1, FIFO_RST=1))
+            return FifoRead(_decode_frames(b""), overflowed=True)
+        frames = self.fifo_count_bytes() // regs.FIFO_FRAME_BYTES
+        remaining = frames * regs.FIFO_FRAME_BYTES
+        chunks = []
+        fifo = m["FIFO_R_W"].address
+        while remaining:
+            n = min(remaining, FIFO_READ_CHUNK_BYTES)
+            chunks.append(read_registers(self.bus, self.address, fifo, n))
+            remaining -= n
+        return FifoRead(_decode_frames(b"".join(chunks)), overflowed=False)
+
+    def _write(self, name: str, value: int) -> None:
+        write_register(self.bus, self.address, regs.MAP[name].address, value)
+        self.written[name] = value

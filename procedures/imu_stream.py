@@ -1,0 +1,91 @@
+"""Sustained MPU-9250 capture through its FIFO, logging every sample as it arrives.
+
+The FIFO holds 36 frames (36 ms at 1 kHz), so it is drained every 20 ms of
+the run's clock; on the emulator that costs no wall time. Sample times are
+reconstructed from the drain time and the configured output rate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from bench.log_schema import IMU_SAMPLE
+from drivers.mpu9250 import MPU9250
+
+DRAIN_INTERVAL_S = 0.02
+
+
+@dataclass(frozen=True)
+class ImuBatch:
+    times: np.ndarray  # (n,) s since the epoch
+    accel_counts: np.ndarray  # (n, 3)
+    gyro_counts: np.ndarray  # (n, 3)
+    temperature_counts: np.ndarray  # (n,)
+    accel_g: np.ndarray  # (n, 3) nominal scale, uncalibrated, sensor frame
+    gyro_dps: np.ndarray  # (n, 3)
+    temperature_c: np.ndarray  # (n,)
+    overflowed: bool
+
+    def __len__(self) -> int:
+        return len(self.times)
+
+    @staticmethod
+    def join(batches: list[ImuBatch]) -> ImuBatch:
+        def cat(name):
+            return np.concatenate([getattr(b, name) for b in batches]) if batches else np.empty((0,))
+
+        return ImuBatch(*(cat(n) for n in ("times", "accel_counts", "gyro_counts", "temperature_counts",
+                                           "accel_g", "gyro_dps", "temperature_c")),
+                        overflowed=any(b.overflowed for b in batches))
+
+    def slice(self, start: int | None, stop: int | None) -> ImuBatch:
+        part = slice(start, stop)
+        return ImuBatch(self.times[part], self.accel_counts[part], self.gyro_counts[part],
+                        self.temperature_counts[part], self.accel_g[part], self.gyro_dps[part],
+                        self.temperature_c[part], self.overflowed)
+
+    def tail(self, n: int) -> ImuBatch:
+        return self.slice(len(self) - n, None)
+
+
+class ImuStream:
+    def __init__(self, imu: MPU9250, clock, log, drain_interval_s: float = DRAIN_INTERVAL_S):
+        self.imu = imu
+        self.clock = clock
+        self.log = log
+        self.drain_interval_s = drain_interval_s
+        self.samples = 0
+        self.overflows = 0
+
+    def start(self) -> None:
+        self.imu.start_fifo()
+
+    def stop(self) -> None:
+        self.imu.stop_fifo()
+
+    def read(self, phase: str = "", position: str = "") -> ImuBatch:
+        """Wait one drain interval, then take every frame the FIFO holds."""
+        self.clock.sleep(self.drain_interval_s)
+        fifo = self.imu.read_fifo()
+        now = self.clock.now()
+        counts = fifo.counts
+        n = len(counts)
+        period_s = 1.0 / self.imu.config.sample_rate_hz
+        times = now - (n - 1 - np.arange(n)) * period_s
+        batch = ImuBatch(times, counts.accel, counts.gyro, counts.temperature, self.imu.accel_g(counts),
+                         self.imu.gyro_dps(counts), self.imu.temperature_c(counts), fifo.overflowed)
+        self.samples += n
+        self.overflows += int(fifo.overflowed)
+        self._log(batch, phase, position)
+        return batch
+
+    def _log(self, b: ImuBatch, phase: str, position: str) -> None:
+        ac, gc, tc = b.accel_counts.tolist(), b.gyro_counts.tolist(), b.temperature_counts.tolist()
+        ag, gd, tp = b.accel_g.tolist(), b.gyro_dps.tolist(), b.temperature_c.tolist()
+        for i, t in enumerate(b.times.tolist()):
+            self.log.write(IMU_SAMPLE, {
+                "sample_time": t, "source": "fifo", "accel_counts": ac[i], "gyro_counts": gc[i],
+                "temperature_counts": tc[i], "accel_g": ag[i], "gyro_dps": gd[i], "temperature_c": tp[i],
+                "position": position, "phase": phase}, at=t)

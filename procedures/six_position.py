@@ -1,0 +1,291 @@
+"""Six-position accelerometer calibration (the seed's "Example: Calibrating the accelerometer").
+
+The technician places the unit in the six stationary positions of the seed's
+Table 1. At each one the bench waits until the unit is still, checks that it
+is the position asked for, and captures a few seconds of raw counts. The 12
+parameters ACC10..ACC33 then come from X = (wᵀw)⁻¹ wᵀ Y, and the unit's zero-g
+offsets, sensitivity errors and cross-axis terms, read back from them, are
+judged against the datasheet limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bench.analysis import six_position as analysis
+from bench.analysis.six_position import AXES, POSITIONS, Position
+from bench.analysis.stillness import StillnessThresholds, check_stillness, detect_orientation
+from bench.context import LoggingOperator, RunContext
+from bench.errors import HardwareError
+from bench.operator import Prompt
+from bench.procedure import Step
+from bench.records import MeasurementSpec
+from drivers.mpu9250 import MPU9250, ImuConfig
+from procedures.imu_stream import ImuBatch, ImuStream
+
+UP_AXIS_WORDS = {"+X": "+X", "-X": "−X", "+Y": "+Y", "-Y": "−Y", "+Z": "+Z", "-Z": "−Z"}
+
+
+def _offset_specs() -> tuple[MeasurementSpec, ...]:
+    return tuple(MeasurementSpec(f"accel.zero_g_offset.{a}", "mg", f"zero-g offset of the {a.upper()} axis")
+                 for a in AXES)
+
+
+def _sensitivity_specs() -> tuple[MeasurementSpec, ...]:
+    return tuple(MeasurementSpec(f"accel.sensitivity_error.{a}", "%",
+                                 f"sensitivity of the {a.upper()} axis relative to nominal, minus 100 %")
+                 for a in AXES)
+
+
+def _cross_axis_specs() -> tuple[MeasurementSpec, ...]:
+    return tuple(MeasurementSpec(f"accel.cross_axis.{a}{b}", "%",
+                                 f"response of the {a.upper()} axis to acceleration along {b.upper()}, "
+                                 f"relative to its response along {a.upper()}")
+                 for a in AXES for b in AXES if a != b)
+
+
+RESIDUAL_SPEC = MeasurementSpec("accel.max_position_residual", "mg",
+                                "largest |calibrated − expected| over the six positions")
+
+
+@dataclass
+class Settings:
+    capture_seconds: float = 2.0
+    stillness_window_s: float = 0.5
+    stillness: StillnessThresholds = field(default_factory=StillnessThresholds)
+    orientation_tolerance_deg: float = 20.0
+    still_timeout_s: float = 60.0  # per placement: how long to wait for the unit to settle
+    max_placements: int = 5  # per position, before giving up
+    max_captures: int = 5  # per position: captures spoilt by motion before giving up
+    imu: ImuConfig = field(default_factory=ImuConfig)
+
+
+@dataclass
+class PositionCapture:
+    position: Position
+    samples: ImuBatch
+    attempts: int
+    captures_discarded: int
+
+    def summary(self, lsb_per_g: float) -> dict:
+        mean = self.samples.accel_counts.mean(axis=0)
+        return {
+            "key": self.position.key, "seed_label": self.position.seed_label,
+            "expected_g": list(self.position.expected_g), "samples": len(self.samples),
+            "mean_raw_counts": mean.tolist(), "std_raw_counts": self.samples.accel_counts.std(axis=0).tolist(),
+            "raw_g": (mean / lsb_per_g).tolist(), "mean_gyro_dps": self.samples.gyro_dps.mean(axis=0).tolist(),
+            "temperature_c": float(self.samples.temperature_c.mean()), "attempts": self.attempts,
+            "captures_discarded": self.captures_discarded,
+        }
+
+
+class SixPositionCalibration:
+    name = "six-position"
+    title = "Six-position accelerometer calibration"
+    summary = "Six-position accelerometer calibration of the MPU-9250"
+
+    def __init__(self, capture_seconds: float = 2.0, settings: Settings | None = None):
+        self.settings = settings or Settings(capture_seconds=capture_seconds)
+        self.imu: MPU9250 | None = None
+        self.stream: ImuStream | None = None
+        self.captures: list[PositionCapture] = []
+
+    def steps(self) -> list[Step]:
+        steps = [Step("connect", "Identify and configure the MPU-9250", self.connect)]
+        for i, position in enumerate(POSITIONS, start=1):
+            steps.append(Step(f"position_{i}", f"Position {i} of 6: {position.key}",
+                              lambda ctx, p=position, n=i: self.capture_position(ctx, p, n)))
+        steps.append(Step("solve", "Solve the 12 calibration parameters and judge them", self.solve,
+                          _offset_specs() + _sensitivity_specs() + _cross_axis_specs() + (RESIDUAL_SPEC,)))
+        return steps
+
+    # -- step 1 --------------------------------------------------------------------
+    def connect(self, ctx: RunContext) -> None:
+        imu = MPU9250(ctx.bus, ctx.clock)
+        identity = imu.probe()
+        ctx.event("identified", f"{identity.part} found at I2C address 0x{identity.address:02x}",
+                  who_am_i=identity.who_am_i, part=identity.part)
+        if identity.warning:
+            ctx.event("identity_warning", identity.warning, level="warning")
+        imu.reset()
+        config = self.settings.imu
+        imu.configure(config)
+        readback = imu.read_back_config()
+        wrong = {name: f"0x{value:02x}" for name, value in readback.items()
+                 if name in imu.written and imu.written[name] != value}
+        if wrong:
+            raise HardwareError(f"the MPU-9250 did not keep its configuration (read back {wrong}): "
+                                "check the unit's power and I2C wiring")
+        ctx.event("configured", f"±{config.accel_range_g} g, ±{config.gyro_range_dps} °/s, "
+                  f"{config.sample_rate_hz:g} Hz output, DLPF {config.dlpf_cfg}/{config.accel_dlpf_cfg}",
+                  registers=readback, sample_rate_hz=config.sample_rate_hz)
+        self.imu = imu
+        self.stream = ImuStream(imu, ctx.clock, ctx.log)
+        self.stream.start()
+
+    # -- steps 2..7 ----------------------------------------------------------------
+    def _prompt(self, ctx: RunContext, position: Position, number: int, attempt: int) -> Prompt:
+        up = UP_AXIS_WORDS[position.up_axis]
+        down = UP_AXIS_WORDS[("-" if up.startswith("+") else "+") + position.up_axis[1]]
+        expected = ", ".join(f"{v:+.0f}" for v in position.expected_g)
+        text = (f"Position {number} of 6: {position.key}. Set the unit on the jig with its {up} axis pointing "
+                f"straight up, away from the Earth (the {down} face down), and let go. The accelerometer "
+                f"should read [{expected}] g (seed Table 1, row '{position.seed_label}'). "
+                "Press Enter when it is in place.")
+        if ctx.emulated:
+            text += " (Emulator: type another position, such as '-X up', to place it there instead.)"
+        return Prompt("placement", text, default="", context={"position": position.key, "number": number,
+                                                                "attempt": attempt})
+
+    def capture_position(self, ctx: RunContext, position: Position, number: int) -> None:
+        s = self.settings
+        operator = LoggingOperator(ctx)
+        discarded = 0
+        for attempt in range(1, s.max_placements + 1):
+            placed = ctx.fixture.place(position, self._prompt(ctx, position, number, attempt), operator)
+            ctx.fixture_state(position.key, attempt, placed)
+            mean_g = self._wait_until_still(ctx, position)
+            seen = detect_orientation(mean_g, s.orientation_tolerance_deg)
+            if seen.position is None:
+                ctx.event("orientation_unclear",
+                          f"The unit is {seen.tilt_deg:.0f}° away from the nearest position ({seen.nearest.key}): "
+                          f"set it squarely on the jig with {position.up_axis} up.", level="warning",
+                          asked=position.key, tilt_deg=seen.tilt_deg)
+                continue
+            if seen.position is not position:
+                ctx.event("wrong_orientation",
+                          f"The unit is {seen.position.key}, but {position.key} was asked for: turn it so that "
+                          f"its {position.up_axis} axis points up.", level="warning",
+                          asked=position.key, seen=seen.position.key)
+                continue
+            ctx.event("orientation_ok", f"{position.key} confirmed (tilt {seen.tilt_deg:.1f}°).",
+                      position=position.key, tilt_deg=seen.tilt_deg)
+            while discarded < s.max_captures:
+                samples = self._capture(ctx, position)
+                if samples is not None:
+                    self.captures.append(PositionCapture(position, samples, attempt, discarded))
+                    return
+                discarded += 1
+                self._wait_until_still(ctx, position)
+            raise HardwareError(f"every capture at {position.key} was spoilt by motion ({discarded} tries): "
+                                "make sure nothing touches or shakes the jig, then run again")
+        raise HardwareError(f"the unit was not found {position.key} after {s.max_placements} placements: "
+                            "check the jig and the axis markings on the unit")
+
+    def _wait_until_still(self, ctx: RunContext, position: Position) -> np.ndarray:
+        """Read until one stillness window is still; return its mean acceleration (g, uncalibrated)."""
+        s = self.settings
+        need = max(2, int(round(s.stillness_window_s * s.imu.sample_rate_hz)))
+        deadline = ctx.clock.now() + s.still_timeout_s
+        window: list[ImuBatch] = []
+        next_status = ctx.clock.now() + 1.0
+        ctx.event("waiting_still", f"Waiting for the unit to be still ({position.key})…", show=False)
+        while ctx.clock.now() < deadline:
+            batch = self.stream.read("settle", position.key)
+            if batch.overflowed:
+                window = []
+                ctx.event("fifo_overflow", "IMU FIFO overflowed; samples were lost and the window restarts",
+                          level="warning", show=False)
+                continue
+            window.append(batch)
+            joined = ImuBatch.join(window)
+            if len(joined) < need:
+                continue
+            joined = joined.tail(need)
+            window = [joined]
+            check = check_stillness(joined.accel_g, joined.gyro_dps, s.stillness)
+            if check.still:
+                ctx.event("still", f"Still: accel spread {check.accel_std_mg:.1f} mg, gyro spread "
+                          f"{check.gyro_std_dps:.2f} °/s", show=False, **check.__dict__)
+                return joined.accel_g.mean(axis=0)
+            if ctx.clock.now() >= next_status:
+                ctx.operator.status(f"waiting for stillness: accel spread {check.accel_std_mg:.1f} mg, "
+                                    f"gyro spread {check.gyro_std_dps:.2f} °/s")
+                next_status = ctx.clock.now() + 1.0
+        raise HardwareError(f"the unit did not keep still within {s.still_timeout_s:g} s at {position.key}: "
+                            "make sure the jig stands on a steady bench and nothing moves it")
+
+    def _capture(self, ctx: RunContext, position: Position) -> ImuBatch | None:
+        """Capture the configured time of samples, or None if the unit moved during it."""
+        s = self.settings
+        need = int(round(s.capture_seconds * s.imu.sample_rate_hz))
+        window = max(2, int(round(s.stillness_window_s * s.imu.sample_rate_hz)))
+        ctx.event("capture_started", f"Capturing {s.capture_seconds:g} s at {position.key}…",
+                  position=position.key)
+        ctx.fixture.capture_started(position)
+        batches, have, checked = [], 0, 0
+        while have < need:
+            batch = self.stream.read("capture", position.key)
+            if batch.overflowed:
+                ctx.event("capture_discarded", f"Capture at {position.key} discarded: the IMU FIFO overflowed "
+                          "and samples were lost; capturing again.", level="warning", reason="fifo_overflow")
+                return None
+            batches.append(batch)
+            have += len(batch)
+            joined = ImuBatch.join(batches)
+            while checked + window <= min(have, need):  # judge each full window as it completes
+                part = joined.slice(checked, checked + window)
+                check = check_stillness(part.accel_g, part.gyro_dps, s.stillness)
+                if not check.still:
+                    ctx.event("capture_discarded",
+                              f"The unit moved during the capture at {position.key} (accel spread "
+                              f"{check.accel_std_mg:.1f} mg, gyro spread {check.gyro_std_dps:.2f} °/s): "
+                              "keep the jig still; capturing again.", level="warning", reason="motion",
+                              accel_std_mg=check.accel_std_mg, gyro_std_dps=check.gyro_std_dps)
+                    return None
+                checked += window
+        samples = ImuBatch.join(batches).slice(0, need)
+        ctx.event("capture_done", f"Captured {need} samples at {position.key}, "
+                  f"{float(samples.temperature_c.mean()):.1f} °C.", position=position.key, samples=need,
+                  temperature_c=float(samples.temperature_c.mean()))
+        return samples
+
+    # -- step 8 ----------------------------------------------------------------------
+    def solve(self, ctx: RunContext) -> None:
+        lsb_per_g = self.settings.imu.accel_lsb_per_g
+        raw = np.vstack([c.samples.accel_counts for c in self.captures]).astype(float)
+        expected = np.vstack([np.tile(c.position.expected_g, (len(c.samples), 1)) for c in self.captures])
+        cal = analysis.fit(raw, expected)
+        figures = analysis.sensor_figures(cal, lsb_per_g)
+        means = np.array([c.samples.accel_counts.mean(axis=0) for c in self.captures])
+        targets = np.array([c.position.expected_g for c in self.captures])
+        residuals = analysis.position_residuals_mg(cal, means, targets)
+        for i, a in enumerate(AXES):
+            ctx.measure(f"accel.zero_g_offset.{a}", figures.zero_g_offset_mg[i])
+        for i, a in enumerate(AXES):
+            ctx.measure(f"accel.sensitivity_error.{a}", figures.sensitivity_error_pct[i])
+        for i, a in enumerate(AXES):
+            for j, b in enumerate(AXES):
+                if i != j:
+                    ctx.measure(f"accel.cross_axis.{a}{b}", figures.cross_axis_pct[i, j])
+        ctx.measure("accel.max_position_residual", float(residuals.max()))
+        positions = []
+        for capture, calibrated, residual in zip(self.captures, cal.apply(means), residuals, strict=True):
+            entry = capture.summary(lsb_per_g)
+            entry.update(calibrated_g=calibrated.tolist(), residual_mg=float(residual))
+            positions.append(entry)
+        accel_cal = {
+            "matrix": cal.matrix.tolist(), "offset": cal.offset.tolist(),
+            "matrix_std_error": cal.matrix_std_error.tolist(), "offset_std_error": cal.offset_std_error.tolist(),
+            "model": "calibrated_g = matrix · raw_counts + offset", "units": {"matrix": "g/count", "offset": "g"},
+            "accel_range_g": self.settings.imu.accel_range_g, "samples": cal.samples,
+            "seed_X": cal.seed_x.tolist(),
+        }
+        ctx.record.calibration = {"accel": accel_cal}
+        ctx.record.data.update({
+            "positions": positions, "calibration": accel_cal,
+            "figures": {"zero_g_offset_mg": figures.zero_g_offset_mg.tolist(),
+                        "sensitivity_error_pct": figures.sensitivity_error_pct.tolist(),
+                        "cross_axis_pct": figures.cross_axis_pct.tolist()},
+            "imu": {"accel_range_g": self.settings.imu.accel_range_g,
+                    "sample_rate_hz": self.settings.imu.sample_rate_hz,
+                    "capture_seconds": self.settings.capture_seconds},
+        })
+        ctx.event("solved", f"Calibration solved from {cal.samples} samples; largest position residual "
+                  f"{residuals.max():.2f} mg.", show=False)
+
+    def cleanup(self, ctx: RunContext) -> None:
+        if self.stream is not None:
+            self.stream.stop()
