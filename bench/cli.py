@@ -126,10 +126,10 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return EXIT_USAGE
     except BenchError as exc:
-        err.print(f"error: {exc}", markup=False)
+        err.print(f"error: {exc}", markup=False, soft_wrap=True)
         return exc.exit_code
     except KeyboardInterrupt:
-        err.print("aborted: Ctrl-C pressed before the run started; nothing was recorded", markup=False)
+        err.print("aborted: Ctrl-C pressed before the run started; nothing was recorded", markup=False, soft_wrap=True)
         return EXIT_ABORTED
 
 

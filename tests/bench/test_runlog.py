@@ -1,0 +1,57 @@
+"""The MCAP run log: readable by any MCAP reader, and recoverable after a crash."""
+
+import json
+import subprocess
+import sys
+import textwrap
+
+from mcap.reader import NonSeekingReader, make_reader
+
+from bench.clock import VirtualClock
+from bench.log_schema import IMU_SAMPLE, PROCEDURE_EVENT
+from bench.runlog import RunLog
+
+
+def test_messages_schemas_and_metadata_round_trip(tmp_path):
+    clock = VirtualClock(100.0)
+    log = RunLog(tmp_path / "run.mcap", clock, {"procedure": "p", "serial": "S"})
+    log.write(PROCEDURE_EVENT, {"time": 100.0, "step": "s", "event": "e", "message": "m"})
+    clock.sleep(0.5)
+    log.write(IMU_SAMPLE, {"sample_time": 100.5, "accel_counts": [1, 2, 3]})
+    log.close({"outcome": "PASS"})
+    with open(tmp_path / "run.mcap", "rb") as fh:
+        reader = make_reader(fh)
+        got = [(ch.topic, m.log_time, json.loads(m.data)) for _, ch, m in reader.iter_messages()]
+        schemas = {s.name: json.loads(s.data) for s in reader.get_summary().schemas.values()}
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}
+    assert got[0][0] == "/procedure/event" and got[1] == ("/imu/sample", 100_500_000_000,
+                                                           {"sample_time": 100.5, "accel_counts": [1, 2, 3]})
+    assert schemas["adcs_bench.ImuSample"]["type"] == "object"
+    assert meta == {"run": {"procedure": "p", "serial": "S"}, "result": {"outcome": "PASS"}}
+
+
+def test_a_killed_writer_leaves_all_but_the_last_second(tmp_path):
+    path = tmp_path / "run.mcap"
+    script = textwrap.dedent(f"""
+        import os
+        from bench.clock import VirtualClock
+        from bench.log_schema import IMU_SAMPLE
+        from bench.runlog import RunLog
+        clock = VirtualClock(0.0)
+        log = RunLog({str(path)!r}, clock, {{}})
+        for i in range(10_000):  # 10 s of data at 1 kHz
+            clock.sleep(0.001)
+            log.write(IMU_SAMPLE, {{"sample_time": clock.now(), "i": i}})
+        os.kill(os.getpid(), 9)
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True)
+    assert proc.returncode == -9
+    saved = []
+    with open(path, "rb") as fh:
+        try:
+            for record in NonSeekingReader(fh).iter_messages(log_time_order=False):
+                saved.append(json.loads(record[2].data)["i"])
+        except Exception:
+            pass  # the file has no footer: the reader stops where the damage begins
+    assert saved == list(range(len(saved)))
+    assert len(saved) >= 9_000

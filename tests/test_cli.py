@@ -1,0 +1,136 @@
+"""The command line as a technician and CI use it: exit codes, prompts on stdin, clear errors."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from bench.cli import main
+
+BENCH = [sys.executable, "-m", "bench"]
+
+
+def bench(args, cwd, stdin=""):
+    env = {**os.environ, "COLUMNS": "200", "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    return subprocess.run(BENCH + args, cwd=cwd, input=stdin, capture_output=True, text=True, env=env,
+                          timeout=120)
+
+
+def run_dirs(out: Path):
+    return sorted(p for p in out.iterdir() if p.is_dir())
+
+
+def test_version_and_procedures(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0 and "adcs-bench" in capsys.readouterr().out
+    assert main(["procedures"]) == 0
+    assert "six-position" in capsys.readouterr().out
+
+
+def test_interactive_run_answered_on_stdin_passes(tmp_path):
+    # the technician presses Enter at each of the six prompts
+    proc = bench(["run", "six-position", "--emulate", "--seed", "2", "--capture-seconds", "1", "--out", "runs"],
+                 tmp_path, stdin="\n" * 6)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.count("Press Enter when it is in place") == 6
+    assert "PASS" in proc.stdout and "Traceback" not in proc.stdout + proc.stderr
+    (run_dir,) = run_dirs(tmp_path / "runs")
+    assert json.loads((run_dir / "result.json").read_text())["outcome"] == "PASS"
+
+
+def test_interactive_technician_placing_the_wrong_face_is_asked_again(tmp_path):
+    # at the first prompt the technician (on the emulator) puts the unit -Z up instead of +Z up
+    proc = bench(["run", "six-position", "--emulate", "--seed", "2", "--capture-seconds", "1", "--out", "runs"],
+                 tmp_path, stdin="-z up\n" + "\n" * 6)
+    assert proc.returncode == 0, proc.stderr
+    assert "The unit is -Z up, but +Z up was asked for" in proc.stdout
+    assert proc.stdout.count("Position 1 of 6") >= 2
+
+
+def test_typing_abort_ends_as_aborted_with_everything_kept(tmp_path):
+    proc = bench(["run", "six-position", "--emulate", "--capture-seconds", "1", "--out", "runs"], tmp_path,
+                 stdin="\n\nabort\n")
+    assert proc.returncode == 4
+    (run_dir,) = run_dirs(tmp_path / "runs")
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["outcome"] == "ABORTED" and result["steps"][1]["outcome"] == "PASS"
+    assert (run_dir / "run.mcap").stat().st_size > 10_000
+
+
+def test_stdin_closing_mid_run_is_an_abort_not_a_traceback(tmp_path):
+    proc = bench(["run", "six-position", "--emulate", "--capture-seconds", "1", "--out", "runs"], tmp_path,
+                 stdin="\n")
+    assert proc.returncode == 4 and "Traceback" not in proc.stderr + proc.stdout
+    assert "standard input closed" in proc.stdout
+
+
+def test_auto_out_of_spec_run_exits_1(tmp_path):
+    profile = Path(__file__).resolve().parents[1] / "fixtures" / "profiles" / "out_of_spec.toml"
+    proc = bench(["run", "six-position", "--emulate", "--auto", "--quiet", "--profile", str(profile),
+                  "--capture-seconds", "1", "--out", "runs"], tmp_path)
+    assert proc.returncode == 1
+    assert "FAIL: outside limits: accel.zero_g_offset.z, accel.sensitivity_error.y" in proc.stdout
+
+
+def test_emulated_mistakes_from_the_command_line(tmp_path):
+    proc = bench(["run", "six-position", "--emulate", "--auto", "--capture-seconds", "1", "--out", "runs",
+                  "--emulate-mistake", "wrong-face=2", "--emulate-mistake", "bump=3"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "but -Z up was asked for" in proc.stdout and "moved during the capture at +Y up" in proc.stdout
+
+
+@pytest.mark.parametrize("profile_text, words", [
+    ("[mpu9250.accel]\noffset_mg = [1.0, 2.0]\n", "key 'mpu9250.accel.offset_mg' must be a list of 3 numbers"),
+    ("[mpu9250.accel]\nofset_mg = [1.0, 2.0, 3.0]\n", "unknown key 'mpu9250.accel.ofset_mg'"),
+    ("[unit\nserial = 1\n", "is not valid TOML"),
+    ("[unit]\nserial = 12\n", "key 'unit.serial' must be a string"),
+])
+def test_a_bad_profile_is_one_sentence_and_exit_2(tmp_path, profile_text, words):
+    profile = tmp_path / "bad.toml"
+    profile.write_text(profile_text)
+    proc = bench(["run", "six-position", "--emulate", "--auto", "--profile", str(profile), "--out", "runs"],
+                 tmp_path)
+    assert proc.returncode == 2
+    assert words in proc.stderr and str(profile) in proc.stderr
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "runs").exists()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["run", "six-position", "--emulate", "--profile", "missing.toml"], "does not exist"),
+    (["run", "six-position"], "add --emulate"),
+    (["run", "sixposition", "--emulate"], "unknown procedure 'sixposition'"),
+    (["run", "six-position", "--emulate", "--capture-seconds", "0"], "--capture-seconds must be above 0"),
+    (["run", "six-position", "--emulate", "--emulate-mistake", "drop=1"], "--emulate-mistake 'drop=1'"),
+    (["run", "six-position", "--auto"], "only make sense with --emulate"),
+])
+def test_usage_errors_exit_2_with_a_sentence(tmp_path, capsys, args, words):
+    os.chdir(tmp_path)
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert words in err and "Traceback" not in err
+
+
+def test_a_hostile_serial_number_cannot_leave_the_output_folder(tmp_path):
+    proc = bench(["run", "six-position", "--emulate", "--auto", "--quiet", "--capture-seconds", "1",
+                  "--serial", "../../../etc/passwd", "--out", "runs"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    (run_dir,) = run_dirs(tmp_path / "runs")
+    assert run_dir.parent == tmp_path / "runs" and run_dir.name.endswith("_etc_passwd")
+    assert json.loads((run_dir / "result.json").read_text())["dut"]["serial"] == "../../../etc/passwd"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["runs"]
+
+
+def test_without_a_serial_the_technician_is_asked(tmp_path):
+    profile = tmp_path / "noserial.toml"
+    profile.write_text("[mpu9250]\ntemperature_c = 25.0\n")
+    proc = bench(["run", "six-position", "--emulate", "--profile", str(profile), "--capture-seconds", "1",
+                  "--out", "runs"], tmp_path, stdin="SN 42/7\n" + "\n" * 6)
+    assert proc.returncode == 0, proc.stderr
+    assert "serial number" in proc.stdout
+    (run_dir,) = run_dirs(tmp_path / "runs")
+    assert run_dir.name.endswith("_SN_42_7")
