@@ -24,6 +24,10 @@ class RecordingBus:
         self.name = name
         self.transactions = 0
 
+    @property
+    def max_read_bytes(self) -> int:
+        return getattr(self.inner, "max_read_bytes", 252)
+
     def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
         t = self.clock.now()
         seq = self.transactions

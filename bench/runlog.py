@@ -56,6 +56,21 @@ class RunLog:
         self.message_count += 1
         self._maybe_flush(t_ns)
 
+    def write_encoded(self, topic: Topic, times_s: list[float], payloads: list[bytes]) -> None:
+        """Log many messages already encoded as JSON (the hot path for sensor samples)."""
+        if self.closed or not payloads:
+            return
+        channel = self._channels[topic.name]
+        seq = self._sequence[topic.name]
+        add = self._writer.add_message
+        for t, data in zip(times_s, payloads, strict=True):
+            t_ns = int(round(t * 1e9))
+            add(channel_id=channel, log_time=t_ns, publish_time=t_ns, sequence=seq, data=data)
+            seq += 1
+        self._sequence[topic.name] = seq
+        self.message_count += len(payloads)
+        self._maybe_flush(t_ns)
+
     def _maybe_flush(self, t_ns: int) -> None:
         if self._last_flush_log_ns == 0:
             self._last_flush_log_ns = t_ns

@@ -38,6 +38,9 @@ class I2CBus(Protocol):
     is non-zero, reads that many bytes back in the same transaction (repeated
     start). It returns the bytes read (empty when nothing was read) or raises
     an :class:`I2CError` subclass.
+
+    A transport may also say how many bytes one read can carry in a
+    ``max_read_bytes`` attribute (drivers split longer reads; default 252).
     """
 
     def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes: ...

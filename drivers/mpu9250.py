@@ -16,7 +16,7 @@ from drivers import mpu9250_registers as regs
 from drivers.i2c import I2CBus, read_register, read_registers, write_register
 
 RESET_SETTLE_S = 0.1  # H_RESET needs 100 ms before the chip answers normally
-FIFO_READ_CHUNK_BYTES = 18 * regs.FIFO_FRAME_BYTES  # 252 bytes: fits every transport's read limit
+DEFAULT_MAX_READ_BYTES = 252  # 18 frames; a transport that can read more says so in max_read_bytes
 
 
 class Sleeper(Protocol):
@@ -194,8 +194,10 @@ class MPU9250:
         remaining = frames * regs.FIFO_FRAME_BYTES
         chunks = []
         fifo = m["FIFO_R_W"].address
+        limit = getattr(self.bus, "max_read_bytes", DEFAULT_MAX_READ_BYTES)
+        chunk = max(regs.FIFO_FRAME_BYTES, limit - limit % regs.FIFO_FRAME_BYTES)
         while remaining:
-            n = min(remaining, FIFO_READ_CHUNK_BYTES)
+            n = min(remaining, chunk)
             chunks.append(read_registers(self.bus, self.address, fifo, n))
             remaining -= n
         return FifoRead(_decode_frames(b"".join(chunks)), overflowed=False)

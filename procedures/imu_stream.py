@@ -7,6 +7,7 @@ reconstructed from the drain time and the configured output rate.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 import numpy as np
@@ -82,10 +83,18 @@ class ImuStream:
         return batch
 
     def _log(self, b: ImuBatch, phase: str, position: str) -> None:
-        ac, gc, tc = b.accel_counts.tolist(), b.gyro_counts.tolist(), b.temperature_counts.tolist()
-        ag, gd, tp = b.accel_g.tolist(), b.gyro_dps.tolist(), b.temperature_c.tolist()
-        for i, t in enumerate(b.times.tolist()):
-            self.log.write(IMU_SAMPLE, {
-                "sample_time": t, "source": "fifo", "accel_counts": ac[i], "gyro_counts": gc[i],
-                "temperature_counts": tc[i], "accel_g": ag[i], "gyro_dps": gd[i], "temperature_c": tp[i],
-                "position": position, "phase": phase}, at=t)
+        """One /imu/sample message per sample (schema in bench.log_schema), encoded by hand for speed."""
+        if not len(b):
+            return
+        tail = json.dumps({"position": position, "phase": phase}, separators=(",", ":"))[1:]
+        times = b.times.tolist()
+        payloads = [
+            (f'{{"sample_time":{t!r},"source":"fifo","accel_counts":[{ac[0]},{ac[1]},{ac[2]}],'
+             f'"gyro_counts":[{gc[0]},{gc[1]},{gc[2]}],"temperature_counts":{tc},'
+             f'"accel_g":[{ag[0]!r},{ag[1]!r},{ag[2]!r}],"gyro_dps":[{gd[0]!r},{gd[1]!r},{gd[2]!r}],'
+             f'"temperature_c":{tp!r},{tail}').encode()
+            for t, ac, gc, tc, ag, gd, tp in zip(times, b.accel_counts.tolist(), b.gyro_counts.tolist(),
+                                                 b.temperature_counts.tolist(), b.accel_g.tolist(),
+                                                 b.gyro_dps.tolist(), b.temperature_c.tolist(), strict=True)
+        ]
+        self.log.write_encoded(IMU_SAMPLE, times, payloads)

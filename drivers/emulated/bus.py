@@ -32,6 +32,8 @@ class TimeSink(Protocol):
 
 
 class EmulatedI2CBus:
+    max_read_bytes = 4096
+
     def __init__(self, clock: TimeSink, speed_hz: float = 400_000.0):
         self.clock = clock
         self.speed_hz = speed_hz
@@ -50,12 +52,15 @@ class EmulatedI2CBus:
         check_address(address)
         if self._closed:
             raise BusDisconnected("the emulated bus was closed", address)
+        # The device acts on the state it has when the transaction starts; the wire time
+        # passes while it is carried out (so data arriving meanwhile waits for the next one).
+        started = self.clock.now()
         self.clock.advance(self.wire_time_s(len(write), read_length))
         device = self.devices.get(address)
         if device is None:
             raise I2CNack(f"no device acknowledged address 0x{address:02x}", address)
         try:
-            return device.transaction(bytes(write), read_length, self.clock.now())
+            return device.transaction(bytes(write), read_length, started)
         except DeviceNack as exc:
             raise I2CNack(f"device 0x{address:02x} did not acknowledge: {exc}", address) from None
 

@@ -40,6 +40,7 @@ class EmulatedMPU9250(RegisterDevice):
         self._last_tick = None  # index of the newest sample produced, on the current sample clock
         self._tick_origin_s = 0.0
         self._tick_period_s = 1e-3
+        self._scales_cache: tuple | None = None
         super().__init__(regs.MAP)
         self.registers[regs.MAP["WHO_AM_I"].address] = profile.who_am_i
 
@@ -81,6 +82,13 @@ class EmulatedMPU9250(RegisterDevice):
         if address == regs.MAP["FIFO_R_W"].address:
             return address  # burst reads of FIFO_R_W keep popping the FIFO
         return super().next_pointer(address)
+
+    def read_block(self, length: int) -> bytes:
+        if self.pointer != regs.MAP["FIFO_R_W"].address:
+            return super().read_block(length)
+        data = bytes(self.fifo[:length])  # burst from FIFO_R_W pops the FIFO; an empty FIFO reads 0xFF
+        del self.fifo[:length]
+        return data + b"\xff" * (length - len(data))
 
     def read_byte(self, address: int) -> int:
         m = regs.MAP
@@ -154,17 +162,24 @@ class EmulatedMPU9250(RegisterDevice):
     def _overflow(self) -> None:
         self.registers[regs.MAP["INT_STATUS"].address] |= regs.MAP["INT_STATUS"].compose(FIFO_OFLOW_INT=1)
 
+    def _scales(self) -> tuple[float, float, float, float]:
+        """(accel LSB/g, gyro LSB/(°/s), accel bandwidth Hz, gyro bandwidth Hz) as configured."""
+        key = bytes(self.registers[0x1A:0x1E])  # CONFIG, GYRO_CONFIG, ACCEL_CONFIG, ACCEL_CONFIG2
+        if self._scales_cache is None or self._scales_cache[0] != key:
+            accel_range = _ACCEL_FS[self._field("ACCEL_CONFIG", "ACCEL_FS_SEL")]
+            gyro_range = _GYRO_FS[self._field("GYRO_CONFIG", "GYRO_FS_SEL")]
+            scales = (regs.ACCEL_SENSITIVITY_LSB_PER_G[accel_range], regs.GYRO_SENSITIVITY_LSB_PER_DPS[gyro_range],
+                      regs.accel_bandwidth_hz(self._field("ACCEL_CONFIG2", "A_DLPF_CFG"),
+                                              self._field("ACCEL_CONFIG2", "ACCEL_FCHOICE_B")),
+                      regs.gyro_bandwidth_hz(self._field("CONFIG", "DLPF_CFG"),
+                                             self._field("GYRO_CONFIG", "FCHOICE_B")))
+            self._scales_cache = (key, scales)
+        return self._scales_cache[1]
+
     def _sample_frames(self, times: np.ndarray) -> np.ndarray:
         """Big-endian int16 frames (n, 7): accel x,y,z, temperature, gyro x,y,z."""
         force_g, rate_dps, temp_c = self.world.imu_truth(times)
-        accel_range = _ACCEL_FS[self._field("ACCEL_CONFIG", "ACCEL_FS_SEL")]
-        gyro_range = _GYRO_FS[self._field("GYRO_CONFIG", "GYRO_FS_SEL")]
-        accel_lsb_per_g = regs.ACCEL_SENSITIVITY_LSB_PER_G[accel_range]
-        gyro_lsb_per_dps = regs.GYRO_SENSITIVITY_LSB_PER_DPS[gyro_range]
-        accel_bw_hz = regs.accel_bandwidth_hz(self._field("ACCEL_CONFIG2", "A_DLPF_CFG"),
-                                              self._field("ACCEL_CONFIG2", "ACCEL_FCHOICE_B"))
-        gyro_bw_hz = regs.gyro_bandwidth_hz(self._field("CONFIG", "DLPF_CFG"),
-                                            self._field("GYRO_CONFIG", "FCHOICE_B"))
+        accel_lsb_per_g, gyro_lsb_per_dps, accel_bw_hz, gyro_bw_hz = self._scales()
         accel = self._counts(self.profile.accel, force_g, accel_lsb_per_g, accel_bw_hz)
         gyro = self._counts(self.profile.gyro, rate_dps, gyro_lsb_per_dps, gyro_bw_hz)
         temp = np.round((temp_c - regs.TEMPERATURE_OFFSET_C) * regs.TEMPERATURE_LSB_PER_C)

@@ -31,15 +31,19 @@ class RegisterDevice:
             for value in write[1:]:
                 self.write_byte(self.pointer, value)
                 self.pointer = self.next_pointer(self.pointer)
-        out = bytearray()
-        for _ in range(read_length):
-            out.append(self.read_byte(self.pointer) & 0xFF)
-            self.pointer = self.next_pointer(self.pointer)
-        return bytes(out)
+        return self.read_block(read_length) if read_length else b""
 
     # -- hooks for chips ----------------------------------------------------------
     def update(self, now: float) -> None:
         """Bring the chip's internal state up to virtual time ``now`` before a transaction."""
+
+    def read_block(self, length: int) -> bytes:
+        """Read ``length`` bytes from the pointer on; chips with FIFO-like registers may do it in one go."""
+        out = bytearray()
+        for _ in range(length):
+            out.append(self.read_byte(self.pointer) & 0xFF)
+            self.pointer = self.next_pointer(self.pointer)
+        return bytes(out)
 
     def next_pointer(self, address: int) -> int:
         return (address + 1) & 0xFF
