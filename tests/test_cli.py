@@ -134,3 +134,15 @@ def test_without_a_serial_the_technician_is_asked(tmp_path):
     assert "serial number" in proc.stdout
     (run_dir,) = run_dirs(tmp_path / "runs")
     assert run_dir.name.endswith("_SN_42_7")
+
+
+def test_the_installed_console_script_runs_from_any_folder(tmp_path):
+    """The README's first command: data files (profiles, limits) must come with the installed package."""
+    script = Path(sys.executable).parent / "bench"
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    proc = subprocess.run([str(script), "run", "six-position", "--emulate", "--auto", "--quiet",
+                           "--capture-seconds", "1"], cwd=tmp_path, capture_output=True, text=True, env=env,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    (run_dir,) = run_dirs(tmp_path / "runs")
+    assert (run_dir / "calibration.json").exists()

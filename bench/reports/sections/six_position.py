@@ -59,7 +59,7 @@ def _plot(positions) -> bytes:
     expected = np.array([p["expected_g"] for p in positions])
     raw = np.array([p["raw_g"] for p in positions]) - expected
     cal = np.array([p["calibrated_g"] for p in positions]) - expected
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(10.5, 3.8), layout="constrained")
     x = np.arange(len(keys))
     for ax, values, title in ((axes[0], raw, "raw / nominal sensitivity − expected"),
                               (axes[1], cal, "calibrated − expected")):
@@ -70,7 +70,7 @@ def _plot(positions) -> bytes:
         ax.set_title(title)
         ax.axhline(0.0, color="black", linewidth=0.6)
         ax.grid(axis="y", alpha=0.3)
-    axes[0].legend(title="axis")
+    fig.legend(*axes[0].get_legend_handles_labels(), title="axis", loc="outside right center")
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     plt.close(fig)
