@@ -146,3 +146,39 @@ def test_the_installed_console_script_runs_from_any_folder(tmp_path):
     assert proc.returncode == 0, proc.stderr
     (run_dir,) = run_dirs(tmp_path / "runs")
     assert (run_dir / "calibration.json").exists()
+
+
+def test_ctrl_c_at_a_prompt_ends_as_aborted_with_the_log_finished(tmp_path):
+    import signal
+    import time
+
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    proc = subprocess.Popen(BENCH + ["run", "six-position", "--emulate", "--capture-seconds", "1", "--out", "runs"],
+                            cwd=tmp_path, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env=env)
+    proc.stdin.write("\n")  # first position placed
+    proc.stdin.flush()
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:  # wait until the second prompt is up
+        if (tmp_path / "runs").exists() and any((tmp_path / "runs").iterdir()):
+            run_dir = next((tmp_path / "runs").iterdir())
+            if (run_dir / "run.mcap").stat().st_size > 50_000:
+                break
+        time.sleep(0.05)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 4, err
+    assert "Traceback" not in out + err
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["outcome"] == "ABORTED" and result["aborted"] == "Ctrl-C pressed"
+    from mcap.reader import make_reader
+    with open(run_dir / "run.mcap", "rb") as fh:
+        assert make_reader(fh).get_summary() is not None  # finished, with its summary
+
+
+def test_an_output_folder_that_cannot_be_made_is_exit_2(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    assert main(["run", "six-position", "--emulate", "--auto", "--out", str(blocker / "runs")]) == 2
+    assert "cannot create the output folder" in capsys.readouterr().err
