@@ -35,7 +35,12 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--auto", action="store_true", help="emulation only: confirm every prompt automatically")
     run.add_argument("--serial", help="unit serial number (default: the profile's; else asked for)")
     run.add_argument("--out", type=Path, default=Path("runs"), help="folder for run folders (default ./runs)")
-    run.add_argument("--capture-seconds", type=float, default=2.0, help="capture time per position (s)")
+    run.add_argument("--capture-seconds", type=float, default=2.0,
+                     help="six-position: capture time per position (s)")
+    run.add_argument("--calibrate-faces", action="store_true",
+                     help="sun-vector: fit each face's responsivity and write it to calibration.json")
+    run.add_argument("--calibration", type=Path,
+                     help="sun-vector: use the face responsivities of this calibration.json")
     run.add_argument("--limits", type=Path, action="append", default=[],
                      help="limit override file (TOML, same format as the defaults); may be repeated")
     run.add_argument("--emulate-mistake", action="append", default=[], metavar="KIND=N",
@@ -96,17 +101,20 @@ def cmd_run(args, console: Console) -> int:
                           "configured with --station, are not there yet; see the README)")
     if not 0 < args.capture_seconds <= 600:
         raise ConfigError(f"--capture-seconds must be above 0 and at most 600, not {args.capture_seconds:g}")
+    if args.procedure != "sun-vector" and (args.calibrate_faces or args.calibration):
+        raise ConfigError("--calibrate-faces and --calibration belong to the sun-vector procedure")
     script = _mistakes(args.emulate_mistake)
     profile = load_profile(args.profile or DEFAULT_PROFILE)
     quiet_console = None if args.quiet else console
     operator = AutoOperator(quiet_console) if args.auto else ConsoleOperator(console)
-    serial = args.serial or profile.serial or _ask_serial(operator)
     bench = build_emulated_bench(profile, seed=args.seed, script=script)
     _, factory = REGISTRY[args.procedure]
+    procedure, fixture = factory(args, profile, bench)
+    serial = args.serial or profile.serial or _ask_serial(operator)
     setup = RunSetup(
-        procedure=factory(capture_seconds=args.capture_seconds), out_root=args.out, serial=serial,
+        procedure=procedure, out_root=args.out, serial=serial,
         station="emulated", clock=bench.clock, operator=operator, bus=bench.bus, bus_name="emulated",
-        fixture=bench.jig, emulated=True, limit_overrides=args.limits,
+        fixture=fixture, emulated=True, limit_overrides=args.limits,
         metadata={"profile": str(profile.path), "seed": "" if args.seed is None else str(args.seed)})
     result = execute(setup)
     print_summary(console, result.result, result.run_dir)

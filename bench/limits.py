@@ -7,6 +7,9 @@ File format (TOML), one table per measurement name::
     low = -60.0        # inclusive; leave out for no lower limit
     high = 60.0
 
+A name ending in ``.*`` gives the limit of every measurement with that prefix
+(``["light.lamp_error_deg.*"]`` for each lamp); an exact name beats it.
+
 A default limit file must give every measurement the procedure declares; an
 override file may give any subset, and may not name a measurement that the
 procedure does not take.
@@ -29,23 +32,32 @@ def default_limits_path(procedure: str) -> Path:
 
 def _read_limits(path: Path, specs: dict[str, MeasurementSpec]) -> dict[str, tuple[float | None, float | None]]:
     root = Table(load_toml(path, "limits"), path)
-    out = {}
+    exact, wildcard = {}, {}
     for name in list(root.data):
-        if name not in specs:
+        matches = _matching(name, specs)
+        if not matches:
             raise ConfigError(f"{path}: limit '{name}' names no measurement of this procedure "
                               f"(known: {', '.join(sorted(specs))})")
         t = root.table(name)
         unit = t.string("unit", required=True)
-        if unit != specs[name].unit:
+        wanted = specs[matches[0]].unit
+        if unit != wanted:
             raise ConfigError(f"{path}: limit '{name}' is given in '{unit}' but the measurement is in "
-                              f"'{specs[name].unit}': give it in {specs[name].unit}")
+                              f"'{wanted}': give it in {wanted}")
         low, high = t.number("low"), t.number("high")
         t.done()
         if low is not None and high is not None and low > high:
             raise ConfigError(f"{path}: limit '{name}' has low {low} above high {high}")
-        out[name] = (low, high)
+        for m in matches:
+            (wildcard if name.endswith(".*") else exact)[m] = (low, high)
     root.done()
-    return out
+    return {**wildcard, **exact}
+
+
+def _matching(name: str, specs: dict[str, MeasurementSpec]) -> list[str]:
+    if name.endswith(".*"):
+        return [s for s in specs if s.startswith(name[:-1])]
+    return [name] if name in specs else []
 
 
 def apply_limits(specs: Iterable[MeasurementSpec], procedure: str,

@@ -78,8 +78,24 @@ RESULT = Topic("/result", "adcs_bench.Result", _obj(
      "measurements": {"type": "array"}, "data": {"type": "object"}},
     ["procedure", "outcome", "measurements"]))
 
+LIGHT_READING = Topic("/light/reading", "adcs_bench.LightReading", _obj(
+    "One TCS34725 reading of one face",
+    {"time": _NUM, "face": _STR, "mux_channel": _INT, "phase": {"type": "string", "enum": ["dark", "lamp"]},
+     "lamp": {"type": ["integer", "null"]}, "clear": _INT, "red": _INT, "green": _INT, "blue": _INT, "atime": _INT,
+     "gain": _INT, "integration_ms": _NUM, "saturated": {"type": "boolean"}, "lux": _NUM,
+     "cct_k": _NULLABLE_NUM},
+    ["time", "face", "phase", "clear", "red", "green", "blue", "atime", "gain", "saturated"]))
+
+SUN_ESTIMATE = Topic("/light/estimate", "adcs_bench.SunEstimate", _obj(
+    "The sun vector estimated under one lamp, against the truth",
+    {"time": _NUM, "lamp": _INT, "direction_fixture": _VEC3, "truth_body": _VEC3,
+     "estimate_body": {"type": ["array", "null"], "items": _NUM}, "error_deg": _NULLABLE_NUM,
+     "faces_used": {"type": "array", "items": _STR}, "dark_pairs": {"type": "array"},
+     "signals": {"type": "object"}, "reason": _STR},
+    ["time", "lamp", "truth_body", "estimate_body", "error_deg", "faces_used"]))
+
 ALL_TOPICS = (BUS_TRANSACTION, IMU_SAMPLE, FIXTURE_STATE, PROCEDURE_EVENT, OPERATOR_PROMPT, MEASUREMENT,
-              RESULT)
+              RESULT, LIGHT_READING, SUN_ESTIMATE)
 
 RUN_METADATA = "run"  # MCAP metadata record written at the start
 RESULT_METADATA = "result"  # MCAP metadata record written at the end

@@ -27,8 +27,8 @@ from bench.reports import write_reports
 from bench.reports.result import build_result
 from bench.rundir import make_run_dir
 from bench.runlog import RunLog
+from drivers.chip import DeviceIdentityError
 from drivers.i2c import I2CError
-from drivers.mpu9250 import DeviceIdentityError
 
 
 @dataclass

@@ -8,31 +8,15 @@ Register facts come from :mod:`drivers.mpu9250_registers`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 
 from drivers import mpu9250_registers as regs
+from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper
 from drivers.i2c import I2CBus, read_register, read_registers, write_register
 
 RESET_SETTLE_S = 0.1  # H_RESET needs 100 ms before the chip answers normally
 DEFAULT_MAX_READ_BYTES = 252  # 18 frames; a transport that can read more says so in max_read_bytes
-
-
-class Sleeper(Protocol):
-    def sleep(self, seconds: float) -> None: ...
-
-
-class DeviceIdentityError(Exception):
-    """The device at the expected address is not the chip the bench expects."""
-
-
-@dataclass(frozen=True)
-class ChipIdentity:
-    part: str
-    who_am_i: int
-    address: int
-    warning: str | None = None
 
 
 @dataclass(frozen=True)

@@ -1,10 +1,37 @@
-"""calibration.json and calibration.h: the numbers flight software loads."""
+"""calibration.json and calibration.h: the numbers flight software (and later runs) load."""
 
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
+
+from bench.errors import ConfigError
+
+
+def read_face_responsivities(path: str | Path) -> dict[str, float]:
+    """The "faces" responsivities of a calibration.json written by ``sun-vector --calibrate-faces``."""
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"the calibration file {path} does not exist: check the path") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ConfigError(f"the calibration file {path} is not readable JSON ({exc}): give the calibration.json "
+                          "of a face-calibration run") from None
+    faces = doc.get("faces") if isinstance(doc, dict) else None
+    if not isinstance(faces, dict) or not faces:
+        raise ConfigError(f"the calibration file {path} holds no \"faces\" calibration: give the calibration.json "
+                          "of a 'bench run sun-vector --calibrate-faces' run")
+    out = {}
+    for name, entry in faces.items():
+        value = entry.get("responsivity") if isinstance(entry, dict) else None
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+            raise ConfigError(f"the calibration file {path}: faces.{name}.responsivity must be a positive number, "
+                              f"not {value!r}")
+        out[name] = float(value)
+    return out
 
 
 def calibration_document(calibration: dict[str, Any], result: dict[str, Any]) -> dict[str, Any]:

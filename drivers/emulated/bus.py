@@ -38,11 +38,25 @@ class EmulatedI2CBus:
         self.clock = clock
         self.speed_hz = speed_hz
         self.devices: dict[int, EmulatedDevice] = {}
+        self.muxes: list = []  # emulated multiplexers among the devices, searched for downstream devices
         self._closed = False
 
     def attach(self, address: int, device: EmulatedDevice) -> None:
         check_address(address)
         self.devices[address] = device
+
+    def attach_mux(self, address: int, mux) -> None:
+        self.attach(address, mux)
+        self.muxes.append(mux)
+
+    def find(self, address: int):
+        device = self.devices.get(address)
+        if device is None:
+            for mux in self.muxes:
+                device = mux.downstream(address)
+                if device is not None:
+                    break
+        return device
 
     def wire_time_s(self, write_length: int, read_length: int) -> float:
         frames = 1 + write_length + ((1 + read_length) if read_length else 0)
@@ -56,7 +70,7 @@ class EmulatedI2CBus:
         # passes while it is carried out (so data arriving meanwhile waits for the next one).
         started = self.clock.now()
         self.clock.advance(self.wire_time_s(len(write), read_length))
-        device = self.devices.get(address)
+        device = self.find(address)
         if device is None:
             raise I2CNack(f"no device acknowledged address 0x{address:02x}", address)
         try:

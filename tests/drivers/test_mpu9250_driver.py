@@ -5,10 +5,11 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from bench.clock import VirtualClock
+from drivers.chip import DeviceIdentityError
 from drivers.emulated.bus import EmulatedI2CBus
 from drivers.emulated.mpu9250 import EmulatedMPU9250
 from drivers.i2c import I2CNack
-from drivers.mpu9250 import MPU9250, DeviceIdentityError, ImuConfig, _decode_frames
+from drivers.mpu9250 import MPU9250, ImuConfig, _decode_frames
 from fixtures.profile import parse_profile
 from fixtures.world import EmulatedWorld
 from tests.conftest import load_vector

@@ -1,0 +1,153 @@
+"""Coarse sun sensing from light sensors on the faces of the satellite (the seed's sun-vector model).
+
+A face with unit normal n_i (body frame) under a distant lamp of direction u
+(unit, body frame) reads, after the dark frame is subtracted and its
+responsivity divided out,
+
+    s_i = k · max(0, n_i · u) + noise,      k the lamp's direct illuminance.
+
+Every lit face (s_i above a noise-based threshold) gives one linear equation
+n_i · v = s_i in v = k·u. A face that reads nothing only says n_i · u ≤ 0;
+but when a face and the face opposite it both read nothing, the sun lies in
+the plane between them (n_i · u ≈ 0 to within the threshold), which is an
+equation too. The estimate is the weighted least-squares solution of these
+equations; when they do not fix all three components (no lit face, or lit
+faces and dark pairs that leave an axis free) the direction is reported
+undetermined instead of guessed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+OPPOSITE_COS = -0.996  # two normals within 5° of antiparallel make an opposite pair
+CONDITION_LIMIT = 1e-3  # smallest/largest singular value of the weighted system below this: undetermined
+
+
+@dataclass(frozen=True)
+class SunEstimate:
+    direction_body: np.ndarray | None  # unit vector, or None when undetermined
+    lit_faces: list[int]
+    dark_pairs: list[tuple[int, int]] = field(default_factory=list)
+    magnitude: float = float("nan")  # |v|: the lamp's direct illuminance in the signals' unit
+    covariance: np.ndarray | None = None  # of v (3x3), from the weights
+    reason: str = ""  # why undetermined
+
+    @property
+    def determined(self) -> bool:
+        return self.direction_body is not None
+
+
+def lit_mask(signals: np.ndarray, sigmas: np.ndarray, threshold_sigma: float) -> np.ndarray:
+    return np.asarray(signals) > threshold_sigma * np.asarray(sigmas)
+
+
+def opposite_pairs(normals: np.ndarray) -> list[tuple[int, int]]:
+    n = np.asarray(normals, dtype=float)
+    n = n / np.linalg.norm(n, axis=1, keepdims=True)
+    cos = n @ n.T
+    return [(i, j) for i in range(len(n)) for j in range(i + 1, len(n)) if cos[i, j] < OPPOSITE_COS]
+
+
+def estimate_sun_vector(normals, signals, sigmas, threshold_sigma: float = 5.0,
+                        usable=None) -> SunEstimate:
+    """Weighted least-squares sun vector from face signals (same unit for signals and sigmas).
+
+    ``usable`` (bool per face, default all) leaves out faces that could not be
+    read (not identified, saturated): they give no equation at all.
+    """
+    normals = np.asarray(normals, dtype=float)
+    normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    signals = np.asarray(signals, dtype=float)
+    sigmas = np.maximum(np.asarray(sigmas, dtype=float), 1e-12)
+    usable = np.ones(len(signals), bool) if usable is None else np.asarray(usable, bool)
+    lit = lit_mask(signals, sigmas, threshold_sigma) & usable
+    lit_faces = [int(i) for i in np.flatnonzero(lit)]
+    dark = usable & ~lit
+    pairs = [(i, j) for i, j in opposite_pairs(normals) if dark[i] and dark[j]]
+    if not lit_faces:
+        return SunEstimate(None, [], pairs, reason="no face is lit")
+    rows, values, weights = [], [], []
+    for i in lit_faces:
+        rows.append(normals[i])
+        values.append(signals[i])
+        weights.append(1.0 / sigmas[i] ** 2)
+    for i, j in pairs:
+        rows.append(normals[i])
+        values.append(0.0)
+        weights.append(1.0 / (threshold_sigma * max(sigmas[i], sigmas[j])) ** 2)
+    a, y, w = np.array(rows), np.array(values), np.array(weights)
+    aw = a * np.sqrt(w)[:, None]
+    sv = np.linalg.svd(aw, compute_uv=False)
+    if len(sv) < 3 or sv[-1] < CONDITION_LIMIT * sv[0]:
+        return SunEstimate(None, lit_faces, pairs,
+                           reason=f"{len(lit_faces)} lit face(s) and {len(pairs)} dark opposite pair(s) "
+                                  "do not fix all three axes")
+    normal_matrix = aw.T @ aw
+    v = np.linalg.solve(normal_matrix, aw.T @ (y * np.sqrt(w)))
+    magnitude = float(np.linalg.norm(v))
+    return SunEstimate(v / magnitude, lit_faces, pairs, magnitude, np.linalg.inv(normal_matrix))
+
+
+def angle_deg(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle between two vectors, accurate at small angles too."""
+    a = np.asarray(a, float) / np.linalg.norm(a)
+    b = np.asarray(b, float) / np.linalg.norm(b)
+    return float(np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b)), np.dot(a, b))))
+
+
+@dataclass(frozen=True)
+class FaceCalibration:
+    responsivity: np.ndarray  # (n_faces,), relative: their mean over calibrated faces is 1
+    offset: np.ndarray  # (n_faces,) residual dark offset in the signals' unit
+    lamp_scale: np.ndarray  # (n_lamps,) each lamp's direct illuminance in the signals' unit
+    rms_residual: float
+    calibrated: np.ndarray  # bool per face: enough lit readings to fit
+
+
+def fit_face_responsivities(normals, lamp_directions, signals, min_cos: float = 0.05, iterations: int = 50,
+                            min_lit: int = 2) -> FaceCalibration:
+    """Fit s_ik = r_i · L_k · max(0, n_i · d_k) + b_i over faces i and lamps k.
+
+    ``signals`` (n_faces, n_lamps) are dark-subtracted readings with nominal
+    responsivity; lamp directions d_k (n_lamps, 3) are in the body frame. The
+    lamps' strengths L_k are unknown too, so the problem is bilinear: it is
+    solved by alternating least squares, and since only the products r_i·L_k
+    are observable the responsivities are scaled to a mean of 1.
+    """
+    normals = np.asarray(normals, float)
+    normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    dirs = np.asarray(lamp_directions, float)
+    dirs = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
+    s = np.asarray(signals, float)
+    cos = np.clip(normals @ dirs.T, 0.0, None)  # (faces, lamps)
+    lit = cos > min_cos
+    usable = np.isfinite(s)
+    calibrated = (lit & usable).sum(axis=1) >= min_lit
+    r = np.ones(len(normals))
+    b = np.zeros(len(normals))
+    lamp = np.array([np.nanmedian(np.where(lit[:, k] & usable[:, k], s[:, k] / np.maximum(cos[:, k], 1e-9),
+                                           np.nan)) if np.any(lit[:, k] & usable[:, k]) else 0.0
+                     for k in range(len(dirs))])
+    lamp = np.nan_to_num(lamp)
+    for _ in range(iterations):
+        for i in np.flatnonzero(calibrated):  # per face: s = r · (L c) + b, linear in (r, b)
+            x = lamp * cos[i]
+            m = usable[i]
+            a = np.column_stack([x[m], np.ones(m.sum())])
+            r[i], b[i] = np.linalg.lstsq(a, s[i, m], rcond=None)[0]
+        for k in range(len(dirs)):  # per lamp: s - b = L · (r c), linear in L
+            m = usable[:, k] & calibrated & lit[:, k]
+            x = r[m] * cos[m, k]
+            if np.dot(x, x) > 0:
+                lamp[k] = np.dot(x, s[m, k] - b[m]) / np.dot(x, x)
+        scale = r[calibrated].mean() if np.any(calibrated) else 1.0
+        r[calibrated] /= scale
+        lamp *= scale
+    model = r[:, None] * lamp[None, :] * cos + b[:, None]
+    resid = (s - model)[usable & calibrated[:, None]]
+    r[~calibrated] = np.nan
+    return FaceCalibration(r, b, lamp, float(np.sqrt(np.mean(resid ** 2))) if resid.size else float("nan"),
+                           calibrated)

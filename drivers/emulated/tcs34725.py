@@ -1,0 +1,111 @@
+"""Register-level emulated TCS34725 on one face of the unit.
+
+Integration cycles run on the virtual clock: after AEN is set, the first
+result is latched 2.4 ms plus one integration time later and AVALID rises;
+further cycles follow back to back (plus the wait time when WEN is set).
+Clearing AEN clears AVALID, so a driver that restarts the cycle gets a
+reading whose whole integration window lies after the restart.
+
+Counts follow the mean illuminance E (lux) on the face over the integration
+window, through the DN40 relation for the lamps' nominal spectrum:
+
+    counts = responsivity · E · CPL(ATIME, gain) · fraction_channel / G″_per_clear + dark_counts + noise
+
+clipped to 0..full scale, where CPL = ATIME_ms · gain / 310 and the nominal
+spectrum (clear 1, red 0.36, green 0.34, blue 0.26) makes DN40's lux equal E
+for a nominal sensor. ``dark_counts`` is a fixed offset per reading and
+``noise_counts`` the standard deviation of one reading, on every channel.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from drivers import tcs34725_registers as regs
+from drivers.emulated.register_device import RegisterDevice
+
+SPECTRUM_FRACTIONS = np.array([1.0, 0.36, 0.34, 0.26])  # clear, red, green, blue
+G2_PER_CLEAR = 0.136 * 0.36 + 0.34 - 0.444 * 0.26  # DN40's G″ for one clear count of this spectrum
+
+
+class FaceLight(Protocol):
+    def face_illuminance_lux(self, normal_body: np.ndarray, t0: float, t1: float) -> float: ...
+
+
+class EmulatedTCS34725(RegisterDevice):
+    def __init__(self, light: FaceLight, normal_body, responsivity: float = 1.0, dark_counts: float = 0.0,
+                 noise_counts: float = 0.0, rng: np.random.Generator | None = None, chip_id: int = regs.ID_TCS34725):
+        self.light = light
+        self.normal_body = np.asarray(normal_body, dtype=float) / np.linalg.norm(normal_body)
+        self.responsivity = responsivity
+        self.dark_counts = dark_counts
+        self.noise_counts = noise_counts
+        self.rng = rng or np.random.default_rng()
+        self.chip_id = chip_id
+        self._cycle_start: float | None = None  # when the current run of cycles began (AEN set)
+        self._cycles_done = 0
+        super().__init__(regs.MAP)
+        self.registers[regs.MAP["ID"].address] = chip_id
+
+    def transaction(self, write: bytes, read_length: int, now: float) -> bytes:
+        self.update(now)
+        if write:
+            command = write[0]
+            if command & regs.COMMAND:
+                self.pointer = command & 0x1F
+            for value in write[1:]:
+                self.write_byte(self.pointer, value, now)
+                self.pointer = (self.pointer + 1) & 0x1F
+        out = bytes(self.registers[(self.pointer + i) & 0x1F] for i in range(read_length))
+        self.pointer = (self.pointer + read_length) & 0x1F  # auto-increment whether or not 0x20 was set
+        return out
+
+    def write_byte(self, address: int, value: int, now: float = 0.0) -> None:
+        enable = regs.MAP["ENABLE"]
+        before = enable.decode(self.registers[enable.address])
+        super().write_byte(address, value)
+        if address == enable.address:
+            after = enable.decode(value)
+            running = after["PON"] and after["AEN"]
+            if running and not (before["PON"] and before["AEN"]):
+                self._cycle_start, self._cycles_done = now, 0
+            elif not running:
+                self._cycle_start = None
+                self.registers[regs.MAP["STATUS"].address] &= ~0x01  # AVALID cleared with AEN
+
+    def _wait_s(self) -> float:
+        enable = regs.MAP["ENABLE"].decode(self.registers[regs.MAP["ENABLE"].address])
+        if not enable["WEN"]:
+            return 0.0
+        long = regs.MAP["CONFIG"].decode(self.registers[regs.MAP["CONFIG"].address])["WLONG"]
+        return (256 - self.registers[regs.MAP["WTIME"].address]) * regs.CYCLE_MS / 1000.0 * (12 if long else 1)
+
+    def update(self, now: float) -> None:
+        if self._cycle_start is None:
+            return
+        atime = self.registers[regs.MAP["ATIME"].address]
+        integration_s = regs.integration_ms(atime) / 1000.0
+        first_end = self._cycle_start + regs.POWER_ON_WAIT_S + integration_s
+        if now < first_end:
+            return
+        period = integration_s + self._wait_s()
+        done = 1 + int((now - first_end) // period)
+        if done == self._cycles_done:
+            return
+        end = first_end + (done - 1) * period
+        self._latch(end - integration_s, end, atime)
+        self._cycles_done = done
+
+    def _latch(self, t0: float, t1: float, atime: int) -> None:
+        gain = regs.GAINS[regs.MAP["CONTROL"].decode(self.registers[regs.MAP["CONTROL"].address])["AGAIN"]]
+        lux = self.light.face_illuminance_lux(self.normal_body, t0, t1)
+        signal = self.responsivity * lux * regs.counts_per_lux(atime, gain) / G2_PER_CLEAR
+        counts = signal * SPECTRUM_FRACTIONS + self.dark_counts
+        if self.noise_counts > 0:
+            counts = counts + self.rng.normal(0.0, self.noise_counts, 4)
+        counts = np.clip(np.round(counts), 0, regs.full_scale_counts(atime)).astype(int)
+        data = b"".join(int(c).to_bytes(2, "little") for c in counts)
+        self.registers[regs.DATA_START:regs.DATA_START + 8] = data
+        self.registers[regs.MAP["STATUS"].address] |= 0x01  # AVALID

@@ -1,0 +1,61 @@
+"""TCA9548A I2C multiplexer: one control byte, bit n connects downstream channel n.
+
+:class:`MuxChannel` is an :class:`~drivers.i2c.I2CBus` for one downstream
+channel: it selects its channel before each transaction (only when another
+one is selected), so several TCS34725 at the same address 0x29 each look like
+a bus of their own to their driver.
+"""
+
+from __future__ import annotations
+
+from drivers.i2c import I2CBus
+
+DEFAULT_ADDRESS = 0x70
+CHANNELS = 8
+
+
+class TCA9548A:
+    def __init__(self, bus: I2CBus, address: int = DEFAULT_ADDRESS):
+        if not 0x70 <= address <= 0x77:
+            raise ValueError(f"a TCA9548A sits at 0x70..0x77, not 0x{address:02x}")
+        self.bus = bus
+        self.address = address
+        self.selected: int | None = None  # the control byte last written, None when unknown
+
+    def write_control(self, value: int) -> None:
+        self.bus.transfer(self.address, bytes([value & 0xFF]))
+        self.selected = value & 0xFF
+
+    def read_control(self) -> int:
+        return self.bus.transfer(self.address, b"", 1)[0]
+
+    def select(self, channel: int | None) -> None:
+        """Connect one channel (or none with None); skipped when it is already the one connected."""
+        if channel is not None and not 0 <= channel < CHANNELS:
+            raise ValueError(f"TCA9548A channels are 0..7, not {channel}")
+        value = 0 if channel is None else 1 << channel
+        if self.selected != value:
+            self.write_control(value)
+
+    def channel(self, channel: int) -> MuxChannel:
+        return MuxChannel(self, channel)
+
+
+class MuxChannel:
+    def __init__(self, mux: TCA9548A, channel: int):
+        self.mux = mux
+        self.number = channel
+
+    @property
+    def max_read_bytes(self) -> int:
+        return getattr(self.mux.bus, "max_read_bytes", 252)
+
+    def describe(self) -> str:
+        return f"mux 0x{self.mux.address:02x} channel {self.number}"
+
+    def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
+        self.mux.select(self.number)
+        return self.mux.bus.transfer(address, write, read_length)
+
+    def close(self) -> None:
+        pass

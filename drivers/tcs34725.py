@@ -1,0 +1,151 @@
+"""TCS34725 RGBC light sensor driver, used as a coarse sun sensor on each face.
+
+Lux and colour temperature follow ams design note DN40. ``measure_auto``
+re-measures a face that reads near saturation or near the dark floor at a
+better gain and integration time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from drivers import tcs34725_registers as regs
+from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper
+from drivers.i2c import I2CBus, I2CTimeout
+
+# Gain/integration settings from least to most sensitive: (ATIME, gain).
+# 24 ms x1, 154 ms x1, 154 ms x4, 154 ms x16, 614 ms x60.
+RANGE_LADDER: tuple[tuple[int, int], ...] = ((0xF6, 1), (0xC0, 1), (0xC0, 4), (0xC0, 16), (0x00, 60))
+DARK_FLOOR_FRACTION = 0.02  # a clear count below 2 % of full scale is too close to the dark floor
+AVALID_TIMEOUT_FACTOR = 3.0  # wait at most this many integration times for AVALID
+
+
+@dataclass(frozen=True)
+class RgbcReading:
+    clear: int
+    red: int
+    green: int
+    blue: int
+    atime: int
+    gain: int
+
+    @property
+    def integration_ms(self) -> float:
+        return regs.integration_ms(self.atime)
+
+    @property
+    def full_scale(self) -> int:
+        return regs.full_scale_counts(self.atime)
+
+    @property
+    def saturated(self) -> bool:
+        limit = regs.usable_limit_counts(self.atime)
+        return max(self.clear, self.red, self.green, self.blue) >= limit
+
+    @property
+    def counts_per_lux(self) -> float:
+        return regs.counts_per_lux(self.atime, self.gain)
+
+    def as_dict(self) -> dict:
+        return {"clear": self.clear, "red": self.red, "green": self.green, "blue": self.blue, "atime": self.atime,
+                "gain": self.gain, "integration_ms": self.integration_ms, "saturated": self.saturated}
+
+
+@dataclass(frozen=True)
+class LuxCct:
+    ir: float
+    lux: float
+    cct_k: float | None  # None when R′ is not positive
+
+
+def dn40(clear: float, red: float, green: float, blue: float, atime: int, gain: int,
+         glass_attenuation: float = 1.0) -> LuxCct:
+    """Lux and correlated colour temperature by the ams DN40 formulas."""
+    ir = (red + green + blue - clear) / 2.0
+    ir = ir if ir > 0 else 0.0
+    r, g, b = red - ir, green - ir, blue - ir
+    g2 = 0.136 * r + 1.000 * g - 0.444 * b
+    lux = g2 / regs.counts_per_lux(atime, gain, glass_attenuation)
+    cct = 3810.0 * b / r + 1391.0 if r > 0 else None
+    return LuxCct(ir, lux, cct)
+
+
+class TCS34725:
+    def __init__(self, bus: I2CBus, clock: Sleeper, address: int = regs.ADDRESS, where: str = ""):
+        self.bus = bus
+        self.clock = clock
+        self.address = address
+        self.where = where or f"address 0x{address:02x}"
+        self.atime = 0xFF
+        self.gain = 1
+
+    def _read(self, register: int, length: int) -> bytes:
+        return self.bus.transfer(self.address, bytes([regs.COMMAND | regs.AUTO_INCREMENT | register]), length)
+
+    def _write(self, register: int, value: int) -> None:
+        self.bus.transfer(self.address, bytes([regs.COMMAND | register, value & 0xFF]))
+
+    def probe(self) -> ChipIdentity:
+        value = self._read(regs.MAP["ID"].address, 1)[0]
+        part = regs.KNOWN_IDS.get(value)
+        if part is None:
+            raise DeviceIdentityError(
+                f"the light sensor on {self.where} answered ID = 0x{value:02x}, not 0x44 (TCS34725) or 0x4D "
+                "(TCS34727): check which sensor is fitted on that channel")
+        return ChipIdentity(part, value, self.address)
+
+    def power_on(self) -> None:
+        """PON, the datasheet's 2.4 ms wait, then AEN: the first result comes one integration later."""
+        enable = regs.MAP["ENABLE"]
+        self._write(enable.address, enable.compose(PON=1))
+        self.clock.sleep(regs.POWER_ON_WAIT_S)
+        self._write(enable.address, enable.compose(PON=1, AEN=1))
+
+    def configure(self, atime: int, gain: int) -> None:
+        if gain not in regs.GAINS:
+            raise ValueError(f"gain must be one of {regs.GAINS}, not {gain}")
+        if not 0 <= atime <= 255:
+            raise ValueError("ATIME takes 0..255")
+        self._write(regs.MAP["ATIME"].address, atime)
+        self._write(regs.MAP["CONTROL"].address, regs.MAP["CONTROL"].compose(AGAIN=regs.GAINS.index(gain)))
+        self.atime, self.gain = atime, gain
+
+    def measure(self) -> RgbcReading:
+        """A fresh reading: restart the integration, wait for AVALID, read C, R, G, B in one burst."""
+        enable = regs.MAP["ENABLE"]
+        self._write(enable.address, enable.compose(PON=1))  # AEN off: the next cycle starts afresh
+        self._write(enable.address, enable.compose(PON=1, AEN=1))
+        integration_s = regs.integration_ms(self.atime) / 1000.0
+        self.clock.sleep(regs.POWER_ON_WAIT_S + integration_s)
+        waited, step = 0.0, max(integration_s / 10.0, 0.0024)
+        while not regs.MAP["STATUS"].decode(self._read(regs.MAP["STATUS"].address, 1)[0])["AVALID"]:
+            if waited > AVALID_TIMEOUT_FACTOR * integration_s + 0.01:
+                raise I2CTimeout(f"the light sensor on {self.where} never reported a valid reading (AVALID)",
+                                 self.address)
+            self.clock.sleep(step)
+            waited += step
+        data = self._read(regs.DATA_START, 8)
+        c, r, g, b = (int.from_bytes(data[i:i + 2], "little") for i in range(0, 8, 2))
+        return RgbcReading(c, r, g, b, self.atime, self.gain)
+
+    def measure_auto(self, start: int = 1, ladder=RANGE_LADDER, max_steps: int = 6) -> tuple[RgbcReading, int]:
+        """Measure, stepping down the ladder on saturation and up near the dark floor.
+
+        Returns the reading and the ladder index it was taken at. A face that is
+        saturated even at the least sensitive setting is returned saturated.
+        """
+        index = min(max(start, 0), len(ladder) - 1)
+        tried: set[int] = set()
+        reading = None
+        for _ in range(max_steps):
+            self.configure(*ladder[index])
+            reading = self.measure()
+            tried.add(index)
+            if reading.saturated and index > 0 and index - 1 not in tried:
+                index -= 1
+            elif (not reading.saturated and reading.clear < DARK_FLOOR_FRACTION * reading.full_scale
+                  and index < len(ladder) - 1 and index + 1 not in tried):
+                index += 1
+            else:
+                break
+        return reading, index

@@ -1,0 +1,277 @@
+"""Light-panel sun-vector test with TCS34725 sensors on the faces of the unit.
+
+Under a light panel whose lamps stand at known directions, the bench reads
+every face in the dark, then under each lamp alone, and estimates the sun
+vector in the body frame from the dark-subtracted, responsivity-corrected
+clear counts (``bench.analysis.sun_vector``). Each estimate is judged by its
+angle to the truth, the lamp's direction rotated into the body frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bench.analysis import sun_vector as sv
+from bench.context import RunContext
+from bench.errors import HardwareError
+from bench.log_schema import LIGHT_READING, SUN_ESTIMATE
+from bench.procedure import Step
+from bench.records import MeasurementSpec
+from drivers import tcs34725_registers as tcs_regs
+from drivers.chip import DeviceIdentityError
+from drivers.i2c import I2CError
+from drivers.tca9548a import TCA9548A
+from drivers.tcs34725 import RANGE_LADDER, TCS34725, RgbcReading, dn40
+from fixtures.light_panel import PanelLamp
+
+REFERENCE_SETTING = 1  # RANGE_LADDER index at which dark counts are judged: 154 ms, gain 1
+MIN_DARK_SIGMA_COUNTS = 0.5  # a noise-free reading still has quantisation
+
+
+@dataclass(frozen=True)
+class FaceSpec:
+    name: str  # "+X"
+    normal_body: np.ndarray
+    mux_channel: int
+
+
+@dataclass
+class Settings:
+    dark_readings: int = 4  # per face and per gain/integration setting
+    readings_per_lamp: int = 3  # averaged, per face and lamp
+    threshold_sigma: float = 5.0  # a face is lit when its signal exceeds this many standard deviations
+
+
+@dataclass
+class FaceState:
+    spec: FaceSpec
+    sensor: TCS34725 | None = None
+    identity: str = ""
+    problem: str = ""
+    responsivity: float = 1.0
+    dark_mean: dict[int, float] = field(default_factory=dict)  # ladder index -> mean clear counts
+    dark_sigma: dict[int, float] = field(default_factory=dict)  # ladder index -> std of one reading
+    setting: int = REFERENCE_SETTING  # where auto-ranging starts next time
+
+
+class SunVectorTest:
+    name = "sun-vector"
+    title = "Light-panel sun-vector test"
+    summary = "Light-panel sun-vector test with the TCS34725 face sensors"
+
+    def __init__(self, faces: list[FaceSpec], lamps: list[PanelLamp], mux_address: int = 0x70,
+                 responsivities: dict[str, float] | None = None, calibrate_faces: bool = False,
+                 settings: Settings | None = None):
+        self.faces = [FaceState(f, responsivity=(responsivities or {}).get(f.name, 1.0)) for f in faces]
+        self.lamps = lamps
+        self.mux_address = mux_address
+        self.calibrate_faces = calibrate_faces
+        self.responsivity_source = "calibration file" if responsivities else "nominal"
+        self.settings = settings or Settings()
+        self.lamp_results: list[dict] = []
+        self.signals = np.full((len(faces), len(lamps)), np.nan)  # nominal-responsivity signals, for the fit
+        self.saturated_readings = 0
+
+    def steps(self) -> list[Step]:
+        return [
+            Step("identify", "Identify the face sensors and the light panel", self.identify,
+                 (MeasurementSpec("light.sensors_unidentified", "count",
+                                  "configured face sensors that did not answer as a TCS3472x"),)),
+            Step("dark", "Dark frame: every lamp off", self.dark_frame,
+                 tuple(MeasurementSpec(f"light.dark_counts.{f.spec.name}", "counts",
+                                       f"clear counts of face {f.spec.name} in the dark frame at 154 ms, gain 1")
+                       for f in self.faces)),
+            Step("lamps", "Each lamp alone: read the faces, estimate the sun vector", self.lamp_sequence,
+                 tuple(MeasurementSpec(f"light.lamp_error_deg.{lamp.index}", "deg",
+                                       f"angle between the estimated and true sun vector under lamp {lamp.index}")
+                       for lamp in self.lamps)),
+            Step("judge", "Judge the whole set of lamps", self.judge,
+                 (MeasurementSpec("light.rms_error_deg", "deg", "RMS sun-vector error over the determined lamps"),
+                  MeasurementSpec("light.lamps_undetermined", "count",
+                                  "lamps that left too few usable faces to fix a direction"),
+                  MeasurementSpec("light.saturated_readings", "count",
+                                  "face readings saturated even at the least sensitive setting"))),
+        ]
+
+    @property
+    def _usable(self) -> list[FaceState]:
+        return [f for f in self.faces if f.sensor is not None]
+
+    # -- step 1 --------------------------------------------------------------------
+    def identify(self, ctx: RunContext) -> None:
+        panel = ctx.fixture
+        idn = panel.controller.identify()
+        count = panel.controller.lamp_count()
+        if count != len(self.lamps):
+            raise HardwareError(f"the light panel reports {count} lamps but the configuration lists "
+                                f"{len(self.lamps)}: check the lamp table against the panel")
+        ctx.event("panel_identified", f"Light panel: {idn}, {count} lamps.", idn=idn, lamps=count)
+        mux = TCA9548A(ctx.bus, self.mux_address)
+        for face in self.faces:
+            channel = mux.channel(face.spec.mux_channel)
+            sensor = TCS34725(channel, ctx.clock, where=f"face {face.spec.name} ({channel.describe()})")
+            try:
+                identity = sensor.probe()
+                sensor.power_on()
+            except DeviceIdentityError as exc:
+                face.problem = str(exc)
+            except I2CError as exc:
+                face.problem = (f"no light sensor answered on face {face.spec.name} ({channel.describe()}): {exc}")
+            else:
+                face.sensor, face.identity = sensor, identity.part
+                ctx.event("sensor_identified", f"Face {face.spec.name}: {identity.part} on {channel.describe()}",
+                          show=False, face=face.spec.name, part=identity.part, id=identity.who_am_i)
+                continue
+            ctx.event("sensor_missing", face.problem, level="warning", face=face.spec.name)
+        mux.select(None)
+        ctx.measure("light.sensors_unidentified", sum(f.sensor is None for f in self.faces))
+        ctx.event("responsivity", f"Face responsivities: {self.responsivity_source}.", show=False,
+                  responsivities={f.spec.name: f.responsivity for f in self.faces})
+
+    # -- step 2 --------------------------------------------------------------------
+    def _log_reading(self, ctx: RunContext, face: FaceState, reading: RgbcReading, phase: str,
+                     lamp: int | None) -> None:
+        light = dn40(reading.clear, reading.red, reading.green, reading.blue, reading.atime, reading.gain)
+        ctx.log.write(LIGHT_READING, {"time": ctx.clock.now(), "face": face.spec.name,
+                                      "mux_channel": face.spec.mux_channel, "phase": phase, "lamp": lamp,
+                                      **reading.as_dict(), "lux": light.lux, "cct_k": light.cct_k})
+
+    def dark_frame(self, ctx: RunContext) -> None:
+        panel = ctx.fixture
+        panel.switch(None)
+        ctx.fixture_state("all off", 1, self._lit_state(panel))
+        for face in self._usable:
+            for index, setting in enumerate(RANGE_LADDER):
+                face.sensor.configure(*setting)
+                clears = []
+                for _ in range(self.settings.dark_readings):
+                    reading = face.sensor.measure()
+                    self._log_reading(ctx, face, reading, "dark", None)
+                    clears.append(reading.clear)
+                face.dark_mean[index] = float(np.mean(clears))
+                face.dark_sigma[index] = max(float(np.std(clears, ddof=1)), MIN_DARK_SIGMA_COUNTS)
+        for face in self.faces:
+            value = face.dark_mean.get(REFERENCE_SETTING, float("nan"))
+            ctx.measure(f"light.dark_counts.{face.spec.name}", value)
+
+    @staticmethod
+    def _lit_state(panel) -> str:
+        lit = panel.controller.lit()
+        return "all off" if lit is None else f"lamp {lit}"
+
+    # -- step 3 --------------------------------------------------------------------
+    def _read_face(self, ctx: RunContext, face: FaceState, lamp: int) -> tuple[float, float, bool, dict]:
+        """(signal, sigma, usable, details) in normalised clear units (counts / CPL), responsivity divided out."""
+        first, index = face.sensor.measure_auto(start=face.setting)
+        face.setting = index
+        readings = [first] + [face.sensor.measure() for _ in range(self.settings.readings_per_lamp - 1)]
+        for r in readings:
+            self._log_reading(ctx, face, r, "lamp", lamp)
+        saturated = any(r.saturated for r in readings)
+        mean_clear = float(np.mean([r.clear for r in readings]))
+        cpl = first.counts_per_lux
+        sigma_counts = face.dark_sigma[index] * np.sqrt(1 / len(readings) + 1 / self.settings.dark_readings)
+        signal = (mean_clear - face.dark_mean[index]) / cpl
+        details = {"clear": mean_clear, "dark": face.dark_mean[index], "atime": first.atime, "gain": first.gain,
+                   "saturated": saturated}
+        return signal, sigma_counts / cpl, not saturated, details
+
+    def lamp_sequence(self, ctx: RunContext) -> None:
+        panel = ctx.fixture
+        normals = np.array([f.spec.normal_body for f in self.faces])
+        for lamp in self.lamps:
+            panel.switch(lamp.index)
+            state = self._lit_state(panel)
+            ctx.fixture_state(f"lamp {lamp.index}", 1, state)
+            if state != f"lamp {lamp.index}":
+                raise HardwareError(f"the light panel reports '{state}' after lamp {lamp.index} was switched on: "
+                                    "check the panel controller")
+            signals = np.zeros(len(self.faces))
+            sigmas = np.ones(len(self.faces))
+            usable = np.zeros(len(self.faces), bool)
+            details = {}
+            for i, face in enumerate(self.faces):
+                if face.sensor is None:
+                    continue
+                signal, sigma, ok, detail = self._read_face(ctx, face, lamp.index)
+                self.saturated_readings += int(detail["saturated"])
+                self.signals[i, lamp.index] = signal if ok else np.nan
+                signals[i], sigmas[i], usable[i] = signal / face.responsivity, sigma / face.responsivity, ok
+                details[face.spec.name] = {**detail, "signal": signals[i], "sigma": sigmas[i]}
+            estimate = sv.estimate_sun_vector(normals, signals, sigmas, self.settings.threshold_sigma, usable)
+            truth = panel.direction_body(lamp.index)
+            error = sv.angle_deg(estimate.direction_body, truth) if estimate.determined else float("nan")
+            entry = {
+                "index": lamp.index, "direction_fixture": lamp.direction_fixture.tolist(),
+                "truth_body": truth.tolist(),
+                "estimate_body": estimate.direction_body.tolist() if estimate.determined else None,
+                "error_deg": error if estimate.determined else None,
+                "faces_used": [self.faces[i].spec.name for i in estimate.lit_faces],
+                "dark_pairs": [[self.faces[i].spec.name, self.faces[j].spec.name] for i, j in estimate.dark_pairs],
+                "reason": estimate.reason, "faces": details,
+            }
+            self.lamp_results.append(entry)
+            ctx.log.write(SUN_ESTIMATE, {
+                "time": ctx.clock.now(), "lamp": lamp.index, "direction_fixture": entry["direction_fixture"],
+                "truth_body": entry["truth_body"], "estimate_body": entry["estimate_body"],
+                "error_deg": entry["error_deg"], "faces_used": entry["faces_used"], "dark_pairs": entry["dark_pairs"],
+                "signals": {k: v["signal"] for k, v in details.items()}, "reason": estimate.reason})
+            if estimate.determined:
+                ctx.event("estimate", f"Lamp {lamp.index}: error {error:.2f}° from faces "
+                          f"{', '.join(entry['faces_used'])}.", show=False, lamp=lamp.index, error_deg=error)
+            else:
+                ctx.event("undetermined", f"Lamp {lamp.index}: direction undetermined ({estimate.reason}).",
+                          level="warning", lamp=lamp.index, reason=estimate.reason)
+            ctx.measure(f"light.lamp_error_deg.{lamp.index}", error)
+        panel.switch(None)
+        ctx.fixture_state("all off", 1, self._lit_state(panel))
+
+    # -- step 4 --------------------------------------------------------------------
+    def judge(self, ctx: RunContext) -> None:
+        errors = [e["error_deg"] for e in self.lamp_results if e["error_deg"] is not None]
+        rms = float(np.sqrt(np.mean(np.square(errors)))) if errors else float("nan")
+        undetermined = sum(e["error_deg"] is None for e in self.lamp_results)
+        ctx.measure("light.rms_error_deg", rms)
+        ctx.measure("light.lamps_undetermined", undetermined)
+        ctx.measure("light.saturated_readings", self.saturated_readings)
+        data = {
+            "lamps": self.lamp_results,
+            "faces": [{"face": f.spec.name, "normal_body": np.asarray(f.spec.normal_body).tolist(),
+                       "mux_channel": f.spec.mux_channel, "identified": f.sensor is not None, "part": f.identity,
+                       "problem": f.problem, "responsivity_used": f.responsivity,
+                       "dark_counts": f.dark_mean.get(REFERENCE_SETTING)} for f in self.faces],
+            "responsivity_source": self.responsivity_source,
+            "rms_error_deg": rms if errors else None,
+            "max_error_deg": max(errors) if errors else None,
+        }
+        if self.calibrate_faces:
+            data["face_calibration"] = self._calibrate(ctx)
+        ctx.record.data.update(data)
+
+    def _calibrate(self, ctx: RunContext) -> dict:
+        """Fit each face's responsivity from this run's readings; it goes to calibration.json "faces"."""
+        normals = np.array([f.spec.normal_body for f in self.faces])
+        directions = np.array([ctx.fixture.direction_body(lamp.index) for lamp in self.lamps])
+        fit = sv.fit_face_responsivities(normals, directions, self.signals)
+        faces = {}
+        for i, face in enumerate(self.faces):
+            if not fit.calibrated[i]:
+                ctx.event("face_not_calibrated", f"Face {face.spec.name} was lit by too few lamps to calibrate.",
+                          level="warning", face=face.spec.name)
+                continue
+            ref = RANGE_LADDER[REFERENCE_SETTING]
+            faces[face.spec.name] = {
+                "responsivity": float(fit.responsivity[i]),
+                "dark_offset_counts": float(face.dark_mean[REFERENCE_SETTING]
+                                            + fit.offset[i] * tcs_regs.counts_per_lux(*ref)),
+                "dark_offset_setting": {"atime": ref[0], "gain": ref[1]},
+                "normal_body": np.asarray(face.spec.normal_body).tolist(),
+            }
+        ctx.record.calibration = {"faces": faces, "fit_rms_residual": fit.rms_residual,
+                                  "model": "signal = responsivity · L_lamp · max(0, n · d) + dark; "
+                                           "responsivities relative, mean 1"}
+        ctx.event("faces_calibrated", "Face responsivities fitted: " + ", ".join(
+            f"{k} {v['responsivity']:.3f}" for k, v in faces.items()), faces=faces)
+        return faces
