@@ -39,3 +39,19 @@ def out(tmp_path: Path) -> Path:
 
 
 __all__ = ["DATA", "PROFILES_DIR", "emulated_run", "load_vector", "parse_profile"]
+
+
+def emulated_sun_run(out: Path, profile=DEFAULT_PROFILE, seed: int = 7, calibrate_faces: bool = False,
+                     responsivities=None, operator=None, bench_hook=None):
+    from procedures.sun_vector import FaceSpec, SunVectorTest
+
+    prof = load_profile(profile) if isinstance(profile, (str, Path)) else profile
+    bench = build_emulated_bench(prof, seed=seed)
+    if bench_hook is not None:
+        bench_hook(bench)
+    faces = [FaceSpec(f.face, f.normal_body, f.mux_channel) for f in prof.faces]
+    procedure = SunVectorTest(faces, bench.panel.lamps, prof.mux_address, responsivities, calibrate_faces)
+    setup = RunSetup(procedure=procedure, out_root=out, serial=prof.serial or "TEST", station="emulated",
+                     clock=bench.clock, operator=operator or AutoOperator(), bus=bench.bus, bus_name="emulated",
+                     fixture=bench.panel, emulated=True)
+    return execute(setup), bench
