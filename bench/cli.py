@@ -85,9 +85,9 @@ def cmd_procedures(console: Console) -> int:
 
 def cmd_run(args, console: Console) -> int:
     from bench.reports.terminal import print_summary
-    from bench.runner import RunSetup, execute
+    from bench.runner import execute
+    from bench.session import ProcedureOptions, emulated_setup
     from fixtures import DEFAULT_PROFILE
-    from fixtures.emulated_bench import build_emulated_bench
     from fixtures.profile import load_profile
     from procedures import REGISTRY
 
@@ -105,17 +105,11 @@ def cmd_run(args, console: Console) -> int:
         raise ConfigError("--calibrate-faces and --calibration belong to the sun-vector procedure")
     script = _mistakes(args.emulate_mistake)
     profile = load_profile(args.profile or DEFAULT_PROFILE)
-    quiet_console = None if args.quiet else console
-    operator = AutoOperator(quiet_console) if args.auto else ConsoleOperator(console)
-    bench = build_emulated_bench(profile, seed=args.seed, script=script)
-    _, factory = REGISTRY[args.procedure]
-    procedure, fixture = factory(args, profile, bench)
-    serial = args.serial or profile.serial or _ask_serial(operator)
-    setup = RunSetup(
-        procedure=procedure, out_root=args.out, serial=serial,
-        station="emulated", clock=bench.clock, operator=operator, bus=bench.bus, bus_name="emulated",
-        fixture=fixture, emulated=True, limit_overrides=args.limits,
-        metadata={"profile": str(profile.path), "seed": "" if args.seed is None else str(args.seed)})
+    operator = AutoOperator(None if args.quiet else console) if args.auto else ConsoleOperator(console)
+    options = ProcedureOptions(capture_seconds=args.capture_seconds, calibrate_faces=args.calibrate_faces,
+                               calibration=args.calibration)
+    setup, _ = emulated_setup(args.procedure, profile, args.out, seed=args.seed, operator=operator, script=script,
+                           serial=args.serial, options=options, limit_overrides=args.limits, ask_serial=_ask_serial)
     result = execute(setup)
     print_summary(console, result.result, result.run_dir)
     return EXIT_BY_OUTCOME[result.outcome]

@@ -19,23 +19,19 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench.operator import AutoOperator  # noqa: E402
 from bench.recording_bus import RecordingBus  # noqa: E402
 from bench.runlog import RunLog  # noqa: E402
-from bench.runner import RunSetup, execute  # noqa: E402
+from bench.runner import execute  # noqa: E402
+from bench.session import emulated_setup  # noqa: E402
 from drivers.mpu9250 import MPU9250, ImuConfig  # noqa: E402
 from fixtures import DEFAULT_PROFILE  # noqa: E402
 from fixtures.emulated_bench import build_emulated_bench  # noqa: E402
 from fixtures.profile import load_profile  # noqa: E402
 from procedures.imu_stream import ImuStream  # noqa: E402
-from procedures.six_position import SixPositionCalibration  # noqa: E402
 
 
 def whole_run(out: Path) -> None:
-    profile = load_profile(DEFAULT_PROFILE)
-    bench = build_emulated_bench(profile, seed=1)
-    setup = RunSetup(SixPositionCalibration(), out, profile.serial, "emulated", bench.clock, AutoOperator(),
-                     bench.bus, "emulated", bench.jig, True)
+    setup, _ = emulated_setup("six-position", load_profile(DEFAULT_PROFILE), out, seed=1)
     wall0 = time.perf_counter()
     result = execute(setup)
     wall = time.perf_counter() - wall0

@@ -17,6 +17,7 @@ from bench.analysis import sun_vector as sv
 from bench.context import RunContext
 from bench.errors import HardwareError
 from bench.log_schema import LIGHT_READING, SUN_ESTIMATE
+from bench.operator import Prompt
 from bench.procedure import Step
 from bench.records import MeasurementSpec
 from drivers import tcs34725_registers as tcs_regs
@@ -102,6 +103,9 @@ class SunVectorTest:
     # -- step 1 --------------------------------------------------------------------
     def identify(self, ctx: RunContext) -> None:
         panel = ctx.fixture
+        ctx.ask(Prompt("setup", "Mount the unit on the light-panel fixture in its reference orientation (body axes "
+                                "as the station's body_from_fixture describes), close the panel's cover so no room "
+                                "light reaches the faces, and press Enter.", context={"fixture": panel.name}))
         idn = panel.controller.identify()
         count = panel.controller.lamp_count()
         if count != len(self.lamps):
@@ -227,6 +231,11 @@ class SunVectorTest:
             ctx.measure(f"light.lamp_error_deg.{lamp.index}", error)
         panel.switch(None)
         ctx.fixture_state("all off", 1, self._lit_state(panel))
+
+    def cleanup(self, ctx: RunContext) -> None:
+        """Leave the panel dark whatever happened (a lamp left on heats the fixture)."""
+        if ctx.fixture.lit is not None:
+            ctx.fixture.switch(None)
 
     # -- step 4 --------------------------------------------------------------------
     def judge(self, ctx: RunContext) -> None:

@@ -1,4 +1,4 @@
-"""Shared helpers: an emulated six-position run in a temporary folder."""
+"""Shared helpers: emulated runs in a temporary folder, the worked examples in tests/data."""
 
 from __future__ import annotations
 
@@ -7,13 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from bench.operator import AutoOperator
-from bench.runner import RunSetup, execute
-from fixtures import DEFAULT_PROFILE, PROFILES_DIR
-from fixtures.emulated_bench import build_emulated_bench
-from fixtures.profile import load_profile, parse_profile
-from fixtures.six_position_jig import OperatorScript
-from procedures.six_position import SixPositionCalibration
+from bench.runner import execute
+from bench.session import ProcedureOptions, emulated_setup
+from fixtures import DEFAULT_PROFILE
+from fixtures.profile import load_profile
 
 DATA = Path(__file__).parent / "data"
 
@@ -22,36 +19,29 @@ def load_vector(name: str) -> dict:
     return json.loads((DATA / name).read_text())
 
 
-def emulated_run(out: Path, profile=DEFAULT_PROFILE, seed: int = 7, script: OperatorScript | None = None,
-                 operator=None, capture_seconds: float = 1.0, limit_overrides=()):
-    prof = load_profile(profile) if isinstance(profile, (str, Path)) else profile
-    bench = build_emulated_bench(prof, seed=seed, script=script)
-    setup = RunSetup(procedure=SixPositionCalibration(capture_seconds=capture_seconds), out_root=out,
-                     serial=prof.serial or "TEST", station="emulated", clock=bench.clock,
-                     operator=operator or AutoOperator(), bus=bench.bus, bus_name="emulated", fixture=bench.jig,
-                     emulated=True, limit_overrides=list(limit_overrides))
+def _profile(profile):
+    return load_profile(profile) if isinstance(profile, (str, Path)) else profile
+
+
+def emulated_run(out: Path, profile=DEFAULT_PROFILE, seed: int = 7, script=None, operator=None,
+                 capture_seconds: float = 1.0, limit_overrides=()):
+    """A six-position run on the emulated bench (1 s captures to keep the suite quick)."""
+    setup, bench = emulated_setup("six-position", _profile(profile), out, seed=seed, operator=operator,
+                                  script=script, options=ProcedureOptions(capture_seconds=capture_seconds),
+                                  limit_overrides=limit_overrides)
+    return execute(setup), bench
+
+
+def emulated_sun_run(out: Path, profile=DEFAULT_PROFILE, seed: int = 7, calibrate_faces: bool = False,
+                     calibration: Path | None = None, operator=None, bench_hook=None):
+    """A sun-vector run on the emulated bench; ``bench_hook`` may alter the bench before it starts."""
+    setup, bench = emulated_setup("sun-vector", _profile(profile), out, seed=seed, operator=operator,
+                                  options=ProcedureOptions(calibrate_faces=calibrate_faces, calibration=calibration))
+    if bench_hook is not None:
+        bench_hook(bench)
     return execute(setup), bench
 
 
 @pytest.fixture
 def out(tmp_path: Path) -> Path:
     return tmp_path / "runs"
-
-
-__all__ = ["DATA", "PROFILES_DIR", "emulated_run", "load_vector", "parse_profile"]
-
-
-def emulated_sun_run(out: Path, profile=DEFAULT_PROFILE, seed: int = 7, calibrate_faces: bool = False,
-                     responsivities=None, operator=None, bench_hook=None):
-    from procedures.sun_vector import FaceSpec, SunVectorTest
-
-    prof = load_profile(profile) if isinstance(profile, (str, Path)) else profile
-    bench = build_emulated_bench(prof, seed=seed)
-    if bench_hook is not None:
-        bench_hook(bench)
-    faces = [FaceSpec(f.face, f.normal_body, f.mux_channel) for f in prof.faces]
-    procedure = SunVectorTest(faces, bench.panel.lamps, prof.mux_address, responsivities, calibrate_faces)
-    setup = RunSetup(procedure=procedure, out_root=out, serial=prof.serial or "TEST", station="emulated",
-                     clock=bench.clock, operator=operator or AutoOperator(), bus=bench.bus, bus_name="emulated",
-                     fixture=bench.panel, emulated=True)
-    return execute(setup), bench

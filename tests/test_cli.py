@@ -182,3 +182,45 @@ def test_an_output_folder_that_cannot_be_made_is_exit_2(tmp_path, capsys):
     blocker.write_text("not a folder")
     assert main(["run", "six-position", "--emulate", "--auto", "--out", str(blocker / "runs")]) == 2
     assert "cannot create the output folder" in capsys.readouterr().err
+
+
+def test_sun_vector_interactive_run_asks_to_mount_the_unit(tmp_path):
+    proc = bench(["run", "sun-vector", "--emulate", "--seed", "1", "--out", "runs"], tmp_path, stdin="\n")
+    assert proc.returncode == 0, proc.stderr
+    assert "Mount the unit on the light-panel fixture" in proc.stdout
+    assert "light.rms_error_deg" in proc.stdout
+
+
+def test_sun_vector_calibrate_then_use_the_calibration_from_the_command_line(tmp_path):
+    uneven = str(Path(__file__).resolve().parents[1] / "fixtures" / "profiles" / "uneven_faces.toml")
+    first = bench(["run", "sun-vector", "--emulate", "--auto", "--quiet", "--profile", uneven, "--seed", "1",
+                   "--calibrate-faces", "--out", "cal"], tmp_path)
+    assert first.returncode == 1  # uncalibrated, the ±15 % faces fail the limits
+    (cal_dir,) = run_dirs(tmp_path / "cal")
+    cal = json.loads((cal_dir / "calibration.json").read_text())
+    assert set(cal["faces"]) == {"+X", "-X", "+Y", "-Y", "+Z", "-Z"}
+    second = bench(["run", "sun-vector", "--emulate", "--auto", "--quiet", "--profile", uneven, "--seed", "2",
+                    "--calibration", str(cal_dir / "calibration.json"), "--out", "runs"], tmp_path)
+    assert second.returncode == 0, second.stdout
+
+
+@pytest.mark.parametrize("content, words", [
+    (None, "does not exist"),
+    ("{not json", "is not readable JSON"),
+    ('{"accel": {}}', 'holds no "faces" calibration'),
+    ('{"faces": {"+X": {"responsivity": -1}}}', "faces.+X.responsivity must be a positive number"),
+    ('{"faces": {"+W": {"responsivity": 1.0}}}', "names faces this unit does not have: +W"),
+])
+def test_a_bad_face_calibration_file_is_exit_2(tmp_path, capsys, content, words):
+    path = tmp_path / "calibration.json"
+    if content is not None:
+        path.write_text(content)
+    os.chdir(tmp_path)
+    assert main(["run", "sun-vector", "--emulate", "--auto", "--calibration", str(path)]) == 2
+    assert words in capsys.readouterr().err
+
+
+def test_sun_vector_options_are_refused_elsewhere(tmp_path, capsys):
+    os.chdir(tmp_path)
+    assert main(["run", "six-position", "--emulate", "--auto", "--calibrate-faces"]) == 2
+    assert "belong to the sun-vector procedure" in capsys.readouterr().err

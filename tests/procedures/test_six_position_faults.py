@@ -5,9 +5,10 @@ import json
 from mcap.reader import make_reader
 
 from bench.records import Outcome
+from bench.runner import execute
+from bench.session import ProcedureOptions, emulated_setup
 from drivers.i2c import I2CNack
 from fixtures import DEFAULT_PROFILE
-from fixtures.emulated_bench import build_emulated_bench
 from fixtures.profile import load_profile
 
 
@@ -29,15 +30,10 @@ class DyingBus:
 
 
 def test_a_unit_that_stops_answering_ends_as_error_and_keeps_the_log(tmp_path):
-    from bench.operator import AutoOperator
-    from bench.runner import RunSetup, execute
-    from procedures.six_position import SixPositionCalibration
-
-    profile = load_profile(DEFAULT_PROFILE)
-    bench = build_emulated_bench(profile, seed=1)
-    bus = DyingBus(bench.bus, alive=1500)
-    result = execute(RunSetup(SixPositionCalibration(capture_seconds=1.0), tmp_path, "EMU-0001", "emulated",
-                              bench.clock, AutoOperator(), bus, "emulated", bench.jig, True))
+    setup, _ = emulated_setup("six-position", load_profile(DEFAULT_PROFILE), tmp_path, seed=1,
+                              options=ProcedureOptions(capture_seconds=1.0))
+    setup.bus = DyingBus(setup.bus, alive=1500)
+    result = execute(setup)
     assert result.outcome is Outcome.ERROR
     assert "I2C communication failed at address 0x68" in result.record.error
     assert "check the unit's power and wiring" in result.record.error

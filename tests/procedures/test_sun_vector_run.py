@@ -109,7 +109,7 @@ def test_face_calibration_makes_a_clearly_better_run(tmp_path):
     truth = np.array([f.responsivity for f in load_profile(uneven).faces])
     assert [fitted[k] for k in ("+X", "-X", "+Y", "-Y", "+Z", "-Z")] == pytest.approx(truth / truth.mean(),
                                                                                       rel=0.01)
-    second, _ = emulated_sun_run(tmp_path / "run", uneven, seed=4, responsivities=fitted)
+    second, _ = emulated_sun_run(tmp_path / "run", uneven, seed=4, calibration=cal_file)
     calibrated_rms = second.record.data["rms_error_deg"]
     print(f"uncalibrated RMS {uncalibrated_rms:.3f}°, calibrated RMS {calibrated_rms:.3f}°")
     assert uncalibrated_rms > 2.0 and first.outcome is Outcome.FAIL
