@@ -40,7 +40,7 @@ class FaceSpec:
 
 @dataclass
 class Settings:
-    dark_readings: int = 4  # per face and per gain/integration setting
+    dark_readings: int = 8  # per face and per gain/integration setting
     readings_per_lamp: int = 3  # averaged, per face and lamp
     threshold_sigma: float = 5.0  # a face is lit when its signal exceeds this many standard deviations
 
@@ -155,10 +155,21 @@ class SunVectorTest:
                     self._log_reading(ctx, face, reading, "dark", None)
                     clears.append(reading.clear)
                 face.dark_mean[index] = float(np.mean(clears))
-                face.dark_sigma[index] = max(float(np.std(clears, ddof=1)), MIN_DARK_SIGMA_COUNTS)
+                face.dark_sigma[index] = float(np.std(clears, ddof=1))
+        self._pool_noise()
         for face in self.faces:
             value = face.dark_mean.get(REFERENCE_SETTING, float("nan"))
             ctx.measure(f"light.dark_counts.{face.spec.name}", value)
+
+    def _pool_noise(self) -> None:
+        """Use at least the faces' pooled noise at each setting: a few readings can understate one face's."""
+        for index in range(len(RANGE_LADDER)):
+            own = [f.dark_sigma[index] for f in self._usable]
+            if not own:
+                return
+            pooled = float(np.sqrt(np.mean(np.square(own))))
+            for face in self._usable:
+                face.dark_sigma[index] = max(face.dark_sigma[index], pooled, MIN_DARK_SIGMA_COUNTS)
 
     @staticmethod
     def _lit_state(panel) -> str:

@@ -64,9 +64,25 @@ def estimate_sun_vector(normals, signals, sigmas, threshold_sigma: float = 5.0,
     sigmas = np.maximum(np.asarray(sigmas, dtype=float), 1e-12)
     usable = np.ones(len(signals), bool) if usable is None else np.asarray(usable, bool)
     lit = lit_mask(signals, sigmas, threshold_sigma) & usable
+    all_pairs = opposite_pairs(normals)
+    for i, j in all_pairs:
+        if lit[i] and lit[j]:
+            lit[j if signals[i] >= signals[j] else i] = False
+    for _ in range(len(signals)):
+        estimate = _solve(normals, signals, sigmas, threshold_sigma, usable, lit, all_pairs)
+        if not estimate.determined:
+            return estimate
+        wrong_side = [i for i in estimate.lit_faces if normals[i] @ estimate.direction_body <= 0]
+        if not wrong_side:
+            return estimate
+        lit[min(wrong_side, key=lambda i: signals[i] / sigmas[i])] = False
+    return estimate
+
+
+def _solve(normals, signals, sigmas, threshold_sigma, usable, lit, all_pairs) -> SunEstimate:
     lit_faces = [int(i) for i in np.flatnonzero(lit)]
     dark = usable & ~lit
-    pairs = [(i, j) for i, j in opposite_pairs(normals) if dark[i] and dark[j]]
+    pairs = [(i, j) for i, j in all_pairs if dark[i] and dark[j]]
     if not lit_faces:
         return SunEstimate(None, [], pairs, reason="no face is lit")
     rows, values, weights = [], [], []

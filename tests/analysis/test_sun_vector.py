@@ -85,3 +85,11 @@ def test_a_face_lit_by_too_few_lamps_is_left_uncalibrated():
     fit = fit_face_responsivities(CUBE, lamps, s)
     assert not fit.calibrated[5] and np.isnan(fit.responsivity[5])  # -Z sees none of these lamps
     assert fit.calibrated[:5].all()
+
+
+def test_a_stray_reading_on_the_face_opposite_a_lit_face_cannot_flip_the_estimate():
+    s = signals_for([0, 0, 1])
+    s[5] = 0.05  # -Z reads a hair above its (understated) noise
+    est = estimate_sun_vector(CUBE, s, np.array([2.0, 0.01, 0.01, 0.01, 2.0, 0.004]))
+    assert angle_deg(est.direction_body, [0, 0, 1]) < 0.01 and 5 not in est.lit_faces
+

@@ -125,3 +125,10 @@ def test_a_panel_with_another_lamp_count_is_an_error(tmp_path):
     result, _ = emulated_sun_run(tmp_path, bench_hook=add_a_lamp_to_the_panel)
     assert result.outcome is Outcome.ERROR
     assert "reports 14 lamps but the configuration lists 13" in result.record.error
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_default_unit_passes_whatever_the_noise(tmp_path, seed):
+    result, _ = emulated_sun_run(tmp_path, seed=seed)
+    assert result.outcome is Outcome.PASS, [m.name for m in result.record.measurements if m.outcome != "PASS"]
+    assert result.record.data["max_error_deg"] < 2.0
