@@ -93,3 +93,17 @@ def test_a_stray_reading_on_the_face_opposite_a_lit_face_cannot_flip_the_estimat
     est = estimate_sun_vector(CUBE, s, np.array([2.0, 0.01, 0.01, 0.01, 2.0, 0.004]))
     assert angle_deg(est.direction_body, [0, 0, 1]) < 0.01 and 5 not in est.lit_faces
 
+
+
+def test_a_lit_face_the_solution_puts_on_the_dark_side_is_dropped_and_the_rest_solved_again():
+    # a pyramid of four faces tilted 40° from +Z, plus +Z: no face has an opposite
+    tilt = np.radians(40)
+    normals = np.array([[np.sin(tilt) * np.cos(b), np.sin(tilt) * np.sin(b), np.cos(tilt)]
+                        for b in np.radians([0, 90, 180, 270])] + [[0, 0, 1]])
+    d = np.array([0.8, 0.0, 0.6])
+    s = signals_for(d, normals)
+    assert normals[2] @ d < 0  # the face at azimuth 180° is truly on the dark side
+    s[2] = 40.0  # but stray light makes it read above its (larger) noise threshold
+    sigmas = np.array([0.5, 0.5, 7.0, 0.5, 0.5])
+    est = estimate_sun_vector(normals, s, sigmas)
+    assert 2 not in est.lit_faces and angle_deg(est.direction_body, d) < 1e-6
