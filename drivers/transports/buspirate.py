@@ -1,0 +1,196 @@
+"""Bus Pirate v3/v4 binary I2C mode over a serial port (pyserial: any port name or URL).
+
+Protocol (``HARDWARE.md``): 0x00 until "BBIO1" (binary bit-bang mode), 0x02
+for "I2C1", then commands answered 0x01. A transaction uses the 0x08
+write-then-read command: the firmware puts a stop, not a repeated start,
+between its write and its read, so a register read is two 0x08 commands
+(write [addr<<1, reg], then read from [addr<<1 | 1]). Devices that keep their
+register pointer across a stop (every chip the bench talks to) do not mind.
+
+A reply that makes no sense (a lost or corrupted byte) resynchronises the
+link (binary mode and I2C mode entered again, speed and peripherals set
+again) and the command is sent once more. Closing returns the Bus Pirate to
+its text terminal.
+"""
+
+from __future__ import annotations
+
+import time
+
+import serial
+
+from drivers.i2c import BusDisconnected, I2CError, I2CNack, I2CTimeout, check_address
+
+SPEED_COMMANDS = {5: 0x60, 50: 0x61, 100: 0x62, 400: 0x63}  # kHz
+PERIPHERALS = 0x40
+PERIPHERAL_POWER = 0x08
+PERIPHERAL_PULLUPS = 0x04
+WRITE_THEN_READ = 0x08
+MAX_WRITE_THEN_READ = 4096  # firmware limit of 0x08, each way
+ENTER_TRIES = 25  # the protocol asks for up to 20; a few more ride out a noisy start
+REPLY_TIMEOUT_S = 0.5
+
+
+class BusPirateProtocolError(I2CError):
+    """The Bus Pirate answered something the protocol does not allow."""
+
+
+class _Garbled(I2CError):
+    """A reply lost or corrupted on the link: worth a resynchronisation and one more try."""
+
+
+class BusPirateI2C:
+    max_read_bytes = MAX_WRITE_THEN_READ
+
+    def __init__(self, port, name: str = "Bus Pirate", speed_khz: int = 400, pullups: bool = True,
+                 power: bool = True):
+        if speed_khz not in SPEED_COMMANDS:
+            raise ValueError(f"Bus Pirate I2C speed must be one of {sorted(SPEED_COMMANDS)} kHz, not {speed_khz}")
+        self.port = port
+        self.name = name
+        self.speed_khz = speed_khz
+        self.pullups = pullups
+        self.power = power
+        self.resyncs = 0
+        self._closed = False
+        self._start()
+
+    @classmethod
+    def open(cls, url: str, **options) -> BusPirateI2C:
+        try:
+            port = serial.serial_for_url(url, baudrate=115200, timeout=REPLY_TIMEOUT_S, write_timeout=1.0,
+                                         exclusive=True)
+        except serial.SerialException as exc:
+            text = str(exc)
+            if "busy" in text.lower() or "lock" in text.lower() or getattr(exc, "errno", None) == 16:
+                raise BusDisconnected(f"the Bus Pirate port {url} is busy (another program has it open): "
+                                      "close that program and try again") from None
+            raise BusDisconnected(f"the Bus Pirate port {url} cannot be opened ({text}): check the cable and "
+                                  "the port name") from None
+        return cls(port, f"Bus Pirate on {url}", **options)
+
+    # -- link management -------------------------------------------------------------
+    def _io(self, data: bytes, reply_length: int) -> bytes:
+        try:
+            if data:
+                self.port.write(data)
+            reply = self.port.read(reply_length) if reply_length else b""
+        except (serial.SerialException, OSError) as exc:
+            raise BusDisconnected(f"the {self.name} disconnected ({exc}): check the USB cable") from None
+        return reply
+
+    def _available(self, wait_s: float) -> bytes:
+        """Whatever arrives within ``wait_s`` (never blocks longer)."""
+        got = b""
+        deadline = time.monotonic() + wait_s
+        try:
+            while True:
+                waiting = self.port.in_waiting
+                if waiting:
+                    got += self.port.read(waiting)
+                elif time.monotonic() >= deadline:
+                    return got
+                else:
+                    time.sleep(0.001)
+        except (serial.SerialException, OSError) as exc:
+            raise BusDisconnected(f"the {self.name} disconnected ({exc}): check the USB cable") from None
+
+    def _enter_binary(self) -> None:
+        """Send 0x00 until BBIO1 comes back, from whatever state the Bus Pirate is in."""
+        self._available(0.0)  # drop anything stale
+        seen = b""
+        for _ in range(ENTER_TRIES):
+            self._io(b"\x00", 0)
+            seen += self._available(0.02)
+            if b"BBIO1" in seen:
+                while self._available(0.02):  # the answers to any further 0x00 still on their way
+                    pass
+                return
+        raise BusDisconnected(f"no Bus Pirate answered on {self.name.removeprefix('Bus Pirate on ')} "
+                              "(no BBIO1 after 25 tries): check that it is a Bus Pirate and nothing else uses it")
+
+    def _expect(self, command: bytes, reply: bytes) -> None:
+        got = self._io(command, len(reply))
+        if got != reply:
+            raise BusPirateProtocolError(f"the {self.name} answered {got!r} to {command.hex()}, not {reply!r}")
+
+    def _start(self) -> None:
+        """Binary mode, I2C mode, speed, power and pull-ups; once more from scratch if a reply is garbled."""
+        peripherals = (PERIPHERALS | (PERIPHERAL_POWER if self.power else 0)
+                       | (PERIPHERAL_PULLUPS if self.pullups else 0))
+        for attempt in (1, 2):
+            try:
+                self._enter_binary()
+                self._expect(b"\x02", b"I2C1")
+                self._expect(bytes([SPEED_COMMANDS[self.speed_khz]]), b"\x01")
+                self._expect(bytes([peripherals]), b"\x01")
+                return
+            except BusPirateProtocolError:
+                if attempt == 2:
+                    raise
+
+    def _resync(self) -> None:
+        self.resyncs += 1
+        self._start()
+
+    # -- I2C ---------------------------------------------------------------------------
+    def _write_then_read(self, address: int, payload: bytes, read_length: int) -> bytes:
+        if len(payload) > MAX_WRITE_THEN_READ or read_length > MAX_WRITE_THEN_READ:
+            raise ValueError(f"the Bus Pirate moves at most {MAX_WRITE_THEN_READ} bytes per command")
+        command = (bytes([WRITE_THEN_READ]) + len(payload).to_bytes(2, "big") + read_length.to_bytes(2, "big")
+                   + payload)
+        status = self._io(command, 1)
+        if status == b"\x00":
+            raise I2CNack(f"no acknowledge from 0x{address:02x} through the {self.name}", address)
+        if status == b"":
+            raise _Garbled(f"the {self.name} did not answer (address 0x{address:02x})", address)
+        if status != b"\x01":
+            raise _Garbled(f"the {self.name} answered 0x{status[0]:02x} to a write-then-read "
+                           f"(address 0x{address:02x})", address)
+        data = self._io(b"", read_length) if read_length else b""
+        if len(data) != read_length:
+            raise _Garbled(f"the {self.name} sent {len(data)} of {read_length} bytes (address 0x{address:02x})",
+                           address)
+        return data
+
+    def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
+        """One transaction; if the link garbles it, resynchronise and run the whole transaction again.
+
+        Repeating the whole transaction (not just its read) matters: the first read
+        already moved the device's register pointer on.
+        """
+        check_address(address)
+        if self._closed:
+            raise BusDisconnected(f"the {self.name} was closed", address)
+        for attempt in (1, 2):
+            try:
+                if write or not read_length:
+                    self._write_then_read(address, bytes([address << 1]) + bytes(write), 0)
+                if read_length:
+                    return self._write_then_read(address, bytes([(address << 1) | 1]), read_length)
+                return b""
+            except _Garbled as exc:
+                if attempt == 2:
+                    if "did not answer" in str(exc):
+                        raise I2CTimeout(str(exc), address) from None
+                    raise BusPirateProtocolError(str(exc), address) from None
+                self._resync()
+        raise AssertionError("unreachable")
+
+    def close(self) -> None:
+        """Back to BBIO1, then reset to the text terminal, then let go of the port."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self.port.write(b"\x00")
+            self.port.read(5)
+            self.port.write(b"\x0f")
+            self.port.read(1)
+        except (serial.SerialException, OSError):
+            pass
+        finally:
+            try:
+                self.port.close()
+            except (serial.SerialException, OSError):
+                pass
