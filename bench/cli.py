@@ -30,6 +30,7 @@ def _build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a procedure on a unit under test")
     run.add_argument("procedure", help="procedure name (see 'bench procedures')")
     run.add_argument("--emulate", action="store_true", help="run on the emulated bench (no hardware)")
+    run.add_argument("--station", type=Path, help="station file (TOML) describing the bench's hardware")
     run.add_argument("--profile", type=Path, help="emulation profile TOML (default: the in-spec default unit)")
     run.add_argument("--seed", type=int, help="seed for the emulator's noise, for reproducible runs")
     run.add_argument("--auto", action="store_true", help="emulation only: confirm every prompt automatically")
@@ -47,6 +48,19 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="emulation only: the emulated technician makes a mistake at position N "
                           "(KIND: wrong-face or bump); may be repeated")
     run.add_argument("--quiet", action="store_true", help="print only the summary")
+    emulate = sub.add_parser("emulate", help="serve the emulated unit and fixtures on pseudo-terminals")
+    emulate.add_argument("--profile", type=Path, help="emulation profile TOML (default: the default unit)")
+    emulate.add_argument("--serve", action="append", default=[], metavar="ENDPOINT",
+                         help="buspirate or light-panel; may be repeated")
+    emulate.add_argument("--seed", type=int, help="seed for the emulator's noise")
+    emulate.add_argument("--station-out", type=Path, help="write a station file for these endpoints here")
+    emulate.add_argument("--nack-rate", type=float, default=0.0, help="fault: NACK this fraction of transactions")
+    emulate.add_argument("--drop-rate", type=float, default=0.0, help="fault: drop this fraction of reply bytes")
+    emulate.add_argument("--corrupt-rate", type=float, default=0.0,
+                         help="fault: corrupt this fraction of reply bytes")
+    emulate.add_argument("--stop-after", type=float, metavar="S", help="fault: the unit stops answering after S s")
+    check = sub.add_parser("check", help="probe every device a station file names and say what answered")
+    check.add_argument("--station", type=Path, required=True, help="station file (TOML)")
     return parser
 
 
@@ -86,7 +100,8 @@ def cmd_procedures(console: Console) -> int:
 def cmd_run(args, console: Console) -> int:
     from bench.reports.terminal import print_summary
     from bench.runner import execute
-    from bench.session import ProcedureOptions, emulated_setup
+    from bench.session import ProcedureOptions, emulated_setup, station_setup
+    from bench.station import load_station
     from fixtures import DEFAULT_PROFILE
     from fixtures.profile import load_profile
     from procedures import REGISTRY
@@ -94,25 +109,62 @@ def cmd_run(args, console: Console) -> int:
     if args.procedure not in REGISTRY:
         raise ConfigError(f"unknown procedure '{args.procedure}': choose one of {', '.join(REGISTRY)} "
                           "(see 'bench procedures')")
-    if not args.emulate:
-        if args.auto or args.profile or args.emulate_mistake:
-            raise ConfigError("--auto, --profile and --emulate-mistake only make sense with --emulate")
-        raise ConfigError("this version drives the emulated bench only: add --emulate (real stations, "
-                          "configured with --station, are not there yet; see the README)")
+    station = load_station(args.station) if args.station else None
+    emulated = args.emulate or (station is not None and station.emulated)
+    if not emulated and (args.auto or args.profile or args.emulate_mistake):
+        raise ConfigError("--auto, --profile and --emulate-mistake only make sense with --emulate or an "
+                          "emulated station")
+    if args.emulate and station is not None and not station.emulated:
+        raise ConfigError(f"--emulate and the station file {args.station} (transport "
+                          f"{station.bus.transport}) contradict each other: give one of them")
+    if station is None and not args.emulate:
+        raise ConfigError("say where to run: --emulate for the emulated bench, or --station FILE for a station "
+                          "(examples in fixtures/stations/)")
     if not 0 < args.capture_seconds <= 600:
         raise ConfigError(f"--capture-seconds must be above 0 and at most 600, not {args.capture_seconds:g}")
     if args.procedure != "sun-vector" and (args.calibrate_faces or args.calibration):
         raise ConfigError("--calibrate-faces and --calibration belong to the sun-vector procedure")
     script = _mistakes(args.emulate_mistake)
-    profile = load_profile(args.profile or DEFAULT_PROFILE)
     operator = AutoOperator(None if args.quiet else console) if args.auto else ConsoleOperator(console)
     options = ProcedureOptions(capture_seconds=args.capture_seconds, calibrate_faces=args.calibrate_faces,
                                calibration=args.calibration)
-    setup, _ = emulated_setup(args.procedure, profile, args.out, seed=args.seed, operator=operator, script=script,
-                           serial=args.serial, options=options, limit_overrides=args.limits, ask_serial=_ask_serial)
-    result = execute(setup)
+    common = dict(operator=operator, serial=args.serial, options=options, limit_overrides=args.limits,
+                  ask_serial=_ask_serial, seed=args.seed, script=script)
+    if station is not None and args.profile is None:
+        setup, bench = station_setup(args.procedure, station, args.out, **common)
+    else:
+        profile = load_profile(args.profile or (station.emulation_profile().path if station else DEFAULT_PROFILE))
+        setup, bench = emulated_setup(args.procedure, profile, args.out, **common)
+    try:
+        result = execute(setup)
+    finally:
+        close = getattr(bench, "close", None)
+        if close is not None:
+            close()
     print_summary(console, result.result, result.run_dir)
     return EXIT_BY_OUTCOME[result.outcome]
+
+
+def cmd_emulate(args) -> int:
+    from bench.emulate_command import run_emulator
+    from fixtures import DEFAULT_PROFILE
+    from fixtures.profile import load_profile
+
+    for name in ("nack_rate", "drop_rate", "corrupt_rate"):
+        if not 0 <= getattr(args, name) <= 1:
+            raise ConfigError(f"--{name.replace('_', '-')} is a fraction from 0 to 1, not {getattr(args, name):g}")
+    profile = load_profile(args.profile or DEFAULT_PROFILE)
+    return run_emulator(profile, args.serve, args.seed, args.station_out, args.nack_rate, args.drop_rate,
+                        args.corrupt_rate, args.stop_after)
+
+
+def cmd_check(args, console: Console) -> int:
+    from bench.check import check_station, print_check
+    from bench.station import load_station
+
+    rows = check_station(load_station(args.station))
+    print_check(console, rows)
+    return 0 if all(r.ok for r in rows) else EXIT_ERROR
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -125,6 +177,10 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_procedures(console)
         if args.command == "run":
             return cmd_run(args, console)
+        if args.command == "emulate":
+            return cmd_emulate(args)
+        if args.command == "check":
+            return cmd_check(args, console)
         parser.print_help()
         return EXIT_USAGE
     except BenchError as exc:

@@ -31,6 +31,9 @@ class RealClock:
         if seconds > 0:
             time.sleep(seconds)
 
+    def advance(self, seconds: float) -> None:
+        """Time spent on a wire passes by itself on a real clock."""
+
 
 class VirtualClock:
     """A clock that moves only when something waits or spends time on it.

@@ -31,7 +31,12 @@ def default_limits_path(procedure: str) -> Path:
 
 
 def _read_limits(path: Path, specs: dict[str, MeasurementSpec]) -> dict[str, tuple[float | None, float | None]]:
-    root = Table(load_toml(path, "limits"), path)
+    return _parse_limits(load_toml(path, "limits"), str(path), specs)
+
+
+def _parse_limits(data: dict, path: str, specs: dict[str, MeasurementSpec]
+                  ) -> dict[str, tuple[float | None, float | None]]:
+    root = Table(data, path)
     exact, wildcard = {}, {}
     for name in list(root.data):
         matches = _matching(name, specs)
@@ -61,8 +66,12 @@ def _matching(name: str, specs: dict[str, MeasurementSpec]) -> list[str]:
 
 
 def apply_limits(specs: Iterable[MeasurementSpec], procedure: str,
-                 overrides: Iterable[Path] = ()) -> dict[str, MeasurementSpec]:
-    """The procedure's measurement specs with their limits filled in from the files."""
+                 overrides: Iterable[Path | tuple[dict, str]] = ()) -> dict[str, MeasurementSpec]:
+    """The procedure's measurement specs with their limits filled in from the files.
+
+    ``overrides`` are limit files, or (table, source) pairs such as a station's
+    ``[limits.<procedure>]``, applied in order over the defaults.
+    """
     by_name = {s.name: s for s in specs}
     path = default_limits_path(procedure)
     defaults = _read_limits(path, by_name)
@@ -70,5 +79,8 @@ def apply_limits(specs: Iterable[MeasurementSpec], procedure: str,
     if missing:
         raise ConfigError(f"{path}: no default limit for {', '.join(missing)}")
     for override in overrides:
-        defaults.update(_read_limits(Path(override), by_name))
+        if isinstance(override, tuple):
+            defaults.update(_parse_limits(override[0], override[1], by_name))
+        else:
+            defaults.update(_read_limits(Path(override), by_name))
     return {name: spec.with_limits(*defaults[name]) for name, spec in by_name.items()}

@@ -1,4 +1,8 @@
-"""Assembling a run on the emulated bench: one place for the CLI, the tests and the benchmarks."""
+"""Assembling a run: on the emulated bench from a profile, or on a station from its station file.
+
+One place for the CLI, the tests and the benchmarks, so they all run a
+procedure the same way.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +12,7 @@ from pathlib import Path
 from bench.errors import ConfigError
 from bench.operator import AutoOperator
 from bench.runner import RunSetup
+from bench.station import Station, UnitWiring
 
 
 @dataclass(frozen=True)
@@ -19,26 +24,63 @@ class ProcedureOptions:
     calibration: Path | None = None  # sun-vector: a calibration.json with "faces"
 
 
-def emulated_setup(procedure_name: str, profile, out_root: Path, *, seed: int | None = None, operator=None,
-                   script=None, serial: str | None = None, options: ProcedureOptions | None = None,
-                   limit_overrides=(), ask_serial=None):
-    """(RunSetup, EmulatedBench) for ``procedure_name`` on a fresh emulated bench built from ``profile``.
-
-    The bench is returned too so that tests can reach into the emulated world.
-    """
-    from fixtures.emulated_bench import build_emulated_bench
+def _build(procedure_name: str, options: ProcedureOptions | None, wiring: UnitWiring, bench):
     from procedures import REGISTRY
 
     if procedure_name not in REGISTRY:
         raise ConfigError(f"unknown procedure '{procedure_name}': choose one of {', '.join(REGISTRY)} "
                           "(see 'bench procedures')")
+    _, build = REGISTRY[procedure_name]
+    return build(options or ProcedureOptions(), wiring, bench)
+
+
+def emulated_setup(procedure_name: str, profile, out_root: Path, *, seed: int | None = None, operator=None,
+                   script=None, serial: str | None = None, options: ProcedureOptions | None = None,
+                   limit_overrides=(), ask_serial=None, wiring: UnitWiring | None = None, station: str = "emulated"):
+    """(RunSetup, EmulatedBench) for ``procedure_name`` on a fresh emulated bench built from ``profile``.
+
+    The bench is returned too so that tests can reach into the emulated world.
+    """
+    from fixtures.emulated_bench import build_emulated_bench
+
     operator = operator or AutoOperator()
     bench = build_emulated_bench(profile, seed=seed, script=script)
-    _, build = REGISTRY[procedure_name]
-    procedure, fixture = build(options or ProcedureOptions(), profile, bench)
+    procedure, fixture = _build(procedure_name, options, wiring or UnitWiring.from_profile(profile), bench)
     serial = serial or profile.serial or (ask_serial(operator) if ask_serial else "UNKNOWN")
-    setup = RunSetup(procedure=procedure, out_root=Path(out_root), serial=serial, station="emulated",
+    setup = RunSetup(procedure=procedure, out_root=Path(out_root), serial=serial, station=station,
                      clock=bench.clock, operator=operator, bus=bench.bus, bus_name="emulated", fixture=fixture,
                      emulated=True, limit_overrides=list(limit_overrides),
                      metadata={"profile": str(profile.path), "seed": "" if seed is None else str(seed)})
+    return setup, bench
+
+
+def station_limits(station: Station, procedure_name: str) -> list:
+    table = station.limits.get(procedure_name)
+    return [(table, f"{station.path} [limits.{procedure_name}]")] if table else []
+
+
+def station_setup(procedure_name: str, station: Station, out_root: Path, *, operator, serial: str | None = None,
+                  options: ProcedureOptions | None = None, limit_overrides=(), ask_serial=None, seed=None,
+                  script=None):
+    """(RunSetup, bench) for a run on the station a station file describes; close the bench afterwards."""
+    limits = station_limits(station, procedure_name) + list(limit_overrides)
+    if station.emulated:
+        return emulated_setup(procedure_name, station.emulation_profile(), out_root, seed=seed, operator=operator,
+                              script=script, serial=serial, options=options, limit_overrides=limits,
+                              ask_serial=ask_serial, wiring=station.unit, station=station.name)
+    from bench.real_bench import RealBench
+
+    bench = RealBench(station)
+    try:
+        procedure, fixture = _build(procedure_name, options, station.unit, bench)
+        serial = serial or (ask_serial(operator) if ask_serial else "UNKNOWN")
+    except BaseException:
+        bench.close()
+        raise
+    bus_name = f"{station.bus.transport}:{station.bus.port or station.bus.channel}"
+    setup = RunSetup(procedure=procedure, out_root=Path(out_root), serial=serial, station=station.name,
+                     clock=bench.clock, operator=operator, bus=bench.bus, bus_name=bus_name, fixture=fixture,
+                     emulated=False, limit_overrides=limits,
+                     metadata={"station_file": station.path, "transport": station.bus.transport,
+                               "operator": station.operator or ""})
     return setup, bench

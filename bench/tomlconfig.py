@@ -75,6 +75,23 @@ class Table:
             raise self._fail(name, "must be an array of tables ([[...]])")
         return [Table(v, self.source, f"{self.key(name)}[{i}]") for i, v in enumerate(value)]
 
+    def free_table(self, name: str) -> dict[str, Any]:
+        """A table whose keys are not known here (checked by whoever uses them), as a plain dict."""
+        value = self._take(name, False)
+        if value is None:
+            return {}
+        if not isinstance(value, dict):
+            raise self._fail(name, f"must be a table, not {type(value).__name__}")
+        return dict(value)
+
+    def boolean(self, name: str, default: bool | None = None, required: bool = False) -> bool | None:
+        value = self._take(name, required)
+        if value is None:
+            return default
+        if not isinstance(value, bool):
+            raise self._fail(name, f"must be true or false, not {value!r}")
+        return value
+
     def string(self, name: str, default: str | None = None, required: bool = False) -> str | None:
         value = self._take(name, required)
         if value is None:

@@ -78,6 +78,7 @@ class TCS34725:
         self.where = where or f"address 0x{address:02x}"
         self.atime = 0xFF
         self.gain = 1
+        self._ready_at = 0.0
 
     def _read(self, register: int, length: int) -> bytes:
         return self.bus.transfer(self.address, bytes([regs.COMMAND | regs.AUTO_INCREMENT | register]), length)
@@ -110,13 +111,17 @@ class TCS34725:
         self._write(regs.MAP["CONTROL"].address, regs.MAP["CONTROL"].compose(AGAIN=regs.GAINS.index(gain)))
         self.atime, self.gain = atime, gain
 
-    def measure(self) -> RgbcReading:
-        """A fresh reading: restart the integration, wait for AVALID, read C, R, G, B in one burst."""
+    def start(self) -> None:
+        """Restart the integration (AEN off, then on): the next result integrates only light from now on."""
         enable = regs.MAP["ENABLE"]
-        self._write(enable.address, enable.compose(PON=1))  # AEN off: the next cycle starts afresh
+        self._write(enable.address, enable.compose(PON=1))
         self._write(enable.address, enable.compose(PON=1, AEN=1))
+        self._ready_at = self.clock.now() + regs.POWER_ON_WAIT_S + regs.integration_ms(self.atime) / 1000.0
+
+    def collect(self) -> RgbcReading:
+        """Wait for the integration :meth:`start` began, then read C, R, G, B in one burst."""
         integration_s = regs.integration_ms(self.atime) / 1000.0
-        self.clock.sleep(regs.POWER_ON_WAIT_S + integration_s)
+        self.clock.sleep(self._ready_at - self.clock.now())
         waited, step = 0.0, max(integration_s / 10.0, 0.0024)
         while not regs.MAP["STATUS"].decode(self._read(regs.MAP["STATUS"].address, 1)[0])["AVALID"]:
             if waited > AVALID_TIMEOUT_FACTOR * integration_s + 0.01:
@@ -128,24 +133,58 @@ class TCS34725:
         c, r, g, b = (int.from_bytes(data[i:i + 2], "little") for i in range(0, 8, 2))
         return RgbcReading(c, r, g, b, self.atime, self.gain)
 
+    def measure(self) -> RgbcReading:
+        """A fresh reading: restart the integration, wait for AVALID, read."""
+        self.start()
+        return self.collect()
+
     def measure_auto(self, start: int = 1, ladder=RANGE_LADDER, max_steps: int = 6) -> tuple[RgbcReading, int]:
         """Measure, stepping down the ladder on saturation and up near the dark floor.
 
         Returns the reading and the ladder index it was taken at. A face that is
         saturated even at the least sensitive setting is returned saturated.
         """
-        index = min(max(start, 0), len(ladder) - 1)
-        tried: set[int] = set()
-        reading = None
-        for _ in range(max_steps):
-            self.configure(*ladder[index])
-            reading = self.measure()
-            tried.add(index)
-            if reading.saturated and index > 0 and index - 1 not in tried:
-                index -= 1
-            elif (not reading.saturated and reading.clear < DARK_FLOOR_FRACTION * reading.full_scale
-                  and index < len(ladder) - 1 and index + 1 not in tried):
-                index += 1
-            else:
-                break
+        (reading, index), = measure_auto_many([self], [start], ladder, max_steps)
         return reading, index
+
+
+def next_range(reading: RgbcReading, index: int, tried: set[int], ladder=RANGE_LADDER) -> int | None:
+    """The ladder index to measure at next, or None when this reading is the one to keep."""
+    if reading.saturated and index > 0 and index - 1 not in tried:
+        return index - 1
+    if (not reading.saturated and reading.clear < DARK_FLOOR_FRACTION * reading.full_scale
+            and index < len(ladder) - 1 and index + 1 not in tried):
+        return index + 1
+    return None
+
+
+def measure_together(sensors: list[TCS34725], settings: list[tuple[int, int]]) -> list[RgbcReading]:
+    """Integrate on every sensor at once (each at its own setting): one wait for them all, not one each."""
+    for sensor, (atime, gain) in zip(sensors, settings, strict=True):
+        if (sensor.atime, sensor.gain) != (atime, gain):
+            sensor.configure(atime, gain)
+        sensor.start()
+    return [sensor.collect() for sensor in sensors]
+
+
+def measure_auto_many(sensors: list[TCS34725], starts: list[int], ladder=RANGE_LADDER,
+                      max_steps: int = 6) -> list[tuple[RgbcReading, int]]:
+    """Auto-ranged readings of several sensors, the ones still ranging measured together each round."""
+    index = [min(max(s, 0), len(ladder) - 1) for s in starts]
+    tried: list[set[int]] = [set() for _ in sensors]
+    result: list[tuple[RgbcReading, int] | None] = [None] * len(sensors)
+    pending = list(range(len(sensors)))
+    for _ in range(max_steps):
+        if not pending:
+            break
+        readings = measure_together([sensors[i] for i in pending], [ladder[index[i]] for i in pending])
+        still = []
+        for i, reading in zip(pending, readings, strict=True):
+            tried[i].add(index[i])
+            result[i] = (reading, index[i])
+            step = next_range(reading, index[i], tried[i], ladder)
+            if step is not None:
+                index[i] = step
+                still.append(i)
+        pending = still
+    return result  # type: ignore[return-value]

@@ -86,8 +86,9 @@ class SixPositionCalibration:
     title = "Six-position accelerometer calibration"
     summary = "Six-position accelerometer calibration of the MPU-9250"
 
-    def __init__(self, capture_seconds: float = 2.0, settings: Settings | None = None):
+    def __init__(self, capture_seconds: float = 2.0, settings: Settings | None = None, imu_address: int = 0x68):
         self.settings = settings or Settings(capture_seconds=capture_seconds)
+        self.imu_address = imu_address
         self.imu: MPU9250 | None = None
         self.stream: ImuStream | None = None
         self.captures: list[PositionCapture] = []
@@ -103,7 +104,7 @@ class SixPositionCalibration:
 
     # -- step 1 --------------------------------------------------------------------
     def connect(self, ctx: RunContext) -> None:
-        imu = MPU9250(ctx.bus, ctx.clock)
+        imu = MPU9250(ctx.bus, ctx.clock, self.imu_address)
         identity = imu.probe()
         ctx.event("identified", f"{identity.part} found at I2C address 0x{identity.address:02x}",
                   who_am_i=identity.who_am_i, part=identity.part)

@@ -24,7 +24,7 @@ from drivers import tcs34725_registers as tcs_regs
 from drivers.chip import DeviceIdentityError
 from drivers.i2c import I2CError
 from drivers.tca9548a import TCA9548A
-from drivers.tcs34725 import RANGE_LADDER, TCS34725, RgbcReading, dn40
+from drivers.tcs34725 import RANGE_LADDER, TCS34725, RgbcReading, dn40, measure_auto_many, measure_together
 from fixtures.light_panel import PanelLamp
 
 REFERENCE_SETTING = 1  # RANGE_LADDER index at which dark counts are judged: 154 ms, gain 1
@@ -146,16 +146,18 @@ class SunVectorTest:
         panel = ctx.fixture
         panel.switch(None)
         ctx.fixture_state("all off", 1, self._lit_state(panel))
-        for face in self._usable:
-            for index, setting in enumerate(RANGE_LADDER):
-                face.sensor.configure(*setting)
-                clears = []
-                for _ in range(self.settings.dark_readings):
-                    reading = face.sensor.measure()
+        faces = self._usable
+        sensors = [f.sensor for f in faces]
+        for index, setting in enumerate(RANGE_LADDER):  # every face integrates at once
+            clears = [[] for _ in faces]
+            for _ in range(self.settings.dark_readings):
+                for face, reading, bucket in zip(faces, measure_together(sensors, [setting] * len(faces)), clears,
+                                                 strict=True):
                     self._log_reading(ctx, face, reading, "dark", None)
-                    clears.append(reading.clear)
-                face.dark_mean[index] = float(np.mean(clears))
-                face.dark_sigma[index] = float(np.std(clears, ddof=1))
+                    bucket.append(reading.clear)
+            for face, bucket in zip(faces, clears, strict=True):
+                face.dark_mean[index] = float(np.mean(bucket))
+                face.dark_sigma[index] = float(np.std(bucket, ddof=1))
         self._pool_noise()
         for face in self.faces:
             value = face.dark_mean.get(REFERENCE_SETTING, float("nan"))
@@ -177,21 +179,34 @@ class SunVectorTest:
         return "all off" if lit is None else f"lamp {lit}"
 
     # -- step 3 --------------------------------------------------------------------
-    def _read_face(self, ctx: RunContext, face: FaceState, lamp: int) -> tuple[float, float, bool, dict]:
-        """(signal, sigma, usable, details) in normalised clear units (counts / CPL), responsivity divided out."""
-        first, index = face.sensor.measure_auto(start=face.setting)
-        face.setting = index
-        readings = [first] + [face.sensor.measure() for _ in range(self.settings.readings_per_lamp - 1)]
-        for r in readings:
-            self._log_reading(ctx, face, r, "lamp", lamp)
-        saturated = any(r.saturated for r in readings)
-        mean_clear = float(np.mean([r.clear for r in readings]))
-        cpl = first.counts_per_lux
-        sigma_counts = face.dark_sigma[index] * np.sqrt(1 / len(readings) + 1 / self.settings.dark_readings)
-        signal = (mean_clear - face.dark_mean[index]) / cpl
-        details = {"clear": mean_clear, "dark": face.dark_mean[index], "atime": first.atime, "gain": first.gain,
-                   "saturated": saturated}
-        return signal, sigma_counts / cpl, not saturated, details
+    def _read_faces(self, ctx: RunContext, lamp: int) -> dict[str, tuple[float, float, bool, dict]]:
+        """Per usable face: (signal, sigma, usable, details), signals in normalised clear units (counts / CPL).
+
+        The faces auto-range and integrate together; each then takes further
+        readings at the setting it settled on, and their mean is kept.
+        """
+        faces = self._usable
+        ranged = measure_auto_many([f.sensor for f in faces], [f.setting for f in faces])
+        readings = [[reading] for reading, _ in ranged]
+        settings = [RANGE_LADDER[index] for _, index in ranged]
+        for _ in range(self.settings.readings_per_lamp - 1):
+            for bucket, reading in zip(readings, measure_together([f.sensor for f in faces], settings),
+                                       strict=True):
+                bucket.append(reading)
+        out = {}
+        for face, (first, index), bucket in zip(faces, ranged, readings, strict=True):
+            face.setting = index
+            for r in bucket:
+                self._log_reading(ctx, face, r, "lamp", lamp)
+            saturated = any(r.saturated for r in bucket)
+            mean_clear = float(np.mean([r.clear for r in bucket]))
+            cpl = first.counts_per_lux
+            sigma_counts = face.dark_sigma[index] * np.sqrt(1 / len(bucket) + 1 / self.settings.dark_readings)
+            signal = (mean_clear - face.dark_mean[index]) / cpl
+            details = {"clear": mean_clear, "dark": face.dark_mean[index], "atime": first.atime,
+                       "gain": first.gain, "saturated": saturated}
+            out[face.spec.name] = (signal, sigma_counts / cpl, not saturated, details)
+        return out
 
     def lamp_sequence(self, ctx: RunContext) -> None:
         panel = ctx.fixture
@@ -207,10 +222,11 @@ class SunVectorTest:
             sigmas = np.ones(len(self.faces))
             usable = np.zeros(len(self.faces), bool)
             details = {}
+            read = self._read_faces(ctx, lamp.index)
             for i, face in enumerate(self.faces):
                 if face.sensor is None:
                     continue
-                signal, sigma, ok, detail = self._read_face(ctx, face, lamp.index)
+                signal, sigma, ok, detail = read[face.spec.name]
                 self.saturated_readings += int(detail["saturated"])
                 self.signals[i, lamp.index] = signal if ok else np.nan
                 signals[i], sigmas[i], usable[i] = signal / face.responsivity, sigma / face.responsivity, ok

@@ -102,7 +102,7 @@ def test_a_bad_profile_is_one_sentence_and_exit_2(tmp_path, profile_text, words)
 
 @pytest.mark.parametrize("args, words", [
     (["run", "six-position", "--emulate", "--profile", "missing.toml"], "does not exist"),
-    (["run", "six-position"], "add --emulate"),
+    (["run", "six-position"], "say where to run: --emulate for the emulated bench, or --station FILE"),
     (["run", "sixposition", "--emulate"], "unknown procedure 'sixposition'"),
     (["run", "six-position", "--emulate", "--capture-seconds", "0"], "--capture-seconds must be above 0"),
     (["run", "six-position", "--emulate", "--emulate-mistake", "drop=1"], "--emulate-mistake 'drop=1'"),

@@ -1,0 +1,97 @@
+"""``bench emulate``: the emulated unit and fixtures on the far side of real links.
+
+It opens a pseudo-terminal per ``--serve`` endpoint, prints its path, and
+answers on it byte for byte from the emulated chips, in wall-clock time:
+``buspirate`` (the Bus Pirate binary I2C protocol), ``light-panel`` (the
+panel controller's text protocol). Standard input takes the commands of
+:mod:`fixtures.emulator_console`. One select loop, no threads.
+"""
+
+from __future__ import annotations
+
+import select
+import signal
+import sys
+from pathlib import Path
+
+from bench.clock import RealClock
+from bench.errors import ConfigError
+from drivers.emulated.buspirate import EmulatedBusPirate
+from drivers.emulated.faults import FaultyBus
+from drivers.emulated.pty_server import LineDevice, PtyEndpoint
+from fixtures.emulated_bench import build_emulated_bench
+from fixtures.emulator_console import EmulatorConsole
+
+SERVABLE = ("buspirate", "light-panel")
+
+
+def station_text(profile, endpoints: dict[str, PtyEndpoint]) -> str:
+    """A station file for a bench that talks to these endpoints (the profile's wiring and lamp table)."""
+    lines = ["# Written by bench emulate: a station served by the emulator's pseudo-terminals.",
+             "[station]", 'name = "emulated-over-pty"', ""]
+    if "buspirate" in endpoints:
+        lines += ["[bus]", 'transport = "buspirate"', f'port = "{endpoints["buspirate"].path}"', "speed_khz = 400", ""]
+    lines += ["[unit]", f"imu_address = 0x{profile.imu.address:02x}", f"mux_address = 0x{profile.mux_address:02x}", ""]
+    for face in profile.faces:
+        lines += ["[[unit.face]]", f'face = "{face.face}"', f"normal_body = {list(map(float, face.normal_body))}",
+                  f"mux_channel = {face.mux_channel}", ""]
+    if "light-panel" in endpoints:
+        rows = ", ".join(str(list(map(float, r))) for r in profile.body_from_fixture)
+        lines += ["[light_panel]", f'port = "{endpoints["light-panel"].path}"', f"body_from_fixture = [{rows}]", ""]
+        for lamp in profile.light_panel.lamps:
+            lines += ["[[light_panel.lamp]]", f"direction_fixture = {list(map(float, lamp.direction_fixture))}", ""]
+    return "\n".join(lines)
+
+
+def run_emulator(profile, serve: list[str], seed: int | None, station_out: Path | None, nack_rate: float,
+                 drop_rate: float, corrupt_rate: float, stop_after_s: float | None, out=sys.stdout,
+                 stdin=sys.stdin) -> int:
+    unknown = [s for s in serve if s not in SERVABLE]
+    if unknown or not serve:
+        raise ConfigError(f"--serve takes {', '.join(SERVABLE)} (one or more), not {', '.join(unknown) or 'nothing'}")
+    clock = RealClock()
+    bench = build_emulated_bench(profile, seed=seed, clock=clock)
+    faults = FaultyBus(bench.bus, nack_rate=nack_rate, stop_after_s=stop_after_s, seed=seed or 0)
+    endpoints: dict[str, PtyEndpoint] = {}
+    for name in dict.fromkeys(serve):
+        if name == "buspirate":
+            device = EmulatedBusPirate(faults)
+        else:
+            device = LineDevice(bench.panel_controller.handle)
+        endpoints[name] = PtyEndpoint(name, device.feed, drop_rate, corrupt_rate, seed or 0)
+    for name, endpoint in endpoints.items():
+        print(f"{name}: {endpoint.path}", file=out, flush=True)
+    if station_out is not None:
+        station_out.write_text(station_text(profile, endpoints))
+        print(f"station: {station_out}", file=out, flush=True)
+    print("ready", file=out, flush=True)
+    console = EmulatorConsole(bench, faults, endpoints)
+    stopping = []
+    signal.signal(signal.SIGTERM, lambda *_: stopping.append(True))
+    watch_stdin = stdin is not None
+    try:
+        while not console.quit and not stopping:
+            sources = [e for e in endpoints.values() if e.open] + ([stdin] if watch_stdin else [])
+            if not sources:
+                break
+            try:
+                ready, _, _ = select.select(sources, [], [], 0.5)
+            except InterruptedError:
+                continue
+            for source in ready:
+                if source is stdin:
+                    line = stdin.readline()
+                    if line == "":
+                        watch_stdin = False  # no more commands; keep serving until quit or a signal
+                        continue
+                    reply = console.execute(line)
+                    if reply:
+                        print(reply, file=out, flush=True)
+                else:
+                    source.service()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        for endpoint in endpoints.values():
+            endpoint.close()
+    return 0

@@ -1,0 +1,57 @@
+"""A real station's bench: its transport, the manual jig and the light panel, opened from a station file."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bench.clock import RealClock
+from bench.errors import ConfigError
+from bench.station import Station
+from fixtures.light_panel import LightPanel, LightPanelController, PanelLamp
+from fixtures.six_position_jig import ManualJig
+
+
+def open_transport(station: Station):
+    """The station's I2C transport, opened (errors are BusDisconnected sentences)."""
+    bus = station.bus
+    if bus.transport == "linux-i2c":
+        from drivers.transports.linux_i2c import LinuxI2CBus
+
+        return LinuxI2CBus(bus.port)
+    if bus.transport == "buspirate":
+        from drivers.transports.buspirate import BusPirateI2C
+
+        return BusPirateI2C.open(bus.port, speed_khz=bus.speed_khz, pullups=bus.pullups, power=bus.power)
+    if bus.transport == "can":
+        from drivers.transports.can_bridge import CanBridgeI2C
+
+        return CanBridgeI2C.open(bus.interface, bus.channel, bus.bitrate, bus.node_id, **bus.options)
+    raise ConfigError(f"{station.path}: transport {bus.transport!r} is not a real transport")
+
+
+class RealBench:
+    """What a procedure runs against on a real station. The panel's port is opened only when asked for."""
+
+    def __init__(self, station: Station, clock: RealClock | None = None):
+        self.station = station
+        self.clock = clock or RealClock()
+        self.bus = open_transport(station)
+        self.jig = ManualJig()
+        self._panel: LightPanel | None = None
+
+    @property
+    def panel(self) -> LightPanel:
+        if self._panel is None:
+            cfg = self.station.panel
+            if cfg is None:
+                raise ConfigError(f"{self.station.path} has no [light_panel] section: the procedure needs the "
+                                  "light panel's port and lamp table")
+            controller = LightPanelController.open(cfg.port)
+            lamps = [PanelLamp(i, np.asarray(d)) for i, d in enumerate(cfg.lamp_directions_fixture)]
+            self._panel = LightPanel(controller, lamps, cfg.body_from_fixture, self.clock)
+        return self._panel
+
+    def close(self) -> None:
+        if self._panel is not None:
+            self._panel.controller.close()
+        self.bus.close()

@@ -1,0 +1,86 @@
+"""Serve emulated devices on pseudo-terminals, so real serial code can open them like USB adapters.
+
+Each :class:`PtyEndpoint` owns a pty pair: clients open its ``path`` (the
+slave side) with pyserial; the server reads the master side, hands the bytes
+to the device and writes its replies back. The server keeps its own handle on
+the slave side so that a client closing the port does not hang up the pty.
+Reply bytes can be dropped or corrupted for fault injection, and an endpoint
+can be closed mid-session to emulate an unplugged adapter.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import tty
+from collections.abc import Callable
+
+
+class PtyEndpoint:
+    def __init__(self, name: str, handle: Callable[[bytes], bytes], drop_rate: float = 0.0,
+                 corrupt_rate: float = 0.0, seed: int = 0):
+        self.name = name
+        self.handle = handle
+        self.drop_rate = drop_rate
+        self.corrupt_rate = corrupt_rate
+        self._rng = random.Random(seed)
+        self.master, self._slave = os.openpty()
+        tty.setraw(self._slave)
+        tty.setraw(self.master)
+        self.path = os.ttyname(self._slave)
+        self.open = True
+
+    def fileno(self) -> int:
+        return self.master
+
+    def service(self) -> None:
+        """Read what the client sent and answer it."""
+        try:
+            data = os.read(self.master, 65536)
+        except OSError:
+            return
+        reply = self.handle(data)
+        if reply and (self.drop_rate or self.corrupt_rate):
+            reply = self._garble(reply)
+        if reply:
+            try:
+                os.write(self.master, reply)
+            except OSError:
+                pass
+
+    def _garble(self, reply: bytes) -> bytes:
+        out = bytearray()
+        for byte in reply:
+            r = self._rng.random()
+            if r < self.drop_rate:
+                continue
+            out.append(byte ^ 0x5A if r < self.drop_rate + self.corrupt_rate else byte)
+        return bytes(out)
+
+    def close(self) -> None:
+        """Unplug: both sides closed, a client sees its port fail."""
+        if self.open:
+            self.open = False
+            for fd in (self.master, self._slave):
+                try:
+                    os.close(fd)
+                except OSError:
+                    pass
+
+
+class LineDevice:
+    """Adapts a line-at-a-time handler (str -> str) to a byte stream."""
+
+    def __init__(self, handle_line: Callable[[str], str]):
+        self.handle_line = handle_line
+        self._buffer = b""
+
+    def feed(self, data: bytes) -> bytes:
+        self._buffer += data
+        out = b""
+        while b"\n" in self._buffer:
+            line, self._buffer = self._buffer.split(b"\n", 1)
+            text = line.decode("ascii", errors="replace").strip()
+            if text:
+                out += (self.handle_line(text) + "\n").encode("ascii")
+        return out
