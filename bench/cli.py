@@ -17,6 +17,8 @@ from bench import __version__
 from bench.errors import EXIT_ABORTED, EXIT_ERROR, EXIT_USAGE, BenchError, ConfigError
 from bench.operator import AutoOperator, ConsoleOperator, Prompt
 from bench.records import Outcome
+from drivers.chip import DeviceIdentityError
+from drivers.i2c import I2CError
 
 EXIT_BY_OUTCOME = {Outcome.PASS: 0, Outcome.FAIL: 1, Outcome.ERROR: EXIT_ERROR, Outcome.ABORTED: EXIT_ABORTED}
 MISTAKE_KINDS = ("wrong-face", "bump")
@@ -186,6 +188,9 @@ def main(argv: list[str] | None = None) -> int:
     except BenchError as exc:
         err.print(f"error: {exc}", markup=False, soft_wrap=True)
         return exc.exit_code
+    except (I2CError, DeviceIdentityError) as exc:  # hardware trouble before a run started (opening a port)
+        err.print(f"error: {exc}", markup=False, soft_wrap=True)
+        return EXIT_ERROR
     except KeyboardInterrupt:
         err.print("aborted: Ctrl-C pressed before the run started; nothing was recorded", markup=False, soft_wrap=True)
         return EXIT_ABORTED

@@ -25,6 +25,7 @@ from bench.recording_bus import RecordingBus
 from bench.records import Outcome, RunRecord, StepRecord, decide_outcome
 from bench.reports import write_reports
 from bench.reports.result import build_result
+from bench.retrying_bus import RetryingBus
 from bench.rundir import make_run_dir
 from bench.runlog import RunLog
 from drivers.chip import DeviceIdentityError
@@ -92,9 +93,15 @@ def execute(setup: RunSetup) -> RunResult:
     log = RunLog(run_dir / "run.mcap", clock, metadata)
     record = RunRecord(procedure.name, setup.serial, setup.station, __version__, started, procedure.title)
     record.steps = [StepRecord(s.name, s.title) for s in steps]
-    bus = RecordingBus(setup.bus, log, clock, setup.bus_name)
-    ctx = RunContext(clock=clock, operator=setup.operator, log=log, bus=bus, fixture=setup.fixture,
+    recording = RecordingBus(setup.bus, log, clock, setup.bus_name)
+    ctx = RunContext(clock=clock, operator=setup.operator, log=log, bus=recording, fixture=setup.fixture,
                      record=record, specs=specs, run_dir=run_dir, emulated=setup.emulated)
+
+    def on_retry(address: int, attempt: int, exc: Exception) -> None:
+        ctx.event("i2c_retry", f"retry {attempt} of a transaction with 0x{address:02x} after: {exc}",
+                  show=False, address=address, attempt=attempt, error=str(exc))
+
+    ctx.bus = RetryingBus(recording, clock, on_retry)
     try:
         _run_steps(ctx, steps, record, run_dir)
     finally:

@@ -1,0 +1,47 @@
+"""Retry transient bus faults a bounded number of times, and say so in the log.
+
+A NACK or a timeout now and then is normal on a long cable or a busy bridge;
+a device that stops answering is not. Each failed try is already in the log
+as a transaction (the recording bus sits underneath); each retry adds an
+``i2c_retry`` event. After ``retries`` more tries the error stands, and the
+run ends as ERROR with its sentence.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from drivers.i2c import I2CNack, I2CTimeout
+
+DEFAULT_RETRIES = 3
+BACKOFF_S = 0.001
+
+
+class RetryingBus:
+    def __init__(self, bus, clock, on_retry: Callable[[int, int, Exception], None] | None = None,
+                 retries: int = DEFAULT_RETRIES):
+        self.inner = bus
+        self.clock = clock
+        self.on_retry = on_retry
+        self.retries = retries
+        self.retried = 0
+
+    @property
+    def max_read_bytes(self) -> int:
+        return getattr(self.inner, "max_read_bytes", 252)
+
+    def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
+        for attempt in range(self.retries + 1):
+            try:
+                return self.inner.transfer(address, write, read_length)
+            except (I2CNack, I2CTimeout) as exc:
+                if attempt == self.retries:
+                    raise
+                self.retried += 1
+                if self.on_retry is not None:
+                    self.on_retry(address, attempt + 1, exc)
+                self.clock.sleep(BACKOFF_S * (attempt + 1))
+        raise AssertionError("unreachable")
+
+    def close(self) -> None:
+        self.inner.close()

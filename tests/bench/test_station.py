@@ -1,0 +1,100 @@
+"""Station files: the examples load, and every mistake names its key and file."""
+
+from pathlib import Path
+
+import pytest
+
+from bench.errors import ConfigError
+from bench.station import load_station
+from fixtures import DATA_DIR
+
+STATIONS = sorted((DATA_DIR / "stations").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", STATIONS, ids=[p.name for p in STATIONS])
+def test_every_example_station_file_loads(path):
+    station = load_station(path)
+    assert station.name and station.bus.transport in ("emulated", "linux-i2c", "buspirate", "can")
+
+
+def test_the_buspirate_example_says_what_the_bench_needs():
+    station = load_station(DATA_DIR / "stations" / "buspirate.toml")
+    assert station.bus.port == "/dev/ttyUSB0" and station.bus.speed_khz == 400
+    assert [f.face for f in station.unit.faces] == ["+X", "-X", "+Y", "-Y", "+Z", "-Z"]
+    assert station.panel.port == "/dev/ttyACM0" and len(station.panel.lamp_directions_fixture) == 4
+    assert station.limits["six-position"]["accel.max_position_residual"]["high"] == 8.0
+
+
+def test_an_emulated_station_takes_its_wiring_from_the_profile():
+    station = load_station(DATA_DIR / "stations" / "emulated.toml")
+    assert station.emulated and len(station.unit.faces) == 6 and station.unit.imu_address == 0x68
+
+
+GOOD_BUS = '[station]\nname = "s"\n[bus]\ntransport = "buspirate"\nport = "/dev/ttyUSB0"\n'
+
+
+@pytest.mark.parametrize("text, words", [
+    ('[bus]\ntransport = "emulated"\n', "key 'station' is required but missing"),
+    ('[station]\nname = "s"\n', "key 'bus' is required but missing"),
+    ('[station]\nname = "s"\n[bus]\ntransport = "usb"\n', "key 'bus.transport' must be one of"),
+    ('[station]\nname = "s"\n[bus]\ntransport = "buspirate"\n', "key 'bus.port' is required but missing"),
+    (GOOD_BUS + "speed_khz = 300\n", "key 'bus.speed_khz' must be 5, 50, 100 or 400"),
+    (GOOD_BUS + "pullups = 1\n", "key 'bus.pullups' must be true or false"),
+    (GOOD_BUS + "baud = 9600\n", "unknown key 'bus.baud'"),
+    (GOOD_BUS + "[unit]\nimu_address = 0x99\n", "key 'unit.imu_address' must be within"),
+    (GOOD_BUS + "[[unit.face]]\nface = \"+X\"\nnormal_body = [1, 0]\nmux_channel = 0\n",
+     "key 'unit.face[0].normal_body' must be a list of 3 numbers"),
+    (GOOD_BUS + "[light_panel]\nport = \"/dev/ttyACM0\"\nbody_from_fixture = [[1,0,0],[0,1,0],[0,0,2]]\n",
+     "key 'light_panel.body_from_fixture' must be a rotation matrix"),
+    (GOOD_BUS + "[light_panel]\nport = \"emulated\"\n", "can be \"emulated\" only with bus.transport"),
+    (GOOD_BUS + "[extra]\n", "unknown key 'extra'"),
+])
+def test_station_mistakes_name_the_key_and_the_file(tmp_path, text, words):
+    path = tmp_path / "station.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as info:
+        load_station(path)
+    assert words in str(info.value) and str(path) in str(info.value)
+
+
+def test_station_limit_overrides_are_checked_when_the_procedure_runs(tmp_path):
+    from bench.cli import main
+
+    path = tmp_path / "station.toml"
+    path.write_text('[station]\nname = "s"\n[bus]\ntransport = "emulated"\n'
+                    '[limits.six-position."accel.zero_g_offset.q"]\nunit = "mg"\nhigh = 1.0\n')
+    import os
+    os.chdir(tmp_path)
+    assert main(["run", "six-position", "--station", str(path), "--auto"]) == 2
+
+
+def test_station_limit_overrides_apply(tmp_path):
+    from bench.cli import main
+
+    path = tmp_path / "station.toml"
+    path.write_text('[station]\nname = "strict-bench"\n[bus]\ntransport = "emulated"\n'
+                    '[limits.six-position."accel.zero_g_offset.z"]\nunit = "mg"\nlow = -20.0\nhigh = 20.0\n')
+    import json
+    import os
+    os.chdir(tmp_path)
+    assert main(["run", "six-position", "--station", str(path), "--auto", "--quiet", "--capture-seconds", "1"]) == 1
+    (run_dir,) = list(Path("runs").iterdir())
+    result = json.loads((run_dir / "result.json").read_text())
+    z = next(m for m in result["measurements"] if m["name"] == "accel.zero_g_offset.z")
+    assert z["high"] == 20.0 and z["outcome"] == "FAIL" and result["station"]["name"] == "strict-bench"
+
+
+def test_check_on_the_emulated_station_finds_everything(capsys):
+    from bench.cli import main
+
+    assert main(["check", "--station", str(DATA_DIR / "stations" / "emulated.toml")]) == 0
+    out = capsys.readouterr().out
+    assert "10 of 10 answered as expected" in out and "TCS34725 face -Z" in out
+
+
+def test_check_names_what_does_not_answer(capsys):
+    from bench.cli import main
+
+    assert main(["check", "--station", str(DATA_DIR / "stations" / "linux_i2c.toml")]) == 3
+    out = capsys.readouterr().out
+    assert "/dev/i2c-1 does not exist" in out and "Not answering: transport" in out

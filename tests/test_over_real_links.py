@@ -1,0 +1,122 @@
+"""The bench and the emulator in two processes, over the real byte paths (Bus Pirate and panel on ptys).
+
+These run in wall-clock time (the emulator cannot share the bench's virtual
+clock), so they use short captures and a small lamp set.
+"""
+
+import json
+
+import pytest
+
+from tests.links import Bench, Emulator
+
+PROFILES = __import__("fixtures").PROFILES_DIR
+
+
+def four_lamp_profile(tmp_path):
+    text = (PROFILES / "default.toml").read_text()
+    head, _, lamps = text.partition("[[light_panel.lamp]]")
+    kept = "[[light_panel.lamp]]" + "[[light_panel.lamp]]".join(lamps.split("[[light_panel.lamp]]")[:4])
+    # lamps 0..3 of the default set, plus one lighting three faces
+    path = tmp_path / "four_lamps.toml"
+    path.write_text(head + kept + "\n[[light_panel.lamp]]\ndirection_fixture = [0.577, 0.577, 0.577]\n"
+                    "illuminance_lux = 2000.0\n")
+    return path
+
+
+@pytest.fixture
+def emulator(tmp_path):
+    emu = Emulator(tmp_path, four_lamp_profile(tmp_path))
+    yield emu
+    emu.stop()
+
+
+def run_dirs(path):
+    return sorted(p for p in path.iterdir() if p.is_dir())
+
+
+def test_six_position_over_the_bus_pirate_driven_in_two_processes(tmp_path, emulator):
+    bench = Bench(tmp_path, ["run", "six-position", "--station", str(emulator.station), "--serial", "PTY-1",
+                             "--capture-seconds", "1", "--out", "runs"])
+    for number, key in enumerate(("+Z up", "-Z up", "+Y up", "-Y up", "+X up", "-X up"), start=1):
+        bench.out.wait_for(f"Position {number} of 6: {key}.")
+        emulator.command(f"pose {key}")  # the technician's hands
+        bench.answer()
+    assert bench.finish() == 0, "\n".join(bench.out.seen[-20:])
+    (run_dir,) = run_dirs(tmp_path / "runs")
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["outcome"] == "PASS" and result["station"]["name"] == "emulated-over-pty"
+    z = next(m for m in result["measurements"] if m["name"] == "accel.zero_g_offset.z")
+    assert z["value"] == pytest.approx(55.0, abs=1.0)  # the profile's offset, measured through the Bus Pirate
+
+
+def test_sun_vector_over_the_bus_pirate_and_the_panel_pty(tmp_path, emulator):
+    bench = Bench(tmp_path, ["run", "sun-vector", "--station", str(emulator.station), "--serial", "PTY-2",
+                             "--out", "runs"])
+    bench.out.wait_for("Mount the unit on the light-panel fixture")
+    bench.answer()
+    assert bench.finish(180) == 0, "\n".join(bench.out.seen[-20:])
+    (run_dir,) = run_dirs(tmp_path / "runs")
+    lamps = json.loads((run_dir / "result.json").read_text())["data"]["lamps"]
+    assert len(lamps) == 5 and all(lamp["error_deg"] < 2.0 for lamp in lamps)
+
+
+def test_a_unit_that_stops_answering_over_the_pty_is_an_error_with_the_log_kept(tmp_path, emulator):
+    bench = Bench(tmp_path, ["run", "six-position", "--station", str(emulator.station), "--serial", "PTY-3",
+                             "--capture-seconds", "1", "--out", "runs"])
+    bench.out.wait_for("Position 1 of 6: +Z up.")
+    emulator.command("pose +Z up")
+    bench.answer()
+    bench.out.wait_for("Position 2 of 6")
+    emulator.command("stop")
+    bench.answer()
+    assert bench.finish() == 3
+    text = "\n".join(bench.out.seen)
+    assert "I2C communication failed at address 0x68" in text and "Traceback" not in text
+    (run_dir,) = run_dirs(tmp_path / "runs")
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["outcome"] == "ERROR" and result["steps"][1]["outcome"] == "PASS"
+
+
+def test_an_unplugged_bus_pirate_is_an_error_naming_it(tmp_path, emulator):
+    bench = Bench(tmp_path, ["run", "six-position", "--station", str(emulator.station), "--serial", "PTY-4",
+                             "--capture-seconds", "1", "--out", "runs"])
+    bench.out.wait_for("Position 1 of 6: +Z up.")
+    emulator.command("disconnect buspirate")
+    bench.answer()
+    assert bench.finish() == 3
+    text = "\n".join(bench.out.seen)
+    assert "disconnected" in text and "Traceback" not in text
+
+
+def test_a_port_in_use_is_reported_busy(tmp_path, emulator):
+    import serial
+
+    holder = serial.serial_for_url(emulator.paths["buspirate"], exclusive=True)
+    try:
+        bench = Bench(tmp_path, ["run", "six-position", "--station", str(emulator.station), "--serial", "X",
+                                 "--out", "runs"])
+        assert bench.finish() == 3
+        assert "is busy" in "\n".join(bench.out.seen)
+    finally:
+        holder.close()
+
+
+def test_transient_nacks_are_retried_and_logged(tmp_path):
+    emu = Emulator(tmp_path, four_lamp_profile(tmp_path), ["--nack-rate", "0.02"], serve=("buspirate",))
+    try:
+        bench = Bench(tmp_path, ["run", "six-position", "--station", str(emu.station), "--serial", "NACKY",
+                                 "--capture-seconds", "1", "--out", "runs"])
+        for number, key in enumerate(("+Z up", "-Z up", "+Y up", "-Y up", "+X up", "-X up"), start=1):
+            bench.out.wait_for(f"Position {number} of 6: {key}.")
+            emu.command(f"pose {key}")
+            bench.answer()
+        assert bench.finish() == 0, "\n".join(bench.out.seen[-20:])
+    finally:
+        emu.stop()
+    from mcap.reader import make_reader
+
+    (run_dir,) = run_dirs(tmp_path / "runs")
+    with open(run_dir / "run.mcap", "rb") as fh:
+        events = [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages(topics=["/procedure/event"])]
+    assert sum(e["event"] == "i2c_retry" for e in events) > 5
