@@ -53,7 +53,7 @@ def _build_parser() -> argparse.ArgumentParser:
     emulate = sub.add_parser("emulate", help="serve the emulated unit and fixtures on pseudo-terminals")
     emulate.add_argument("--profile", type=Path, help="emulation profile TOML (default: the default unit)")
     emulate.add_argument("--serve", action="append", default=[], metavar="ENDPOINT",
-                         help="buspirate or light-panel; may be repeated")
+                         help="buspirate, slcan or light-panel; may be repeated")
     emulate.add_argument("--seed", type=int, help="seed for the emulator's noise")
     emulate.add_argument("--station-out", type=Path, help="write a station file for these endpoints here")
     emulate.add_argument("--nack-rate", type=float, default=0.0, help="fault: NACK this fraction of transactions")

@@ -2,7 +2,8 @@
 
 It opens a pseudo-terminal per ``--serve`` endpoint, prints its path, and
 answers on it byte for byte from the emulated chips, in wall-clock time:
-``buspirate`` (the Bus Pirate binary I2C protocol), ``light-panel`` (the
+``buspirate`` (the Bus Pirate binary I2C protocol), ``slcan`` (an slcan
+USB–CAN adapter with the CAN–I2C bridge node behind it), ``light-panel`` (the
 panel controller's text protocol). Standard input takes the commands of
 :mod:`fixtures.emulator_console`. One select loop, no threads.
 """
@@ -17,20 +18,27 @@ from pathlib import Path
 from bench.clock import RealClock
 from bench.errors import ConfigError
 from drivers.emulated.buspirate import EmulatedBusPirate
+from drivers.emulated.can_bridge_node import CanBridgeNode, SlcanAdapter
 from drivers.emulated.faults import FaultyBus
 from drivers.emulated.pty_server import LineDevice, PtyEndpoint
 from fixtures.emulated_bench import build_emulated_bench
 from fixtures.emulator_console import EmulatorConsole
 
-SERVABLE = ("buspirate", "light-panel")
+SERVABLE = ("buspirate", "slcan", "light-panel")
+BRIDGE_NODE_ID = 0x10
 
 
 def station_text(profile, endpoints: dict[str, PtyEndpoint]) -> str:
     """A station file for a bench that talks to these endpoints (the profile's wiring and lamp table)."""
     lines = ["# Written by bench emulate: a station served by the emulator's pseudo-terminals.",
              "[station]", 'name = "emulated-over-pty"', ""]
-    if "buspirate" in endpoints:
+    bridge = next((name for name in endpoints if name in ("buspirate", "slcan")), None)
+    if bridge == "buspirate":
         lines += ["[bus]", 'transport = "buspirate"', f'port = "{endpoints["buspirate"].path}"', "speed_khz = 400", ""]
+    elif bridge == "slcan":
+        lines += ["[bus]", 'transport = "can"', 'interface = "slcan"', f'channel = "{endpoints["slcan"].path}"',
+                  "bitrate = 500000", f"node_id = 0x{BRIDGE_NODE_ID:02x}", "[bus.options]",
+                  "sleep_after_open = 0", ""]
     lines += ["[unit]", f"imu_address = 0x{profile.imu.address:02x}", f"mux_address = 0x{profile.mux_address:02x}", ""]
     for face in profile.faces:
         lines += ["[[unit.face]]", f'face = "{face.face}"', f"normal_body = {list(map(float, face.normal_body))}",
@@ -56,6 +64,8 @@ def run_emulator(profile, serve: list[str], seed: int | None, station_out: Path 
     for name in dict.fromkeys(serve):
         if name == "buspirate":
             device = EmulatedBusPirate(faults)
+        elif name == "slcan":
+            device = SlcanAdapter(CanBridgeNode(faults, BRIDGE_NODE_ID))
         else:
             device = LineDevice(bench.panel_controller.handle)
         endpoints[name] = PtyEndpoint(name, device.feed, drop_rate, corrupt_rate, seed or 0)

@@ -31,11 +31,20 @@ def emulator(tmp_path):
     emu.stop()
 
 
+@pytest.fixture(params=["buspirate", "slcan"])
+def bridged(request, tmp_path):
+    """The emulator behind either bridge (its station file points at that one), with the panel."""
+    emu = Emulator(tmp_path, four_lamp_profile(tmp_path), serve=(request.param, "light-panel"))
+    yield emu
+    emu.stop()
+
+
 def run_dirs(path):
     return sorted(p for p in path.iterdir() if p.is_dir())
 
 
-def test_six_position_over_the_bus_pirate_driven_in_two_processes(tmp_path, emulator):
+def test_six_position_over_each_bridge_driven_in_two_processes(tmp_path, bridged):
+    emulator = bridged
     bench = Bench(tmp_path, ["run", "six-position", "--station", str(emulator.station), "--serial", "PTY-1",
                              "--capture-seconds", "1", "--out", "runs"])
     for number, key in enumerate(("+Z up", "-Z up", "+Y up", "-Y up", "+X up", "-X up"), start=1):
@@ -47,10 +56,11 @@ def test_six_position_over_the_bus_pirate_driven_in_two_processes(tmp_path, emul
     result = json.loads((run_dir / "result.json").read_text())
     assert result["outcome"] == "PASS" and result["station"]["name"] == "emulated-over-pty"
     z = next(m for m in result["measurements"] if m["name"] == "accel.zero_g_offset.z")
-    assert z["value"] == pytest.approx(55.0, abs=1.0)  # the profile's offset, measured through the Bus Pirate
+    assert z["value"] == pytest.approx(55.0, abs=1.0)  # the profile's offset, measured through the bridge
 
 
-def test_sun_vector_over_the_bus_pirate_and_the_panel_pty(tmp_path, emulator):
+def test_sun_vector_over_each_bridge_and_the_panel_pty(tmp_path, bridged):
+    emulator = bridged
     bench = Bench(tmp_path, ["run", "sun-vector", "--station", str(emulator.station), "--serial", "PTY-2",
                              "--out", "runs"])
     bench.out.wait_for("Mount the unit on the light-panel fixture")

@@ -1,0 +1,131 @@
+"""I2C through a CAN–I2C bridge node, on any python-can bus (socketcan, slcan, pcan, virtual, ...).
+
+The frame protocol is in ``docs/can_i2c_bridge.md`` (shared constants in
+:mod:`drivers.can_bridge_protocol`). Node status codes map to the bench's
+typed errors; a node that does not answer is an I2C timeout.
+"""
+
+from __future__ import annotations
+
+import time
+
+import can
+
+from drivers import can_bridge_protocol as p
+from drivers.i2c import BusDisconnected, I2CError, I2CNack, I2CTimeout, check_address
+
+STATUS_TIMEOUT_S = 0.1
+FRAME_GAP_TIMEOUT_S = 0.05
+DEFAULT_MAX_BYTES = 256
+
+
+class CanBridgeI2C:
+    def __init__(self, bus: can.BusABC, node_id: int = 0x10, name: str = "CAN bridge", owns_bus: bool = True):
+        if not 1 <= node_id <= 0x7F:
+            raise ValueError(f"a bridge node ID is 1..127, not {node_id}")
+        self.bus = bus
+        self.node_id = node_id
+        self.name = f"{name} node {node_id}"
+        self.owns_bus = owns_bus
+        self._tag = 0
+        self.max_read_bytes = DEFAULT_MAX_BYTES
+        self._closed = False
+        version, max_bytes = self.ping()
+        if version != p.VERSION:
+            raise BusDisconnected(f"the {self.name} speaks bridge protocol version {version}, not {p.VERSION}")
+        self.max_read_bytes = max_bytes
+
+    @classmethod
+    def open(cls, interface: str, channel: str, bitrate: int = 500_000, node_id: int = 0x10,
+             **options) -> CanBridgeI2C:
+        where = f"{interface} channel {channel}"
+        try:
+            bus = can.Bus(interface=interface, channel=channel, bitrate=bitrate, **options)
+        except (can.CanError, OSError, ValueError, ImportError, NotImplementedError) as exc:
+            raise BusDisconnected(f"the CAN interface {where} cannot be opened ({exc}): check the adapter, "
+                                  "the interface name and the channel in the station file") from None
+        try:
+            return cls(bus, node_id, f"CAN bridge on {where}")
+        except BaseException:
+            bus.shutdown()
+            raise
+
+    def _next_tag(self) -> int:
+        self._tag = self._tag % 255 + 1
+        return self._tag
+
+    def _send(self, data: bytes) -> None:
+        try:
+            self.bus.send(can.Message(arbitration_id=p.request_id(self.node_id), data=data, is_extended_id=False))
+        except (can.CanError, OSError) as exc:
+            raise BusDisconnected(f"the {self.name} could not be reached ({exc}): check the CAN adapter") from None
+
+    def _receive(self, tag: int, timeout_s: float) -> bytes | None:
+        """The next response frame for ``tag``; stale frames and other traffic are skipped."""
+        deadline = time.monotonic() + timeout_s
+        want = p.response_id(self.node_id)
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return None
+            try:
+                msg = self.bus.recv(left)
+            except (can.CanError, OSError) as exc:
+                raise BusDisconnected(f"the {self.name} went away ({exc}): check the CAN adapter") from None
+            if msg is None:
+                return None
+            data = bytes(msg.data)
+            if msg.arbitration_id == want and not msg.is_extended_id and len(data) >= 2 and data[1] == tag:
+                return data
+
+    def ping(self) -> tuple[int, int]:
+        tag = self._next_tag()
+        self._send(bytes([p.PING, tag]))
+        reply = self._receive(tag, STATUS_TIMEOUT_S * 5)
+        if reply is None or reply[0] != p.PONG or len(reply) < 5:
+            raise BusDisconnected(f"the {self.name} did not answer a PING: check the node ID and that the "
+                                  "bridge is powered and on the bus")
+        return reply[2], int.from_bytes(reply[3:5], "little")
+
+    def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
+        check_address(address)
+        if self._closed:
+            raise BusDisconnected(f"the {self.name} was closed", address)
+        write = bytes(write)
+        if len(write) > self.max_read_bytes or read_length > self.max_read_bytes:
+            raise ValueError(f"the {self.name} moves at most {self.max_read_bytes} bytes each way")
+        tag = self._next_tag()
+        self._send(p.transaction_frame(tag, address, len(write), read_length))
+        for frame in p.data_frames(p.WRITE_DATA, tag, write):
+            self._send(frame)
+        status = self._receive(tag, STATUS_TIMEOUT_S + (len(write) + read_length) / 10_000)
+        if status is None:
+            self._send(bytes([p.ABORT, tag]))
+            raise I2CTimeout(f"the {self.name} did not answer a transaction with 0x{address:02x}", address)
+        if status[0] != p.STATUS or len(status) < 5:
+            raise I2CError(f"the {self.name} answered opcode 0x{status[0]:02x} instead of STATUS", address)
+        code, length = status[2], int.from_bytes(status[3:5], "little")
+        if code in (p.NACK_ADDRESS, p.NACK_DATA):
+            raise I2CNack(f"no acknowledge from 0x{address:02x} through the {self.name} "
+                          f"({p.STATUS_TEXT[code]})", address)
+        if code == p.I2C_TIMEOUT:
+            raise I2CTimeout(f"I2C timeout at 0x{address:02x} behind the {self.name}", address)
+        if code != p.OK:
+            raise I2CError(f"the {self.name} reported {p.STATUS_TEXT.get(code, f'status 0x{code:02x}')} "
+                           f"for a transaction with 0x{address:02x}", address)
+        data = bytearray()
+        seq = 0
+        while len(data) < length:
+            frame = self._receive(tag, FRAME_GAP_TIMEOUT_S)
+            if frame is None or frame[0] != p.READ_DATA or frame[2] != seq & 0xFF:
+                raise I2CTimeout(f"the {self.name} sent {len(data)} of {length} bytes read from 0x{address:02x}",
+                                 address)
+            data += frame[3:]
+            seq += 1
+        return bytes(data[:read_length])
+
+    def close(self) -> None:
+        if not self._closed:
+            self._closed = True
+            if self.owns_bus:
+                self.bus.shutdown()
