@@ -9,6 +9,7 @@ from rich.table import Table
 
 from bench.errors import BenchError
 from bench.station import Station
+from drivers.ak8963 import AK8963
 from drivers.chip import DeviceIdentityError
 from drivers.i2c import I2CError
 from drivers.mpu9250 import MPU9250
@@ -59,6 +60,15 @@ def check_station(station: Station) -> list[CheckRow]:
                 f"; {identity.warning}" if identity.warning else "")
 
         _probe(rows, "MPU-9250", f"0x{unit.imu_address:02x}", imu_answer)
+
+        def magnetometer_answer() -> str:
+            imu.enable_bypass()
+            mag = AK8963(bus, clock)
+            identity = mag.probe()
+            asa = mag.read_sensitivity_adjustment()
+            return f"{identity.part} (WIA 0x{identity.who_am_i:02x}, ASA {asa[0]} {asa[1]} {asa[2]})"
+
+        _probe(rows, "AK8963", "0x0c via the MPU-9250 bypass", magnetometer_answer)
         if unit.faces:
             mux = TCA9548A(bus, unit.mux_address)
             _probe(rows, "TCA9548A", f"0x{unit.mux_address:02x}", lambda: f"control byte 0x{mux.read_control():02x}")

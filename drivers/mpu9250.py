@@ -124,6 +124,13 @@ class MPU9250:
         w("ACCEL_CONFIG2", m["ACCEL_CONFIG2"].compose(ACCEL_FCHOICE_B=0, A_DLPF_CFG=config.accel_dlpf_cfg))
         self.config = config
 
+    def enable_bypass(self) -> None:
+        """Put the AK8963 on the host bus: I2C master off, BYPASS_EN on (INT_PIN_CFG = 0x22)."""
+        m = regs.MAP
+        user = read_register(self.bus, self.address, m["USER_CTRL"].address)
+        self._write("USER_CTRL", user & ~m["USER_CTRL"].field("I2C_MST_EN").mask & 0xFF)
+        self._write("INT_PIN_CFG", m["INT_PIN_CFG"].compose(LATCH_INT_EN=1, BYPASS_EN=1))
+
     def read_back_config(self) -> dict[str, int]:
         """The configuration registers as the chip holds them (for the log and for checks)."""
         names = ("CONFIG", "SMPLRT_DIV", "GYRO_CONFIG", "ACCEL_CONFIG", "ACCEL_CONFIG2", "PWR_MGMT_1")

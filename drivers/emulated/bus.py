@@ -38,7 +38,7 @@ class EmulatedI2CBus:
         self.clock = clock
         self.speed_hz = speed_hz
         self.devices: dict[int, EmulatedDevice] = {}
-        self.muxes: list = []  # emulated multiplexers among the devices, searched for downstream devices
+        self.gates: list = []  # multiplexers and bypasses: they connect further devices to this bus
         self._closed = False
 
     def attach(self, address: int, device: EmulatedDevice) -> None:
@@ -47,13 +47,17 @@ class EmulatedI2CBus:
 
     def attach_mux(self, address: int, mux) -> None:
         self.attach(address, mux)
-        self.muxes.append(mux)
+        self.gates.append(mux)
+
+    def attach_gate(self, gate) -> None:
+        """A gate with no address of its own (the MPU-9250's bypass): ``gate.downstream(address)``."""
+        self.gates.append(gate)
 
     def find(self, address: int):
         device = self.devices.get(address)
         if device is None:
-            for mux in self.muxes:
-                device = mux.downstream(address)
+            for gate in self.gates:
+                device = gate.downstream(address)
                 if device is not None:
                     break
         return device

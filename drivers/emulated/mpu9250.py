@@ -55,6 +55,11 @@ class EmulatedMPU9250(RegisterDevice):
                                    self.registers[regs.MAP["SMPLRT_DIV"].address])
 
     @property
+    def bypass_enabled(self) -> bool:
+        """The AK8963 is on the host bus: INT_PIN_CFG.BYPASS_EN set and the I2C master off."""
+        return bool(self._field("INT_PIN_CFG", "BYPASS_EN")) and not self._field("USER_CTRL", "I2C_MST_EN")
+
+    @property
     def sleeping(self) -> bool:
         return bool(self._field("PWR_MGMT_1", "SLEEP"))
 

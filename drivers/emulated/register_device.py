@@ -16,6 +16,7 @@ class RegisterDevice:
         self.map = register_map
         self.registers = bytearray(256)
         self.pointer = 0
+        self._now = 0.0  # virtual time of the transaction in progress
         self.reset_registers()
 
     def reset_registers(self) -> None:

@@ -89,7 +89,7 @@ def test_check_on_the_emulated_station_finds_everything(capsys):
 
     assert main(["check", "--station", str(DATA_DIR / "stations" / "emulated.toml")]) == 0
     out = capsys.readouterr().out
-    assert "10 of 10 answered as expected" in out and "TCS34725 face -Z" in out
+    assert "11 of 11 answered as expected" in out and "TCS34725 face -Z" in out and "AK8963 (WIA 0x48" in out
 
 
 def test_check_names_what_does_not_answer(capsys):

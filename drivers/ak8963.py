@@ -1,0 +1,81 @@
+"""AK8963 magnetometer driver, reached through the MPU-9250's I2C bypass.
+
+Reads go HXL..ST2 in one 7-byte burst: reading ST2 is what releases the data
+registers for the next measurement. Values are adjusted by the fuse-ROM
+sensitivity (ASA) and rotated into the accelerometer frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drivers import ak8963_registers as regs
+from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper
+from drivers.i2c import I2CBus, read_register, read_registers, write_register
+
+
+@dataclass(frozen=True)
+class MagReading:
+    field_uT: np.ndarray  # (3,) in the accelerometer frame, sensitivity-adjusted
+    raw_counts: tuple[int, int, int]  # HX, HY, HZ as the chip reported them (its own axes)
+    overflow: bool  # HOFL: the field exceeded the range; the sample is invalid
+    data_overrun: bool  # DOR: a measurement was skipped because the previous one was not read
+
+
+class AK8963:
+    def __init__(self, bus: I2CBus, clock: Sleeper, address: int = regs.ADDRESS):
+        self.bus = bus
+        self.clock = clock
+        self.address = address
+        self.asa = (128, 128, 128)
+        self.bits = 16
+
+    def probe(self) -> ChipIdentity:
+        value = read_register(self.bus, self.address, regs.MAP["WIA"].address)
+        if value != regs.WIA_VALUE:
+            raise DeviceIdentityError(
+                f"the magnetometer at I2C address 0x{self.address:02x} answered WIA = 0x{value:02x}, not 0x48 "
+                "(AK8963): check that the MPU-9250's bypass is on and which chip is fitted")
+        return ChipIdentity("AK8963", value, self.address)
+
+    def _mode(self, mode: int, bits: int = 16) -> None:
+        cntl1 = regs.MAP["CNTL1"]
+        write_register(self.bus, self.address, cntl1.address, cntl1.compose(MODE=regs.MODE_POWER_DOWN))
+        self.clock.sleep(regs.MODE_SWITCH_WAIT_S)
+        if mode != regs.MODE_POWER_DOWN:
+            write_register(self.bus, self.address, cntl1.address, cntl1.compose(MODE=mode, BIT=int(bits == 16)))
+            self.clock.sleep(regs.MODE_SWITCH_WAIT_S)
+
+    def read_sensitivity_adjustment(self) -> tuple[int, int, int]:
+        """ASAX..ASAZ from the fuse ROM (readable only in fuse-ROM mode)."""
+        self._mode(regs.MODE_FUSE_ROM)
+        self.asa = tuple(read_registers(self.bus, self.address, regs.MAP["ASAX"].address, 3))
+        self._mode(regs.MODE_POWER_DOWN)
+        return self.asa
+
+    def start_continuous(self, rate_hz: float = 100.0, bits: int = 16) -> None:
+        mode = regs.MODE_CONTINUOUS_100HZ if rate_hz >= 100 else regs.MODE_CONTINUOUS_8HZ
+        self.bits = bits
+        self._mode(mode, bits)
+
+    def data_ready(self) -> bool:
+        st1 = regs.MAP["ST1"].decode(read_register(self.bus, self.address, regs.MAP["ST1"].address))
+        return bool(st1["DRDY"])
+
+    def read(self) -> MagReading | None:
+        """The newest measurement, or None when none is ready."""
+        st1 = regs.MAP["ST1"].decode(read_register(self.bus, self.address, regs.MAP["ST1"].address))
+        if not st1["DRDY"]:
+            return None
+        return self.decode(read_registers(self.bus, self.address, regs.DATA_START, 7), bool(st1["DOR"]))
+
+    def decode(self, data: bytes, data_overrun: bool = False) -> MagReading:
+        """HXL..HZH and ST2 (7 bytes) to a reading in the accelerometer frame."""
+        raw = tuple(int.from_bytes(data[i:i + 2], "little", signed=True) for i in (0, 2, 4))
+        st2 = regs.MAP["ST2"].decode(data[6])
+        bits = 16 if st2["BITM"] else 14
+        scale = regs.UT_PER_LSB[bits]
+        adjusted = [r * regs.adjustment(a) * scale for r, a in zip(raw, self.asa, strict=True)]
+        return MagReading(np.array(regs.accel_frame(*adjusted)), raw, bool(st2["HOFL"]), data_overrun)
