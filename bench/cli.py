@@ -31,25 +31,17 @@ def _build_parser() -> argparse.ArgumentParser:
     sub.add_parser("procedures", help="list the procedures this bench can run")
     run = sub.add_parser("run", help="run a procedure on a unit under test")
     run.add_argument("procedure", help="procedure name (see 'bench procedures')")
-    run.add_argument("--emulate", action="store_true", help="run on the emulated bench (no hardware)")
-    run.add_argument("--station", type=Path, help="station file (TOML) describing the bench's hardware")
-    run.add_argument("--profile", type=Path, help="emulation profile TOML (default: the in-spec default unit)")
-    run.add_argument("--seed", type=int, help="seed for the emulator's noise, for reproducible runs")
-    run.add_argument("--auto", action="store_true", help="emulation only: confirm every prompt automatically")
-    run.add_argument("--serial", help="unit serial number (default: the profile's; else asked for)")
-    run.add_argument("--out", type=Path, default=Path("runs"), help="folder for run folders (default ./runs)")
+    _add_run_options(run)
     run.add_argument("--capture-seconds", type=float, default=2.0,
                      help="six-position: capture time per position (s)")
     run.add_argument("--calibrate-faces", action="store_true",
                      help="sun-vector: fit each face's responsivity and write it to calibration.json")
     run.add_argument("--calibration", type=Path,
                      help="sun-vector: use the face responsivities of this calibration.json")
-    run.add_argument("--limits", type=Path, action="append", default=[],
-                     help="limit override file (TOML, same format as the defaults); may be repeated")
-    run.add_argument("--emulate-mistake", action="append", default=[], metavar="KIND=N",
-                     help="emulation only: the emulated technician makes a mistake at position N "
-                          "(KIND: wrong-face or bump); may be repeated")
-    run.add_argument("--quiet", action="store_true", help="print only the summary")
+    record = sub.add_parser("record", help="stream IMU, magnetometer and light sensors into an MCAP log")
+    record.add_argument("--duration", type=float, required=True, metavar="S", help="how long to record (s)")
+    record.add_argument("--rate", type=float, default=1000.0, metavar="HZ", help="IMU output rate (4..1000 Hz)")
+    _add_run_options(record)
     emulate = sub.add_parser("emulate", help="serve the emulated unit and fixtures on pseudo-terminals")
     emulate.add_argument("--profile", type=Path, help="emulation profile TOML (default: the default unit)")
     emulate.add_argument("--serve", action="append", default=[], metavar="ENDPOINT",
@@ -64,6 +56,22 @@ def _build_parser() -> argparse.ArgumentParser:
     check = sub.add_parser("check", help="probe every device a station file names and say what answered")
     check.add_argument("--station", type=Path, required=True, help="station file (TOML)")
     return parser
+
+
+def _add_run_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--emulate", action="store_true", help="run on the emulated bench (no hardware)")
+    parser.add_argument("--station", type=Path, help="station file (TOML) describing the bench's hardware")
+    parser.add_argument("--profile", type=Path, help="emulation profile TOML (default: the in-spec default unit)")
+    parser.add_argument("--seed", type=int, help="seed for the emulator's noise, for reproducible runs")
+    parser.add_argument("--auto", action="store_true", help="emulation only: confirm every prompt automatically")
+    parser.add_argument("--serial", help="unit serial number (default: the profile's; else asked for)")
+    parser.add_argument("--out", type=Path, default=Path("runs"), help="folder for run folders (default ./runs)")
+    parser.add_argument("--limits", type=Path, action="append", default=[],
+                        help="limit override file (TOML, same format as the defaults); may be repeated")
+    parser.add_argument("--emulate-mistake", action="append", default=[], metavar="KIND=N",
+                        help="emulation only: the emulated technician makes a mistake at position N "
+                             "(KIND: wrong-face or bump); may be repeated")
+    parser.add_argument("--quiet", action="store_true", help="print only the summary")
 
 
 def _mistakes(values: list[str]):
@@ -129,7 +137,8 @@ def cmd_run(args, console: Console) -> int:
     script = _mistakes(args.emulate_mistake)
     operator = AutoOperator(None if args.quiet else console) if args.auto else ConsoleOperator(console)
     options = ProcedureOptions(capture_seconds=args.capture_seconds, calibrate_faces=args.calibrate_faces,
-                               calibration=args.calibration)
+                               calibration=args.calibration, duration_s=getattr(args, "duration", 10.0),
+                               rate_hz=getattr(args, "rate", 1000.0))
     common = dict(operator=operator, serial=args.serial, options=options, limit_overrides=args.limits,
                   ask_serial=_ask_serial, seed=args.seed, script=script)
     if station is not None and args.profile is None:
@@ -178,6 +187,13 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "procedures":
             return cmd_procedures(console)
         if args.command == "run":
+            return cmd_run(args, console)
+        if args.command == "record":
+            if not 0 < args.duration <= 24 * 3600:
+                raise ConfigError(f"--duration must be above 0 s and at most a day, not {args.duration:g}")
+            if not 4 <= args.rate <= 1000:
+                raise ConfigError(f"--rate must be between 4 and 1000 Hz, not {args.rate:g}")
+            args.procedure, args.capture_seconds, args.calibrate_faces, args.calibration = "record", 2.0, False, None
             return cmd_run(args, console)
         if args.command == "emulate":
             return cmd_emulate(args)

@@ -80,7 +80,7 @@ RESULT = Topic("/result", "adcs_bench.Result", _obj(
 
 LIGHT_READING = Topic("/light/reading", "adcs_bench.LightReading", _obj(
     "One TCS34725 reading of one face",
-    {"time": _NUM, "face": _STR, "mux_channel": _INT, "phase": {"type": "string", "enum": ["dark", "lamp"]},
+    {"time": _NUM, "face": _STR, "mux_channel": _INT, "phase": {"type": "string", "enum": ["dark", "lamp", "record"]},
      "lamp": {"type": ["integer", "null"]}, "clear": _INT, "red": _INT, "green": _INT, "blue": _INT, "atime": _INT,
      "gain": _INT, "integration_ms": _NUM, "saturated": {"type": "boolean"}, "lux": _NUM,
      "cct_k": _NULLABLE_NUM},
@@ -94,8 +94,14 @@ SUN_ESTIMATE = Topic("/light/estimate", "adcs_bench.SunEstimate", _obj(
      "signals": {"type": "object"}, "reason": _STR},
     ["time", "lamp", "truth_body", "estimate_body", "error_deg", "faces_used"]))
 
+MAG_SAMPLE = Topic("/mag/sample", "adcs_bench.MagSample", _obj(
+    "One AK8963 sample: the field in the accelerometer frame, sensitivity-adjusted, and the raw counts",
+    {"sample_time": _NUM, "field_uT": _VEC3, "raw_counts": _VEC3, "overflow": {"type": "boolean"},
+     "data_overrun": {"type": "boolean"}},
+    ["sample_time", "field_uT", "raw_counts", "overflow"]))
+
 ALL_TOPICS = (BUS_TRANSACTION, IMU_SAMPLE, FIXTURE_STATE, PROCEDURE_EVENT, OPERATOR_PROMPT, MEASUREMENT,
-              RESULT, LIGHT_READING, SUN_ESTIMATE)
+              RESULT, LIGHT_READING, SUN_ESTIMATE, MAG_SAMPLE)
 
 RUN_METADATA = "run"  # MCAP metadata record written at the start
 RESULT_METADATA = "result"  # MCAP metadata record written at the end

@@ -65,7 +65,11 @@ class ConsoleOperator:
         return answer or prompt.default
 
     def status(self, text: str) -> None:
-        self.console.print(f"  {text}", style="dim", markup=False)
+        """On a terminal the status line is rewritten in place; in a log file each one is a line."""
+        if self.console.is_terminal:
+            self.console.print(f"  {text}", style="dim", markup=False, end="\r", soft_wrap=True)
+        else:
+            self.console.print(f"  {text}", style="dim", markup=False, soft_wrap=True)
 
 
 class AutoOperator:

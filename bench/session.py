@@ -22,6 +22,8 @@ class ProcedureOptions:
     capture_seconds: float = 2.0  # six-position
     calibrate_faces: bool = False  # sun-vector
     calibration: Path | None = None  # sun-vector: a calibration.json with "faces"
+    duration_s: float = 10.0  # record
+    rate_hz: float = 1000.0  # record: IMU output rate
 
 
 def _build(procedure_name: str, options: ProcedureOptions | None, wiring: UnitWiring, bench):

@@ -118,6 +118,11 @@ class TCS34725:
         self._write(enable.address, enable.compose(PON=1, AEN=1))
         self._ready_at = self.clock.now() + regs.POWER_ON_WAIT_S + regs.integration_ms(self.atime) / 1000.0
 
+    @property
+    def ready_at(self) -> float:
+        """When the integration that :meth:`start` began completes (clock time)."""
+        return self._ready_at
+
     def collect(self) -> RgbcReading:
         """Wait for the integration :meth:`start` began, then read C, R, G, B in one burst."""
         integration_s = regs.integration_ms(self.atime) / 1000.0

@@ -40,10 +40,20 @@ def _sun_vector(options, wiring, bench) -> tuple[Any, Any]:
     return procedure, panel
 
 
+def _record(options, wiring, bench) -> tuple[Any, Any]:
+    from procedures.record import FaceSpec, RecordCapture
+
+    faces = [FaceSpec(f.face, f.mux_channel) for f in wiring.faces]
+    procedure = RecordCapture(options.duration_s, options.rate_hz, wiring.imu_address, wiring.mux_address, faces)
+    return procedure, bench.jig
+
+
 # name -> (one-line summary, builder(options, wiring, bench) -> (procedure, fixture))
 REGISTRY: dict[str, tuple[str, Callable[..., tuple[Any, Any]]]] = {
     "six-position": ("Six-position accelerometer calibration of the MPU-9250 (seed Table 1, 12 parameters "
                      "by least squares)", _six_position),
     "sun-vector": ("Light-panel sun-vector test with the TCS34725 face sensors (dark frame, each lamp alone, "
                    "least-squares sun vector)", _sun_vector),
+    "record": ("Streaming capture of IMU (FIFO), magnetometer and light sensors into an MCAP log "
+               "(also 'bench record')", _record),
 }

@@ -69,6 +69,10 @@ class ImuStream:
     def read(self, phase: str = "", position: str = "") -> ImuBatch:
         """Wait one drain interval, then take every frame the FIFO holds."""
         self.clock.sleep(self.drain_interval_s)
+        return self.read_now(phase, position)
+
+    def read_now(self, phase: str = "", position: str = "") -> ImuBatch:
+        """Take every frame the FIFO holds, without waiting."""
         fifo = self.imu.read_fifo()
         now = self.clock.now()
         counts = fifo.counts

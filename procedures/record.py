@@ -1,0 +1,177 @@
+"""Streaming capture (``bench record``): IMU through the FIFO, magnetometer and light sensors, into the log.
+
+Not a test of the unit so much as of the acquisition: the measurements say
+whether every sample arrived (rate, dropped samples, FIFO overflows,
+magnetometer overflows), so a recording with gaps cannot pass for a clean one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from bench.context import RunContext
+from bench.log_schema import LIGHT_READING, MAG_SAMPLE
+from bench.procedure import Step
+from bench.records import MeasurementSpec
+from drivers.ak8963 import AK8963
+from drivers.chip import DeviceIdentityError
+from drivers.i2c import I2CError
+from drivers.mpu9250 import MPU9250, ImuConfig
+from drivers.tca9548a import TCA9548A
+from drivers.tcs34725 import RANGE_LADDER, TCS34725, dn40
+from procedures.imu_stream import DRAIN_INTERVAL_S, ImuStream
+
+LIGHT_SETTING = RANGE_LADDER[1]  # 154 ms, gain 1
+STATUS_INTERVAL_S = 1.0
+TICK_S = 0.005  # the capture loop's period: the magnetometer makes a sample every 10 ms
+
+
+@dataclass(frozen=True)
+class FaceSpec:
+    name: str
+    mux_channel: int
+
+
+class RecordCapture:
+    name = "record"
+    title = "Streaming capture"
+    summary = "Record IMU (FIFO), magnetometer and light sensors into an MCAP log"
+
+    def __init__(self, duration_s: float, rate_hz: float = 1000.0, imu_address: int = 0x68,
+                 mux_address: int = 0x70, faces: list[FaceSpec] | None = None,
+                 drain_interval_s: float = DRAIN_INTERVAL_S):
+        divider = round(1000.0 / rate_hz) - 1
+        if not 0 <= divider <= 255:
+            raise ValueError(f"the IMU rate must be between 4 and 1000 Hz, not {rate_hz:g}")
+        self.config = ImuConfig(sample_rate_divider=divider)
+        self.duration_s = duration_s
+        self.drain_interval_s = drain_interval_s  # the FIFO holds 36 ms at 1 kHz: drain well within that
+        self.imu_address = imu_address
+        self.mux_address = mux_address
+        self.faces = faces or []
+        self.imu: MPU9250 | None = None
+        self.stream: ImuStream | None = None
+        self.mag: AK8963 | None = None
+        self.sensors: list[tuple[FaceSpec, TCS34725]] = []
+        self.counts = {"imu": 0, "mag": 0, "mag_overflow": 0, "mag_overrun": 0, "light": 0, "fifo_overflows": 0}
+        self.expected_imu = 0.0
+
+    def steps(self) -> list[Step]:
+        return [
+            Step("connect", "Identify and set up the sensors", self.connect),
+            Step("capture", f"Capture {self.duration_s:g} s", self.capture,
+                 (MeasurementSpec("record.imu_rate_error_pct", "%",
+                                  "IMU samples received per second against the configured rate, minus 100 %"),
+                  MeasurementSpec("record.imu_dropped_samples", "count",
+                                  "IMU samples that the configured rate promised but never arrived"),
+                  MeasurementSpec("record.fifo_overflows", "count", "times the IMU FIFO overflowed"),
+                  MeasurementSpec("record.mag_overflow_samples", "count",
+                                  "magnetometer samples flagged HOFL (field out of range)"))),
+        ]
+
+    def connect(self, ctx: RunContext) -> None:
+        imu = MPU9250(ctx.bus, ctx.clock, self.imu_address)
+        identity = imu.probe()
+        if identity.warning:
+            ctx.event("identity_warning", identity.warning, level="warning")
+        imu.reset()
+        imu.configure(self.config)
+        self.imu = imu
+        try:
+            imu.enable_bypass()
+            mag = AK8963(ctx.bus, ctx.clock)
+            mag.probe()
+            mag.read_sensitivity_adjustment()
+            mag.start_continuous(100, 16)
+            self.mag = mag
+            ctx.event("magnetometer", f"AK8963 at 100 Hz, ASA {mag.asa}", asa=list(mag.asa))
+        except (I2CError, DeviceIdentityError) as exc:
+            ctx.event("magnetometer_missing", f"no magnetometer recorded: {exc}", level="warning")
+        if self.faces:
+            mux = TCA9548A(ctx.bus, self.mux_address)
+            for face in self.faces:
+                sensor = TCS34725(mux.channel(face.mux_channel), ctx.clock, where=f"face {face.name}")
+                try:
+                    sensor.probe()
+                    sensor.power_on()
+                    sensor.configure(*LIGHT_SETTING)
+                except (I2CError, DeviceIdentityError) as exc:
+                    ctx.event("sensor_missing", f"face {face.name} not recorded: {exc}", level="warning")
+                    continue
+                self.sensors.append((face, sensor))
+        ctx.event("configured", f"IMU at {self.config.sample_rate_hz:g} Hz, magnetometer "
+                  f"{'on' if self.mag else 'off'}, {len(self.sensors)} light sensors", show=True)
+        self.stream = ImuStream(imu, ctx.clock, ctx.log, self.drain_interval_s)
+
+    def _light(self, ctx: RunContext) -> None:
+        now = ctx.clock.now()
+        for face, sensor in self.sensors:
+            if now < sensor.ready_at:
+                continue
+            reading = sensor.collect()
+            light = dn40(reading.clear, reading.red, reading.green, reading.blue, reading.atime, reading.gain)
+            ctx.log.write(LIGHT_READING, {"time": ctx.clock.now(), "face": face.name, "mux_channel": face.mux_channel,
+                                          "phase": "record", "lamp": None, **reading.as_dict(), "lux": light.lux,
+                                          "cct_k": light.cct_k})
+            self.counts["light"] += 1
+            sensor.start()
+
+    def _magnetometer(self, ctx: RunContext) -> None:
+        reading = self.mag.read()
+        if reading is None:
+            return
+        self.counts["mag"] += 1
+        self.counts["mag_overflow"] += int(reading.overflow)
+        self.counts["mag_overrun"] += int(reading.data_overrun)
+        ctx.log.write(MAG_SAMPLE, {"sample_time": ctx.clock.now(), "field_uT": reading.field_uT.tolist(),
+                                   "raw_counts": list(reading.raw_counts), "overflow": reading.overflow,
+                                   "data_overrun": reading.data_overrun})
+
+    def capture(self, ctx: RunContext) -> None:
+        rate = self.config.sample_rate_hz
+        for _, sensor in self.sensors:
+            sensor.start()
+        self.stream.start()  # an empty FIFO from here: every sample counted below was made after it
+        start = ctx.clock.now()
+        next_status = start + STATUS_INTERVAL_S
+        next_drain = start + self.drain_interval_s
+        while ctx.clock.now() - start < self.duration_s:
+            ctx.clock.sleep(TICK_S)
+            if self.mag is not None:
+                self._magnetometer(ctx)
+            if ctx.clock.now() >= next_drain:
+                next_drain += self.drain_interval_s
+                batch = self.stream.read_now("record")
+                self.counts["imu"] += len(batch)
+                if batch.overflowed:
+                    self.counts["fifo_overflows"] += 1
+                    ctx.event("fifo_overflow", "the IMU FIFO overflowed: samples were lost", level="warning",
+                              show=False)
+            if self.mag is not None:
+                self._magnetometer(ctx)
+            self._light(ctx)
+            if ctx.clock.now() >= next_status:
+                self._status(ctx, ctx.clock.now() - start, rate)
+                next_status += STATUS_INTERVAL_S
+        in_fifo = self.imu.fifo_count_bytes() // 14  # made during the last read, not lost
+        elapsed = ctx.clock.now() - start
+        dropped = max(0, round(elapsed * rate - self.counts["imu"] - in_fifo) - 1)  # ±1 frame at the edges
+        self._status(ctx, elapsed, rate)
+        ctx.measure("record.imu_rate_error_pct", ((self.counts["imu"] + in_fifo) / elapsed / rate - 1.0) * 100.0)
+        ctx.measure("record.imu_dropped_samples", dropped)
+        ctx.measure("record.fifo_overflows", self.counts["fifo_overflows"])
+        ctx.measure("record.mag_overflow_samples", self.counts["mag_overflow"])
+        ctx.record.data.update({"duration_s": elapsed, "imu_rate_hz": rate, "counts": dict(self.counts),
+                                "imu_dropped_samples": dropped})
+
+    def _status(self, ctx: RunContext, elapsed: float, rate: float) -> None:
+        received = self.counts["imu"]
+        dropped = max(0, round(elapsed * rate - received) - 1)
+        ctx.operator.status(f"{elapsed:6.1f}/{self.duration_s:g} s  IMU {received} samples "
+                            f"({received / max(elapsed, 1e-9):.1f} Hz), {dropped} dropped, "
+                            f"{self.counts['fifo_overflows']} overflows  mag {self.counts['mag']}  "
+                            f"light {self.counts['light']}")
+
+    def cleanup(self, ctx: RunContext) -> None:
+        if self.stream is not None:
+            self.stream.stop()

@@ -1,0 +1,70 @@
+"""Streaming capture: every sample accounted for, overflows and drops reported as such."""
+
+import json
+
+import pytest
+from mcap.reader import make_reader
+
+from bench.records import Outcome
+from bench.runner import execute
+from bench.session import ProcedureOptions, emulated_setup
+from fixtures import DEFAULT_PROFILE
+from fixtures.profile import load_profile
+
+
+def record(tmp_path, duration_s=3.0, rate_hz=1000.0, tweak=None):
+    setup, bench = emulated_setup("record", load_profile(DEFAULT_PROFILE), tmp_path, seed=2,
+                                  options=ProcedureOptions(duration_s=duration_s, rate_hz=rate_hz))
+    if tweak:
+        tweak(setup.procedure)
+    return execute(setup)
+
+
+def topic_counts(path):
+    with open(path, "rb") as fh:
+        summary = make_reader(fh).get_summary()
+    return {ch.topic: summary.statistics.channel_message_counts.get(cid, 0) for cid, ch in summary.channels.items()}
+
+
+@pytest.mark.parametrize("rate_hz", [1000.0, 250.0])
+def test_a_clean_recording_passes_with_every_sample_logged(tmp_path, rate_hz):
+    result = record(tmp_path, 3.0, rate_hz)
+    assert result.outcome is Outcome.PASS
+    counts = topic_counts(result.run_dir / "run.mcap")
+    assert counts["/imu/sample"] == pytest.approx(3.0 * rate_hz, abs=rate_hz * 0.04)
+    assert counts["/mag/sample"] == pytest.approx(300, abs=5)  # 100 Hz
+    # six faces, each restarted when collected: 2.4 ms start-up + 153.6 ms integration + the loop's latency
+    assert counts["/light/reading"] == pytest.approx(6 * 3.0 / (0.0024 + 0.1536 + 0.0025), abs=8)
+    data = json.loads((result.run_dir / "result.json").read_text())["data"]
+    assert data["imu_dropped_samples"] == 0
+
+
+def test_magnetometer_samples_carry_the_field_in_the_accel_frame(tmp_path):
+    result = record(tmp_path, 1.0)
+    with open(result.run_dir / "run.mcap", "rb") as fh:
+        samples = [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages(topics=["/mag/sample"])]
+    assert all(len(s["field_uT"]) == 3 and not s["overflow"] for s in samples)
+    magnitude = sum(v * v for v in samples[10]["field_uT"]) ** 0.5
+    assert 40 < magnitude < 70  # the lab's ~51 µT with the profile's hard and soft iron
+
+
+def test_draining_the_fifo_too_slowly_is_reported_as_overflows_and_drops(tmp_path):
+    def slow(procedure):
+        procedure.drain_interval_s = 0.05  # the FIFO holds 36 ms at 1 kHz
+
+    result = record(tmp_path, 2.0, tweak=slow)
+    assert result.outcome is Outcome.FAIL
+    values = {m.name: m.value for m in result.record.measurements}
+    assert values["record.fifo_overflows"] > 10 and values["record.imu_dropped_samples"] > 500
+
+
+def test_the_command_line_records(tmp_path, capsys):
+    import os
+
+    from bench.cli import main
+
+    os.chdir(tmp_path)
+    assert main(["record", "--duration", "2", "--rate", "500", "--emulate", "--auto", "--quiet"]) == 0
+    assert "record.imu_dropped_samples" in capsys.readouterr().out
+    assert main(["record", "--duration", "2", "--rate", "2000", "--emulate"]) == 2
+    assert "--rate must be between 4 and 1000 Hz" in capsys.readouterr().err
