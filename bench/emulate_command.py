@@ -10,6 +10,7 @@ panel controller's text protocol). Standard input takes the commands of
 
 from __future__ import annotations
 
+import gc
 import select
 import signal
 import sys
@@ -74,6 +75,8 @@ def run_emulator(profile, serve: list[str], seed: int | None, station_out: Path 
     if station_out is not None:
         station_out.write_text(station_text(profile, endpoints))
         print(f"station: {station_out}", file=out, flush=True)
+    gc.collect()
+    gc.freeze()  # the emulator's heap is set up: keep full collections from stalling its answers
     print("ready", file=out, flush=True)
     console = EmulatorConsole(bench, faults, endpoints)
     stopping = []

@@ -65,11 +65,16 @@ class AK8963:
         return bool(st1["DRDY"])
 
     def read(self) -> MagReading | None:
-        """The newest measurement, or None when none is ready."""
-        st1 = regs.MAP["ST1"].decode(read_register(self.bus, self.address, regs.MAP["ST1"].address))
+        """The newest measurement, or None when none is ready.
+
+        One 8-byte burst ST1, HXL..HZH, ST2: a single transaction per poll, and
+        ending on ST2 releases the data registers whether or not DRDY was set.
+        """
+        data = read_registers(self.bus, self.address, regs.MAP["ST1"].address, 8)
+        st1 = regs.MAP["ST1"].decode(data[0])
         if not st1["DRDY"]:
             return None
-        return self.decode(read_registers(self.bus, self.address, regs.DATA_START, 7), bool(st1["DOR"]))
+        return self.decode(data[1:], bool(st1["DOR"]))
 
     def decode(self, data: bytes, data_overrun: bool = False) -> MagReading:
         """HXL..HZH and ST2 (7 bytes) to a reading in the accelerometer frame."""

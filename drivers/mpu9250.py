@@ -173,15 +173,20 @@ class MPU9250:
     def read_fifo(self) -> FifoRead:
         """Every whole frame queued so far.
 
-        On overflow the FIFO holds a broken frame boundary, so its contents are
-        discarded and it is reset; the caller learns that samples were lost.
+        The FIFO only overflows once full, and nothing but this method empties
+        it, so INT_STATUS is read (to confirm an overflow) only when the count
+        says the FIFO is full: one transaction less per drain. On overflow the
+        FIFO holds a broken frame boundary, so its contents are discarded and it
+        is reset; the caller learns that samples were lost.
         """
         m = regs.MAP
-        status = m["INT_STATUS"].decode(read_register(self.bus, self.address, m["INT_STATUS"].address))
-        if status["FIFO_OFLOW_INT"]:
-            self._write("USER_CTRL", m["USER_CTRL"].compose(FIFO_EN=1, FIFO_RST=1))
-            return FifoRead(_decode_frames(b""), overflowed=True)
-        frames = self.fifo_count_bytes() // regs.FIFO_FRAME_BYTES
+        count = self.fifo_count_bytes()
+        if count > regs.FIFO_DEPTH_BYTES - regs.FIFO_FRAME_BYTES:
+            status = m["INT_STATUS"].decode(read_register(self.bus, self.address, m["INT_STATUS"].address))
+            if status["FIFO_OFLOW_INT"]:
+                self._write("USER_CTRL", m["USER_CTRL"].compose(FIFO_EN=1, FIFO_RST=1))
+                return FifoRead(_decode_frames(b""), overflowed=True)
+        frames = count // regs.FIFO_FRAME_BYTES
         remaining = frames * regs.FIFO_FRAME_BYTES
         chunks = []
         fifo = m["FIFO_R_W"].address

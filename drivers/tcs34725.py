@@ -138,6 +138,20 @@ class TCS34725:
         c, r, g, b = (int.from_bytes(data[i:i + 2], "little") for i in range(0, 8, 2))
         return RgbcReading(c, r, g, b, self.atime, self.gain)
 
+    def read_continuous(self) -> RgbcReading | None:
+        """While the chip integrates back to back: STATUS and C, R, G, B in one 9-byte burst.
+
+        Returns the latest result (None before the first one); the next is
+        expected one integration time later. Cheaper than :meth:`measure` for
+        streaming, since the integration is not restarted.
+        """
+        data = self._read(regs.MAP["STATUS"].address, 9)
+        self._ready_at += regs.integration_ms(self.atime) / 1000.0
+        if not regs.MAP["STATUS"].decode(data[0])["AVALID"]:
+            return None
+        c, r, g, b = (int.from_bytes(data[i:i + 2], "little") for i in range(1, 9, 2))
+        return RgbcReading(c, r, g, b, self.atime, self.gain)
+
     def measure(self) -> RgbcReading:
         """A fresh reading: restart the integration, wait for AVALID, read."""
         self.start()

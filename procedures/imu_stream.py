@@ -1,7 +1,8 @@
 """Sustained MPU-9250 capture through its FIFO, logging every sample as it arrives.
 
-The FIFO holds 36 frames (36 ms at 1 kHz), so it is drained every 20 ms of
-the run's clock; on the emulator that costs no wall time. Sample times are
+The FIFO holds 36 frames (36 ms at 1 kHz), so it is drained every 15 ms of
+the run's clock, which leaves 21 ms for a slow link or a busy host; on the
+emulator waiting costs no wall time. Sample times are
 reconstructed from the drain time and the configured output rate.
 """
 
@@ -15,7 +16,7 @@ import numpy as np
 from bench.log_schema import IMU_SAMPLE
 from drivers.mpu9250 import MPU9250
 
-DRAIN_INTERVAL_S = 0.02
+DRAIN_INTERVAL_S = 0.015
 
 
 @dataclass(frozen=True)

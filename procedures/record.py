@@ -7,6 +7,8 @@ magnetometer overflows), so a recording with gaps cannot pass for a clean one.
 
 from __future__ import annotations
 
+import gc
+import time
 from dataclasses import dataclass
 
 from bench.context import RunContext
@@ -19,11 +21,14 @@ from drivers.i2c import I2CError
 from drivers.mpu9250 import MPU9250, ImuConfig
 from drivers.tca9548a import TCA9548A
 from drivers.tcs34725 import RANGE_LADDER, TCS34725, dn40
-from procedures.imu_stream import DRAIN_INTERVAL_S, ImuStream
+from procedures.imu_stream import ImuStream
 
 LIGHT_SETTING = RANGE_LADDER[1]  # 154 ms, gain 1
 STATUS_INTERVAL_S = 1.0
-TICK_S = 0.005  # the capture loop's period: the magnetometer makes a sample every 10 ms
+RECORD_DRAIN_INTERVAL_S = 0.01  # 26 ms of the FIFO's 36 ms left for a stall of the host, the link or the GC
+MAG_PERIOD_S = 0.01  # the AK8963 makes a sample every 10 ms in continuous mode 2
+MAG_EARLY_S = 0.001
+MAG_RETRY_S = 0.001
 
 
 @dataclass(frozen=True)
@@ -39,7 +44,7 @@ class RecordCapture:
 
     def __init__(self, duration_s: float, rate_hz: float = 1000.0, imu_address: int = 0x68,
                  mux_address: int = 0x70, faces: list[FaceSpec] | None = None,
-                 drain_interval_s: float = DRAIN_INTERVAL_S):
+                 drain_interval_s: float = RECORD_DRAIN_INTERVAL_S):
         divider = round(1000.0 / rate_hz) - 1
         if not 0 <= divider <= 255:
             raise ValueError(f"the IMU rate must be between 4 and 1000 Hz, not {rate_hz:g}")
@@ -108,38 +113,53 @@ class RecordCapture:
         for face, sensor in self.sensors:
             if now < sensor.ready_at:
                 continue
-            reading = sensor.collect()
+            reading = sensor.read_continuous()
+            if reading is None:
+                continue
             light = dn40(reading.clear, reading.red, reading.green, reading.blue, reading.atime, reading.gain)
             ctx.log.write(LIGHT_READING, {"time": ctx.clock.now(), "face": face.name, "mux_channel": face.mux_channel,
                                           "phase": "record", "lamp": None, **reading.as_dict(), "lux": light.lux,
                                           "cct_k": light.cct_k})
             self.counts["light"] += 1
-            sensor.start()
 
-    def _magnetometer(self, ctx: RunContext) -> None:
+    def _magnetometer(self, ctx: RunContext) -> bool:
         reading = self.mag.read()
         if reading is None:
-            return
+            return False
         self.counts["mag"] += 1
         self.counts["mag_overflow"] += int(reading.overflow)
         self.counts["mag_overrun"] += int(reading.data_overrun)
         ctx.log.write(MAG_SAMPLE, {"sample_time": ctx.clock.now(), "field_uT": reading.field_uT.tolist(),
                                    "raw_counts": list(reading.raw_counts), "overflow": reading.overflow,
                                    "data_overrun": reading.data_overrun})
+        return True
 
     def capture(self, ctx: RunContext) -> None:
         rate = self.config.sample_rate_hz
         for _, sensor in self.sensors:
             sensor.start()
+        # A full collection of the heap (numpy, scipy, rich...) can stall the loop for >10 ms, a third
+        # of the FIFO; freezing what exists now leaves the collector only the capture's own objects.
+        gc.collect()
+        gc.freeze()
         self.stream.start()  # an empty FIFO from here: every sample counted below was made after it
         start = ctx.clock.now()
+        cpu_start = time.process_time()
         next_status = start + STATUS_INTERVAL_S
         next_drain = start + self.drain_interval_s
+        next_mag = start + MAG_PERIOD_S
         while ctx.clock.now() - start < self.duration_s:
-            ctx.clock.sleep(TICK_S)
-            if self.mag is not None:
-                self._magnetometer(ctx)
-            if ctx.clock.now() >= next_drain:
+            # sleep until the next thing is due: a magnetometer sample, a FIFO drain, a light reading
+            due = [next_drain, next_status] + ([next_mag] if self.mag is not None else [])
+            due += [sensor.ready_at for _, sensor in self.sensors]
+            ctx.clock.sleep(min(due) - ctx.clock.now())
+            now = ctx.clock.now()
+            if self.mag is not None and now >= next_mag:
+                # lock on to the chip's own sample clock: poll just before the next sample is due,
+                # and again 1 ms later while it is not there yet
+                got = self._magnetometer(ctx)
+                next_mag = now + (MAG_PERIOD_S - MAG_EARLY_S if got else MAG_RETRY_S)
+            if now >= next_drain:
                 next_drain += self.drain_interval_s
                 batch = self.stream.read_now("record")
                 self.counts["imu"] += len(batch)
@@ -147,14 +167,14 @@ class RecordCapture:
                     self.counts["fifo_overflows"] += 1
                     ctx.event("fifo_overflow", "the IMU FIFO overflowed: samples were lost", level="warning",
                               show=False)
-            if self.mag is not None:
-                self._magnetometer(ctx)
             self._light(ctx)
             if ctx.clock.now() >= next_status:
                 self._status(ctx, ctx.clock.now() - start, rate)
                 next_status += STATUS_INTERVAL_S
+        gc.unfreeze()
         in_fifo = self.imu.fifo_count_bytes() // 14  # made during the last read, not lost
         elapsed = ctx.clock.now() - start
+        cpu_s = time.process_time() - cpu_start
         dropped = max(0, round(elapsed * rate - self.counts["imu"] - in_fifo) - 1)  # ±1 frame at the edges
         self._status(ctx, elapsed, rate)
         ctx.measure("record.imu_rate_error_pct", ((self.counts["imu"] + in_fifo) / elapsed / rate - 1.0) * 100.0)
@@ -162,11 +182,13 @@ class RecordCapture:
         ctx.measure("record.fifo_overflows", self.counts["fifo_overflows"])
         ctx.measure("record.mag_overflow_samples", self.counts["mag_overflow"])
         ctx.record.data.update({"duration_s": elapsed, "imu_rate_hz": rate, "counts": dict(self.counts),
-                                "imu_dropped_samples": dropped})
+                                "imu_dropped_samples": dropped, "capture_cpu_s": cpu_s,
+                                "capture_cpu_fraction_of_one_core": cpu_s / elapsed})
 
     def _status(self, ctx: RunContext, elapsed: float, rate: float) -> None:
         received = self.counts["imu"]
-        dropped = max(0, round(elapsed * rate - received) - 1)
+        in_flight = rate * (self.drain_interval_s + 0.005)  # what may sit in the FIFO between drains
+        dropped = max(0, round(elapsed * rate - received - in_flight))
         ctx.operator.status(f"{elapsed:6.1f}/{self.duration_s:g} s  IMU {received} samples "
                             f"({received / max(elapsed, 1e-9):.1f} Hz), {dropped} dropped, "
                             f"{self.counts['fifo_overflows']} overflows  mag {self.counts['mag']}  "

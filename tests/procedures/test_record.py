@@ -33,8 +33,8 @@ def test_a_clean_recording_passes_with_every_sample_logged(tmp_path, rate_hz):
     counts = topic_counts(result.run_dir / "run.mcap")
     assert counts["/imu/sample"] == pytest.approx(3.0 * rate_hz, abs=rate_hz * 0.04)
     assert counts["/mag/sample"] == pytest.approx(300, abs=5)  # 100 Hz
-    # six faces, each restarted when collected: 2.4 ms start-up + 153.6 ms integration + the loop's latency
-    assert counts["/light/reading"] == pytest.approx(6 * 3.0 / (0.0024 + 0.1536 + 0.0025), abs=8)
+    # six faces integrating back to back, 153.6 ms each
+    assert counts["/light/reading"] == pytest.approx(6 * 3.0 / 0.1536, abs=8)
     data = json.loads((result.run_dir / "result.json").read_text())["data"]
     assert data["imu_dropped_samples"] == 0
 
