@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from rich.console import Console
@@ -53,6 +54,8 @@ def _build_parser() -> argparse.ArgumentParser:
     emulate.add_argument("--corrupt-rate", type=float, default=0.0,
                          help="fault: corrupt this fraction of reply bytes")
     emulate.add_argument("--stop-after", type=float, metavar="S", help="fault: the unit stops answering after S s")
+    emulate.add_argument("--who-am-i", type=lambda text: int(text, 0), metavar="0xNN",
+                         help="fault: the MPU-9250 answers WHO_AM_I with this value")
     check = sub.add_parser("check", help="probe every device a station file names and say what answered")
     check.add_argument("--station", type=Path, required=True, help="station file (TOML)")
     return parser
@@ -165,6 +168,10 @@ def cmd_emulate(args) -> int:
         if not 0 <= getattr(args, name) <= 1:
             raise ConfigError(f"--{name.replace('_', '-')} is a fraction from 0 to 1, not {getattr(args, name):g}")
     profile = load_profile(args.profile or DEFAULT_PROFILE)
+    if args.who_am_i is not None:
+        if not 0 <= args.who_am_i <= 255:
+            raise ConfigError(f"--who-am-i takes a byte 0x00..0xff, not {args.who_am_i}")
+        profile = replace(profile, imu=replace(profile.imu, who_am_i=args.who_am_i))
     return run_emulator(profile, args.serve, args.seed, args.station_out, args.nack_rate, args.drop_rate,
                         args.corrupt_rate, args.stop_after)
 

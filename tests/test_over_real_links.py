@@ -142,3 +142,26 @@ def test_record_over_the_bus_pirate_accounts_for_every_sample(tmp_path, emulator
     data = json.loads((run_dir / "result.json").read_text())["data"]
     assert data["imu_dropped_samples"] == 0 and data["counts"]["fifo_overflows"] == 0
     assert data["counts"]["imu"] == pytest.approx(750, abs=15) and data["counts"]["mag"] > 250
+
+
+def test_a_wrong_chip_over_the_pty_is_an_error_naming_it(tmp_path):
+    emu = Emulator(tmp_path, four_lamp_profile(tmp_path), ["--who-am-i", "0x70"], serve=("buspirate",))
+    try:
+        bench = Bench(tmp_path, ["run", "six-position", "--station", str(emu.station), "--serial", "W",
+                                 "--out", "runs"])
+        assert bench.finish() == 3
+    finally:
+        emu.stop()
+    text = "\n".join(bench.out.seen)
+    assert "answered WHO_AM_I = 0x70 (an MPU-6500)" in text and "Traceback" not in text
+
+
+def test_lost_serial_bytes_are_survived_by_resynchronising(tmp_path):
+    emu = Emulator(tmp_path, four_lamp_profile(tmp_path), ["--drop-rate", "0.002"], serve=("buspirate",))
+    try:
+        bench = Bench(tmp_path, ["check", "--station", str(emu.station)])
+        code = bench.finish(60)
+    finally:
+        emu.stop()
+    assert code == 0, "\n".join(bench.out.seen)
+    assert "answered as expected" in "\n".join(bench.out.seen)
