@@ -75,8 +75,11 @@ def check_station(station: Station) -> list[CheckRow]:
             for face in unit.faces:
                 channel = mux.channel(face.mux_channel)
                 sensor = TCS34725(channel, clock, where=f"face {face.face} ({channel.describe()})")
-                _probe(rows, f"TCS34725 face {face.face}", channel.describe(),
-                       lambda s=sensor: f"{s.probe().part} (ID 0x{s.probe().who_am_i:02x})")
+                def sensor_answer(s=sensor) -> str:
+                    identity = s.probe()
+                    return f"{identity.part} (ID 0x{identity.who_am_i:02x})"
+
+                _probe(rows, f"TCS34725 face {face.face}", channel.describe(), sensor_answer)
             try:
                 mux.select(None)
             except I2CError:

@@ -113,7 +113,7 @@ def cmd_procedures(console: Console) -> int:
 def cmd_run(args, console: Console) -> int:
     from bench.reports.terminal import print_summary
     from bench.runner import execute
-    from bench.session import ProcedureOptions, emulated_setup, station_setup
+    from bench.session import ProcedureOptions, emulated_setup, station_limits, station_setup
     from bench.station import load_station
     from fixtures import DEFAULT_PROFILE
     from fixtures.profile import load_profile
@@ -146,9 +146,13 @@ def cmd_run(args, console: Console) -> int:
                   ask_serial=_ask_serial, seed=args.seed, script=script)
     if station is not None and args.profile is None:
         setup, bench = station_setup(args.procedure, station, args.out, **common)
+    elif station is not None:  # an emulated station with another profile: the station's name and limits stay
+        common["limit_overrides"] = station_limits(station, args.procedure) + list(args.limits)
+        setup, bench = emulated_setup(args.procedure, load_profile(args.profile), args.out, station=station.name,
+                                      **common)
     else:
-        profile = load_profile(args.profile or (station.emulation_profile().path if station else DEFAULT_PROFILE))
-        setup, bench = emulated_setup(args.procedure, profile, args.out, **common)
+        setup, bench = emulated_setup(args.procedure, load_profile(args.profile or DEFAULT_PROFILE), args.out,
+                                      **common)
     try:
         result = execute(setup)
     finally:
