@@ -39,6 +39,14 @@ def bridged(request, tmp_path):
     emu.stop()
 
 
+def place_the_unit_six_times(bench, emulator):
+    """Answer each placement prompt as a technician would: turn the (emulated) unit, then press Enter."""
+    for number, key in enumerate(("+Z up", "-Z up", "+Y up", "-Y up", "+X up", "-X up"), start=1):
+        bench.out.wait_for(f"Position {number} of 6: {key}.")
+        emulator.command(f"pose {key}")
+        bench.answer()
+
+
 def run_dirs(path):
     return sorted(p for p in path.iterdir() if p.is_dir())
 
@@ -47,10 +55,7 @@ def test_six_position_over_each_bridge_driven_in_two_processes(tmp_path, bridged
     emulator = bridged
     bench = Bench(tmp_path, ["run", "six-position", "--station", str(emulator.station), "--serial", "PTY-1",
                              "--capture-seconds", "1", "--out", "runs"])
-    for number, key in enumerate(("+Z up", "-Z up", "+Y up", "-Y up", "+X up", "-X up"), start=1):
-        bench.out.wait_for(f"Position {number} of 6: {key}.")
-        emulator.command(f"pose {key}")  # the technician's hands
-        bench.answer()
+    place_the_unit_six_times(bench, emulator)
     assert bench.finish() == 0, "\n".join(bench.out.seen[-20:])
     (run_dir,) = run_dirs(tmp_path / "runs")
     result = json.loads((run_dir / "result.json").read_text())
@@ -117,10 +122,7 @@ def test_transient_nacks_are_retried_and_logged(tmp_path):
     try:
         bench = Bench(tmp_path, ["run", "six-position", "--station", str(emu.station), "--serial", "NACKY",
                                  "--capture-seconds", "1", "--out", "runs"])
-        for number, key in enumerate(("+Z up", "-Z up", "+Y up", "-Y up", "+X up", "-X up"), start=1):
-            bench.out.wait_for(f"Position {number} of 6: {key}.")
-            emu.command(f"pose {key}")
-            bench.answer()
+        place_the_unit_six_times(bench, emu)
         assert bench.finish() == 0, "\n".join(bench.out.seen[-20:])
     finally:
         emu.stop()
