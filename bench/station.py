@@ -148,8 +148,15 @@ def _panel(root: Table) -> PanelConfig | None:
 
 def _limits(root: Table) -> dict[str, dict]:
     """Limit overrides per procedure, checked against the procedure's measurements when it runs."""
+    from procedures import REGISTRY
+
     t = root.table("limits")
-    out = {procedure: t.free_table(procedure) for procedure in list(t.data)}
+    out = {}
+    for procedure in list(t.data):
+        if procedure not in REGISTRY:
+            raise ConfigError(f"{t.source}: key 'limits.{procedure}' names no procedure (known: "
+                              f"{', '.join(REGISTRY)})")
+        out[procedure] = t.free_table(procedure)
     t.done()
     return out
 

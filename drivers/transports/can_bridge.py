@@ -128,4 +128,7 @@ class CanBridgeI2C:
         if not self._closed:
             self._closed = True
             if self.owns_bus:
-                self.bus.shutdown()
+                try:
+                    self.bus.shutdown()
+                except (can.CanError, OSError):
+                    pass  # the adapter may already be gone; nothing more to release

@@ -48,6 +48,8 @@ GOOD_BUS = '[station]\nname = "s"\n[bus]\ntransport = "buspirate"\nport = "/dev/
      "key 'light_panel.body_from_fixture' must be a rotation matrix"),
     (GOOD_BUS + "[light_panel]\nport = \"emulated\"\n", "can be \"emulated\" only with bus.transport"),
     (GOOD_BUS + "[extra]\n", "unknown key 'extra'"),
+    (GOOD_BUS + "[limits.six_position.\"accel.zero_g_offset.z\"]\nunit = \"mg\"\n",
+     "key 'limits.six_position' names no procedure"),
 ])
 def test_station_mistakes_name_the_key_and_the_file(tmp_path, text, words):
     path = tmp_path / "station.toml"
