@@ -1,8 +1,10 @@
 """The MCAP run log: everything a run observed, written as it happens.
 
-Chunked and zstd-compressed (the TypeScript reader needs chunks), flushed at
-least once per second of log time and of wall time, so that a crash loses at
-most the last second. Message times come from the run's clock.
+Chunked and zstd-compressed (the TypeScript reader needs chunks). No chunk
+spans a second or more of log time (the chunk is finished before a message
+that would stretch it that far), and the file is flushed at least once a second
+of wall time too, so that a crash loses at most the last second. Message
+times come from the run's clock.
 """
 
 from __future__ import annotations
@@ -32,7 +34,8 @@ class RunLog:
         for topic in ALL_TOPICS:
             self._register(topic)
         self._writer.add_metadata(RUN_METADATA, {k: str(v) for k, v in metadata.items()})
-        self._last_flush_log_ns = 0
+        self._chunk_first_ns: int | None = None  # earliest and latest log time in the open chunk
+        self._chunk_last_ns: int | None = None
         self._last_flush_wall = time.monotonic()
         self.closed = False
         self.message_count = 0
@@ -49,12 +52,13 @@ class RunLog:
         if self.closed:
             return
         t_ns = int(round((self.clock.now() if at is None else at) * 1e9))
+        self._before(t_ns)
         seq = self._sequence[topic.name]
         self._sequence[topic.name] = seq + 1
         self._writer.add_message(channel_id=self._channels[topic.name], log_time=t_ns, publish_time=t_ns,
                                  sequence=seq, data=json.dumps(message, separators=(",", ":")).encode())
         self.message_count += 1
-        self._maybe_flush(t_ns)
+        self._after()
 
     def write_encoded(self, topic: Topic, times_s: list[float], payloads: list[bytes]) -> None:
         """Log many messages already encoded as JSON (the hot path for sensor samples)."""
@@ -65,24 +69,31 @@ class RunLog:
         add = self._writer.add_message
         for t, data in zip(times_s, payloads, strict=True):
             t_ns = int(round(t * 1e9))
+            self._before(t_ns)
             add(channel_id=channel, log_time=t_ns, publish_time=t_ns, sequence=seq, data=data)
             seq += 1
         self._sequence[topic.name] = seq
         self.message_count += len(payloads)
-        self._maybe_flush(t_ns)
+        self._after()
 
-    def _maybe_flush(self, t_ns: int) -> None:
-        if self._last_flush_log_ns == 0:
-            self._last_flush_log_ns = t_ns
-        wall = time.monotonic()
-        if t_ns - self._last_flush_log_ns >= FLUSH_INTERVAL_S * 1e9 or wall - self._last_flush_wall >= FLUSH_INTERVAL_S:
+    def _before(self, t_ns: int) -> None:
+        """Finish the open chunk first if this message would make it span a second or more."""
+        first, last = self._chunk_first_ns, self._chunk_last_ns
+        if first is not None and max(last, t_ns) - min(first, t_ns) >= FLUSH_INTERVAL_S * 1e9:
             self.flush()
-            self._last_flush_log_ns = t_ns
-            self._last_flush_wall = wall
+            first = last = None
+        self._chunk_first_ns = t_ns if first is None else min(first, t_ns)
+        self._chunk_last_ns = t_ns if last is None else max(last, t_ns)
+
+    def _after(self) -> None:
+        if time.monotonic() - self._last_flush_wall >= FLUSH_INTERVAL_S:
+            self.flush()
 
     def flush(self) -> None:
         if not self.closed:
             self._writer.flush()
+            self._chunk_first_ns = self._chunk_last_ns = None
+            self._last_flush_wall = time.monotonic()
 
     def close(self, result_metadata: dict[str, str] | None = None) -> None:
         """Finish the file (summary, index, footer). Safe to call twice."""

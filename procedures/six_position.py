@@ -198,12 +198,13 @@ class SixPositionCalibration:
             window = [joined]
             check = check_stillness(joined.accel_g, joined.gyro_dps, s.stillness)
             if check.still:
-                ctx.event("still", f"Still: accel spread {check.accel_std_mg:.1f} mg, gyro spread "
-                          f"{check.gyro_std_dps:.2f} °/s", show=False, **check.__dict__)
+                ctx.event("still", f"Still: accel drift {check.accel_drift_mg:.1f} mg, noise "
+                          f"{check.accel_std_mg:.1f} mg; gyro drift {check.gyro_drift_dps:.2f} °/s",
+                          show=False, **check.__dict__)
                 return joined.accel_g.mean(axis=0)
             if ctx.clock.now() >= next_status:
-                ctx.operator.status(f"waiting for stillness: accel spread {check.accel_std_mg:.1f} mg, "
-                                    f"gyro spread {check.gyro_std_dps:.2f} °/s")
+                ctx.operator.status(f"waiting for stillness: accel drift {check.accel_drift_mg:.1f} mg, "
+                                    f"gyro drift {check.gyro_drift_dps:.2f} °/s")
                 next_status = ctx.clock.now() + 1.0
         raise HardwareError(f"the unit did not keep still within {s.still_timeout_s:g} s at {position.key}: "
                             "make sure the jig stands on a steady bench and nothing moves it")
@@ -231,10 +232,10 @@ class SixPositionCalibration:
                 check = check_stillness(part.accel_g, part.gyro_dps, s.stillness)
                 if not check.still:
                     ctx.event("capture_discarded",
-                              f"The unit moved during the capture at {position.key} (accel spread "
-                              f"{check.accel_std_mg:.1f} mg, gyro spread {check.gyro_std_dps:.2f} °/s): "
-                              "keep the jig still; capturing again.", level="warning", reason="motion",
-                              accel_std_mg=check.accel_std_mg, gyro_std_dps=check.gyro_std_dps)
+                              f"The unit moved during the capture at {position.key} (accel drift "
+                              f"{check.accel_drift_mg:.1f} mg, spread {check.accel_std_mg:.1f} mg; gyro drift "
+                              f"{check.gyro_drift_dps:.2f} °/s): keep the jig still; capturing again.",
+                              level="warning", reason="motion", **check.__dict__)
                     return None
                 checked += window
         samples = ImuBatch.join(batches).slice(0, need)

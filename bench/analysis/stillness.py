@@ -11,10 +11,22 @@ from bench.analysis.six_position import POSITIONS, Position
 
 @dataclass(frozen=True)
 class StillnessThresholds:
-    """A window is still when every axis's standard deviation is below these."""
+    """A window is still when its slow drift and its shaking are both small.
 
-    accel_std_mg: float = 10.0
-    gyro_std_dps: float = 0.5
+    Drift: the spread (max − min) of the means of ``segments`` equal parts of the
+    window, per axis, which a turn or a settling unit moves but white noise
+    barely does (each mean averages it down); for a noisy sensor the limit
+    grows to ``noise_margin`` standard errors of a segment mean. Shaking: the standard deviation
+    per axis, bounded loosely so that a noisy but healthy sensor still counts as
+    still while a knock or a vibration does not.
+    """
+
+    accel_drift_mg: float = 5.0
+    gyro_drift_dps: float = 0.3
+    accel_std_mg: float = 50.0
+    gyro_std_dps: float = 2.0
+    segments: int = 5
+    noise_margin: float = 5.0  # the drift limit is at least this many standard errors of a segment mean
 
 
 @dataclass(frozen=True)
@@ -22,20 +34,36 @@ class StillnessCheck:
     still: bool
     accel_std_mg: float  # the largest per-axis standard deviation in the window
     gyro_std_dps: float
+    accel_drift_mg: float  # the largest per-axis spread of the segment means
+    gyro_drift_dps: float
+
+
+def _drift(x: np.ndarray, segments: int) -> float:
+    parts = np.array_split(x, segments)
+    means = np.array([p.mean(axis=0) for p in parts])
+    return float(np.max(means.max(axis=0) - means.min(axis=0)))
 
 
 def check_stillness(accel_g: np.ndarray, gyro_dps: np.ndarray, thresholds: StillnessThresholds
                     ) -> StillnessCheck:
-    """Spread of a window of samples (n, 3) against the thresholds.
+    """Drift and spread of a window of samples (n, 3) against the thresholds.
 
-    The standard deviation, not the mean, is tested so that a gyro bias of a few
-    °/s (within the datasheet's ±5 °/s) does not look like motion.
+    Neither test looks at the mean itself, so a gyro bias of a few °/s (within
+    the datasheet's ±5 °/s) or an accelerometer offset does not look like motion.
     """
-    if len(accel_g) < 2:
-        return StillnessCheck(False, float("inf"), float("inf"))
-    a = float(np.max(np.std(accel_g, axis=0))) * 1000.0
-    g = float(np.max(np.std(gyro_dps, axis=0)))
-    return StillnessCheck(a < thresholds.accel_std_mg and g < thresholds.gyro_std_dps, a, g)
+    if len(accel_g) < 2 * thresholds.segments:
+        inf = float("inf")
+        return StillnessCheck(False, inf, inf, inf, inf)
+    a_std = float(np.max(np.std(accel_g, axis=0))) * 1000.0
+    g_std = float(np.max(np.std(gyro_dps, axis=0)))
+    a_drift = _drift(accel_g, thresholds.segments) * 1000.0
+    g_drift = _drift(gyro_dps, thresholds.segments)
+    per_segment = np.sqrt(thresholds.segments / len(accel_g))  # standard error of a segment mean, per σ
+    a_limit = max(thresholds.accel_drift_mg, thresholds.noise_margin * a_std * per_segment)
+    g_limit = max(thresholds.gyro_drift_dps, thresholds.noise_margin * g_std * per_segment)
+    still = (a_drift < a_limit and g_drift < g_limit
+             and a_std < thresholds.accel_std_mg and g_std < thresholds.gyro_std_dps)
+    return StillnessCheck(still, a_std, g_std, a_drift, g_drift)
 
 
 @dataclass(frozen=True)

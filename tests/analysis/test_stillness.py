@@ -3,7 +3,7 @@ import numpy as np
 from bench.analysis.six_position import POSITIONS
 from bench.analysis.stillness import StillnessThresholds, check_stillness, detect_orientation
 
-T = StillnessThresholds(accel_std_mg=10.0, gyro_std_dps=0.5)
+T = StillnessThresholds()
 
 
 def test_quiet_samples_with_a_gyro_bias_are_still():
@@ -11,7 +11,20 @@ def test_quiet_samples_with_a_gyro_bias_are_still():
     accel = np.array([0, 0, 1.0]) + rng.normal(0, 0.002, (500, 3))
     gyro = np.array([4.0, -3.0, 2.0]) + rng.normal(0, 0.07, (500, 3))  # biases within the datasheet's ±5 °/s
     check = check_stillness(accel, gyro, T)
-    assert check.still and check.accel_std_mg < 3 and check.gyro_std_dps < 0.1
+    assert check.still and check.accel_std_mg < 3 and check.gyro_std_dps < 0.1 and check.accel_drift_mg < 2
+
+
+def test_a_ten_times_noisier_sensor_still_counts_as_still():
+    rng = np.random.default_rng(5)
+    stills = [check_stillness(np.array([0, 0, 1.0]) + rng.normal(0, 0.02, (500, 3)),
+                              rng.normal(0, 0.6, (500, 3)), T).still for _ in range(200)]
+    assert sum(stills) >= 198
+
+
+def test_a_slow_tilt_is_not_still_even_when_quiet():
+    t = np.linspace(0, 0.5, 500)[:, None]
+    accel = np.hstack([0.02 * t, 0 * t, 1 + 0 * t])  # 10 mg of drift over the window
+    assert not check_stillness(accel, np.zeros((500, 3)), T).still
 
 
 def test_shaking_is_not_still():
@@ -28,7 +41,7 @@ def test_turning_is_not_still():
 
 
 def test_too_few_samples_are_never_still():
-    assert not check_stillness(np.zeros((1, 3)), np.zeros((1, 3)), T).still
+    assert not check_stillness(np.zeros((5, 3)), np.zeros((5, 3)), T).still
 
 
 def test_each_position_is_recognised_with_offsets_and_a_small_tilt():

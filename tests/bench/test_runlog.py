@@ -55,3 +55,19 @@ def test_a_killed_writer_leaves_all_but_the_last_second(tmp_path):
             pass  # the file has no footer: the reader stops where the damage begins
     assert saved == list(range(len(saved)))
     assert len(saved) >= 9_000
+
+
+def test_no_chunk_spans_a_second_of_log_time(tmp_path):
+    clock = VirtualClock(1000.0)
+    log = RunLog(tmp_path / "run.mcap", clock, {})
+    for i in range(5000):  # 5 s of samples, each batch with times reaching back before the clock
+        clock.sleep(0.001)
+        if i % 20 == 0:
+            log.write_encoded(IMU_SAMPLE, [clock.now() - 0.02 + k * 0.001 for k in range(20)], [b"{}"] * 20)
+        log.write(PROCEDURE_EVENT, {"time": clock.now()})
+    log.close()
+    from mcap.reader import make_reader
+    with open(tmp_path / "run.mcap", "rb") as fh:
+        chunks = make_reader(fh).get_summary().chunk_indexes
+    assert len(chunks) >= 5
+    assert all(c.message_end_time - c.message_start_time < 1_000_000_000 for c in chunks)

@@ -130,15 +130,29 @@ def test_a_bump_during_capture_discards_it_and_captures_again(tmp_path):
     assert result.record.data["positions"][5]["residual_mg"] < 1.0  # the bumped data did not reach the fit
 
 
-def test_a_unit_that_never_settles_ends_as_error_with_a_sentence(tmp_path):
-    noisy = load_profile(PROFILES_DIR / "default.toml")
-    from dataclasses import replace
-    noisy = replace(noisy, imu=replace(noisy.imu, accel=replace(noisy.imu.accel, noise_density=3e-3)))
-    result, _ = emulated_run(tmp_path, profile=noisy)
+def test_a_jig_that_never_stops_shaking_ends_as_error_with_a_sentence(tmp_path):
+    from bench.runner import execute
+    from bench.session import ProcedureOptions, emulated_setup
+
+    setup, bench = emulated_setup("six-position", load_profile(PROFILES_DIR / "default.toml"), tmp_path, seed=1,
+                                  options=ProcedureOptions(capture_seconds=1.0))
+    bench.world.bump(bench.clock.now(), duration_s=1e6, accel_amplitude_g=0.05)  # a pump on the bench
+    result = execute(setup)
     assert result.outcome is Outcome.ERROR
     assert "did not keep still" in result.record.error
     assert json.loads((result.run_dir / "result.json").read_text())["outcome"] == "ERROR"
     assert messages(result.run_dir / "run.mcap", "/result")[0]["outcome"] == "ERROR"
+
+
+def test_a_noisy_but_healthy_unit_is_still_calibrated(tmp_path):
+    from dataclasses import replace
+
+    noisy = load_profile(PROFILES_DIR / "default.toml")
+    noisy = replace(noisy, imu=replace(noisy.imu, accel=replace(noisy.imu.accel, noise_density=3e-3)))  # 10x
+    result, _ = emulated_run(tmp_path, profile=noisy, capture_seconds=2.0)
+    assert result.outcome is Outcome.PASS
+    values = {m.name: m.value for m in result.record.measurements}
+    assert values["accel.zero_g_offset.z"] == pytest.approx(55.0, abs=2.0)
 
 
 def test_the_technician_aborting_ends_as_aborted_and_keeps_the_log(tmp_path):
