@@ -56,6 +56,24 @@ def _build_parser() -> argparse.ArgumentParser:
     emulate.add_argument("--stop-after", type=float, metavar="S", help="fault: the unit stops answering after S s")
     emulate.add_argument("--who-am-i", type=lambda text: int(text, 0), metavar="0xNN",
                          help="fault: the MPU-9250 answers WHO_AM_I with this value")
+    log = sub.add_parser("log", help="review, verify, recover, report or export a run log (MCAP)")
+    logs = log.add_subparsers(dest="log_command", metavar="LOG_COMMAND")
+    p = logs.add_parser("info", help="what the log holds, from its summary")
+    p.add_argument("file", type=Path)
+    p.add_argument("--json", action="store_true")
+    p = logs.add_parser("verify", help="CRCs, finished, result consistent with the measurements")
+    p.add_argument("file", type=Path)
+    p = logs.add_parser("recover", help="write a finished MCAP with every complete record of a damaged one")
+    p.add_argument("file", type=Path)
+    p.add_argument("-o", "--output", type=Path, required=True)
+    p = logs.add_parser("report", help="regenerate the run's reports from the log alone")
+    p.add_argument("file", type=Path)
+    p.add_argument("-o", "--output", type=Path, help="folder (default: the log's)")
+    p = logs.add_parser("export", help="one topic as CSV or JSON lines")
+    p.add_argument("file", type=Path)
+    p.add_argument("--topic", required=True)
+    p.add_argument("--format", default="csv")
+    p.add_argument("-o", "--output", type=Path)
     check = sub.add_parser("check", help="probe every device a station file names and say what answered")
     check.add_argument("--station", type=Path, required=True, help="station file (TOML)")
     return parser
@@ -210,6 +228,13 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_emulate(args)
         if args.command == "check":
             return cmd_check(args, console)
+        if args.command == "log":
+            from bench import log_commands
+
+            handler = getattr(log_commands, f"cmd_{args.log_command}", None) if args.log_command else None
+            if handler is None:
+                parser.parse_args(["log", "--help"])
+            return handler(args, console)
         parser.print_help()
         return EXIT_USAGE
     except BenchError as exc:
@@ -221,6 +246,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         err.print("aborted: Ctrl-C pressed before the run started; nothing was recorded", markup=False, soft_wrap=True)
         return EXIT_ABORTED
+    except Exception as exc:  # a bug: still one sentence for the technician, never a traceback
+        err.print(f"internal error: {type(exc).__name__}: {exc} (a bench software bug; please report it with the "
+                  "command you ran)", markup=False, soft_wrap=True)
+        return EXIT_ERROR
 
 
 if __name__ == "__main__":

@@ -8,6 +8,7 @@ the record, and the outcome comes from :func:`bench.records.decide_outcome`.
 from __future__ import annotations
 
 import hashlib
+import json
 import platform
 import time
 import traceback
@@ -115,9 +116,9 @@ def execute(setup: RunSetup) -> RunResult:
         outcome = decide_outcome(record)
         result = build_result(record, outcome)
         log.write(RESULT, result)
-        log.close({"outcome": outcome.value, "end_time": _iso(record.ended)})
+        log.close(result_metadata(result))
     result["log"] = {"file": log.path.name, "sha256": sha256_of(log.path)}
-    write_reports(run_dir, result, record.calibration)
+    write_reports(run_dir, result)
     return RunResult(record, outcome, run_dir, result)
 
 
@@ -159,6 +160,14 @@ def _end_step(ctx: RunContext, step_record: StepRecord, outcome: Outcome, messag
     step_record.message = message
     level = {"ERROR": "error", "ABORTED": "warning"}.get(outcome.value, "info")
     ctx.event("step_ended", message or outcome.value, level=level, show=False, outcome=outcome.value)
+
+
+def result_metadata(result: dict[str, Any]) -> dict[str, str]:
+    """The MCAP ``result`` metadata: enough for ``bench log info`` and campaigns without reading messages."""
+    return {"outcome": result["outcome"], "end_time": str(result["ended"]), "procedure": result["procedure"],
+            "serial": str(result["dut"]["serial"]), "error": result.get("error") or "",
+            "aborted": result.get("aborted") or "",
+            "measurements": json.dumps(result["measurements"], separators=(",", ":"))}
 
 
 def _iso(t: float) -> str:

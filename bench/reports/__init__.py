@@ -13,14 +13,14 @@ from bench.reports.markdown import markdown_report
 from bench.reports.sections import section_for
 
 
-def write_reports(run_dir: Path, result: dict[str, Any], calibration: dict[str, Any] | None) -> list[Path]:
+def write_reports(run_dir: Path, result: dict[str, Any]) -> list[Path]:
     """result.json first (the record of truth), then the calibration, then the readable reports."""
     written = []
     result_path = run_dir / "result.json"
     result_path.write_text(json.dumps(result, indent=2) + "\n")
     written.append(result_path)
-    if calibration is not None:
-        written += write_calibration_files(run_dir, calibration, result)
+    if result.get("calibration") is not None:
+        written += write_calibration_files(run_dir, result["calibration"], result)
     section = section_for(result)
     for name, text in (("report.md", markdown_report(result, section)), ("report.html", html_report(result, section)),
                        ("junit.xml", junit_xml(result))):

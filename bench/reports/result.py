@@ -34,4 +34,5 @@ def build_result(record: RunRecord, outcome: Outcome) -> dict[str, Any]:
         "steps": [s.as_dict() for s in record.steps],
         "measurements": [m.as_dict() for m in record.measurements],
         "data": record.data,
+        "calibration": record.calibration,
     }
