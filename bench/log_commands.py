@@ -30,13 +30,13 @@ def cmd_info(args, console: Console) -> int:
         return 0
     run = summary.run
     console.print(f"{summary.path}: {run.get('procedure', '?')} run of unit {run.get('serial', '?')} at station "
-                  f"{run.get('station', '?')}, software {run.get('software_version', '?')}", markup=False)
+                  f"{run.get('station', '?')}, software {run.get('software_version', '?')}", markup=False, soft_wrap=True)
     if summary.finished:
         console.print(f"outcome {summary.result.get('outcome', '?')}, from {_time(summary.start_time)} for "
                       f"{(summary.end_time or 0) - (summary.start_time or 0):.1f} s, {summary.message_count} messages, "
-                      f"{summary.size_bytes} bytes", markup=False)
+                      f"{summary.size_bytes} bytes", markup=False, soft_wrap=True)
     else:
-        console.print(summary.note, style="bold yellow", markup=False)
+        console.print(summary.note, style="bold yellow", markup=False, soft_wrap=True)
     table = Table(title="Topics", title_justify="left")
     for column in ("topic", "messages", "rate (Hz)"):
         table.add_column(column)
@@ -57,7 +57,7 @@ def cmd_verify(args, console: Console) -> int:
     problems = verify(args.file)
     if not problems:
         console.print(f"{args.file}: CRCs good, finished, result consistent with its measurements.",
-                      style="bold green", markup=False)
+                      style="bold green", markup=False, soft_wrap=True)
         return 0
     for p in problems:
         console.print(f"{args.file}: {p}", style="bold red", markup=False, soft_wrap=True)
@@ -89,7 +89,7 @@ def cmd_report(args, console: Console) -> int:
     except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
         raise LogError(f"{path}: the logged result is incomplete or damaged ({type(exc).__name__}: {exc}), so "
                        "no report can be made from it") from None
-    console.print(f"wrote {', '.join(p.name for p in written)} to {out}", markup=False)
+    console.print(f"wrote {', '.join(p.name for p in written)} to {out}", markup=False, soft_wrap=True)
     return 0
 
 
@@ -128,5 +128,126 @@ def cmd_export(args, console: Console) -> int:
         if args.output:
             out.close()
     if args.output:
-        console.print(f"exported {count} messages of {args.topic} to {args.output}", markup=False)
+        console.print(f"exported {count} messages of {args.topic} to {args.output}", markup=False, soft_wrap=True)
     return 0
+
+
+def cmd_campaign(args, console: Console) -> int:
+    from bench.campaign import campaign, campaign_document
+
+    rows = campaign(args.folder)
+    doc = campaign_document(rows)
+    if args.json:
+        print(json.dumps(doc, indent=2))
+        return 0
+    table = Table(title=f"Campaign: {args.folder}", title_justify="left")
+    for column in ("serial", "procedure", "date", "outcome"):
+        table.add_column(column, no_wrap=True)
+    table.add_column("key results")
+    for r in rows:
+        results = "  ".join(f"{short_label(k)} {format_value(v)}" for k, v in r.results.items()) or r.note
+        table.add_row(r.serial, r.procedure, r.date, r.outcome, results)
+    console.print(table)
+    rate = doc["pass_rate"]
+    console.print(f"{doc['count']} runs, {doc['passed']} of {doc['judged']} judged runs passed"
+                  + ("" if rate is None else f" ({100 * rate:.0f} %)"), markup=False, soft_wrap=True)
+    for procedure, keys in doc["spread"].items():
+        spread = Table(title=f"Spread across units: {procedure}", title_justify="left")
+        for column in ("result", "n", "mean", "std", "min", "max"):
+            spread.add_column(column)
+        for key, s in keys.items():
+            spread.add_row(key, str(s["n"]), *(format_value(s[k]) for k in ("mean", "std", "min", "max")))
+        console.print(spread)
+    return 0
+
+
+def short_label(name: str) -> str:
+    """accel.zero_g_offset.x -> offset.x, light.rms_error_deg -> rms_error_deg: enough to tell them apart."""
+    parts = name.split(".")
+    return ".".join(p.replace("zero_g_", "").replace("sensitivity_error", "sens").replace("max_position_", "max_")
+                    for p in parts[1:])
+
+
+def cmd_plot(args, console: Console) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from bench.logfile import summarise
+
+    times, values = [], []
+    for t, message in iter_topic(args.file, args.topic):
+        value = _field(message, args.field)
+        if value is None:
+            continue
+        times.append(t / 1e9)
+        values.append(value)
+    if not values:
+        raise LogError(f"{args.file}: no {args.topic} message has a numeric field {args.field!r}")
+    t0 = times[0]
+    fig, ax = plt.subplots(figsize=(9, 4), layout="constrained")
+    data = [v if isinstance(v, list) else [v] for v in values]
+    width = max(len(v) for v in data)
+    for i in range(width):
+        ax.plot([t - t0 for t, v in zip(times, data, strict=True) if len(v) > i],
+                [v[i] for v in data if len(v) > i], ".-" if len(values) < 200 else "-", linewidth=0.8,
+                markersize=3, label=f"{args.field}[{i}]" if width > 1 else args.field)
+    leaf = args.field.split(".")[-1].split("[")[0]
+    drawn = set()
+    for m in summarise(args.file).measurements:
+        if leaf and leaf in m["name"]:
+            for bound in ("low", "high"):
+                if m[bound] is not None and (bound, m[bound]) not in drawn:
+                    drawn.add((bound, m[bound]))
+                    ax.axhline(m[bound], color="tab:red", linestyle="--", linewidth=0.8,
+                               label=f"{bound} limit {m[bound]:g} {m['unit']}")
+    ax.set_xlabel("time since the first message (s)")
+    ax.set_ylabel(args.field)
+    ax.set_title(f"{args.topic} {args.field}")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    out = Path(args.output) if args.output else Path(args.file).with_name(
+        f"{args.topic.strip('/').replace('/', '_')}_{args.field.replace('.', '_')}.png")
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    console.print(f"wrote {out} ({len(values)} points)", markup=False, soft_wrap=True)
+    return 0
+
+
+def _field(message: dict, path: str):
+    """``accel_g`` (a vector), ``accel_g.2``, ``accel_g[2]`` or ``fields.tilt_deg`` of a decoded message."""
+    value: Any = message
+    for part in path.replace("[", ".").replace("]", "").split("."):
+        if isinstance(value, dict) and part in value:
+            value = value[part]
+        elif isinstance(value, list) and part.isdigit() and int(part) < len(value):
+            value = value[int(part)]
+        else:
+            return None
+    if isinstance(value, bool):
+        return float(value)
+    if isinstance(value, (int, float)):
+        return float(value)
+    if isinstance(value, list) and value and all(isinstance(v, (int, float)) for v in value):
+        return [float(v) for v in value]
+    return None
+
+
+def cmd_reanalyze(args, console: Console) -> int:
+    from bench.reanalysis import reanalyze
+
+    r = reanalyze(args.file)
+    table = Table(title=f"Re-analysis of {args.file} ({r.procedure})", title_justify="left")
+    for column in ("measurement", "unit", "logged", "recomputed", "logged outcome", "recomputed outcome", ""):
+        table.add_column(column)
+    for row in r.rows:
+        mark = "identical" if row.identical else "DIFFERS"
+        table.add_row(row.name, row.unit, format_value(row.logged), format_value(row.recomputed), row.logged_outcome,
+                      row.recomputed_outcome, mark)
+    console.print(table)
+    same = sum(row.identical for row in r.rows)
+    console.print(f"{same} of {len(r.rows)} measurements identical; outcome logged {r.logged_outcome}, "
+                  f"recomputed {r.recomputed_outcome}" + (" — THE OUTCOME CHANGED" if r.outcome_changed else ""),
+                  style="bold red" if r.outcome_changed else "bold green", markup=False, soft_wrap=True)
+    return 1 if r.outcome_changed else 0

@@ -81,6 +81,16 @@ class PositionCapture:
         }
 
 
+def measurement_values(figures: analysis.SensorFigures, residuals_mg: np.ndarray) -> dict[str, float]:
+    """The procedure's measurements, by name, from the calibration's figures (also used by re-analysis)."""
+    values = {f"accel.zero_g_offset.{a}": float(figures.zero_g_offset_mg[i]) for i, a in enumerate(AXES)}
+    values.update({f"accel.sensitivity_error.{a}": float(figures.sensitivity_error_pct[i]) for i, a in enumerate(AXES)})
+    values.update({f"accel.cross_axis.{a}{b}": float(figures.cross_axis_pct[i, j])
+                   for i, a in enumerate(AXES) for j, b in enumerate(AXES) if i != j})
+    values["accel.max_position_residual"] = float(np.max(residuals_mg))
+    return values
+
+
 class SixPositionCalibration:
     name = "six-position"
     title = "Six-position accelerometer calibration"
@@ -254,15 +264,8 @@ class SixPositionCalibration:
         means = np.array([c.samples.accel_counts.mean(axis=0) for c in self.captures])
         targets = np.array([c.position.expected_g for c in self.captures])
         residuals = analysis.position_residuals_mg(cal, means, targets)
-        for i, a in enumerate(AXES):
-            ctx.measure(f"accel.zero_g_offset.{a}", figures.zero_g_offset_mg[i])
-        for i, a in enumerate(AXES):
-            ctx.measure(f"accel.sensitivity_error.{a}", figures.sensitivity_error_pct[i])
-        for i, a in enumerate(AXES):
-            for j, b in enumerate(AXES):
-                if i != j:
-                    ctx.measure(f"accel.cross_axis.{a}{b}", figures.cross_axis_pct[i, j])
-        ctx.measure("accel.max_position_residual", float(residuals.max()))
+        for name, value in measurement_values(figures, residuals).items():
+            ctx.measure(name, value)
         positions = []
         for capture, calibrated, residual in zip(self.captures, cal.apply(means), residuals, strict=True):
             entry = capture.summary(lsb_per_g)

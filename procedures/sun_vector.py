@@ -28,7 +28,6 @@ from drivers.tcs34725 import RANGE_LADDER, TCS34725, RgbcReading, dn40, measure_
 from fixtures.light_panel import PanelLamp
 
 REFERENCE_SETTING = 1  # RANGE_LADDER index at which dark counts are judged: 154 ms, gain 1
-MIN_DARK_SIGMA_COUNTS = 0.5  # a noise-free reading still has quantisation
 
 
 @dataclass(frozen=True)
@@ -166,12 +165,9 @@ class SunVectorTest:
     def _pool_noise(self) -> None:
         """Use at least the faces' pooled noise at each setting: a few readings can understate one face's."""
         for index in range(len(RANGE_LADDER)):
-            own = [f.dark_sigma[index] for f in self._usable]
-            if not own:
-                return
-            pooled = float(np.sqrt(np.mean(np.square(own))))
-            for face in self._usable:
-                face.dark_sigma[index] = max(face.dark_sigma[index], pooled, MIN_DARK_SIGMA_COUNTS)
+            faces = self._usable
+            for face, sigma in zip(faces, sv.pooled_dark_sigma([f.dark_sigma[index] for f in faces]), strict=True):
+                face.dark_sigma[index] = sigma
 
     @staticmethod
     def _lit_state(panel) -> str:
@@ -199,13 +195,12 @@ class SunVectorTest:
             for r in bucket:
                 self._log_reading(ctx, face, r, "lamp", lamp)
             saturated = any(r.saturated for r in bucket)
-            mean_clear = float(np.mean([r.clear for r in bucket]))
-            cpl = first.counts_per_lux
-            sigma_counts = face.dark_sigma[index] * np.sqrt(1 / len(bucket) + 1 / self.settings.dark_readings)
-            signal = (mean_clear - face.dark_mean[index]) / cpl
-            details = {"clear": mean_clear, "dark": face.dark_mean[index], "atime": first.atime,
+            clears = [r.clear for r in bucket]
+            signal, sigma = sv.face_signal(clears, face.dark_mean[index], face.dark_sigma[index],
+                                           self.settings.dark_readings, first.counts_per_lux)
+            details = {"clear": float(np.mean(clears)), "dark": face.dark_mean[index], "atime": first.atime,
                        "gain": first.gain, "saturated": saturated}
-            out[face.spec.name] = (signal, sigma_counts / cpl, not saturated, details)
+            out[face.spec.name] = (signal, sigma, not saturated, details)
         return out
 
     def lamp_sequence(self, ctx: RunContext) -> None:
@@ -279,6 +274,9 @@ class SunVectorTest:
                        "problem": f.problem, "responsivity_used": f.responsivity,
                        "dark_counts": f.dark_mean.get(REFERENCE_SETTING)} for f in self.faces],
             "responsivity_source": self.responsivity_source,
+            "settings": {"dark_readings": self.settings.dark_readings,
+                         "readings_per_lamp": self.settings.readings_per_lamp,
+                         "threshold_sigma": self.settings.threshold_sigma},
             "rms_error_deg": rms if errors else None,
             "max_error_deg": max(errors) if errors else None,
         }

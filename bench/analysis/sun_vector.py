@@ -40,6 +40,26 @@ class SunEstimate:
         return self.direction_body is not None
 
 
+MIN_DARK_SIGMA_COUNTS = 0.5  # a noise-free reading still has quantisation
+
+
+def pooled_dark_sigma(own: list[float]) -> list[float]:
+    """Each face's dark noise at one setting, but at least the faces' pooled noise (few readings can
+    understate one face's) and at least the quantisation."""
+    if not own:
+        return []
+    pooled = float(np.sqrt(np.mean(np.square(own))))
+    return [max(s, pooled, MIN_DARK_SIGMA_COUNTS) for s in own]
+
+
+def face_signal(clears: list[float], dark_mean: float, dark_sigma: float, dark_readings: int,
+                counts_per_lux: float) -> tuple[float, float]:
+    """(signal, sigma) of a face in normalised clear units (counts / CPL): the mean of ``clears`` less
+    the dark frame's mean at the same setting; sigma from the dark noise of both means."""
+    sigma_counts = dark_sigma * np.sqrt(1.0 / len(clears) + 1.0 / dark_readings)
+    return (float(np.mean(clears)) - dark_mean) / counts_per_lux, float(sigma_counts / counts_per_lux)
+
+
 def lit_mask(signals: np.ndarray, sigmas: np.ndarray, threshold_sigma: float) -> np.ndarray:
     return np.asarray(signals) > threshold_sigma * np.asarray(sigmas)
 

@@ -1,0 +1,209 @@
+"""``bench log reanalyze``: the procedure's analysis run again on the samples a log holds, with today's code.
+
+The samples are taken exactly as the run used them (the accepted captures
+of the six-position run; the dark frame and each lamp's final readings of the
+sun-vector test), the analysis is the same code the procedures call, and the
+limits are the ones the run was judged by. The outcome is decided again by
+the same rule.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from mcap.reader import make_reader
+
+from bench.analysis import six_position as sixpos
+from bench.analysis import sun_vector as sv
+from bench.logfile import READ_ERRORS, LogError, check_file
+from bench.records import Measurement, Outcome, RunRecord, StepRecord, decide_outcome
+from drivers import tcs34725_registers as tcs_regs
+
+TOPICS = ("/result", "/measurement", "/procedure/event", "/imu/sample", "/light/reading")
+
+
+@dataclass
+class Comparison:
+    name: str
+    unit: str
+    logged: float | None
+    recomputed: float | None
+    logged_outcome: str
+    recomputed_outcome: str
+
+    @property
+    def identical(self) -> bool:
+        if self.logged is None or self.recomputed is None:
+            return self.logged is None and self.recomputed is None
+        return abs(self.logged - self.recomputed) <= 1e-9 * max(1.0, abs(self.logged))
+
+
+@dataclass
+class Reanalysis:
+    procedure: str
+    rows: list[Comparison]
+    logged_outcome: str
+    recomputed_outcome: str
+
+    @property
+    def outcome_changed(self) -> bool:
+        return self.logged_outcome != self.recomputed_outcome
+
+
+def _read(path: Path) -> dict[str, list[dict[str, Any]]]:
+    check_file(path)
+    messages: dict[str, list] = defaultdict(list)
+    with path.open("rb") as fh:
+        try:
+            for _, channel, message in make_reader(fh).iter_messages(topics=list(TOPICS), log_time_order=True):
+                messages[channel.topic].append(json.loads(message.data))
+        except READ_ERRORS as exc:
+            raise LogError(f"{path} cannot be read to the end ({str(exc) or type(exc).__name__}): "
+                           "run 'bench log verify' on it") from None
+    if not messages["/result"]:
+        raise LogError(f"{path} holds no /result message: the run did not end, so there is nothing to compare")
+    return messages
+
+
+def _six_position(messages) -> dict[str, float]:
+    result = messages["/result"][-1]
+    lsb_per_g = {2: 16384.0, 4: 8192.0, 8: 4096.0, 16: 2048.0}[result["data"]["imu"]["accel_range_g"]]
+    events = messages["/procedure/event"]
+    done = {e["fields"]["position"]: e for e in events if e["event"] == "capture_done"}
+    discarded: dict[str, float] = {}
+    for e in events:
+        if e["event"] == "capture_discarded" and e["step"].startswith("position_"):
+            key = sixpos.POSITIONS[int(e["step"].split("_")[1]) - 1].key
+            discarded[key] = e["time"]
+    samples = defaultdict(list)
+    for s in messages["/imu/sample"]:
+        if s.get("phase") == "capture":
+            samples[s["position"]].append(s)
+    raws, expected, means, targets = [], [], [], []
+    for position in sixpos.POSITIONS:
+        if position.key not in done:
+            continue
+        after = discarded.get(position.key, -np.inf)
+        accepted = [s["accel_counts"] for s in samples[position.key] if s["sample_time"] > after]
+        accepted = np.array(accepted[:done[position.key]["fields"]["samples"]], dtype=float)
+        raws.append(accepted)
+        expected.append(np.tile(position.expected_g, (len(accepted), 1)))
+        means.append(accepted.mean(axis=0))
+        targets.append(position.expected_g)
+    if len(raws) < 4:
+        return {}
+    cal = sixpos.fit(np.vstack(raws), np.vstack(expected))
+    figures = sixpos.sensor_figures(cal, lsb_per_g)
+    residuals = sixpos.position_residuals_mg(cal, np.array(means), np.array(targets))
+    from procedures.six_position import measurement_values
+
+    return measurement_values(figures, residuals)
+
+
+def _sun_vector(messages) -> dict[str, float]:
+    from drivers.tcs34725 import RANGE_LADDER
+    from procedures.sun_vector import REFERENCE_SETTING
+
+    result = messages["/result"][-1]
+    data = result["data"]
+    settings = data.get("settings", {"dark_readings": 8, "threshold_sigma": 5.0})
+    faces = data["faces"]
+    names = [f["face"] for f in faces]
+    responsivity = next((e["fields"]["responsivities"] for e in messages["/procedure/event"]
+                         if e["event"] == "responsivity"), {n: 1.0 for n in names})
+    dark: dict[tuple[str, int, int], list[int]] = defaultdict(list)
+    lamp_readings: dict[tuple[int, str], list[dict]] = defaultdict(list)
+    for r in messages["/light/reading"]:
+        if r["phase"] == "dark":
+            dark[(r["face"], r["atime"], r["gain"])].append(r["clear"])
+        elif r["phase"] == "lamp":
+            lamp_readings[(r["lamp"], r["face"])].append(r)
+    dark_mean = {k: float(np.mean(v)) for k, v in dark.items()}
+    dark_sigma = {k: float(np.std(v, ddof=1)) if len(v) > 1 else 0.0 for k, v in dark.items()}
+    for atime, gain in RANGE_LADDER:  # the same pooling as the run
+        keys = [(n, atime, gain) for n in names if (n, atime, gain) in dark_sigma]
+        for key, sigma in zip(keys, sv.pooled_dark_sigma([dark_sigma[k] for k in keys]), strict=True):
+            dark_sigma[key] = sigma
+    values: dict[str, float] = {}
+    ref = RANGE_LADDER[REFERENCE_SETTING]
+    for name in names:
+        values[f"light.dark_counts.{name}"] = dark_mean.get((name, *ref), float("nan"))
+    values["light.sensors_unidentified"] = float(sum(not f["identified"] for f in faces))
+    normals = np.array([f["normal_body"] for f in faces])
+    errors, saturated, undetermined = [], 0, 0
+    for lamp in data["lamps"]:
+        k = lamp["index"]
+        signals, sigmas = np.zeros(len(faces)), np.ones(len(faces))
+        usable = np.zeros(len(faces), bool)
+        for i, name in enumerate(names):
+            readings = lamp_readings.get((k, name))
+            if not readings:
+                continue
+            last = readings[-1]
+            bucket = []
+            for r in reversed(readings):  # the final readings at the setting auto-ranging settled on
+                if (r["atime"], r["gain"]) != (last["atime"], last["gain"]):
+                    break
+                bucket.append(r)
+            key = (name, last["atime"], last["gain"])
+            signal, sigma = sv.face_signal([r["clear"] for r in bucket], dark_mean[key], dark_sigma[key],
+                                           settings["dark_readings"],
+                                           tcs_regs.counts_per_lux(last["atime"], last["gain"]))
+            is_saturated = any(r["saturated"] for r in bucket)
+            saturated += int(is_saturated)
+            signals[i], sigmas[i], usable[i] = signal / responsivity[name], sigma / responsivity[name], \
+                not is_saturated
+        estimate = sv.estimate_sun_vector(normals, signals, sigmas, settings["threshold_sigma"], usable)
+        if estimate.determined:
+            error = sv.angle_deg(estimate.direction_body, lamp["truth_body"])
+            errors.append(error)
+        else:
+            error = float("nan")
+            undetermined += 1
+        values[f"light.lamp_error_deg.{k}"] = error
+    values["light.rms_error_deg"] = float(np.sqrt(np.mean(np.square(errors)))) if errors else float("nan")
+    values["light.lamps_undetermined"] = float(undetermined)
+    values["light.saturated_readings"] = float(saturated)
+    return values
+
+
+ANALYSES = {"six-position": _six_position, "sun-vector": _sun_vector}
+
+
+def reanalyze(path: str | Path) -> Reanalysis:
+    path = Path(path)
+    messages = _read(path)
+    result = messages["/result"][-1]
+    procedure = result["procedure"]
+    if procedure not in ANALYSES:
+        raise LogError(f"{path} is a {procedure!r} run, which has no analysis to re-run "
+                       f"(re-analysable: {', '.join(ANALYSES)})")
+    try:
+        values = ANALYSES[procedure](messages)
+    except (KeyError, IndexError, ValueError, TypeError) as exc:
+        raise LogError(f"{path} lacks what the {procedure} analysis needs ({type(exc).__name__}: {exc})") from None
+    rows, recomputed = [], []
+    for m in messages["/measurement"]:
+        logged = Measurement.from_dict(m)
+        new_value = values.get(m["name"])
+        new = logged if new_value is None else Measurement(
+            logged.name, new_value, logged.unit, logged.low, logged.high, _judge(new_value, logged.low, logged.high))
+        recomputed.append(new)
+        rows.append(Comparison(m["name"], m["unit"], m["value"], None if np.isnan(new.value) else new.value,
+                               m["outcome"], new.outcome.value))
+    record = RunRecord(procedure, "", "", "", 0.0)
+    record.steps = [StepRecord(s["name"], s["title"], Outcome(s["outcome"])) for s in result["steps"]]
+    record.measurements = recomputed
+    record.error, record.aborted = result.get("error"), result.get("aborted")
+    return Reanalysis(procedure, rows, result["outcome"], decide_outcome(record).value)
+
+
+def _judge(value: float, low: float | None, high: float | None) -> Outcome:
+    from bench.records import MeasurementSpec
+
+    return MeasurementSpec("", "", "", low, high).judge(value, "").outcome

@@ -1,0 +1,100 @@
+"""bench log reanalyze and campaign: today's code on yesterday's samples, and many runs at once."""
+
+import json
+
+import numpy as np
+import pytest
+
+from bench.campaign import campaign, campaign_document
+from bench.cli import main
+from bench.reanalysis import reanalyze
+from fixtures import PROFILES_DIR
+from fixtures.six_position_jig import OperatorScript
+from tests.conftest import emulated_run, emulated_sun_run
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("campaign")
+    script = OperatorScript(wrong_face_first={"+Y up"}, bump_during_capture={"-Z up"})
+    six, _ = emulated_run(root, seed=2, script=script)
+    bad, _ = emulated_run(root, profile=PROFILES_DIR / "out_of_spec.toml", seed=3)
+    sun, _ = emulated_sun_run(root, seed=2)
+    return root, six, bad, sun
+
+
+def test_reanalysis_of_both_procedures_is_identical(runs):
+    _, six, bad, sun = runs
+    for run in (six, bad, sun):
+        r = reanalyze(run.run_dir / "run.mcap")
+        assert not r.outcome_changed and all(row.identical for row in r.rows), r.procedure
+        assert len(r.rows) == len(run.record.measurements)
+
+
+def test_a_changed_analysis_shows_up_as_differences_and_exit_1(runs, monkeypatch, capsys):
+    _, six, _, _ = runs
+    from bench.analysis import six_position
+
+    real = six_position.sensor_figures
+
+    def drifted(cal, lsb):  # "today's code" reads offsets 100 mg higher
+        f = real(cal, lsb)
+        return six_position.SensorFigures(f.zero_g_offset_mg + 100.0, f.sensitivity_error_pct, f.cross_axis_pct)
+
+    monkeypatch.setattr(six_position, "sensor_figures", drifted)
+    assert main(["log", "reanalyze", str(six.run_dir / "run.mcap")]) == 1
+    out = capsys.readouterr().out
+    assert "10 of 13 measurements identical" in out and "THE OUTCOME CHANGED" in out
+
+
+def test_campaign_rows_pass_rate_and_spread(runs):
+    root, six, bad, sun = runs
+    doc = campaign_document(campaign(root, workers=1))
+    assert doc["count"] == 3 and doc["judged"] == 3 and doc["passed"] == 2
+    assert doc["pass_rate"] == pytest.approx(2 / 3)
+    z = doc["spread"]["six-position"]["accel.zero_g_offset.z"]
+    assert z["n"] == 2 and z["min"] == pytest.approx(55.0, abs=1) and z["max"] == pytest.approx(120.0, abs=1)
+    assert doc["spread"]["sun-vector"]["light.rms_error_deg"]["n"] == 1
+
+
+def test_campaign_names_damaged_and_unfinished_logs(runs, tmp_path, capsys):
+    root, six, _, _ = runs
+    data = (six.run_dir / "run.mcap").read_bytes()
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "run.mcap").write_bytes(data[: len(data) // 2])
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "run.mcap").write_bytes(b"not a log at all")
+    (tmp_path / "c").mkdir()
+    (tmp_path / "c" / "run.mcap").write_bytes(data)
+    assert main(["log", "campaign", str(tmp_path), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    outcomes = sorted(r["outcome"] for r in doc["runs"])
+    assert outcomes == ["PASS", "UNFINISHED", "UNREADABLE"] and doc["pass_rate"] == 1.0
+
+
+def test_campaign_uses_every_core_on_many_logs(runs, tmp_path):
+    root, six, _, _ = runs
+    data = (six.run_dir / "run.mcap").read_bytes()
+    for i in range(12):
+        (tmp_path / f"run{i}.mcap").write_bytes(data)
+    rows = campaign(tmp_path, workers=2)
+    assert len(rows) == 12 and all(r.outcome == "PASS" for r in rows)
+
+
+def test_plot_draws_a_field_and_its_limits(runs, tmp_path, capsys):
+    _, _, _, sun = runs
+    out = tmp_path / "err.png"
+    assert main(["log", "plot", str(sun.run_dir / "run.mcap"), "--topic", "/light/estimate", "--field",
+                 "error_deg", "-o", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and "(13 points)" in capsys.readouterr().out
+    assert main(["log", "plot", str(sun.run_dir / "run.mcap"), "--topic", "/light/estimate", "--field",
+                 "nonsense", "-o", str(out)]) == 3
+
+
+def test_plot_of_a_vector_field(runs, tmp_path):
+    _, six, _, _ = runs
+    out = tmp_path / "a.png"
+    assert main(["log", "plot", str(six.run_dir / "run.mcap"), "--topic", "/imu/sample", "--field", "accel_g",
+                 "-o", str(out)]) == 0
+    assert out.stat().st_size > 10_000
+    assert np.isfinite(out.stat().st_size)
