@@ -30,7 +30,8 @@ def cmd_info(args, console: Console) -> int:
         return 0
     run = summary.run
     console.print(f"{summary.path}: {run.get('procedure', '?')} run of unit {run.get('serial', '?')} at station "
-                  f"{run.get('station', '?')}, software {run.get('software_version', '?')}", markup=False, soft_wrap=True)
+                  f"{run.get('station', '?')}, software {run.get('software_version', '?')}",
+                  markup=False, soft_wrap=True)
     if summary.finished:
         console.print(f"outcome {summary.result.get('outcome', '?')}, from {_time(summary.start_time)} for "
                       f"{(summary.end_time or 0) - (summary.start_time or 0):.1f} s, {summary.message_count} messages, "
