@@ -39,6 +39,8 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="sun-vector: fit each face's responsivity and write it to calibration.json")
     run.add_argument("--calibration", type=Path,
                      help="sun-vector: use the face responsivities of this calibration.json")
+    run.add_argument("--replay", type=Path, metavar="FILE",
+                     help="run again, drivers included, on the bus transactions recorded in this run.mcap")
     record = sub.add_parser("record", help="stream IMU, magnetometer and light sensors into an MCAP log")
     record.add_argument("--duration", type=float, required=True, metavar="S", help="how long to record (s)")
     record.add_argument("--rate", type=float, default=1000.0, metavar="HZ", help="IMU output rate (4..1000 Hz)")
@@ -150,6 +152,8 @@ def cmd_run(args, console: Console) -> int:
     if args.procedure not in REGISTRY:
         raise ConfigError(f"unknown procedure '{args.procedure}': choose one of {', '.join(REGISTRY)} "
                           "(see 'bench procedures')")
+    if getattr(args, "replay", None) is not None:
+        return cmd_replay(args, console)
     station = load_station(args.station) if args.station else None
     emulated = args.emulate or (station is not None and station.emulated)
     if not emulated and (args.auto or args.profile or args.emulate_mistake):
@@ -188,6 +192,28 @@ def cmd_run(args, console: Console) -> int:
         if close is not None:
             close()
     print_summary(console, result.result, result.run_dir)
+    return EXIT_BY_OUTCOME[result.outcome]
+
+
+def cmd_replay(args, console: Console) -> int:
+    from bench.replay import compare_with_recording, replay_setup
+    from bench.reports.terminal import print_summary
+    from bench.runner import execute
+
+    if args.emulate or args.station or args.profile:
+        raise ConfigError("--replay takes the run from its log: leave out --emulate, --station and --profile")
+    setup, recording = replay_setup(args.replay, args.procedure, args.out, None if args.quiet else console)
+    result = execute(setup)
+    print_summary(console, result.result, result.run_dir)
+    differences = compare_with_recording(result.result, recording)
+    if result.outcome is Outcome.ERROR:
+        pass
+    elif differences:
+        console.print("The replay differs from the recording: " + "; ".join(differences), style="bold red",
+                      markup=False, soft_wrap=True)
+    else:
+        console.print(f"The replay reproduced all {len(result.result['measurements'])} recorded measurements.",
+                      style="bold green", markup=False, soft_wrap=True)
     return EXIT_BY_OUTCOME[result.outcome]
 
 

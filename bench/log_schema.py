@@ -33,7 +33,7 @@ def _obj(title: str, properties: dict[str, Any], required: list[str]) -> dict[st
 
 BUS_TRANSACTION = Topic("/bus/transaction", "adcs_bench.BusTransaction", _obj(
     "One combined I2C transaction as the driver saw it",
-    {"seq": _INT, "time": _NUM, "bus": _STR, "address": _INT, "write": _B64, "read_length": _INT,
+    {"seq": _INT, "time": _NUM, "end": _NUM, "bus": _STR, "address": _INT, "write": _B64, "read_length": _INT,
      "read": _B64, "status": {"type": "string", "enum": ["ok", "nack", "timeout", "disconnected", "error"]},
      "error": _STR},
     ["seq", "time", "bus", "address", "write", "read_length", "read", "status"]))
@@ -103,5 +103,5 @@ MAG_SAMPLE = Topic("/mag/sample", "adcs_bench.MagSample", _obj(
 ALL_TOPICS = (BUS_TRANSACTION, IMU_SAMPLE, FIXTURE_STATE, PROCEDURE_EVENT, OPERATOR_PROMPT, MEASUREMENT,
               RESULT, LIGHT_READING, SUN_ESTIMATE, MAG_SAMPLE)
 
-RUN_METADATA = "run"  # MCAP metadata record written at the start
+RUN_METADATA = "run"  # MCAP metadata record written at the start (wiring and options as JSON strings)
 RESULT_METADATA = "result"  # MCAP metadata record written at the end

@@ -43,8 +43,8 @@ class RecordingBus:
         return data
 
     def _record(self, seq, t, address, write, read_length, data, status, error) -> None:
-        message = {"seq": seq, "time": t, "bus": self.name, "address": address, "write": _b64(bytes(write)),
-                   "read_length": read_length, "read": _b64(data), "status": status}
+        message = {"seq": seq, "time": t, "end": self.clock.now(), "bus": self.name, "address": address,
+                   "write": _b64(bytes(write)), "read_length": read_length, "read": _b64(data), "status": status}
         if error:
             message["error"] = error
         self.log.write(BUS_TRANSACTION, message, at=t)

@@ -89,7 +89,8 @@ def execute(setup: RunSetup) -> RunResult:
     metadata = {
         "procedure": procedure.name, "serial": setup.serial, "station": setup.station,
         "software_version": __version__, "start_time": _iso(started), "start_time_unix": repr(started),
-        "emulated": str(setup.emulated).lower(), "python": platform.python_version(), **setup.metadata,
+        "emulated": str(setup.emulated).lower(), "python": platform.python_version(),
+        "max_read_bytes": str(getattr(setup.bus, "max_read_bytes", 252)), **setup.metadata,
     }
     log = RunLog(run_dir / "run.mcap", clock, metadata)
     record = RunRecord(procedure.name, setup.serial, setup.station, __version__, started, procedure.title)

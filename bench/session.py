@@ -6,6 +6,7 @@ procedure the same way.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +25,19 @@ class ProcedureOptions:
     calibration: Path | None = None  # sun-vector: a calibration.json with "faces"
     duration_s: float = 10.0  # record
     rate_hz: float = 1000.0  # record: IMU output rate
+
+
+def replay_metadata(options: ProcedureOptions | None, wiring: UnitWiring) -> dict[str, str]:
+    """What a replay needs to build the same procedure again: the options and the unit's wiring, as JSON."""
+    opts = options or ProcedureOptions()
+    return {
+        "options": json.dumps({"capture_seconds": opts.capture_seconds, "calibrate_faces": opts.calibrate_faces,
+                               "calibration": None if opts.calibration is None else str(opts.calibration),
+                               "duration_s": opts.duration_s, "rate_hz": opts.rate_hz}),
+        "wiring": json.dumps({"imu_address": wiring.imu_address, "mux_address": wiring.mux_address,
+                              "faces": [{"face": f.face, "normal_body": list(map(float, f.normal_body)),
+                                         "mux_channel": f.mux_channel} for f in wiring.faces]}),
+    }
 
 
 def _build(procedure_name: str, options: ProcedureOptions | None, wiring: UnitWiring, bench):
@@ -47,12 +61,14 @@ def emulated_setup(procedure_name: str, profile, out_root: Path, *, seed: int | 
 
     operator = operator or AutoOperator()
     bench = build_emulated_bench(profile, seed=seed, script=script)
-    procedure, fixture = _build(procedure_name, options, wiring or UnitWiring.from_profile(profile), bench)
+    wiring = wiring or UnitWiring.from_profile(profile)
+    procedure, fixture = _build(procedure_name, options, wiring, bench)
     serial = serial or profile.serial or (ask_serial(operator) if ask_serial else "UNKNOWN")
     setup = RunSetup(procedure=procedure, out_root=Path(out_root), serial=serial, station=station,
                      clock=bench.clock, operator=operator, bus=bench.bus, bus_name="emulated", fixture=fixture,
                      emulated=True, limit_overrides=list(limit_overrides),
-                     metadata={"profile": str(profile.path), "seed": "" if seed is None else str(seed)})
+                     metadata={"profile": str(profile.path), "seed": "" if seed is None else str(seed),
+                               **replay_metadata(options, wiring)})
     return setup, bench
 
 
@@ -84,5 +100,5 @@ def station_setup(procedure_name: str, station: Station, out_root: Path, *, oper
                      clock=bench.clock, operator=operator, bus=bench.bus, bus_name=bus_name, fixture=fixture,
                      emulated=False, limit_overrides=limits,
                      metadata={"station_file": station.path, "transport": station.bus.transport,
-                               "operator": station.operator or ""})
+                               "operator": station.operator or "", **replay_metadata(options, station.unit)})
     return setup, bench

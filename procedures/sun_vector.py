@@ -110,7 +110,9 @@ class SunVectorTest:
         if count != len(self.lamps):
             raise HardwareError(f"the light panel reports {count} lamps but the configuration lists "
                                 f"{len(self.lamps)}: check the lamp table against the panel")
-        ctx.event("panel_identified", f"Light panel: {idn}, {count} lamps.", idn=idn, lamps=count)
+        ctx.event("panel_identified", f"Light panel: {idn}, {count} lamps.", idn=idn, lamps=count,
+                  body_from_fixture=np.asarray(panel.body_from_fixture).tolist(),
+                  lamp_directions_fixture=[np.asarray(lamp.direction_fixture).tolist() for lamp in self.lamps])
         mux = TCA9548A(ctx.bus, self.mux_address)
         for face in self.faces:
             channel = mux.channel(face.spec.mux_channel)

@@ -1,0 +1,277 @@
+"""Replay: run a procedure again, drivers included, on the bus transactions a log recorded.
+
+The replay bus answers the drivers' transactions from the recording, in
+order, and refuses anything else: when the drivers ask for something the
+recording does not hold (a changed register sequence), the run stops as
+ERROR naming the transaction, what was asked and what was recorded. The
+run's clock follows the log: each replayed transaction sets it to the times
+the recording gives, and waiting in between adds what is waited. The
+technician's answers and the fixtures' states come from the log too.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from mcap.reader import make_reader
+
+from bench.errors import HardwareError
+from bench.logfile import READ_ERRORS, LogError, check_file
+from bench.operator import Prompt
+from bench.runner import RunSetup
+from drivers.i2c import BusDisconnected, I2CError, I2CNack, I2CTimeout
+
+TOPICS = ("/bus/transaction", "/operator/prompt", "/fixture/state", "/procedure/event", "/result", "/measurement")
+
+
+class ReplayDivergence(HardwareError):
+    """The drivers asked for a transaction the recording does not hold."""
+
+
+class ReplayClock:
+    """The run's clock in a replay.
+
+    A wait ends no earlier than the recording's next transaction began (within
+    a second): on a real-time recording the procedure decided what to do next
+    at about that moment, late by the host's scheduling, and deciding at the
+    same clock value is what makes it decide the same way.
+    """
+
+    is_virtual = True
+    CATCH_UP_S = 1.0
+
+    def __init__(self, start: float):
+        self._now = start
+        self.next_recorded = lambda: None  # the replay bus tells when its next transaction began
+
+    def now(self) -> float:
+        return self._now
+
+    def sleep(self, seconds: float) -> None:
+        if seconds > 0:
+            target = self._now + seconds
+            upcoming = self.next_recorded()
+            if upcoming is not None and target < upcoming < target + self.CATCH_UP_S:
+                target = upcoming
+            self._now = target
+
+    def advance(self, seconds: float) -> None:
+        self.sleep(seconds)
+
+    def follow(self, t: float) -> None:
+        """The recording says it is ``t`` now (never backwards)."""
+        self._now = max(self._now, t)
+
+
+def _describe(address: int, write: bytes, read_length: int) -> str:
+    return f"address 0x{address:02x}, write [{write.hex(' ') or 'nothing'}], read {read_length} bytes"
+
+
+class ReplayBus:
+    def __init__(self, transactions: list[dict[str, Any]], clock: ReplayClock, max_read_bytes: int = 252):
+        self.transactions = transactions
+        self.clock = clock
+        self.max_read_bytes = max_read_bytes
+        self.position = 0
+        clock.next_recorded = self.next_start
+
+    def next_start(self) -> float | None:
+        return self.transactions[self.position]["time"] if self.position < len(self.transactions) else None
+
+    def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
+        k = self.position
+        asked = _describe(address, bytes(write), read_length)
+        if k >= len(self.transactions):
+            raise ReplayDivergence(f"replay transaction {k}: the drivers asked for {asked}, but the recording ends "
+                                   f"after {len(self.transactions)} transactions")
+        rec = self.transactions[k]
+        rec_write = base64.b64decode(rec["write"])
+        if (rec["address"], rec_write, rec["read_length"]) != (address, bytes(write), read_length):
+            raise ReplayDivergence(
+                f"replay transaction {k}: the drivers asked for {asked}, but the recording holds "
+                f"{_describe(rec['address'], rec_write, rec['read_length'])}: the drivers' register sequence has "
+                "changed since the recording")
+        self.position += 1
+        self.clock.follow(rec["time"])
+        self.clock.follow(rec.get("end", rec["time"]))
+        status = rec["status"]
+        if status == "ok":
+            return base64.b64decode(rec["read"])
+        error = {"nack": I2CNack, "timeout": I2CTimeout, "disconnected": BusDisconnected}.get(status, I2CError)
+        raise error(rec.get("error") or f"recorded {status}", address)
+
+    def close(self) -> None:
+        pass
+
+
+class ReplayOperator:
+    """Gives the recorded answers, prompt by prompt; prints what a console operator would when given one."""
+
+    def __init__(self, prompts: list[dict[str, Any]], console=None):
+        self.answers = [p.get("answer") for p in prompts]
+        self.console = console
+
+    def say(self, text: str, level: str = "info") -> None:
+        if self.console is not None:
+            self.console.print(text, markup=False)
+
+    def ask(self, prompt: Prompt) -> str:
+        answer = self.answers.pop(0) if self.answers else prompt.default
+        if answer is None:  # the recording's technician stopped here
+            from bench.errors import OperatorAbort
+
+            raise OperatorAbort("the recorded run was stopped at this prompt")
+        return answer
+
+    def status(self, text: str) -> None:
+        pass
+
+
+class ReplayJig:
+    name = "six-position-jig (replay)"
+    emulated = False
+
+    def __init__(self, states: list[dict[str, Any]]):
+        self.placed = [s.get("placed") for s in states]
+
+    def place(self, position, prompt, operator) -> str | None:
+        operator.ask(prompt)
+        return self.placed.pop(0) if self.placed else None
+
+    def capture_started(self, position) -> None:
+        pass
+
+    def attitude_quaternion(self) -> None:
+        return None
+
+
+class ReplayPanelController:
+    def __init__(self, idn: str, lamps: int, states: list[dict[str, Any]]):
+        self.idn, self.lamps = idn, lamps
+        self.states = [s.get("placed") for s in states]
+
+    def identify(self) -> str:
+        return self.idn
+
+    def lamp_count(self) -> int:
+        return self.lamps
+
+    def lamp_on(self, index: int) -> None:
+        pass
+
+    def all_off(self) -> None:
+        pass
+
+    def lit(self) -> int | None:
+        state = self.states.pop(0) if self.states else "all off"
+        return None if state in (None, "all off") else int(state.split()[1])
+
+    def close(self) -> None:
+        pass
+
+
+@dataclass
+class Recording:
+    path: Path
+    run: dict[str, str]
+    messages: dict[str, list[dict[str, Any]]]
+
+
+def read_recording(path: str | Path) -> Recording:
+    path = Path(path)
+    check_file(path)
+    messages: dict[str, list] = defaultdict(list)
+    with path.open("rb") as fh:
+        try:
+            reader = make_reader(fh)
+            run = next((dict(m.metadata) for m in reader.iter_metadata() if m.name == "run"), None)
+            for _, channel, message in reader.iter_messages(topics=list(TOPICS), log_time_order=False):
+                messages[channel.topic].append(json.loads(message.data))
+        except READ_ERRORS as exc:
+            raise LogError(f"{path} cannot be replayed: it cannot be read to the end "
+                           f"({str(exc) or type(exc).__name__}); run 'bench log verify' on it") from None
+    if run is None:
+        raise LogError(f"{path} has no run metadata: it was not written by a bench run")
+    messages["/bus/transaction"].sort(key=lambda t: t["seq"])
+    return Recording(path, run, messages)
+
+
+def replay_setup(path: str | Path, procedure_name: str, out_root: Path, console=None) -> tuple[RunSetup, Recording]:
+    rec = read_recording(path)
+    run = rec.run
+    if run.get("procedure") != procedure_name:
+        from bench.errors import ConfigError
+
+        raise ConfigError(f"{path} records a {run.get('procedure')!r} run, not {procedure_name!r}: replay it as "
+                          f"'bench run {run.get('procedure')} --replay {path}'")
+    if "wiring" not in run or "options" not in run:
+        raise LogError(f"{path} was written before replays were possible (no wiring in its metadata)")
+    wiring, options = json.loads(run["wiring"]), json.loads(run["options"])
+    clock = ReplayClock(float(run["start_time_unix"]))
+    bus = ReplayBus(rec.messages["/bus/transaction"], clock, int(run.get("max_read_bytes", 252)))
+    operator = ReplayOperator(rec.messages["/operator/prompt"], console)
+    states = rec.messages["/fixture/state"]
+    events = rec.messages["/procedure/event"]
+    if procedure_name == "six-position":
+        from procedures.six_position import SixPositionCalibration
+
+        procedure = SixPositionCalibration(options["capture_seconds"], imu_address=wiring["imu_address"])
+        fixture = ReplayJig(states)
+    elif procedure_name == "sun-vector":
+        from fixtures.light_panel import LightPanel, PanelLamp
+        from procedures.sun_vector import FaceSpec, SunVectorTest
+
+        panel_event = next((e for e in events if e["event"] == "panel_identified"), None)
+        if panel_event is None:
+            raise LogError(f"{path}: the recorded run never identified the light panel, so there is nothing to "
+                           "replay")
+        f = panel_event["fields"]
+        lamps = [PanelLamp(i, np.asarray(d)) for i, d in enumerate(f["lamp_directions_fixture"])]
+        controller = ReplayPanelController(f["idn"], f["lamps"], states)
+        fixture = LightPanel(controller, lamps, np.asarray(f["body_from_fixture"]), clock)
+        used = next((e["fields"]["responsivities"] for e in events if e["event"] == "responsivity"), None)
+        from_file = options.get("calibration") is not None
+        faces = [FaceSpec(x["face"], np.asarray(x["normal_body"]), x["mux_channel"]) for x in wiring["faces"]]
+        procedure = SunVectorTest(faces, lamps, wiring["mux_address"], used if from_file else None,
+                                  options["calibrate_faces"])
+    elif procedure_name == "record":
+        from procedures.record import FaceSpec as RecordFace
+        from procedures.record import RecordCapture
+
+        faces = [RecordFace(x["face"], x["mux_channel"]) for x in wiring["faces"]]
+        procedure = RecordCapture(options["duration_s"], options["rate_hz"], wiring["imu_address"],
+                                  wiring["mux_address"], faces)
+        fixture = ReplayJig(states)
+    else:
+        raise LogError(f"{path}: procedure {procedure_name!r} cannot be replayed")
+    setup = RunSetup(procedure=procedure, out_root=Path(out_root), serial=run.get("serial", "UNKNOWN"),
+                     station=f"replay of {run.get('station', '?')}", clock=clock, operator=operator, bus=bus,
+                     bus_name=f"replay:{path}", fixture=fixture, emulated=run.get("emulated") == "true",
+                     metadata={"replay_of": str(path), "wiring": run["wiring"], "options": run["options"]})
+    return setup, rec
+
+
+def compare_with_recording(result: dict[str, Any], rec: Recording) -> list[str]:
+    """Differences between the replayed run's measurements and the recorded ones (empty: identical)."""
+    recorded = {m["name"]: m for m in rec.messages["/measurement"]}
+    now = {m["name"]: m for m in result["measurements"]}
+    out = []
+    for name in sorted(set(recorded) | set(now)):
+        a, b = recorded.get(name), now.get(name)
+        if a is None or b is None:
+            out.append(f"{name}: {'only in the replay' if a is None else 'missing from the replay'}")
+        elif a["outcome"] != b["outcome"] or not _same(a["value"], b["value"]):
+            out.append(f"{name}: recorded {a['value']} ({a['outcome']}), replayed {b['value']} ({b['outcome']})")
+    return out
+
+
+def _same(a, b) -> bool:
+    if a is None or b is None:
+        return a is None and b is None
+    return abs(a - b) <= 1e-9 * max(1.0, abs(a))

@@ -1,0 +1,85 @@
+"""Replay: the procedure, drivers included, run again on a log's recorded transactions."""
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from bench.records import Outcome
+from bench.replay import compare_with_recording, replay_setup
+from bench.runner import execute
+from fixtures.six_position_jig import OperatorScript
+from tests.conftest import DATA, emulated_run, emulated_sun_run
+
+LOGS = DATA / "logs"
+RECORDED = [("six-position", "six_position_emulated.mcap"), ("sun-vector", "sun_vector_emulated.mcap"),
+            ("sun-vector", "sun_vector_buspirate_pty.mcap"), ("sun-vector", "sun_vector_slcan_pty.mcap")]
+
+
+def replay(path, procedure, out):
+    setup, recording = replay_setup(path, procedure, out)
+    result = execute(setup)
+    return result, recording
+
+
+@pytest.mark.parametrize("procedure, name", RECORDED, ids=[n for _, n in RECORDED])
+def test_recorded_logs_replay_to_the_same_result(tmp_path, procedure, name):
+    result, recording = replay(LOGS / name, procedure, tmp_path)
+    assert result.outcome is Outcome.PASS
+    assert compare_with_recording(result.result, recording) == []
+
+
+def test_a_fresh_six_position_run_replays_with_the_same_calibration(tmp_path):
+    original, _ = emulated_run(tmp_path / "a", seed=4, script=OperatorScript(bump_during_capture={"+Y up"}))
+    result, recording = replay(original.run_dir / "run.mcap", "six-position", tmp_path / "b")
+    assert compare_with_recording(result.result, recording) == []
+    assert result.result["calibration"] == original.result["calibration"]
+    assert (result.run_dir / "calibration.h").read_text().split("*/", 1)[1] == \
+        (original.run_dir / "calibration.h").read_text().split("*/", 1)[1]
+
+
+def test_a_fresh_sun_vector_run_replays_with_the_same_estimates(tmp_path):
+    original, _ = emulated_sun_run(tmp_path / "a", seed=4)
+    result, _ = replay(original.run_dir / "run.mcap", "sun-vector", tmp_path / "b")
+    assert [lamp["estimate_body"] for lamp in result.result["data"]["lamps"]] == \
+        [lamp["estimate_body"] for lamp in original.result["data"]["lamps"]]
+
+
+def test_a_changed_register_sequence_stops_the_replay_naming_the_transaction(tmp_path, monkeypatch):
+    from drivers import mpu9250
+
+    real = mpu9250.MPU9250.configure
+
+    def configure_with_an_extra_write(self, config):
+        self._write("INT_ENABLE", 0x01)  # a driver change: one more register written
+        real(self, config)
+
+    monkeypatch.setattr(mpu9250.MPU9250, "configure", configure_with_an_extra_write)
+    result, _ = replay(LOGS / "six_position_emulated.mcap", "six-position", tmp_path)
+    assert result.outcome is Outcome.ERROR
+    assert "replay transaction 4: the drivers asked for address 0x68, write [38 01], read 0 bytes" in \
+        result.record.error
+    assert "the recording holds address 0x68, write [1a 03]" in result.record.error
+
+
+def test_replay_from_the_command_line(tmp_path, capsys):
+    from bench.cli import main
+
+    log = tmp_path / "run.mcap"
+    shutil.copy(LOGS / "sun_vector_emulated.mcap", log)
+    assert main(["run", "sun-vector", "--replay", str(log), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    assert "The replay reproduced all 14 recorded measurements" in capsys.readouterr().out
+    assert main(["run", "six-position", "--replay", str(log), "--out", str(tmp_path / "out")]) == 2
+    assert "records a 'sun-vector' run" in capsys.readouterr().err
+    assert main(["run", "six-position", "--replay", str(tmp_path / "nope.mcap")]) == 3
+
+
+def test_the_replayed_log_is_itself_a_complete_log(tmp_path):
+    result, _ = replay(LOGS / "sun_vector_emulated.mcap", "sun-vector", tmp_path)
+    from bench.logfile import verify
+
+    assert verify(result.run_dir / "run.mcap") == []
+    run = json.loads((result.run_dir / "result.json").read_text())
+    assert run["station"]["name"].startswith("replay of")
+    assert Path(result.run_dir).parent == tmp_path
