@@ -7,6 +7,7 @@ grow with the file; the rest read the messages.
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import struct
@@ -16,9 +17,10 @@ from pathlib import Path
 from typing import Any
 
 import zstandard
-from mcap.exceptions import McapError
-from mcap.reader import make_reader
-from mcap.records import Channel, Message, Metadata, Schema
+from mcap.exceptions import EndOfFile, McapError
+from mcap.opcode import Opcode
+from mcap.reader import FOOTER_SIZE, make_reader
+from mcap.records import Channel, Footer, Message, Metadata, MetadataIndex, Schema, Statistics, SummaryOffset
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
@@ -83,28 +85,69 @@ class LogSummary:
                 "run_metadata": self.run, "note": self.note}
 
 
+def _records(data: bytes) -> list:
+    """The records in a slice of a file (the slice's end is where reading stops)."""
+    out = []
+    try:
+        for record in StreamReader(io.BytesIO(data), skip_magic=True).records:
+            out.append(record)
+    except EndOfFile:
+        pass
+    return out
+
+
+def _summary_groups(fh, size: int) -> tuple[dict[int, Channel], Statistics, dict[str, dict[str, str]]] | None:
+    """Channels, statistics and metadata through the footer's summary offsets: a few small reads
+    whatever the file's length (the chunk indexes, which grow with it, are never read)."""
+    if size < len(MAGIC) * 2 + FOOTER_SIZE:
+        return None
+    fh.seek(size - len(MAGIC) - FOOTER_SIZE)
+    footer = next((r for r in _records(fh.read(FOOTER_SIZE)) if isinstance(r, Footer)), None)
+    if footer is None or footer.summary_offset_start == 0:
+        return None
+    fh.seek(footer.summary_offset_start)
+    offsets = {r.group_opcode: r for r in _records(fh.read(size - len(MAGIC) - FOOTER_SIZE
+                                                           - footer.summary_offset_start))
+               if isinstance(r, SummaryOffset)}
+
+    def group(opcode: Opcode) -> list:
+        o = offsets.get(opcode)
+        if o is None:
+            return []
+        fh.seek(o.group_start)
+        return _records(fh.read(o.group_length))
+
+    channels = {r.id: r for r in group(Opcode.CHANNEL) if isinstance(r, Channel)}
+    stats = next((r for r in group(Opcode.STATISTICS) if isinstance(r, Statistics)), None)
+    if stats is None:
+        return None
+    metadata = {}
+    for index in group(Opcode.METADATA_INDEX):
+        if isinstance(index, MetadataIndex):
+            fh.seek(index.offset)
+            record = next((r for r in _records(fh.read(index.length)) if isinstance(r, Metadata)), None)
+            if record is not None:
+                metadata[record.name] = dict(record.metadata)
+    return channels, stats, metadata
+
+
 def summarise(path: str | Path) -> LogSummary:
-    """What the log is, from its summary and metadata index only; a log without a summary is scanned."""
+    """What the log is, from its summary offsets and metadata only; a log without a summary is scanned."""
     path = Path(path)
     check_file(path)
     size = path.stat().st_size
     with path.open("rb") as fh:
         try:
-            reader = make_reader(fh)
-            summary = reader.get_summary()
+            found = _summary_groups(fh, size)
         except READ_ERRORS:
-            summary = None
-        if summary is None or summary.statistics is None:
-            return _scan_unfinished(path, size)
-        try:
-            metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-        except READ_ERRORS as exc:
-            raise LogError(f"{path}: its metadata cannot be read ({exc}): run 'bench log verify' on it") from None
-    stats = summary.statistics
+            found = None
+    if found is None:
+        return _scan_unfinished(path, size)
+    channels, stats, metadata = found
     start, end = stats.message_start_time / 1e9, stats.message_end_time / 1e9
     span = max(end - start, 1e-9)
     topics = []
-    for cid, channel in sorted(summary.channels.items(), key=lambda kv: kv[1].topic):
+    for cid, channel in sorted(channels.items(), key=lambda kv: kv[1].topic):
         n = stats.channel_message_counts.get(cid, 0)
         topics.append(TopicSummary(channel.topic, n, n / span if n > 1 else None))
     result = metadata.get(RESULT_METADATA, {})
@@ -300,3 +343,58 @@ def _judge(m: dict) -> str:
     value = m.get("value")
     spec = MeasurementSpec(m.get("name", ""), m.get("unit", ""), "", m.get("low"), m.get("high"))
     return spec.judge(float("nan") if value is None else value, "").outcome.value
+
+
+def fast_messages(path: str | Path, topics: set[str]) -> Iterator[tuple[str, int, bytes]]:
+    """(topic, log time ns, data) of the given topics, chunk by chunk in file order.
+
+    Walks each chunk's records with ``struct`` directly and skips the messages
+    of other channels without building objects for them: several times faster
+    than the general reader on logs of many small messages. Finished logs only.
+    """
+    import struct as st
+
+    path = Path(path)
+    check_file(path)
+    with path.open("rb") as fh:
+        try:
+            summary = make_reader(fh).get_summary()
+        except READ_ERRORS as exc:
+            raise LogError(f"{path} cannot be read ({str(exc) or type(exc).__name__})") from None
+        if summary is None:
+            raise LogError(f"{path} has no summary (the run did not finish): run 'bench log recover' first")
+        wanted = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in topics}
+        decompress = zstandard.ZstdDecompressor()
+        for index in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
+            fh.seek(index.chunk_start_offset)
+            raw = fh.read(index.chunk_length)
+            try:
+                pos = 9  # opcode and record length
+                _, _, uncompressed_size, _ = st.unpack_from("<QQQI", raw, pos)
+                pos += 28
+                (n,) = st.unpack_from("<I", raw, pos)
+                compression = raw[pos + 4:pos + 4 + n].decode()
+                pos += 4 + n
+                (length,) = st.unpack_from("<Q", raw, pos)
+                payload = raw[pos + 8:pos + 8 + length]
+                if compression == "zstd":
+                    data = decompress.decompress(payload, max_output_size=uncompressed_size)
+                elif compression == "lz4":
+                    import lz4.frame
+                    data = lz4.frame.decompress(payload)
+                else:
+                    data = payload
+            except READ_ERRORS as exc:
+                raise LogError(f"{path} has a damaged chunk at byte {index.chunk_start_offset} "
+                               f"({str(exc) or type(exc).__name__}): run 'bench log verify' on it") from None
+            view, pos, end = memoryview(data), 0, len(data)
+            while pos < end:
+                opcode, length = data[pos], st.unpack_from("<Q", data, pos + 1)[0]
+                body = pos + 9
+                if opcode == Opcode.MESSAGE:
+                    (channel_id,) = st.unpack_from("<H", data, body)
+                    topic = wanted.get(channel_id)
+                    if topic is not None:
+                        (log_time,) = st.unpack_from("<Q", data, body + 6)
+                        yield topic, log_time, bytes(view[body + 22:body + length])
+                pos = body + length

@@ -16,11 +16,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from mcap.reader import make_reader
 
 from bench.analysis import six_position as sixpos
 from bench.analysis import sun_vector as sv
-from bench.logfile import READ_ERRORS, LogError, check_file
+from bench.logfile import READ_ERRORS, LogError, fast_messages
 from bench.records import Measurement, Outcome, RunRecord, StepRecord, decide_outcome
 from drivers import tcs34725_registers as tcs_regs
 
@@ -56,18 +55,39 @@ class Reanalysis:
 
 
 def _read(path: Path) -> dict[str, list[dict[str, Any]]]:
-    check_file(path)
-    messages: dict[str, list] = defaultdict(list)
-    with path.open("rb") as fh:
-        try:
-            for _, channel, message in make_reader(fh).iter_messages(topics=list(TOPICS), log_time_order=True):
-                messages[channel.topic].append(json.loads(message.data))
-        except READ_ERRORS as exc:
-            raise LogError(f"{path} cannot be read to the end ({str(exc) or type(exc).__name__}): "
-                           "run 'bench log verify' on it") from None
+    messages: dict[str, list] = defaultdict(list)  # (log time, message), sorted below: a stable order
+    try:
+        for topic, log_time, data in fast_messages(path, set(TOPICS)):
+            if topic == "/imu/sample":
+                if b'"phase":"capture"' not in data:
+                    continue  # only the captures go into the fit: leave the rest undecoded
+                messages[topic].append((log_time, _capture_sample(data)))
+            else:
+                messages[topic].append((log_time, json.loads(data)))
+    except READ_ERRORS as exc:
+        raise LogError(f"{path} cannot be read to the end ({str(exc) or type(exc).__name__}): "
+                       "run 'bench log verify' on it") from None
     if not messages["/result"]:
         raise LogError(f"{path} holds no /result message: the run did not end, so there is nothing to compare")
-    return messages
+    return {topic: [m for _, m in sorted(items, key=lambda item: item[0])] for topic, items in messages.items()}
+
+
+_CAPTURE_KEYS = (b'"sample_time":', b'"accel_counts":[', b'"position":"')
+
+
+def _capture_sample(data: bytes) -> dict[str, Any]:
+    """The three fields the fit needs from an /imu/sample message, read without a full JSON decode
+    (the hot path of re-analysis); any other layout is decoded as JSON."""
+    try:
+        t0 = data.index(_CAPTURE_KEYS[0]) + len(_CAPTURE_KEYS[0])
+        a0 = data.index(_CAPTURE_KEYS[1]) + len(_CAPTURE_KEYS[1])
+        p0 = data.index(_CAPTURE_KEYS[2]) + len(_CAPTURE_KEYS[2])
+        sample_time = float(data[t0:data.index(b",", t0)])
+        accel = [int(v) for v in data[a0:data.index(b"]", a0)].split(b",")]
+        position = data[p0:data.index(b'"', p0)].decode()
+        return {"sample_time": sample_time, "accel_counts": accel, "position": position, "phase": "capture"}
+    except ValueError:
+        return json.loads(data)
 
 
 def _six_position(messages) -> dict[str, float]:

@@ -98,3 +98,20 @@ def test_plot_of_a_vector_field(runs, tmp_path):
                  "-o", str(out)]) == 0
     assert out.stat().st_size > 10_000
     assert np.isfinite(out.stat().st_size)
+
+
+def test_the_fast_capture_reader_agrees_with_json(runs):
+    from bench.logfile import fast_messages
+    from bench.reanalysis import _capture_sample
+
+    _, six, _, _ = runs
+    checked = 0
+    for topic, _, data in fast_messages(six.run_dir / "run.mcap", {"/imu/sample"}):
+        if b'"phase":"capture"' in data:
+            full = json.loads(data)
+            fast = _capture_sample(data)
+            assert {k: full[k] for k in fast} == fast
+            checked += 1
+    assert checked > 5000
+    assert _capture_sample(b'{"phase":"capture","position":"+Z up","accel_counts":[1,2,3],"sample_time":5.0}') \
+        == {"phase": "capture", "position": "+Z up", "accel_counts": [1, 2, 3], "sample_time": 5.0}

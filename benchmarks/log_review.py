@@ -1,0 +1,93 @@
+"""bench log figures: info on a small and a large log (the ratio shows it does not scan),
+re-analysis speed in multiples of real time, export messages per second, campaign runs per second.
+
+    python benchmarks/log_review.py [--large-minutes 10] [--campaign-runs 200]
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from bench.campaign import campaign  # noqa: E402
+from bench.clock import VirtualClock  # noqa: E402
+from bench.log_schema import IMU_SAMPLE  # noqa: E402
+from bench.logfile import iter_topic, summarise  # noqa: E402
+from bench.reanalysis import reanalyze  # noqa: E402
+from bench.runlog import RunLog  # noqa: E402
+from bench.runner import execute  # noqa: E402
+from bench.session import ProcedureOptions, emulated_setup  # noqa: E402
+from fixtures import DEFAULT_PROFILE  # noqa: E402
+from fixtures.profile import load_profile  # noqa: E402
+
+
+def best_of(fn, repeats: int = 5) -> float:
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def large_log(path: Path, minutes: float) -> None:
+    clock = VirtualClock(1.8e9)
+    log = RunLog(path, clock, {"procedure": "record", "serial": "BIG"})
+    payload = (b'{"sample_time":1.0,"source":"fifo","accel_counts":[1,2,3],"gyro_counts":[4,5,6],'
+               b'"temperature_counts":1002,"accel_g":[0.0,0.0,1.0],"gyro_dps":[0.0,0.0,0.0],"temperature_c":24.0}')
+    for _ in range(int(minutes * 60 * 1000 / 100)):
+        clock.sleep(0.1)
+        t0 = clock.now()
+        log.write_encoded(IMU_SAMPLE, [t0 + i / 1000 for i in range(100)], [payload] * 100)
+    log.close({"outcome": "PASS", "measurements": "[]"})
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--large-minutes", type=float, default=10.0, help="1 kHz samples in the large log")
+    parser.add_argument("--campaign-runs", type=int, default=200)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        setup, _ = emulated_setup("six-position", load_profile(DEFAULT_PROFILE), tmp / "runs", seed=1,
+                                  options=ProcedureOptions(capture_seconds=2.0))
+        result = execute(setup)
+        small = result.run_dir / "run.mcap"
+        big = tmp / "big.mcap"
+        large_log(big, args.large_minutes)
+        t_small, t_big = best_of(lambda: summarise(small)), best_of(lambda: summarise(big))
+        print(f"bench log info: {small.stat().st_size / 1e6:.1f} MB in {t_small * 1e3:.1f} ms, "
+              f"{big.stat().st_size / 1e6:.0f} MB in {t_big * 1e3:.1f} ms (ratio {t_big / t_small:.1f} for "
+              f"{big.stat().st_size / small.stat().st_size:.0f}x the size)")
+        duration = result.record.ended - result.record.started
+        t = best_of(lambda: reanalyze(small), 3)
+        print(f"bench log reanalyze (six-position, {duration:.1f} s of run): {t:.2f} s, "
+              f"{duration / t:.0f}x real time (target >= 200x)")
+        sun_setup, _ = emulated_setup("sun-vector", load_profile(DEFAULT_PROFILE), tmp / "runs", seed=1)
+        sun = execute(sun_setup)
+        sun_duration = sun.record.ended - sun.record.started
+        t = best_of(lambda: reanalyze(sun.run_dir / "run.mcap"), 3)
+        print(f"bench log reanalyze (sun-vector, {sun_duration:.1f} s of run): {t:.2f} s, "
+              f"{sun_duration / t:.0f}x real time")
+        t0 = time.perf_counter()
+        n = sum(1 for _ in iter_topic(big, "/imu/sample"))
+        print(f"export read-out: {n / (time.perf_counter() - t0):,.0f} messages/s (/imu/sample of the large log)")
+        folder = tmp / "campaign"
+        folder.mkdir()
+        for i in range(args.campaign_runs):
+            (folder / f"run{i:05d}").mkdir()
+            shutil.copy(small, folder / f"run{i:05d}" / "run.mcap")
+        t0 = time.perf_counter()
+        rows = campaign(folder)
+        dt = time.perf_counter() - t0
+        print(f"bench log campaign: {len(rows)} runs in {dt:.2f} s, {len(rows) / dt:,.0f} runs/s (all cores)")
+
+
+if __name__ == "__main__":
+    main()
