@@ -106,7 +106,7 @@ def test_the_fast_capture_reader_agrees_with_json(runs):
 
     _, six, _, _ = runs
     checked = 0
-    for topic, _, data in fast_messages(six.run_dir / "run.mcap", {"/imu/sample"}):
+    for _, _, data in fast_messages(six.run_dir / "run.mcap", {"/imu/sample"}):
         if b'"phase":"capture"' in data:
             full = json.loads(data)
             fast = _capture_sample(data)
