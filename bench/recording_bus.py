@@ -29,11 +29,19 @@ class RecordingBus:
         return getattr(self.inner, "max_read_bytes", 252)
 
     def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
+        return self._transfer(self.inner.transfer, address, write, read_length)
+
+    def transfer_without_retry(self, address: int, write: bytes, read_length: int = 0) -> bytes:
+        """The transport's own no-retry path when it has one (a Bus Pirate would otherwise repeat it)."""
+        return self._transfer(getattr(self.inner, "transfer_without_retry", self.inner.transfer), address, write,
+                              read_length)
+
+    def _transfer(self, send, address: int, write: bytes, read_length: int) -> bytes:
         t = self.clock.now()
         seq = self.transactions
         self.transactions += 1
         try:
-            data = self.inner.transfer(address, write, read_length)
+            data = send(address, write, read_length)
         except I2CError as exc:
             status = ("nack" if isinstance(exc, I2CNack) else "timeout" if isinstance(exc, I2CTimeout)
                       else "disconnected" if isinstance(exc, BusDisconnected) else "error")

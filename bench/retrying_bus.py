@@ -43,5 +43,11 @@ class RetryingBus:
                 self.clock.sleep(BACKOFF_S * (attempt + 1))
         raise AssertionError("unreachable")
 
+    def transfer_without_retry(self, address: int, write: bytes, read_length: int = 0) -> bytes:
+        """For reads that change the device (a FIFO pops what it gives): after a timeout the bytes
+        may be gone, and repeating the read would return the next ones, or filler, as if they were these."""
+        send = getattr(self.inner, "transfer_without_retry", self.inner.transfer)
+        return send(address, write, read_length)
+
     def close(self) -> None:
         self.inner.close()

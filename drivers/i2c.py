@@ -41,6 +41,8 @@ class I2CBus(Protocol):
 
     A transport may also say how many bytes one read can carry in a
     ``max_read_bytes`` attribute (drivers split longer reads; default 252).
+    A bus that retries failed transactions offers ``transfer_without_retry``
+    for reads that are not idempotent (popping a FIFO).
     """
 
     def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes: ...

@@ -13,7 +13,15 @@ import numpy as np
 
 from drivers import mpu9250_registers as regs
 from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper
-from drivers.i2c import I2CBus, read_register, read_registers, write_register
+from drivers.i2c import (
+    BusDisconnected,
+    I2CBus,
+    I2CError,
+    I2CTimeout,
+    read_register,
+    read_registers,
+    write_register,
+)
 
 RESET_SETTLE_S = 0.1  # H_RESET needs 100 ms before the chip answers normally
 DEFAULT_MAX_READ_BYTES = 252  # 18 frames; a transport that can read more says so in max_read_bytes
@@ -189,13 +197,27 @@ class MPU9250:
         frames = count // regs.FIFO_FRAME_BYTES
         remaining = frames * regs.FIFO_FRAME_BYTES
         chunks = []
-        fifo = m["FIFO_R_W"].address
         limit = getattr(self.bus, "max_read_bytes", DEFAULT_MAX_READ_BYTES)
         chunk = max(regs.FIFO_FRAME_BYTES, limit - limit % regs.FIFO_FRAME_BYTES)
-        while remaining:
-            n = min(remaining, chunk)
-            chunks.append(read_registers(self.bus, self.address, fifo, n))
-            remaining -= n
+        pop = getattr(self.bus, "transfer_without_retry", self.bus.transfer)  # popping the FIFO is not idempotent
+        try:
+            while remaining:
+                n = min(remaining, chunk)
+                data = pop(self.address, bytes([m["FIFO_R_W"].address]), n)
+                if len(data) != n:
+                    raise I2CTimeout(f"the FIFO read from 0x{self.address:02x} returned {len(data)} of {n} bytes",
+                                     self.address)
+                chunks.append(data)
+                remaining -= n
+        except BusDisconnected:
+            raise
+        except I2CError:
+            # A timeout, a garbled reply or a NACK in the middle of popping (on a serial bridge a lost status
+            # byte can read as one): the popped bytes may be lost and the frame boundary with them. Start
+            # again from an empty FIFO and report the loss like an overflow; a unit that is really gone
+            # fails the next, retried, transaction.
+            self._write("USER_CTRL", m["USER_CTRL"].compose(FIFO_EN=1, FIFO_RST=1))
+            return FifoRead(_decode_frames(b""), overflowed=True)
         return FifoRead(_decode_frames(b"".join(chunks)), overflowed=False)
 
     def _write(self, name: str, value: int) -> None:

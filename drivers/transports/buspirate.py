@@ -159,10 +159,18 @@ class BusPirateI2C:
         Repeating the whole transaction (not just its read) matters: the first read
         already moved the device's register pointer on.
         """
+        return self._transfer(address, write, read_length, attempts=2)
+
+    def transfer_without_retry(self, address: int, write: bytes, read_length: int = 0) -> bytes:
+        """For reads that must not be repeated (a FIFO pop): a garbled reply resynchronises the link
+        for what comes next, and is then an error."""
+        return self._transfer(address, write, read_length, attempts=1)
+
+    def _transfer(self, address: int, write: bytes, read_length: int, attempts: int) -> bytes:
         check_address(address)
         if self._closed:
             raise BusDisconnected(f"the {self.name} was closed", address)
-        for attempt in (1, 2):
+        for attempt in range(1, attempts + 1):
             try:
                 if write or not read_length:
                     self._write_then_read(address, bytes([address << 1]) + bytes(write), 0)
@@ -170,11 +178,11 @@ class BusPirateI2C:
                     return self._write_then_read(address, bytes([(address << 1) | 1]), read_length)
                 return b""
             except _Garbled as exc:
-                if attempt == 2:
+                self._resync()
+                if attempt == attempts:
                     if "did not answer" in str(exc):
                         raise I2CTimeout(str(exc), address) from None
                     raise BusPirateProtocolError(str(exc), address) from None
-                self._resync()
         raise AssertionError("unreachable")
 
     def close(self) -> None:

@@ -111,3 +111,36 @@ def test_fifo_overflow_is_reported_and_the_fifo_recovers():
     clock.sleep(0.01)
     read = imu.read_fifo()
     assert not read.overflowed and 8 <= len(read.counts) <= 12
+
+
+def test_a_fifo_read_that_times_out_is_not_retried_but_reported_as_lost_samples():
+    from bench.retrying_bus import RetryingBus
+    from drivers.i2c import I2CTimeout
+
+    clock, bus, imu = make()
+    imu.reset()
+    imu.configure(ImuConfig())
+
+    class SlowOnce:
+        """Pops the FIFO, then times out: the bytes are gone, as on a bridge that answered too late."""
+
+        def __init__(self, inner):
+            self.inner, self.armed, self.max_read_bytes = inner, False, inner.max_read_bytes
+
+        def transfer(self, address, write, read_length=0):
+            data = self.inner.transfer(address, write, read_length)
+            if self.armed and write == b"\x74":
+                self.armed = False
+                raise I2CTimeout("the bridge answered too late", address)
+            return data
+
+    slow = SlowOnce(bus)
+    imu.bus = RetryingBus(slow, clock)
+    imu.start_fifo()
+    clock.sleep(0.02)
+    slow.armed = True
+    read = imu.read_fifo()
+    assert read.overflowed and len(read.counts) == 0  # lost, said so; no filler frames
+    clock.sleep(0.02)
+    read = imu.read_fifo()
+    assert not read.overflowed and np.all(read.counts.accel[:, 2] == 16384)

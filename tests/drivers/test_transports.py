@@ -190,3 +190,22 @@ def test_no_bus_pirate_on_the_port_is_one_sentence():
 def test_a_port_that_does_not_exist_is_one_sentence():
     with pytest.raises(BusDisconnected, match="cannot be opened"):
         BusPirateI2C.open("/dev/ttyUSB-none")
+
+
+def test_fifo_reads_over_a_lossy_bus_pirate_lose_samples_but_never_invent_them():
+    clock, bus = emulated_bus()
+    from bench.retrying_bus import RetryingBus
+
+    link = EmulatedSerialLink(EmulatedBusPirate(bus), drop_rate=0.0005, seed=8)
+    imu = MPU9250(RetryingBus(BusPirateI2C(link), clock), clock)  # the stack a run uses
+    imu.reset()
+    imu.configure(ImuConfig())
+    imu.start_fifo()
+    good, lost = 0, 0
+    for _ in range(300):
+        clock.sleep(0.02)
+        read = imu.read_fifo()
+        lost += read.overflowed
+        good += len(read.counts)
+        assert np.all(read.counts.accel[:, 2] == 16384)  # no 0xFF filler, no misaligned frame
+    assert lost > 0 and good > 4000
