@@ -45,9 +45,20 @@ class RetryingBus:
 
     def transfer_without_retry(self, address: int, write: bytes, read_length: int = 0) -> bytes:
         """For reads that change the device (a FIFO pops what it gives): after a timeout the bytes
-        may be gone, and repeating the read would return the next ones, or filler, as if they were these."""
+        may be gone, and repeating the read would return the next ones, or filler, as if they were
+        these; so only a NACK, after which nothing was read, is tried again."""
         send = getattr(self.inner, "transfer_without_retry", self.inner.transfer)
-        return send(address, write, read_length)
+        for attempt in range(self.retries + 1):
+            try:
+                return send(address, write, read_length)
+            except I2CNack as exc:
+                if attempt == self.retries:
+                    raise
+                self.retried += 1
+                if self.on_retry is not None:
+                    self.on_retry(address, attempt + 1, exc)
+                self.clock.sleep(BACKOFF_S * (attempt + 1))
+        raise AssertionError("unreachable")
 
     def close(self) -> None:
         self.inner.close()

@@ -17,6 +17,7 @@ from drivers.i2c import (
     BusDisconnected,
     I2CBus,
     I2CError,
+    I2CNack,
     I2CTimeout,
     read_register,
     read_registers,
@@ -209,13 +210,11 @@ class MPU9250:
                                      self.address)
                 chunks.append(data)
                 remaining -= n
-        except BusDisconnected:
-            raise
+        except (BusDisconnected, I2CNack):
+            raise  # nothing was read (a NACK is retried below us): the unit or the link is gone
         except I2CError:
-            # A timeout, a garbled reply or a NACK in the middle of popping (on a serial bridge a lost status
-            # byte can read as one): the popped bytes may be lost and the frame boundary with them. Start
-            # again from an empty FIFO and report the loss like an overflow; a unit that is really gone
-            # fails the next, retried, transaction.
+            # A timeout or a garbled reply while popping: the popped bytes may be lost and the frame
+            # boundary with them. Start again from an empty FIFO and report the loss like an overflow.
             self._write("USER_CTRL", m["USER_CTRL"].compose(FIFO_EN=1, FIFO_RST=1))
             return FifoRead(_decode_frames(b""), overflowed=True)
         return FifoRead(_decode_frames(b"".join(chunks)), overflowed=False)

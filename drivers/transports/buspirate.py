@@ -141,6 +141,9 @@ class BusPirateI2C:
                    + payload)
         status = self._io(command, 1)
         if status == b"\x00":
+            if read_length and self._available(0.002):
+                # more bytes behind a "NACK": the real status byte was lost and this was data
+                raise _Garbled(f"the {self.name} sent data after a NACK (address 0x{address:02x})", address)
             raise I2CNack(f"no acknowledge from 0x{address:02x} through the {self.name}", address)
         if status == b"":
             raise _Garbled(f"the {self.name} did not answer (address 0x{address:02x})", address)
