@@ -27,6 +27,7 @@ import numpy as np
 
 METHODS = ("triad", "q-method", "quest", "svd")
 PARALLEL_SIN = 1e-9  # |b1 × b2| below this: the vectors are parallel, the attitude undetermined
+FLIP_BELOW = 0.3  # QUEST turns the references by 180° first when the solution's |q0| is below this
 
 
 class WahbaError(ValueError):
@@ -99,12 +100,16 @@ def _prepare(body, reference, weights):
 
 
 def _validity(b, w):
-    """An epoch is valid when at least two observations with weight are not parallel."""
+    """An epoch is valid when at least two observations with weight are not parallel.
+
+    Σ a b bᵀ then has rank 2 or more, i.e. the trace of its adjugate (the sum of the products of its
+    eigenvalues in pairs, a1·a2·sin²θ for two vectors at angle θ) is not zero.
+    """
     total = w.sum(axis=-1)
     m = np.einsum("...i,...ij,...ik->...jk", w, b, b)  # Σ a b bᵀ
-    # rank-2 test: the two largest eigenvalues of Σ a b bᵀ both carry weight
-    ev = np.linalg.eigvalsh(m)
-    return (total > 0) & (ev[..., 1] > PARALLEL_SIN ** 2 * np.maximum(total, 1e-300))
+    kappa = (m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] ** 2 + m[..., 0, 0] * m[..., 2, 2] - m[..., 0, 2] ** 2
+             + m[..., 1, 1] * m[..., 2, 2] - m[..., 1, 2] ** 2)
+    return (total > 0) & (kappa > PARALLEL_SIN ** 2 * np.maximum(total, 1e-300) ** 2)
 
 
 def _profile(b, r, w):
@@ -170,18 +175,25 @@ def _quest(b, r, w):
     B, z = _profile(b, r, w)
     q, gamma = _quest_once(B, z, total)
     norm = np.linalg.norm(q, axis=-1)
-    best_q, best_score = q, np.abs(gamma) / np.maximum(norm, 1e-300)
+    score = np.abs(gamma) / np.maximum(norm, 1e-300)  # |q0| of the solution
+    # at exactly 180° γ and the vector part both vanish (|q| ~ total³ otherwise): their ratio means nothing
+    near_180 = (score < FLIP_BELOW) | (norm < 1e-6 * total ** 3)
+    if not np.any(near_180):
+        return q
+    # only the epochs near 180° are solved again, from references turned by 180° about x, y and z
+    q, score = q.copy(), score.copy()
+    bn, rn, wn = b[near_180], r[near_180], w[near_180]
+    best_q, best_score = q[near_180], score[near_180]
     for flip in _FLIPS:
         Rf = quaternion_to_matrix(flip)  # A_true = A' · Rf with A' found from the turned references
-        rf = np.einsum("ij,...nj->...ni", Rf, r)
-        Bf, zf = _profile(b, rf, w)
-        qf, gf = _quest_once(Bf, zf, total)
-        score = np.abs(gf) / np.maximum(np.linalg.norm(qf, axis=-1), 1e-300)
-        composed = _multiply(qf, np.broadcast_to(flip, qf.shape))
-        better = score > best_score
-        best_q = np.where(better[..., None], composed, best_q)
-        best_score = np.where(better, score, best_score)
-    return best_q
+        Bf, zf = _profile(bn, np.einsum("ij,...nj->...ni", Rf, rn), wn)
+        qf, gf = _quest_once(Bf, zf, wn.sum(axis=-1))
+        sf = np.abs(gf) / np.maximum(np.linalg.norm(qf, axis=-1), 1e-300)
+        better = sf > best_score
+        best_q = np.where(better[..., None], _multiply(qf, np.broadcast_to(flip, qf.shape)), best_q)
+        best_score = np.where(better, sf, best_score)
+    q[near_180] = best_q
+    return q
 
 
 def _polish(K, q, total):
@@ -227,6 +239,20 @@ def _triad(b, r):
     return frame(b[..., 0, :], b[..., 1, :]) @ np.swapaxes(frame(r[..., 0, :], r[..., 1, :]), -1, -2)
 
 
+def _inverse3(m: np.ndarray) -> np.ndarray:
+    """Inverse of symmetric-or-not 3×3 matrices (..., 3, 3) by the adjugate: far cheaper per matrix than
+    a batched LAPACK call."""
+    a, b, c = m[..., 0, 0], m[..., 0, 1], m[..., 0, 2]
+    d, e, f = m[..., 1, 0], m[..., 1, 1], m[..., 1, 2]
+    g, h, i = m[..., 2, 0], m[..., 2, 1], m[..., 2, 2]
+    adj = np.stack([np.stack([e * i - f * h, c * h - b * i, b * f - c * e], -1),
+                    np.stack([f * g - d * i, a * i - c * g, c * d - a * f], -1),
+                    np.stack([d * h - e * g, b * g - a * h, a * e - b * d], -1)], -2)
+    det = a * adj[..., 0, 0] + b * adj[..., 1, 0] + c * adj[..., 2, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return adj / det[..., None, None]
+
+
 def solve(body, reference, weights=None, method: str = "quest") -> WahbaSolution:
     """Solve Wahba's problem for arrays of epochs (..., n, 3), n >= 2; vectors need not be unit length.
 
@@ -260,8 +286,7 @@ def solve(body, reference, weights=None, method: str = "quest") -> WahbaSolution
     residual = b - np.einsum("...ij,...nj->...ni", A, r)
     loss = np.einsum("...n,...n->...", w, np.einsum("...ni,...ni->...n", residual, residual))
     info = np.einsum("...n,...nij->...ij", w, np.eye(3) - np.einsum("...ni,...nj->...nij", b, b))
-    with np.errstate(all="ignore"):
-        cov = np.linalg.inv(np.where(valid[..., None, None], info, np.eye(3)))
+    cov = _inverse3(np.where(valid[..., None, None], info, np.eye(3)))
     nan = ~valid
     if np.any(nan):
         q = np.where(nan[..., None], np.nan, q)
