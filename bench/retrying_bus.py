@@ -31,27 +31,21 @@ class RetryingBus:
         return getattr(self.inner, "max_read_bytes", 252)
 
     def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
-        for attempt in range(self.retries + 1):
-            try:
-                return self.inner.transfer(address, write, read_length)
-            except (I2CNack, I2CTimeout) as exc:
-                if attempt == self.retries:
-                    raise
-                self.retried += 1
-                if self.on_retry is not None:
-                    self.on_retry(address, attempt + 1, exc)
-                self.clock.sleep(BACKOFF_S * (attempt + 1))
-        raise AssertionError("unreachable")
+        return self._with_retries(self.inner.transfer, (I2CNack, I2CTimeout), address, write, read_length)
 
     def transfer_without_retry(self, address: int, write: bytes, read_length: int = 0) -> bytes:
         """For reads that change the device (a FIFO pops what it gives): after a timeout the bytes
         may be gone, and repeating the read would return the next ones, or filler, as if they were
         these; so only a NACK, after which nothing was read, is tried again."""
         send = getattr(self.inner, "transfer_without_retry", self.inner.transfer)
+        return self._with_retries(send, (I2CNack,), address, write, read_length)
+
+    def _with_retries(self, send, retryable: tuple[type[Exception], ...], address: int, write: bytes,
+                      read_length: int) -> bytes:
         for attempt in range(self.retries + 1):
             try:
                 return send(address, write, read_length)
-            except I2CNack as exc:
+            except retryable as exc:
                 if attempt == self.retries:
                     raise
                 self.retried += 1
