@@ -25,6 +25,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--epochs", type=int, default=100_000)
     parser.add_argument("--scipy-epochs", type=int, default=5_000, help="epochs timed in the scipy loop")
+    parser.add_argument("--repeat", type=int, default=3, help="timed runs per method (the best is shown)")
     args = parser.parse_args()
     rng = np.random.default_rng(0)
     rots = Rotation.random(args.epochs, random_state=1)
@@ -33,14 +34,20 @@ def main() -> None:
     b = body / np.linalg.norm(body, axis=-1, keepdims=True)
     r = reference / np.linalg.norm(reference, axis=-1, keepdims=True)
     n = min(args.scipy_epochs, args.epochs)
-    t0 = time.perf_counter()
-    scipy_matrices = np.array([Rotation.align_vectors(b[i], r[i])[0].as_matrix() for i in range(n)])
-    scipy_us = (time.perf_counter() - t0) / n * 1e6
+    scipy_times = []
+    for _ in range(args.repeat):
+        t0 = time.perf_counter()
+        scipy_matrices = np.array([Rotation.align_vectors(b[i], r[i])[0].as_matrix() for i in range(n)])
+        scipy_times.append(time.perf_counter() - t0)
+    scipy_us = min(scipy_times) / n * 1e6
     print(f"scipy align_vectors loop: {scipy_us:.1f} µs per epoch ({n} epochs)")
     for method in ("triad", "q-method", "quest", "svd"):
-        t0 = time.perf_counter()
-        sol = solve(body, reference, method=method)
-        us = (time.perf_counter() - t0) / args.epochs * 1e6
+        times = []
+        for _ in range(args.repeat):  # the best of a few runs: the machine's other load only ever adds
+            t0 = time.perf_counter()
+            sol = solve(body, reference, method=method)
+            times.append(time.perf_counter() - t0)
+        us = min(times) / args.epochs * 1e6
         err = np.linalg.norm(Rotation.from_matrix(np.swapaxes(sol.matrix[:n], -1, -2) @ scipy_matrices)
                              .as_rotvec(), axis=-1)
         print(f"{method:<9} {us:7.2f} µs per epoch, {scipy_us / us:6.0f}x the scipy loop (target >= 30x); "

@@ -1,22 +1,37 @@
 """Wahba's problem (seed section 2): the attitude that best maps reference vectors onto body vectors.
 
-Convention (the project's): the attitude maps reference-frame vectors into the
-body frame, v_body = A(q) · v_ref, with the seed's A(q) for the scalar-first
-quaternion q = [q0, q1, q2, q3]. The loss is the seed's eq. (2.1),
+Convention (the project's, see :mod:`bench.analysis.rotations`): the attitude maps reference-frame vectors
+into the body frame, v_body = A(q) · v_ref, with the seed's A(q) for the scalar-first quaternion
+q = [q0, q1, q2, q3]. The loss is the seed's eq. (2.1),
 
     J(A) = Σ a_i |b_i − A r_i|²,
 
-with b_i the body and r_i the reference vectors (normalised here) and a_i the
-weights. Every solver works on arrays of epochs of any leading shape.
+with b_i the body and r_i the reference vectors (normalised here) and a_i the weights. Every solver works
+on arrays of epochs of any leading shape.
 
 Davenport's q-method maximises qᵀ K q with
 
     K = [[σ, zᵀ], [z, S − σ I]],  B = Σ a_i b_i r_iᵀ, S = B + Bᵀ, σ = tr B, z = Σ a_i r_i × b_i
 
-(scalar first; z has this orientation because A(q) is the seed's active
-rotation matrix). The seed's matrix of eq. (2.2) is −K written with the scalar
-part last: its smallest eigenvalue belongs to the optimal quaternion, where
-K's largest does.
+(scalar first; z has this orientation because A(q) is the seed's active rotation matrix). The seed's
+matrix of eq. (2.2) is −K written with the scalar part last: its smallest eigenvalue belongs to the
+optimal quaternion, where K's largest does, and its cross products U1 × U2 = −(r × b) carry the sign that
+makes the two agree.
+
+QUEST (Shuster) finds that largest eigenvalue λ by Newton's method on K's characteristic equation,
+started at Σ a_i, and the eigenvector in closed form: Shuster's Gibbs-vector formula gives the first column
+of adj(λI − K), [γ, (αI + βS + S²) z]. That column vanishes at a rotation of 180° (γ = q0 = 0). The method
+of sequential rotations solves the problem again with the reference frame turned by 180° about x, y or z,
+which moves q1, q2 or q3 into the scalar place: the column of adj(λI − K) for that component. So here all
+four columns come from one adjugate (λ is the same in every turned frame) and the one belonging to the
+largest component of q (the largest diagonal entry of the adjugate, since adj = c · q qᵀ) is taken; it is
+never worse than half the quaternion's length, so the result is exact at and near 180°. One Rayleigh-
+quotient step then refines λ and the eigenvector, which matters only when two eigenvalues of K are close
+(two nearly parallel observations), where Newton's λ is the least accurate.
+
+The work is done on component arrays (each matrix entry a contiguous array over the epochs) rather than
+with batched LAPACK calls, whose per-matrix overhead dwarfs 3×3 and 4×4 arithmetic; see
+``benchmarks/wahba_speed.py``.
 """
 
 from __future__ import annotations
@@ -25,9 +40,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bench.analysis.rotations import matrix_to_quaternion, quaternion_to_matrix
+
 METHODS = ("triad", "q-method", "quest", "svd")
 PARALLEL_SIN = 1e-9  # |b1 × b2| below this: the vectors are parallel, the attitude undetermined
-FLIP_BELOW = 0.3  # QUEST turns the references by 180° first when the solution's |q0| is below this
+NEWTON_ITERATIONS = 50
+NEWTON_TOLERANCE = 1e-12  # relative to Σ a
+JACOBI_SWEEPS = 12  # upper bound; 3×3 one-sided Jacobi converges in 4 to 6
 
 
 class WahbaError(ValueError):
@@ -43,45 +62,6 @@ class WahbaSolution:
     valid: np.ndarray  # (...,) False for epochs that did not determine an attitude
 
 
-def quaternion_to_matrix(q: np.ndarray) -> np.ndarray:
-    """The seed's A(q) for scalar-first quaternions (..., 4); v_body = A(q) · v_ref."""
-    q = np.asarray(q, dtype=float)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    q0, q1, q2, q3 = np.moveaxis(q, -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (q2 ** 2 + q3 ** 2), 2 * (q1 * q2 - q3 * q0), 2 * (q1 * q3 + q2 * q0)], -1),
-        np.stack([2 * (q1 * q2 + q3 * q0), 1 - 2 * (q1 ** 2 + q3 ** 2), 2 * (q2 * q3 - q1 * q0)], -1),
-        np.stack([2 * (q1 * q3 - q2 * q0), 2 * (q2 * q3 + q1 * q0), 1 - 2 * (q1 ** 2 + q2 ** 2)], -1),
-    ], -2)
-
-
-def matrix_to_quaternion(m: np.ndarray) -> np.ndarray:
-    """Scalar-first quaternion (q0 >= 0) of rotation matrices (..., 3, 3), stable at every angle (Shepperd)."""
-    m = np.asarray(m, dtype=float)
-    tr = np.trace(m, axis1=-2, axis2=-1)
-    d = np.stack([tr, m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]], -1)
-    k = np.argmax(d, axis=-1)
-    q = np.empty(m.shape[:-2] + (4,))
-    s = np.sqrt(np.maximum(1 + 2 * np.take_along_axis(d, k[..., None], -1)[..., 0] - tr, 0.0)) * 2  # 4·|q_k|
-    c0 = m[..., 2, 1] - m[..., 1, 2]
-    c1 = m[..., 0, 2] - m[..., 2, 0]
-    c2 = m[..., 1, 0] - m[..., 0, 1]
-    a01 = m[..., 0, 1] + m[..., 1, 0]
-    a02 = m[..., 0, 2] + m[..., 2, 0]
-    a12 = m[..., 1, 2] + m[..., 2, 1]
-    cases = [
-        np.stack([s / 4, c0 / s, c1 / s, c2 / s], -1),
-        np.stack([c0 / s, s / 4, a01 / s, a02 / s], -1),
-        np.stack([c1 / s, a01 / s, s / 4, a12 / s], -1),
-        np.stack([c2 / s, a02 / s, a12 / s, s / 4], -1),
-    ]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for i, case in enumerate(cases):
-            q[k == i] = case[k == i]
-    q /= np.linalg.norm(q, axis=-1, keepdims=True)
-    return np.where(q[..., :1] < 0, -q, q)
-
-
 def _prepare(body, reference, weights):
     b = np.asarray(body, dtype=float)
     r = np.asarray(reference, dtype=float)
@@ -90,7 +70,7 @@ def _prepare(body, reference, weights):
     if b.shape[-2] < 2:
         raise WahbaError("at least two vector observations are needed to determine an attitude")
     nb, nr = np.linalg.norm(b, axis=-1, keepdims=True), np.linalg.norm(r, axis=-1, keepdims=True)
-    if np.any(nb == 0) or np.any(nr == 0) or not (np.all(np.isfinite(b)) and np.all(np.isfinite(r))):
+    if np.any(nb == 0) or np.any(nr == 0) or not (np.all(np.isfinite(nb)) and np.all(np.isfinite(nr))):
         raise WahbaError("every observation must be a finite, non-zero vector")
     b, r = b / nb, r / nr
     w = np.ones(b.shape[:-1]) if weights is None else np.broadcast_to(np.asarray(weights, float), b.shape[:-1])
@@ -99,158 +79,210 @@ def _prepare(body, reference, weights):
     return b, r, w
 
 
-def _validity(b, w):
+def _components(m: np.ndarray) -> np.ndarray:
+    """(..., i, j) → (i, j, ...) contiguous: each entry a flat array over the epochs."""
+    return np.ascontiguousarray(np.moveaxis(m, (-2, -1), (0, 1)))
+
+
+def _matrix(c: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`_components`."""
+    return np.moveaxis(c, (0, 1), (-2, -1))
+
+
+def _det3(m) -> np.ndarray:
+    return (m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]))
+
+
+def _inverse3(m) -> np.ndarray:
+    """Inverse of 3×3 component matrices by the adjugate (singular ones give inf/NaN; callers mask them)."""
+    adj = np.array([[m[1][1] * m[2][2] - m[1][2] * m[2][1], m[0][2] * m[2][1] - m[0][1] * m[2][2],
+                     m[0][1] * m[1][2] - m[0][2] * m[1][1]],
+                    [m[1][2] * m[2][0] - m[1][0] * m[2][2], m[0][0] * m[2][2] - m[0][2] * m[2][0],
+                     m[0][2] * m[1][0] - m[0][0] * m[1][2]],
+                    [m[1][0] * m[2][1] - m[1][1] * m[2][0], m[0][1] * m[2][0] - m[0][0] * m[2][1],
+                     m[0][0] * m[1][1] - m[0][1] * m[1][0]]])
+    det = m[0][0] * adj[0][0] + m[0][1] * adj[1][0] + m[0][2] * adj[2][0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return adj / det
+
+
+def _adjugate4_symmetric(m) -> np.ndarray:
+    """adj(M) of symmetric 4×4 component matrices, from the 2×2 minors of rows 0-1 and rows 2-3."""
+    s0 = m[0][0] * m[1][1] - m[1][0] * m[0][1]
+    s1 = m[0][0] * m[1][2] - m[1][0] * m[0][2]
+    s2 = m[0][0] * m[1][3] - m[1][0] * m[0][3]
+    s3 = m[0][1] * m[1][2] - m[1][1] * m[0][2]
+    s4 = m[0][1] * m[1][3] - m[1][1] * m[0][3]
+    s5 = m[0][2] * m[1][3] - m[1][2] * m[0][3]
+    c5 = m[2][2] * m[3][3] - m[3][2] * m[2][3]
+    c4 = m[2][1] * m[3][3] - m[3][1] * m[2][3]
+    c3 = m[2][1] * m[3][2] - m[3][1] * m[2][2]
+    c2 = m[2][0] * m[3][3] - m[3][0] * m[2][3]
+    c1 = m[2][0] * m[3][2] - m[3][0] * m[2][2]
+    a00 = m[1][1] * c5 - m[1][2] * c4 + m[1][3] * c3
+    a01 = -m[0][1] * c5 + m[0][2] * c4 - m[0][3] * c3
+    a02 = m[3][1] * s5 - m[3][2] * s4 + m[3][3] * s3
+    a03 = -m[2][1] * s5 + m[2][2] * s4 - m[2][3] * s3
+    a11 = m[0][0] * c5 - m[0][2] * c2 + m[0][3] * c1
+    a12 = -m[3][0] * s5 + m[3][2] * s2 - m[3][3] * s1
+    a13 = m[2][0] * s5 - m[2][2] * s2 + m[2][3] * s1
+    a22 = m[3][0] * s4 - m[3][1] * s2 + m[3][3] * s0
+    a23 = -m[2][0] * s4 + m[2][1] * s2 - m[2][3] * s0
+    a33 = m[2][0] * s3 - m[2][1] * s1 + m[2][2] * s0
+    return np.array([[a00, a01, a02, a03], [a01, a11, a12, a13], [a02, a12, a22, a23], [a03, a13, a23, a33]])
+
+
+def _profile(b, r, w):
+    """B = Σ a b rᵀ and M = Σ a b bᵀ as component matrices, and Σ a."""
+    bw = np.swapaxes(b * w[..., None], -1, -2)
+    return _components(bw @ r), _components(bw @ b), w.sum(axis=-1)
+
+
+def _validity(M, total):
     """An epoch is valid when at least two observations with weight are not parallel.
 
     Σ a b bᵀ then has rank 2 or more, i.e. the trace of its adjugate (the sum of the products of its
     eigenvalues in pairs, a1·a2·sin²θ for two vectors at angle θ) is not zero.
     """
-    total = w.sum(axis=-1)
-    m = np.einsum("...i,...ij,...ik->...jk", w, b, b)  # Σ a b bᵀ
-    kappa = (m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] ** 2 + m[..., 0, 0] * m[..., 2, 2] - m[..., 0, 2] ** 2
-             + m[..., 1, 1] * m[..., 2, 2] - m[..., 1, 2] ** 2)
+    kappa = (M[0][0] * M[1][1] - M[0][1] ** 2 + M[0][0] * M[2][2] - M[0][2] ** 2 + M[1][1] * M[2][2]
+             - M[1][2] ** 2)
     return (total > 0) & (kappa > PARALLEL_SIN ** 2 * np.maximum(total, 1e-300) ** 2)
 
 
-def _profile(b, r, w):
-    B = np.einsum("...i,...ij,...ik->...jk", w, b, r)  # Σ a b rᵀ
-    z = np.einsum("...i,...ij->...j", w, np.cross(r, b))
-    return B, z
+def _davenport_k(B) -> np.ndarray:
+    """K as a 4×4 component matrix (z read off B's antisymmetric part: z = Σ a r × b)."""
+    sigma = B[0][0] + B[1][1] + B[2][2]
+    z = (B[2][1] - B[1][2], B[0][2] - B[2][0], B[1][0] - B[0][1])
+    S = B + np.swapaxes(B, 0, 1)
+    return np.array([[sigma, z[0], z[1], z[2]],
+                     [z[0], S[0][0] - sigma, S[0][1], S[0][2]],
+                     [z[1], S[1][0], S[1][1] - sigma, S[1][2]],
+                     [z[2], S[2][0], S[2][1], S[2][2] - sigma]])
 
 
-def _davenport_k(B, z):
-    sigma = np.trace(B, axis1=-2, axis2=-1)
-    S = B + np.swapaxes(B, -1, -2)
-    K = np.zeros(B.shape[:-2] + (4, 4))
-    K[..., 0, 0] = sigma
-    K[..., 0, 1:] = z
-    K[..., 1:, 0] = z
-    K[..., 1:, 1:] = S - sigma[..., None, None] * np.eye(3)
-    return K
+def _newton_lambda(B, total):
+    """K's largest eigenvalue by Newton's method on Shuster's form of the characteristic equation."""
+    sigma = B[0][0] + B[1][1] + B[2][2]
+    z = np.array([B[2][1] - B[1][2], B[0][2] - B[2][0], B[1][0] - B[0][1]])
+    S = B + np.swapaxes(B, 0, 1)
+    kappa = (S[1][1] * S[2][2] - S[1][2] ** 2 + S[0][0] * S[2][2] - S[0][2] ** 2 + S[0][0] * S[1][1]
+             - S[0][1] ** 2)  # trace of adj(S)
+    delta = _det3(S)
+    Sz = np.einsum("ij...,j...->i...", S, z)
+    a = sigma ** 2 - kappa
+    b = sigma ** 2 + (z * z).sum(axis=0)
+    c = delta + (z * Sz).sum(axis=0)
+    d = (Sz * Sz).sum(axis=0)
+    constant = a * b + c * sigma - d
+    lam = total.copy()
+    # from λ = Σa (≥ λmax) Newton falls monotonically onto the largest root; rounding in f leaves steps of
+    # ~1e-13·Σa, so the loop stops above that and the Rayleigh step in _quest does the rest
+    tolerance = NEWTON_TOLERANCE * np.maximum(total, 1e-300)
+    for _ in range(NEWTON_ITERATIONS):
+        lam2 = lam * lam
+        f = lam2 * lam2 - (a + b) * lam2 - c * lam + constant
+        fp = 4 * lam2 * lam - 2 * (a + b) * lam - c
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.where(fp != 0, f / fp, 0.0)
+        lam -= step
+        if not np.any(np.abs(step) > tolerance):
+            break
+    return lam
 
 
-def _q_method(B, z):
-    _, vectors = np.linalg.eigh(_davenport_k(B, z))
+def _top_eigenvector(K, lam):
+    """The largest column of adj(λI − K), i.e. QUEST with the sequential rotation that suits the epoch."""
+    M = -K
+    for i in range(4):
+        M[i][i] = M[i][i] + lam
+    adj = _adjugate4_symmetric(M)
+    k = np.argmax(np.array([adj[0][0], adj[1][1], adj[2][2], adj[3][3]]), axis=0)
+    return np.take_along_axis(adj, k[None, None], axis=1)[:, 0]
+
+
+def _quest(B, total):
+    K = _davenport_k(B)
+    q = _top_eigenvector(K, _newton_lambda(B, total))
+    # Rayleigh-quotient refinement: λ from the eigenvector, then one step of inverse iteration (adj(λI − K) q)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        q = q / np.sqrt((q * q).sum(axis=0))
+        lam = np.einsum("i...,ij...,j...->...", q, K, q)
+        M = -K
+        for i in range(4):
+            M[i][i] = M[i][i] + lam
+        y = np.einsum("ij...,j...->i...", _adjugate4_symmetric(M), q)
+        y = y / np.sqrt((y * y).sum(axis=0))
+    good = np.all(np.isfinite(y), axis=0)
+    return np.moveaxis(np.where(good, y, q), 0, -1)
+
+
+def _q_method(B):
+    _, vectors = np.linalg.eigh(_matrix(_davenport_k(B)))
     return vectors[..., :, -1]
 
 
-def _quest_once(B, z, total, iterations=50):
-    """Shuster's QUEST: Newton on the characteristic equation, then the Gibbs vector formula.
-    Returns the (unnormalised) quaternion and γ, which vanishes at a rotation of 180°."""
-    sigma = np.trace(B, axis1=-2, axis2=-1)
-    S = B + np.swapaxes(B, -1, -2)
-    kappa = (S[..., 1, 1] * S[..., 2, 2] - S[..., 1, 2] ** 2 + S[..., 0, 0] * S[..., 2, 2] - S[..., 0, 2] ** 2
-             + S[..., 0, 0] * S[..., 1, 1] - S[..., 0, 1] ** 2)  # trace of adj(S)
-    delta = np.linalg.det(S)
-    Sz = np.einsum("...ij,...j->...i", S, z)
-    a = sigma ** 2 - kappa
-    b = sigma ** 2 + np.einsum("...i,...i->...", z, z)
-    c = delta + np.einsum("...i,...i->...", z, Sz)
-    d = np.einsum("...i,...i->...", Sz, Sz)
-    lam = total.copy()
-    for _ in range(iterations):
-        f = lam ** 4 - (a + b) * lam ** 2 - c * lam + (a * b + c * sigma - d)
-        fp = 4 * lam ** 3 - 2 * (a + b) * lam - c
-        step = np.where(fp != 0, f / np.where(fp != 0, fp, 1.0), 0.0)
-        lam = lam - step
-        if np.all(np.abs(step) <= 1e-15 * np.maximum(total, 1e-300)):
+def _jacobi_svd(B):
+    """One-sided (Hestenes) Jacobi: plane rotations V make the columns of W = B·V orthogonal, so W = UΣ.
+    Accurate to rounding for every singular value, zero ones included; returns W and V as component
+    matrices."""
+    W = B.copy()
+    V = np.zeros_like(B)
+    for i in range(3):
+        V[i][i] = 1.0
+    scale = np.maximum((B * B).sum(axis=(0, 1)), 1e-300)
+    for _ in range(JACOBI_SWEEPS):
+        largest = 0.0
+        for p, q in ((0, 1), (0, 2), (1, 2)):
+            alpha = (W[:, p] * W[:, p]).sum(axis=0)
+            beta = (W[:, q] * W[:, q]).sum(axis=0)
+            gamma = (W[:, p] * W[:, q]).sum(axis=0)
+            largest = max(largest, float(np.max(gamma * gamma / scale ** 2)))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                zeta = (beta - alpha) / (2 * gamma)
+                t = np.where(gamma != 0, np.sign(zeta) / (np.abs(zeta) + np.sqrt(1 + zeta * zeta)), 0.0)
+            t = np.where(zeta == 0, 1.0, t) * (gamma != 0)
+            c = 1 / np.sqrt(1 + t * t)
+            s = c * t
+            for X in (W, V):
+                xp, xq = X[:, p].copy(), X[:, q]
+                X[:, p] = c * xp - s * xq
+                X[:, q] = s * xp + c * xq
+        if largest < 1e-30:  # |wp·wq| below 1e-15 of |B|²: orthogonal to rounding
             break
-    alpha = lam ** 2 - sigma ** 2 + kappa
-    beta = lam - sigma
-    gamma = (lam + sigma) * alpha - delta
-    S2z = np.einsum("...ij,...j->...i", S, Sz)
-    x = alpha[..., None] * z + beta[..., None] * Sz + S2z
-    return np.concatenate([gamma[..., None], x], axis=-1), gamma
+    return W, V
 
 
-# 180° rotations about x, y, z as (scalar-first) quaternions and matrices: the sequential rotations
-_FLIPS = [np.array([0.0, 1, 0, 0]), np.array([0.0, 0, 1, 0]), np.array([0.0, 0, 0, 1])]
+def _svd_rotation(B):
+    """Markley's SVD method: A = U diag(1, 1, det U · det V) Vᵀ for B = U Σ Vᵀ.
 
-
-def _quest(b, r, w):
-    """QUEST with sequential rotations: when γ is small (near 180°) the reference frame is first turned
-    by 180° about the axis that makes the rotation left to find farthest from 180°, which keeps the
-    Gibbs formula well conditioned, and the turn is composed back."""
-    total = w.sum(axis=-1)
-    B, z = _profile(b, r, w)
-    q, gamma = _quest_once(B, z, total)
-    norm = np.linalg.norm(q, axis=-1)
-    score = np.abs(gamma) / np.maximum(norm, 1e-300)  # |q0| of the solution
-    # at exactly 180° γ and the vector part both vanish (|q| ~ total³ otherwise): their ratio means nothing
-    near_180 = (score < FLIP_BELOW) | (norm < 1e-6 * total ** 3)
-    if not np.any(near_180):
-        return q
-    # only the epochs near 180° are solved again, from references turned by 180° about x, y and z
-    q, score = q.copy(), score.copy()
-    bn, rn, wn = b[near_180], r[near_180], w[near_180]
-    best_q, best_score = q[near_180], score[near_180]
-    for flip in _FLIPS:
-        Rf = quaternion_to_matrix(flip)  # A_true = A' · Rf with A' found from the turned references
-        Bf, zf = _profile(bn, np.einsum("ij,...nj->...ni", Rf, rn), wn)
-        qf, gf = _quest_once(Bf, zf, wn.sum(axis=-1))
-        sf = np.abs(gf) / np.maximum(np.linalg.norm(qf, axis=-1), 1e-300)
-        better = sf > best_score
-        best_q = np.where(better[..., None], _multiply(qf, np.broadcast_to(flip, qf.shape)), best_q)
-        best_score = np.where(better, sf, best_score)
-    q[near_180] = best_q
-    return q
-
-
-def _polish(K, q, total):
-    """One step of inverse iteration at the top of K's spectrum: Newton's λ and the Gibbs formula leave
-    ~1e-12 of error when two eigenvalues of K are close (two nearly parallel observations); this takes
-    it to rounding level at the price of one 4×4 solve."""
+    The third left singular vector is taken as u1 × u2 (the smallest singular value may be zero, as it is
+    for two observations), which makes det U = 1, so the sign is det V."""
+    W, V = _jacobi_svd(B)
+    norms = np.sqrt((W * W).sum(axis=0))
+    smallest = np.argmin(norms, axis=0)
+    order = np.array([[1, 2, 0], [2, 0, 1], [0, 1, 2]])[smallest].T  # cyclic, smallest last (same det)
+    W = np.take_along_axis(W, order[None], axis=1)
+    V = np.take_along_axis(V, order[None], axis=1)
+    norms = np.take_along_axis(norms, order, axis=0)
     with np.errstate(invalid="ignore", divide="ignore"):
-        q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    lam = np.einsum("...i,...ij,...j->...", q, K, q)  # Rayleigh quotient
-    shift = lam + 1e-9 * np.maximum(total, 1e-300)
-    with np.errstate(all="ignore"):
-        y = np.linalg.solve(K - shift[..., None, None] * np.eye(4), q[..., None])[..., 0]
-    y = y / np.linalg.norm(y, axis=-1, keepdims=True)
-    good = np.all(np.isfinite(y), axis=-1)
-    y = np.where((np.einsum("...i,...i->...", y, q) < 0)[..., None], -y, y)
-    return np.where(good[..., None], y, q)
-
-
-def _multiply(p, q):
-    """Quaternion product p ⊗ q (scalar first), so that A(p ⊗ q) = A(p) · A(q)."""
-    p0, p1, p2, p3 = np.moveaxis(p, -1, 0)
-    q0, q1, q2, q3 = np.moveaxis(q, -1, 0)
-    return np.stack([p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3, p0 * q1 + p1 * q0 + p2 * q3 - p3 * q2,
-                     p0 * q2 - p1 * q3 + p2 * q0 + p3 * q1, p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0], -1)
-
-
-def _svd(B):
-    U, _, Vt = np.linalg.svd(B)
-    d = np.linalg.det(U) * np.linalg.det(Vt)
-    D = np.zeros(B.shape[:-2] + (3, 3))
-    D[..., 0, 0] = 1
-    D[..., 1, 1] = 1
-    D[..., 2, 2] = d
-    return U @ D @ Vt
+        u1, u2 = W[:, 0] / norms[0], W[:, 1] / norms[1]
+    u3 = np.cross(u1, u2, axis=0)
+    u3 = u3 / np.sqrt((u3 * u3).sum(axis=0))
+    d = _det3(V)
+    return (u1[:, None] * V[:, 0][None] + u2[:, None] * V[:, 1][None]
+            + d * u3[:, None] * V[:, 2][None])
 
 
 def _triad(b, r):
     """TRIAD: the first observation exactly, the second only for the plane they span."""
     def frame(v1, v2):
-        t2 = np.cross(v1, v2)
-        t2 = t2 / np.maximum(np.linalg.norm(t2, axis=-1, keepdims=True), 1e-300)
-        return np.stack([v1, t2, np.cross(v1, t2)], -1)
-    return frame(b[..., 0, :], b[..., 1, :]) @ np.swapaxes(frame(r[..., 0, :], r[..., 1, :]), -1, -2)
-
-
-def _inverse3(m: np.ndarray) -> np.ndarray:
-    """Inverse of symmetric-or-not 3×3 matrices (..., 3, 3) by the adjugate: far cheaper per matrix than
-    a batched LAPACK call."""
-    a, b, c = m[..., 0, 0], m[..., 0, 1], m[..., 0, 2]
-    d, e, f = m[..., 1, 0], m[..., 1, 1], m[..., 1, 2]
-    g, h, i = m[..., 2, 0], m[..., 2, 1], m[..., 2, 2]
-    adj = np.stack([np.stack([e * i - f * h, c * h - b * i, b * f - c * e], -1),
-                    np.stack([f * g - d * i, a * i - c * g, c * d - a * f], -1),
-                    np.stack([d * h - e * g, b * g - a * h, a * e - b * d], -1)], -2)
-    det = a * adj[..., 0, 0] + b * adj[..., 1, 0] + c * adj[..., 2, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return adj / det[..., None, None]
+        v1 = np.moveaxis(v1, -1, 0)
+        t2 = np.cross(v1, np.moveaxis(v2, -1, 0), axis=0)
+        t2 = t2 / np.maximum(np.sqrt((t2 * t2).sum(axis=0)), 1e-300)
+        return v1, t2, np.cross(v1, t2, axis=0)
+    fb, fr = frame(b[..., 0, :], b[..., 1, :]), frame(r[..., 0, :], r[..., 1, :])
+    return sum(x[:, None] * y[None] for x, y in zip(fb, fr, strict=True))
 
 
 def solve(body, reference, weights=None, method: str = "quest") -> WahbaSolution:
@@ -262,31 +294,26 @@ def solve(body, reference, weights=None, method: str = "quest") -> WahbaSolution
     if method not in METHODS:
         raise WahbaError(f"method must be one of {', '.join(METHODS)}, not {method!r}")
     b, r, w = _prepare(body, reference, weights)
-    valid = _validity(b, w)
+    B, M, total = _profile(b, r, w)
+    valid = _validity(M, total)
     if b.ndim == 2 and not valid:
         raise WahbaError("the observations do not determine an attitude: they are parallel, or fewer than two "
                          "carry weight")
-    if method == "svd":
-        B, _ = _profile(b, r, w)
-        A = _svd(B)
-        q = matrix_to_quaternion(A)
-    elif method == "triad":
-        A = _triad(b, r)
-        q = matrix_to_quaternion(A)
-    else:
-        B, z = _profile(b, r, w)
-        if method == "q-method":
-            q = _q_method(B, z)
+    with np.errstate(invalid="ignore", divide="ignore"):  # degenerate epochs are marked below
+        if method in ("svd", "triad"):
+            A = _matrix(_svd_rotation(B) if method == "svd" else _triad(b, r))
+            q = matrix_to_quaternion(A)
         else:
-            q = _polish(_davenport_k(B, z), _quest(b, r, w), w.sum(axis=-1))
-        with np.errstate(invalid="ignore", divide="ignore"):  # degenerate epochs are marked below
+            q = _q_method(B) if method == "q-method" else _quest(B, total)
             q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-        q = np.where(q[..., :1] < 0, -q, q)
-        A = quaternion_to_matrix(q)
-    residual = b - np.einsum("...ij,...nj->...ni", A, r)
-    loss = np.einsum("...n,...n->...", w, np.einsum("...ni,...ni->...n", residual, residual))
-    info = np.einsum("...n,...nij->...ij", w, np.eye(3) - np.einsum("...ni,...nj->...nij", b, b))
-    cov = _inverse3(np.where(valid[..., None, None], info, np.eye(3)))
+            q = np.where(q[..., :1] < 0, -q, q)
+            A = quaternion_to_matrix(q)
+    residual = b - r @ np.swapaxes(A, -1, -2)
+    loss = ((residual * residual).sum(axis=-1) * w).sum(axis=-1)
+    info = -M  # Σ a (I − b bᵀ): the Fisher information of the attitude error, weights as 1/σ²
+    for i in range(3):
+        info[i][i] = info[i][i] + np.where(valid, total, 1.0)
+    cov = _matrix(_inverse3(info))
     nan = ~valid
     if np.any(nan):
         q = np.where(nan[..., None], np.nan, q)

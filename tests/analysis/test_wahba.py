@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from bench.analysis.wahba import WahbaError, matrix_to_quaternion, quaternion_to_matrix, solve
+from bench.analysis.rotations import matrix_to_quaternion, quaternion_to_matrix
+from bench.analysis.wahba import WahbaError, solve
 
 OPTIMAL = ("q-method", "quest", "svd")
 
