@@ -37,12 +37,14 @@ class CampaignRow:
     note: str = ""
 
 
-def _row(path: str) -> CampaignRow:
+def _row(path: str) -> CampaignRow | None:
     try:
         s = summarise(path)
     except BenchError as exc:
         return CampaignRow(path, "", "", "", "UNREADABLE", {}, str(exc))
     run = s.run
+    if run.get("kind") == "simulation":  # `bench simulate` output is not a unit's run
+        return None
     outcome = s.result.get("outcome", "UNFINISHED") if s.finished else "UNFINISHED"
     keys = KEY_RESULTS.get(run.get("procedure", ""), ())
     results = {m["name"]: m["value"] for m in s.measurements if m["name"] in keys and m["value"] is not None}
@@ -59,9 +61,11 @@ def campaign(folder: str | Path, workers: int | None = None) -> list[CampaignRow
         return []
     workers = workers or os.cpu_count() or 1
     if workers == 1 or len(files) < 8:
-        return [_row(f) for f in files]
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(_row, files, chunksize=max(1, len(files) // (workers * 4))))
+        rows = [_row(f) for f in files]
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            rows = list(pool.map(_row, files, chunksize=max(1, len(files) // (workers * 4))))
+    return [r for r in rows if r is not None]
 
 
 def spread(rows: list[CampaignRow]) -> dict[str, dict[str, dict[str, float]]]:

@@ -86,6 +86,17 @@ def _build_parser() -> argparse.ArgumentParser:
     p = logs.add_parser("campaign", help="one row per run under a folder, pass rate, spread of key results")
     p.add_argument("folder", type=Path)
     p.add_argument("--json", action="store_true")
+    simulate = sub.add_parser("simulate", help="simulation studies of the attitude algorithms (seed section 4)")
+    simulate.add_argument("study", help="the study to run: attitude")
+    simulate.add_argument("--duration", type=float, default=600.0, metavar="S", help="simulated time (s), default 600")
+    simulate.add_argument("--sensors", default="tabletsat",
+                          help="sensor set: tabletsat (seed Table 5.1) or tabletsat-no-star-tracker")
+    simulate.add_argument("--seed", type=int, default=0, help="seed for the truth and the sensor noise")
+    simulate.add_argument("--rate-deg-s", default="1.5,-2,3", metavar="X,Y,Z",
+                          help="initial body rate (°/s), default 1.5,-2,3")
+    simulate.add_argument("--runs", type=int, default=1,
+                          help="Monte Carlo runs (statistics over all; log and plots show the first)")
+    simulate.add_argument("--out", type=Path, default=Path("runs"), help="folder for result folders (default ./runs)")
     check = sub.add_parser("check", help="probe every device a station file names and say what answered")
     check.add_argument("--station", type=Path, required=True, help="station file (TOML)")
     return parser
@@ -264,6 +275,10 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_emulate(args)
         if args.command == "check":
             return cmd_check(args, console)
+        if args.command == "simulate":
+            from bench.simulate_command import cmd_simulate
+
+            return cmd_simulate(args, console)
         if args.command == "log":
             from bench import log_commands
 

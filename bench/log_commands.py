@@ -29,6 +29,8 @@ def cmd_info(args, console: Console) -> int:
         print(json.dumps(summary.as_dict(), indent=2))
         return 0
     run = summary.run
+    if run.get("kind") == "simulation":
+        return _simulation_info(summary, console)
     console.print(f"{summary.path}: {run.get('procedure', '?')} run of unit {run.get('serial', '?')} at station "
                   f"{run.get('station', '?')}, software {run.get('software_version', '?')}",
                   markup=False, soft_wrap=True)
@@ -38,12 +40,7 @@ def cmd_info(args, console: Console) -> int:
                       f"{summary.size_bytes} bytes", markup=False, soft_wrap=True)
     else:
         console.print(summary.note, style="bold yellow", markup=False, soft_wrap=True)
-    table = Table(title="Topics", title_justify="left")
-    for column in ("topic", "messages", "rate (Hz)"):
-        table.add_column(column)
-    for t in summary.topics:
-        table.add_row(t.topic, str(t.messages), "" if t.rate_hz is None else f"{t.rate_hz:.1f}")
-    console.print(table)
+    console.print(_topic_table(summary))
     if summary.measurements:
         table = Table(title="Measurements", title_justify="left")
         for column in ("measurement", "value", "unit", "limits", "outcome"):
@@ -54,10 +51,35 @@ def cmd_info(args, console: Console) -> int:
     return 0
 
 
+def _topic_table(summary) -> Table:
+    table = Table(title="Topics", title_justify="left")
+    for column in ("topic", "messages", "rate (Hz)"):
+        table.add_column(column)
+    for t in summary.topics:
+        table.add_row(t.topic, str(t.messages), "" if t.rate_hz is None else f"{t.rate_hz:.1f}")
+    return table
+
+
+def _simulation_info(summary, console: Console) -> int:
+    try:
+        options = json.loads(summary.run.get("options", "{}"))
+    except ValueError:
+        options = {}
+    console.print(f"{summary.path}: {summary.run.get('study', '?')} simulation, sensors {options.get('suite', '?')}, "
+                  f"seed {options.get('seed', '?')}, {options.get('duration_s', '?')} s simulated, "
+                  f"{summary.message_count} messages, {summary.size_bytes} bytes", markup=False, soft_wrap=True)
+    if not summary.finished:
+        console.print(summary.note, style="bold yellow", markup=False, soft_wrap=True)
+    console.print(_topic_table(summary))
+    return 0
+
+
 def cmd_verify(args, console: Console) -> int:
     problems = verify(args.file)
     if not problems:
-        console.print(f"{args.file}: CRCs good, finished, result consistent with its measurements.",
+        what = "a simulation log" if summarise(args.file).run.get("kind") == "simulation" else \
+            "result consistent with its measurements"
+        console.print(f"{args.file}: CRCs good, finished, {what}.",
                       style="bold green", markup=False, soft_wrap=True)
         return 0
     for p in problems:
@@ -74,11 +96,18 @@ def cmd_recover(args, console: Console) -> int:
     return 0
 
 
+def _refuse_simulation(path: Path, what: str) -> None:
+    if summarise(path).run.get("kind") == "simulation":
+        raise LogError(f"{path} is a simulation log, not a run: it has no result to {what}; its report is the "
+                       "report.html beside it, and 'bench simulate' with the same options and seed remakes it")
+
+
 def cmd_report(args, console: Console) -> int:
     from bench.reports import write_reports
     from bench.runner import sha256_of
 
     path = Path(args.file)
+    _refuse_simulation(path, "make a report from")
     result = last_message(path, "/result")
     if result is None:
         raise LogError(f"{path} holds no /result message: the run did not end, so there is no report to remake")
@@ -238,6 +267,7 @@ def _field(message: dict, path: str):
 def cmd_reanalyze(args, console: Console) -> int:
     from bench.reanalysis import reanalyze
 
+    _refuse_simulation(Path(args.file), "re-analyse")
     r = reanalyze(args.file)
     table = Table(title=f"Re-analysis of {args.file} ({r.procedure})", title_justify="left")
     for column in ("measurement", "unit", "logged", "recomputed", "logged outcome", "recomputed outcome", ""):

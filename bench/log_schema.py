@@ -100,8 +100,65 @@ MAG_SAMPLE = Topic("/mag/sample", "adcs_bench.MagSample", _obj(
      "data_overrun": {"type": "boolean"}},
     ["sample_time", "field_uT", "raw_counts", "overflow"]))
 
+_QUAT = {"type": "array", "items": {"type": "number"}, "minItems": 4, "maxItems": 4,
+         "description": "scalar-first unit quaternion, reference → body (v_body = A(q) v_ref)"}
+_NULLABLE_QUAT = {"type": ["array", "null"], "items": {"type": "number"}, "minItems": 4, "maxItems": 4}
+_MAT3 = {"type": "array", "items": {"type": "number"}, "minItems": 9, "maxItems": 9,
+         "description": "3×3 matrix, row-major"}
+
+ATTITUDE_ESTIMATE = Topic("/attitude/estimate", "adcs_bench.AttitudeEstimate", _obj(
+    "The attitude solved from the sun vector and the magnetic field at one pose, against the fixture's truth",
+    {"time": _NUM, "pose": _STR, "lamp": _INT, "sun_body": {"type": ["array", "null"], "items": _NUM},
+     "sun_fixture": _VEC3, "field_body_uT": {"type": ["array", "null"], "items": _NUM}, "field_fixture_uT": _VEC3,
+     "truth_quaternion": _QUAT, "estimate_quaternion": _NULLABLE_QUAT, "error_deg": _NULLABLE_NUM,
+     "covariance_rad2": {"type": ["array", "null"], "items": _NUM}, "three_sigma_deg": _NULLABLE_NUM,
+     "loss": _NULLABLE_NUM, "method": _STR, "reason": _STR},
+    ["time", "pose", "truth_quaternion", "estimate_quaternion", "error_deg"]))
+
 ALL_TOPICS = (BUS_TRANSACTION, IMU_SAMPLE, FIXTURE_STATE, PROCEDURE_EVENT, OPERATOR_PROMPT, MEASUREMENT,
-              RESULT, LIGHT_READING, SUN_ESTIMATE, MAG_SAMPLE)
+              RESULT, LIGHT_READING, SUN_ESTIMATE, MAG_SAMPLE, ATTITUDE_ESTIMATE)
+
+# ----------------------------------------------------------------- the attitude simulation's own log
+# (`bench simulate attitude`): times are the simulation's start plus simulated seconds; "t_s" is the
+# simulated time itself. Rates in rad/s, angles in rad unless the field name says deg.
+
+SIM_TRUTH = Topic("/sim/truth", "adcs_bench.SimTruth", _obj(
+    "The true state of the simulated rigid body",
+    {"t_s": _NUM, "quaternion": _QUAT, "rate_rad_s": _VEC3, "gyro_bias_rad_s": _VEC3},
+    ["t_s", "quaternion", "rate_rad_s", "gyro_bias_rad_s"]))
+
+SIM_GYRO = Topic("/sim/gyro", "adcs_bench.SimGyro", _obj(
+    "A gyro sample: the mean body rate over the interval ending at t_s, with bias and noise",
+    {"t_s": _NUM, "rate_rad_s": _VEC3, "interval_s": _NUM}, ["t_s", "rate_rad_s", "interval_s"]))
+
+SIM_VECTORS = Topic("/sim/vectors", "adcs_bench.SimVectors", _obj(
+    "Sun sensor and magnetometer samples (body frame) with the models' reference vectors",
+    {"t_s": _NUM, "sun_body": _VEC3, "sun_ref": _VEC3, "field_body_nt": _VEC3, "field_ref_nt": _VEC3},
+    ["t_s", "sun_body", "sun_ref", "field_body_nt", "field_ref_nt"]))
+
+SIM_STAR_TRACKER = Topic("/sim/star_tracker", "adcs_bench.SimStarTracker", _obj(
+    "A star tracker's measured attitude", {"t_s": _NUM, "quaternion": _QUAT}, ["t_s", "quaternion"]))
+
+SIM_QUEST = Topic("/sim/quest", "adcs_bench.SimQuest", _obj(
+    "The one-shot QUEST attitude from the sun vector and the field at a vector epoch",
+    {"t_s": _NUM, "quaternion": _QUAT, "covariance_rad2": _MAT3, "error_rad": _VEC3, "error_deg": _NUM},
+    ["t_s", "quaternion", "covariance_rad2", "error_rad"]))
+
+SIM_ESTIMATE = Topic("/sim/estimate", "adcs_bench.SimEstimate", _obj(
+    "The MEKF's state after the updates at t_s, its 1σ and its errors against the truth (body frame)",
+    {"t_s": _NUM, "quaternion": _QUAT, "gyro_bias_rad_s": _VEC3,
+     "sigma": {"type": "array", "items": _NUM, "minItems": 6, "maxItems": 6,
+               "description": "1σ of [attitude x, y, z (rad), bias x, y, z (rad/s)]"},
+     "attitude_error_rad": {**_VEC3, "description": "estimate − truth: A_est = exp([e×]) A_true, body frame"},
+     "gyro_bias_error_rad_s": _VEC3, "nees": _NUM},
+    ["t_s", "quaternion", "gyro_bias_rad_s", "sigma", "attitude_error_rad", "gyro_bias_error_rad_s", "nees"]))
+
+SIM_RATE_ESTIMATE = Topic("/sim/rate_estimate", "adcs_bench.SimRateEstimate", _obj(
+    "The body rate estimate (gyro − estimated bias) over the interval ending at t_s, against the truth at t_s",
+    {"t_s": _NUM, "rate_rad_s": _VEC3, "error_rad_s": _VEC3, "sigma_rad_s": _VEC3},
+    ["t_s", "rate_rad_s", "error_rad_s", "sigma_rad_s"]))
+
+SIMULATION_TOPICS = (SIM_TRUTH, SIM_GYRO, SIM_VECTORS, SIM_STAR_TRACKER, SIM_QUEST, SIM_ESTIMATE, SIM_RATE_ESTIMATE)
 
 RUN_METADATA = "run"  # MCAP metadata record written at the start (wiring and options as JSON strings)
 RESULT_METADATA = "result"  # MCAP metadata record written at the end

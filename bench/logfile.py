@@ -286,13 +286,18 @@ def verify(path: str | Path) -> list[str]:
     topic_of: dict[int, str] = {}
     measurements: list[dict] = []
     result_message = None
+    kind = None
+    counts: dict[str, int] = {}
     with path.open("rb") as fh:
         try:
             for record in StreamReader(fh, skip_magic=False, validate_crcs=True).records:
                 last = record
                 if isinstance(record, Channel):
                     topic_of[record.id] = record.topic
+                elif isinstance(record, Metadata) and record.name == RUN_METADATA:
+                    kind = record.metadata.get("kind")
                 elif isinstance(record, Message):
+                    counts[topic_of.get(record.channel_id, "")] = counts.get(topic_of.get(record.channel_id, ""), 0) + 1
                     topic = topic_of.get(record.channel_id)
                     if topic == "/measurement":
                         measurements.append(json.loads(record.data))
@@ -303,6 +308,10 @@ def verify(path: str | Path) -> list[str]:
                             "'bench log recover' saves what comes before")
     if not problems and not isinstance(last, Footer):
         problems.append("the file was not finished (no footer): the run crashed or was killed")
+    if kind == "simulation":  # a simulation has no measurements or outcome to re-derive
+        if not counts.get("/sim/estimate"):
+            problems.append("the simulation log holds no /sim/estimate message: the simulation did not run")
+        return problems
     if result_message is None:
         problems.append("the log holds no /result message: the run did not end normally")
         return problems

@@ -23,7 +23,7 @@ PROFILE = ""  # no ROS profile: plain JSON channels
 
 
 class RunLog:
-    def __init__(self, path: str | Path, clock, metadata: dict[str, str]):
+    def __init__(self, path: str | Path, clock, metadata: dict[str, str], topics=ALL_TOPICS):
         self.path = Path(path)
         self.clock = clock
         self._file = self.path.open("wb")
@@ -31,7 +31,7 @@ class RunLog:
         self._writer.start(profile=PROFILE, library="adcs-bench")
         self._channels: dict[str, int] = {}
         self._sequence: dict[str, int] = {}
-        for topic in ALL_TOPICS:
+        for topic in topics:
             self._register(topic)
         self._writer.add_metadata(RUN_METADATA, {k: str(v) for k, v in metadata.items()})
         self._chunk_first_ns: int | None = None  # earliest and latest log time in the open chunk

@@ -1,0 +1,58 @@
+"""`bench simulate attitude`: the seed's section 4 study, written like a run (folder, log, report)."""
+
+from __future__ import annotations
+
+import time
+
+from rich.console import Console
+from rich.table import Table
+
+from bench.errors import ConfigError
+from bench.rundir import make_run_dir
+from bench.simulation.sensors import SUITES
+
+MAX_DURATION_S = 24 * 3600
+MAX_RUNS = 1000
+
+
+def parse_rate(text: str) -> tuple[float, float, float]:
+    parts = text.split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(abs(v) <= 250 for v in values):
+        raise ConfigError(f"--rate-deg-s takes three body rates in °/s within the gyro's ±250 °/s, like 1.5,-2,3; "
+                          f"not '{text}'")
+    return values  # type: ignore[return-value]
+
+
+def cmd_simulate(args, console: Console) -> int:
+    from bench.simulation import attitude_study, outputs
+    from bench.simulation.statistics import study_statistics
+
+    if args.study != "attitude":
+        raise ConfigError(f"unknown study '{args.study}': the only study is 'attitude'")
+    if args.sensors not in SUITES:
+        raise ConfigError(f"unknown sensor set '{args.sensors}': choose one of {', '.join(SUITES)}")
+    if not 10 <= args.duration <= MAX_DURATION_S:
+        raise ConfigError(f"--duration must be between 10 s and a day, not {args.duration:g}")
+    if not 1 <= args.runs <= MAX_RUNS:
+        raise ConfigError(f"--runs must be between 1 and {MAX_RUNS}, not {args.runs}")
+    options = attitude_study.StudyOptions(duration_s=args.duration, suite=args.sensors, seed=args.seed,
+                                          initial_rate_deg_s=parse_rate(args.rate_deg_s), runs=args.runs)
+    started = time.time()
+    folder = make_run_dir(args.out, started, "simulate-attitude", f"{args.sensors}-seed{args.seed}")
+    with console.status("simulating…"):
+        result = attitude_study.run(options)
+        stats = study_statistics(result)
+        outputs.write_all(result, folder, stats)
+    table = Table(title=f"Attitude study: {args.sensors}, {args.duration:g} s, seed {args.seed}, {args.runs} run(s)")
+    table.add_column("quantity")
+    table.add_column("x / y / z or value")
+    for name, value in outputs.summary_rows(result, stats):
+        table.add_row(name, value)
+    console.print(table)
+    console.print(f"Wrote {folder}/simulation.mcap, report.html, report.md and summary.json "
+                  f"({time.time() - started:.1f} s).", markup=False, soft_wrap=True)
+    return 0

@@ -1,0 +1,224 @@
+"""What `bench simulate attitude` writes: simulation.mcap, summary.json, report.html and report.md.
+
+The report draws the seed's Fig. 4.2 (attitude errors) and Fig. 4.3 (angular-rate errors) against time,
+with the filter's ±3σ. The attitude errors are the components of the error rotation in the body frame
+(for small errors, the roll, pitch and yaw errors about the body axes), the frame the filter's covariance
+is in, so the bounds belong to the curves they are drawn with; Euler-angle differences would not have
+bounds of their own and blow up near gimbal lock.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import json
+import time
+from dataclasses import asdict
+from html import escape
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from bench import log_schema as topics
+from bench.runlog import RunLog
+from bench.simulation.attitude_study import StudyResult
+
+DEG = np.pi / 180
+AXES = ("x", "y", "z")
+
+
+class _FixedClock:
+    def __init__(self, t: float):
+        self.t = t
+
+    def now(self) -> float:
+        return self.t
+
+
+def _list(a) -> list:
+    return [float(x) for x in np.ravel(a)]
+
+
+def write_log(result: StudyResult, path: Path, started: float, stats: dict[str, Any]) -> None:
+    """Every truth sample, sensor sample, QUEST solution and filter state of run 0, as JSON on MCAP."""
+    metadata = {"kind": "simulation", "study": "attitude", "options": json.dumps(asdict(result.options)),
+                "sensors": json.dumps(asdict(result.suite)), "started": f"{started:.6f}"}
+    log = RunLog(path, _FixedClock(started), metadata, topics=topics.SIMULATION_TOPICS)
+    try:
+        m = result.measurements
+        t = result.t_s
+        att_err = result.attitude_error_rad()[0]
+        rate_err = result.rate_error_rad_s()[0]
+        rate_sigma = result.rate_sigma_rad_s()[0]
+        bias_err = result.bias_error_rad_s()[0]
+        sigma = np.sqrt(np.diagonal(result.covariance[0], axis1=-2, axis2=-1))
+        nees = result.nees()[0]
+        vector_at = {int(k): i for i, k in enumerate(m.vector_index)}
+        star_at = {int(k): i for i, k in enumerate(m.star_tracker_index)} if m.star_tracker is not None else {}
+        quest_err = result.quest_error_rad()[0]
+        from bench.simulation.sensors import SUN_REF, dipole_field_nt
+
+        for k, tk in enumerate(t):
+            at = started + float(tk)
+            log.write(topics.SIM_TRUTH, {"t_s": float(tk), "quaternion": _list(result.q_true[k]),
+                                         "rate_rad_s": _list(result.rate_true_rad_s[k]),
+                                         "gyro_bias_rad_s": _list(result.bias_true_rad_s[0, k])}, at)
+            if k > 0:
+                log.write(topics.SIM_GYRO, {"t_s": float(tk), "rate_rad_s": _list(m.gyro_rad_s[0, k - 1]),
+                                            "interval_s": result.suite.gyro_interval_s}, at)
+            if k in vector_at:
+                i = vector_at[k]
+                log.write(topics.SIM_VECTORS, {"t_s": float(tk), "sun_body": _list(m.sun_body[0, i]),
+                                               "sun_ref": _list(SUN_REF), "field_body_nt": _list(m.mag_body_nt[0, i]),
+                                               "field_ref_nt": _list(dipole_field_nt(tk))}, at)
+                log.write(topics.SIM_QUEST, {"t_s": float(tk), "quaternion": _list(result.q_quest[0, i]),
+                                             "covariance_rad2": _list(result.quest_covariance[0, i]),
+                                             "error_rad": _list(quest_err[i]),
+                                             "error_deg": float(np.linalg.norm(quest_err[i]) / DEG)}, at)
+            if k in star_at:
+                log.write(topics.SIM_STAR_TRACKER, {"t_s": float(tk),
+                                                    "quaternion": _list(m.star_tracker[0, star_at[k]])}, at)
+            log.write(topics.SIM_ESTIMATE, {
+                "t_s": float(tk), "quaternion": _list(result.q_est[0, k]),
+                "gyro_bias_rad_s": _list(result.bias_est_rad_s[0, k]), "sigma": _list(sigma[k]),
+                "attitude_error_rad": _list(att_err[k]), "gyro_bias_error_rad_s": _list(bias_err[k]),
+                "nees": float(nees[k])}, at)
+            if k > 0:
+                log.write(topics.SIM_RATE_ESTIMATE, {"t_s": float(tk), "rate_rad_s": _list(result.rate_est_rad_s[0, k]),
+                                                     "error_rad_s": _list(rate_err[k]),
+                                                     "sigma_rad_s": _list(rate_sigma[k])}, at)
+    finally:
+        log.close({"kind": "simulation", "statistics": json.dumps(stats)})
+
+
+def _figure(result: StudyResult, which: str) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = result.t_s
+    if which == "attitude":
+        err, sig, unit = result.attitude_error_rad()[0] / DEG, result.attitude_sigma_rad()[0] / DEG, "deg"
+        title = "Attitude error (estimate − truth) about the body axes, with the filter's ±3σ"
+    else:
+        err, sig, unit = result.rate_error_rad_s()[0] / DEG, result.rate_sigma_rad_s()[0] / DEG, "deg/s"
+        title = "Angular-rate error (estimate − truth), with ±3σ"
+    fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    for i, ax in enumerate(axes):
+        ax.plot(t, err[:, i], lw=0.7, color="tab:blue", label="EKF error")
+        ax.plot(t, 3 * sig[:, i], lw=0.8, color="tab:red", label="±3σ")
+        ax.plot(t, -3 * sig[:, i], lw=0.8, color="tab:red")
+        if which == "attitude":
+            vi = result.measurements.vector_index
+            ax.plot(t[vi], result.quest_error_rad()[0][:, i] / DEG, ".", ms=2, color="0.6", label="QUEST error")
+            bound = np.nanpercentile(np.abs(result.quest_error_rad()[0][:, i] / DEG), 99) * 1.2
+            ax.set_ylim(-bound, bound)
+        ax.set_ylabel(f"{AXES[i]} ({unit})")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize=8, ncol=3)
+    axes[0].set_title(title, fontsize=10)
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _zoomed_attitude(result: StudyResult) -> bytes:
+    """Fig. 4.2 at the filter's own scale (QUEST's scatter is far larger)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = result.t_s
+    err, sig = result.attitude_error_rad()[0] / DEG, result.attitude_sigma_rad()[0] / DEG
+    k0 = max(1, len(t) // 20)
+    fig, axes = plt.subplots(3, 1, figsize=(9, 6), sharex=True)
+    for i, ax in enumerate(axes):
+        ax.plot(t[k0:], err[k0:, i], lw=0.7, color="tab:blue")
+        ax.plot(t[k0:], 3 * sig[k0:, i], lw=0.8, color="tab:red")
+        ax.plot(t[k0:], -3 * sig[k0:, i], lw=0.8, color="tab:red")
+        ax.set_ylabel(f"{AXES[i]} (deg)")
+        ax.grid(alpha=0.3)
+    axes[0].set_title("Attitude error of the EKF alone, with ±3σ", fontsize=10)
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _rows(result: StudyResult, stats: dict[str, Any]) -> list[tuple[str, str]]:
+    def triple(v, fmt="{:.4f}"):
+        return " / ".join(fmt.format(x) for x in v)
+
+    o = result.options
+    return [
+        ("sensor set", result.suite.name), *result.suite.describe(),
+        ("duration", f"{o.duration_s:g} s"), ("seed", str(o.seed)),
+        ("initial body rate", " / ".join(f"{x:g}" for x in o.initial_rate_deg_s) + " °/s"),
+        ("settled after", f"{stats['settled_after_s']:g} s (statistics below are from then on)"),
+        ("EKF attitude error RMS x / y / z", triple(stats["ekf_attitude_rms_deg"]) + " °"),
+        ("EKF attitude error, largest", f"{stats['ekf_attitude_max_deg']:.4f} °"),
+        ("EKF attitude errors inside ±3σ", f"{100 * stats['ekf_attitude_within_3_sigma']:.2f} %"),
+        ("EKF rate error RMS x / y / z", triple(stats["ekf_rate_rms_deg_s"], "{:.5f}") + " °/s"),
+        ("EKF rate errors inside ±3σ", f"{100 * stats['ekf_rate_within_3_sigma']:.2f} %"),
+        ("QUEST attitude error RMS x / y / z", triple(stats["quest_attitude_rms_deg"]) + " °"),
+        ("QUEST errors inside its ±3σ", f"{100 * stats['quest_attitude_within_3_sigma']:.2f} %"),
+        ("gyro bias error at the end x / y / z", triple(stats["final_bias_error_deg_s"], "{:.5f}") + " °/s"),
+        ("mean NEES (6 states; 6 if consistent)", f"{stats['mean_nees']:.2f}"),
+    ]
+
+
+def summary_rows(result: StudyResult, stats: dict[str, Any]) -> list[tuple[str, str]]:
+    """The report's table without the sensor description (for the terminal)."""
+    rows = [r for r in _rows(result, stats) if r[0].startswith(("EKF", "QUEST", "gyro bias error", "mean NEES",
+                                                                "settled"))]
+    if stats["nees_steps_in_band"] is not None:
+        lo, hi = stats["nees_band_95"]
+        rows.append((f"steps with the runs' mean NEES inside [{lo:.2f}, {hi:.2f}]",
+                     f"{100 * stats['nees_steps_in_band']:.1f} %"))
+    return rows
+
+
+def write_report(result: StudyResult, folder: Path, stats: dict[str, Any]) -> None:
+    rows = _rows(result, stats)
+    figures = [("Fig. 4.2: attitude errors", _figure(result, "attitude")),
+               ("Fig. 4.2, the filter's scale", _zoomed_attitude(result)),
+               ("Fig. 4.3: angular-rate errors", _figure(result, "rate"))]
+    title = f"Attitude determination study: {result.suite.name}, {result.options.duration_s:g} s, seed " \
+            f"{result.options.seed}"
+    intro = ("A torque-free rigid body tumbles; the sensors of the seed's Table 5.1 observe it; QUEST solves each "
+             "sun/magnetometer epoch alone and a multiplicative EKF (attitude and gyro bias) fuses them with the "
+             "gyro, starting from the first QUEST solution. Errors are estimate minus truth about the body axes.")
+    html = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{escape(title)}</title><style>"
+            "body{font-family:system-ui,sans-serif;margin:2em;max-width:70em}td,th{border:1px solid #ccc;"
+            "padding:0.2em 0.6em;text-align:left}table{border-collapse:collapse}</style></head><body>",
+            f"<h1>{escape(title)}</h1><p>{escape(intro)}</p><table>"]
+    html += [f"<tr><th>{escape(k)}</th><td>{escape(v)}</td></tr>" for k, v in rows]
+    html.append("</table>")
+    for name, png in figures:
+        html.append(f"<figure><img alt='{escape(name)}' src='data:image/png;base64,"
+                    f"{base64.b64encode(png).decode('ascii')}'><figcaption>{escape(name)}</figcaption></figure>")
+    html.append("</body></html>\n")
+    (folder / "report.html").write_text("\n".join(html), encoding="utf-8")
+    md = [f"# {title}", "", intro, "", "| item | value |", "|---|---|"]
+    md += [f"| {k} | {v} |" for k, v in rows]
+    for i, (name, png) in enumerate(figures):
+        fname = f"figure_{i + 1}.png"
+        (folder / fname).write_bytes(png)
+        md += ["", f"![{name}]({fname})"]
+    (folder / "report.md").write_text("\n".join(md) + "\n", encoding="utf-8")
+
+
+def write_all(result: StudyResult, folder: Path, stats: dict[str, Any]) -> None:
+    started = time.time()
+    (folder / "summary.json").write_text(json.dumps({"options": asdict(result.options), "statistics": stats},
+                                                    indent=2) + "\n", encoding="utf-8")
+    write_log(result, folder / "simulation.mcap", started, stats)
+    write_report(result, folder, stats)

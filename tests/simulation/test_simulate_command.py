@@ -1,0 +1,84 @@
+"""`bench simulate attitude`: what it writes, read back by a plain MCAP reader, and its usage errors."""
+
+import json
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from bench.analysis import rotations
+from bench.cli import main
+
+
+@pytest.fixture(scope="module")
+def study_folder(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sim")
+    assert main(["simulate", "attitude", "--duration", "60", "--seed", "3", "--out", str(out)]) == 0
+    (folder,) = out.iterdir()
+    return folder
+
+
+def read_topics(path):
+    messages = {}
+    with path.open("rb") as fh:
+        reader = make_reader(fh)
+        for schema, channel, message in reader.iter_messages():
+            assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
+            messages.setdefault(channel.topic, []).append((message.log_time, json.loads(message.data)))
+        metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+    return messages, metadata
+
+
+def test_the_folder_holds_log_report_and_summary(study_folder):
+    names = {p.name for p in study_folder.iterdir()}
+    assert {"simulation.mcap", "report.html", "report.md", "summary.json"} <= names
+    assert "seed3" in study_folder.name
+    html = (study_folder / "report.html").read_text()
+    assert html.count("data:image/png;base64,") == 3 and "Fig. 4.2" in html and "Fig. 4.3" in html
+    summary = json.loads((study_folder / "summary.json").read_text())
+    assert summary["options"]["seed"] == 3
+    assert max(summary["statistics"]["ekf_attitude_rms_deg"]) < 0.01  # star tracker at 0.001°
+    assert max(summary["statistics"]["quest_attitude_rms_deg"]) > 0.05  # QUEST alone: sun 0.1°, field 0.5°
+
+
+def test_the_log_holds_truth_measurements_and_estimates_that_agree_with_each_other(study_folder):
+    messages, metadata = read_topics(study_folder / "simulation.mcap")
+    assert metadata["run"]["kind"] == "simulation"
+    assert len(messages["/sim/truth"]) == len(messages["/sim/estimate"]) == 601
+    assert len(messages["/sim/gyro"]) == 600 and len(messages["/sim/vectors"]) == 61
+    assert len(messages["/sim/star_tracker"]) == 61 and len(messages["/sim/quest"]) == 61
+    truth = {m["t_s"]: m for _, m in messages["/sim/truth"]}
+    for log_time, est in messages["/sim/estimate"][::50]:
+        q_true = np.array(truth[est["t_s"]]["quaternion"])
+        error = rotations.quaternion_to_rotvec(rotations.multiply(est["quaternion"], rotations.conjugate(q_true)))
+        np.testing.assert_allclose(error, est["attitude_error_rad"], atol=1e-12)
+        assert log_time == messages["/sim/estimate"][0][0] + round(est["t_s"] * 1e9)
+    # the logged measurements are what the truth predicts, within the sensors' σ
+    for _, v in messages["/sim/vectors"][::10]:
+        predicted = rotations.rotate(truth[v["t_s"]]["quaternion"], v["sun_ref"])
+        assert np.degrees(np.arccos(np.clip(np.dot(predicted, v["sun_body"]), -1, 1))) < 0.6  # 0.1° σ per axis
+
+
+def test_log_info_and_verify_know_a_simulation(study_folder, capsys):
+    log = str(study_folder / "simulation.mcap")
+    assert main(["log", "verify", log]) == 0
+    assert "a simulation log" in capsys.readouterr().out
+    assert main(["log", "info", log]) == 0
+    assert "attitude simulation, sensors tabletsat, seed 3" in capsys.readouterr().out
+    assert main(["log", "reanalyze", log]) == 3  # like any log that cannot be re-analysed
+    assert "is a simulation log, not a run" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args, words", [
+    (["simulate", "orbit"], "unknown study 'orbit'"),
+    (["simulate", "attitude", "--sensors", "mpu"], "unknown sensor set 'mpu'"),
+    (["simulate", "attitude", "--duration", "1"], "--duration must be between 10 s"),
+    (["simulate", "attitude", "--rate-deg-s", "1,2"], "three body rates"),
+    (["simulate", "attitude", "--rate-deg-s", "1,2,900"], "±250 °/s"),
+    (["simulate", "attitude", "--runs", "0"], "--runs must be between 1"),
+])
+def test_usage_errors_are_one_sentence_and_exit_2(tmp_path, capsys, args, words):
+    assert main(args + ["--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert words in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not any(tmp_path.iterdir())
