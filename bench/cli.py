@@ -37,8 +37,9 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="six-position: capture time per position (s)")
     run.add_argument("--calibrate-faces", action="store_true",
                      help="sun-vector: fit each face's responsivity and write it to calibration.json")
-    run.add_argument("--calibration", type=Path,
-                     help="sun-vector: use the face responsivities of this calibration.json")
+    run.add_argument("--calibration", type=Path, action="append", default=[],
+                     help="sun-vector, attitude-check: use the face responsivities (\"faces\") and the magnetometer's "
+                          "hard iron (\"magnetometer\") of this calibration.json; may be repeated")
     run.add_argument("--replay", type=Path, metavar="FILE",
                      help="run again, drivers included, on the bus transactions recorded in this run.mcap")
     record = sub.add_parser("record", help="stream IMU, magnetometer and light sensors into an MCAP log")
@@ -178,12 +179,14 @@ def cmd_run(args, console: Console) -> int:
                           "(examples in fixtures/stations/)")
     if not 0 < args.capture_seconds <= 600:
         raise ConfigError(f"--capture-seconds must be above 0 and at most 600, not {args.capture_seconds:g}")
-    if args.procedure != "sun-vector" and (args.calibrate_faces or args.calibration):
-        raise ConfigError("--calibrate-faces and --calibration belong to the sun-vector procedure")
+    if args.procedure != "sun-vector" and args.calibrate_faces:
+        raise ConfigError("--calibrate-faces belongs to the sun-vector procedure")
+    if args.procedure not in ("sun-vector", "attitude-check") and args.calibration:
+        raise ConfigError("--calibration belongs to the sun-vector and attitude-check procedures")
     script = _mistakes(args.emulate_mistake)
     operator = AutoOperator(None if args.quiet else console) if args.auto else ConsoleOperator(console)
     options = ProcedureOptions(capture_seconds=args.capture_seconds, calibrate_faces=args.calibrate_faces,
-                               calibration=args.calibration, duration_s=getattr(args, "duration", 10.0),
+                               calibration=tuple(args.calibration), duration_s=getattr(args, "duration", 10.0),
                                rate_hz=getattr(args, "rate", 1000.0))
     common = dict(operator=operator, serial=args.serial, options=options, limit_overrides=args.limits,
                   ask_serial=_ask_serial, seed=args.seed, script=script)
@@ -192,7 +195,7 @@ def cmd_run(args, console: Console) -> int:
     elif station is not None:  # an emulated station with another profile: the station's name and limits stay
         common["limit_overrides"] = station_limits(station, args.procedure) + list(args.limits)
         setup, bench = emulated_setup(args.procedure, load_profile(args.profile), args.out, station=station.name,
-                                      **common)
+                                      attitude_setup=station.attitude, **common)
     else:
         setup, bench = emulated_setup(args.procedure, load_profile(args.profile or DEFAULT_PROFILE), args.out,
                                       **common)
@@ -269,7 +272,7 @@ def main(argv: list[str] | None = None) -> int:
                 raise ConfigError(f"--duration must be above 0 s and at most a day, not {args.duration:g}")
             if not 4 <= args.rate <= 1000:
                 raise ConfigError(f"--rate must be between 4 and 1000 Hz, not {args.rate:g}")
-            args.procedure, args.capture_seconds, args.calibrate_faces, args.calibration = "record", 2.0, False, None
+            args.procedure, args.capture_seconds, args.calibrate_faces, args.calibration = "record", 2.0, False, []
             return cmd_run(args, console)
         if args.command == "emulate":
             return cmd_emulate(args)

@@ -51,6 +51,10 @@ class RealBench:
             self._panel = LightPanel(controller, lamps, cfg.body_from_fixture, self.clock)
         return self._panel
 
+    @property
+    def attitude_setup(self):
+        return self.station.attitude
+
     def close(self) -> None:
         if self._panel is not None:
             self._panel.controller.close()

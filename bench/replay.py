@@ -236,7 +236,7 @@ def replay_setup(path: str | Path, procedure_name: str, out_root: Path, console=
         controller = ReplayPanelController(f["idn"], f["lamps"], states)
         fixture = LightPanel(controller, lamps, np.asarray(f["body_from_fixture"]), clock)
         used = next((e["fields"]["responsivities"] for e in events if e["event"] == "responsivity"), None)
-        from_file = options.get("calibration") is not None
+        from_file = bool(options.get("calibration"))
         faces = [FaceSpec(x["face"], np.asarray(x["normal_body"]), x["mux_channel"]) for x in wiring["faces"]]
         procedure = SunVectorTest(faces, lamps, wiring["mux_address"], used if from_file else None,
                                   options["calibrate_faces"])

@@ -22,7 +22,7 @@ class ProcedureOptions:
 
     capture_seconds: float = 2.0  # six-position
     calibrate_faces: bool = False  # sun-vector
-    calibration: Path | None = None  # sun-vector: a calibration.json with "faces"
+    calibration: tuple[Path, ...] = ()  # sun-vector, attitude-check: calibration.json files ("faces", "magnetometer")
     duration_s: float = 10.0  # record
     rate_hz: float = 1000.0  # record: IMU output rate
 
@@ -32,7 +32,7 @@ def replay_metadata(options: ProcedureOptions | None, wiring: UnitWiring) -> dic
     opts = options or ProcedureOptions()
     return {
         "options": json.dumps({"capture_seconds": opts.capture_seconds, "calibrate_faces": opts.calibrate_faces,
-                               "calibration": None if opts.calibration is None else str(opts.calibration),
+                               "calibration": [str(p) for p in opts.calibration] or None,
                                "duration_s": opts.duration_s, "rate_hz": opts.rate_hz}),
         "wiring": json.dumps({"imu_address": wiring.imu_address, "mux_address": wiring.mux_address,
                               "faces": [{"face": f.face, "normal_body": list(map(float, f.normal_body)),
@@ -52,7 +52,8 @@ def _build(procedure_name: str, options: ProcedureOptions | None, wiring: UnitWi
 
 def emulated_setup(procedure_name: str, profile, out_root: Path, *, seed: int | None = None, operator=None,
                    script=None, serial: str | None = None, options: ProcedureOptions | None = None,
-                   limit_overrides=(), ask_serial=None, wiring: UnitWiring | None = None, station: str = "emulated"):
+                   limit_overrides=(), ask_serial=None, wiring: UnitWiring | None = None, station: str = "emulated",
+                   attitude_setup=None):
     """(RunSetup, EmulatedBench) for ``procedure_name`` on a fresh emulated bench built from ``profile``.
 
     The bench is returned too so that tests can reach into the emulated world.
@@ -61,6 +62,7 @@ def emulated_setup(procedure_name: str, profile, out_root: Path, *, seed: int | 
 
     operator = operator or AutoOperator()
     bench = build_emulated_bench(profile, seed=seed, script=script)
+    bench.attitude_setup = attitude_setup
     wiring = wiring or UnitWiring.from_profile(profile)
     procedure, fixture = _build(procedure_name, options, wiring, bench)
     serial = serial or profile.serial or (ask_serial(operator) if ask_serial else "UNKNOWN")
@@ -85,7 +87,8 @@ def station_setup(procedure_name: str, station: Station, out_root: Path, *, oper
     if station.emulated:
         return emulated_setup(procedure_name, station.emulation_profile(), out_root, seed=seed, operator=operator,
                               script=script, serial=serial, options=options, limit_overrides=limits,
-                              ask_serial=ask_serial, wiring=station.unit, station=station.name)
+                              ask_serial=ask_serial, wiring=station.unit, station=station.name,
+                              attitude_setup=station.attitude)
     from bench.real_bench import RealBench
 
     bench = RealBench(station)

@@ -17,6 +17,7 @@ import numpy as np
 from bench.errors import ConfigError
 from bench.tomlconfig import Table, load_toml
 from fixtures import PROFILES_DIR
+from fixtures.attitude_fixture import POSE_NAME, AttitudeCheckSetup, Pose
 from fixtures.profile import Profile, load_profile, read_rotation, read_unit_vector
 
 TRANSPORTS = ("emulated", "linux-i2c", "buspirate", "can")
@@ -74,6 +75,7 @@ class Station:
     unit: UnitWiring
     panel: PanelConfig | None
     limits: dict[str, dict]  # procedure -> {measurement: {unit, low, high}}
+    attitude: AttitudeCheckSetup = AttitudeCheckSetup()
 
     @property
     def emulated(self) -> bool:
@@ -146,6 +148,30 @@ def _panel(root: Table) -> PanelConfig | None:
     return panel
 
 
+def _attitude(root: Table) -> AttitudeCheckSetup:
+    """[lab] magnetic_field_uT and [attitude_check] (lamp, poses): what the attitude check needs to know."""
+    field = None
+    if root.has("lab"):
+        lab = root.table("lab")
+        field = lab.vector("magnetic_field_uT", 3)
+        lab.done()
+    lamp, poses = None, []
+    if root.has("attitude_check"):
+        t = root.table("attitude_check")
+        lamp = t.integer("lamp", None, low=0) if t.has("lamp") else None
+        for p in t.tables("pose"):
+            name = p.string("name", required=True)
+            if not POSE_NAME.match(name):
+                raise ConfigError(f"{p.source}: key '{p.key('name')}' = {name!r} must be 1 to 32 letters, digits, "
+                                  "'-' or '_' (it becomes part of a measurement name)")
+            poses.append(Pose(name, p.string("description", f"in pose {name}"), read_rotation(p, "body_from_fixture")))
+            p.done()
+        t.done()
+        if len({p.name for p in poses}) != len(poses):
+            raise ConfigError(f"{t.source}: two [[attitude_check.pose]] entries share a name; each needs its own")
+    return AttitudeCheckSetup(None if field is None else np.array(field, dtype=float), lamp, tuple(poses))
+
+
 def _limits(root: Table) -> dict[str, dict]:
     """Limit overrides per procedure, checked against the procedure's measurements when it runs."""
     from procedures import REGISTRY
@@ -171,12 +197,13 @@ def load_station(path: str | Path) -> Station:
     bus = _bus(root)
     unit = _unit(root)
     panel = _panel(root)
+    attitude = _attitude(root)
     limits = _limits(root)
     root.done()
-    station = Station(str(path), name, operator, bus, unit or UnitWiring(), panel, limits)
+    station = Station(str(path), name, operator, bus, unit or UnitWiring(), panel, limits, attitude)
     if bus.transport == "emulated" and unit is None:
         station = Station(str(path), name, operator, bus, UnitWiring.from_profile(station.emulation_profile()),
-                          panel, limits)
+                          panel, limits, attitude)
     if bus.transport != "emulated" and panel is not None and panel.port == "emulated":
         raise ConfigError(f"{path}: key 'light_panel.port' can be \"emulated\" only with bus.transport = "
                           "\"emulated\"")

@@ -46,7 +46,7 @@ def study(name: str, seeds: int, out: Path) -> None:
         walls.append(wall)
         uncalibrated += lamp_errors(first)
         second, wall = run(profile, out, 1000 + seed,
-                           ProcedureOptions(calibration=first.run_dir / "calibration.json"))
+                           ProcedureOptions(calibration=(first.run_dir / "calibration.json",)))
         walls.append(wall)
         calibrated += lamp_errors(second)
     for label, errors in (("uncalibrated", uncalibrated), ("calibrated", calibrated)):

@@ -17,9 +17,18 @@ def _six_position(options, wiring, bench) -> tuple[Any, Any]:
     return SixPositionCalibration(capture_seconds=options.capture_seconds, imu_address=wiring.imu_address), bench.jig
 
 
+def _check_faces(responsivities, wiring, options) -> None:
+    from bench.errors import ConfigError
+
+    unknown = sorted(set(responsivities) - {f.face for f in wiring.faces})
+    if unknown:
+        raise ConfigError(f"the calibration file {', '.join(map(str, options.calibration))} names faces this unit "
+                          f"does not have: {', '.join(unknown)}")
+
+
 def _sun_vector(options, wiring, bench) -> tuple[Any, Any]:
     from bench.errors import ConfigError
-    from bench.reports.calibration_files import read_face_responsivities
+    from bench.reports.calibration_files import read_calibrations
     from procedures.sun_vector import FaceSpec, SunVectorTest
 
     if not wiring.faces:
@@ -29,15 +38,68 @@ def _sun_vector(options, wiring, bench) -> tuple[Any, Any]:
     if not panel.lamps:
         raise ConfigError("the light panel has no lamps configured ([[light_panel.lamp]]): the sun-vector test "
                           "needs them")
-    responsivities = read_face_responsivities(options.calibration) if options.calibration else None
-    if responsivities is not None:
-        unknown = sorted(set(responsivities) - {f.face for f in wiring.faces})
-        if unknown:
-            raise ConfigError(f"the calibration file {options.calibration} names faces this unit does not have: "
-                              f"{', '.join(unknown)}")
+    responsivities = None
+    if options.calibration:
+        responsivities = read_calibrations(options.calibration).faces
+        if responsivities is None:
+            raise ConfigError(f"no \"faces\" calibration in {', '.join(map(str, options.calibration))}: give the "
+                              "calibration.json of a 'bench run sun-vector --calibrate-faces' run")
+        _check_faces(responsivities, wiring, options)
     faces = [FaceSpec(f.face, f.normal_body, f.mux_channel) for f in wiring.faces]
     procedure = SunVectorTest(faces, panel.lamps, wiring.mux_address, responsivities, options.calibrate_faces)
     return procedure, panel
+
+
+def _attitude_check(options, wiring, bench) -> tuple[Any, Any]:
+    import numpy as np
+
+    from bench.errors import ConfigError
+    from bench.reports.calibration_files import Calibrations, read_calibrations
+    from fixtures.attitude_fixture import (
+        AttitudeCheckSetup,
+        AttitudeFixture,
+        EmulatedAttitudeFixture,
+        choose_lamp,
+        default_poses,
+    )
+    from procedures.attitude_check import AttitudeCheck
+    from procedures.sun_vector import FaceSpec
+
+    if not wiring.faces:
+        raise ConfigError("no face sensors are configured ([[tcs34725]] in the profile, [[unit.face]] in the "
+                          "station file): the attitude check needs them for the sun vector")
+    panel = bench.panel
+    if not panel.lamps:
+        raise ConfigError("the light panel has no lamps configured ([[light_panel.lamp]]): the attitude check "
+                          "needs one")
+    config = getattr(bench, "attitude_setup", None) or AttitudeCheckSetup()
+    world = getattr(bench, "world", None)
+    if config.lab_field_fixture_uT is not None:
+        lab_field, source = config.lab_field_fixture_uT, "station file [lab] magnetic_field_uT"
+    elif world is not None:
+        lab_field, source = world.lab_field_uT, "emulation profile [ak8963] lab_field_uT"
+    else:
+        raise ConfigError("the attitude check needs the lab's magnetic field: add [lab] magnetic_field_uT = "
+                          "[x, y, z] (µT, fixture frame, from a survey of the bench) to the station file")
+    if not np.linalg.norm(lab_field) > 1.0:
+        raise ConfigError(f"the lab's magnetic field {np.asarray(lab_field).tolist()} µT is too weak to fix an "
+                          "attitude (below 1 µT): give the surveyed field ([lab] magnetic_field_uT)")
+    directions = [lamp.direction_fixture for lamp in panel.lamps]
+    lamp = config.lamp if config.lamp is not None else choose_lamp(directions, lab_field)
+    if not 0 <= lamp < len(panel.lamps):
+        raise ConfigError(f"[attitude_check] lamp = {lamp} is not in the lamp table (0..{len(panel.lamps) - 1})")
+    poses = config.poses or default_poses(panel.body_from_fixture)
+    cal = read_calibrations(options.calibration) if options.calibration else Calibrations()
+    if cal.faces is not None:
+        _check_faces(cal.faces, wiring, options)
+    if world is not None:
+        fixture = EmulatedAttitudeFixture(panel, world, bench.lighting, bench.clock, poses)
+    else:
+        fixture = AttitudeFixture(panel)
+    faces = [FaceSpec(f.face, f.normal_body, f.mux_channel) for f in wiring.faces]
+    procedure = AttitudeCheck(faces, panel.lamps, lamp, poses, lab_field, source, wiring.mux_address,
+                              wiring.imu_address, cal.faces, cal.magnetometer)
+    return procedure, fixture
 
 
 def _record(options, wiring, bench) -> tuple[Any, Any]:
@@ -54,6 +116,8 @@ REGISTRY: dict[str, tuple[str, Callable[..., tuple[Any, Any]]]] = {
                      "by least squares)", _six_position),
     "sun-vector": ("Light-panel sun-vector test with the TCS34725 face sensors (dark frame, each lamp alone, "
                    "least-squares sun vector)", _sun_vector),
+    "attitude-check": ("Attitude check: QUEST on the face sensors' sun vector and the AK8963's field against "
+                       "the fixture's known poses", _attitude_check),
     "record": ("Streaming capture of IMU (FIFO), magnetometer and light sensors into an MCAP log "
                "(also 'bench record')", _record),
 }

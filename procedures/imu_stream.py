@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bench.analysis.stillness import StillnessThresholds, check_stillness
+from bench.errors import HardwareError
 from bench.log_schema import IMU_SAMPLE
 from drivers.mpu9250 import MPU9250
 
@@ -103,3 +105,42 @@ class ImuStream:
                                                  b.gyro_dps.tolist(), b.temperature_c.tolist(), strict=True)
         ]
         self.log.write_encoded(IMU_SAMPLE, times, payloads)
+
+
+def wait_until_still(ctx, stream: ImuStream, label: str, window_s: float, thresholds: StillnessThresholds,
+                     timeout_s: float) -> np.ndarray:
+    """Read until one window of ``window_s`` is still; return its mean acceleration (g, uncalibrated).
+
+    A FIFO overflow restarts the window (samples were lost, so it is not one stretch of time); no still
+    window within ``timeout_s`` is a hardware error that names the place, ``label``.
+    """
+    need = max(2, int(round(window_s * stream.imu.config.sample_rate_hz)))
+    deadline = ctx.clock.now() + timeout_s
+    window: list[ImuBatch] = []
+    next_status = ctx.clock.now() + 1.0
+    ctx.event("waiting_still", f"Waiting for the unit to be still ({label})…", show=False)
+    while ctx.clock.now() < deadline:
+        batch = stream.read("settle", label)
+        if batch.overflowed:
+            window = []
+            ctx.event("fifo_overflow", "IMU FIFO overflowed; samples were lost and the window restarts",
+                      level="warning", show=False)
+            continue
+        window.append(batch)
+        joined = ImuBatch.join(window)
+        if len(joined) < need:
+            continue
+        joined = joined.tail(need)
+        window = [joined]
+        check = check_stillness(joined.accel_g, joined.gyro_dps, thresholds)
+        if check.still:
+            ctx.event("still", f"Still: accel drift {check.accel_drift_mg:.1f} mg, noise "
+                      f"{check.accel_std_mg:.1f} mg; gyro drift {check.gyro_drift_dps:.2f} °/s",
+                      show=False, **check.__dict__)
+            return joined.accel_g.mean(axis=0)
+        if ctx.clock.now() >= next_status:
+            ctx.operator.status(f"waiting for stillness: accel drift {check.accel_drift_mg:.1f} mg, "
+                                f"gyro drift {check.gyro_drift_dps:.2f} °/s")
+            next_status = ctx.clock.now() + 1.0
+    raise HardwareError(f"the unit did not keep still within {timeout_s:g} s at {label}: "
+                        "make sure the fixture stands on a steady bench and nothing moves it")

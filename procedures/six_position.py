@@ -23,7 +23,7 @@ from bench.operator import Prompt
 from bench.procedure import Step
 from bench.records import MeasurementSpec
 from drivers.mpu9250 import MPU9250, ImuConfig
-from procedures.imu_stream import ImuBatch, ImuStream
+from procedures.imu_stream import ImuBatch, ImuStream, wait_until_still
 
 UP_AXIS_WORDS = {"+X": "+X", "-X": "−X", "+Y": "+Y", "-Y": "−Y", "+Z": "+Z", "-Z": "−Z"}
 
@@ -188,36 +188,7 @@ class SixPositionCalibration:
     def _wait_until_still(self, ctx: RunContext, position: Position) -> np.ndarray:
         """Read until one stillness window is still; return its mean acceleration (g, uncalibrated)."""
         s = self.settings
-        need = max(2, int(round(s.stillness_window_s * s.imu.sample_rate_hz)))
-        deadline = ctx.clock.now() + s.still_timeout_s
-        window: list[ImuBatch] = []
-        next_status = ctx.clock.now() + 1.0
-        ctx.event("waiting_still", f"Waiting for the unit to be still ({position.key})…", show=False)
-        while ctx.clock.now() < deadline:
-            batch = self.stream.read("settle", position.key)
-            if batch.overflowed:
-                window = []
-                ctx.event("fifo_overflow", "IMU FIFO overflowed; samples were lost and the window restarts",
-                          level="warning", show=False)
-                continue
-            window.append(batch)
-            joined = ImuBatch.join(window)
-            if len(joined) < need:
-                continue
-            joined = joined.tail(need)
-            window = [joined]
-            check = check_stillness(joined.accel_g, joined.gyro_dps, s.stillness)
-            if check.still:
-                ctx.event("still", f"Still: accel drift {check.accel_drift_mg:.1f} mg, noise "
-                          f"{check.accel_std_mg:.1f} mg; gyro drift {check.gyro_drift_dps:.2f} °/s",
-                          show=False, **check.__dict__)
-                return joined.accel_g.mean(axis=0)
-            if ctx.clock.now() >= next_status:
-                ctx.operator.status(f"waiting for stillness: accel drift {check.accel_drift_mg:.1f} mg, "
-                                    f"gyro drift {check.gyro_drift_dps:.2f} °/s")
-                next_status = ctx.clock.now() + 1.0
-        raise HardwareError(f"the unit did not keep still within {s.still_timeout_s:g} s at {position.key}: "
-                            "make sure the jig stands on a steady bench and nothing moves it")
+        return wait_until_still(ctx, self.stream, position.key, s.stillness_window_s, s.stillness, s.still_timeout_s)
 
     def _capture(self, ctx: RunContext, position: Position) -> ImuBatch | None:
         """Capture the configured time of samples, or None if the unit moved during it."""

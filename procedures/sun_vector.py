@@ -73,6 +73,9 @@ class SunVectorTest:
         self.lamp_results: list[dict] = []
         self.signals = np.full((len(faces), len(lamps)), np.nan)  # nominal-responsivity signals, for the fit
         self.saturated_readings = 0
+        self.setup_text = ("Mount the unit on the light-panel fixture in its reference orientation (body axes as the "
+                           "station's body_from_fixture describes), close the panel's cover so no room light reaches "
+                           "the faces, and press Enter.")
 
     def steps(self) -> list[Step]:
         return [
@@ -102,9 +105,7 @@ class SunVectorTest:
     # -- step 1 --------------------------------------------------------------------
     def identify(self, ctx: RunContext) -> None:
         panel = ctx.fixture
-        ctx.ask(Prompt("setup", "Mount the unit on the light-panel fixture in its reference orientation (body axes "
-                                "as the station's body_from_fixture describes), close the panel's cover so no room "
-                                "light reaches the faces, and press Enter.", context={"fixture": panel.name}))
+        ctx.ask(Prompt("setup", self.setup_text, context={"fixture": panel.name}))
         idn = panel.controller.identify()
         count = panel.controller.lamp_count()
         if count != len(self.lamps):
@@ -177,7 +178,7 @@ class SunVectorTest:
         return "all off" if lit is None else f"lamp {lit}"
 
     # -- step 3 --------------------------------------------------------------------
-    def _read_faces(self, ctx: RunContext, lamp: int) -> dict[str, tuple[float, float, bool, dict]]:
+    def read_faces(self, ctx: RunContext, lamp: int) -> dict[str, tuple[float, float, bool, dict]]:
         """Per usable face: (signal, sigma, usable, details), signals in normalised clear units (counts / CPL).
 
         The faces auto-range and integrate together; each then takes further
@@ -205,30 +206,41 @@ class SunVectorTest:
             out[face.spec.name] = (signal, sigma, not saturated, details)
         return out
 
+    def measure_sun(self, ctx: RunContext, lamp: int) -> tuple[sv.SunEstimate, dict]:
+        """Read every face under the lamp that is lit and estimate the sun vector (body frame); returns the
+        estimate and the per-face details (signals in normalised clear units, responsivity-corrected)."""
+        normals = np.array([f.spec.normal_body for f in self.faces])
+        signals = np.zeros(len(self.faces))
+        sigmas = np.ones(len(self.faces))
+        usable = np.zeros(len(self.faces), bool)
+        details = {}
+        read = self.read_faces(ctx, lamp)
+        for i, face in enumerate(self.faces):
+            if face.sensor is None:
+                continue
+            signal, sigma, ok, detail = read[face.spec.name]
+            self.saturated_readings += int(detail["saturated"])
+            self.signals[i, lamp] = signal if ok else np.nan
+            signals[i], sigmas[i], usable[i] = signal / face.responsivity, sigma / face.responsivity, ok
+            details[face.spec.name] = {**detail, "signal": signals[i], "sigma": sigmas[i]}
+        estimate = sv.estimate_sun_vector(normals, signals, sigmas, self.settings.threshold_sigma, usable)
+        return estimate, details
+
+    def switch_checked(self, ctx: RunContext, lamp: int) -> None:
+        """Light one lamp alone and check that the controller says so."""
+        panel = ctx.fixture
+        panel.switch(lamp)
+        state = self._lit_state(panel)
+        ctx.fixture_state(f"lamp {lamp}", 1, state)
+        if state != f"lamp {lamp}":
+            raise HardwareError(f"the light panel reports '{state}' after lamp {lamp} was switched on: "
+                                "check the panel controller")
+
     def lamp_sequence(self, ctx: RunContext) -> None:
         panel = ctx.fixture
-        normals = np.array([f.spec.normal_body for f in self.faces])
         for lamp in self.lamps:
-            panel.switch(lamp.index)
-            state = self._lit_state(panel)
-            ctx.fixture_state(f"lamp {lamp.index}", 1, state)
-            if state != f"lamp {lamp.index}":
-                raise HardwareError(f"the light panel reports '{state}' after lamp {lamp.index} was switched on: "
-                                    "check the panel controller")
-            signals = np.zeros(len(self.faces))
-            sigmas = np.ones(len(self.faces))
-            usable = np.zeros(len(self.faces), bool)
-            details = {}
-            read = self._read_faces(ctx, lamp.index)
-            for i, face in enumerate(self.faces):
-                if face.sensor is None:
-                    continue
-                signal, sigma, ok, detail = read[face.spec.name]
-                self.saturated_readings += int(detail["saturated"])
-                self.signals[i, lamp.index] = signal if ok else np.nan
-                signals[i], sigmas[i], usable[i] = signal / face.responsivity, sigma / face.responsivity, ok
-                details[face.spec.name] = {**detail, "signal": signals[i], "sigma": sigmas[i]}
-            estimate = sv.estimate_sun_vector(normals, signals, sigmas, self.settings.threshold_sigma, usable)
+            self.switch_checked(ctx, lamp.index)
+            estimate, details = self.measure_sun(ctx, lamp.index)
             truth = panel.direction_body(lamp.index)
             error = sv.angle_deg(estimate.direction_body, truth) if estimate.determined else float("nan")
             entry = {

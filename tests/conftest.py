@@ -36,7 +36,8 @@ def emulated_sun_run(out: Path, profile=DEFAULT_PROFILE, seed: int = 7, calibrat
                      calibration: Path | None = None, operator=None, bench_hook=None):
     """A sun-vector run on the emulated bench; ``bench_hook`` may alter the bench before it starts."""
     setup, bench = emulated_setup("sun-vector", _profile(profile), out, seed=seed, operator=operator,
-                                  options=ProcedureOptions(calibrate_faces=calibrate_faces, calibration=calibration))
+                                  options=ProcedureOptions(calibrate_faces=calibrate_faces,
+                                                           calibration=() if calibration is None else (calibration,)))
     if bench_hook is not None:
         bench_hook(bench)
     return execute(setup), bench

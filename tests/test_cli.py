@@ -223,4 +223,6 @@ def test_a_bad_face_calibration_file_is_exit_2(tmp_path, capsys, content, words)
 def test_sun_vector_options_are_refused_elsewhere(tmp_path, capsys):
     os.chdir(tmp_path)
     assert main(["run", "six-position", "--emulate", "--auto", "--calibrate-faces"]) == 2
-    assert "belong to the sun-vector procedure" in capsys.readouterr().err
+    assert "belongs to the sun-vector procedure" in capsys.readouterr().err
+    assert main(["run", "six-position", "--emulate", "--auto", "--calibration", "cal.json"]) == 2
+    assert "belongs to the sun-vector and attitude-check procedures" in capsys.readouterr().err

@@ -4,26 +4,41 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from bench.errors import ConfigError
 
 
-def read_face_responsivities(path: str | Path) -> dict[str, float]:
-    """The "faces" responsivities of a calibration.json written by ``sun-vector --calibrate-faces``."""
-    path = Path(path)
+def _load(path: Path) -> dict:
     try:
         doc = json.loads(path.read_text())
     except FileNotFoundError:
         raise ConfigError(f"the calibration file {path} does not exist: check the path") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ConfigError(f"the calibration file {path} is not readable JSON ({exc}): give the calibration.json "
-                          "of a face-calibration run") from None
-    faces = doc.get("faces") if isinstance(doc, dict) else None
+        raise ConfigError(f"the calibration file {path} is not readable JSON ({exc}): give a calibration.json "
+                          "written by the bench") from None
+    if not isinstance(doc, dict):
+        raise ConfigError(f"the calibration file {path} is not a JSON object: give a calibration.json written by "
+                          "the bench")
+    return doc
+
+
+def read_face_responsivities(path: str | Path) -> dict[str, float]:
+    """The "faces" responsivities of a calibration.json written by ``sun-vector --calibrate-faces``."""
+    path = Path(path)
+    doc = _load(path)
+    faces = doc.get("faces")
     if not isinstance(faces, dict) or not faces:
         raise ConfigError(f"the calibration file {path} holds no \"faces\" calibration: give the calibration.json "
                           "of a 'bench run sun-vector --calibrate-faces' run")
+    return _responsivities(path, faces)
+
+
+def _responsivities(path: Path, faces: dict) -> dict[str, float]:
     out = {}
     for name, entry in faces.items():
         value = entry.get("responsivity") if isinstance(entry, dict) else None
@@ -32,6 +47,79 @@ def read_face_responsivities(path: str | Path) -> dict[str, float]:
                               f"not {value!r}")
         out[name] = float(value)
     return out
+
+
+@dataclass(frozen=True)
+class MagnetometerCalibration:
+    """B = soft_iron⁻¹ · (m − hard_iron_uT), in the accelerometer (body) frame of the AK8963 driver."""
+
+    hard_iron_uT: np.ndarray
+    soft_iron: np.ndarray
+    source: str
+
+    def correct(self, measured_uT: np.ndarray) -> np.ndarray:
+        return np.linalg.solve(self.soft_iron, np.asarray(measured_uT, float) - self.hard_iron_uT)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"hard_iron_uT": self.hard_iron_uT.tolist(), "soft_iron": self.soft_iron.tolist(),
+                "source": self.source}
+
+
+def _numbers(path: Path, key: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        a = np.zeros(0)
+    if a.shape != shape or not np.all(np.isfinite(a)) or isinstance(value, (str, bool)):
+        raise ConfigError(f"the calibration file {path}: {key} must be {'×'.join(map(str, shape))} numbers, "
+                          f"not {value!r}")
+    return a
+
+
+def _magnetometer(path: Path, section: Any) -> MagnetometerCalibration:
+    if not isinstance(section, dict) or "hard_iron_uT" not in section:
+        raise ConfigError(f"the calibration file {path}: \"magnetometer\" needs \"hard_iron_uT\": [x, y, z] (µT)")
+    unknown = sorted(set(section) - {"hard_iron_uT", "soft_iron", "model", "source"})
+    if unknown:
+        raise ConfigError(f"the calibration file {path}: unknown key magnetometer.{unknown[0]} (known: hard_iron_uT, "
+                          "soft_iron)")
+    hard = _numbers(path, "magnetometer.hard_iron_uT", section["hard_iron_uT"], (3,))
+    soft = _numbers(path, "magnetometer.soft_iron", section.get("soft_iron", np.eye(3).tolist()), (3, 3))
+    if abs(np.linalg.det(soft)) < 1e-6:
+        raise ConfigError(f"the calibration file {path}: magnetometer.soft_iron is singular; it must be invertible")
+    return MagnetometerCalibration(hard, soft, str(path))
+
+
+@dataclass(frozen=True)
+class Calibrations:
+    """What the --calibration files hold between them."""
+
+    faces: dict[str, float] | None = None
+    magnetometer: MagnetometerCalibration | None = None
+    files: tuple[str, ...] = ()
+
+
+def read_calibrations(paths) -> Calibrations:
+    """Merge calibration.json files; each section ("faces", "magnetometer") may come from one file only."""
+    faces, mag, faces_from = None, None, None
+    paths = [Path(p) for p in paths]
+    for path in paths:
+        doc = _load(path)
+        if "faces" in doc:
+            if faces is not None:
+                raise ConfigError(f"both {faces_from} and {path} hold a \"faces\" calibration: give only one")
+            if not isinstance(doc["faces"], dict) or not doc["faces"]:
+                raise ConfigError(f"the calibration file {path}: \"faces\" must map face names to responsivities")
+            faces, faces_from = _responsivities(path, doc["faces"]), path
+        if "magnetometer" in doc:
+            if mag is not None:
+                raise ConfigError(f"both {mag.source} and {path} hold a \"magnetometer\" calibration: give only one")
+            mag = _magnetometer(path, doc["magnetometer"])
+        if "faces" not in doc and "magnetometer" not in doc:
+            raise ConfigError(f"the calibration file {path} holds no \"faces\" calibration and no \"magnetometer\" "
+                              "calibration: give the calibration.json of a face-calibration run, or one with the "
+                              "magnetometer's hard iron")
+    return Calibrations(faces, mag, tuple(str(p) for p in paths))
 
 
 def calibration_document(calibration: dict[str, Any], result: dict[str, Any]) -> dict[str, Any]:

@@ -48,6 +48,15 @@ GOOD_BUS = '[station]\nname = "s"\n[bus]\ntransport = "buspirate"\nport = "/dev/
      "key 'light_panel.body_from_fixture' must be a rotation matrix"),
     (GOOD_BUS + "[light_panel]\nport = \"emulated\"\n", "can be \"emulated\" only with bus.transport"),
     (GOOD_BUS + "[extra]\n", "unknown key 'extra'"),
+    (GOOD_BUS + "[lab]\nmagnetic_field_uT = [1, 2]\n", "key 'lab.magnetic_field_uT' must be a list of 3 numbers"),
+    (GOOD_BUS + "[attitude_check]\nlamp = -1\n", "key 'attitude_check.lamp' must be within"),
+    (GOOD_BUS + "[[attitude_check.pose]]\nname = \"a b\"\nbody_from_fixture = [[1,0,0],[0,1,0],[0,0,1]]\n",
+     "must be 1 to 32 letters"),
+    (GOOD_BUS + "[[attitude_check.pose]]\nname = \"a\"\nbody_from_fixture = [[1,0,0],[0,1,0],[0,0,-1]]\n",
+     "key 'attitude_check.pose[0].body_from_fixture' must be a rotation matrix"),
+    (GOOD_BUS + "[[attitude_check.pose]]\nname = \"a\"\nbody_from_fixture = [[1,0,0],[0,1,0],[0,0,1]]\n"
+     "[[attitude_check.pose]]\nname = \"a\"\nbody_from_fixture = [[1,0,0],[0,1,0],[0,0,1]]\n", "share a name"),
+    (GOOD_BUS + "[attitude_check]\nlamps = 1\n", "unknown key 'attitude_check.lamps'"),
     (GOOD_BUS + "[limits.six_position.\"accel.zero_g_offset.z\"]\nunit = \"mg\"\n",
      "key 'limits.six_position' names no procedure"),
 ])
@@ -57,6 +66,19 @@ def test_station_mistakes_name_the_key_and_the_file(tmp_path, text, words):
     with pytest.raises(ConfigError) as info:
         load_station(path)
     assert words in str(info.value) and str(path) in str(info.value)
+
+
+def test_the_attitude_check_settings_of_a_station(tmp_path):
+    path = tmp_path / "station.toml"
+    path.write_text(GOOD_BUS + "[lab]\nmagnetic_field_uT = [20.0, 0.5, -44.0]\n[attitude_check]\nlamp = 3\n"
+                    "[[attitude_check.pose]]\nname = \"upside-down\"\ndescription = \"on its top face\"\n"
+                    "body_from_fixture = [[1,0,0],[0,-1,0],[0,0,-1]]\n")
+    station = load_station(path)
+    assert station.attitude.lab_field_fixture_uT.tolist() == [20.0, 0.5, -44.0]
+    assert station.attitude.lamp == 3
+    (pose,) = station.attitude.poses
+    assert pose.name == "upside-down" and pose.description == "on its top face"
+    assert pose.up_body.tolist() == [0.0, 0.0, -1.0]
 
 
 def test_station_limit_overrides_are_checked_when_the_procedure_runs(tmp_path):

@@ -6,12 +6,14 @@ from collections.abc import Callable
 from typing import Any
 
 from bench.reports.section import ReportSection
+from bench.reports.sections.attitude_check import attitude_check_section
 from bench.reports.sections.six_position import six_position_section
 from bench.reports.sections.sun_vector import sun_vector_section
 
 SECTIONS: dict[str, Callable[[dict[str, Any]], ReportSection | None]] = {
     "six-position": six_position_section,
     "sun-vector": sun_vector_section,
+    "attitude-check": attitude_check_section,
 }
 
 

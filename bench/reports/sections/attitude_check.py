@@ -1,0 +1,72 @@
+"""The attitude-check report section: per pose the QUEST error and where it came from, and a bar chart."""
+
+from __future__ import annotations
+
+import io
+from typing import Any
+
+import numpy as np
+
+from bench.reports.section import ReportFigure, ReportSection, ReportTable
+from bench.reports.text import format_value
+
+
+def attitude_check_section(result: dict[str, Any]) -> ReportSection | None:
+    data = result.get("data") or {}
+    poses = data.get("poses") or []
+    if not poses:
+        return None
+    lamp = data["lamp"]
+    cal = data.get("magnetometer_calibration")
+    settings = data.get("settings", {})
+    paragraphs = [
+        f"Lamp {lamp['index']} at {np.round(lamp['direction_fixture'], 3).tolist()} (fixture frame) and the lab's "
+        f"field {np.round(data['lab_field_fixture_uT'], 2).tolist()} µT ({data['lab_field_source']}) are the reference "
+        "vectors; QUEST maps them onto the measured sun vector and field (weights 1/σ² with σ = "
+        f"{settings.get('sun_sigma_deg', '?')}° and {settings.get('field_sigma_deg', '?')}°).",
+        "Magnetometer: " + (f"hard iron {np.round(cal['hard_iron_uT'], 2).tolist()} µT removed (from {cal['source']})."
+                            if cal else "not calibrated; the field is used as measured.")
+        + f" Face responsivities: {data.get('responsivity_source', 'nominal')}.",
+        "The sun-vector and field columns split each pose's error into its two sources: the angle between each "
+        "measured vector and the one the pose's true attitude predicts.",
+    ]
+    table = ReportTable("Attitude per pose", ["pose", "error (°)", "3σ from weights (°)", "sun vector off (°)",
+                                              "field off (°)", "|B| error (%)", "faces lit", "tilt (°)", "note"], [])
+    for p in poses:
+        table.rows.append([p["name"], format_value(p["error_deg"]), format_value(p["three_sigma_deg"]),
+                           format_value(p["sun_error_deg"]), format_value(p["field_error_deg"]),
+                           format_value(p["field_magnitude_error_pct"]), " ".join(p["faces_used"]),
+                           format_value(p["tilt_deg"]), p["reason"]])
+    figures = [ReportFigure("Attitude error per pose", _plot(poses, result),
+                            "QUEST attitude against the fixture's, with the error's two sources")]
+    return ReportSection("Attitude check", paragraphs, [table], figures)
+
+
+def _plot(poses, result) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = [p["name"] for p in poses]
+    x = np.arange(len(names))
+
+    def values(key):
+        return [np.nan if p[key] is None else p[key] for p in poses]
+
+    fig, ax = plt.subplots(figsize=(9, 3.6), layout="constrained")
+    ax.bar(x - 0.27, values("error_deg"), width=0.27, label="attitude error")
+    ax.bar(x, values("sun_error_deg"), width=0.27, label="sun vector off")
+    ax.bar(x + 0.27, values("field_error_deg"), width=0.27, label="field off")
+    limit = next((m["high"] for m in result.get("measurements", []) if m["name"].startswith("attitude.error_deg.")
+                  and m.get("high") is not None), None)
+    if limit is not None:
+        ax.axhline(limit, color="tab:red", linewidth=0.8, label=f"limit {limit:g}°")
+    ax.set_xticks(x, names)
+    ax.set_ylabel("deg")
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize=8)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    plt.close(fig)
+    return buf.getvalue()

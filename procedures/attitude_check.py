@@ -1,0 +1,332 @@
+"""Attitude check: QUEST on the unit's own sun vector and magnetic field, against the fixture's truth.
+
+The unit stands on the light-panel fixture in a series of known poses. At each one the bench checks with
+the accelerometer that the unit is still and has the pose's side up, lights one lamp and measures the
+sun vector with the face sensors (as the sun-vector test does), measures the field with the AK8963
+(hard-iron corrected when a calibration gives it), and solves Wahba's problem with QUEST for the
+attitude that maps the two reference vectors (the lamp's direction and the lab's surveyed field, both
+in the fixture frame) onto the measured ones. The angle between that attitude and the pose's known
+body_from_fixture is the pose's error.
+
+Frames: body is the accelerometer's frame (the AK8963 driver reports in it, the face normals are given
+in it); the fixture frame has +Z up. Attitudes are reference (fixture) → body, v_body = A · v_fixture.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bench.analysis import rotations, wahba
+from bench.analysis.stillness import StillnessThresholds
+from bench.context import LoggingOperator, RunContext
+from bench.errors import HardwareError
+from bench.log_schema import ATTITUDE_ESTIMATE, MAG_SAMPLE
+from bench.operator import Prompt
+from bench.procedure import Step
+from bench.records import MeasurementSpec
+from bench.reports.calibration_files import MagnetometerCalibration
+from drivers.ak8963 import AK8963
+from drivers.i2c import I2CError
+from drivers.mpu9250 import MPU9250, ImuConfig
+from fixtures.attitude_fixture import Pose
+from fixtures.light_panel import PanelLamp
+from procedures.imu_stream import ImuStream, wait_until_still
+from procedures.sun_vector import FaceSpec, SunVectorTest
+
+MAG_PERIOD_S = 0.01  # continuous mode 2: a sample every 10 ms
+
+
+@dataclass
+class Settings:
+    mag_samples: int = 20  # averaged per pose
+    mag_timeout_s: float = 2.0
+    sun_sigma_deg: float = 0.5  # QUEST weights 1/σ²: the expected error of each vector on the bench,
+    field_sigma_deg: float = 0.5  # systematic parts included (face responsivities, residual hard iron)
+    tilt_tolerance_deg: float = 10.0  # the up axis seen by the accelerometer against the pose's
+    stillness_window_s: float = 0.5
+    stillness: StillnessThresholds = field(default_factory=StillnessThresholds)
+    still_timeout_s: float = 60.0
+    max_placements: int = 5
+    imu: ImuConfig = field(default_factory=lambda: ImuConfig(sample_rate_divider=4))  # 200 Hz shows stillness
+
+
+@dataclass
+class PoseResult:
+    pose: Pose
+    attempts: int = 0
+    tilt_deg: float | None = None
+    sun_body: np.ndarray | None = None
+    sun_error_deg: float | None = None
+    faces_used: list[str] = field(default_factory=list)
+    field_raw_uT: np.ndarray | None = None
+    field_body_uT: np.ndarray | None = None
+    field_error_deg: float | None = None
+    field_magnitude_error_pct: float | None = None
+    estimate: np.ndarray | None = None  # quaternion
+    error_deg: float | None = None
+    three_sigma_deg: float | None = None
+    covariance_rad2: np.ndarray | None = None  # of the attitude error, body frame, from the QUEST weights
+    loss: float | None = None
+    reason: str = ""
+
+    def as_dict(self) -> dict:
+        def vec(v):
+            return None if v is None else np.asarray(v, float).tolist()
+
+        return {"name": self.pose.name, "description": self.pose.description,
+                "body_from_fixture": self.pose.body_from_fixture.tolist(),
+                "truth_quaternion": rotations.matrix_to_quaternion(self.pose.body_from_fixture).tolist(),
+                "estimate_quaternion": vec(self.estimate), "error_deg": self.error_deg,
+                "three_sigma_deg": self.three_sigma_deg, "loss": self.loss, "attempts": self.attempts,
+                "tilt_deg": self.tilt_deg, "sun_body": vec(self.sun_body), "sun_error_deg": self.sun_error_deg,
+                "faces_used": self.faces_used, "field_raw_uT": vec(self.field_raw_uT),
+                "field_body_uT": vec(self.field_body_uT), "field_error_deg": self.field_error_deg,
+                "field_magnitude_error_pct": self.field_magnitude_error_pct, "reason": self.reason}
+
+
+def angle_deg(a, b) -> float:
+    a = np.asarray(a, float) / np.linalg.norm(a)
+    b = np.asarray(b, float) / np.linalg.norm(b)
+    return float(np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b)), a @ b)))
+
+
+class AttitudeCheck:
+    name = "attitude-check"
+    title = "Attitude check: QUEST on the sun vector and the field against the fixture's poses"
+    summary = "Attitude check with QUEST (face sensors and AK8963) against the fixture's known poses"
+
+    def __init__(self, faces: list[FaceSpec], lamps: list[PanelLamp], lamp: int, poses: tuple[Pose, ...],
+                 lab_field_fixture_uT: np.ndarray, lab_field_source: str, mux_address: int = 0x70,
+                 imu_address: int = 0x68, responsivities: dict[str, float] | None = None,
+                 magnetometer: MagnetometerCalibration | None = None, settings: Settings | None = None):
+        self.light = SunVectorTest(faces, lamps, mux_address, responsivities)
+        self.light.setup_text = ("Mount the unit on the light-panel fixture in its reference orientation, close the "
+                                 "panel's cover so no room light reaches the faces, and press Enter. You will be "
+                                 f"asked to set it down in {len(poses)} poses in turn.")
+        self.lamp = lamp
+        self.poses = poses
+        self.lab_field_fixture_uT = np.asarray(lab_field_fixture_uT, dtype=float)
+        self.lab_field_source = lab_field_source
+        self.imu_address = imu_address
+        self.magnetometer_calibration = magnetometer
+        self.settings = settings or Settings()
+        self.imu: MPU9250 | None = None
+        self.stream: ImuStream | None = None
+        self.mag: AK8963 | None = None
+        self.results: list[PoseResult] = []
+
+    def steps(self) -> list[Step]:
+        light_steps = self.light.steps()
+        steps = [
+            Step("identify", "Identify the face sensors, the light panel, the MPU-9250 and the AK8963",
+                 self.identify, light_steps[0].measurements),
+            Step("dark", "Dark frame: every lamp off", self.light.dark_frame, light_steps[1].measurements),
+        ]
+        for number, pose in enumerate(self.poses, start=1):
+            steps.append(Step(f"pose_{number}", f"Pose {number} of {len(self.poses)}: {pose.name}",
+                              lambda ctx, p=pose, n=number: self.measure_pose(ctx, p, n),
+                              (MeasurementSpec(f"attitude.error_deg.{pose.name}", "deg",
+                                               f"angle between the QUEST attitude and the fixture's in pose "
+                                               f"{pose.name}"),)))
+        steps.append(Step("judge", "Judge the poses together", self.judge, (
+            MeasurementSpec("attitude.rms_error_deg", "deg", "RMS attitude error over the poses solved"),
+            MeasurementSpec("attitude.poses_undetermined", "count",
+                            "poses where the sun vector or the attitude could not be determined"),
+            MeasurementSpec("attitude.field_magnitude_error_pct", "%",
+                            "largest |(|B measured| − |B lab|)| / |B lab| over the poses (a sign of "
+                            "uncorrected hard iron)"))))
+        return steps
+
+    # -- step 1 --------------------------------------------------------------------
+    def identify(self, ctx: RunContext) -> None:
+        if not 0 <= self.lamp < len(self.light.lamps):
+            raise HardwareError(f"lamp {self.lamp} is not in the panel's lamp table (0..{len(self.light.lamps) - 1}): "
+                                "fix [attitude_check] lamp in the station file")
+        self.light.identify(ctx)
+        imu = MPU9250(ctx.bus, ctx.clock, self.imu_address)
+        identity = imu.probe()
+        if identity.warning:
+            ctx.event("identity_warning", identity.warning, level="warning")
+        imu.reset()
+        imu.configure(self.settings.imu)
+        imu.enable_bypass()
+        self.imu = imu
+        self.stream = ImuStream(imu, ctx.clock, ctx.log)
+        mag = AK8963(ctx.bus, ctx.clock)
+        try:
+            mag.probe()
+        except I2CError as exc:
+            raise HardwareError(f"the AK8963 magnetometer did not answer behind the MPU-9250's bypass ({exc}): "
+                                "the attitude check needs it; check the unit") from None
+        mag.read_sensitivity_adjustment()
+        mag.start_continuous(100, 16)
+        self.mag = mag
+        cal = self.magnetometer_calibration
+        lamp = self.light.lamps[self.lamp]
+        ctx.event("attitude_setup", f"{identity.part} and AK8963 (ASA {mag.asa}) found; lamp {self.lamp} at "
+                  f"{np.round(lamp.direction_fixture, 3).tolist()} in the fixture frame, lab field "
+                  f"{np.round(self.lab_field_fixture_uT, 2).tolist()} µT ({self.lab_field_source}); magnetometer "
+                  + ("hard iron " + str(np.round(cal.hard_iron_uT, 2).tolist()) + " µT from " + cal.source
+                     if cal else "not calibrated (used as measured)") + ".",
+                  lamp=self.lamp, lamp_direction_fixture=lamp.direction_fixture.tolist(),
+                  lab_field_fixture_uT=self.lab_field_fixture_uT.tolist(), lab_field_source=self.lab_field_source,
+                  poses=[{"name": p.name, "description": p.description,
+                          "body_from_fixture": p.body_from_fixture.tolist()} for p in self.poses],
+                  magnetometer_calibration=cal.as_dict() if cal else None, asa=list(mag.asa),
+                  settings={"sun_sigma_deg": self.settings.sun_sigma_deg,
+                            "field_sigma_deg": self.settings.field_sigma_deg,
+                            "tilt_tolerance_deg": self.settings.tilt_tolerance_deg,
+                            "mag_samples": self.settings.mag_samples})
+        if cal is None:
+            ctx.event("magnetometer_uncalibrated", "No magnetometer calibration was given (--calibration with a "
+                      "\"magnetometer\" section): the field is used as measured, hard iron and all.",
+                      level="warning")
+
+    # -- steps 3.. -------------------------------------------------------------------
+    def _prompt(self, ctx: RunContext, pose: Pose, number: int, attempt: int) -> Prompt:
+        up = pose.up_body
+        axis = int(np.argmax(np.abs(up)))
+        side = ("+" if up[axis] > 0 else "−") + "XYZ"[axis]
+        text = (f"Pose {number} of {len(self.poses)} ({pose.name}): set the unit on the fixture {pose.description}, "
+                f"so that its {side} face points up, and let go. Press Enter when it is in place.")
+        if ctx.emulated:
+            text += " (Emulator: type 'pose NAME' to set it in another pose instead.)"
+        return Prompt("placement", text, default="", context={"pose": pose.name, "number": number,
+                                                                "attempt": attempt})
+
+    def _place(self, ctx: RunContext, pose: Pose, number: int, result: PoseResult) -> None:
+        s = self.settings
+        operator = LoggingOperator(ctx)
+        for attempt in range(1, s.max_placements + 1):
+            result.attempts = attempt
+            placed = ctx.fixture.place(pose, self._prompt(ctx, pose, number, attempt), operator)
+            ctx.fixture_state(pose.name, attempt, placed)
+            self.stream.start()
+            try:
+                mean_g = wait_until_still(ctx, self.stream, pose.name, s.stillness_window_s, s.stillness,
+                                          s.still_timeout_s)
+            finally:
+                self.stream.stop()
+            tilt = angle_deg(mean_g, pose.up_body)
+            result.tilt_deg = tilt
+            if tilt <= s.tilt_tolerance_deg:
+                ctx.event("pose_ok", f"Pose {pose.name}: the up axis is where it should be (off by {tilt:.1f}°).",
+                          show=False, pose=pose.name, tilt_deg=tilt)
+                return
+            ctx.event("wrong_pose", f"The unit's up direction is {tilt:.0f}° away from pose {pose.name}'s: set it "
+                      f"down {pose.description}.", level="warning", pose=pose.name, tilt_deg=tilt)
+        raise HardwareError(f"the unit was not found in pose {pose.name} after {s.max_placements} placements: "
+                            "check the fixture and the axis markings on the unit")
+
+    def _read_field(self, ctx: RunContext) -> np.ndarray:
+        """The mean of the configured number of AK8963 samples (µT, body frame), uncorrected."""
+        s = self.settings
+        fields = []
+        deadline = ctx.clock.now() + s.mag_timeout_s
+        while len(fields) < s.mag_samples:
+            if ctx.clock.now() > deadline:
+                raise HardwareError(f"the AK8963 gave {len(fields)} of {s.mag_samples} samples in "
+                                    f"{s.mag_timeout_s:g} s: check the unit")
+            ctx.clock.sleep(MAG_PERIOD_S)
+            reading = self.mag.read()
+            if reading is None:
+                continue
+            ctx.log.write(MAG_SAMPLE, {"sample_time": ctx.clock.now(), "field_uT": reading.field_uT.tolist(),
+                                       "raw_counts": list(reading.raw_counts), "overflow": reading.overflow,
+                                       "data_overrun": reading.data_overrun})
+            if reading.overflow:
+                ctx.event("mag_overflow", "A magnetometer sample overflowed (HOFL) and was left out.",
+                          level="warning", show=False)
+                continue
+            fields.append(reading.field_uT)
+        return np.mean(fields, axis=0)
+
+    def measure_pose(self, ctx: RunContext, pose: Pose, number: int) -> None:
+        s = self.settings
+        result = PoseResult(pose)
+        self.results.append(result)
+        self._place(ctx, pose, number, result)
+        lamp = self.light.lamps[self.lamp]
+        self.light.switch_checked(ctx, self.lamp)
+        try:
+            estimate, _ = self.light.measure_sun(ctx, self.lamp)
+        finally:
+            ctx.fixture.switch(None)
+        result.faces_used = [self.light.faces[i].spec.name for i in estimate.lit_faces]
+        raw = self._read_field(ctx)
+        cal = self.magnetometer_calibration
+        field_body = cal.correct(raw) if cal is not None else raw
+        result.field_raw_uT, result.field_body_uT = raw, field_body
+        lab = self.lab_field_fixture_uT
+        result.field_error_deg = angle_deg(field_body, pose.body_from_fixture @ lab)
+        result.field_magnitude_error_pct = float(100 * (np.linalg.norm(field_body) / np.linalg.norm(lab) - 1))
+        truth_q = rotations.matrix_to_quaternion(pose.body_from_fixture)
+        if not estimate.determined:
+            result.reason = f"sun vector undetermined: {estimate.reason}"
+        else:
+            result.sun_body = estimate.direction_body
+            result.sun_error_deg = angle_deg(estimate.direction_body, pose.body_from_fixture @ lamp.direction_fixture)
+            sigmas = np.radians([s.sun_sigma_deg, s.field_sigma_deg])
+            try:
+                solution = wahba.solve([estimate.direction_body, field_body], [lamp.direction_fixture, lab],
+                                       1.0 / sigmas ** 2, method="quest")
+            except wahba.WahbaError as exc:
+                result.reason = f"attitude undetermined: {exc}"
+            else:
+                result.estimate = solution.quaternion
+                result.error_deg = float(np.degrees(rotations.angle_between(solution.quaternion, truth_q)))
+                result.covariance_rad2 = solution.covariance
+                result.three_sigma_deg = float(3 * np.degrees(np.sqrt(np.trace(solution.covariance))))
+                result.loss = float(solution.loss)
+        ctx.log.write(ATTITUDE_ESTIMATE, {
+            "time": ctx.clock.now(), "pose": pose.name, "lamp": self.lamp,
+            "sun_body": None if result.sun_body is None else result.sun_body.tolist(),
+            "sun_fixture": lamp.direction_fixture.tolist(), "field_body_uT": field_body.tolist(),
+            "field_fixture_uT": lab.tolist(), "truth_quaternion": truth_q.tolist(),
+            "estimate_quaternion": None if result.estimate is None else result.estimate.tolist(),
+            "error_deg": result.error_deg,
+            "covariance_rad2": None if result.covariance_rad2 is None else result.covariance_rad2.ravel().tolist(),
+            "three_sigma_deg": result.three_sigma_deg,
+            "loss": result.loss, "method": "quest", "reason": result.reason})
+        if result.error_deg is None:
+            ctx.event("pose_undetermined", f"Pose {pose.name}: {result.reason}.", level="warning", pose=pose.name)
+        else:
+            ctx.event("pose_solved", f"Pose {pose.name}: attitude error {result.error_deg:.2f}° (sun vector "
+                      f"{result.sun_error_deg:.2f}°, field {result.field_error_deg:.2f}° off).", show=False,
+                      pose=pose.name, error_deg=result.error_deg)
+        ctx.measure(f"attitude.error_deg.{pose.name}", float("nan") if result.error_deg is None else result.error_deg)
+
+    # -- last step -------------------------------------------------------------------
+    def judge(self, ctx: RunContext) -> None:
+        errors = [r.error_deg for r in self.results if r.error_deg is not None]
+        rms = float(np.sqrt(np.mean(np.square(errors)))) if errors else float("nan")
+        magnitude = [abs(r.field_magnitude_error_pct) for r in self.results if r.field_magnitude_error_pct is not None]
+        ctx.measure("attitude.rms_error_deg", rms)
+        ctx.measure("attitude.poses_undetermined", sum(r.error_deg is None for r in self.results))
+        ctx.measure("attitude.field_magnitude_error_pct", max(magnitude) if magnitude else float("nan"))
+        cal = self.magnetometer_calibration
+        lamp = self.light.lamps[self.lamp]
+        ctx.record.data.update({
+            "poses": [r.as_dict() for r in self.results],
+            "lamp": {"index": self.lamp, "direction_fixture": lamp.direction_fixture.tolist()},
+            "lab_field_fixture_uT": self.lab_field_fixture_uT.tolist(), "lab_field_source": self.lab_field_source,
+            "magnetometer_calibration": cal.as_dict() if cal else None,
+            "responsivity_source": self.light.responsivity_source,
+            "rms_error_deg": rms if errors else None, "max_error_deg": max(errors) if errors else None,
+            "settings": {"sun_sigma_deg": self.settings.sun_sigma_deg,
+                         "field_sigma_deg": self.settings.field_sigma_deg,
+                         "tilt_tolerance_deg": self.settings.tilt_tolerance_deg,
+                         "mag_samples": self.settings.mag_samples},
+        })
+
+    def cleanup(self, ctx: RunContext) -> None:
+        if ctx.fixture.lit is not None:
+            ctx.fixture.switch(None)
+        if self.stream is not None:
+            try:
+                self.stream.stop()
+            except I2CError:
+                pass
+

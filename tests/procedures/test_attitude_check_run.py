@@ -1,0 +1,174 @@
+"""The attitude check end to end on the emulated bench: QUEST on the unit's vectors against the poses."""
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from scipy.spatial.transform import Rotation
+
+from bench.analysis import rotations, wahba
+from bench.cli import main
+from bench.errors import ConfigError
+from bench.operator import ScriptedOperator
+from bench.records import Outcome
+from bench.runner import execute
+from bench.session import ProcedureOptions, emulated_setup
+from fixtures import DEFAULT_PROFILE
+from fixtures.attitude_fixture import AttitudeCheckSetup, Pose, default_poses
+from fixtures.profile import load_profile
+
+PROFILE = load_profile(DEFAULT_PROFILE)
+
+
+def magnetometer_calibration(path, profile=PROFILE):
+    """What a hard-iron calibration of the emulated unit would hold: its true hard and soft iron."""
+    m = profile.magnetometer
+    path.write_text(json.dumps({"magnetometer": {"hard_iron_uT": m.hard_iron_uT.tolist(),
+                                                 "soft_iron": m.soft_iron.tolist()}}))
+    return path
+
+
+def attitude_run(out, profile=PROFILE, calibration=(), operator=None, setup=None, seed=3):
+    run_setup, bench = emulated_setup("attitude-check", profile, out, seed=seed, operator=operator,
+                                      options=ProcedureOptions(calibration=tuple(calibration)), attitude_setup=setup)
+    return execute(run_setup), bench
+
+
+def topic(path, name):
+    with open(path, "rb") as fh:
+        return [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages(topics=[name])]
+
+
+@pytest.fixture(scope="module")
+def calibrated(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("att")
+    result, _ = attitude_run(folder / "runs", calibration=[magnetometer_calibration(folder / "mag.json")])
+    return result
+
+
+def test_a_calibrated_unit_passes_in_every_default_pose(calibrated):
+    assert calibrated.outcome is Outcome.PASS
+    poses = calibrated.record.data["poses"]
+    assert [p["name"] for p in poses] == [p.name for p in default_poses(np.eye(3))]
+    # the sun vector carries the faces' ±3 % responsivity errors where the lamp falls on two faces (turn-z-45)
+    assert max(p["error_deg"] for p in poses) < 1.5
+    assert max(p["field_error_deg"] for p in poses) < 0.5  # hard iron removed, 0.3 µT noise in 51 µT
+    names = {m.name for m in calibrated.record.measurements}
+    assert {f"attitude.error_deg.{p['name']}" for p in poses} <= names
+    assert {"attitude.rms_error_deg", "attitude.poses_undetermined", "attitude.field_magnitude_error_pct"} <= names
+
+
+def test_the_logged_estimates_are_quest_on_the_logged_vectors_and_the_truth_is_each_pose(calibrated):
+    estimates = topic(calibrated.run_dir / "run.mcap", "/attitude/estimate")
+    poses = {p.name: p for p in default_poses(np.eye(3))}
+    assert [e["pose"] for e in estimates] == list(poses)
+    for e in estimates:
+        truth = rotations.matrix_to_quaternion(poses[e["pose"]].body_from_fixture)
+        assert rotations.angle_between(e["truth_quaternion"], truth) < 1e-12
+        again = wahba.solve([e["sun_body"], e["field_body_uT"]], [e["sun_fixture"], e["field_fixture_uT"]],
+                            method="svd")
+        assert rotations.angle_between(again.quaternion, e["estimate_quaternion"]) < np.radians(1.0)
+        error = np.degrees(rotations.angle_between(e["estimate_quaternion"], e["truth_quaternion"]))
+        assert error == pytest.approx(e["error_deg"], abs=1e-9)
+
+
+def test_the_report_shows_each_pose_and_where_its_error_came_from(calibrated):
+    md = (calibrated.run_dir / "report.md").read_text()
+    assert "## Attitude check" in md and "| turn-z-45 |" in md and "sun vector off" in md
+    assert "data:image/png;base64," in (calibrated.run_dir / "report.html").read_text()
+
+
+def test_without_a_magnetometer_calibration_the_hard_iron_fails_the_check(tmp_path):
+    result, _ = attitude_run(tmp_path)
+    assert result.outcome is Outcome.FAIL
+    assert any("No magnetometer calibration" in w for w in result.record.warnings)
+    failed = {m.name for m in result.record.measurements if m.outcome.value == "FAIL"}
+    assert "attitude.rms_error_deg" in failed and "attitude.field_magnitude_error_pct" in failed
+
+
+def test_a_mis_surveyed_lab_field_shows_as_attitude_error(tmp_path):
+    true_field = PROFILE.magnetometer.lab_field_uT
+    # the survey's north is 30° off: the field is mostly vertical, so its direction moves by about 10°
+    survey = Rotation.from_euler("z", 30, degrees=True).apply(true_field)
+    result, _ = attitude_run(tmp_path / "runs", calibration=[magnetometer_calibration(tmp_path / "mag.json")],
+                             setup=AttitudeCheckSetup(lab_field_fixture_uT=survey))
+    assert result.outcome is Outcome.FAIL
+    assert result.record.data["lab_field_source"] == "station file [lab] magnetic_field_uT"
+    assert all(8.0 < p["field_error_deg"] < 12.0 for p in result.record.data["poses"])
+    assert 3.0 < result.record.data["rms_error_deg"] < 10.0
+
+
+def test_a_lamp_whose_table_direction_is_wrong_shows_as_attitude_error(tmp_path):
+    lamps = list(PROFILE.light_panel.lamps)
+    lamps[2] = replace(lamps[2], actual_direction_fixture=np.array([0.0, -0.94, 0.342]))  # 20° higher than listed
+    profile = replace(PROFILE, light_panel=replace(PROFILE.light_panel, lamps=tuple(lamps)))
+    result, _ = attitude_run(tmp_path / "runs", profile, [magnetometer_calibration(tmp_path / "mag.json")],
+                             setup=AttitudeCheckSetup(lamp=2))
+    assert result.outcome is Outcome.FAIL
+    assert max(p["sun_error_deg"] for p in result.record.data["poses"]) > 10
+
+
+def test_a_unit_set_in_the_wrong_pose_is_found_and_set_again(tmp_path):
+    answers = ["", "", "", "pose tip-y-90"]  # setup, reference, turn-z-45, then turn-z-90 set as tip-y-90
+    operator = ScriptedOperator(answers)
+    result, _ = attitude_run(tmp_path / "runs", calibration=[magnetometer_calibration(tmp_path / "mag.json")],
+                             operator=operator)
+    assert result.outcome is Outcome.PASS
+    turn = next(p for p in result.record.data["poses"] if p["name"] == "turn-z-90")
+    assert turn["attempts"] == 2
+    assert any("away from pose turn-z-90" in w for w in result.record.warnings)
+
+
+def test_poses_and_lamp_from_the_station_are_used(tmp_path):
+    poses = (Pose("flat", "flat", np.eye(3)),
+             Pose("on-side", "on its side", Rotation.from_euler("x", -90, degrees=True).as_matrix()))
+    result, _ = attitude_run(tmp_path / "runs", calibration=[magnetometer_calibration(tmp_path / "mag.json")],
+                             setup=AttitudeCheckSetup(lamp=4, poses=poses))
+    assert result.outcome is Outcome.PASS
+    assert [p["name"] for p in result.record.data["poses"]] == ["flat", "on-side"]
+    assert result.record.data["lamp"]["index"] == 4
+    assert len(result.record.data["poses"][0]["faces_used"]) == 2  # lamp 4 lights +X and +Z obliquely
+
+
+class _RealLikeBench:
+    """A station bench without a survey of the lab's field: no emulated world to fall back on."""
+
+    def __init__(self, panel):
+        self.panel = panel
+        self.attitude_setup = None
+
+
+def test_a_station_without_the_lab_field_is_a_configuration_error():
+    from bench.station import UnitWiring
+    from fixtures.emulated_bench import build_emulated_bench
+    from procedures import REGISTRY
+
+    bench = build_emulated_bench(PROFILE, seed=1)
+    with pytest.raises(ConfigError, match=r"needs the lab's magnetic field: add \[lab\] magnetic_field_uT"):
+        REGISTRY["attitude-check"][1](ProcedureOptions(), UnitWiring.from_profile(PROFILE), _RealLikeBench(bench.panel))
+
+
+def test_the_command_line_runs_it_with_a_calibration_file(tmp_path, capsys):
+    cal = magnetometer_calibration(tmp_path / "mag.json")
+    code = main(["run", "attitude-check", "--emulate", "--auto", "--quiet", "--seed", "2", "--out",
+                 str(tmp_path / "runs"), "--calibration", str(cal)])
+    assert code == 0
+    assert "PASS" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("document, words", [
+    ({"magnetometer": {"hard_iron_uT": [1, 2]}}, "magnetometer.hard_iron_uT must be 3 numbers"),
+    ({"magnetometer": {"soft_iron": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}}, "needs \"hard_iron_uT\""),
+    ({"magnetometer": {"hard_iron_uT": [1, 2, 3], "soft_iron": [[0, 0, 0], [0, 1, 0], [0, 0, 1]]}}, "singular"),
+    ({"magnetometer": {"hard_iron_uT": [1, 2, 3], "offset": 1}}, "unknown key magnetometer.offset"),
+])
+def test_a_bad_magnetometer_calibration_is_one_sentence_and_exit_2(tmp_path, capsys, document, words):
+    cal = tmp_path / "cal.json"
+    cal.write_text(json.dumps(document))
+    assert main(["run", "attitude-check", "--emulate", "--auto", "--out", str(tmp_path / "runs"),
+                 "--calibration", str(cal)]) == 2
+    err = capsys.readouterr().err
+    assert words in err and "Traceback" not in err
+    assert not (tmp_path / "runs").exists() or not any((tmp_path / "runs").iterdir())
