@@ -22,6 +22,7 @@ KEY_RESULTS = {
                      "accel.sensitivity_error.x", "accel.sensitivity_error.y", "accel.sensitivity_error.z",
                      "accel.max_position_residual"),
     "sun-vector": ("light.rms_error_deg", "light.lamps_undetermined"),
+    "attitude-check": ("attitude.rms_error_deg", "attitude.poses_undetermined", "attitude.field_magnitude_error_pct"),
     "record": ("record.imu_dropped_samples", "record.imu_rate_error_pct"),
 }
 

@@ -49,6 +49,8 @@ def station_text(profile, endpoints: dict[str, PtyEndpoint]) -> str:
         lines += ["[light_panel]", f'port = "{endpoints["light-panel"].path}"', f"body_from_fixture = [{rows}]", ""]
         for lamp in profile.light_panel.lamps:
             lines += ["[[light_panel.lamp]]", f"direction_fixture = {list(map(float, lamp.direction_fixture))}", ""]
+    # the emulated lab's field, as a survey of it would give (the emulator's fixture frame is its lab frame)
+    lines += ["[lab]", f"magnetic_field_uT = {list(map(float, profile.magnetometer.lab_field_uT))}", ""]
     return "\n".join(lines)
 
 

@@ -23,7 +23,8 @@ from bench.logfile import READ_ERRORS, LogError, fast_messages
 from bench.records import Measurement, Outcome, RunRecord, StepRecord, decide_outcome
 from drivers import tcs34725_registers as tcs_regs
 
-TOPICS = ("/result", "/measurement", "/procedure/event", "/imu/sample", "/light/reading")
+TOPICS = ("/result", "/measurement", "/procedure/event", "/imu/sample", "/light/reading", "/mag/sample",
+          "/attitude/estimate")
 
 
 @dataclass
@@ -125,60 +126,81 @@ def _six_position(messages) -> dict[str, float]:
     return measurement_values(figures, residuals)
 
 
-def _sun_vector(messages) -> dict[str, float]:
+def _dark_frame(messages, names) -> tuple[dict, dict]:
+    """Mean and (pooled, as in the run) standard deviation of the dark readings per (face, atime, gain)."""
     from drivers.tcs34725 import RANGE_LADDER
-    from procedures.sun_vector import REFERENCE_SETTING
 
-    result = messages["/result"][-1]
-    data = result["data"]
-    settings = data.get("settings", {"dark_readings": 8, "threshold_sigma": 5.0})
-    faces = data["faces"]
-    names = [f["face"] for f in faces]
-    responsivity = next((e["fields"]["responsivities"] for e in messages["/procedure/event"]
-                         if e["event"] == "responsivity"), {n: 1.0 for n in names})
     dark: dict[tuple[str, int, int], list[int]] = defaultdict(list)
-    lamp_readings: dict[tuple[int, str], list[dict]] = defaultdict(list)
     for r in messages["/light/reading"]:
         if r["phase"] == "dark":
             dark[(r["face"], r["atime"], r["gain"])].append(r["clear"])
-        elif r["phase"] == "lamp":
-            lamp_readings[(r["lamp"], r["face"])].append(r)
     dark_mean = {k: float(np.mean(v)) for k, v in dark.items()}
     dark_sigma = {k: float(np.std(v, ddof=1)) if len(v) > 1 else 0.0 for k, v in dark.items()}
     for atime, gain in RANGE_LADDER:  # the same pooling as the run
         keys = [(n, atime, gain) for n in names if (n, atime, gain) in dark_sigma]
         for key, sigma in zip(keys, sv.pooled_dark_sigma([dark_sigma[k] for k in keys]), strict=True):
             dark_sigma[key] = sigma
-    values: dict[str, float] = {}
+    return dark_mean, dark_sigma
+
+
+def _face_values(faces, dark_mean) -> dict[str, float]:
+    from drivers.tcs34725 import RANGE_LADDER
+    from procedures.sun_vector import REFERENCE_SETTING
+
     ref = RANGE_LADDER[REFERENCE_SETTING]
-    for name in names:
-        values[f"light.dark_counts.{name}"] = dark_mean.get((name, *ref), float("nan"))
+    values = {f"light.dark_counts.{f['face']}": dark_mean.get((f["face"], *ref), float("nan")) for f in faces}
     values["light.sensors_unidentified"] = float(sum(not f["identified"] for f in faces))
+    return values
+
+
+def _estimate(faces, readings_by_face, dark_mean, dark_sigma, settings, responsivity) -> tuple[sv.SunEstimate, int]:
+    """The sun vector from one lamp's readings per face, as the run computed it; and the saturated count."""
+    names = [f["face"] for f in faces]
     normals = np.array([f["normal_body"] for f in faces])
+    signals, sigmas = np.zeros(len(faces)), np.ones(len(faces))
+    usable = np.zeros(len(faces), bool)
+    saturated = 0
+    for i, name in enumerate(names):
+        readings = readings_by_face.get(name)
+        if not readings:
+            continue
+        last = readings[-1]
+        bucket = []
+        for r in reversed(readings):  # the final readings at the setting auto-ranging settled on
+            if (r["atime"], r["gain"]) != (last["atime"], last["gain"]):
+                break
+            bucket.append(r)
+        key = (name, last["atime"], last["gain"])
+        signal, sigma = sv.face_signal([r["clear"] for r in bucket], dark_mean[key], dark_sigma[key],
+                                       settings["dark_readings"], tcs_regs.counts_per_lux(last["atime"], last["gain"]))
+        is_saturated = any(r["saturated"] for r in bucket)
+        saturated += int(is_saturated)
+        signals[i], sigmas[i], usable[i] = signal / responsivity[name], sigma / responsivity[name], not is_saturated
+    return sv.estimate_sun_vector(normals, signals, sigmas, settings["threshold_sigma"], usable), saturated
+
+
+def _responsivity(messages, names) -> dict[str, float]:
+    return next((e["fields"]["responsivities"] for e in messages["/procedure/event"] if e["event"] == "responsivity"),
+                {n: 1.0 for n in names})
+
+
+def _sun_vector(messages) -> dict[str, float]:
+    data = messages["/result"][-1]["data"]
+    settings = data.get("settings", {"dark_readings": 8, "threshold_sigma": 5.0})
+    faces = data["faces"]
+    names = [f["face"] for f in faces]
+    responsivity = _responsivity(messages, names)
+    dark_mean, dark_sigma = _dark_frame(messages, names)
+    lamp_readings: dict[int, dict[str, list[dict]]] = defaultdict(lambda: defaultdict(list))
+    for r in messages["/light/reading"]:
+        if r["phase"] == "lamp":
+            lamp_readings[r["lamp"]][r["face"]].append(r)
+    values = _face_values(faces, dark_mean)
     errors, saturated, undetermined = [], 0, 0
     for lamp in data["lamps"]:
         k = lamp["index"]
-        signals, sigmas = np.zeros(len(faces)), np.ones(len(faces))
-        usable = np.zeros(len(faces), bool)
-        for i, name in enumerate(names):
-            readings = lamp_readings.get((k, name))
-            if not readings:
-                continue
-            last = readings[-1]
-            bucket = []
-            for r in reversed(readings):  # the final readings at the setting auto-ranging settled on
-                if (r["atime"], r["gain"]) != (last["atime"], last["gain"]):
-                    break
-                bucket.append(r)
-            key = (name, last["atime"], last["gain"])
-            signal, sigma = sv.face_signal([r["clear"] for r in bucket], dark_mean[key], dark_sigma[key],
-                                           settings["dark_readings"],
-                                           tcs_regs.counts_per_lux(last["atime"], last["gain"]))
-            is_saturated = any(r["saturated"] for r in bucket)
-            saturated += int(is_saturated)
-            signals[i], sigmas[i], usable[i] = signal / responsivity[name], sigma / responsivity[name], \
-                not is_saturated
-        estimate = sv.estimate_sun_vector(normals, signals, sigmas, settings["threshold_sigma"], usable)
+        estimate, sat = _estimate(faces, lamp_readings.get(k, {}), dark_mean, dark_sigma, settings, responsivity)
+        saturated += sat
         if estimate.determined:
             error = sv.angle_deg(estimate.direction_body, lamp["truth_body"])
             errors.append(error)
@@ -192,7 +214,58 @@ def _sun_vector(messages) -> dict[str, float]:
     return values
 
 
-ANALYSES = {"six-position": _six_position, "sun-vector": _sun_vector}
+def _attitude_check(messages) -> dict[str, float]:
+    """Each pose's sun vector from its light readings, its field from its magnetometer samples, QUEST, and the
+    error against the pose: the pose's readings are the ones logged after the previous pose's estimate."""
+    from bench.analysis import rotations, wahba
+
+    data = messages["/result"][-1]["data"]
+    settings = data["settings"]
+    faces = data["faces"]
+    names = [f["face"] for f in faces]
+    responsivity = _responsivity(messages, names)
+    dark_mean, dark_sigma = _dark_frame(messages, names)
+    values = _face_values(faces, dark_mean)
+    cal = data.get("magnetometer_calibration")
+    lamp = np.asarray(data["lamp"]["direction_fixture"])
+    lab = np.asarray(data["lab_field_fixture_uT"])
+    sigmas = np.radians([settings["sun_sigma_deg"], settings["field_sigma_deg"]])
+    ends = [e["time"] for e in messages.get("/attitude/estimate", [])]
+    errors, magnitudes, undetermined, start = [], [], 0, -np.inf
+    light = [r for r in messages["/light/reading"] if r["phase"] == "lamp"]
+    mags = [m for m in messages.get("/mag/sample", []) if not m["overflow"]]
+    for pose, end in zip(data["poses"], ends, strict=False):
+        readings = defaultdict(list)
+        for r in light:
+            if start < r["time"] <= end:
+                readings[r["face"]].append(r)
+        fields = [m["field_uT"] for m in mags if start < m["sample_time"] <= end][-settings["mag_samples"]:]
+        start = end
+        truth = np.asarray(pose["body_from_fixture"])
+        field = np.mean(fields, axis=0)
+        if cal is not None:
+            field = np.linalg.solve(np.asarray(cal["soft_iron"]), field - np.asarray(cal["hard_iron_uT"]))
+        magnitudes.append(abs(100 * (np.linalg.norm(field) / np.linalg.norm(lab) - 1)))
+        estimate, _ = _estimate(faces, readings, dark_mean, dark_sigma, settings, responsivity)
+        error = float("nan")
+        if estimate.determined:
+            try:
+                q = wahba.solve([estimate.direction_body, field], [lamp, lab], 1.0 / sigmas ** 2).quaternion
+                error = float(np.degrees(rotations.angle_between(q, rotations.matrix_to_quaternion(truth))))
+            except wahba.WahbaError:
+                pass
+        if np.isnan(error):
+            undetermined += 1
+        else:
+            errors.append(error)
+        values[f"attitude.error_deg.{pose['name']}"] = error
+    values["attitude.rms_error_deg"] = float(np.sqrt(np.mean(np.square(errors)))) if errors else float("nan")
+    values["attitude.poses_undetermined"] = float(undetermined)
+    values["attitude.field_magnitude_error_pct"] = max(magnitudes) if magnitudes else float("nan")
+    return values
+
+
+ANALYSES = {"six-position": _six_position, "sun-vector": _sun_vector, "attitude-check": _attitude_check}
 
 
 def reanalyze(path: str | Path) -> Reanalysis:

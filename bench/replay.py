@@ -176,6 +176,64 @@ class ReplayPanelController:
         pass
 
 
+def _replay_attitude_fixture(panel, placements: list[dict[str, Any]]):
+    """The attitude fixture in a replay: the technician's recorded answers place the unit."""
+    from fixtures.attitude_fixture import AttitudeFixture
+
+    class ReplayAttitudeFixture(AttitudeFixture):
+        name = "attitude-fixture (replay)"
+
+        def __init__(self):
+            super().__init__(panel)
+            self.placed = [s.get("placed") for s in placements]
+
+        def place(self, pose, prompt, operator) -> str | None:
+            super().place(pose, prompt, operator)
+            return self.placed.pop(0) if self.placed else None
+
+    return ReplayAttitudeFixture()
+
+
+def _is_lamp_state(state: dict[str, Any]) -> bool:
+    return state.get("requested") == "all off" or str(state.get("requested", "")).startswith("lamp ")
+
+
+def _logged_fields(path, events, name: str, what: str) -> dict[str, Any]:
+    event = next((e for e in events if e["event"] == name), None)
+    if event is None:
+        raise LogError(f"{path}: the recorded run never got as far as {what}, so there is nothing to replay")
+    return event["fields"]
+
+
+def _attitude_check(path, events, states, options, wiring, clock):
+    from bench.reports.calibration_files import MagnetometerCalibration
+    from fixtures.attitude_fixture import Pose
+    from fixtures.light_panel import LightPanel, PanelLamp
+    from procedures.attitude_check import AttitudeCheck
+    from procedures.sun_vector import FaceSpec
+
+    panel_fields = _logged_fields(path, events, "panel_identified", "identifying the light panel")
+    setup = _logged_fields(path, events, "attitude_setup", "finding the MPU-9250 and the AK8963")
+    lamps = [PanelLamp(i, np.asarray(d)) for i, d in enumerate(panel_fields["lamp_directions_fixture"])]
+    controller = ReplayPanelController(panel_fields["idn"], panel_fields["lamps"],
+                                       [s for s in states if _is_lamp_state(s)])
+    panel = LightPanel(controller, lamps, np.asarray(panel_fields["body_from_fixture"]), clock)
+    fixture = _replay_attitude_fixture(panel, [s for s in states if not _is_lamp_state(s)])
+    poses = tuple(Pose(p["name"], p["description"], np.asarray(p["body_from_fixture"])) for p in setup["poses"])
+    cal = setup.get("magnetometer_calibration")
+    magnetometer = None if cal is None else MagnetometerCalibration(
+        np.asarray(cal["hard_iron_uT"]), np.asarray(cal["soft_iron"]), cal["source"])
+    responsivity = next((e for e in events if e["event"] == "responsivity"), None)
+    used = None
+    if responsivity is not None and responsivity["fields"].get("source") == "calibration file":
+        used = responsivity["fields"]["responsivities"]
+    faces = [FaceSpec(x["face"], np.asarray(x["normal_body"]), x["mux_channel"]) for x in wiring["faces"]]
+    procedure = AttitudeCheck(faces, lamps, setup["lamp"], poses, np.asarray(setup["lab_field_fixture_uT"]),
+                              setup["lab_field_source"], wiring["mux_address"], wiring["imu_address"], used,
+                              magnetometer)
+    return procedure, fixture
+
+
 @dataclass
 class Recording:
     path: Path
@@ -240,6 +298,8 @@ def replay_setup(path: str | Path, procedure_name: str, out_root: Path, console=
         faces = [FaceSpec(x["face"], np.asarray(x["normal_body"]), x["mux_channel"]) for x in wiring["faces"]]
         procedure = SunVectorTest(faces, lamps, wiring["mux_address"], used if from_file else None,
                                   options["calibrate_faces"])
+    elif procedure_name == "attitude-check":
+        procedure, fixture = _attitude_check(path, events, states, options, wiring, clock)
     elif procedure_name == "record":
         from procedures.record import FaceSpec as RecordFace
         from procedures.record import RecordCapture

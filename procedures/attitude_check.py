@@ -313,12 +313,15 @@ class AttitudeCheck:
             "lamp": {"index": self.lamp, "direction_fixture": lamp.direction_fixture.tolist()},
             "lab_field_fixture_uT": self.lab_field_fixture_uT.tolist(), "lab_field_source": self.lab_field_source,
             "magnetometer_calibration": cal.as_dict() if cal else None,
-            "responsivity_source": self.light.responsivity_source,
+            "responsivity_source": self.light.responsivity_source, "faces": self.light.faces_data(),
             "rms_error_deg": rms if errors else None, "max_error_deg": max(errors) if errors else None,
             "settings": {"sun_sigma_deg": self.settings.sun_sigma_deg,
                          "field_sigma_deg": self.settings.field_sigma_deg,
                          "tilt_tolerance_deg": self.settings.tilt_tolerance_deg,
-                         "mag_samples": self.settings.mag_samples},
+                         "mag_samples": self.settings.mag_samples,
+                         "dark_readings": self.light.settings.dark_readings,
+                         "readings_per_lamp": self.light.settings.readings_per_lamp,
+                         "threshold_sigma": self.light.settings.threshold_sigma},
         })
 
     def cleanup(self, ctx: RunContext) -> None:

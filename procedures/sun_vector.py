@@ -134,7 +134,7 @@ class SunVectorTest:
         mux.select(None)
         ctx.measure("light.sensors_unidentified", sum(f.sensor is None for f in self.faces))
         ctx.event("responsivity", f"Face responsivities: {self.responsivity_source}.", show=False,
-                  responsivities={f.spec.name: f.responsivity for f in self.faces})
+                  responsivities={f.spec.name: f.responsivity for f in self.faces}, source=self.responsivity_source)
 
     # -- step 2 --------------------------------------------------------------------
     def _log_reading(self, ctx: RunContext, face: FaceState, reading: RgbcReading, phase: str,
@@ -283,10 +283,7 @@ class SunVectorTest:
         ctx.measure("light.saturated_readings", self.saturated_readings)
         data = {
             "lamps": self.lamp_results,
-            "faces": [{"face": f.spec.name, "normal_body": np.asarray(f.spec.normal_body).tolist(),
-                       "mux_channel": f.spec.mux_channel, "identified": f.sensor is not None, "part": f.identity,
-                       "problem": f.problem, "responsivity_used": f.responsivity,
-                       "dark_counts": f.dark_mean.get(REFERENCE_SETTING)} for f in self.faces],
+            "faces": self.faces_data(),
             "responsivity_source": self.responsivity_source,
             "settings": {"dark_readings": self.settings.dark_readings,
                          "readings_per_lamp": self.settings.readings_per_lamp,
@@ -297,6 +294,13 @@ class SunVectorTest:
         if self.calibrate_faces:
             data["face_calibration"] = self._calibrate(ctx)
         ctx.record.data.update(data)
+
+    def faces_data(self) -> list[dict]:
+        """Each face as the result's data records it (read back by re-analysis)."""
+        return [{"face": f.spec.name, "normal_body": np.asarray(f.spec.normal_body).tolist(),
+                 "mux_channel": f.spec.mux_channel, "identified": f.sensor is not None, "part": f.identity,
+                 "problem": f.problem, "responsivity_used": f.responsivity,
+                 "dark_counts": f.dark_mean.get(REFERENCE_SETTING)} for f in self.faces]
 
     def _calibrate(self, ctx: RunContext) -> dict:
         """Fit each face's responsivity from this run's readings; it goes to calibration.json "faces"."""

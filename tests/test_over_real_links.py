@@ -167,3 +167,41 @@ def test_lost_serial_bytes_are_survived_by_resynchronising(tmp_path):
         emu.stop()
     assert code == 0, "\n".join(bench.out.seen)
     assert "answered as expected" in "\n".join(bench.out.seen)
+
+
+def test_attitude_check_over_the_bus_pirate_and_the_panel_pty(tmp_path):
+    """Three poses set by 'pose NAME' on the emulator's console, as a technician's hands would."""
+    import numpy as np
+
+    from fixtures.attitude_fixture import default_poses
+    from fixtures.profile import load_profile
+
+    profile_path = four_lamp_profile(tmp_path)
+    emulator = Emulator(tmp_path, profile_path, serve=("buspirate", "light-panel"))
+    try:
+        poses = [p for p in default_poses(np.eye(3)) if p.name in ("reference", "turn-z-45", "tip-x-90")]
+        extra = ["[attitude_check]", "lamp = 4"]
+        for pose in poses:
+            rows = ", ".join(str(list(map(float, r))) for r in pose.body_from_fixture)
+            extra += ["[[attitude_check.pose]]", f'name = "{pose.name}"', f"body_from_fixture = [{rows}]"]
+        emulator.station.write_text(emulator.station.read_text() + "\n".join(extra) + "\n")
+        mag = load_profile(profile_path).magnetometer
+        cal = tmp_path / "mag.json"
+        cal.write_text(json.dumps({"magnetometer": {"hard_iron_uT": mag.hard_iron_uT.tolist(),
+                                                    "soft_iron": mag.soft_iron.tolist()}}))
+        bench = Bench(tmp_path, ["run", "attitude-check", "--station", str(emulator.station), "--serial", "PTY-9",
+                                 "--out", "runs", "--calibration", str(cal)])
+        bench.out.wait_for("Mount the unit on the light-panel fixture")
+        bench.answer()
+        for number, pose in enumerate(poses, start=1):
+            bench.out.wait_for(f"Pose {number} of 3 ({pose.name})")
+            emulator.command(f"pose {pose.name}")
+            bench.answer()
+        assert bench.finish(180) == 0, "\n".join(bench.out.seen[-20:])
+    finally:
+        emulator.stop()
+    (run_dir,) = run_dirs(tmp_path / "runs")
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["data"]["lab_field_source"] == "station file [lab] magnetic_field_uT"
+    assert [p["name"] for p in result["data"]["poses"]] == ["reference", "turn-z-45", "tip-x-90"]
+    assert all(p["error_deg"] < 2.0 for p in result["data"]["poses"])

@@ -15,7 +15,7 @@ from tests.conftest import DATA, emulated_run, emulated_sun_run
 LOGS = DATA / "logs"
 RECORDED = [("six-position", "six_position_emulated.mcap"), ("sun-vector", "sun_vector_emulated.mcap"),
             ("sun-vector", "sun_vector_buspirate_pty.mcap"), ("sun-vector", "sun_vector_slcan_pty.mcap"),
-            ("sun-vector", "sun_vector_can_virtual.mcap")]
+            ("sun-vector", "sun_vector_can_virtual.mcap"), ("attitude-check", "attitude_check_emulated.mcap")]
 
 
 def replay(path, procedure, out):

@@ -74,6 +74,36 @@ def test_the_logged_estimates_are_quest_on_the_logged_vectors_and_the_truth_is_e
         assert error == pytest.approx(e["error_deg"], abs=1e-9)
 
 
+def test_a_fresh_run_replays_through_the_drivers_and_reanalyses_identically(calibrated, tmp_path):
+    from bench.reanalysis import reanalyze
+    from bench.replay import compare_with_recording, replay_setup
+
+    setup, recording = replay_setup(calibrated.run_dir / "run.mcap", "attitude-check", tmp_path)
+    replayed = execute(setup)
+    assert replayed.outcome is Outcome.PASS and compare_with_recording(replayed.result, recording) == []
+    assert [p["estimate_quaternion"] for p in replayed.result["data"]["poses"]] == \
+        [p["estimate_quaternion"] for p in calibrated.result["data"]["poses"]]
+    again = reanalyze(calibrated.run_dir / "run.mcap")
+    assert again.procedure == "attitude-check" and not again.outcome_changed
+    assert len(again.rows) == len(calibrated.record.measurements) and all(row.identical for row in again.rows)
+
+
+def test_reanalysis_uses_todays_quest(calibrated, monkeypatch):
+    from bench.analysis import wahba as wahba_module
+    from bench.reanalysis import reanalyze
+
+    real = wahba_module.solve
+
+    def tilted(body, reference, weights=None, method="quest"):  # "today's code" is off by 5° about x
+        sol = real(body, reference, weights, method)
+        q = rotations.multiply(rotations.axis_angle_to_quaternion([1, 0, 0], np.radians(5)), sol.quaternion)
+        return replace(sol, quaternion=q)
+
+    monkeypatch.setattr(wahba_module, "solve", tilted)
+    again = reanalyze(calibrated.run_dir / "run.mcap")
+    assert again.outcome_changed and not any(r.identical for r in again.rows if r.name.startswith("attitude.error"))
+
+
 def test_the_report_shows_each_pose_and_where_its_error_came_from(calibrated):
     md = (calibrated.run_dir / "report.md").read_text()
     assert "## Attitude check" in md and "| turn-z-45 |" in md and "sun vector off" in md
