@@ -261,7 +261,7 @@ def _svd_rotation(B):
     W, V = _jacobi_svd(B)
     norms = np.sqrt((W * W).sum(axis=0))
     smallest = np.argmin(norms, axis=0)
-    order = np.array([[1, 2, 0], [2, 0, 1], [0, 1, 2]])[smallest].T  # cyclic, smallest last (same det)
+    order = np.moveaxis(np.array([[1, 2, 0], [2, 0, 1], [0, 1, 2]])[smallest], -1, 0)  # cyclic, smallest last
     W = np.take_along_axis(W, order[None], axis=1)
     V = np.take_along_axis(V, order[None], axis=1)
     norms = np.take_along_axis(norms, order, axis=0)

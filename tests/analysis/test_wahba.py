@@ -152,3 +152,43 @@ def test_the_covariance_is_honest():
     err = Rotation.from_matrix(sol.matrix @ np.swapaxes(rots.as_matrix(), -1, -2)).as_rotvec()  # body frame
     nees = np.einsum("ki,kij,kj->k", err, np.linalg.inv(sol.covariance), err)
     assert nees.mean() == pytest.approx(3.0, rel=0.10)
+
+
+def test_the_symmetric_4x4_adjugate_is_det_times_inverse():
+    from bench.analysis.wahba import _adjugate4_symmetric
+
+    rng = np.random.default_rng(21)
+    m = rng.normal(size=(50, 4, 4))
+    m = m + np.swapaxes(m, -1, -2)
+    adj = np.moveaxis(_adjugate4_symmetric(np.moveaxis(m, 0, -1)), -1, 0)
+    expected = np.linalg.det(m)[:, None, None] * np.linalg.inv(m)
+    np.testing.assert_allclose(adj, expected, atol=1e-9 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("separation_deg", [1.0, 0.1])
+def test_nearly_parallel_pairs_agree_between_the_optimal_solvers(separation_deg):
+    # ill-conditioned for everyone: the solvers agree with each other to the problem's conditioning
+    rng = np.random.default_rng(22)
+    rots = Rotation.random(300, random_state=23)
+    r1 = rng.normal(size=(300, 3))
+    r1 /= np.linalg.norm(r1, axis=1, keepdims=True)
+    axis = np.cross(r1, rng.normal(size=(300, 3)))
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    r2 = Rotation.from_rotvec(axis * np.radians(separation_deg)).apply(r1)
+    reference = np.stack([r1, r2], axis=1)
+    body = np.einsum("kij,knj->kni", rots.as_matrix(), reference)
+    solutions = {m: solve(body, reference, method=m).matrix for m in OPTIMAL}
+    bound = 1e-12 / np.sin(np.radians(separation_deg)) ** 2
+    for m in OPTIMAL:
+        assert np.max(angle_rad(solutions[m], rots.as_matrix())) < bound, m
+
+
+def test_quest_and_svd_agree_with_scipy_on_weighted_noisy_batches_of_any_shape():
+    rots = Rotation.random(60, random_state=24)
+    body, reference = epochs(rots, n=5, noise=0.05, seed=25)
+    weights = np.random.default_rng(26).uniform(0.1, 5.0, (60, 5))
+    expected = scipy_solution(body, reference, weights)
+    for method in ("quest", "svd"):
+        sol = solve(body.reshape(5, 12, 5, 3), reference.reshape(5, 12, 5, 3), weights.reshape(5, 12, 5), method)
+        assert sol.quaternion.shape == (5, 12, 4) and sol.covariance.shape == (5, 12, 3, 3)
+        assert np.max(angle_rad(sol.matrix.reshape(60, 3, 3), expected)) < 1e-12
