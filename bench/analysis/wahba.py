@@ -9,7 +9,7 @@ q = [q0, q1, q2, q3]. The loss is the seed's eq. (2.1),
 with b_i the body and r_i the reference vectors (normalised here) and a_i the weights. Every solver works
 on arrays of epochs of any leading shape.
 
-Davenport's q-method maximises qᵀ K q with
+Davenport's q-method maximises qᵀ K q, i.e. takes the eigenvector of K's largest eigenvalue, with
 
     K = [[σ, zᵀ], [z, S − σ I]],  B = Σ a_i b_i r_iᵀ, S = B + Bᵀ, σ = tr B, z = Σ a_i r_i × b_i
 
@@ -29,6 +29,9 @@ never worse than half the quaternion's length, so the result is exact at and nea
 quotient step then refines λ and the eigenvector, which matters only when two eigenvalues of K are close
 (two nearly parallel observations), where Newton's λ is the least accurate.
 
+The q-method takes λ from LAPACK's symmetric eigensolver instead of Newton's iteration and then finds
+the eigenvector the same way; the two differ in how the eigenvalue is found.
+
 The work is done on component arrays (each matrix entry a contiguous array over the epochs) rather than
 with batched LAPACK calls, whose per-matrix overhead dwarfs 3×3 and 4×4 arithmetic; see
 ``benchmarks/wahba_speed.py``.
@@ -47,6 +50,7 @@ PARALLEL_SIN = 1e-9  # |b1 × b2| below this: the vectors are parallel, the atti
 NEWTON_ITERATIONS = 50
 NEWTON_TOLERANCE = 1e-12  # relative to Σ a
 JACOBI_SWEEPS = 12  # upper bound; 3×3 one-sided Jacobi converges in 4 to 6
+JACOBI_TOLERANCE = 1e-14  # columns count as orthogonal when |cos| between them is below this
 
 
 class WahbaError(ValueError):
@@ -63,20 +67,29 @@ class WahbaSolution:
 
 
 def _prepare(body, reference, weights):
+    """Unit vectors and weights. One epoch with a zero or non-finite vector is an error; in a batch such an
+    observation only loses its weight (a sensor that dropped out), and its epoch may then be invalid."""
     b = np.asarray(body, dtype=float)
     r = np.asarray(reference, dtype=float)
     if b.shape != r.shape or b.ndim < 2 or b.shape[-1] != 3:
         raise WahbaError(f"body and reference must both have shape (..., n, 3), not {b.shape} and {r.shape}")
     if b.shape[-2] < 2:
         raise WahbaError("at least two vector observations are needed to determine an attitude")
-    nb, nr = np.linalg.norm(b, axis=-1, keepdims=True), np.linalg.norm(r, axis=-1, keepdims=True)
-    if np.any(nb == 0) or np.any(nr == 0) or not (np.all(np.isfinite(nb)) and np.all(np.isfinite(nr))):
-        raise WahbaError("every observation must be a finite, non-zero vector")
-    b, r = b / nb, r / nr
     w = np.ones(b.shape[:-1]) if weights is None else np.broadcast_to(np.asarray(weights, float), b.shape[:-1])
     if np.any(w < 0) or not np.all(np.isfinite(w)):
         raise WahbaError("weights must be finite and not negative")
-    return b, r, w
+    with np.errstate(invalid="ignore", over="ignore"):
+        nb = np.sqrt(np.einsum("...i,...i->...", b, b))[..., None]
+        nr = np.sqrt(np.einsum("...i,...i->...", r, r))[..., None]
+    bad = ~((nb > 0) & (nr > 0) & np.isfinite(nb) & np.isfinite(nr))[..., 0]
+    if np.any(bad):
+        if b.ndim == 2:
+            raise WahbaError("every observation must be a finite, non-zero vector")
+        w = np.where(bad, 0.0, w)
+        b = np.where(bad[..., None], [1.0, 0.0, 0.0], b)
+        r = np.where(bad[..., None], [1.0, 0.0, 0.0], r)
+        nb, nr = np.where(bad[..., None], 1.0, nb), np.where(bad[..., None], 1.0, nr)
+    return b / nb, r / nr, w
 
 
 def _components(m: np.ndarray) -> np.ndarray:
@@ -135,8 +148,8 @@ def _adjugate4_symmetric(m) -> np.ndarray:
 
 def _profile(b, r, w):
     """B = Σ a b rᵀ and M = Σ a b bᵀ as component matrices, and Σ a."""
-    bw = np.swapaxes(b * w[..., None], -1, -2)
-    return _components(bw @ r), _components(bw @ b), w.sum(axis=-1)
+    both = np.swapaxes(b * w[..., None], -1, -2) @ np.concatenate([r, b], axis=-1)  # one batched product
+    return _components(both[..., :3]), _components(both[..., 3:]), w.sum(axis=-1)
 
 
 def _validity(M, total):
@@ -203,7 +216,12 @@ def _top_eigenvector(K, lam):
 
 def _quest(B, total):
     K = _davenport_k(B)
-    q = _top_eigenvector(K, _newton_lambda(B, total))
+    return _refined_eigenvector(K, _newton_lambda(B, total))
+
+
+def _refined_eigenvector(K, lam):
+    """The eigenvector of K for its largest eigenvalue λ (given to within rounding or a little more)."""
+    q = _top_eigenvector(K, lam)
     # Rayleigh-quotient refinement: λ from the eigenvector, then one step of inverse iteration (adj(λI − K) q)
     with np.errstate(invalid="ignore", divide="ignore"):
         q = q / np.sqrt((q * q).sum(axis=0))
@@ -218,60 +236,71 @@ def _quest(B, total):
 
 
 def _q_method(B):
-    _, vectors = np.linalg.eigh(_matrix(_davenport_k(B)))
-    return vectors[..., :, -1]
+    """Davenport: K's eigenvalues from LAPACK's symmetric eigensolver, the largest one's eigenvector from
+    adj(λI − K). (numpy's eigh would give the vector too, at 1.6 times the cost of the eigenvalues alone
+    here, and no more accurately after the refinement.)"""
+    K = _davenport_k(B)
+    lam = np.linalg.eigvalsh(np.ascontiguousarray(_matrix(K)))[..., -1]
+    return _refined_eigenvector(K, lam)
 
 
 def _jacobi_svd(B):
-    """One-sided (Hestenes) Jacobi: plane rotations V make the columns of W = B·V orthogonal, so W = UΣ.
-    Accurate to rounding for every singular value, zero ones included; returns W and V as component
-    matrices."""
-    W = B.copy()
-    V = np.zeros_like(B)
-    for i in range(3):
-        V[i][i] = 1.0
-    scale = np.maximum((B * B).sum(axis=(0, 1)), 1e-300)
+    """One-sided (Hestenes) Jacobi: plane rotations V make the columns of W = B·V orthogonal, so that
+    W = UΣ. Accurate to rounding for every singular value, zero ones included. Returns the columns of W,
+    each a (3, ...) array; V is not kept (the right singular vectors follow from Bᵀ W, see below). The
+    column norms are computed afresh for every rotation: updated ones lose the small singular values to
+    cancellation, and the rotations then stop converging quadratically."""
+    W = [np.ascontiguousarray(B[:, j]) for j in range(3)]
     for _ in range(JACOBI_SWEEPS):
-        largest = 0.0
+        converged = True
         for p, q in ((0, 1), (0, 2), (1, 2)):
-            alpha = (W[:, p] * W[:, p]).sum(axis=0)
-            beta = (W[:, q] * W[:, q]).sum(axis=0)
-            gamma = (W[:, p] * W[:, q]).sum(axis=0)
-            largest = max(largest, float(np.max(gamma * gamma / scale ** 2)))
+            wp, wq = W[p], W[q]
+            gamma = wp[0] * wq[0] + wp[1] * wq[1] + wp[2] * wq[2]
+            alpha = wp[0] * wp[0] + wp[1] * wp[1] + wp[2] * wp[2]
+            beta = wq[0] * wq[0] + wq[1] * wq[1] + wq[2] * wq[2]
+            # not yet orthogonal relative to the two columns' own lengths: a small singular value's vector
+            # is only right once its column is orthogonal at its own scale, not at |B|'s
+            rotate = (gamma * gamma > JACOBI_TOLERANCE ** 2 * alpha * beta) & (alpha * beta > 1e-300)
+            if not np.any(rotate):
+                continue
+            converged = False
             with np.errstate(divide="ignore", invalid="ignore"):
                 zeta = (beta - alpha) / (2 * gamma)
-                t = np.where(gamma != 0, np.sign(zeta) / (np.abs(zeta) + np.sqrt(1 + zeta * zeta)), 0.0)
-            t = np.where(zeta == 0, 1.0, t) * (gamma != 0)
+                t = np.sign(zeta) / (np.abs(zeta) + np.sqrt(1 + zeta * zeta))
+            t = np.where(rotate, np.where(zeta == 0, 1.0, t), 0.0)
             c = 1 / np.sqrt(1 + t * t)
             s = c * t
-            for X in (W, V):
-                xp, xq = X[:, p].copy(), X[:, q]
-                X[:, p] = c * xp - s * xq
-                X[:, q] = s * xp + c * xq
-        if largest < 1e-30:  # |wp·wq| below 1e-15 of |B|²: orthogonal to rounding
+            W[p], W[q] = c * wp - s * wq, s * wp + c * wq
+        if converged:
             break
-    return W, V
+    return W
 
 
 def _svd_rotation(B):
     """Markley's SVD method: A = U diag(1, 1, det U · det V) Vᵀ for B = U Σ Vᵀ.
 
-    The third left singular vector is taken as u1 × u2 (the smallest singular value may be zero, as it is
-    for two observations), which makes det U = 1, so the sign is det V."""
-    W, V = _jacobi_svd(B)
-    norms = np.sqrt((W * W).sum(axis=0))
+    Built from the two largest singular triplets as A = U′V′ᵀ with U′ = [u1, u2, u1 × u2] and
+    V′ = [v1, v2, v1 × v2]: that is Markley's matrix (the smallest singular value may be zero, as it is
+    for two observations, and its vectors then come from the cross products). With w_i = σ_i u_i the
+    columns Jacobi leaves, u_i = w_i / |w_i| and v_i = Bᵀ w_i / |w_i|²."""
+    W = _jacobi_svd(B)
+    norms = np.array([w[0] * w[0] + w[1] * w[1] + w[2] * w[2] for w in W])
     smallest = np.argmin(norms, axis=0)
-    order = np.moveaxis(np.array([[1, 2, 0], [2, 0, 1], [0, 1, 2]])[smallest], -1, 0)  # cyclic, smallest last
-    W = np.take_along_axis(W, order[None], axis=1)
-    V = np.take_along_axis(V, order[None], axis=1)
-    norms = np.take_along_axis(norms, order, axis=0)
+    first = np.where(smallest == 0, 1, 0)  # the other two columns
+    second = np.where(smallest == 2, 1, 2)
+    Wa = np.array(W)
+
+    def pick(stack, index):
+        return np.take_along_axis(stack, index[None, None], axis=0)[0]
+
+    w1, w2 = pick(Wa, first), pick(Wa, second)
+    n1, n2 = pick(norms[:, None], first), pick(norms[:, None], second)
     with np.errstate(invalid="ignore", divide="ignore"):
-        u1, u2 = W[:, 0] / norms[0], W[:, 1] / norms[1]
-    u3 = np.cross(u1, u2, axis=0)
-    u3 = u3 / np.sqrt((u3 * u3).sum(axis=0))
-    d = _det3(V)
-    return (u1[:, None] * V[:, 0][None] + u2[:, None] * V[:, 1][None]
-            + d * u3[:, None] * V[:, 2][None])
+        u1, u2 = w1 / np.sqrt(n1), w2 / np.sqrt(n2)
+        v1 = np.einsum("ji...,j...->i...", B, w1) / n1
+        v2 = np.einsum("ji...,j...->i...", B, w2) / n2
+    u3, v3 = np.cross(u1, u2, axis=0), np.cross(v1, v2, axis=0)
+    return u1[:, None] * v1[None] + u2[:, None] * v2[None] + u3[:, None] * v3[None]
 
 
 def _triad(b, r):

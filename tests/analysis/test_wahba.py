@@ -192,3 +192,15 @@ def test_quest_and_svd_agree_with_scipy_on_weighted_noisy_batches_of_any_shape()
         sol = solve(body.reshape(5, 12, 5, 3), reference.reshape(5, 12, 5, 3), weights.reshape(5, 12, 5), method)
         assert sol.quaternion.shape == (5, 12, 4) and sol.covariance.shape == (5, 12, 3, 3)
         assert np.max(angle_rad(sol.matrix.reshape(60, 3, 3), expected)) < 1e-12
+
+
+def test_in_a_batch_a_dropped_out_observation_only_loses_its_weight():
+    rots = Rotation.random(3, random_state=27)
+    body, reference = epochs(rots, n=3, seed=28)
+    body[0, 2] = 0.0  # epoch 0: its third vector is missing, two remain
+    body[1, 1] = np.nan  # epoch 1: likewise
+    body[2, 0] = body[2, 1] = 0.0  # epoch 2: only one vector left
+    sol = solve(body, reference)
+    assert sol.valid.tolist() == [True, True, False]
+    assert np.max(angle_rad(sol.matrix[:2], rots.as_matrix()[:2])) < 1e-12
+    assert np.all(np.isnan(sol.quaternion[2]))
