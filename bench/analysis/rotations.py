@@ -194,6 +194,19 @@ def matrix_to_euler321(m: np.ndarray) -> np.ndarray:
     return np.stack([theta, psi, _wrap(phi)], -1)
 
 
+def euler321_kinematics(angles_rad: np.ndarray) -> np.ndarray:
+    """E (..., 3, 3) with ω_body = E · d(ϑ, ψ, φ)/dt for M(ϑ, ψ, φ) and Ṁ = −[ω×] M.
+
+    Singular at gimbal lock (det E = −cos ϑ). Its inverse maps small body-frame rotations into angle
+    changes: for M' = exp(−[δ×]) M the angles move by E⁻¹ δ, and an attitude error e with
+    A_est = exp([e×]) A_true gives angle errors −E⁻¹ e, with covariance E⁻¹ P E⁻ᵀ."""
+    theta, _, phi = np.moveaxis(np.asarray(angles_rad, dtype=float), -1, 0)
+    ct, st, cf, sf = np.cos(theta), np.sin(theta), np.cos(phi), np.sin(phi)
+    zero, one = np.zeros_like(theta), np.ones_like(theta)
+    return np.stack([np.stack([zero, -st, one], -1), np.stack([cf, sf * ct, zero], -1),
+                     np.stack([-sf, cf * ct, zero], -1)], -2)
+
+
 def euler_yzy_to_matrix(angles_rad: np.ndarray) -> np.ndarray:
     """The seed's A_yzy from angles (..., 3) = (ψ, α, φ) in the order they are applied."""
     a = np.asarray(angles_rad, dtype=float)
@@ -340,6 +353,17 @@ _FROM_QUATERNION = {
     "gibbs": quaternion_to_gibbs,
     "rotvec": quaternion_to_rotvec,
 }
+
+
+def compose(second: np.ndarray, first: np.ndarray, representation: str = "quaternion") -> np.ndarray:
+    """``first`` then ``second`` (A = A(second) · A(first)), both and the result in ``representation``."""
+    q = multiply(convert(second, representation, "quaternion"), convert(first, representation, "quaternion"))
+    return convert(q, "quaternion", representation)
+
+
+def invert(value: np.ndarray, representation: str = "quaternion") -> np.ndarray:
+    """The inverse attitude (A⁻¹ = Aᵀ), in the same representation."""
+    return convert(conjugate(convert(value, representation, "quaternion")), "quaternion", representation)
 
 
 def convert(value: np.ndarray, source: str, target: str) -> np.ndarray:

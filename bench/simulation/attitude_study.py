@@ -61,6 +61,17 @@ class StudyResult:
         vi = self.measurements.vector_index
         return rotations.quaternion_to_rotvec(rotations.multiply(self.q_quest, rotations.conjugate(self.q_true[vi])))
 
+    def euler_error_rad(self) -> tuple[np.ndarray, np.ndarray]:
+        """The seed's Fig. 4.2 literally: the angles (ϑ, ψ, φ) of M, estimate − truth wrapped to ±π, (R, K, 3),
+        and their 1σ mapped from the attitude covariance through the Euler kinematics (E⁻¹ P E⁻ᵀ), which
+        grows without bound near gimbal lock (ϑ = ±90°)."""
+        true = rotations.matrix_to_euler321(rotations.quaternion_to_matrix(self.q_true))
+        est = rotations.matrix_to_euler321(rotations.quaternion_to_matrix(self.q_est))
+        diff = np.mod(est - true + np.pi, 2 * np.pi) - np.pi
+        e_inv = np.linalg.inv(rotations.euler321_kinematics(est))
+        cov = e_inv @ self.covariance[..., :3, :3] @ np.swapaxes(e_inv, -1, -2)
+        return diff, np.sqrt(np.diagonal(cov, axis1=-2, axis2=-1))
+
     def bias_error_rad_s(self) -> np.ndarray:
         return self.bias_est_rad_s - self.bias_true_rad_s
 

@@ -127,6 +127,37 @@ def _figure(result: StudyResult, which: str) -> bytes:
     return buf.getvalue()
 
 
+def _euler_figure(result: StudyResult) -> bytes:
+    """The seed's Fig. 4.2 as drawn there: differences of the attitude angles of M(ϑ, ψ, φ)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = result.t_s
+    diff, sigma = result.euler_error_rad()
+    diff, sigma = diff[0] / DEG, sigma[0] / DEG
+    k0 = max(1, len(t) // 20)
+    names = ("pitch ϑ", "yaw ψ", "roll φ")
+    fig, axes = plt.subplots(3, 1, figsize=(9, 6), sharex=True)
+    for i, ax in enumerate(axes):
+        ax.plot(t, diff[:, i], lw=0.7, color="tab:blue")
+        ax.plot(t, 3 * sigma[:, i], lw=0.8, color="tab:red")
+        ax.plot(t, -3 * sigma[:, i], lw=0.8, color="tab:red")
+        bound = 1.5 * max(np.nanpercentile(np.abs(diff[k0:, i]), 99), np.nanpercentile(3 * sigma[k0:, i], 50))
+        ax.set_ylim(-bound, bound)
+        ax.set_ylabel(f"{names[i]} (deg)")
+        ax.grid(alpha=0.3)
+    axes[0].set_title("Euler-angle errors of the EKF (estimate − truth), with ±3σ through the Euler kinematics; "
+                      "the bounds spike where ϑ nears ±90°", fontsize=9)
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    plt.close(fig)
+    return buf.getvalue()
+
+
 def _zoomed_attitude(result: StudyResult) -> bytes:
     """Fig. 4.2 at the filter's own scale (QUEST's scatter is far larger)."""
     import matplotlib
@@ -188,8 +219,9 @@ def summary_rows(result: StudyResult, stats: dict[str, Any]) -> list[tuple[str, 
 
 def write_report(result: StudyResult, folder: Path, stats: dict[str, Any]) -> None:
     rows = _rows(result, stats)
-    figures = [("Fig. 4.2: attitude errors", _figure(result, "attitude")),
+    figures = [("Fig. 4.2: attitude errors about the body axes, EKF and QUEST", _figure(result, "attitude")),
                ("Fig. 4.2, the filter's scale", _zoomed_attitude(result)),
+               ("Fig. 4.2 as the seed draws it: Euler-angle errors", _euler_figure(result)),
                ("Fig. 4.3: angular-rate errors", _figure(result, "rate"))]
     title = f"Attitude determination study: {result.suite.name}, {result.options.duration_s:g} s, seed " \
             f"{result.options.seed}"

@@ -161,3 +161,24 @@ def test_orthonormalize_restores_a_drifted_matrix():
     np.testing.assert_allclose(fixed @ np.swapaxes(fixed, -1, -2), np.broadcast_to(np.eye(3), (100, 3, 3)),
                                atol=1e-14)
     assert np.max(np.abs(fixed - A[:100])) < 1e-5
+
+
+@pytest.mark.parametrize("representation", R.REPRESENTATIONS)
+def test_composition_and_inversion_in_every_representation(representation):
+    p, q = Q[:300], Q[300:600]
+    a, b = R.convert(p, "quaternion", representation), R.convert(q, "quaternion", representation)
+    composed = R.convert(R.compose(a, b, representation), representation, "quaternion")
+    assert np.all(R.angle_between(composed, R.multiply(p, q)) < 1e-12)
+    inverse = R.convert(R.invert(a, representation), representation, "quaternion")
+    assert np.all(R.angle_between(inverse, R.conjugate(p)) < 1e-12)
+
+
+def test_euler_kinematics_map_body_rates_to_angle_rates():
+    from scipy.linalg import expm
+
+    angles = np.array([0.4, -1.0, 2.2])
+    w_dt = np.array([2e-7, -1e-7, 3e-7])  # a small body rotation
+    skew = np.array([[0, -w_dt[2], w_dt[1]], [w_dt[2], 0, -w_dt[0]], [-w_dt[1], w_dt[0], 0]])
+    moved = R.matrix_to_euler321(expm(-skew) @ R.euler321_to_matrix(angles))
+    np.testing.assert_allclose(moved - angles, np.linalg.solve(R.euler321_kinematics(angles), w_dt), atol=1e-12)
+    assert np.linalg.det(R.euler321_kinematics([np.pi / 2, 0.3, 0.1])) == pytest.approx(0.0, abs=1e-15)

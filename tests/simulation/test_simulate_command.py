@@ -34,7 +34,7 @@ def test_the_folder_holds_log_report_and_summary(study_folder):
     assert {"simulation.mcap", "report.html", "report.md", "summary.json"} <= names
     assert "seed3" in study_folder.name
     html = (study_folder / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == 3 and "Fig. 4.2" in html and "Fig. 4.3" in html
+    assert html.count("data:image/png;base64,") == 4 and "Fig. 4.2" in html and "Fig. 4.3" in html
     summary = json.loads((study_folder / "summary.json").read_text())
     assert summary["options"]["seed"] == 3
     assert max(summary["statistics"]["ekf_attitude_rms_deg"]) < 0.01  # star tracker at 0.001°
@@ -82,3 +82,17 @@ def test_usage_errors_are_one_sentence_and_exit_2(tmp_path, capsys, args, words)
     err = capsys.readouterr().err
     assert words in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
     assert not any(tmp_path.iterdir())
+
+
+def test_euler_angle_errors_follow_the_attitude_error_through_the_kinematics():
+    from bench.simulation.attitude_study import StudyOptions, run
+
+    study = run(StudyOptions(duration_s=30, seed=5))
+    diff, sigma = study.euler_error_rad()
+    angles = rotations.matrix_to_euler321(rotations.quaternion_to_matrix(study.q_est))
+    e = study.attitude_error_rad()
+    predicted = -np.linalg.solve(rotations.euler321_kinematics(angles), e[..., None])[..., 0]
+    far_from_lock = np.abs(np.cos(angles[..., 0])) > 0.2
+    # to first order in the ~1e-4 rad errors (the rest is of their square)
+    assert np.max(np.abs(diff - predicted)[far_from_lock]) < 1e-3 * np.max(np.abs(e))
+    assert np.all(sigma[far_from_lock] > 0)
