@@ -183,6 +183,9 @@ def cmd_run(args, console: Console) -> int:
         raise ConfigError("--calibrate-faces belongs to the sun-vector procedure")
     if args.procedure not in ("sun-vector", "attitude-check") and args.calibration:
         raise ConfigError("--calibration belongs to the sun-vector and attitude-check procedures")
+    if args.emulate_mistake and args.procedure != "six-position":
+        raise ConfigError("--emulate-mistake belongs to the six-position procedure (on the attitude check, type "
+                          "'pose NAME' at a prompt to set the emulated unit in another pose)")
     script = _mistakes(args.emulate_mistake)
     operator = AutoOperator(None if args.quiet else console) if args.auto else ConsoleOperator(console)
     options = ProcedureOptions(capture_seconds=args.capture_seconds, calibrate_faces=args.calibrate_faces,

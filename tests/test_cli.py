@@ -107,6 +107,7 @@ def test_a_bad_profile_is_one_sentence_and_exit_2(tmp_path, profile_text, words)
     (["run", "six-position", "--emulate", "--capture-seconds", "0"], "--capture-seconds must be above 0"),
     (["run", "six-position", "--emulate", "--emulate-mistake", "drop=1"], "--emulate-mistake 'drop=1'"),
     (["run", "six-position", "--auto"], "only make sense with --emulate"),
+    (["run", "attitude-check", "--emulate", "--emulate-mistake", "bump=1"], "belongs to the six-position procedure"),
 ])
 def test_usage_errors_exit_2_with_a_sentence(tmp_path, capsys, args, words):
     os.chdir(tmp_path)
