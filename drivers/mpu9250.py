@@ -182,19 +182,16 @@ class MPU9250:
     def read_fifo(self) -> FifoRead:
         """Every whole frame queued so far.
 
-        The FIFO only overflows once full, and nothing but this method empties
-        it, so INT_STATUS is read (to confirm an overflow) only when the count
-        says the FIFO is full: one transaction less per drain. On overflow the
-        FIFO holds a broken frame boundary, so its contents are discarded and it
-        is reset; the caller learns that samples were lost.
+        An overflow breaks the FIFO's frame boundary (the oldest bytes go, not the oldest frames), so
+        whatever it holds then is discarded, the FIFO is reset and the caller learns that samples were lost.
+        INT_STATUS (clear on read) is read after every drain: on a slow link the FIFO can overflow between
+        the count and the last byte popped, and frames popped from a shifted stream look like samples. When
+        the count says the FIFO is already full it is read first too, to skip popping a broken FIFO.
         """
         m = regs.MAP
         count = self.fifo_count_bytes()
-        if count > regs.FIFO_DEPTH_BYTES - regs.FIFO_FRAME_BYTES:
-            status = m["INT_STATUS"].decode(read_register(self.bus, self.address, m["INT_STATUS"].address))
-            if status["FIFO_OFLOW_INT"]:
-                self._write("USER_CTRL", m["USER_CTRL"].compose(FIFO_EN=1, FIFO_RST=1))
-                return FifoRead(_decode_frames(b""), overflowed=True)
+        if count > regs.FIFO_DEPTH_BYTES - regs.FIFO_FRAME_BYTES and self._overflowed():
+            return self._restart_fifo()
         frames = count // regs.FIFO_FRAME_BYTES
         remaining = frames * regs.FIFO_FRAME_BYTES
         chunks = []
@@ -215,9 +212,18 @@ class MPU9250:
         except I2CError:
             # A timeout or a garbled reply while popping: the popped bytes may be lost and the frame
             # boundary with them. Start again from an empty FIFO and report the loss like an overflow.
-            self._write("USER_CTRL", m["USER_CTRL"].compose(FIFO_EN=1, FIFO_RST=1))
-            return FifoRead(_decode_frames(b""), overflowed=True)
+            return self._restart_fifo()
+        if self._overflowed():  # during the pop, or since the last drain: the popped frames may be shifted
+            return self._restart_fifo()
         return FifoRead(_decode_frames(b"".join(chunks)), overflowed=False)
+
+    def _overflowed(self) -> bool:
+        status = regs.MAP["INT_STATUS"]
+        return bool(status.decode(read_register(self.bus, self.address, status.address))["FIFO_OFLOW_INT"])
+
+    def _restart_fifo(self) -> FifoRead:
+        self._write("USER_CTRL", regs.MAP["USER_CTRL"].compose(FIFO_EN=1, FIFO_RST=1))
+        return FifoRead(_decode_frames(b""), overflowed=True)
 
     def _write(self, name: str, value: int) -> None:
         write_register(self.bus, self.address, regs.MAP[name].address, value)

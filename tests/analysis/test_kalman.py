@@ -80,3 +80,27 @@ def test_filter_errors_match_its_covariance_on_a_tracked_oscillator():
 def test_a_covariance_of_the_wrong_size_is_named():
     with pytest.raises(ValueError, match="P must be 2×2"):
         LinearKalmanFilter([0, 0], np.eye(3))
+
+
+def test_the_prediction_integrates_the_seeds_covariance_equation():
+    # Ṗ = F P + P Fᵀ + Q and ẋ = F x, integrated by small RK4 steps, land where the filter's prediction does
+    F = np.array([[0.0, 1.0, 0.0], [-2.0, -0.3, 1.0], [0.0, 0.0, -0.5]])
+    Q = np.diag([0.01, 0.2, 0.05])
+    x0, P0 = np.array([1.0, -0.5, 2.0]), np.diag([0.3, 0.1, 0.2])
+    dt, steps = 0.8, 4000
+    x, P = x0.copy(), P0.copy()
+    h = dt / steps
+
+    def pdot(P):
+        return F @ P + P @ F.T + Q
+
+    for _ in range(steps):
+        k1, k2 = pdot(P), pdot(P + h / 2 * pdot(P))
+        k3 = pdot(P + h / 2 * k2)
+        k4 = pdot(P + h * k3)
+        P = P + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = x + h * F @ (x + h / 2 * F @ (x + h / 3 * F @ (x + h / 4 * F @ x)))  # Taylor to 4th order
+    kf = LinearKalmanFilter(x0, P0)
+    kf.predict(F, Q, dt)
+    np.testing.assert_allclose(kf.P, P, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(kf.x, x, rtol=1e-9)

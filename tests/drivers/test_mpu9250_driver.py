@@ -144,3 +144,34 @@ def test_a_fifo_read_that_times_out_is_not_retried_but_reported_as_lost_samples(
     clock.sleep(0.02)
     read = imu.read_fifo()
     assert not read.overflowed and np.all(read.counts.accel[:, 2] == 16384)
+
+
+def test_an_overflow_during_a_slow_pop_never_yields_shifted_frames():
+    """On a slow link the FIFO fills up while it is being emptied: it overflows between the count and the
+    last byte popped, and drops its oldest bytes (not frames). The driver must notice and start again,
+    never hand over frames cut from the shifted stream."""
+    clock, bus, imu = make()
+    imu.reset()
+    imu.configure(ImuConfig())
+
+    class SlowLink:
+        max_read_bytes = 252  # 18 frames per transaction, 8 ms each: it keeps up only now and then
+
+        def __init__(self, inner):
+            self.inner = inner
+
+        def transfer(self, address, write, read_length=0):
+            clock.advance(0.008)
+            return self.inner.transfer(address, write, read_length)
+
+    imu.bus = SlowLink(bus)
+    imu.start_fifo()
+    overflows, frames = 0, 0
+    for _ in range(20):
+        read = imu.read_fifo()
+        overflows += read.overflowed
+        frames += len(read.counts)
+        # the unit lies still with +Z up: every real frame reads (0, 0, 1 g) exactly (no noise in this profile)
+        assert np.all(read.counts.accel == [0, 0, 16384])
+        assert np.all(read.counts.gyro == 0)
+    assert overflows > 0 and frames > 100  # (before the fix, 557 of 584 frames here were shifted)

@@ -86,7 +86,7 @@ def test_linux_i2c_reads_longer_than_an_smbus_block(kernel):
     imu.start_fifo()
     clock.sleep(0.03)
     read = imu.read_fifo()
-    assert len(read.counts) >= 29 and fake.calls[-1][1][2] > 32
+    assert len(read.counts) >= 29 and max(call[-1][2] for call in fake.calls) > 32  # one ioctl, no 32-byte cap
 
 
 @pytest.mark.parametrize("code, error", [(errno.ENXIO, I2CNack), (errno.EREMOTEIO, I2CNack),

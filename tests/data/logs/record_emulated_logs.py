@@ -1,0 +1,77 @@
+"""Record the emulated logs of this folder again (after a deliberate change of the drivers' transactions).
+
+    python tests/data/logs/record_emulated_logs.py [six_position_emulated attitude_check_emulated ...]
+
+The logs recorded over pseudo-terminals or python-can's virtual bus are made as the README beside this
+script says; this script makes the ones recorded on the in-process emulated bench.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[3]))
+
+from bench.runner import execute  # noqa: E402
+from bench.session import ProcedureOptions, emulated_setup  # noqa: E402
+from fixtures import DEFAULT_PROFILE  # noqa: E402
+from fixtures.attitude_fixture import AttitudeCheckSetup, default_poses  # noqa: E402
+from fixtures.profile import load_profile  # noqa: E402
+from fixtures.six_position_jig import OperatorScript  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+
+
+def six_position(out: Path) -> Path:
+    script = OperatorScript(wrong_face_first={"-Z up"}, bump_during_capture={"+X up"})
+    setup, bench = emulated_setup("six-position", load_profile(DEFAULT_PROFILE), out, seed=11, script=script,
+                                  options=ProcedureOptions(capture_seconds=0.2))
+    bench.jig.turn_duration_s = 0.3
+    return execute(setup).run_dir / "run.mcap"
+
+
+def sun_vector(out: Path) -> Path:
+    profile = load_profile(DEFAULT_PROFILE)
+    lamps = tuple(profile.light_panel.lamps[i] for i in (0, 4, 8, 12))
+    profile = replace(profile, light_panel=replace(profile.light_panel, lamps=lamps))
+    setup, _ = emulated_setup("sun-vector", profile, out, seed=11)
+    return execute(setup).run_dir / "run.mcap"
+
+
+def attitude_check(out: Path) -> Path:
+    profile = load_profile(DEFAULT_PROFILE)
+    calibration = out / "magnetometer.json"
+    out.mkdir(parents=True, exist_ok=True)
+    calibration.write_text(json.dumps({"magnetometer": {"hard_iron_uT": profile.magnetometer.hard_iron_uT.tolist(),
+                                                        "soft_iron": profile.magnetometer.soft_iron.tolist()}}))
+    poses = tuple(p for p in default_poses(np.eye(3)) if p.name in ("reference", "turn-z-45"))
+    setup, _ = emulated_setup("attitude-check", profile, out, seed=11,
+                              options=ProcedureOptions(calibration=(calibration,)),
+                              attitude_setup=AttitudeCheckSetup(lamp=4, poses=poses))
+    return execute(setup).run_dir / "run.mcap"
+
+
+RECORDINGS = {"six_position_emulated": six_position, "sun_vector_emulated": sun_vector,
+              "attitude_check_emulated": attitude_check}
+
+
+def main() -> None:
+    names = sys.argv[1:] or list(RECORDINGS)
+    for name in names:
+        if name not in RECORDINGS:
+            raise SystemExit(f"unknown log {name!r}: choose from {', '.join(RECORDINGS)}")
+        with tempfile.TemporaryDirectory() as tmp:
+            log = RECORDINGS[name](Path(tmp))
+            shutil.copy(log, HERE / f"{name}.mcap")
+        print(f"recorded {name}.mcap ({(HERE / f'{name}.mcap').stat().st_size} bytes)")
+
+
+if __name__ == "__main__":
+    main()
