@@ -184,11 +184,14 @@ class MPU9250:
 
         An overflow breaks the FIFO's frame boundary (the oldest bytes go, not the oldest frames), so
         whatever it holds then is discarded, the FIFO is reset and the caller learns that samples were lost.
-        INT_STATUS (clear on read) is read after every drain: on a slow link the FIFO can overflow between
-        the count and the last byte popped, and frames popped from a shifted stream look like samples. When
-        the count says the FIFO is already full it is read first too, to skip popping a broken FIFO.
+        When the count says the FIFO is full, INT_STATUS (clear on read) is checked before popping. On a
+        slow link the FIFO can also overflow between the count and the last byte popped, and frames popped
+        from a shifted stream look like samples: so when the bytes counted plus those the sample clock can
+        have added since reach the FIFO's depth, INT_STATUS is checked after the pop too. (Checking after
+        every drain would cost a transaction per drain, a sixth more bus traffic at 1 kHz.)
         """
         m = regs.MAP
+        started = self._now()
         count = self.fifo_count_bytes()
         if count > regs.FIFO_DEPTH_BYTES - regs.FIFO_FRAME_BYTES and self._overflowed():
             return self._restart_fifo()
@@ -213,9 +216,21 @@ class MPU9250:
             # A timeout or a garbled reply while popping: the popped bytes may be lost and the frame
             # boundary with them. Start again from an empty FIFO and report the loss like an overflow.
             return self._restart_fifo()
-        if self._overflowed():  # during the pop, or since the last drain: the popped frames may be shifted
+        if self._may_have_overflowed(count, started) and self._overflowed():  # the popped frames may be shifted
             return self._restart_fifo()
         return FifoRead(_decode_frames(b"".join(chunks)), overflowed=False)
+
+    def _now(self) -> float | None:
+        now = getattr(self.clock, "now", None)
+        return None if now is None else now()
+
+    def _may_have_overflowed(self, count: int, started: float | None) -> bool:
+        """Could the FIFO have reached its depth since ``started``, when it held ``count`` bytes?"""
+        now = self._now()
+        if started is None or now is None:
+            return True  # no clock to reason with: always look
+        added = (now - started) * self.config.sample_rate_hz + 2  # frames, with one in flight at each end
+        return count + added * regs.FIFO_FRAME_BYTES >= regs.FIFO_DEPTH_BYTES
 
     def _overflowed(self) -> bool:
         status = regs.MAP["INT_STATUS"]
