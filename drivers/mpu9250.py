@@ -229,7 +229,8 @@ class MPU9250:
         now = self._now()
         if started is None or now is None:
             return True  # no clock to reason with: always look
-        added = (now - started) * self.config.sample_rate_hz + 2  # frames, with one in flight at each end
+        # frames, with 10 % for a sample clock faster than nominal and one frame in flight at each end
+        added = (now - started) * self.config.sample_rate_hz * 1.1 + 2
         return count + added * regs.FIFO_FRAME_BYTES >= regs.FIFO_DEPTH_BYTES
 
     def _overflowed(self) -> bool:
