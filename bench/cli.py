@@ -40,6 +40,9 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--calibration", type=Path, action="append", default=[],
                      help="sun-vector, attitude-check: use the face responsivities (\"faces\") and the magnetometer's "
                           "hard iron (\"magnetometer\") of this calibration.json; may be repeated")
+    run.add_argument("--calibrate-magnetometer", action="store_true",
+                     help="attitude-check: fit the AK8963's hard iron to the poses' fields (a sphere fit) and write "
+                          "it to calibration.json for the next run")
     run.add_argument("--replay", type=Path, metavar="FILE",
                      help="run again, drivers included, on the bus transactions recorded in this run.mcap")
     record = sub.add_parser("record", help="stream IMU, magnetometer and light sensors into an MCAP log")
@@ -181,6 +184,8 @@ def cmd_run(args, console: Console) -> int:
         raise ConfigError(f"--capture-seconds must be above 0 and at most 600, not {args.capture_seconds:g}")
     if args.procedure != "sun-vector" and args.calibrate_faces:
         raise ConfigError("--calibrate-faces belongs to the sun-vector procedure")
+    if args.procedure != "attitude-check" and args.calibrate_magnetometer:
+        raise ConfigError("--calibrate-magnetometer belongs to the attitude-check procedure")
     if args.procedure not in ("sun-vector", "attitude-check") and args.calibration:
         raise ConfigError("--calibration belongs to the sun-vector and attitude-check procedures")
     if args.emulate_mistake and args.procedure != "six-position":
@@ -189,7 +194,9 @@ def cmd_run(args, console: Console) -> int:
     script = _mistakes(args.emulate_mistake)
     operator = AutoOperator(None if args.quiet else console) if args.auto else ConsoleOperator(console)
     options = ProcedureOptions(capture_seconds=args.capture_seconds, calibrate_faces=args.calibrate_faces,
-                               calibration=tuple(args.calibration), duration_s=getattr(args, "duration", 10.0),
+                               calibration=tuple(args.calibration),
+                               calibrate_magnetometer=getattr(args, "calibrate_magnetometer", False),
+                               duration_s=getattr(args, "duration", 10.0),
                                rate_hz=getattr(args, "rate", 1000.0))
     common = dict(operator=operator, serial=args.serial, options=options, limit_overrides=args.limits,
                   ask_serial=_ask_serial, seed=args.seed, script=script)
@@ -276,6 +283,7 @@ def main(argv: list[str] | None = None) -> int:
             if not 4 <= args.rate <= 1000:
                 raise ConfigError(f"--rate must be between 4 and 1000 Hz, not {args.rate:g}")
             args.procedure, args.capture_seconds, args.calibrate_faces, args.calibration = "record", 2.0, False, []
+            args.calibrate_magnetometer = False
             return cmd_run(args, console)
         if args.command == "emulate":
             return cmd_emulate(args)

@@ -230,7 +230,7 @@ def _attitude_check(path, events, states, options, wiring, clock):
     faces = [FaceSpec(x["face"], np.asarray(x["normal_body"]), x["mux_channel"]) for x in wiring["faces"]]
     procedure = AttitudeCheck(faces, lamps, setup["lamp"], poses, np.asarray(setup["lab_field_fixture_uT"]),
                               setup["lab_field_source"], wiring["mux_address"], wiring["imu_address"], used,
-                              magnetometer)
+                              magnetometer, calibrate_magnetometer=bool(options.get("calibrate_magnetometer")))
     return procedure, fixture
 
 

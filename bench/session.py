@@ -23,6 +23,7 @@ class ProcedureOptions:
     capture_seconds: float = 2.0  # six-position
     calibrate_faces: bool = False  # sun-vector
     calibration: tuple[Path, ...] = ()  # sun-vector, attitude-check: calibration.json files ("faces", "magnetometer")
+    calibrate_magnetometer: bool = False  # attitude-check: fit the hard iron and write it to calibration.json
     duration_s: float = 10.0  # record
     rate_hz: float = 1000.0  # record: IMU output rate
 
@@ -33,6 +34,7 @@ def replay_metadata(options: ProcedureOptions | None, wiring: UnitWiring) -> dic
     return {
         "options": json.dumps({"capture_seconds": opts.capture_seconds, "calibrate_faces": opts.calibrate_faces,
                                "calibration": [str(p) for p in opts.calibration] or None,
+                               "calibrate_magnetometer": opts.calibrate_magnetometer,
                                "duration_s": opts.duration_s, "rate_hz": opts.rate_hz}),
         "wiring": json.dumps({"imu_address": wiring.imu_address, "mux_address": wiring.mux_address,
                               "faces": [{"face": f.face, "normal_body": list(map(float, f.normal_body)),

@@ -98,7 +98,8 @@ def _attitude_check(options, wiring, bench) -> tuple[Any, Any]:
         fixture = AttitudeFixture(panel)
     faces = [FaceSpec(f.face, f.normal_body, f.mux_channel) for f in wiring.faces]
     procedure = AttitudeCheck(faces, panel.lamps, lamp, poses, lab_field, source, wiring.mux_address,
-                              wiring.imu_address, cal.faces, cal.magnetometer)
+                              wiring.imu_address, cal.faces, cal.magnetometer,
+                              calibrate_magnetometer=options.calibrate_magnetometer)
     return procedure, fixture
 
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bench.analysis import rotations, wahba
+from bench.analysis.magnetometer import HardIronFitError, fit_hard_iron
 from bench.analysis.stillness import StillnessThresholds
 from bench.context import LoggingOperator, RunContext
 from bench.errors import HardwareError
@@ -36,6 +37,7 @@ from procedures.imu_stream import ImuStream, wait_until_still
 from procedures.sun_vector import FaceSpec, SunVectorTest
 
 MAG_PERIOD_S = 0.01  # continuous mode 2: a sample every 10 ms
+MAX_FIT_FIELD_ERROR = 0.10  # a hard-iron fit whose sphere's radius is further than this from |B_lab| is refused
 
 
 @dataclass
@@ -100,7 +102,8 @@ class AttitudeCheck:
     def __init__(self, faces: list[FaceSpec], lamps: list[PanelLamp], lamp: int, poses: tuple[Pose, ...],
                  lab_field_fixture_uT: np.ndarray, lab_field_source: str, mux_address: int = 0x70,
                  imu_address: int = 0x68, responsivities: dict[str, float] | None = None,
-                 magnetometer: MagnetometerCalibration | None = None, settings: Settings | None = None):
+                 magnetometer: MagnetometerCalibration | None = None, settings: Settings | None = None,
+                 calibrate_magnetometer: bool = False):
         self.light = SunVectorTest(faces, lamps, mux_address, responsivities)
         self.light.setup_text = ("Mount the unit on the light-panel fixture in its reference orientation, close the "
                                  "panel's cover so no room light reaches the faces, and press Enter. You will be "
@@ -111,6 +114,7 @@ class AttitudeCheck:
         self.lab_field_source = lab_field_source
         self.imu_address = imu_address
         self.magnetometer_calibration = magnetometer
+        self.calibrate_magnetometer = calibrate_magnetometer
         self.settings = settings or Settings()
         self.imu: MPU9250 | None = None
         self.stream: ImuStream | None = None
@@ -179,7 +183,7 @@ class AttitudeCheck:
                             "field_sigma_deg": self.settings.field_sigma_deg,
                             "tilt_tolerance_deg": self.settings.tilt_tolerance_deg,
                             "mag_samples": self.settings.mag_samples})
-        if cal is None:
+        if cal is None and not self.calibrate_magnetometer:
             ctx.event("magnetometer_uncalibrated", "No magnetometer calibration was given (--calibration with a "
                       "\"magnetometer\" section): the field is used as measured, hard iron and all.",
                       level="warning")
@@ -323,6 +327,37 @@ class AttitudeCheck:
                          "readings_per_lamp": self.light.settings.readings_per_lamp,
                          "threshold_sigma": self.light.settings.threshold_sigma},
         })
+        if self.calibrate_magnetometer:
+            self._fit_hard_iron(ctx)
+
+    def _fit_hard_iron(self, ctx: RunContext) -> None:
+        """Fit the hard iron to the raw fields of every pose (a sphere fit: the poses' truth is not used) and
+        write it to calibration.json for the next run; this run stays judged as measured."""
+        raw = [r.field_raw_uT for r in self.results if r.field_raw_uT is not None]
+        try:
+            fit = fit_hard_iron(raw)
+        except HardIronFitError as exc:
+            ctx.event("magnetometer_not_calibrated", f"No magnetometer calibration written: {exc}.", level="warning")
+            return
+        lab = float(np.linalg.norm(self.lab_field_fixture_uT))
+        if abs(fit.radius_uT / lab - 1) > MAX_FIT_FIELD_ERROR:
+            ctx.event("magnetometer_not_calibrated", f"No magnetometer calibration written: the fit implies a field "
+                      f"of {fit.radius_uT:.1f} µT where the lab's is {lab:.1f} µT, so the readings do not pin the "
+                      "hard iron down (or the field is not the surveyed one).", level="warning",
+                      radius_uT=fit.radius_uT, lab_field_magnitude_uT=lab)
+            return
+        summary = {"hard_iron_uT": fit.hard_iron_uT.tolist(), "radius_uT": fit.radius_uT,
+                   "lab_field_magnitude_uT": lab, "rms_residual_uT": fit.rms_residual_uT, "readings": fit.readings,
+                   "condition": fit.condition}
+        ctx.record.calibration = {
+            "magnetometer": {"hard_iron_uT": fit.hard_iron_uT.tolist(), "soft_iron": np.eye(3).tolist(),
+                             "model": "B = soft_iron⁻¹ · (m − hard_iron_uT), accelerometer frame, µT"},
+            "magnetometer_fit": summary}
+        ctx.record.data["magnetometer_fit"] = summary
+        ctx.event("magnetometer_calibrated", f"Hard iron fitted from {fit.readings} poses: "
+                  f"{np.round(fit.hard_iron_uT, 2).tolist()} µT (|B| {fit.radius_uT:.2f} µT against the lab's "
+                  f"{lab:.2f}, residual {fit.rms_residual_uT:.2f} µT rms); written to calibration.json.",
+                  **summary)
 
     def cleanup(self, ctx: RunContext) -> None:
         if ctx.fixture.lit is not None:

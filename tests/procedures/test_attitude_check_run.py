@@ -30,9 +30,10 @@ def magnetometer_calibration(path, profile=PROFILE):
     return path
 
 
-def attitude_run(out, profile=PROFILE, calibration=(), operator=None, setup=None, seed=3):
-    run_setup, bench = emulated_setup("attitude-check", profile, out, seed=seed, operator=operator,
-                                      options=ProcedureOptions(calibration=tuple(calibration)), attitude_setup=setup)
+def attitude_run(out, profile=PROFILE, calibration=(), operator=None, setup=None, seed=3, calibrate=False):
+    options = ProcedureOptions(calibration=tuple(calibration), calibrate_magnetometer=calibrate)
+    run_setup, bench = emulated_setup("attitude-check", profile, out, seed=seed, operator=operator, options=options,
+                                      attitude_setup=setup)
     return execute(run_setup), bench
 
 
@@ -202,3 +203,33 @@ def test_a_bad_magnetometer_calibration_is_one_sentence_and_exit_2(tmp_path, cap
     err = capsys.readouterr().err
     assert words in err and "Traceback" not in err
     assert not (tmp_path / "runs").exists() or not any((tmp_path / "runs").iterdir())
+
+
+def test_a_hard_iron_calibration_run_then_a_check_that_uses_it(tmp_path):
+    first, _ = attitude_run(tmp_path / "a", calibrate=True)
+    assert first.outcome is Outcome.FAIL  # judged as measured, hard iron and all
+    doc = json.loads((first.run_dir / "calibration.json").read_text())
+    fitted = np.array(doc["magnetometer"]["hard_iron_uT"])
+    # the sphere fit knows nothing of the poses' truth; the unit's ±2 % soft iron costs it about a µT
+    assert np.linalg.norm(fitted - PROFILE.magnetometer.hard_iron_uT) < 2.0
+    assert doc["magnetometer_fit"]["radius_uT"] == pytest.approx(np.linalg.norm(PROFILE.magnetometer.lab_field_uT),
+                                                                rel=0.03)
+    second, _ = attitude_run(tmp_path / "b", calibration=[first.run_dir / "calibration.json"])
+    assert second.outcome is Outcome.PASS
+    assert second.record.data["rms_error_deg"] < 1.5
+
+
+def test_poses_about_one_axis_cannot_calibrate_the_magnetometer(tmp_path):
+    turns = tuple(Pose(f"z{a}", f"turned {a}°", Rotation.from_euler("z", a, degrees=True).as_matrix().T)
+                  for a in (0, 90, 180, 270, 45))
+    result, _ = attitude_run(tmp_path, setup=AttitudeCheckSetup(lamp=4, poses=turns), calibrate=True)
+    assert any("No magnetometer calibration written" in w and "more than one axis" in w
+               for w in result.record.warnings)
+    assert not (result.run_dir / "calibration.json").exists()
+
+
+def test_a_fit_that_disagrees_with_the_surveyed_field_strength_is_not_written(tmp_path):
+    survey = 1.25 * PROFILE.magnetometer.lab_field_uT  # the survey says 25 % more field than there is
+    result, _ = attitude_run(tmp_path, setup=AttitudeCheckSetup(lab_field_fixture_uT=survey), calibrate=True)
+    assert any("implies a field of 5" in w and "where the lab's is 63.4 µT" in w for w in result.record.warnings)
+    assert not (result.run_dir / "calibration.json").exists()
