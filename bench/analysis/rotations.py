@@ -66,10 +66,23 @@ def multiply(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Quaternion product p ⊗ q (scalar first), so that A(p ⊗ q) = A(p) · A(q): q is applied first."""
     p = np.asarray(p, dtype=float)
     q = np.asarray(q, dtype=float)
-    p0, p1, p2, p3 = np.moveaxis(p, -1, 0)
-    q0, q1, q2, q3 = np.moveaxis(q, -1, 0)
-    return np.stack([p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3, p0 * q1 + p1 * q0 + p2 * q3 - p3 * q2,
-                     p0 * q2 - p1 * q3 + p2 * q0 + p3 * q1, p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0], -1)
+    p0, p1, p2, p3 = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
+    q0, q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    out = np.empty(np.broadcast_shapes(p.shape, q.shape))
+    out[..., 0] = p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3
+    out[..., 1] = p0 * q1 + p1 * q0 + p2 * q3 - p3 * q2
+    out[..., 2] = p0 * q2 - p1 * q3 + p2 * q0 + p3 * q1
+    out[..., 3] = p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0
+    return out
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b over the last axis, without np.cross's axis bookkeeping (the filters call it per step)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
 
 
 def conjugate(q: np.ndarray) -> np.ndarray:
@@ -83,8 +96,8 @@ def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     q = np.asarray(q, dtype=float)
     v = np.asarray(v, dtype=float)
     w, u = q[..., :1], q[..., 1:]
-    t = 2 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
+    t = 2 * _cross(u, v)
+    return v + w * t + _cross(u, t)
 
 
 def angle_between(p: np.ndarray, q: np.ndarray) -> np.ndarray:
