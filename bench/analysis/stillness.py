@@ -61,9 +61,10 @@ def check_stillness(accel_g: np.ndarray, gyro_dps: np.ndarray, thresholds: Still
     per_segment = np.sqrt(thresholds.segments / len(accel_g))  # standard error of a segment mean, per σ
     a_limit = max(thresholds.accel_drift_mg, thresholds.noise_margin * a_std * per_segment)
     g_limit = max(thresholds.gyro_drift_dps, thresholds.noise_margin * g_std * per_segment)
-    still = (a_drift < a_limit and g_drift < g_limit
-             and a_std < thresholds.accel_std_mg and g_std < thresholds.gyro_std_dps)
-    return StillnessCheck(still, a_std, g_std, a_drift, g_drift)
+    still = bool(a_drift < a_limit and g_drift < g_limit
+                 and a_std < thresholds.accel_std_mg and g_std < thresholds.gyro_std_dps)
+    # plain Python numbers: the procedures log these fields as JSON
+    return StillnessCheck(still, a_std, g_std, float(a_drift), float(g_drift))
 
 
 @dataclass(frozen=True)

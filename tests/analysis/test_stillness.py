@@ -59,3 +59,15 @@ def test_a_unit_standing_on_an_edge_is_no_position():
 
 def test_free_fall_is_no_position():
     assert detect_orientation(np.array([0.0, 0.01, 0.02])).position is None
+
+
+def test_a_check_is_plain_data_that_logs_as_json_still_or_not():
+    import json
+
+    rng = np.random.default_rng(5)
+    still = np.tile([0.0, 0.0, 1.0], (500, 1)) + rng.normal(0, 1e-3, (500, 3))
+    moving = still + np.linspace(0, 0.2, 500)[:, None]  # a slow turn: the drift gives it away
+    for accel, expected in ((still, True), (moving, False)):
+        check = check_stillness(accel, np.zeros((500, 3)), StillnessThresholds())
+        assert check.still is expected  # a Python bool, not numpy's
+        json.dumps(check.__dict__)  # the fields go into the run log as they are
