@@ -14,12 +14,23 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from mcap.writer import CompressionType, Writer
 
 from bench.log_schema import ALL_TOPICS, RESULT_METADATA, RUN_METADATA, Topic
 
 FLUSH_INTERVAL_S = 1.0
 PROFILE = ""  # no ROS profile: plain JSON channels
+
+
+def _plain(value: Any) -> Any:
+    """numpy scalars and arrays as the JSON numbers, booleans and lists they stand for (a field computed with
+    numpy must not be able to stop a run from being logged)."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"a {type(value).__name__} cannot go into the run log as JSON")
 
 
 class RunLog:
@@ -56,7 +67,8 @@ class RunLog:
         seq = self._sequence[topic.name]
         self._sequence[topic.name] = seq + 1
         self._writer.add_message(channel_id=self._channels[topic.name], log_time=t_ns, publish_time=t_ns,
-                                 sequence=seq, data=json.dumps(message, separators=(",", ":")).encode())
+                                 sequence=seq, data=json.dumps(message, separators=(",", ":"),
+                                                               default=_plain).encode())
         self.message_count += 1
         self._after()
 

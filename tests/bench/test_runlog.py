@@ -71,3 +71,15 @@ def test_no_chunk_spans_a_second_of_log_time(tmp_path):
         chunks = make_reader(fh).get_summary().chunk_indexes
     assert len(chunks) >= 5
     assert all(c.message_end_time - c.message_start_time < 1_000_000_000 for c in chunks)
+
+
+def test_numpy_values_in_a_message_are_logged_as_plain_json(tmp_path):
+    import numpy as np
+
+    log = RunLog(tmp_path / "run.mcap", VirtualClock(0.0), {})
+    log.write(PROCEDURE_EVENT, {"time": 0.0, "step": "s", "event": "e", "message": "m",
+                                "fields": {"still": np.bool_(False), "n": np.int64(3), "v": np.arange(3.0)}})
+    log.close()
+    with open(tmp_path / "run.mcap", "rb") as fh:
+        (message,) = [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages()]
+    assert message["fields"] == {"still": False, "n": 3, "v": [0.0, 1.0, 2.0]}
