@@ -13,6 +13,7 @@ from bench.simulation.sensors import SUITES
 
 MAX_DURATION_S = 24 * 3600
 MAX_RUNS = 1000
+MAX_FILTER_STEPS = 3_000_000  # runs × gyro samples kept in memory (about 400 bytes each)
 
 
 def parse_rate(text: str) -> tuple[float, float, float]:
@@ -39,6 +40,11 @@ def cmd_simulate(args, console: Console) -> int:
         raise ConfigError(f"--duration must be between 10 s and a day, not {args.duration:g}")
     if not 1 <= args.runs <= MAX_RUNS:
         raise ConfigError(f"--runs must be between 1 and {MAX_RUNS}, not {args.runs}")
+    steps = args.runs * (args.duration / SUITES[args.sensors].gyro_interval_s + 1)
+    if steps > MAX_FILTER_STEPS:
+        raise ConfigError(f"{args.runs} runs of {args.duration:g} s are {steps:,.0f} filter steps, more than the "
+                          f"{MAX_FILTER_STEPS:,} this command keeps in memory: give fewer --runs or a shorter "
+                          "--duration")
     options = attitude_study.StudyOptions(duration_s=args.duration, suite=args.sensors, seed=args.seed,
                                           initial_rate_deg_s=parse_rate(args.rate_deg_s), runs=args.runs)
     started = time.time()

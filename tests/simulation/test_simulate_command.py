@@ -76,6 +76,7 @@ def test_log_info_and_verify_know_a_simulation(study_folder, capsys):
     (["simulate", "attitude", "--rate-deg-s", "1,2"], "three body rates"),
     (["simulate", "attitude", "--rate-deg-s", "1,2,900"], "±250 °/s"),
     (["simulate", "attitude", "--runs", "0"], "--runs must be between 1"),
+    (["simulate", "attitude", "--runs", "500", "--duration", "3600"], "give fewer --runs or a shorter --duration"),
 ])
 def test_usage_errors_are_one_sentence_and_exit_2(tmp_path, capsys, args, words):
     assert main(args + ["--out", str(tmp_path)]) == 2
