@@ -7,7 +7,7 @@ import time
 from rich.console import Console
 from rich.table import Table
 
-from bench.errors import ConfigError
+from bench.errors import EXIT_ABORTED, ConfigError
 from bench.rundir import make_run_dir
 from bench.simulation.sensors import SUITES
 
@@ -49,10 +49,15 @@ def cmd_simulate(args, console: Console) -> int:
                                           initial_rate_deg_s=parse_rate(args.rate_deg_s), runs=args.runs)
     started = time.time()
     folder = make_run_dir(args.out, started, "simulate-attitude", f"{args.sensors}-seed{args.seed}")
-    with console.status("simulating…"):
-        result = attitude_study.run(options)
-        stats = study_statistics(result)
-        outputs.write_all(result, folder, stats)
+    try:
+        with console.status("simulating…"):
+            result = attitude_study.run(options)
+            stats = study_statistics(result)
+            outputs.write_all(result, folder, stats)
+    except KeyboardInterrupt:
+        console.print(f"aborted: Ctrl-C during the simulation; {folder} holds only what was written before it "
+                      "(run it again to have the whole study)", markup=False, soft_wrap=True)
+        return EXIT_ABORTED
     table = Table(title=f"Attitude study: {args.sensors}, {args.duration:g} s, seed {args.seed}, {args.runs} run(s)")
     table.add_column("quantity")
     table.add_column("x / y / z or value")
