@@ -97,3 +97,24 @@ def test_euler_angle_errors_follow_the_attitude_error_through_the_kinematics():
     # to first order in the ~1e-4 rad errors (the rest is of their square)
     assert np.max(np.abs(diff - predicted)[far_from_lock]) < 1e-3 * np.max(np.abs(e))
     assert np.all(sigma[far_from_lock] > 0)
+
+
+def test_ctrl_c_during_a_simulation_is_one_sentence_and_exit_4(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
+    proc = subprocess.Popen([sys.executable, "-m", "bench", "simulate", "attitude", "--duration", "20000", "--out",
+                             str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not any(tmp_path.iterdir()):  # the study's folder is made first
+        time.sleep(0.05)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 4, err
+    assert "aborted: Ctrl-C during the simulation" in out and "Traceback" not in out + err
