@@ -297,8 +297,8 @@ def verify(path: str | Path) -> list[str]:
                 elif isinstance(record, Metadata) and record.name == RUN_METADATA:
                     kind = record.metadata.get("kind")
                 elif isinstance(record, Message):
-                    counts[topic_of.get(record.channel_id, "")] = counts.get(topic_of.get(record.channel_id, ""), 0) + 1
                     topic = topic_of.get(record.channel_id)
+                    counts[topic] = counts.get(topic, 0) + 1
                     if topic == "/measurement":
                         measurements.append(json.loads(record.data))
                     elif topic == "/result":

@@ -118,3 +118,9 @@ def test_ctrl_c_during_a_simulation_is_one_sentence_and_exit_4(tmp_path):
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 4, err
     assert "aborted: Ctrl-C during the simulation" in out and "Traceback" not in out + err
+
+
+def test_a_campaign_over_a_folder_leaves_simulations_out(study_folder):
+    from bench.campaign import campaign
+
+    assert campaign(study_folder.parent) == []  # a simulation is no unit's run
