@@ -26,18 +26,26 @@ def _check_faces(responsivities, wiring, options) -> None:
                           f"does not have: {', '.join(unknown)}")
 
 
-def _sun_vector(options, wiring, bench) -> tuple[Any, Any]:
+def _faces_and_panel(wiring, bench, needs: str):
+    """The face sensors as the light procedures take them, and the light panel; both must be configured."""
     from bench.errors import ConfigError
-    from bench.reports.calibration_files import read_calibrations
-    from procedures.sun_vector import FaceSpec, SunVectorTest
+    from procedures.sun_vector import FaceSpec
 
     if not wiring.faces:
         raise ConfigError("no face sensors are configured ([[tcs34725]] in the profile, [[unit.face]] in the "
-                          "station file): the sun-vector test needs them")
+                          f"station file): {needs} them")
     panel = bench.panel
     if not panel.lamps:
-        raise ConfigError("the light panel has no lamps configured ([[light_panel.lamp]]): the sun-vector test "
-                          "needs them")
+        raise ConfigError(f"the light panel has no lamps configured ([[light_panel.lamp]]): {needs} them")
+    return [FaceSpec(f.face, f.normal_body, f.mux_channel) for f in wiring.faces], panel
+
+
+def _sun_vector(options, wiring, bench) -> tuple[Any, Any]:
+    from bench.errors import ConfigError
+    from bench.reports.calibration_files import read_calibrations
+    from procedures.sun_vector import SunVectorTest
+
+    faces, panel = _faces_and_panel(wiring, bench, "the sun-vector test needs")
     responsivities = None
     if options.calibration:
         responsivities = read_calibrations(options.calibration).faces
@@ -45,7 +53,6 @@ def _sun_vector(options, wiring, bench) -> tuple[Any, Any]:
             raise ConfigError(f"no \"faces\" calibration in {', '.join(map(str, options.calibration))}: give the "
                               "calibration.json of a 'bench run sun-vector --calibrate-faces' run")
         _check_faces(responsivities, wiring, options)
-    faces = [FaceSpec(f.face, f.normal_body, f.mux_channel) for f in wiring.faces]
     procedure = SunVectorTest(faces, panel.lamps, wiring.mux_address, responsivities, options.calibrate_faces)
     return procedure, panel
 
@@ -63,15 +70,8 @@ def _attitude_check(options, wiring, bench) -> tuple[Any, Any]:
         default_poses,
     )
     from procedures.attitude_check import AttitudeCheck
-    from procedures.sun_vector import FaceSpec
 
-    if not wiring.faces:
-        raise ConfigError("no face sensors are configured ([[tcs34725]] in the profile, [[unit.face]] in the "
-                          "station file): the attitude check needs them for the sun vector")
-    panel = bench.panel
-    if not panel.lamps:
-        raise ConfigError("the light panel has no lamps configured ([[light_panel.lamp]]): the attitude check "
-                          "needs one")
+    faces, panel = _faces_and_panel(wiring, bench, "the attitude check needs")
     config = getattr(bench, "attitude_setup", None) or AttitudeCheckSetup()
     world = getattr(bench, "world", None)
     if config.lab_field_fixture_uT is not None:
@@ -96,7 +96,6 @@ def _attitude_check(options, wiring, bench) -> tuple[Any, Any]:
         fixture = EmulatedAttitudeFixture(panel, world, bench.lighting, bench.clock, poses)
     else:
         fixture = AttitudeFixture(panel)
-    faces = [FaceSpec(f.face, f.normal_body, f.mux_channel) for f in wiring.faces]
     procedure = AttitudeCheck(faces, panel.lamps, lamp, poses, lab_field, source, wiring.mux_address,
                               wiring.imu_address, cal.faces, cal.magnetometer,
                               calibrate_magnetometer=options.calibrate_magnetometer)

@@ -92,33 +92,28 @@ def write_log(result: StudyResult, path: Path, started: float, stats: dict[str, 
         log.close({"kind": "simulation", "statistics": json.dumps(stats)})
 
 
-def _figure(result: StudyResult, which: str) -> bytes:
+def _three_axes(t, error, sigma, ylabels, title, scatter=None, ylims=None, from_index=0) -> bytes:
+    """Three stacked time series of an error with its ±3σ (and optionally QUEST's scatter), as PNG."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    t = result.t_s
-    if which == "attitude":
-        err, sig, unit = result.attitude_error_rad()[0] / DEG, result.attitude_sigma_rad()[0] / DEG, "deg"
-        title = "Attitude error (estimate − truth) about the body axes, with the filter's ±3σ"
-    else:
-        err, sig, unit = result.rate_error_rad_s()[0] / DEG, result.rate_sigma_rad_s()[0] / DEG, "deg/s"
-        title = "Angular-rate error (estimate − truth), with ±3σ"
-    fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    k = slice(from_index, None)
+    fig, axes = plt.subplots(3, 1, figsize=(9, 7 if scatter is not None else 6), sharex=True)
     for i, ax in enumerate(axes):
-        ax.plot(t, err[:, i], lw=0.7, color="tab:blue", label="EKF error")
-        ax.plot(t, 3 * sig[:, i], lw=0.8, color="tab:red", label="±3σ")
-        ax.plot(t, -3 * sig[:, i], lw=0.8, color="tab:red")
-        if which == "attitude":
-            vi = result.measurements.vector_index
-            ax.plot(t[vi], result.quest_error_rad()[0][:, i] / DEG, ".", ms=2, color="0.6", label="QUEST error")
-            bound = np.nanpercentile(np.abs(result.quest_error_rad()[0][:, i] / DEG), 99) * 1.2
-            ax.set_ylim(-bound, bound)
-        ax.set_ylabel(f"{AXES[i]} ({unit})")
+        ax.plot(t[k], error[k, i], lw=0.7, color="tab:blue", label="EKF error")
+        ax.plot(t[k], 3 * sigma[k, i], lw=0.8, color="tab:red", label="±3σ")
+        ax.plot(t[k], -3 * sigma[k, i], lw=0.8, color="tab:red")
+        if scatter is not None:
+            ax.plot(scatter[0], scatter[1][:, i], ".", ms=2, color="0.6", label="QUEST error")
+        if ylims is not None:
+            ax.set_ylim(-ylims[i], ylims[i])
+        ax.set_ylabel(ylabels[i])
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper right", fontsize=8, ncol=3)
-    axes[0].set_title(title, fontsize=10)
+    if scatter is not None:
+        axes[0].legend(loc="upper right", fontsize=8, ncol=3)
+    axes[0].set_title(title, fontsize=9)
     axes[-1].set_xlabel("time (s)")
     fig.tight_layout()
     buf = io.BytesIO()
@@ -127,61 +122,31 @@ def _figure(result: StudyResult, which: str) -> bytes:
     return buf.getvalue()
 
 
-def _euler_figure(result: StudyResult) -> bytes:
-    """The seed's Fig. 4.2 as drawn there: differences of the attitude angles of M(ϑ, ψ, φ)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+def _figures(result: StudyResult) -> list[tuple[str, bytes]]:
     t = result.t_s
-    diff, sigma = result.euler_error_rad()
-    diff, sigma = diff[0] / DEG, sigma[0] / DEG
-    k0 = max(1, len(t) // 20)
-    names = ("pitch ϑ", "yaw ψ", "roll φ")
-    fig, axes = plt.subplots(3, 1, figsize=(9, 6), sharex=True)
-    for i, ax in enumerate(axes):
-        ax.plot(t, diff[:, i], lw=0.7, color="tab:blue")
-        ax.plot(t, 3 * sigma[:, i], lw=0.8, color="tab:red")
-        ax.plot(t, -3 * sigma[:, i], lw=0.8, color="tab:red")
-        bound = 1.5 * max(np.nanpercentile(np.abs(diff[k0:, i]), 99), np.nanpercentile(3 * sigma[k0:, i], 50))
-        ax.set_ylim(-bound, bound)
-        ax.set_ylabel(f"{names[i]} (deg)")
-        ax.grid(alpha=0.3)
-    axes[0].set_title("Euler-angle errors of the EKF (estimate − truth), with ±3σ through the Euler kinematics; "
-                      "the bounds spike where ϑ nears ±90°", fontsize=9)
-    axes[-1].set_xlabel("time (s)")
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    plt.close(fig)
-    return buf.getvalue()
-
-
-def _zoomed_attitude(result: StudyResult) -> bytes:
-    """Fig. 4.2 at the filter's own scale (QUEST's scatter is far larger)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    t = result.t_s
+    settled = max(1, len(t) // 20)  # the zoomed plots leave the start from QUEST out
     err, sig = result.attitude_error_rad()[0] / DEG, result.attitude_sigma_rad()[0] / DEG
-    k0 = max(1, len(t) // 20)
-    fig, axes = plt.subplots(3, 1, figsize=(9, 6), sharex=True)
-    for i, ax in enumerate(axes):
-        ax.plot(t[k0:], err[k0:, i], lw=0.7, color="tab:blue")
-        ax.plot(t[k0:], 3 * sig[k0:, i], lw=0.8, color="tab:red")
-        ax.plot(t[k0:], -3 * sig[k0:, i], lw=0.8, color="tab:red")
-        ax.set_ylabel(f"{AXES[i]} (deg)")
-        ax.grid(alpha=0.3)
-    axes[0].set_title("Attitude error of the EKF alone, with ±3σ", fontsize=10)
-    axes[-1].set_xlabel("time (s)")
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    plt.close(fig)
-    return buf.getvalue()
+    quest = result.quest_error_rad()[0] / DEG
+    quest_bound = 1.2 * np.nanpercentile(np.abs(quest), 99, axis=0)
+    rate, rate_sig = result.rate_error_rad_s()[0] / DEG, result.rate_sigma_rad_s()[0] / DEG
+    euler, euler_sig = (x[0] / DEG for x in result.euler_error_rad())
+    euler_bound = 1.5 * np.maximum(np.nanpercentile(np.abs(euler[settled:]), 99, axis=0),
+                                   np.nanpercentile(3 * euler_sig[settled:], 50, axis=0))
+    deg = [f"{a} (deg)" for a in AXES]
+    return [
+        ("Fig. 4.2: attitude errors about the body axes, EKF and QUEST",
+         _three_axes(t, err, sig, deg, "Attitude error (estimate − truth) about the body axes, with the filter's ±3σ",
+                     scatter=(t[result.measurements.vector_index], quest), ylims=quest_bound)),
+        ("Fig. 4.2, the filter's scale",
+         _three_axes(t, err, sig, deg, "Attitude error of the EKF alone, with ±3σ", from_index=settled)),
+        ("Fig. 4.2 as the seed draws it: Euler-angle errors",
+         _three_axes(t, euler, euler_sig, ("pitch ϑ (deg)", "yaw ψ (deg)", "roll φ (deg)"),
+                     "Euler-angle errors of the EKF (estimate − truth), with ±3σ through the Euler kinematics; the "
+                     "bounds spike where ϑ nears ±90°", ylims=euler_bound)),
+        ("Fig. 4.3: angular-rate errors",
+         _three_axes(t, rate, rate_sig, [f"{a} (deg/s)" for a in AXES],
+                     "Angular-rate error (estimate − truth), with ±3σ")),
+    ]
 
 
 def _rows(result: StudyResult, stats: dict[str, Any]) -> list[tuple[str, str]]:
@@ -219,10 +184,7 @@ def summary_rows(result: StudyResult, stats: dict[str, Any]) -> list[tuple[str, 
 
 def write_report(result: StudyResult, folder: Path, stats: dict[str, Any]) -> None:
     rows = _rows(result, stats)
-    figures = [("Fig. 4.2: attitude errors about the body axes, EKF and QUEST", _figure(result, "attitude")),
-               ("Fig. 4.2, the filter's scale", _zoomed_attitude(result)),
-               ("Fig. 4.2 as the seed draws it: Euler-angle errors", _euler_figure(result)),
-               ("Fig. 4.3: angular-rate errors", _figure(result, "rate"))]
+    figures = _figures(result)
     title = f"Attitude determination study: {result.suite.name}, {result.options.duration_s:g} s, seed " \
             f"{result.options.seed}"
     intro = ("A torque-free rigid body tumbles; the sensors of the seed's Table 5.1 observe it; QUEST solves each "
