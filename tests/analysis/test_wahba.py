@@ -204,3 +204,17 @@ def test_in_a_batch_a_dropped_out_observation_only_loses_its_weight():
     assert sol.valid.tolist() == [True, True, False]
     assert np.max(angle_rad(sol.matrix[:2], rots.as_matrix()[:2])) < 1e-12
     assert np.all(np.isnan(sol.quaternion[2]))
+
+
+def test_the_jacobi_eigenvalues_of_symmetric_4x4_match_lapack_including_repeated_and_diagonal_ones():
+    from bench.analysis.wahba import _jacobi_eigenvalues
+
+    rng = np.random.default_rng(29)
+    m = rng.normal(size=(200, 4, 4))
+    m = m + np.swapaxes(m, -1, -2)
+    m[0] = np.diag([3.0, -1.0, 2.0, 0.5])  # already diagonal: nothing to rotate
+    m[1] = np.eye(4) * 2.0  # one eigenvalue four times
+    q, _ = np.linalg.qr(rng.normal(size=(4, 4)))
+    m[2] = q @ np.diag([1.0, 1.0, -2.0, 5.0]) @ q.T  # a repeated pair, rotated
+    values = np.sort(np.moveaxis(_jacobi_eigenvalues(np.moveaxis(m, 0, -1)), 0, -1), axis=-1)
+    np.testing.assert_allclose(values, np.linalg.eigvalsh(m), atol=1e-12 * np.abs(m).max())
