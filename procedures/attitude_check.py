@@ -185,8 +185,8 @@ class AttitudeCheck:
                             "mag_samples": self.settings.mag_samples})
         if cal is None and not self.calibrate_magnetometer:
             ctx.event("magnetometer_uncalibrated", "No magnetometer calibration was given (--calibration with a "
-                      "\"magnetometer\" section): the field is used as measured, hard iron and all.",
-                      level="warning")
+                      "\"magnetometer\" section): the field is used as measured, hard iron and all; "
+                      "--calibrate-magnetometer fits one from the poses for the next run.", level="warning")
 
     # -- steps 3.. -------------------------------------------------------------------
     def _prompt(self, ctx: RunContext, pose: Pose, number: int, attempt: int) -> Prompt:
