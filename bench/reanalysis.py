@@ -218,6 +218,7 @@ def _attitude_check(messages) -> dict[str, float]:
     """Each pose's sun vector from its light readings, its field from its magnetometer samples, QUEST, and the
     error against the pose: the pose's readings are the ones logged after the previous pose's estimate."""
     from bench.analysis import rotations, wahba
+    from bench.reports.calibration_files import MagnetometerCalibration
 
     data = messages["/result"][-1]["data"]
     settings = data["settings"]
@@ -226,7 +227,8 @@ def _attitude_check(messages) -> dict[str, float]:
     responsivity = _responsivity(messages, names)
     dark_mean, dark_sigma = _dark_frame(messages, names)
     values = _face_values(faces, dark_mean)
-    cal = data.get("magnetometer_calibration")
+    logged_cal = data.get("magnetometer_calibration")
+    cal = None if logged_cal is None else MagnetometerCalibration.from_dict(logged_cal)
     lamp = np.asarray(data["lamp"]["direction_fixture"])
     lab = np.asarray(data["lab_field_fixture_uT"])
     sigmas = np.radians([settings["sun_sigma_deg"], settings["field_sigma_deg"]])
@@ -244,7 +246,7 @@ def _attitude_check(messages) -> dict[str, float]:
         truth = np.asarray(pose["body_from_fixture"])
         field = np.mean(fields, axis=0)
         if cal is not None:
-            field = np.linalg.solve(np.asarray(cal["soft_iron"]), field - np.asarray(cal["hard_iron_uT"]))
+            field = cal.correct(field)
         magnitudes.append(abs(100 * (np.linalg.norm(field) / np.linalg.norm(lab) - 1)))
         estimate, _ = _estimate(faces, readings, dark_mean, dark_sigma, settings, responsivity)
         error = float("nan")

@@ -221,8 +221,7 @@ def _attitude_check(path, events, states, options, wiring, clock):
     fixture = _replay_attitude_fixture(panel, [s for s in states if not _is_lamp_state(s)])
     poses = tuple(Pose(p["name"], p["description"], np.asarray(p["body_from_fixture"])) for p in setup["poses"])
     cal = setup.get("magnetometer_calibration")
-    magnetometer = None if cal is None else MagnetometerCalibration(
-        np.asarray(cal["hard_iron_uT"]), np.asarray(cal["soft_iron"]), cal["source"])
+    magnetometer = None if cal is None else MagnetometerCalibration.from_dict(cal)
     responsivity = next((e for e in events if e["event"] == "responsivity"), None)
     used = None
     if responsivity is not None and responsivity["fields"].get("source") == "calibration file":

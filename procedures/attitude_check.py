@@ -21,6 +21,7 @@ import numpy as np
 from bench.analysis import rotations, wahba
 from bench.analysis.magnetometer import HardIronFitError, fit_hard_iron
 from bench.analysis.stillness import StillnessThresholds
+from bench.analysis.sun_vector import angle_deg
 from bench.context import LoggingOperator, RunContext
 from bench.errors import HardwareError
 from bench.log_schema import ATTITUDE_ESTIMATE, MAG_SAMPLE
@@ -86,12 +87,6 @@ class PoseResult:
                 "faces_used": self.faces_used, "field_raw_uT": vec(self.field_raw_uT),
                 "field_body_uT": vec(self.field_body_uT), "field_error_deg": self.field_error_deg,
                 "field_magnitude_error_pct": self.field_magnitude_error_pct, "reason": self.reason}
-
-
-def angle_deg(a, b) -> float:
-    a = np.asarray(a, float) / np.linalg.norm(a)
-    b = np.asarray(b, float) / np.linalg.norm(b)
-    return float(np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b)), a @ b)))
 
 
 class AttitudeCheck:

@@ -64,6 +64,11 @@ class MagnetometerCalibration:
         return {"hard_iron_uT": self.hard_iron_uT.tolist(), "soft_iron": self.soft_iron.tolist(),
                 "source": self.source}
 
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> MagnetometerCalibration:
+        """The inverse of :meth:`as_dict`, for a calibration read back from a run's log."""
+        return cls(np.asarray(d["hard_iron_uT"], float), np.asarray(d["soft_iron"], float), d["source"])
+
 
 def _numbers(path: Path, key: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
     try:
