@@ -9,6 +9,8 @@ seconds since the Unix epoch; MCAP log times are the same instants in ns.
 
 from __future__ import annotations
 
+import json
+import zlib
 from dataclasses import dataclass
 from typing import Any
 
@@ -162,3 +164,26 @@ SIMULATION_TOPICS = (SIM_TRUTH, SIM_GYRO, SIM_VECTORS, SIM_STAR_TRACKER, SIM_QUE
 
 RUN_METADATA = "run"  # MCAP metadata record written at the start (wiring and options as JSON strings)
 RESULT_METADATA = "result"  # MCAP metadata record written at the end
+
+# Each metadata record the bench writes carries a CRC of its other entries, so that the commands that read only
+# the summary and the metadata (`bench log info`, campaigns) can check what they show without reading the whole
+# file. Records without the entry (logs written before adcs-bench 0.2, or by other tools) are taken as they are.
+METADATA_CRC_KEY = "crc32"
+
+
+def _metadata_crc(entries: dict[str, str]) -> str:
+    canonical = json.dumps(sorted((k, v) for k, v in entries.items() if k != METADATA_CRC_KEY),
+                           ensure_ascii=False, separators=(",", ":"))
+    return f"{zlib.crc32(canonical.encode('utf-8', 'surrogatepass')):08x}"
+
+
+def with_metadata_crc(entries: dict[str, str]) -> dict[str, str]:
+    """``entries`` plus their CRC, as written into a metadata record."""
+    plain = {k: v for k, v in entries.items() if k != METADATA_CRC_KEY}
+    return {**plain, METADATA_CRC_KEY: _metadata_crc(plain)}
+
+
+def metadata_crc_ok(entries: dict[str, str]) -> bool:
+    """False only when the record carries a CRC and its entries do not match it."""
+    crc = entries.get(METADATA_CRC_KEY)
+    return crc is None or crc == _metadata_crc(entries)

@@ -1,37 +1,34 @@
-"""Reading run logs after the fact: open with a clear word on what is wrong, summarise, verify, recover.
+"""Reading run logs after the fact: open with a clear word on what is wrong, summarise, read messages.
 
-Everything here works from the MCAP file alone. ``summarise`` reads only the
-summary section and the metadata records it indexes, so its time does not
-grow with the file; the rest read the messages.
+Everything here works from the MCAP file alone and trusts nothing in it
+(:mod:`bench.mcap_reader` checks every CRC and bound). ``summarise`` reads
+only the summary section and the metadata records it indexes, so its time does
+not grow with the file; the message readers check the data section's CRC
+before they hand over anything, so a command that reads data never works on
+damaged data. ``verify`` and ``recover`` walk the file record by record
+(:mod:`bench.log_verify`, :mod:`bench.log_recover`).
 """
 
 from __future__ import annotations
 
-import io
+import errno
 import json
-import os
-import struct
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import zstandard
-from mcap.exceptions import EndOfFile, McapError
-from mcap.opcode import Opcode
-from mcap.reader import FOOTER_SIZE, make_reader
-from mcap.records import Channel, Footer, Message, Metadata, MetadataIndex, Schema, Statistics, SummaryOffset
-from mcap.stream_reader import StreamReader
-from mcap.writer import CompressionType, Writer
-
 from bench.errors import BenchError
-from bench.log_schema import RESULT_METADATA, RUN_METADATA
+from bench.log_recover import Recovery
+from bench.log_recover import recover as recover_file
+from bench.log_scan import Walk, chunk_contents
+from bench.log_schema import METADATA_CRC_KEY, RESULT_METADATA, RUN_METADATA
+from bench.log_verify import verify as verify_file
+from bench.mcap_reader import DamagedLog, McapFile, Summary
+from bench.mcap_records import MAGIC, Op, RecordError
 
-MAGIC = b"\x89MCAP0\r\n"
-# what a damaged file can make the MCAP reader (and its decompressors) raise
-READ_ERRORS = (McapError, struct.error, ValueError, KeyError, EOFError, OSError, UnicodeDecodeError,
-               json.JSONDecodeError, IndexError, TypeError, AttributeError, RuntimeError, zstandard.ZstdError,
-               MemoryError, OverflowError)
+# what reading a damaged file can still raise past the checks (kept for the callers that catch it)
+READ_ERRORS = (DamagedLog, RecordError, OSError, ValueError, RecursionError, MemoryError)
 
 
 class LogError(BenchError):
@@ -39,18 +36,38 @@ class LogError(BenchError):
 
 
 def check_file(path: Path) -> None:
-    """One sentence for a path that is no MCAP log at all."""
-    if not path.exists():
-        raise LogError(f"the log file {path} does not exist: check the path")
-    if path.is_dir():
-        raise LogError(f"{path} is a folder: give the run.mcap inside it")
-    size = path.stat().st_size
+    """One sentence for a path that is no MCAP log at all, or that this user cannot read."""
+    try:
+        if not path.exists():
+            raise LogError(f"the log file {path} does not exist: check the path")
+        if path.is_dir():
+            raise LogError(f"{path} is a folder: give the run.mcap inside it")
+        if not path.is_file():
+            raise LogError(f"{path} is not a regular file (a device, pipe or socket): give a run.mcap")
+        size = path.stat().st_size
+        with path.open("rb") as fh:
+            head = fh.read(len(MAGIC))
+    except PermissionError:
+        raise LogError(f"cannot read {path}: permission denied; ask for read access or copy the file") from None
+    except OSError as exc:
+        raise LogError(f"cannot read {path} ({exc.strerror or exc}): check the disk and the path") from None
     if size == 0:
-        raise LogError(f"{path} is empty (0 bytes): the run that should have written it never started logging")
-    with path.open("rb") as fh:
-        head = fh.read(len(MAGIC))
-    if head != MAGIC[:len(head)] or len(head) < len(MAGIC):
+        raise LogError(f"{path} is empty (0 bytes): the run that wrote it was stopped before its first second of "
+                       "data reached the disk, so there is nothing to read or recover")
+    if head != MAGIC[:len(head)]:
         raise LogError(f"{path} is not an MCAP file (it does not start with the MCAP magic bytes)")
+    if len(head) < len(MAGIC):
+        raise LogError(f"{path} holds only {size} bytes: the run that wrote it was stopped before its first second "
+                       "of data reached the disk, so there is nothing to read or recover")
+
+
+def damaged(path: Path, exc: BaseException) -> LogError:
+    """The one sentence for a log that turned out damaged while reading it."""
+    if isinstance(exc, OSError) and not isinstance(exc, PermissionError) and exc.errno not in (None, errno.EIO):
+        return LogError(f"cannot read {path} ({exc.strerror or exc}): check the disk and the path")
+    why = str(exc) or type(exc).__name__
+    return LogError(f"{path} is damaged ({why}): run 'bench log verify' on it, and 'bench log recover' to save what "
+                    "is whole")
 
 
 @dataclass
@@ -85,81 +102,47 @@ class LogSummary:
                 "run_metadata": self.run, "note": self.note}
 
 
-def _records(data: bytes) -> list:
-    """The records in a slice of a file (the slice's end is where reading stops)."""
-    out = []
-    try:
-        for record in StreamReader(io.BytesIO(data), skip_magic=True).records:
-            out.append(record)
-    except EndOfFile:
-        pass
-    return out
+def _shown(metadata: dict[str, str]) -> dict[str, str]:
+    return {k: v for k, v in metadata.items() if k != METADATA_CRC_KEY}
 
 
-def _summary_groups(fh, size: int) -> tuple[dict[int, Channel], Statistics, dict[str, dict[str, str]]] | None:
-    """Channels, statistics and metadata through the footer's summary offsets: a few small reads
-    whatever the file's length (the chunk indexes, which grow with it, are never read)."""
-    if size < len(MAGIC) * 2 + FOOTER_SIZE:
-        return None
-    fh.seek(size - len(MAGIC) - FOOTER_SIZE)
-    footer = next((r for r in _records(fh.read(FOOTER_SIZE)) if isinstance(r, Footer)), None)
-    if footer is None or footer.summary_offset_start == 0:
-        return None
-    fh.seek(footer.summary_offset_start)
-    offsets = {r.group_opcode: r for r in _records(fh.read(size - len(MAGIC) - FOOTER_SIZE
-                                                           - footer.summary_offset_start))
-               if isinstance(r, SummaryOffset)}
-
-    def group(opcode: Opcode) -> list:
-        o = offsets.get(opcode)
-        if o is None:
-            return []
-        fh.seek(o.group_start)
-        return _records(fh.read(o.group_length))
-
-    channels = {r.id: r for r in group(Opcode.CHANNEL) if isinstance(r, Channel)}
-    stats = next((r for r in group(Opcode.STATISTICS) if isinstance(r, Statistics)), None)
-    if stats is None:
-        return None
-    metadata = {}
-    for index in group(Opcode.METADATA_INDEX):
-        if isinstance(index, MetadataIndex):
-            fh.seek(index.offset)
-            record = next((r for r in _records(fh.read(index.length)) if isinstance(r, Metadata)), None)
-            if record is not None:
-                metadata[record.name] = dict(record.metadata)
-    return channels, stats, metadata
+def _measurements(path: Path, result: dict[str, str]) -> list[dict[str, Any]]:
+    try:  # MERGE: replaced by bench.log_values.measurements_from_json
+        found = json.loads(result.get("measurements", "[]"))
+    except (ValueError, RecursionError):
+        raise LogError(f"{path}: the result metadata's measurements are not JSON") from None
+    return found
 
 
 def summarise(path: str | Path) -> LogSummary:
-    """What the log is, from its summary offsets and metadata only; a log without a summary is scanned."""
+    """What the log is, from its summary and metadata only (each checked); a log without a summary is walked."""
     path = Path(path)
     check_file(path)
-    size = path.stat().st_size
-    with path.open("rb") as fh:
-        try:
-            found = _summary_groups(fh, size)
-        except READ_ERRORS:
-            found = None
-    if found is None:
-        return _scan_unfinished(path, size)
-    channels, stats, metadata = found
+    try:
+        with McapFile(path) as mcap:
+            if not mcap.is_finished():
+                return _scan_unfinished(path, mcap.size)
+            summary = mcap.summary()
+            metadata = mcap.metadata(summary)
+            size = mcap.size
+    except READ_ERRORS as exc:
+        raise damaged(path, exc) from None
+    stats = summary.statistics
     start, end = stats.message_start_time / 1e9, stats.message_end_time / 1e9
-    span = max(end - start, 1e-9)
+    if not stats.message_count:
+        start = end = None
+    span = max((end or 0) - (start or 0), 1e-9)
     topics = []
-    for cid, channel in sorted(channels.items(), key=lambda kv: kv[1].topic):
+    for cid, channel in sorted(summary.channels.items(), key=lambda kv: kv[1].topic):
         n = stats.channel_message_counts.get(cid, 0)
         topics.append(TopicSummary(channel.topic, n, n / span if n > 1 else None))
-    result = metadata.get(RESULT_METADATA, {})
-    try:
-        measurements = json.loads(result.get("measurements", "[]"))
-    except json.JSONDecodeError:
-        measurements = []
-    return LogSummary(str(path), True, size, metadata.get(RUN_METADATA, {}), result, start, end,
-                      stats.message_count, topics, measurements)
+    result = _shown(metadata.get(RESULT_METADATA, {}))
+    return LogSummary(str(path), True, size, _shown(metadata.get(RUN_METADATA, {})), result, start, end,
+                      stats.message_count, topics, _measurements(path, result))
 
 
 def _scan_unfinished(path: Path, size: int) -> LogSummary:
+    """A log without a summary: walk it and count what is whole, saying where the damage begins."""
     counts: dict[str, int] = {}
     topic_of: dict[int, str] = {}
     first = last = None
@@ -167,50 +150,77 @@ def _scan_unfinished(path: Path, size: int) -> LogSummary:
     total = 0
     problem = ""
     with path.open("rb") as fh:
-        try:
-            for record in StreamReader(fh, skip_magic=False).records:
-                if isinstance(record, Metadata) and record.name == RUN_METADATA:
-                    run = dict(record.metadata)
-                elif isinstance(record, Channel):
+        walk = Walk(fh, size)
+        for item in walk.records():
+            records = [(item.opcode, item.record)]
+            if item.opcode in (Op.DATA_END, Op.FOOTER):  # the run finished writing: the end itself is damaged
+                record = "footer" if item.opcode == Op.FOOTER else "data end"
+                raise LogError(f"{path} is damaged: it was finished (its {record} record is there) but its last "
+                               "bytes are not the MCAP closing magic; 'bench log recover' saves what is whole")
+            if item.opcode == Op.CHUNK:
+                try:
+                    records = [(op, r) for _, op, r in chunk_contents(item.record, item.offset).records]
+                except RecordError as exc:
+                    raise damaged(path, RecordError(f"the chunk at byte {item.offset}: {exc}")) from None
+            for opcode, record in records:
+                if opcode == Op.METADATA and record.name == RUN_METADATA:
+                    run = _shown(record.metadata)
+                elif opcode == Op.CHANNEL:
                     counts.setdefault(record.topic, 0)
                     topic_of[record.id] = record.topic
-                elif isinstance(record, Message):
+                elif opcode == Op.MESSAGE:
                     topic = topic_of.get(record.channel_id, "?")
                     counts[topic] = counts.get(topic, 0) + 1
                     total += 1
                     t = record.log_time / 1e9
                     first = t if first is None else min(first, t)
                     last = t if last is None else max(last, t)
-        except READ_ERRORS as exc:
-            problem = str(exc) or type(exc).__name__
+        if walk.problem and "did not finish" not in walk.problem and "closing magic" not in walk.problem:
+            problem = problem or walk.problem
     topics = [TopicSummary(t, n, None) for t, n in sorted(counts.items())]
-    note = (f"no summary: the run that wrote it did not finish (crashed or killed); {total} complete messages "
-            f"can still be read{f' before the damage ({problem})' if problem else ''}; "
-            "'bench log recover' writes them to a finished file")
+    if total == 0:
+        note = ("no summary and no complete message: the run that wrote it was stopped (crashed or killed) before "
+                "its first second of data reached the disk")
+    else:
+        note = (f"no summary: the run that wrote it did not finish (crashed or killed); {total} complete messages "
+                f"can still be read{f' before the damage ({problem})' if problem else ''}; "
+                "'bench log recover' writes them to a finished file")
     return LogSummary(str(path), False, size, run, {}, first, last if last is not None else first, total, topics,
                       [], note)
+
+
+def open_messages(path: Path, topics: set[str] | None) -> tuple[McapFile, Summary, dict[int, str]]:
+    """A finished log opened for its messages: summary checked, data section checked against its CRC."""
+    check_file(path)
+    mcap = McapFile(path)
+    try:
+        if not mcap.is_finished():
+            raise LogError(f"{path} has no summary (the run did not finish): run 'bench log recover' first")
+        summary = mcap.summary()
+        if mcap.data_section_crc_ok(summary) is False:
+            raise DamagedLog("the data section does not match its CRC")
+        return mcap, summary, summary.topic_ids(topics)
+    except LogError:
+        mcap.__exit__()
+        raise
+    except READ_ERRORS as exc:
+        mcap.__exit__()
+        raise damaged(path, exc) from None
 
 
 def iter_topic(path: str | Path, topic: str) -> Iterator[tuple[int, dict[str, Any]]]:
     """(log time ns, decoded message) of one topic, in log-time order."""
     path = Path(path)
-    check_file(path)
-    with path.open("rb") as fh:
+    mcap, summary, ids = open_messages(path, {topic})
+    with mcap:
+        if not ids:
+            known = ", ".join(sorted({c.topic for c in summary.channels.values()}))
+            raise LogError(f"{path} has no topic {topic!r}: it has {known}")
         try:
-            reader = make_reader(fh)
-            summary = reader.get_summary()
-            if summary is None:
-                raise LogError(f"{path} has no summary (the run did not finish): run 'bench log recover' first")
-            if topic not in {c.topic for c in summary.channels.values()}:
-                known = ", ".join(sorted({c.topic for c in summary.channels.values()}))
-                raise LogError(f"{path} has no topic {topic!r}: it has {known}")
-            for _, _, message in reader.iter_messages(topics=[topic]):
+            for message in mcap.messages(summary, ids):
                 yield message.log_time, json.loads(message.data)
-        except LogError:
-            raise
         except READ_ERRORS as exc:
-            why = str(exc) or type(exc).__name__
-            raise LogError(f"{path} is damaged ({why}): run 'bench log verify' on it") from None
+            raise damaged(path, exc) from None
 
 
 def last_message(path: str | Path, topic: str) -> dict[str, Any] | None:
@@ -220,190 +230,47 @@ def last_message(path: str | Path, topic: str) -> dict[str, Any] | None:
     return found
 
 
-@dataclass
-class Recovery:
-    messages: int
-    metadata: int
-    damage_offset: int | None  # byte where the first unreadable record starts (None: no damage)
-    size_bytes: int
-    problem: str
-
-
-def recover(path: str | Path, out: str | Path) -> Recovery:
-    """Write a finished, indexed MCAP holding every complete record of a damaged one."""
-    path, out = Path(path), Path(out)
-    check_file(path)
-    if out.resolve() == path.resolve():
-        raise LogError("recover writes a new file: give -o another path than the damaged log")
-    size = path.stat().st_size
-    schemas: dict[int, int] = {}
-    channels: dict[int, int] = {}
-    messages = metadata = 0
-    damage, problem = None, ""
-    with path.open("rb") as fh, out.open("wb") as target:
-        writer = Writer(target, compression=CompressionType.ZSTD)
-        writer.start(profile="", library="adcs-bench recover")
-        stream = StreamReader(fh, skip_magic=False, emit_chunks=False)
-        offset = 0
+def fast_messages(path: str | Path, topics: set[str]) -> Iterator[tuple[str, int, bytes]]:
+    """(topic, log time ns, data) of the given topics, chunk by chunk in file order, undecoded."""
+    path = Path(path)
+    mcap, summary, ids = open_messages(path, topics)
+    with mcap:
         try:
-            for record in stream.records:
-                offset = fh.tell()
-                if isinstance(record, Schema):
-                    schemas[record.id] = writer.register_schema(record.name, record.encoding, record.data)
-                elif isinstance(record, Channel):
-                    channels[record.id] = writer.register_channel(record.topic, record.message_encoding,
-                                                                   schemas.get(record.schema_id, 0),
-                                                                   dict(record.metadata))
-                elif isinstance(record, Message) and record.channel_id in channels:
-                    writer.add_message(channels[record.channel_id], record.log_time, record.data,
-                                       record.publish_time, record.sequence)
-                    messages += 1
-                elif isinstance(record, Metadata):
-                    writer.add_metadata(record.name, dict(record.metadata))
-                    metadata += 1
+            for message in mcap.messages(summary, ids, log_time_order=False):
+                yield ids[message.channel_id], message.log_time, message.data
         except READ_ERRORS as exc:
-            damage, problem = offset, str(exc) or type(exc).__name__
-        writer.finish()
-    if damage is None and messages == 0 and size > len(MAGIC):
-        damage = len(MAGIC)
-    return Recovery(messages, metadata, damage, size, problem)
+            raise damaged(path, exc) from None
+
+
+def read_metadata(path: str | Path) -> dict[str, dict[str, str]]:
+    """Every metadata record of a finished log (checked against its index and CRC), without the CRC entries."""
+    path = Path(path)
+    check_file(path)
+    try:
+        with McapFile(path) as mcap:
+            if not mcap.is_finished():
+                raise LogError(f"{path} has no summary (the run did not finish): run 'bench log recover' first")
+            return {name: _shown(m) for name, m in mcap.metadata(mcap.summary()).items()}
+    except READ_ERRORS as exc:
+        raise damaged(path, exc) from None
 
 
 def is_log(path: Path) -> bool:
-    return path.is_file() and path.suffix == ".mcap" and os.path.getsize(path) > 0
+    return path.is_file() and path.suffix == ".mcap" and path.stat().st_size > 0
 
 
 def verify(path: str | Path) -> list[str]:
     """Every problem found, one sentence each; an empty list means the log is whole and consistent."""
-    from mcap.records import Footer
-
-    from bench.records import Measurement, Outcome, RunRecord, StepRecord, decide_outcome
-
     path = Path(path)
     check_file(path)
-    problems: list[str] = []
-    last = None
-    topic_of: dict[int, str] = {}
-    measurements: list[dict] = []
-    result_message = None
-    kind = None
-    counts: dict[str, int] = {}
-    with path.open("rb") as fh:
-        try:
-            for record in StreamReader(fh, skip_magic=False, validate_crcs=True).records:
-                last = record
-                if isinstance(record, Channel):
-                    topic_of[record.id] = record.topic
-                elif isinstance(record, Metadata) and record.name == RUN_METADATA:
-                    kind = record.metadata.get("kind")
-                elif isinstance(record, Message):
-                    topic = topic_of.get(record.channel_id)
-                    counts[topic] = counts.get(topic, 0) + 1
-                    if topic == "/measurement":
-                        measurements.append(json.loads(record.data))
-                    elif topic == "/result":
-                        result_message = json.loads(record.data)
-        except READ_ERRORS as exc:
-            problems.append(f"the file is damaged near byte {fh.tell()} ({str(exc) or type(exc).__name__}): "
-                            "'bench log recover' saves what comes before")
-    if not problems and not isinstance(last, Footer):
-        problems.append("the file was not finished (no footer): the run crashed or was killed")
-    if kind == "simulation":  # a simulation has no measurements or outcome to re-derive
-        if not counts.get("/sim/estimate"):
-            problems.append("the simulation log holds no /sim/estimate message: the simulation did not run")
-        return problems
-    if result_message is None:
-        problems.append("the log holds no /result message: the run did not end normally")
-        return problems
-    metadata = {}
-    if not problems:
-        try:
-            with path.open("rb") as fh:
-                metadata = {m.name: dict(m.metadata) for m in make_reader(fh).iter_metadata()}
-        except READ_ERRORS as exc:
-            problems.append(f"the metadata cannot be read ({exc})")
-    logged = metadata.get(RESULT_METADATA, {}).get("outcome")
-    if logged is not None and logged != result_message.get("outcome"):
-        problems.append(f"the result metadata says {logged} but the /result message says "
-                        f"{result_message.get('outcome')}")
-    record = RunRecord(result_message.get("procedure", ""), "", "", "", 0.0)
-    record.steps = [StepRecord(s["name"], s.get("title", ""), Outcome(s["outcome"]))
-                    for s in result_message.get("steps", [])]
-    record.measurements = [Measurement.from_dict({**m, "outcome": _judge(m)}) for m in measurements]
-    record.error, record.aborted = result_message.get("error"), result_message.get("aborted")
-    recomputed = decide_outcome(record).value
-    if recomputed != result_message.get("outcome"):
-        problems.append(f"the logged measurements give {recomputed}, but the logged result is "
-                        f"{result_message.get('outcome')}")
-    for m in measurements:
-        spec_outcome = _judge(m)
-        if spec_outcome != m.get("outcome"):
-            problems.append(f"measurement {m.get('name')} = {m.get('value')} against {m.get('low')}..{m.get('high')} "
-                            f"is {spec_outcome}, but the log says {m.get('outcome')}")
-    if len(measurements) != len(result_message.get("measurements", [])):
-        problems.append(f"{len(measurements)} /measurement messages but the result lists "
-                        f"{len(result_message.get('measurements', []))}")
-    return problems
+    try:
+        return verify_file(path)
+    except OSError as exc:
+        raise damaged(path, exc) from None
 
 
-def _judge(m: dict) -> str:
-    from bench.records import MeasurementSpec
-
-    value = m.get("value")
-    spec = MeasurementSpec(m.get("name", ""), m.get("unit", ""), "", m.get("low"), m.get("high"))
-    return spec.judge(float("nan") if value is None else value, "").outcome.value
-
-
-def fast_messages(path: str | Path, topics: set[str]) -> Iterator[tuple[str, int, bytes]]:
-    """(topic, log time ns, data) of the given topics, chunk by chunk in file order.
-
-    Walks each chunk's records with ``struct`` directly and skips the messages
-    of other channels without building objects for them: several times faster
-    than the general reader on logs of many small messages. Finished logs only.
-    """
-    import struct as st
-
+def recover(path: str | Path, out: str | Path) -> Recovery:
+    """Write a finished, indexed MCAP holding every complete record of a damaged one (see bench.log_recover)."""
     path = Path(path)
     check_file(path)
-    with path.open("rb") as fh:
-        try:
-            summary = make_reader(fh).get_summary()
-        except READ_ERRORS as exc:
-            raise LogError(f"{path} cannot be read ({str(exc) or type(exc).__name__})") from None
-        if summary is None:
-            raise LogError(f"{path} has no summary (the run did not finish): run 'bench log recover' first")
-        wanted = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in topics}
-        decompress = zstandard.ZstdDecompressor()
-        for index in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
-            fh.seek(index.chunk_start_offset)
-            raw = fh.read(index.chunk_length)
-            try:
-                pos = 9  # opcode and record length
-                _, _, uncompressed_size, _ = st.unpack_from("<QQQI", raw, pos)
-                pos += 28
-                (n,) = st.unpack_from("<I", raw, pos)
-                compression = raw[pos + 4:pos + 4 + n].decode()
-                pos += 4 + n
-                (length,) = st.unpack_from("<Q", raw, pos)
-                payload = raw[pos + 8:pos + 8 + length]
-                if compression == "zstd":
-                    data = decompress.decompress(payload, max_output_size=uncompressed_size)
-                elif compression == "lz4":
-                    import lz4.frame
-                    data = lz4.frame.decompress(payload)
-                else:
-                    data = payload
-            except READ_ERRORS as exc:
-                raise LogError(f"{path} has a damaged chunk at byte {index.chunk_start_offset} "
-                               f"({str(exc) or type(exc).__name__}): run 'bench log verify' on it") from None
-            view, pos, end = memoryview(data), 0, len(data)
-            while pos < end:
-                opcode, length = data[pos], st.unpack_from("<Q", data, pos + 1)[0]
-                body = pos + 9
-                if opcode == Opcode.MESSAGE:
-                    (channel_id,) = st.unpack_from("<H", data, body)
-                    topic = wanted.get(channel_id)
-                    if topic is not None:
-                        (log_time,) = st.unpack_from("<Q", data, body + 6)
-                        yield topic, log_time, bytes(view[body + 22:body + length])
-                pos = body + length
+    return recover_file(path, Path(out))

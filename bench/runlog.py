@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from mcap.writer import CompressionType, Writer
 
-from bench.log_schema import ALL_TOPICS, RESULT_METADATA, RUN_METADATA, Topic
+from bench.log_schema import ALL_TOPICS, RESULT_METADATA, RUN_METADATA, Topic, with_metadata_crc
 
 FLUSH_INTERVAL_S = 1.0
 PROFILE = ""  # no ROS profile: plain JSON channels
@@ -38,13 +38,15 @@ class RunLog:
         self.path = Path(path)
         self.clock = clock
         self._file = self.path.open("wb")
-        self._writer = Writer(self._file, compression=CompressionType.ZSTD, chunk_size=512 * 1024)
+        # every CRC on: each chunk's, the summary's and the data section's (``bench log verify`` checks each byte)
+        self._writer = Writer(self._file, compression=CompressionType.ZSTD, chunk_size=512 * 1024,
+                              enable_crcs=True, enable_data_crcs=True)
         self._writer.start(profile=PROFILE, library="adcs-bench")
         self._channels: dict[str, int] = {}
         self._sequence: dict[str, int] = {}
         for topic in topics:
             self._register(topic)
-        self._writer.add_metadata(RUN_METADATA, {k: str(v) for k, v in metadata.items()})
+        self._writer.add_metadata(RUN_METADATA, with_metadata_crc({k: str(v) for k, v in metadata.items()}))
         self._chunk_first_ns: int | None = None  # earliest and latest log time in the open chunk
         self._chunk_last_ns: int | None = None
         self._last_flush_wall = time.monotonic()
@@ -112,7 +114,8 @@ class RunLog:
         if self.closed:
             return
         if result_metadata is not None:
-            self._writer.add_metadata(RESULT_METADATA, {k: str(v) for k, v in result_metadata.items()})
+            self._writer.add_metadata(RESULT_METADATA,
+                                     with_metadata_crc({k: str(v) for k, v in result_metadata.items()}))
         self._writer.finish()
         self._file.close()
         self.closed = True

@@ -8,7 +8,7 @@ import textwrap
 from mcap.reader import NonSeekingReader, make_reader
 
 from bench.clock import VirtualClock
-from bench.log_schema import IMU_SAMPLE, PROCEDURE_EVENT
+from bench.log_schema import IMU_SAMPLE, PROCEDURE_EVENT, with_metadata_crc
 from bench.runlog import RunLog
 
 
@@ -27,7 +27,10 @@ def test_messages_schemas_and_metadata_round_trip(tmp_path):
     assert got[0][0] == "/procedure/event" and got[1] == ("/imu/sample", 100_500_000_000,
                                                            {"sample_time": 100.5, "accel_counts": [1, 2, 3]})
     assert schemas["adcs_bench.ImuSample"]["type"] == "object"
-    assert meta == {"run": {"procedure": "p", "serial": "S"}, "result": {"outcome": "PASS"}}
+    # each metadata record carries the CRC of its other entries (the summary-only readers check it)
+    assert meta == {"run": with_metadata_crc({"procedure": "p", "serial": "S"}),
+                    "result": with_metadata_crc({"outcome": "PASS"})}
+    assert set(meta["run"]) == {"procedure", "serial", "crc32"} and len(meta["run"]["crc32"]) == 8
 
 
 def test_a_killed_writer_leaves_all_but_the_last_second(tmp_path):

@@ -1,0 +1,102 @@
+"""``bench log recover``: a finished, indexed MCAP holding every whole record of a damaged or unfinished log.
+
+The damaged file is walked record by record (:mod:`bench.log_scan`). A chunk
+that fails its CRC or its bounds is skipped and named, and the walk goes on
+past it; a record that cannot be framed (the file was cut, or a length field
+was hit) ends the walk, and everything before it is saved. The output is
+written to a temporary file and renamed into place, and it can never be the
+damaged file itself (not through a hard link or a symlink either).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from mcap.writer import CompressionType, Writer
+
+from bench.log_scan import Walk, chunk_contents
+from bench.mcap_reader import DamagedLog, McapFile
+from bench.mcap_records import MAGIC, Op, RecordError
+from bench.safe_files import atomic_output
+
+
+@dataclass
+class Recovery:
+    messages: int
+    metadata: int
+    damage_offset: int | None  # byte where the first unreadable record starts (None: no damage)
+    size_bytes: int
+    problem: str
+    skipped_chunks: list[tuple[int, str]] = field(default_factory=list)  # (byte, why) of each chunk left out
+
+
+class _Copy:
+    """Schemas, channels, messages and metadata re-registered in the new file."""
+
+    def __init__(self, writer: Writer):
+        self.writer = writer
+        self.schemas: dict[int, int] = {}
+        self.channels: dict[int, int] = {}
+        self.messages = self.metadata = 0
+
+    def add(self, opcode: int, record) -> None:
+        w = self.writer
+        if opcode == Op.SCHEMA and record.id not in self.schemas:
+            self.schemas[record.id] = w.register_schema(record.name, record.encoding, record.data)
+        elif opcode == Op.CHANNEL and record.id not in self.channels:
+            self.channels[record.id] = w.register_channel(record.topic, record.message_encoding,
+                                                          self.schemas.get(record.schema_id, 0),
+                                                          dict(record.metadata))
+        elif opcode == Op.MESSAGE and record.channel_id in self.channels:
+            w.add_message(self.channels[record.channel_id], record.log_time, record.data, record.publish_time,
+                          record.sequence)
+            self.messages += 1
+        elif opcode == Op.METADATA:
+            w.add_metadata(record.name, dict(record.metadata))
+            self.metadata += 1
+
+
+def _summary_definitions(path: Path) -> list[tuple[int, object]]:
+    """The schemas and channels of an intact summary: the messages of later chunks stay readable when the chunk
+    that first defined their channel is the one that is damaged."""
+    try:
+        with McapFile(path) as mcap:
+            if not mcap.is_finished():
+                return []
+            summary = mcap.summary()
+    except (DamagedLog, OSError):
+        return []
+    return [(Op.SCHEMA, s) for s in summary.schemas.values()] + [(Op.CHANNEL, c) for c in summary.channels.values()]
+
+
+def recover(path: Path, out: Path) -> Recovery:
+    size = path.stat().st_size
+    skipped: list[tuple[int, str]] = []
+    with path.open("rb") as fh, atomic_output(out, inputs=[path]) as target:
+        writer = Writer(target, compression=CompressionType.ZSTD, enable_crcs=True, enable_data_crcs=True)
+        writer.start(profile="", library="adcs-bench recover")
+        copy = _Copy(writer)
+        for opcode, record in _summary_definitions(path):
+            copy.add(opcode, record)
+        walk = Walk(fh, size)
+        for item in walk.records():
+            if item.opcode == Op.DATA_END:
+                break  # what follows repeats the data section's schemas and channels
+            if item.opcode != Op.CHUNK:
+                copy.add(item.opcode, item.record)
+                continue
+            try:
+                inner = chunk_contents(item.record, item.offset).records
+            except RecordError as exc:
+                skipped.append((item.offset, str(exc)))
+                continue
+            for _, opcode, record in inner:
+                copy.add(opcode, record)
+        writer.finish()
+    damage, problem = walk.problem_offset, walk.problem
+    if damage is None and skipped:
+        damage, problem = skipped[0]
+    if damage is None and copy.messages == 0 and size > len(MAGIC):
+        damage = len(MAGIC)
+    return Recovery(copy.messages, copy.metadata, damage, size, problem, skipped)

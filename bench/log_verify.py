@@ -1,0 +1,229 @@
+"""``bench log verify``: every byte and CRC of a run log checked, the summary held against the records, and the
+logged result decided again from the logged measurements.
+
+The structural half walks the file once (:mod:`bench.log_scan`): each record
+framed within the file, each chunk inflated within its declared size and
+checked against its CRC, each message index against the messages it indexes,
+the data section against its CRC (logs written before adcs-bench 0.2 have
+none: for them the indexes and chunk CRCs are what is checked), the summary
+against its CRC and then against what the walk found (chunk index entries,
+schemas, channels, metadata, statistics). The second half re-judges the
+logged measurements with the outcome rule of a live run.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from bench.log_scan import ChunkContents, Walk, chunk_contents
+from bench.log_schema import RESULT_METADATA, RUN_METADATA, metadata_crc_ok
+from bench.mcap_reader import DamagedLog, McapFile, Summary
+from bench.mcap_records import MessageIndex, Op, RecordError
+from bench.records import Measurement, MeasurementSpec, Outcome, RunRecord, StepRecord, decide_outcome
+
+MAX_PROBLEMS = 20  # a badly damaged file would otherwise list thousands
+
+
+@dataclass
+class Found:
+    """What walking the file found, to hold the summary against."""
+
+    schemas: dict[int, object] = field(default_factory=dict)
+    channels: dict[int, object] = field(default_factory=dict)
+    chunks: dict[int, tuple[int, object, ChunkContents]] = field(default_factory=dict)  # offset -> (len, hdr, …)
+    message_indexes: dict[int, MessageIndex] = field(default_factory=dict)  # file offset -> record
+    index_lengths: dict[int, int] = field(default_factory=dict)  # chunk offset -> bytes of message index after it
+    metadata: dict[int, tuple[int, object]] = field(default_factory=dict)  # offset -> (length, record)
+    counts: Counter = field(default_factory=Counter)  # channel -> messages
+    times: list[int] = field(default_factory=list)  # [first, last] log time
+    data_end: tuple[int, int, int] | None = None  # (offset, stored CRC, computed CRC)
+    decoded: dict[str, list] = field(default_factory=dict)  # topic -> messages verify re-judges
+    footer: bool = False
+
+
+def verify(path: str | Path) -> list[str]:
+    """Every problem found, one sentence each; an empty list means the log is whole and consistent."""
+    path = Path(path)
+    problems: list[str] = []
+    found = _walk(path, problems)
+    if not problems:
+        _structure(path, found, problems)
+    if problems:
+        return problems[:MAX_PROBLEMS]
+    _result(found, problems)
+    return problems[:MAX_PROBLEMS]
+
+
+def _walk(path: Path, problems: list[str]) -> Found:
+    found = Found()
+    wanted_topics = {"/measurement", "/result", "/sim/estimate"}
+    last_chunk: int | None = None
+    with path.open("rb") as fh:
+        walk = Walk(fh, path.stat().st_size)
+        for item in walk.records():
+            op, record = item.opcode, item.record
+            if op == Op.CHUNK:
+                try:
+                    contents = chunk_contents(record, item.offset)
+                except RecordError as exc:
+                    problems.append(f"the chunk at byte {item.offset} is damaged ({exc}): 'bench log recover' "
+                                    "saves the rest")
+                    continue
+                found.chunks[item.offset] = (item.length, record, contents)
+                found.index_lengths[item.offset] = 0
+                last_chunk = item.offset
+                for _, inner_op, inner in contents.records:
+                    _collect(found, inner_op, inner, wanted_topics, problems, item.offset)
+            elif op == Op.MESSAGE_INDEX:
+                found.message_indexes[item.offset] = record
+                if last_chunk is not None:
+                    found.index_lengths[last_chunk] += item.length
+            else:
+                last_chunk = None
+                if op == Op.METADATA:
+                    found.metadata[item.offset] = (item.length, record)
+                    if not metadata_crc_ok(record.metadata):
+                        problems.append(f"the {record.name[:40]!r} metadata record at byte {item.offset} does not "
+                                        "match its CRC")
+                elif op == Op.DATA_END:
+                    found.data_end = (item.offset, record.data_section_crc, item.data_crc_before)
+                elif op == Op.ATTACHMENT and not record.crc_ok:
+                    problems.append(f"the attachment at byte {item.offset} does not match its CRC")
+                elif op == Op.FOOTER:
+                    found.footer = True
+                else:
+                    _collect(found, op, record, wanted_topics, problems, item.offset)
+        if walk.problem:
+            where = "" if walk.problem_offset is None else f" at byte {walk.problem_offset}"
+            unfinished = "did not finish" in walk.problem
+            problems.append(f"the file {'was not finished' if unfinished else 'is damaged'}{where}: {walk.problem}"
+                            + ("; the run crashed or was killed" if unfinished else "")
+                            + ": 'bench log recover' saves what comes before")
+    return found
+
+
+def _collect(found: Found, op: int, record, topics: set[str], problems: list[str], offset: int) -> None:
+    if op == Op.SCHEMA:
+        found.schemas[record.id] = record
+    elif op == Op.CHANNEL:
+        found.channels[record.id] = record
+    elif op == Op.MESSAGE:
+        found.counts[record.channel_id] += 1
+        t = record.log_time
+        found.times = [min(found.times[0], t), max(found.times[1], t)] if found.times else [t, t]
+        channel = found.channels.get(record.channel_id)
+        if channel is None:
+            problems.append(f"a message near byte {offset} names channel {record.channel_id}, which no channel "
+                            "record before it defines")
+        elif channel.topic in topics:
+            try:
+                found.decoded.setdefault(channel.topic, []).append(json.loads(record.data))
+            except (ValueError, RecursionError):
+                problems.append(f"a {channel.topic} message near byte {offset} is not JSON")
+
+
+def _structure(path: Path, found: Found, problems: list[str]) -> None:
+    """The summary against its CRC, then against what the walk found."""
+    if not found.footer or found.data_end is None:
+        problems.append("the file was not finished (no footer): the run crashed or was killed")
+        return
+    offset, stored, computed = found.data_end
+    if stored and stored != computed:
+        problems.append("the data section does not match its CRC: some byte before the summary has changed")
+    try:
+        with McapFile(path) as mcap:
+            summary = mcap.summary()
+    except DamagedLog as exc:
+        problems.append(f"the summary is damaged: {exc}")
+        return
+    _chunks_against_index(found, summary, problems)
+    for name, (claimed, real) in {"schema": (summary.schemas, found.schemas),
+                                  "channel": (summary.channels, found.channels)}.items():
+        if claimed != real:
+            problems.append(f"the summary's {name} records differ from the ones in the data section")
+    indexed = {(m.offset, m.length, m.name) for m in summary.metadata_indexes}
+    actual = {(off, length, rec.name) for off, (length, rec) in found.metadata.items()}
+    if indexed != actual:
+        problems.append("the summary's metadata index does not match the metadata records in the file")
+    stats = summary.statistics
+    if stats.message_count != sum(found.counts.values()) or dict(stats.channel_message_counts) != {
+            k: v for k, v in found.counts.items()}:
+        problems.append(f"the statistics count {stats.message_count} messages but the file holds "
+                        f"{sum(found.counts.values())}")
+    if found.times and (stats.message_start_time, stats.message_end_time) != tuple(found.times):
+        problems.append("the statistics' time span differs from the messages' times")
+
+
+def _chunks_against_index(found: Found, summary: Summary, problems: list[str]) -> None:
+    by_offset = {c.chunk_start_offset: c for c in summary.chunk_indexes}
+    if set(by_offset) != set(found.chunks):
+        problems.append(f"the chunk index lists {len(by_offset)} chunks but the file holds {len(found.chunks)}")
+        return
+    for offset, (length, header, contents) in found.chunks.items():
+        index = by_offset[offset]
+        if (index.chunk_length, index.message_start_time, index.message_end_time, index.compression,
+                index.compressed_size, index.uncompressed_size, index.message_index_length) != (
+                length, header.message_start_time, header.message_end_time, header.compression,
+                len(header.payload), header.uncompressed_size, found.index_lengths[offset]):
+            problems.append(f"the chunk index entry for the chunk at byte {offset} does not match the chunk")
+            continue
+        for channel, entries in contents.messages.items():
+            record = found.message_indexes.get(index.message_index_offsets.get(channel, -1))
+            if record is None or record.channel_id != channel or sorted(record.entries) != sorted(entries):
+                problems.append(f"the message index of channel {channel} for the chunk at byte {offset} does not "
+                                "match the chunk's messages")
+        if set(index.message_index_offsets) - set(contents.messages):
+            problems.append(f"the chunk index entry for the chunk at byte {offset} indexes channels it does not hold")
+
+
+def _result(found: Found, problems: list[str]) -> None:
+    """The logged result against the logged measurements, decided again by the live run's rule."""
+    run = next((rec.metadata for _, rec in found.metadata.values() if rec.name == RUN_METADATA), {})
+    if run.get("kind") == "simulation":  # a simulation has no measurements or outcome to re-derive
+        if not found.decoded.get("/sim/estimate"):
+            problems.append("the simulation log holds no /sim/estimate message: the simulation did not run")
+        return
+    results = found.decoded.get("/result", [])
+    if not results:
+        problems.append("the log holds no /result message: the run did not end normally")
+        return
+    result, measurements = results[-1], found.decoded.get("/measurement", [])
+    try:
+        _judge_result(result, measurements, found, problems)
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        problems.append(f"the logged result or measurements are malformed ({type(exc).__name__}: {exc}): the log "
+                        "was not written by adcs-bench or was altered")
+
+
+def _judge_result(result: dict, measurements: list[dict], found: Found, problems: list[str]) -> None:
+    meta = next((rec.metadata for _, rec in found.metadata.values() if rec.name == RESULT_METADATA), {})
+    logged = meta.get("outcome")
+    if logged is not None and logged != result.get("outcome"):
+        problems.append(f"the result metadata says {logged} but the /result message says {result.get('outcome')}")
+    record = RunRecord(str(result.get("procedure", "")), "", "", "", 0.0)
+    record.steps = [StepRecord(s["name"], s.get("title", ""), Outcome(s["outcome"])) for s in result.get("steps", [])]
+    record.measurements = [Measurement.from_dict({**m, "outcome": judge(m)}) for m in measurements]
+    record.error, record.aborted = result.get("error"), result.get("aborted")
+    recomputed = decide_outcome(record).value
+    if recomputed != result.get("outcome"):
+        problems.append(f"the logged measurements give {recomputed}, but the logged result is {result.get('outcome')}")
+    for m in measurements:
+        outcome = judge(m)
+        if outcome != m.get("outcome"):
+            problems.append(f"measurement {m.get('name')} = {m.get('value')} against {m.get('low')}..{m.get('high')} "
+                            f"is {outcome}, but the log says {m.get('outcome')}")
+    if len(measurements) != len(result.get("measurements", [])):
+        problems.append(f"{len(measurements)} /measurement messages but the result lists "
+                        f"{len(result.get('measurements', []))}")
+    if "measurements" in meta and json.loads(meta["measurements"]) != result.get("measurements"):
+        problems.append("the result metadata's measurements differ from the /result message's")
+
+
+def judge(m: dict) -> str:
+    """A logged measurement judged again against its logged limits."""
+    value = m.get("value")
+    spec = MeasurementSpec(m.get("name", ""), m.get("unit", ""), "", m.get("low"), m.get("high"))
+    return spec.judge(float("nan") if value is None else value, "").outcome.value

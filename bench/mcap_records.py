@@ -1,0 +1,368 @@
+"""MCAP records parsed with bounds, for reading logs that may be damaged or forged.
+
+The ``mcap`` package's reader trusts what it reads: a length field sends it
+reading past the end of a record, a chunk's compressed payload is inflated to
+whatever it expands to (a 33 KB file took gigabytes), and the summary's CRC is
+never checked. Here every length is checked against what holds it before
+anything is allocated, a chunk is inflated to at most the size its own header
+declares (and never beyond :data:`MAX_CHUNK_BYTES`), and every malformed field
+raises :class:`RecordError` with the byte where it happened.
+
+Layouts follow the MCAP specification (https://mcap.dev/spec), version 0.
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from dataclasses import dataclass, field
+
+import zstandard
+
+MAGIC = b"\x89MCAP0\r\n"
+RECORD_PREFIX_BYTES = 9  # opcode (1) + record length (8)
+FOOTER_BYTES = RECORD_PREFIX_BYTES + 8 + 8 + 4
+MESSAGE_PREFIX_BYTES = 2 + 4 + 8 + 8  # channel id, sequence, log time, publish time
+MIN_MESSAGE_RECORD_BYTES = RECORD_PREFIX_BYTES + MESSAGE_PREFIX_BYTES
+MAX_CHUNK_BYTES = 256 * 1024 * 1024  # uncompressed; the run log writes chunks of at most ~0.5 MiB
+MAX_RECORD_BYTES = 256 * 1024 * 1024  # any other record
+
+
+class Op:
+    HEADER = 0x01
+    FOOTER = 0x02
+    SCHEMA = 0x03
+    CHANNEL = 0x04
+    MESSAGE = 0x05
+    CHUNK = 0x06
+    MESSAGE_INDEX = 0x07
+    CHUNK_INDEX = 0x08
+    ATTACHMENT = 0x09
+    ATTACHMENT_INDEX = 0x0A
+    STATISTICS = 0x0B
+    METADATA = 0x0C
+    METADATA_INDEX = 0x0D
+    SUMMARY_OFFSET = 0x0E
+    DATA_END = 0x0F
+
+
+OPCODE_NAMES = {v: k.lower().replace("_", " ") for k, v in vars(Op).items() if not k.startswith("_")}
+
+
+class RecordError(Exception):
+    """A record that cannot be what it claims to be; ``offset`` is the file byte where it starts."""
+
+    def __init__(self, message: str, offset: int | None = None):
+        super().__init__(message)
+        self.offset = offset
+
+
+class Fields:
+    """Reads the fields of one record's body in order, never past its end."""
+
+    def __init__(self, body: bytes | memoryview, offset: int, what: str):
+        self.body, self.pos, self.offset, self.what = body, 0, offset, what
+
+    def _take(self, n: int) -> bytes:
+        if n < 0 or self.pos + n > len(self.body):
+            raise RecordError(f"the {self.what} record is shorter than its fields", self.offset)
+        out = bytes(self.body[self.pos:self.pos + n])
+        self.pos += n
+        return out
+
+    def u8(self) -> int:
+        return self._take(1)[0]
+
+    def u16(self) -> int:
+        return struct.unpack("<H", self._take(2))[0]
+
+    def u32(self) -> int:
+        return struct.unpack("<I", self._take(4))[0]
+
+    def u64(self) -> int:
+        return struct.unpack("<Q", self._take(8))[0]
+
+    def text(self) -> str:
+        raw = self._take(self.u32())
+        try:
+            return raw.decode("utf-8")
+        except UnicodeDecodeError:
+            raise RecordError(f"a text field of the {self.what} record is not UTF-8", self.offset) from None
+
+    def blob32(self) -> bytes:
+        return self._take(self.u32())
+
+    def blob64(self) -> bytes:
+        return self._take(self.u64())
+
+    def rest(self) -> bytes:
+        return self._take(len(self.body) - self.pos)
+
+    def block(self) -> Fields:
+        """A uint32-length-prefixed block (a map or an array) as a reader of its own."""
+        return Fields(self._take(self.u32()), self.offset, self.what)
+
+    def at_end(self) -> bool:
+        return self.pos >= len(self.body)
+
+    def text_map(self) -> dict[str, str]:
+        block, out = self.block(), {}
+        while not block.at_end():
+            key = block.text()
+            out[key] = block.text()
+        return out
+
+
+@dataclass(frozen=True)
+class Footer:
+    summary_start: int
+    summary_offset_start: int
+    summary_crc: int
+
+
+@dataclass(frozen=True)
+class Schema:
+    id: int
+    name: str
+    encoding: str
+    data: bytes
+
+
+@dataclass(frozen=True)
+class Channel:
+    id: int
+    schema_id: int
+    topic: str
+    message_encoding: str
+    metadata: dict[str, str]
+
+
+@dataclass(frozen=True)
+class Message:
+    channel_id: int
+    sequence: int
+    log_time: int  # ns
+    publish_time: int  # ns
+    data: bytes
+
+
+@dataclass(frozen=True)
+class ChunkHeader:
+    message_start_time: int
+    message_end_time: int
+    uncompressed_size: int
+    uncompressed_crc: int
+    compression: str
+    payload: bytes
+
+
+@dataclass(frozen=True)
+class ChunkIndex:
+    message_start_time: int
+    message_end_time: int
+    chunk_start_offset: int
+    chunk_length: int
+    message_index_offsets: dict[int, int]
+    message_index_length: int
+    compression: str
+    compressed_size: int
+    uncompressed_size: int
+
+
+@dataclass(frozen=True)
+class MessageIndex:
+    channel_id: int
+    entries: list[tuple[int, int]]  # (log time ns, offset in the uncompressed chunk)
+
+
+@dataclass(frozen=True)
+class Statistics:
+    message_count: int
+    schema_count: int
+    channel_count: int
+    attachment_count: int
+    metadata_count: int
+    chunk_count: int
+    message_start_time: int
+    message_end_time: int
+    channel_message_counts: dict[int, int] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Metadata:
+    name: str
+    metadata: dict[str, str]
+
+
+@dataclass(frozen=True)
+class MetadataIndex:
+    offset: int
+    length: int
+    name: str
+
+
+@dataclass(frozen=True)
+class SummaryOffset:
+    group_opcode: int
+    group_start: int
+    group_length: int
+
+
+@dataclass(frozen=True)
+class Attachment:
+    crc_ok: bool
+    name: str
+
+
+@dataclass(frozen=True)
+class DataEnd:
+    data_section_crc: int
+
+
+def _schema(f: Fields) -> Schema:
+    return Schema(f.u16(), f.text(), f.text(), f.blob32())
+
+
+def _channel(f: Fields) -> Channel:
+    return Channel(f.u16(), f.u16(), f.text(), f.text(), f.text_map())
+
+
+def _message(f: Fields) -> Message:
+    return Message(f.u16(), f.u32(), f.u64(), f.u64(), f.rest())
+
+
+def _chunk(f: Fields) -> ChunkHeader:
+    return ChunkHeader(f.u64(), f.u64(), f.u64(), f.u32(), f.text(), f.blob64())
+
+
+def _chunk_index(f: Fields) -> ChunkIndex:
+    start, end, offset, length = f.u64(), f.u64(), f.u64(), f.u64()
+    block, offsets = f.block(), {}
+    while not block.at_end():
+        channel = block.u16()
+        offsets[channel] = block.u64()
+    return ChunkIndex(start, end, offset, length, offsets, f.u64(), f.text(), f.u64(), f.u64())
+
+
+def _message_index(f: Fields) -> MessageIndex:
+    channel = f.u16()
+    block, entries = f.block(), []
+    while not block.at_end():
+        entries.append((block.u64(), block.u64()))
+    return MessageIndex(channel, entries)
+
+
+def _statistics(f: Fields) -> Statistics:
+    head = (f.u64(), f.u16(), f.u32(), f.u32(), f.u32(), f.u32(), f.u64(), f.u64())
+    block, counts = f.block(), {}
+    while not block.at_end():
+        channel = block.u16()
+        counts[channel] = block.u64()
+    return Statistics(*head, channel_message_counts=counts)
+
+
+def _attachment(f: Fields) -> Attachment:
+    start = f.pos
+    f.u64(), f.u64()
+    name = f.text()
+    f.text(), f.blob64()
+    covered = bytes(f.body[start:f.pos])
+    crc = f.u32()
+    return Attachment(crc == 0 or zlib.crc32(covered) == crc, name)
+
+
+PARSERS = {
+    Op.FOOTER: lambda f: Footer(f.u64(), f.u64(), f.u32()),
+    Op.SCHEMA: _schema,
+    Op.CHANNEL: _channel,
+    Op.MESSAGE: _message,
+    Op.CHUNK: _chunk,
+    Op.MESSAGE_INDEX: _message_index,
+    Op.CHUNK_INDEX: _chunk_index,
+    Op.ATTACHMENT: _attachment,
+    Op.STATISTICS: _statistics,
+    Op.METADATA: lambda f: Metadata(f.text(), f.text_map()),
+    Op.METADATA_INDEX: lambda f: MetadataIndex(f.u64(), f.u64(), f.text()),
+    Op.SUMMARY_OFFSET: lambda f: SummaryOffset(f.u8(), f.u64(), f.u64()),
+    Op.DATA_END: lambda f: DataEnd(f.u32()),
+    Op.HEADER: lambda f: (f.text(), f.text()),
+}
+
+
+def parse(opcode: int, body: bytes | memoryview, offset: int):
+    """The record of ``opcode`` in ``body``; None for an opcode this version does not know (skipped, as the
+    specification asks)."""
+    parser = PARSERS.get(opcode)
+    if parser is None:
+        return None
+    return parser(Fields(body, offset, OPCODE_NAMES.get(opcode, f"0x{opcode:02x}")))
+
+
+def split_records(data: bytes | memoryview, base_offset: int, what: str):
+    """(offset, opcode, body) of each record in ``data`` (a chunk's records or a read slice), strictly:
+    a record that runs past the end of ``data`` is an error, not the end."""
+    pos, end = 0, len(data)
+    while pos < end:
+        if end - pos < RECORD_PREFIX_BYTES:
+            raise RecordError(f"{what} ends in the middle of a record header", base_offset + pos)
+        opcode = data[pos]
+        (length,) = struct.unpack_from("<Q", data, pos + 1)
+        body_start = pos + RECORD_PREFIX_BYTES
+        if length > end - body_start:
+            raise RecordError(f"a {OPCODE_NAMES.get(opcode, f'0x{opcode:02x}')} record in {what} claims "
+                              f"{length} bytes but only {end - body_start} remain", base_offset + pos)
+        yield base_offset + pos, opcode, memoryview(data)[body_start:body_start + length]
+        pos = body_start + length
+
+
+def inflate(chunk: ChunkHeader, offset: int, limit: int = MAX_CHUNK_BYTES) -> bytes:
+    """The chunk's records, decompressed to at most the size it declares, and checked against its CRC."""
+    declared = chunk.uncompressed_size
+    if declared > limit:
+        raise RecordError(f"a chunk declares {declared} uncompressed bytes, more than the {limit} a run log "
+                          "can hold in one chunk", offset)
+    if chunk.compression == "":
+        data = chunk.payload
+    elif chunk.compression == "zstd":
+        data = _bounded_zstd(chunk.payload, declared, offset)
+    elif chunk.compression == "lz4":
+        data = _lz4(chunk.payload, declared, offset)
+    else:
+        raise RecordError(f"a chunk uses an unknown compression {chunk.compression[:20]!r}", offset)
+    if len(data) != declared:
+        raise RecordError(f"a chunk holds {len(data)} bytes but declares {declared}", offset)
+    if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
+        raise RecordError("a chunk's CRC does not match its contents", offset)
+    return data
+
+
+def _bounded_zstd(payload: bytes, declared: int, offset: int) -> bytes:
+    """Stream-decompress, stopping as soon as the output would pass the declared size (a bomb stops here)."""
+    out = bytearray()
+    reader = zstandard.ZstdDecompressor().stream_reader(payload, read_across_frames=True)
+    try:
+        while True:
+            block = reader.read(min(1 << 20, declared - len(out) + 1))
+            if not block:
+                break
+            out += block
+            if len(out) > declared:
+                raise RecordError(f"a chunk decompresses to more than the {declared} bytes it declares", offset)
+    except zstandard.ZstdError as exc:
+        raise RecordError(f"a chunk's zstd data cannot be decompressed ({exc})", offset) from None
+    return bytes(out)
+
+
+def _lz4(payload: bytes, declared: int, offset: int) -> bytes:
+    try:
+        import lz4.frame  # optional: only third-party logs use LZ4, and the bench does not depend on it
+    except ImportError:
+        raise RecordError("a chunk is LZ4-compressed and the lz4 package is not installed", offset) from None
+    try:
+        decompressor = lz4.frame.LZ4FrameDecompressor()
+        data = decompressor.decompress(payload, max_length=declared + 1)
+    except RuntimeError as exc:
+        raise RecordError(f"a chunk's LZ4 data cannot be decompressed ({exc})", offset) from None
+    if len(data) > declared:
+        raise RecordError(f"a chunk decompresses to more than the {declared} bytes it declares", offset)
+    return data
