@@ -93,6 +93,15 @@ def output_error(exc: OSError, target: Path, then: str = "run the command again"
                        f"folder, then {then}")
 
 
+def check_output(target: Path, *, inputs: Iterable[Path] = (), follow_symlink: bool = False,
+                 label: str | None = None) -> Path:
+    """The refusals of :func:`atomic_output` alone, so a command writing several files can make them all
+    before it writes the first; returns the path that would be written."""
+    target = Path(target)
+    refuse_overwriting_inputs(target, list(inputs), label=label)
+    return _checked_target(target, follow_symlink)
+
+
 def _checked_target(target: Path, follow_symlink: bool) -> Path:
     """The path to write: a symbolic link is refused (or, when asked for, resolved); a folder is refused."""
     if os.path.islink(target):

@@ -6,25 +6,40 @@ import json
 from pathlib import Path
 from typing import Any
 
-from bench.reports.calibration_files import write_calibration_files
+from bench.reports.calibration_files import calibration_files
 from bench.reports.html import html_report
 from bench.reports.junit import junit_xml
 from bench.reports.markdown import markdown_report
 from bench.reports.sections import section_for
+from bench.safe_files import check_output, write_text_atomic
+from bench.text_safety import terminal_safe
+
+REPORT_NAMES = ("result.json", "calibration.json", "calibration.h", "report.md", "report.html", "junit.xml")
 
 
-def write_reports(run_dir: Path, result: dict[str, Any]) -> list[Path]:
-    """result.json first (the record of truth), then the calibration, then the readable reports."""
-    written = []
-    result_path = run_dir / "result.json"
-    result_path.write_text(json.dumps(result, indent=2) + "\n")
-    written.append(result_path)
-    if result.get("calibration") is not None:
-        written += write_calibration_files(run_dir, result["calibration"], result)
+def readable_reports(result: dict[str, Any]) -> dict[str, str]:
+    """Everything but result.json, by file name: the calibration files (when there is a calibration) and
+    the Markdown, HTML and JUnit reports."""
+    files = calibration_files(result["calibration"], result) if result.get("calibration") is not None else {}
     section = section_for(result)
-    for name, text in (("report.md", markdown_report(result, section)), ("report.html", html_report(result, section)),
-                       ("junit.xml", junit_xml(result))):
-        path = run_dir / name
-        path.write_text(text)
-        written.append(path)
+    files.update({"report.md": markdown_report(result, section), "report.html": html_report(result, section),
+                  "junit.xml": junit_xml(result)})
+    return files
+
+
+def write_reports(run_dir: Path, result: dict[str, Any], *, log: Path | None = None) -> list[Path]:
+    """result.json first (the record of truth), then the calibration, then the readable reports.
+
+    Every file is written atomically (whole or absent), never through a symbolic link and never over the
+    log they are made from (``log``, by default the run folder's run.mcap): every target is checked before
+    the first is written, so a refusal leaves the folder as it was.
+    """
+    run_dir = Path(run_dir)
+    log = Path(log) if log is not None else run_dir / "run.mcap"
+    options = {"inputs": [log], "then": f"remake the reports with 'bench log report {terminal_safe(log)}'"}
+    for name in REPORT_NAMES:
+        check_output(run_dir / name, inputs=[log], label=f"the report file {terminal_safe(run_dir / name)}")
+    written = [write_text_atomic(run_dir / "result.json", json.dumps(result, indent=2) + "\n", **options)]
+    for name, text in readable_reports(result).items():
+        written.append(write_text_atomic(run_dir / name, text, **options))
     return written

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import base64
-from html import escape
 from typing import Any
 
 from bench.reports.markdown import measurement_table, run_facts
 from bench.reports.section import ReportSection, ReportTable
 from bench.reports.text import outcome_sentence
+from bench.text_safety import html_safe
 
 _CSS = """
 body{font-family:system-ui,sans-serif;margin:2em;max-width:70em;color:#222}
@@ -21,38 +21,38 @@ figure{margin:1em 0}figcaption{color:#555;font-size:0.9em}
 
 
 def _table(table: ReportTable, outcome_column: str | None = None) -> str:
-    head = "".join(f"<th>{escape(h)}</th>" for h in table.headers)
+    head = "".join(f"<th>{html_safe(h)}</th>" for h in table.headers)
     body = []
     idx = table.headers.index(outcome_column) if outcome_column in table.headers else -1
     for row in table.rows:
         cells = []
         for i, cell in enumerate(row):
-            cls = f' class="{escape(cell)}"' if i == idx else ""
-            cells.append(f"<td{cls}>{escape(str(cell))}</td>")
+            cls = f' class="{html_safe(cell)}"' if i == idx else ""
+            cells.append(f"<td{cls}>{html_safe(cell)}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
-    return f"<h3>{escape(table.title)}</h3><table><tr>{head}</tr>{''.join(body)}</table>"
+    return f"<h3>{html_safe(table.title)}</h3><table><tr>{head}</tr>{''.join(body)}</table>"
 
 
 def html_report(result: dict[str, Any], section: ReportSection | None) -> str:
     title = f"{result['title'] or result['procedure']}: {result['dut']['serial']}"
-    parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{escape(title)}</title>"
-             f"<style>{_CSS}</style></head><body>", f"<h1>{escape(title)}</h1>",
-             f"<p class='banner {escape(result['outcome'])}'>{escape(outcome_sentence(result))}</p>",
-             "<table>" + "".join(f"<tr><th>{escape(k)}</th><td>{escape(str(v))}</td></tr>"
+    parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html_safe(title)}</title>"
+             f"<style>{_CSS}</style></head><body>", f"<h1>{html_safe(title)}</h1>",
+             f"<p class='banner {html_safe(result['outcome'])}'>{html_safe(outcome_sentence(result))}</p>",
+             "<table>" + "".join(f"<tr><th>{html_safe(k)}</th><td>{html_safe(v)}</td></tr>"
                                  for k, v in run_facts(result)) + "</table>"]
     for w in result.get("warnings", []):
-        parts.append(f"<p><b>Warning:</b> {escape(w)}</p>")
+        parts.append(f"<p><b>Warning:</b> {html_safe(w)}</p>")
     steps = ReportTable("Steps", ["step", "outcome", "note"],
                         [[s["title"], s["outcome"], s["message"]] for s in result["steps"]])
     parts.append(_table(steps, "outcome"))
     parts.append(_table(measurement_table(result), "outcome"))
     if section is not None:
-        parts.append(f"<h2>{escape(section.title)}</h2>")
-        parts += [f"<p>{escape(p)}</p>" for p in section.paragraphs]
+        parts.append(f"<h2>{html_safe(section.title)}</h2>")
+        parts += [f"<p>{html_safe(p)}</p>" for p in section.paragraphs]
         for fig in section.figures:
             data = base64.b64encode(fig.png).decode("ascii")
-            parts.append(f"<figure><img alt='{escape(fig.title)}' src='data:image/png;base64,{data}'>"
-                         f"<figcaption>{escape(fig.title)}. {escape(fig.caption)}</figcaption></figure>")
+            parts.append(f"<figure><img alt='{html_safe(fig.title)}' src='data:image/png;base64,{data}'>"
+                         f"<figcaption>{html_safe(fig.title)}. {html_safe(fig.caption)}</figcaption></figure>")
         parts += [_table(t) for t in section.tables]
     parts.append("</body></html>\n")
     return "\n".join(parts)

@@ -6,15 +6,17 @@ from typing import Any
 
 from bench.reports.section import ReportSection, ReportTable
 from bench.reports.text import format_limits, format_value, outcome_sentence
+from bench.text_safety import markdown_inline as md
+
+
+def _row(cells) -> str:
+    """One table row; every cell is escaped, so no value can end its cell or format the page."""
+    return "| " + " | ".join(md(c) for c in cells) + " |"
 
 
 def _table(table: ReportTable) -> list[str]:
-    def esc(cell: str) -> str:
-        return str(cell).replace("|", "\\|").replace("\n", " ")
-
-    lines = [f"### {table.title}", "", "| " + " | ".join(esc(h) for h in table.headers) + " |",
-             "|" + "---|" * len(table.headers)]
-    lines += ["| " + " | ".join(esc(c) for c in row) + " |" for row in table.rows]
+    lines = [f"### {md(table.title)}", "", _row(table.headers), "|" + "---|" * len(table.headers)]
+    lines += [_row(row) for row in table.rows]
     return lines + [""]
 
 
@@ -33,18 +35,19 @@ def run_facts(result: dict[str, Any]) -> list[tuple[str, str]]:
 
 
 def markdown_report(result: dict[str, Any], section: ReportSection | None) -> str:
-    lines = [f"# {result['title'] or result['procedure']}: {result['outcome']}", "", outcome_sentence(result), ""]
-    lines += [f"- **{k}**: {v}" for k, v in run_facts(result)]
+    lines = [f"# {md(result['title'] or result['procedure'])}: {md(result['outcome'])}", "",
+             md(outcome_sentence(result)), ""]
+    lines += [f"- **{md(k)}**: {md(v)}" for k, v in run_facts(result)]
     lines.append("")
     for w in result.get("warnings", []):
-        lines.append(f"> Warning: {w}")
+        lines.append(f"> Warning: {md(w)}")
     lines += ["", "## Steps", "", "| step | outcome | note |", "|---|---|---|"]
-    lines += [f"| {s['title']} | {s['outcome']} | {s['message']} |" for s in result["steps"]]
+    lines += [_row([s["title"], s["outcome"], s["message"]]) for s in result["steps"]]
     lines += ["", "## Results", ""]
     lines += _table(measurement_table(result))
     if section is not None:
-        lines += [f"## {section.title}", ""]
-        lines += [p + "\n" for p in section.paragraphs]
+        lines += [f"## {md(section.title)}", ""]
+        lines += [md(p) + "\n" for p in section.paragraphs]
         for table in section.tables:
             lines += _table(table)
         if section.figures:
