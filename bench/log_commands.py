@@ -14,6 +14,21 @@ from rich.table import Table
 from bench.errors import EXIT_ERROR, ConfigError
 from bench.logfile import LogError, iter_topic, last_message, recover, summarise, verify
 from bench.reports.text import format_limits, format_value
+from bench.rundir import sanitise
+from bench.safe_files import atomic_output, output_error, refuse_overwriting_inputs
+from bench.text_safety import print_safe, safe_text, terminal_safe
+
+
+def _table(title: str, columns, **column_options) -> Table:
+    """A table whose title and cells are shown as plain text: a log's strings are never rich markup."""
+    table = Table(title=safe_text(title), title_justify="left")
+    for column in columns:
+        table.add_column(column, **column_options)
+    return table
+
+
+def _add_row(table: Table, *cells) -> None:
+    table.add_row(*(safe_text(c) for c in cells))
 
 
 def _time(t: float | None) -> str:
@@ -31,32 +46,27 @@ def cmd_info(args, console: Console) -> int:
     run = summary.run
     if run.get("kind") == "simulation":
         return _simulation_info(summary, console)
-    console.print(f"{summary.path}: {run.get('procedure', '?')} run of unit {run.get('serial', '?')} at station "
-                  f"{run.get('station', '?')}, software {run.get('software_version', '?')}",
-                  markup=False, soft_wrap=True)
+    print_safe(console, f"{summary.path}: {run.get('procedure', '?')} run of unit {run.get('serial', '?')} at "
+                        f"station {run.get('station', '?')}, software {run.get('software_version', '?')}")
     if summary.finished:
-        console.print(f"outcome {summary.result.get('outcome', '?')}, from {_time(summary.start_time)} for "
-                      f"{(summary.end_time or 0) - (summary.start_time or 0):.1f} s, {summary.message_count} messages, "
-                      f"{summary.size_bytes} bytes", markup=False, soft_wrap=True)
+        print_safe(console, f"outcome {summary.result.get('outcome', '?')}, from {_time(summary.start_time)} for "
+                            f"{(summary.end_time or 0) - (summary.start_time or 0):.1f} s, {summary.message_count} "
+                            f"messages, {summary.size_bytes} bytes")
     else:
-        console.print(summary.note, style="bold yellow", markup=False, soft_wrap=True)
+        print_safe(console, summary.note, "bold yellow")
     console.print(_topic_table(summary))
     if summary.measurements:
-        table = Table(title="Measurements", title_justify="left")
-        for column in ("measurement", "value", "unit", "limits", "outcome"):
-            table.add_column(column)
+        table = _table("Measurements", ("measurement", "value", "unit", "limits", "outcome"))
         for m in summary.measurements:
-            table.add_row(m["name"], format_value(m["value"]), m["unit"], format_limits(m), m["outcome"])
+            _add_row(table, m["name"], format_value(m["value"]), m["unit"], format_limits(m), m["outcome"])
         console.print(table)
     return 0
 
 
 def _topic_table(summary) -> Table:
-    table = Table(title="Topics", title_justify="left")
-    for column in ("topic", "messages", "rate (Hz)"):
-        table.add_column(column)
+    table = _table("Topics", ("topic", "messages", "rate (Hz)"))
     for t in summary.topics:
-        table.add_row(t.topic, str(t.messages), "" if t.rate_hz is None else f"{t.rate_hz:.1f}")
+        _add_row(table, t.topic, str(t.messages), "" if t.rate_hz is None else f"{t.rate_hz:.1f}")
     return table
 
 
@@ -65,11 +75,12 @@ def _simulation_info(summary, console: Console) -> int:
         options = json.loads(summary.run.get("options", "{}"))
     except ValueError:
         options = {}
-    console.print(f"{summary.path}: {summary.run.get('study', '?')} simulation, sensors {options.get('suite', '?')}, "
-                  f"seed {options.get('seed', '?')}, {options.get('duration_s', '?')} s simulated, "
-                  f"{summary.message_count} messages, {summary.size_bytes} bytes", markup=False, soft_wrap=True)
+    print_safe(console, f"{summary.path}: {summary.run.get('study', '?')} simulation, sensors "
+                        f"{options.get('suite', '?')}, seed {options.get('seed', '?')}, "
+                        f"{options.get('duration_s', '?')} s simulated, {summary.message_count} messages, "
+                        f"{summary.size_bytes} bytes")
     if not summary.finished:
-        console.print(summary.note, style="bold yellow", markup=False, soft_wrap=True)
+        print_safe(console, summary.note, "bold yellow")
     console.print(_topic_table(summary))
     return 0
 
@@ -79,20 +90,19 @@ def cmd_verify(args, console: Console) -> int:
     if not problems:
         what = "a simulation log" if summarise(args.file).run.get("kind") == "simulation" else \
             "result consistent with its measurements"
-        console.print(f"{args.file}: CRCs good, finished, {what}.",
-                      style="bold green", markup=False, soft_wrap=True)
+        print_safe(console, f"{args.file}: CRCs good, finished, {what}.", "bold green")
         return 0
     for p in problems:
-        console.print(f"{args.file}: {p}", style="bold red", markup=False, soft_wrap=True)
+        print_safe(console, f"{args.file}: {p}", "bold red")
     return EXIT_ERROR
 
 
 def cmd_recover(args, console: Console) -> int:
+    refuse_overwriting_inputs(args.output, [args.file])  # before anything is opened: a link to the log is the log
     r = recover(args.file, args.output)
     where = "no damage found" if r.damage_offset is None else \
         f"the damage begins at byte {r.damage_offset} of {r.size_bytes} ({r.problem})"
-    console.print(f"saved {r.messages} messages and {r.metadata} metadata records to {args.output}; {where}.",
-                  markup=False, soft_wrap=True)
+    print_safe(console, f"saved {r.messages} messages and {r.metadata} metadata records to {args.output}; {where}.")
     return 0
 
 
@@ -113,13 +123,16 @@ def cmd_report(args, console: Console) -> int:
         raise LogError(f"{path} holds no /result message: the run did not end, so there is no report to remake")
     result["log"] = {"file": path.name, "sha256": sha256_of(path)}
     out = Path(args.output) if args.output else path.parent
-    out.mkdir(parents=True, exist_ok=True)
     try:
-        written = write_reports(out, result)
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise output_error(exc, out / "result.json", "give another folder with -o") from None
+    try:
+        written = write_reports(out, result, log=path)
     except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
-        raise LogError(f"{path}: the logged result is incomplete or damaged ({type(exc).__name__}: {exc}), so "
-                       "no report can be made from it") from None
-    console.print(f"wrote {', '.join(p.name for p in written)} to {out}", markup=False, soft_wrap=True)
+        raise LogError(f"{terminal_safe(path)}: the logged result is incomplete or damaged ({type(exc).__name__}: "
+                       f"{terminal_safe(exc)}), so no report can be made from it") from None
+    print_safe(console, f"wrote {', '.join(p.name for p in written)} to {out}")
     return 0
 
 
@@ -134,31 +147,46 @@ def _flatten(message: Any, prefix: str = "") -> dict[str, Any]:
     return {prefix[:-1]: json.dumps(message) if isinstance(message, list) else message}
 
 
-def cmd_export(args, console: Console) -> int:
-    if args.format not in ("csv", "jsonl"):
-        raise ConfigError(f"--format is csv or jsonl, not {args.format!r}")
-    rows = ((t, m) for t, m in iter_topic(args.file, args.topic))
-    out = open(args.output, "w", newline="") if args.output else sys.stdout
+class _TerminalSafeWriter:
+    """Standard output when it is a terminal: the exported data is shown with its control characters
+    escaped, so a logged string cannot drive the terminal (a pipe or a file gets the data as it is)."""
+
+    def __init__(self, stream):
+        self.stream = stream
+
+    def write(self, text: str) -> int:
+        return self.stream.write(terminal_safe(text.replace("\r\n", "\n"), multiline=True))
+
+
+def _write_rows(out, rows, fmt: str) -> int:
     count = 0
-    try:
-        if args.format == "jsonl":
-            for t, m in rows:
-                out.write(json.dumps({"log_time_ns": t, **m}) + "\n")
-                count += 1
-        else:
-            writer = None
-            for t, m in rows:
-                flat = {"log_time_ns": t, **_flatten(m)}
-                if writer is None:
-                    writer = csv.DictWriter(out, fieldnames=list(flat), extrasaction="ignore")
-                    writer.writeheader()
-                writer.writerow(flat)
-                count += 1
-    finally:
-        if args.output:
-            out.close()
-    if args.output:
-        console.print(f"exported {count} messages of {args.topic} to {args.output}", markup=False, soft_wrap=True)
+    if fmt == "jsonl":
+        for t, m in rows:
+            out.write(json.dumps({"log_time_ns": t, **m}) + "\n")
+            count += 1
+        return count
+    writer = None
+    for t, m in rows:
+        flat = {"log_time_ns": t, **_flatten(m)}
+        if writer is None:
+            writer = csv.DictWriter(out, fieldnames=list(flat), extrasaction="ignore")
+            writer.writeheader()
+        writer.writerow(flat)
+        count += 1
+    return count
+
+
+def cmd_export(args, console: Console) -> int:
+    """To -o (written atomically, never over the log; a link the user gives is followed) or to stdout."""
+    if args.format not in ("csv", "jsonl"):
+        raise ConfigError(f"--format is csv or jsonl, not {terminal_safe(repr(args.format))}")
+    rows = iter_topic(args.file, args.topic)
+    if not args.output:
+        _write_rows(_TerminalSafeWriter(sys.stdout) if sys.stdout.isatty() else sys.stdout, rows, args.format)
+        return 0
+    with atomic_output(args.output, inputs=[args.file], text=True, newline="", follow_symlink=True) as out:
+        count = _write_rows(out, rows, args.format)
+    print_safe(console, f"exported {count} messages of {args.topic} to {args.output}")
     return 0
 
 
@@ -170,23 +198,19 @@ def cmd_campaign(args, console: Console) -> int:
     if args.json:
         print(json.dumps(doc, indent=2))
         return 0
-    table = Table(title=f"Campaign: {args.folder}", title_justify="left")
-    for column in ("serial", "procedure", "date", "outcome"):
-        table.add_column(column, no_wrap=True)
+    table = _table(f"Campaign: {args.folder}", ("serial", "procedure", "date", "outcome"), no_wrap=True)
     table.add_column("key results")
     for r in rows:
         results = "  ".join(f"{short_label(k)} {format_value(v)}" for k, v in r.results.items()) or r.note
-        table.add_row(r.serial, r.procedure, r.date, r.outcome, results)
+        _add_row(table, r.serial, r.procedure, r.date, r.outcome, results)
     console.print(table)
     rate = doc["pass_rate"]
-    console.print(f"{doc['count']} runs, {doc['passed']} of {doc['judged']} judged runs passed"
-                  + ("" if rate is None else f" ({100 * rate:.0f} %)"), markup=False, soft_wrap=True)
+    print_safe(console, f"{doc['count']} runs, {doc['passed']} of {doc['judged']} judged runs passed"
+                        + ("" if rate is None else f" ({100 * rate:.0f} %)"))
     for procedure, keys in doc["spread"].items():
-        spread = Table(title=f"Spread across units: {procedure}", title_justify="left")
-        for column in ("result", "n", "mean", "std", "min", "max"):
-            spread.add_column(column)
+        spread = _table(f"Spread across units: {procedure}", ("result", "n", "mean", "std", "min", "max"))
         for key, s in keys.items():
-            spread.add_row(key, str(s["n"]), *(format_value(s[k]) for k in ("mean", "std", "min", "max")))
+            _add_row(spread, key, str(s["n"]), *(format_value(s[k]) for k in ("mean", "std", "min", "max")))
         console.print(spread)
     return 0
 
@@ -199,13 +223,14 @@ def short_label(name: str) -> str:
 
 
 def cmd_plot(args, console: Console) -> int:
-    import matplotlib
+    import matplotlib  # deferred: matplotlib takes a second to import and only plot and reports need it
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from bench.logfile import summarise
-
+    out = Path(args.output) if args.output else Path(args.file).with_name(plot_file_name(args.topic, args.field))
+    refuse_overwriting_inputs(out, [args.file])
+    image_format = _image_format(out)
     times, values = [], []
     for t, message in iter_topic(args.file, args.topic):
         value = _field(message, args.field)
@@ -237,12 +262,29 @@ def cmd_plot(args, console: Console) -> int:
     ax.set_title(f"{args.topic} {args.field}")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    out = Path(args.output) if args.output else Path(args.file).with_name(
-        f"{args.topic.strip('/').replace('/', '_')}_{args.field.replace('.', '_')}.png")
-    fig.savefig(out, dpi=110)
+    # the default name sits in the run folder, so a link planted there is never followed; an -o is the user's
+    with atomic_output(out, inputs=[args.file], follow_symlink=bool(args.output)) as fh:
+        fig.savefig(fh, format=image_format, dpi=110)
     plt.close(fig)
-    console.print(f"wrote {out} ({len(values)} points)", markup=False, soft_wrap=True)
+    print_safe(console, f"wrote {out} ({len(values)} points)")
     return 0
+
+
+def _image_format(out: Path) -> str:
+    from matplotlib.backend_bases import FigureCanvasBase  # deferred, as in cmd_plot
+
+    image_format = out.suffix.lstrip(".").lower() or "png"
+    supported = FigureCanvasBase.get_supported_filetypes()
+    if image_format not in supported:
+        raise ConfigError(f"-o {terminal_safe(out)}: matplotlib cannot write .{terminal_safe(image_format)} files; "
+                          f"give a name ending in one of .{', .'.join(sorted(supported))}")
+    return image_format
+
+
+def plot_file_name(topic: str, field: str) -> str:
+    """The default plot name, next to the log: topic and field reduced to safe characters (as a run
+    folder's serial is), so no --topic or --field can name a file outside the log's folder."""
+    return f"{sanitise(topic, 'topic')}_{sanitise(field.replace('.', '_'), 'field')}.png"
 
 
 def _field(message: dict, path: str):
@@ -269,16 +311,15 @@ def cmd_reanalyze(args, console: Console) -> int:
 
     _refuse_simulation(Path(args.file), "re-analyse")
     r = reanalyze(args.file)
-    table = Table(title=f"Re-analysis of {args.file} ({r.procedure})", title_justify="left")
-    for column in ("measurement", "unit", "logged", "recomputed", "logged outcome", "recomputed outcome", ""):
-        table.add_column(column)
+    table = _table(f"Re-analysis of {args.file} ({r.procedure})", ("measurement", "unit", "logged", "recomputed",
+                                                                   "logged outcome", "recomputed outcome", ""))
     for row in r.rows:
         mark = "identical" if row.identical else "DIFFERS"
-        table.add_row(row.name, row.unit, format_value(row.logged), format_value(row.recomputed), row.logged_outcome,
-                      row.recomputed_outcome, mark)
+        _add_row(table, row.name, row.unit, format_value(row.logged), format_value(row.recomputed),
+                 row.logged_outcome, row.recomputed_outcome, mark)
     console.print(table)
     same = sum(row.identical for row in r.rows)
-    console.print(f"{same} of {len(r.rows)} measurements identical; outcome logged {r.logged_outcome}, "
-                  f"recomputed {r.recomputed_outcome}" + (" — THE OUTCOME CHANGED" if r.outcome_changed else ""),
-                  style="bold red" if r.outcome_changed else "bold green", markup=False, soft_wrap=True)
+    print_safe(console, f"{same} of {len(r.rows)} measurements identical; outcome logged {r.logged_outcome}, "
+                        f"recomputed {r.recomputed_outcome}" + (" — THE OUTCOME CHANGED" if r.outcome_changed else ""),
+               "bold red" if r.outcome_changed else "bold green")
     return 1 if r.outcome_changed else 0

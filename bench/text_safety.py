@@ -65,6 +65,12 @@ def safe_text(text: Any, style: str = "") -> Text:
     return Text(terminal_safe(text), style=style)
 
 
+def print_safe(console: Any, text: Any, style: str = "") -> None:
+    """Print one message (its parts from a log or a technician) on a rich console as plain, terminal-safe
+    text, wrapped as the terminal wraps it."""
+    console.print(safe_text(text, style), soft_wrap=True, highlight=False)
+
+
 _XML_FORBIDDEN = re.compile("[^\t\n\r\u0020-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
 
 
