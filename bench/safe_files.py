@@ -202,7 +202,7 @@ def atomic_output(target: Path, *, inputs: Iterable[Path] = (), text: bool = Fal
             yield handle
         return
     target = _checked_target(target, follow_symlink)
-    temp = target.parent / f".{target.name}.{secrets.token_hex(6)}.tmp"
+    temp = target.parent / f".{target.name[:100]}.{secrets.token_hex(6)}.tmp"  # short enough for any name
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
     try:
         fd = os.open(temp, flags, TEMP_MODE)

@@ -1,7 +1,10 @@
 """bench log commands never write over the log they read, nor through a link planted in a run folder."""
 
 import os
+import re
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -102,3 +105,26 @@ def test_plot_with_an_unknown_image_type_is_a_usage_error(run_dir, tmp_path, cap
                  str(tmp_path / "plot.nope")])
     assert code == EXIT_USAGE and "cannot write .nope files" in capsys.readouterr().err
     assert not (tmp_path / "plot.nope").exists()
+
+
+def test_report_onto_a_really_full_disk_says_so_and_leaves_only_whole_files(pristine, tmp_path, capsys):
+    """`bench log report -o` onto a 64 KiB tmpfs: the reports need about 85 KiB, so one of them cannot be
+    written; every file there is whole (as a report into a roomy folder makes it) or absent."""
+    if sys.platform != "linux" or os.geteuid() != 0 or shutil.which("mount") is None:
+        pytest.skip("mounting a tiny tmpfs needs root on Linux with mount(8)")
+    tiny = tmp_path / "tiny"
+    tiny.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(tiny)], capture_output=True)
+    if mounted.returncode != 0:
+        pytest.skip(f"mount is not permitted here: {mounted.stderr.decode().strip()}")
+    try:
+        code = main(["log", "report", str(pristine / "run.mcap"), "-o", str(tiny)])
+        err = capsys.readouterr().err
+        assert code == EXIT_ERROR
+        assert re.fullmatch(rf"error: no space left on the device holding {tiny} while writing [a-z.]+: free some "
+                            rf"space, then remake the reports with 'bench log report {pristine / 'run.mcap'}'\n", err)
+        for p in tiny.iterdir():
+            assert p.read_bytes() == (pristine / p.name).read_bytes(), p.name  # whole, never truncated
+        assert "report.html" not in {p.name for p in tiny.iterdir()}
+    finally:
+        subprocess.run(["umount", str(tiny)], check=False)
