@@ -10,6 +10,7 @@ import io
 import re
 import shutil
 import subprocess
+import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -67,6 +68,28 @@ def test_log_info_and_campaign_print_no_raw_control_character(runs, key, capsys)
         assert printed.count("\\x1b[2J\\x1b]0;pwned\\x07EVIL") >= 2
     if key == "markup":
         assert printed.count("[bold red]M[/bold red]") >= 2
+
+
+def test_bench_log_verify_reanalyze_and_report_print_no_raw_control_character(runs, capsys):
+    run_dir, _ = runs["terminal"]
+    assert main(["log", "verify", str(run_dir / "run.mcap")]) == 0
+    assert main(["log", "reanalyze", str(run_dir / "run.mcap")]) == 0
+    assert main(["log", "report", str(run_dir / "run.mcap")]) == 0
+    printed = capsys.readouterr()
+    assert not RAW_CONTROL.search(printed.out + printed.err)
+
+
+def test_an_export_to_a_terminal_shows_logged_text_escaped_and_to_a_pipe_as_it_is(runs, capsys, monkeypatch):
+    run_dir, _ = runs["terminal"]
+    assert main(["log", "export", str(run_dir / "run.mcap"), "--topic", "/result", "--format", "jsonl"]) == 0
+    assert "\\u001b[2J" in capsys.readouterr().out  # JSON escapes it itself
+    monkeypatch.setattr(sys.stdout, "isatty", lambda: True)
+    assert main(["log", "export", str(run_dir / "run.mcap"), "--topic", "/result"]) == 0
+    shown = capsys.readouterr().out
+    assert "\\x1b[2J\\x1b]0;pwned\\x07EVIL" in shown and not RAW_CONTROL.search(shown)
+    monkeypatch.setattr(sys.stdout, "isatty", lambda: False)
+    assert main(["log", "export", str(run_dir / "run.mcap"), "--topic", "/result"]) == 0
+    assert TERMINAL in capsys.readouterr().out  # the data itself, for a file or a pipe
 
 
 @pytest.mark.parametrize("key", list(SERIALS))
