@@ -16,7 +16,7 @@ from bench.logfile import LogError, iter_topic, last_message, recover, summarise
 from bench.reports.text import format_limits, format_value
 from bench.rundir import sanitise
 from bench.safe_files import atomic_output, output_error, refuse_overwriting_inputs
-from bench.text_safety import print_safe, safe_text, terminal_safe
+from bench.text_safety import plot_label, print_safe, safe_text, terminal_safe
 
 
 def _table(title: str, columns, **column_options) -> Table:
@@ -247,7 +247,7 @@ def cmd_plot(args, console: Console) -> int:
     for i in range(width):
         ax.plot([t - t0 for t, v in zip(times, data, strict=True) if len(v) > i],
                 [v[i] for v in data if len(v) > i], ".-" if len(values) < 200 else "-", linewidth=0.8,
-                markersize=3, label=f"{args.field}[{i}]" if width > 1 else args.field)
+                markersize=3, label=plot_label(f"{args.field}[{i}]" if width > 1 else args.field))
     leaf = args.field.split(".")[-1].split("[")[0]
     drawn = set()
     for m in summarise(args.file).measurements:
@@ -256,10 +256,10 @@ def cmd_plot(args, console: Console) -> int:
                 if m[bound] is not None and (bound, m[bound]) not in drawn:
                     drawn.add((bound, m[bound]))
                     ax.axhline(m[bound], color="tab:red", linestyle="--", linewidth=0.8,
-                               label=f"{bound} limit {m[bound]:g} {m['unit']}")
+                               label=plot_label(f"{bound} limit {m[bound]:g} {m['unit']}"))
     ax.set_xlabel("time since the first message (s)")
-    ax.set_ylabel(args.field)
-    ax.set_title(f"{args.topic} {args.field}")
+    ax.set_ylabel(plot_label(args.field))
+    ax.set_title(plot_label(f"{args.topic} {args.field}"))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     # the default name sits in the run folder, so a link planted there is never followed; an -o is the user's

@@ -71,6 +71,12 @@ def print_safe(console: Any, text: Any, style: str = "") -> None:
     console.print(safe_text(text, style), soft_wrap=True, highlight=False)
 
 
+def plot_label(text: Any) -> str:
+    """Text for a matplotlib label, title or tick: controls made visible and '$' escaped, so a value
+    such as ``$\\frac{$`` is drawn as written instead of parsed as mathtext (which can fail the plot)."""
+    return terminal_safe(text).replace("$", r"\$")
+
+
 _XML_FORBIDDEN = re.compile("[^\t\n\r\u0020-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
 
 

@@ -7,6 +7,7 @@ or Markdown, or inject code into the calibration header flight software compiles
 
 import contextlib
 import io
+import json
 import re
 import shutil
 import subprocess
@@ -17,6 +18,7 @@ from pathlib import Path
 import pytest
 
 from bench.cli import main
+from bench.reports import write_reports
 
 INJECTION = "X */ int injected_by_serial = 1; /*"
 TERMINAL = "\x1b[2J\x1b]0;pwned\x07EVIL"
@@ -177,3 +179,13 @@ def test_the_calibration_header_compiles_clean_and_holds_the_serial_exactly(runs
     out, symbols = compile_and_run(runs[key][0], tmp_path, "-std=c99", "-trigraphs")
     assert out == SERIALS[key].encode()
     assert "injected" not in symbols
+
+
+def test_a_logged_name_that_looks_like_mathtext_is_drawn_not_parsed(runs, tmp_path):
+    """A position key of ``$\\frac{$`` from a (hostile) log used to fail the plot, and with it every report."""
+    result = json.loads((runs["markup"][0] / "result.json").read_text())
+    for p in result["data"]["positions"]:
+        p["key"] = "$\\frac{$ " + p["key"]
+    written = write_reports(tmp_path, result, log=runs["markup"][0] / "run.mcap")
+    assert {p.name for p in written} >= {"report.html", "report.md", "junit.xml"}
+    assert "data:image/png;base64," in (tmp_path / "report.html").read_text()

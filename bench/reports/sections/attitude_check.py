@@ -9,6 +9,7 @@ import numpy as np
 
 from bench.reports.section import ReportFigure, ReportSection, ReportTable
 from bench.reports.text import format_value
+from bench.text_safety import plot_label
 
 
 def attitude_check_section(result: dict[str, Any]) -> ReportSection | None:
@@ -48,7 +49,7 @@ def _plot(poses, result) -> bytes:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    names = [p["name"] for p in poses]
+    names = [plot_label(p["name"]) for p in poses]
     x = np.arange(len(names))
 
     def values(key):

@@ -9,6 +9,7 @@ import numpy as np
 
 from bench.reports.section import ReportFigure, ReportSection, ReportTable
 from bench.reports.text import format_value
+from bench.text_safety import plot_label
 
 
 def _vector(v) -> str:
@@ -55,7 +56,7 @@ def _plot(positions) -> bytes:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    keys = [p["key"] for p in positions]
+    keys = [plot_label(p["key"]) for p in positions]
     expected = np.array([p["expected_g"] for p in positions])
     raw = np.array([p["raw_g"] for p in positions]) - expected
     cal = np.array([p["calibrated_g"] for p in positions]) - expected

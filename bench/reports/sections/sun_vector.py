@@ -9,6 +9,7 @@ import numpy as np
 
 from bench.reports.section import ReportFigure, ReportSection, ReportTable
 from bench.reports.text import format_value
+from bench.text_safety import plot_label
 
 
 def azimuth_elevation_deg(v) -> tuple[float, float]:
@@ -70,7 +71,7 @@ def _sky_plot(lamps) -> bytes:
     for lamp in lamps:
         taz, tel = azimuth_elevation_deg(lamp["truth_body"])
         ax.plot(taz, tel, "o", color="tab:blue", markersize=7, fillstyle="none")
-        ax.annotate(str(lamp["index"]), (taz, tel), textcoords="offset points", xytext=(5, 5), fontsize=8)
+        ax.annotate(plot_label(lamp["index"]), (taz, tel), textcoords="offset points", xytext=(5, 5), fontsize=8)
         if lamp["estimate_body"]:
             eaz, eel = azimuth_elevation_deg(lamp["estimate_body"])
             ax.plot(eaz, eel, "x", color="tab:red", markersize=7)
