@@ -83,7 +83,7 @@ def output_error(exc: OSError, target: Path, then: str = "run the command again"
     if exc.errno in _DENIED:
         return OutputError(f"permission denied writing {name} in {folder}: give a folder you may write to (or "
                            f"fix its permissions), then {then}")
-    if exc.errno == errno.ENOENT:
+    if exc.errno == errno.ENOENT and not target.parent.is_dir():
         return OutputError(f"the folder {folder} does not exist, so {name} cannot be written: create it or give "
                            "another path")
     if exc.errno in (errno.EISDIR, errno.ENOTEMPTY, errno.EEXIST):
