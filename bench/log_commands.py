@@ -15,7 +15,7 @@ from bench.errors import EXIT_ERROR, ConfigError
 from bench.logfile import LogError, iter_topic, last_message, recover, summarise, verify
 from bench.reports.text import format_limits, format_value
 from bench.rundir import sanitise
-from bench.safe_files import atomic_output, output_error, refuse_overwriting_inputs
+from bench.safe_files import OutputError, atomic_output, refuse_overwriting_inputs
 from bench.text_safety import plot_label, print_safe, safe_text, terminal_safe
 
 
@@ -126,7 +126,8 @@ def cmd_report(args, console: Console) -> int:
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise output_error(exc, out / "result.json", "give another folder with -o") from None
+        raise OutputError(f"cannot create the folder {terminal_safe(out)} for the reports ({exc.strerror}): give "
+                          "another folder with -o") from None
     try:
         written = write_reports(out, result, log=path)
     except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:

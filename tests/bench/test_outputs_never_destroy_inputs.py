@@ -128,3 +128,22 @@ def test_report_onto_a_really_full_disk_says_so_and_leaves_only_whole_files(pris
         assert "report.html" not in {p.name for p in tiny.iterdir()}
     finally:
         subprocess.run(["umount", str(tiny)], check=False)
+
+
+def test_report_onto_a_read_only_device_is_one_sentence(pristine, tmp_path, capsys):
+    if sys.platform != "linux" or os.geteuid() != 0 or shutil.which("mount") is None:
+        pytest.skip("mounting a read-only tmpfs needs root on Linux with mount(8)")
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=64k", "tmpfs", str(ro)], capture_output=True)
+    if mounted.returncode != 0:
+        pytest.skip(f"mount is not permitted here: {mounted.stderr.decode().strip()}")
+    try:
+        assert main(["log", "report", str(pristine / "run.mcap"), "-o", str(ro)]) == EXIT_ERROR
+        assert f"error: the device holding {ro} is read-only, so result.json cannot be written there" in \
+            capsys.readouterr().err
+        assert main(["log", "report", str(pristine / "run.mcap"), "-o", str(ro / "sub")]) == EXIT_ERROR
+        assert capsys.readouterr().err == (f"error: cannot create the folder {ro / 'sub'} for the reports (Read-only "
+                                           "file system): give another folder with -o\n")
+    finally:
+        subprocess.run(["umount", str(ro)], check=False)
