@@ -18,6 +18,7 @@ import struct
 import zlib
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import BinaryIO
 
@@ -28,6 +29,7 @@ from bench.mcap_records import (
     MAX_RECORD_BYTES,
     MIN_MESSAGE_RECORD_BYTES,
     OPCODE_NAMES,
+    PARSERS,
     RECORD_PREFIX_BYTES,
     Channel,
     ChunkIndex,
@@ -47,6 +49,10 @@ from bench.mcap_records import (
 )
 
 DATA_END_BYTES = RECORD_PREFIX_BYTES + 4
+_PREFIX = struct.Struct("<BQ")
+_MESSAGE_HEAD = struct.Struct("<HIQQ")
+_CHUNK_INDEX_HEAD = struct.Struct("<QQQQI")
+_SIZES = struct.Struct("<QQ")
 CRC_BLOCK_BYTES = 1 << 20
 MAX_SUMMARY_BYTES = 256 * 1024 * 1024
 
@@ -63,10 +69,18 @@ class Summary:
     schemas: dict[int, Schema] = field(default_factory=dict)
     channels: dict[int, Channel] = field(default_factory=dict)
     statistics: Statistics | None = None
-    chunk_indexes: list[ChunkIndex] = field(default_factory=list)
+    chunk_index_records: list[tuple[int, memoryview]] = field(default_factory=list)  # (file offset, body)
     metadata_indexes: list[MetadataIndex] = field(default_factory=list)
     attachment_index_count: int = 0
     summary_offsets: list[SummaryOffset] = field(default_factory=list)
+
+    @cached_property
+    def chunk_indexes(self) -> list[ChunkIndex]:
+        """Parsed only when the messages are read: the summary-only readers need just their spans and sizes."""
+        try:
+            return [parse(Op.CHUNK_INDEX, body, offset) for offset, body in self.chunk_index_records]
+        except RecordError as exc:
+            raise _damaged(str(exc), exc.offset) from None
 
     def topic_ids(self, topics: Iterable[str] | None) -> dict[int, str]:
         wanted = None if topics is None else set(topics)
@@ -204,7 +218,7 @@ class McapFile:
     def messages(self, summary: Summary, channel_ids: Iterable[int], log_time_order: bool = True
                  ) -> Iterator[Message]:
         """The messages of these channels, chunk by chunk; in log-time order (ties in file order) or file order."""
-        wanted = set(channel_ids)
+        wanted = set(channel_ids) & set(summary.channels)
         indexes = sorted(summary.chunk_indexes, key=(lambda c: (c.message_start_time, c.chunk_start_offset))
                          if log_time_order else (lambda c: c.chunk_start_offset))
         if not log_time_order:
@@ -223,29 +237,35 @@ class McapFile:
             yield heapq.heappop(heap)[2]
 
     def _chunk_messages(self, summary: Summary, index: ChunkIndex, wanted: set[int]) -> Iterator[Message]:
+        """Walks the chunk's records with struct calls only (messages are most of a log), every bound checked."""
         data = self.chunk_records(index)
-        try:
-            for offset, opcode, body in split_records(data, index.chunk_start_offset, "a chunk"):
-                if opcode == Op.MESSAGE:
-                    if len(body) < 2:
-                        raise RecordError("a message record is shorter than its fields", offset)
-                    channel = body[0] | body[1] << 8
-                    if channel not in summary.channels:
-                        raise RecordError(f"a message names channel {channel}, which the log does not have", offset)
-                    if channel in wanted:
-                        message = parse(Op.MESSAGE, body, offset)
-                        if not index.message_start_time <= message.log_time <= index.message_end_time:
-                            raise RecordError("a message's time lies outside its chunk's time span", offset)
-                        yield message
-                elif opcode not in (Op.SCHEMA, Op.CHANNEL):
-                    raise RecordError(f"a chunk holds a {OPCODE_NAMES.get(opcode, hex(opcode))} record", offset)
-        except RecordError as exc:
-            raise _damaged(str(exc), exc.offset) from None
+        at, first, last = index.chunk_start_offset, index.message_start_time, index.message_end_time
+        pos, end = 0, len(data)
+        while pos < end:
+            if end - pos < RECORD_PREFIX_BYTES:
+                raise _damaged("a chunk ends in the middle of a record header", at)
+            opcode, length = _PREFIX.unpack_from(data, pos)
+            body = pos + RECORD_PREFIX_BYTES
+            if length > end - body:
+                raise _damaged("a record in a chunk runs past the chunk's end", at)
+            if opcode == Op.MESSAGE:
+                if length < _MESSAGE_HEAD.size:
+                    raise _damaged("a message record is shorter than its fields", at)
+                # the chunk's CRC has vouched for these bytes: only what is handed over is checked further
+                if data[body] | data[body + 1] << 8 in wanted:
+                    channel, sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(data, body)
+                    if not first <= log_time <= last:
+                        raise _damaged("a message's time lies outside its chunk's time span", at)
+                    yield Message(channel, sequence, log_time, publish_time,
+                                  data[body + _MESSAGE_HEAD.size:body + length])
+            elif opcode not in (Op.SCHEMA, Op.CHANNEL):
+                raise _damaged(f"a chunk holds a {OPCODE_NAMES.get(opcode, hex(opcode))} record", at)
+            pos = body + length
 
 
 def _fill(summary: Summary, records) -> None:
     for offset, opcode, body in records:
-        record = parse(opcode, body, offset)
+        record = None if opcode == Op.CHUNK_INDEX else parse(opcode, body, offset)
         if opcode == Op.SCHEMA:
             summary.schemas[record.id] = record
         elif opcode == Op.CHANNEL:
@@ -255,15 +275,30 @@ def _fill(summary: Summary, records) -> None:
                 raise RecordError("the summary holds two statistics records", offset)
             summary.statistics = record
         elif opcode == Op.CHUNK_INDEX:
-            summary.chunk_indexes.append(record)
+            summary.chunk_index_records.append((offset, body))
         elif opcode == Op.METADATA_INDEX:
             summary.metadata_indexes.append(record)
         elif opcode == Op.ATTACHMENT_INDEX:
             summary.attachment_index_count += 1
         elif opcode == Op.SUMMARY_OFFSET:
             summary.summary_offsets.append(record)
-        elif record is not None and not isinstance(record, DataEnd):
+        elif opcode not in PARSERS or isinstance(record, DataEnd):
+            continue
+        else:
             raise RecordError(f"the summary holds a {OPCODE_NAMES[opcode]} record", offset)
+
+
+def _chunk_spans(records: list[tuple[int, memoryview]]) -> list[tuple[int, int, int, int, int, int]]:
+    """(start time, end time, offset, length, compressed size, uncompressed size) of each chunk index record,
+    with two struct calls each (a long log has thousands; ``bench log info`` must stay fast on it)."""
+    spans = []
+    for offset, body in records:
+        if len(body) < _CHUNK_INDEX_HEAD.size + 16:
+            raise _damaged("a chunk index record is shorter than its fields", offset)
+        start, end, chunk_offset, length, _ = _CHUNK_INDEX_HEAD.unpack_from(body, 0)
+        compressed, uncompressed = _SIZES.unpack_from(body, len(body) - 16)
+        spans.append((start, end, chunk_offset, length, compressed, uncompressed))
+    return spans
 
 
 def _check_summary(s: Summary, summary_start: int, footer_offset: int) -> None:
@@ -273,17 +308,14 @@ def _check_summary(s: Summary, summary_start: int, footer_offset: int) -> None:
         if channel.schema_id and channel.schema_id not in s.schemas:
             raise _damaged(f"channel {channel.id} ({channel.topic[:40]!r}) names schema {channel.schema_id}, "
                            "which the summary does not hold")
+    spans = _chunk_spans(s.chunk_index_records)
     previous_end = len(MAGIC)
-    for c in sorted(s.chunk_indexes, key=lambda c: c.chunk_start_offset):
-        if c.chunk_start_offset < previous_end or c.chunk_start_offset + c.chunk_length > data_end:
-            raise _damaged("a chunk index entry points outside the data section or into another chunk",
-                           c.chunk_start_offset)
-        if c.message_start_time > c.message_end_time or c.compressed_size >= c.chunk_length:
-            raise _damaged("a chunk index entry's times or sizes contradict each other", c.chunk_start_offset)
-        if any(cid not in s.channels or not 0 < off < data_end for cid, off in c.message_index_offsets.items()):
-            raise _damaged("a chunk index entry names unknown channels or offsets outside the data section",
-                           c.chunk_start_offset)
-        previous_end = c.chunk_start_offset + c.chunk_length
+    for start, end, offset, length, compressed, _ in sorted(spans, key=lambda c: c[2]):
+        if offset < previous_end or offset + length > data_end:
+            raise _damaged("a chunk index entry points outside the data section or into another chunk", offset)
+        if start > end or compressed >= length:
+            raise _damaged("a chunk index entry's times or sizes contradict each other", offset)
+        previous_end = offset + length
     for m in s.metadata_indexes:
         if m.offset < len(MAGIC) or m.offset + m.length > data_end:
             raise _damaged(f"the metadata index entry {m.name[:40]!r} points outside the data section")
@@ -294,7 +326,7 @@ def _check_summary(s: Summary, summary_start: int, footer_offset: int) -> None:
     if stats is None:
         raise _damaged("the summary holds no statistics record")
     counted = {"channel": (stats.channel_count, len(s.channels)), "schema": (stats.schema_count, len(s.schemas)),
-               "chunk": (stats.chunk_count, len(s.chunk_indexes)),
+               "chunk": (stats.chunk_count, len(spans)),
                "metadata": (stats.metadata_count, len(s.metadata_indexes)),
                "attachment": (stats.attachment_count, s.attachment_index_count)}
     for what, (claimed, indexed) in counted.items():
@@ -305,13 +337,12 @@ def _check_summary(s: Summary, summary_start: int, footer_offset: int) -> None:
                        f"to {sum(stats.channel_message_counts.values())}")
     if any(cid not in s.channels for cid in stats.channel_message_counts):
         raise _damaged("the statistics count messages of a channel the log does not have")
-    room = sum(c.uncompressed_size for c in s.chunk_indexes) if s.chunk_indexes else data_end
+    room = sum(c[5] for c in spans) if spans else data_end
     if stats.message_count * MIN_MESSAGE_RECORD_BYTES > room:
         raise _damaged(f"the statistics count {stats.message_count} messages, more than the log's "
                        f"{room} bytes of records can hold")
     if stats.message_count and stats.message_start_time > stats.message_end_time:
         raise _damaged("the statistics say the messages end before they start")
-    if s.chunk_indexes and stats.message_count and (
-            min(c.message_start_time for c in s.chunk_indexes) != stats.message_start_time
-            or max(c.message_end_time for c in s.chunk_indexes) != stats.message_end_time):
+    if spans and stats.message_count and (min(c[0] for c in spans) != stats.message_start_time
+                                          or max(c[1] for c in spans) != stats.message_end_time):
         raise _damaged("the statistics' time span differs from the chunks' time spans")

@@ -227,8 +227,17 @@ def _channel(f: Fields) -> Channel:
     return Channel(f.u16(), f.u16(), f.text(), f.text(), f.text_map())
 
 
+_MESSAGE_HEAD = struct.Struct("<HIQQ")
+_CHUNK_INDEX_HEAD = struct.Struct("<QQQQI")
+_CHUNK_INDEX_TAIL = struct.Struct("<QQ")
+
+
 def _message(f: Fields) -> Message:
-    return Message(f.u16(), f.u32(), f.u64(), f.u64(), f.rest())
+    """Messages are most of a log: read with one struct call (the hot path of every message reader)."""
+    body = f.body
+    if len(body) < _MESSAGE_HEAD.size:
+        raise RecordError("the message record is shorter than its fields", f.offset)
+    return Message(*_MESSAGE_HEAD.unpack_from(body, 0), bytes(body[_MESSAGE_HEAD.size:]))
 
 
 def _chunk(f: Fields) -> ChunkHeader:
@@ -236,12 +245,26 @@ def _chunk(f: Fields) -> ChunkHeader:
 
 
 def _chunk_index(f: Fields) -> ChunkIndex:
-    start, end, offset, length = f.u64(), f.u64(), f.u64(), f.u64()
-    block, offsets = f.block(), {}
-    while not block.at_end():
-        channel = block.u16()
-        offsets[channel] = block.u64()
-    return ChunkIndex(start, end, offset, length, offsets, f.u64(), f.text(), f.u64(), f.u64())
+    """One per chunk in the summary, read by every summary reader: struct calls rather than field by field."""
+    body, size = f.body, len(f.body)
+    if size < _CHUNK_INDEX_HEAD.size:
+        raise RecordError("the chunk index record is shorter than its fields", f.offset)
+    start, end, offset, length, map_bytes = _CHUNK_INDEX_HEAD.unpack_from(body, 0)
+    pos = _CHUNK_INDEX_HEAD.size
+    if map_bytes % 10 or pos + map_bytes + 12 > size:
+        raise RecordError("the chunk index record's message index map does not fit it", f.offset)
+    offsets = dict(struct.iter_unpack("<HQ", body[pos:pos + map_bytes])) if map_bytes else {}
+    pos += map_bytes
+    (index_length, n) = struct.unpack_from("<QI", body, pos)
+    pos += 12
+    if pos + n + _CHUNK_INDEX_TAIL.size > size:
+        raise RecordError("the chunk index record is shorter than its fields", f.offset)
+    try:
+        compression = bytes(body[pos:pos + n]).decode("utf-8")
+    except UnicodeDecodeError:
+        raise RecordError("the chunk index record's compression is not UTF-8", f.offset) from None
+    compressed, uncompressed = _CHUNK_INDEX_TAIL.unpack_from(body, pos + n)
+    return ChunkIndex(start, end, offset, length, offsets, index_length, compression, compressed, uncompressed)
 
 
 def _message_index(f: Fields) -> MessageIndex:
@@ -341,8 +364,8 @@ def _bounded_zstd(payload: bytes, declared: int, offset: int) -> bytes:
     out = bytearray()
     reader = zstandard.ZstdDecompressor().stream_reader(payload, read_across_frames=True)
     try:
-        while True:
-            block = reader.read(min(1 << 20, declared - len(out) + 1))
+        while True:  # never asks for more than one byte past the declared size
+            block = reader.read(declared - len(out) + 1)
             if not block:
                 break
             out += block
