@@ -9,6 +9,7 @@ from rich.table import Table
 
 from bench.errors import BenchError
 from bench.station import Station
+from bench.text_safety import safe_text
 from drivers.ak8963 import AK8963
 from drivers.chip import DeviceIdentityError
 from drivers.i2c import I2CError
@@ -106,9 +107,11 @@ def print_check(console: Console, rows: list[CheckRow]) -> None:
     for column in ("device", "where", "answer", "status"):
         table.add_column(column)
     for r in rows:
-        table.add_row(r.device, r.where, r.answer, "[green]ok[/green]" if r.ok else "[red]NOT OK[/red]")
+        # station files and devices are outside text: shown as written, never read as markup or escapes
+        table.add_row(safe_text(r.device), safe_text(r.where), safe_text(r.answer),
+                      "[green]ok[/green]" if r.ok else "[red]NOT OK[/red]")
     console.print(table)
     bad = [r for r in rows if not r.ok]
-    console.print(f"{len(rows) - len(bad)} of {len(rows)} answered as expected."
-                  + (f" Not answering: {', '.join(r.device for r in bad)}." if bad else ""),
-                  style="bold red" if bad else "bold green", markup=False, highlight=False)
+    console.print(safe_text(f"{len(rows) - len(bad)} of {len(rows)} answered as expected."
+                            + (f" Not answering: {', '.join(r.device for r in bad)}." if bad else ""),
+                            style="bold red" if bad else "bold green"), highlight=False)

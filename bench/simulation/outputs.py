@@ -22,6 +22,7 @@ import numpy as np
 
 from bench import log_schema as topics
 from bench.runlog import RunLog
+from bench.safe_files import write_bytes_atomic, write_text_atomic
 from bench.simulation.attitude_study import StudyResult
 
 DEG = np.pi / 180
@@ -200,19 +201,19 @@ def write_report(result: StudyResult, folder: Path, stats: dict[str, Any]) -> No
         html.append(f"<figure><img alt='{escape(name)}' src='data:image/png;base64,"
                     f"{base64.b64encode(png).decode('ascii')}'><figcaption>{escape(name)}</figcaption></figure>")
     html.append("</body></html>\n")
-    (folder / "report.html").write_text("\n".join(html), encoding="utf-8")
+    write_text_atomic(folder / "report.html", "\n".join(html))
     md = [f"# {title}", "", intro, "", "| item | value |", "|---|---|"]
     md += [f"| {k} | {v} |" for k, v in rows]
     for i, (name, png) in enumerate(figures):
         fname = f"figure_{i + 1}.png"
-        (folder / fname).write_bytes(png)
+        write_bytes_atomic(folder / fname, png)
         md += ["", f"![{name}]({fname})"]
-    (folder / "report.md").write_text("\n".join(md) + "\n", encoding="utf-8")
+    write_text_atomic(folder / "report.md", "\n".join(md) + "\n")
 
 
 def write_all(result: StudyResult, folder: Path, stats: dict[str, Any]) -> None:
     started = time.time()
-    (folder / "summary.json").write_text(json.dumps({"options": asdict(result.options), "statistics": stats},
-                                                    indent=2) + "\n", encoding="utf-8")
+    write_text_atomic(folder / "summary.json", json.dumps({"options": asdict(result.options), "statistics": stats},
+                                                          indent=2) + "\n")
     write_log(result, folder / "simulation.mcap", started, stats)
     write_report(result, folder, stats)

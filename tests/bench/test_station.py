@@ -122,3 +122,19 @@ def test_check_names_what_does_not_answer(capsys):
     assert main(["check", "--station", str(DATA_DIR / "stations" / "linux_i2c.toml")]) == 3
     out = capsys.readouterr().out
     assert "/dev/i2c-1 does not exist" in out and "Not answering: transport" in out
+
+
+def test_station_check_prints_station_text_as_written_never_as_terminal_codes_or_markup():
+    import io
+
+    from rich.console import Console
+
+    from bench.check import CheckRow, print_check
+
+    out = io.StringIO()
+    console = Console(file=out, force_terminal=True, width=200)
+    hostile = "\x1b]0;pwned\x07/dev/tty[bold]X[/bold]"
+    print_check(console, [CheckRow("MPU-9250", hostile, "\x1b[2Jgone", False)])
+    text = out.getvalue()
+    assert "\x1b]0;" not in text and "\x07" not in text and "\x1b[2J" not in text
+    assert "[bold]X[/bold]" in text and "\\x1b" in text
