@@ -1,0 +1,228 @@
+"""What each value in a run log may be: the topics' JSON schemas with the ranges the code relies on.
+
+The schemas of :mod:`bench.log_schema` say the types, keys, enums and array
+lengths; this table adds what they cannot (an I2C address is 0..127, a time
+lies between 2000 and 2100, a gain is one the TCS34725 has, a direction is a
+unit vector) and describes the event fields and the result document that
+replay, re-analysis and the reports read. :mod:`bench.log_values` compiles it.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import numpy as np
+
+from bench.analysis.six_position import POSITIONS
+from bench.log_schema import ALL_TOPICS, SIMULATION_TOPICS
+from drivers.tcs34725_registers import GAINS
+
+MAX_TEXT = 10_000  # characters of any text (event messages and error sentences are far shorter)
+MAX_NAME = 200  # characters of a name: a face, a pose, a step, a measurement, a serial
+MAX_NUMBER = 1e15  # magnitude of any number without a tighter range: beyond every physical value logged here
+MAX_ITEMS = 1_000_000  # items of a list without a tighter bound
+MAX_READ_BYTES = 65_536  # the largest read any transport moves in one transaction
+EPOCH_LOW_S, EPOCH_HIGH_S = 946_684_800.0, 4_102_444_800.0  # 2000-01-01 .. 2100-01-01, s since the Unix epoch
+MAX_LAMPS = 64
+MAX_FACES = 8  # a TCA9548A has 8 channels
+
+
+def number(low: float = -MAX_NUMBER, high: float = MAX_NUMBER, null: bool = False) -> dict[str, Any]:
+    return {"type": ["number", "null"] if null else "number", "minimum": low, "maximum": high}
+
+
+def result_number(low: float = -MAX_NUMBER, high: float = MAX_NUMBER) -> dict[str, Any]:
+    """A number in a result's data: null or NaN where the run could not compute it."""
+    return {**number(low, high, null=True), "x-nan": True}
+
+
+def integer(low: int, high: int, null: bool = False) -> dict[str, Any]:
+    return {"type": ["integer", "null"] if null else "integer", "minimum": low, "maximum": high}
+
+
+def text(longest: int = MAX_TEXT, enum=None, null: bool = False) -> dict[str, Any]:
+    spec: dict[str, Any] = {"type": ["string", "null"] if null else "string", "maxLength": longest}
+    if enum is not None:
+        spec["enum"] = list(enum)
+    return spec
+
+
+def vector(n: int, item: dict[str, Any] | None = None, null: bool = False) -> dict[str, Any]:
+    return {"type": ["array", "null"] if null else "array", "items": item or number(), "minItems": n, "maxItems": n}
+
+
+def listing(item: dict[str, Any], longest: int = MAX_ITEMS, shortest: int = 0) -> dict[str, Any]:
+    return {"type": "array", "items": item, "minItems": shortest, "maxItems": longest}
+
+
+def obj(properties: dict[str, Any], required=(), null: bool = False) -> dict[str, Any]:
+    return {"type": ["object", "null"] if null else "object", "properties": properties, "required": list(required)}
+
+
+def mapping(values: dict[str, Any]) -> dict[str, Any]:
+    """An object whose keys are names (faces) and whose values all have one schema."""
+    return {"type": "object", "additionalProperties": values}
+
+
+def _is_unit(v) -> bool:
+    return abs(float(np.linalg.norm(v)) - 1.0) <= 1e-3
+
+
+def _is_rotation(m) -> bool:
+    a = np.asarray(m, float)
+    return bool(np.allclose(a @ a.T, np.eye(3), atol=1e-4)) and abs(float(np.linalg.det(a)) - 1.0) <= 1e-4
+
+
+def _is_invertible(m) -> bool:
+    return abs(float(np.linalg.det(np.asarray(m, float)))) >= 1e-6
+
+
+TIME = {**number(EPOCH_LOW_S, EPOCH_HIGH_S), "x-describe": "a time from 2000 to 2100 (s since the Unix epoch)"}
+BOOL = {"type": "boolean"}
+NAME = text(MAX_NAME)
+UNIT_VECTOR = {**vector(3, number(-1.001, 1.001)), "x-check": _is_unit,
+               "x-describe": "a unit vector of 3 numbers"}
+MATRIX3 = vector(3, vector(3))
+ROTATION = {**MATRIX3, "x-check": _is_rotation, "x-describe": "a 3×3 rotation matrix"}
+INVERTIBLE = {**MATRIX3, "x-check": _is_invertible, "x-describe": "an invertible 3×3 matrix"}
+COUNTS16 = vector(3, integer(-32768, 32767))
+FIELD_UT = vector(3, number(-1e4, 1e4))  # µT: the AK8963 reads ±4912 µT
+QUATERNION = vector(4, number(-1.001, 1.001))
+POSITION_KEYS = [p.key for p in POSITIONS]
+OUTCOMES = ["PASS", "FAIL", "ERROR", "ABORTED"]
+
+# Per topic: the ranges added to the log_schema property of the same name.
+RANGES: dict[str, dict[str, dict[str, Any]]] = {
+    "/bus/transaction": {"seq": integer(0, 2 ** 53), "time": TIME, "end": TIME, "bus": text(1000),
+                         "address": integer(0, 127),
+                         "write": {"maxLength": 4 * MAX_READ_BYTES, "x-maxBytes": MAX_READ_BYTES},
+                         "read_length": integer(0, MAX_READ_BYTES),
+                         "read": {"maxLength": 4 * MAX_READ_BYTES, "x-maxBytes": MAX_READ_BYTES}},
+    "/imu/sample": {"sample_time": TIME, "accel_counts": COUNTS16, "gyro_counts": COUNTS16,
+                    "temperature_counts": integer(-32768, 32767), "accel_g": vector(3, number(-64, 64)),
+                    "gyro_dps": vector(3, number(-1e4, 1e4)), "temperature_c": number(-300, 300),
+                    "position": NAME, "phase": NAME},
+    "/fixture/state": {"time": TIME, "fixture": NAME, "requested": NAME, "attempt": integer(0, 10 ** 6),
+                       "placed": text(MAX_NAME, null=True), "body_from_lab_quaternion": vector(4, null=True)},
+    "/procedure/event": {"time": TIME, "step": NAME, "event": NAME, "level": NAME},
+    "/operator/prompt": {"time": TIME, "kind": NAME},
+    "/measurement": {"time": TIME, "name": NAME, "unit": NAME, "step": NAME},
+    "/light/reading": {"time": TIME, "face": NAME, "mux_channel": integer(0, 7),
+                       "lamp": integer(0, MAX_LAMPS - 1, null=True), "clear": integer(0, 65535),
+                       "red": integer(0, 65535), "green": integer(0, 65535), "blue": integer(0, 65535),
+                       "atime": integer(0, 255), "gain": {"enum": list(GAINS)},
+                       "integration_ms": number(0, 1000), "lux": number(-1e7, 1e7),
+                       "cct_k": number(-1e9, 1e9, null=True)},
+    "/light/estimate": {"time": TIME, "lamp": integer(0, MAX_LAMPS - 1)},
+    "/mag/sample": {"sample_time": TIME, "field_uT": FIELD_UT, "raw_counts": COUNTS16},
+    "/attitude/estimate": {"time": TIME, "pose": NAME, "lamp": integer(0, MAX_LAMPS - 1)},
+}
+
+
+def _topic_spec(topic) -> dict[str, Any]:
+    spec = copy.deepcopy(topic.schema)
+    for key, extra in RANGES.get(topic.name, {}).items():
+        spec["properties"][key] = {**spec["properties"][key], **extra}
+    return spec
+
+
+RESULT_MEASUREMENT = obj({"name": NAME, "value": number(null=True), "unit": NAME, "low": number(null=True),
+                          "high": number(null=True), "outcome": text(enum=["PASS", "FAIL"]),
+                          "description": text(), "step": NAME},
+                         ["name", "value", "unit", "low", "high", "outcome"])
+
+STEP = obj({"name": NAME, "title": text(1000), "outcome": text(enum=[*OUTCOMES, "SKIPPED"]),
+            "started": number(null=True), "ended": number(null=True), "message": text()},
+           ["name", "title", "outcome"])
+
+RESULT_DOCUMENT = obj({
+    "schema": NAME, "procedure": NAME, "title": text(1000), "outcome": text(enum=OUTCOMES),
+    "dut": obj({"serial": NAME}, ["serial"]), "station": obj({"name": NAME}, ["name"]),
+    "software": obj({"name": NAME, "version": NAME}, ["version"]),
+    "started": text(64, null=True), "ended": text(64, null=True), "duration_s": number(0, 1e9, null=True),
+    "error": text(null=True), "aborted": text(null=True), "warnings": listing(text(), 10_000),
+    "steps": listing(STEP, 10_000), "measurements": listing(RESULT_MEASUREMENT, 100_000),
+    "data": {"type": ["object", "null"]},
+    "calibration": obj({"accel": obj({
+        "matrix": MATRIX3, "offset": vector(3), "matrix_std_error": MATRIX3, "offset_std_error": vector(3),
+        "accel_range_g": integer(2, 16), "model": text(1000), "samples": integer(0, 10 ** 9)},
+        ["matrix", "offset", "matrix_std_error", "offset_std_error", "accel_range_g"])}, null=True),
+}, ["procedure", "outcome", "measurements", "steps", "dut", "station", "software", "title", "started", "ended",
+    "duration_s"])
+
+MAG_CALIBRATION = obj({"hard_iron_uT": FIELD_UT, "soft_iron": INVERTIBLE, "source": text(1000)},
+                      ["hard_iron_uT", "soft_iron", "source"], null=True)
+RESULT_FACE = obj({"face": NAME, "normal_body": UNIT_VECTOR, "mux_channel": integer(0, 7), "identified": BOOL,
+                   "problem": text(), "responsivity_used": result_number(), "dark_counts": result_number()},
+                  ["face", "normal_body", "identified"])
+LIGHT_SETTINGS = {"dark_readings": integer(1, 10_000), "threshold_sigma": number(0, 1e6),
+                  "readings_per_lamp": integer(1, 10_000)}
+
+# The `data` of each procedure's result document, as far as re-analysis and the report sections read it.
+RESULT_DATA: dict[str, dict[str, Any]] = {
+    "six-position": obj({
+        "imu": obj({"accel_range_g": {"type": "integer", "enum": [2, 4, 8, 16]}}, ["accel_range_g"]),
+        "positions": listing(obj({"key": text(MAX_NAME, enum=POSITION_KEYS), "seed_label": NAME,
+                                  "expected_g": vector(3), "raw_g": vector(3), "calibrated_g": vector(3, null=True),
+                                  "residual_mg": result_number(), "samples": integer(0, 10 ** 9),
+                                  "temperature_c": number(-300, 300), "attempts": integer(0, 10 ** 6),
+                                  "captures_discarded": integer(0, 10 ** 6)},
+                                 ["key", "seed_label", "expected_g", "raw_g", "samples", "temperature_c"]), 6),
+        "calibration": obj({"matrix": MATRIX3, "offset": vector(3), "offset_std_error": vector(3)},
+                           ["matrix", "offset", "offset_std_error"], null=True)}, ["imu"]),
+    "sun-vector": obj({
+        "faces": listing(RESULT_FACE, MAX_FACES),
+        "lamps": listing(obj({"index": integer(0, MAX_LAMPS - 1), "truth_body": UNIT_VECTOR,
+                              "estimate_body": vector(3, null=True), "error_deg": result_number(0, 360),
+                              "faces_used": listing(NAME, MAX_FACES), "reason": text(),
+                              "faces": mapping(obj({"clear": number(0, 65535), "atime": integer(0, 255),
+                                                    "gain": {"type": "integer", "enum": list(GAINS)},
+                                                    "saturated": BOOL}, ["clear", "atime", "gain", "saturated"]))},
+                             ["index", "truth_body", "estimate_body", "error_deg", "faces_used"]), MAX_LAMPS),
+        "settings": obj(LIGHT_SETTINGS, ["dark_readings", "threshold_sigma"]),
+        "face_calibration": mapping(obj({"responsivity": number(0, 1e6), "dark_offset_counts": number()},
+                                        ["responsivity", "dark_offset_counts"])),
+        "rms_error_deg": result_number(0, 360), "max_error_deg": result_number(0, 360)},
+        ["faces", "lamps"]),
+    "attitude-check": obj({
+        "faces": listing(RESULT_FACE, MAX_FACES),
+        "poses": listing(obj({"name": NAME, "body_from_fixture": ROTATION, "error_deg": result_number(0, 360),
+                              "three_sigma_deg": result_number(), "faces_used": listing(NAME, MAX_FACES),
+                              "reason": text()}, ["name", "body_from_fixture"]), 1000),
+        "lamp": obj({"index": integer(0, MAX_LAMPS - 1), "direction_fixture": UNIT_VECTOR},
+                    ["index", "direction_fixture"]),
+        "lab_field_fixture_uT": FIELD_UT, "lab_field_source": text(1000), "magnetometer_calibration": MAG_CALIBRATION,
+        "settings": obj({**LIGHT_SETTINGS, "sun_sigma_deg": number(1e-6, 180), "field_sigma_deg": number(1e-6, 180),
+                         "mag_samples": integer(1, 10 ** 6)},
+                        ["dark_readings", "threshold_sigma", "sun_sigma_deg", "field_sigma_deg", "mag_samples"])},
+        ["faces", "poses", "lamp", "lab_field_fixture_uT", "lab_field_source", "settings"]),
+}
+
+# The fields of the /procedure/event events that replay and re-analysis build from.
+EVENT_FIELDS: dict[str, dict[str, Any]] = {
+    "panel_identified": obj({"idn": text(1000), "lamps": integer(1, MAX_LAMPS), "body_from_fixture": ROTATION,
+                             "lamp_directions_fixture": listing(UNIT_VECTOR, MAX_LAMPS, 1)},
+                            ["idn", "lamps", "body_from_fixture", "lamp_directions_fixture"]),
+    "attitude_setup": obj({"lamp": integer(0, MAX_LAMPS - 1), "lamp_direction_fixture": UNIT_VECTOR,
+                           "lab_field_fixture_uT": FIELD_UT, "lab_field_source": text(1000),
+                           "poses": listing(obj({"name": NAME, "description": text(1000),
+                                                 "body_from_fixture": ROTATION},
+                                                ["name", "description", "body_from_fixture"]), 1000, 1),
+                           "magnetometer_calibration": MAG_CALIBRATION},
+                          ["lamp", "lab_field_fixture_uT", "lab_field_source", "poses"]),
+    "responsivity": obj({"responsivities": mapping(number(1e-9, 1e6)), "source": text(1000)}, ["responsivities"]),
+    "capture_done": obj({"position": text(MAX_NAME, enum=POSITION_KEYS), "samples": integer(0, 10 ** 9)},
+                        ["position", "samples"]),
+}
+
+RUN_METADATA = mapping(text())
+RUN_OPTIONS = obj({"capture_seconds": number(0.001, 3600), "calibrate_faces": BOOL,
+                   "calibration": {"type": ["array", "null"], "items": text(4096), "maxItems": 16},
+                   "calibrate_magnetometer": BOOL, "duration_s": number(0.001, 86_400), "rate_hz": number(4, 1000)})
+RUN_WIRING = obj({"imu_address": integer(0x08, 0x77), "mux_address": integer(0x70, 0x77),
+                  "faces": listing(obj({"face": NAME, "normal_body": UNIT_VECTOR, "mux_channel": integer(0, 7)},
+                                       ["face", "normal_body", "mux_channel"]), MAX_FACES)},
+                 ["imu_address", "mux_address", "faces"])
+
+TOPIC_SPECS: dict[str, dict[str, Any]] = {t.name: _topic_spec(t) for t in (*ALL_TOPICS, *SIMULATION_TOPICS)}
