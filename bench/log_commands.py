@@ -12,6 +12,8 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.errors import EXIT_ERROR, ConfigError
+from bench.log_specs import MAX_NUMBER
+from bench.log_values import fail, validate_measurements, validate_result_document
 from bench.logfile import LogError, iter_topic, last_message, recover, summarise, verify
 from bench.reports.text import format_limits, format_value
 
@@ -111,6 +113,7 @@ def cmd_report(args, console: Console) -> int:
     result = last_message(path, "/result")
     if result is None:
         raise LogError(f"{path} holds no /result message: the run did not end, so there is no report to remake")
+    validate_result_document(result, f"{path}: the /result message")  # before any file is written
     result["log"] = {"file": path.name, "sha256": sha256_of(path)}
     out = Path(args.output) if args.output else path.parent
     out.mkdir(parents=True, exist_ok=True)
@@ -207,12 +210,12 @@ def cmd_plot(args, console: Console) -> int:
     from bench.logfile import summarise
 
     times, values = [], []
-    for t, message in iter_topic(args.file, args.topic):
+    for number, (t, message) in enumerate(iter_topic(args.file, args.topic), start=1):
         value = _field(message, args.field)
         if value is None:
             continue
         times.append(t / 1e9)
-        values.append(value)
+        values.append(_plottable(value, f"{args.file}: {args.topic} message {number}", args.field))
     if not values:
         raise LogError(f"{args.file}: no {args.topic} message has a numeric field {args.field!r}")
     t0 = times[0]
@@ -225,7 +228,7 @@ def cmd_plot(args, console: Console) -> int:
                 markersize=3, label=f"{args.field}[{i}]" if width > 1 else args.field)
     leaf = args.field.split(".")[-1].split("[")[0]
     drawn = set()
-    for m in summarise(args.file).measurements:
+    for m in validate_measurements(summarise(args.file).measurements, f"{args.file}: the result metadata"):
         if leaf and leaf in m["name"]:
             for bound in ("low", "high"):
                 if m[bound] is not None and (bound, m[bound]) not in drawn:
@@ -255,13 +258,19 @@ def _field(message: dict, path: str):
             value = value[int(part)]
         else:
             return None
-    if isinstance(value, bool):
-        return float(value)
     if isinstance(value, (int, float)):
-        return float(value)
+        return value
     if isinstance(value, list) and value and all(isinstance(v, (int, float)) for v in value):
-        return [float(v) for v in value]
+        return value
     return None
+
+
+def _plottable(value, where: str, field: str) -> float | list[float]:
+    """A plotted value as floats; a number no float holds, or not finite, is named (matplotlib would fail on it)."""
+    for i, v in enumerate(value if isinstance(value, list) else [value]):
+        if not isinstance(v, bool) and not -MAX_NUMBER <= v <= MAX_NUMBER:  # NaN compares false too
+            fail(where, (field, i) if isinstance(value, list) else (field,), v, "a finite number")
+    return [float(v) for v in value] if isinstance(value, list) else float(value)
 
 
 def cmd_reanalyze(args, console: Console) -> int:

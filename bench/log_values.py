@@ -109,7 +109,7 @@ def _describe_one(spec: dict[str, Any], kind: str) -> str:
     if kind in ("integer", "number"):
         low, high = spec.get("minimum"), spec.get("maximum")
         noun = "an integer" if kind == "integer" else "a finite number"
-        if low is not None and high is not None:
+        if low is not None and high is not None and (low, high) != (-specs.MAX_NUMBER, specs.MAX_NUMBER):
             return f"{noun} {low:g}..{high:g}"
         return noun
     if kind == "string":
@@ -288,6 +288,19 @@ def validate_message(topic: str, message: Any, where: str, max_read_bytes: int =
     elif topic == "/result":
         validate_result_document(message, where)
     return message
+
+
+def fields_validator(topic: str, keys: tuple[str, ...]) -> Callable[[Any, str], dict]:
+    """A check of only ``keys`` of a topic's messages (all required), for a reader that uses no other field."""
+    spec = specs.TOPIC_SPECS[topic]
+    check = compile_spec({"type": "object", "properties": {k: spec["properties"][k] for k in keys},
+                          "required": list(keys)})
+
+    def validate(message: Any, where: str) -> dict:
+        run_check(check, message, where)
+        return message
+
+    return validate
 
 
 def _transaction(message: dict, where: str, max_read_bytes: int) -> None:

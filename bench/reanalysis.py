@@ -9,7 +9,6 @@ the same rule.
 
 from __future__ import annotations
 
-import json
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,6 +18,8 @@ import numpy as np
 
 from bench.analysis import six_position as sixpos
 from bench.analysis import sun_vector as sv
+from bench.log_specs import EPOCH_HIGH_S, EPOCH_LOW_S, MAX_NAME
+from bench.log_values import LogValueError, check_readable, fields_validator, parse_json, validate_message
 from bench.logfile import READ_ERRORS, LogError, fast_messages
 from bench.records import Measurement, Outcome, RunRecord, StepRecord, decide_outcome
 from drivers import tcs34725_registers as tcs_regs
@@ -56,15 +57,20 @@ class Reanalysis:
 
 
 def _read(path: Path) -> dict[str, list[dict[str, Any]]]:
+    """The messages re-analysis uses, each value checked ("message N" counts a topic's messages in file order)."""
+    check_readable(path)
     messages: dict[str, list] = defaultdict(list)  # (log time, message), sorted below: a stable order
+    counts: dict[str, int] = defaultdict(int)
     try:
         for topic, log_time, data in fast_messages(path, set(TOPICS)):
+            counts[topic] += 1
             if topic == "/imu/sample":
                 if b'"phase":"capture"' not in data:
                     continue  # only the captures go into the fit: leave the rest undecoded
-                messages[topic].append((log_time, _capture_sample(data)))
+                messages[topic].append((log_time, _capture_sample(data, path, counts[topic])))
             else:
-                messages[topic].append((log_time, json.loads(data)))
+                where = f"{path}: {topic} message {counts[topic]}"
+                messages[topic].append((log_time, validate_message(topic, parse_json(data, where), where)))
     except READ_ERRORS as exc:
         raise LogError(f"{path} cannot be read to the end ({str(exc) or type(exc).__name__}): "
                        "run 'bench log verify' on it") from None
@@ -74,11 +80,13 @@ def _read(path: Path) -> dict[str, list[dict[str, Any]]]:
 
 
 _CAPTURE_KEYS = (b'"sample_time":', b'"accel_counts":[', b'"position":"')
+_capture_fields = fields_validator("/imu/sample", ("sample_time", "accel_counts", "position"))
 
 
-def _capture_sample(data: bytes) -> dict[str, Any]:
-    """The three fields the fit needs from an /imu/sample message, read without a full JSON decode
-    (the hot path of re-analysis); any other layout is decoded as JSON."""
+def _capture_sample(data: bytes, path: Path | str = "the log", number: int = 0) -> dict[str, Any]:
+    """The three fields the fit needs from an /imu/sample message, read without a full JSON decode (the hot
+    path of re-analysis) and range-checked; any other layout, or a value out of range, is decoded as JSON and
+    checked in full, which names what is wrong."""
     try:
         t0 = data.index(_CAPTURE_KEYS[0]) + len(_CAPTURE_KEYS[0])
         a0 = data.index(_CAPTURE_KEYS[1]) + len(_CAPTURE_KEYS[1])
@@ -86,12 +94,26 @@ def _capture_sample(data: bytes) -> dict[str, Any]:
         sample_time = float(data[t0:data.index(b",", t0)])
         accel = [int(v) for v in data[a0:data.index(b"]", a0)].split(b",")]
         position = data[p0:data.index(b'"', p0)].decode()
-        return {"sample_time": sample_time, "accel_counts": accel, "position": position, "phase": "capture"}
-    except ValueError:
-        return json.loads(data)
+        if (EPOCH_LOW_S <= sample_time <= EPOCH_HIGH_S and len(accel) == 3 and len(position) <= MAX_NAME
+                and all(-32768 <= a <= 32767 for a in accel)):
+            return {"sample_time": sample_time, "accel_counts": accel, "position": position, "phase": "capture"}
+    except (ValueError, UnicodeDecodeError):
+        pass
+    where = f"{path}: /imu/sample message {number}"
+    return _capture_fields(parse_json(data, where), where)
 
 
-def _six_position(messages) -> dict[str, float]:
+def _discarded_position(event: dict[str, Any], path) -> str:
+    """The position a capture_discarded event of step "position_N" belongs to."""
+    number = event["step"].removeprefix("position_")
+    if not (number.isdigit() and 1 <= int(number) <= len(sixpos.POSITIONS)):
+        raise LogValueError(f"{path}: a capture_discarded event has step {event['step'][:40]!r} (expected "
+                            f"position_1..position_{len(sixpos.POSITIONS)}): the log is damaged or was not written "
+                            "by adcs-bench")
+    return sixpos.POSITIONS[int(number) - 1].key
+
+
+def _six_position(messages, path) -> dict[str, float]:
     result = messages["/result"][-1]
     lsb_per_g = {2: 16384.0, 4: 8192.0, 8: 4096.0, 16: 2048.0}[result["data"]["imu"]["accel_range_g"]]
     events = messages["/procedure/event"]
@@ -99,8 +121,7 @@ def _six_position(messages) -> dict[str, float]:
     discarded: dict[str, float] = {}
     for e in events:
         if e["event"] == "capture_discarded" and e["step"].startswith("position_"):
-            key = sixpos.POSITIONS[int(e["step"].split("_")[1]) - 1].key
-            discarded[key] = e["time"]
+            discarded[_discarded_position(e, path)] = e["time"]
     samples = defaultdict(list)
     for s in messages["/imu/sample"]:
         if s.get("phase") == "capture":
@@ -111,7 +132,12 @@ def _six_position(messages) -> dict[str, float]:
             continue
         after = discarded.get(position.key, -np.inf)
         accepted = [s["accel_counts"] for s in samples[position.key] if s["sample_time"] > after]
-        accepted = np.array(accepted[:done[position.key]["fields"]["samples"]], dtype=float)
+        wanted = done[position.key]["fields"]["samples"]
+        if len(accepted) < wanted:
+            raise LogValueError(f"{path}: the capture_done event at {position.key} counts {wanted} samples but the "
+                                f"log holds {len(accepted)} accepted captures there: the log is damaged or was not "
+                                "written by adcs-bench")
+        accepted = np.array(accepted[:wanted], dtype=float)
         raws.append(accepted)
         expected.append(np.tile(position.expected_g, (len(accepted), 1)))
         means.append(accepted.mean(axis=0))
@@ -179,17 +205,22 @@ def _estimate(faces, readings_by_face, dark_mean, dark_sigma, settings, responsi
     return sv.estimate_sun_vector(normals, signals, sigmas, settings["threshold_sigma"], usable), saturated
 
 
-def _responsivity(messages, names) -> dict[str, float]:
-    return next((e["fields"]["responsivities"] for e in messages["/procedure/event"] if e["event"] == "responsivity"),
+def _responsivity(messages, names, path) -> dict[str, float]:
+    used = next((e["fields"]["responsivities"] for e in messages["/procedure/event"] if e["event"] == "responsivity"),
                 {n: 1.0 for n in names})
+    missing = sorted(set(names) - set(used))
+    if missing:
+        raise LogValueError(f"{path}: the responsivity event gives no responsivity for face {missing[0][:40]!r}: "
+                            "the log is damaged or was not written by adcs-bench")
+    return used
 
 
-def _sun_vector(messages) -> dict[str, float]:
+def _sun_vector(messages, path) -> dict[str, float]:
     data = messages["/result"][-1]["data"]
     settings = data.get("settings", {"dark_readings": 8, "threshold_sigma": 5.0})
     faces = data["faces"]
     names = [f["face"] for f in faces]
-    responsivity = _responsivity(messages, names)
+    responsivity = _responsivity(messages, names, path)
     dark_mean, dark_sigma = _dark_frame(messages, names)
     lamp_readings: dict[int, dict[str, list[dict]]] = defaultdict(lambda: defaultdict(list))
     for r in messages["/light/reading"]:
@@ -214,7 +245,7 @@ def _sun_vector(messages) -> dict[str, float]:
     return values
 
 
-def _attitude_check(messages) -> dict[str, float]:
+def _attitude_check(messages, path) -> dict[str, float]:
     """Each pose's sun vector from its light readings, its field from its magnetometer samples, QUEST, and the
     error against the pose: the pose's readings are the ones logged after the previous pose's estimate."""
     from bench.analysis import rotations, wahba
@@ -224,7 +255,7 @@ def _attitude_check(messages) -> dict[str, float]:
     settings = data["settings"]
     faces = data["faces"]
     names = [f["face"] for f in faces]
-    responsivity = _responsivity(messages, names)
+    responsivity = _responsivity(messages, names, path)
     dark_mean, dark_sigma = _dark_frame(messages, names)
     values = _face_values(faces, dark_mean)
     logged_cal = data.get("magnetometer_calibration")
@@ -279,8 +310,8 @@ def reanalyze(path: str | Path) -> Reanalysis:
         raise LogError(f"{path} is a {procedure!r} run, which has no analysis to re-run "
                        f"(re-analysable: {', '.join(ANALYSES)})")
     try:
-        values = ANALYSES[procedure](messages)
-    except (KeyError, IndexError, ValueError, TypeError) as exc:
+        values = ANALYSES[procedure](messages, path)
+    except (KeyError, IndexError, ValueError, TypeError, ArithmeticError) as exc:
         raise LogError(f"{path} lacks what the {procedure} analysis needs ({type(exc).__name__}: {exc})") from None
     rows, recomputed = [], []
     for m in messages["/measurement"]:

@@ -12,7 +12,6 @@ technician's answers and the fixtures' states come from the log too.
 from __future__ import annotations
 
 import base64
-import json
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +21,17 @@ import numpy as np
 from mcap.reader import make_reader
 
 from bench.errors import HardwareError
+from bench.log_values import (
+    LogValueError,
+    check_readable,
+    fail,
+    parse_json,
+    run_options,
+    run_wiring,
+    start_time,
+    validate_message,
+    validate_run_metadata,
+)
 from bench.logfile import READ_ERRORS, LogError, check_file
 from bench.operator import Prompt
 from bench.runner import RunSetup
@@ -215,6 +225,10 @@ def _attitude_check(path, events, states, options, wiring, clock):
     panel_fields = _logged_fields(path, events, "panel_identified", "identifying the light panel")
     setup = _logged_fields(path, events, "attitude_setup", "finding the MPU-9250 and the AK8963")
     lamps = [PanelLamp(i, np.asarray(d)) for i, d in enumerate(panel_fields["lamp_directions_fixture"])]
+    _check_lamp_states(path, [s for s in states if _is_lamp_state(s)], panel_fields["lamps"])
+    if setup["lamp"] >= len(lamps):
+        fail(f"{path}: the attitude_setup event", ("fields", "lamp"), setup["lamp"],
+             f"one of the panel's lamps 0..{len(lamps) - 1}")
     controller = ReplayPanelController(panel_fields["idn"], panel_fields["lamps"],
                                        [s for s in states if _is_lamp_state(s)])
     panel = LightPanel(controller, lamps, np.asarray(panel_fields["body_from_fixture"]), clock)
@@ -226,6 +240,7 @@ def _attitude_check(path, events, states, options, wiring, clock):
     used = None
     if responsivity is not None and responsivity["fields"].get("source") == "calibration file":
         used = responsivity["fields"]["responsivities"]
+        _responsivities(path, used, wiring["faces"])
     faces = [FaceSpec(x["face"], np.asarray(x["normal_body"]), x["mux_channel"]) for x in wiring["faces"]]
     procedure = AttitudeCheck(faces, lamps, setup["lamp"], poses, np.asarray(setup["lab_field_fixture_uT"]),
                               setup["lab_field_source"], wiring["mux_address"], wiring["imu_address"], used,
@@ -241,22 +256,95 @@ class Recording:
 
 
 def read_recording(path: str | Path) -> Recording:
+    """The run metadata and the messages a replay uses, every value checked before the replay sees it."""
     path = Path(path)
     check_file(path)
+    check_readable(path)
     messages: dict[str, list] = defaultdict(list)
     with path.open("rb") as fh:
         try:
             reader = make_reader(fh)
             run = next((dict(m.metadata) for m in reader.iter_metadata() if m.name == "run"), None)
+            if run is None:
+                raise LogError(f"{path} has no run metadata: it was not written by a bench run")
+            validate_run_metadata(run, f"{path}: the run metadata")
+            max_read_bytes = int(run.get("max_read_bytes", 252))
             for _, channel, message in reader.iter_messages(topics=list(TOPICS), log_time_order=False):
-                messages[channel.topic].append(json.loads(message.data))
+                topic = channel.topic
+                where = f"{path}: {topic} message {len(messages[topic]) + 1}"
+                messages[topic].append(validate_message(topic, parse_json(message.data, where), where,
+                                                        max_read_bytes))
         except READ_ERRORS as exc:
             raise LogError(f"{path} cannot be replayed: it cannot be read to the end "
                            f"({str(exc) or type(exc).__name__}); run 'bench log verify' on it") from None
-    if run is None:
-        raise LogError(f"{path} has no run metadata: it was not written by a bench run")
     messages["/bus/transaction"].sort(key=lambda t: t["seq"])
     return Recording(path, run, messages)
+
+
+def _option(options: dict[str, Any], key: str, path) -> Any:
+    if key not in options:
+        raise LogValueError(f"{path}: the run metadata options lack {key}, which this procedure needs: the log is "
+                            "damaged or was not written by adcs-bench")
+    return options[key]
+
+
+def _check_lamp_states(path, states: list[dict[str, Any]], lamps: int) -> None:
+    """Each lamp state a replayed panel reports: "all off", "lamp k" with k a lamp the panel has, or nothing."""
+    for i, state in enumerate(states, start=1):
+        placed = state.get("placed")
+        words = placed.split() if isinstance(placed, str) else []
+        if placed in (None, "all off") or (len(words) == 2 and words[0] == "lamp" and words[1].isdigit()
+                                           and int(words[1]) < lamps):
+            continue
+        fail(f"{path}: /fixture/state message {i}", ("placed",), placed, f"\"all off\" or \"lamp k\" with k "
+             f"0..{lamps - 1}")
+
+
+def _responsivities(path, used: dict[str, float] | None, faces: list[dict[str, Any]]) -> None:
+    missing = sorted({f["face"] for f in faces} - set(used or {}))
+    if used is not None and missing:
+        raise LogValueError(f"{path}: the responsivity event gives no responsivity for face {missing[0]}: the log "
+                            "is damaged or was not written by adcs-bench")
+
+
+def _six_position(path, events, states, options, wiring, clock):
+    from procedures.six_position import SixPositionCalibration
+
+    procedure = SixPositionCalibration(_option(options, "capture_seconds", path), imu_address=wiring["imu_address"])
+    return procedure, ReplayJig(states)
+
+
+def _sun_vector(path, events, states, options, wiring, clock):
+    from fixtures.light_panel import LightPanel, PanelLamp
+    from procedures.sun_vector import FaceSpec, SunVectorTest
+
+    f = _logged_fields(path, events, "panel_identified", "identifying the light panel")
+    _check_lamp_states(path, states, f["lamps"])
+    lamps = [PanelLamp(i, np.asarray(d)) for i, d in enumerate(f["lamp_directions_fixture"])]
+    controller = ReplayPanelController(f["idn"], f["lamps"], states)
+    fixture = LightPanel(controller, lamps, np.asarray(f["body_from_fixture"]), clock)
+    used = next((e["fields"]["responsivities"] for e in events if e["event"] == "responsivity"), None)
+    from_file = bool(options.get("calibration"))
+    if from_file:
+        _responsivities(path, used, wiring["faces"])
+    faces = [FaceSpec(x["face"], np.asarray(x["normal_body"]), x["mux_channel"]) for x in wiring["faces"]]
+    procedure = SunVectorTest(faces, lamps, wiring["mux_address"], used if from_file else None,
+                              _option(options, "calibrate_faces", path))
+    return procedure, fixture
+
+
+def _record(path, events, states, options, wiring, clock):
+    from procedures.record import FaceSpec as RecordFace
+    from procedures.record import RecordCapture
+
+    faces = [RecordFace(x["face"], x["mux_channel"]) for x in wiring["faces"]]
+    procedure = RecordCapture(_option(options, "duration_s", path), _option(options, "rate_hz", path),
+                              wiring["imu_address"], wiring["mux_address"], faces)
+    return procedure, ReplayJig(states)
+
+
+BUILDERS = {"six-position": _six_position, "sun-vector": _sun_vector, "attitude-check": _attitude_check,
+            "record": _record}
 
 
 def replay_setup(path: str | Path, procedure_name: str, out_root: Path, console=None) -> tuple[RunSetup, Recording]:
@@ -269,46 +357,16 @@ def replay_setup(path: str | Path, procedure_name: str, out_root: Path, console=
                           f"'bench run {run.get('procedure')} --replay {path}'")
     if "wiring" not in run or "options" not in run:
         raise LogError(f"{path} was written before replays were possible (no wiring in its metadata)")
-    wiring, options = json.loads(run["wiring"]), json.loads(run["options"])
-    clock = ReplayClock(float(run["start_time_unix"]))
+    where = f"{path}: the run metadata"
+    wiring, options = run_wiring(run, where), run_options(run, where)
+    clock = ReplayClock(start_time(run, where))
     bus = ReplayBus(rec.messages["/bus/transaction"], clock, int(run.get("max_read_bytes", 252)))
     operator = ReplayOperator(rec.messages["/operator/prompt"], console)
-    states = rec.messages["/fixture/state"]
-    events = rec.messages["/procedure/event"]
-    if procedure_name == "six-position":
-        from procedures.six_position import SixPositionCalibration
-
-        procedure = SixPositionCalibration(options["capture_seconds"], imu_address=wiring["imu_address"])
-        fixture = ReplayJig(states)
-    elif procedure_name == "sun-vector":
-        from fixtures.light_panel import LightPanel, PanelLamp
-        from procedures.sun_vector import FaceSpec, SunVectorTest
-
-        panel_event = next((e for e in events if e["event"] == "panel_identified"), None)
-        if panel_event is None:
-            raise LogError(f"{path}: the recorded run never identified the light panel, so there is nothing to "
-                           "replay")
-        f = panel_event["fields"]
-        lamps = [PanelLamp(i, np.asarray(d)) for i, d in enumerate(f["lamp_directions_fixture"])]
-        controller = ReplayPanelController(f["idn"], f["lamps"], states)
-        fixture = LightPanel(controller, lamps, np.asarray(f["body_from_fixture"]), clock)
-        used = next((e["fields"]["responsivities"] for e in events if e["event"] == "responsivity"), None)
-        from_file = bool(options.get("calibration"))
-        faces = [FaceSpec(x["face"], np.asarray(x["normal_body"]), x["mux_channel"]) for x in wiring["faces"]]
-        procedure = SunVectorTest(faces, lamps, wiring["mux_address"], used if from_file else None,
-                                  options["calibrate_faces"])
-    elif procedure_name == "attitude-check":
-        procedure, fixture = _attitude_check(path, events, states, options, wiring, clock)
-    elif procedure_name == "record":
-        from procedures.record import FaceSpec as RecordFace
-        from procedures.record import RecordCapture
-
-        faces = [RecordFace(x["face"], x["mux_channel"]) for x in wiring["faces"]]
-        procedure = RecordCapture(options["duration_s"], options["rate_hz"], wiring["imu_address"],
-                                  wiring["mux_address"], faces)
-        fixture = ReplayJig(states)
-    else:
+    build = BUILDERS.get(procedure_name)
+    if build is None:
         raise LogError(f"{path}: procedure {procedure_name!r} cannot be replayed")
+    procedure, fixture = build(path, rec.messages["/procedure/event"], rec.messages["/fixture/state"], options,
+                               wiring, clock)
     setup = RunSetup(procedure=procedure, out_root=Path(out_root), serial=run.get("serial", "UNKNOWN"),
                      station=f"replay of {run.get('station', '?')}", clock=clock, operator=operator, bus=bus,
                      bus_name=f"replay:{path}", fixture=fixture, emulated=run.get("emulated") == "true",

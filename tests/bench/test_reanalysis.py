@@ -113,5 +113,5 @@ def test_the_fast_capture_reader_agrees_with_json(runs):
             assert {k: full[k] for k in fast} == fast
             checked += 1
     assert checked > 5000
-    assert _capture_sample(b'{"phase":"capture","position":"+Z up","accel_counts":[1,2,3],"sample_time":5.0}') \
-        == {"phase": "capture", "position": "+Z up", "accel_counts": [1, 2, 3], "sample_time": 5.0}
+    assert _capture_sample(b'{"phase":"capture","position":"+Z up","accel_counts":[1,2,3],"sample_time":1.8e9}') \
+        == {"phase": "capture", "position": "+Z up", "accel_counts": [1, 2, 3], "sample_time": 1.8e9}

@@ -1,0 +1,294 @@
+"""Valid-CRC logs with one hostile value: every command ends in one sentence naming the log, the message and
+the field (or succeeds where the value is harmless to it), never "internal error", never a traceback."""
+
+import json
+import math
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+from bench.cli import main
+from bench.log_values import (
+    LogValueError,
+    measurements_from_json,
+    parse_json,
+    validate_message,
+    validate_result_document,
+    validate_run_metadata,
+)
+from tests.bench.hostile_logs import MISSING, json_change, raw_change, rewrite
+from tests.conftest import DATA
+
+LOGS = DATA / "logs"
+SUN, SIX = LOGS / "sun_vector_emulated.mcap", LOGS / "six_position_emulated.mcap"
+PROCEDURE = {SUN: "sun-vector", SIX: "six-position"}
+HUGE = 10 ** 30
+
+
+def run_cli(argv, capsys) -> tuple[int, str, str]:
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_one_sentence(code: int, out: str, err: str, *words: str) -> None:
+    assert code != 0, out
+    assert len(err.strip().splitlines()) == 1, err
+    assert "internal error" not in err + out and "Traceback" not in err + out
+    for word in words:
+        assert word in err, err
+
+
+def _message(path: Path, topic: str, index: int) -> dict:
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as fh:
+        found = [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages(topics=[topic], log_time_order=False)]
+    return found[index]
+
+
+# ----------------------------------------------------------------- the validators, one by one
+BUS = _message(SUN, "/bus/transaction", 10)
+
+
+@pytest.mark.parametrize("key, value, words", [
+    ("read_length", -5, "read_length -5 (expected an integer 0..65536)"),
+    ("read_length", 10 ** 12, "read_length 1000000000000"),
+    ("address", 999, "address 999 (expected an integer 0..127)"),
+    ("write", "not base64!", 'write "not base64!" (expected base64 text)'),
+    ("status", "exploded", 'status "exploded" (expected one of "ok", "nack"'),
+    ("time", 1e30, "time 1e+30 (expected a time from 2000 to 2100"),
+    ("time", float("nan"), "time nan"),
+    ("seq", True, "seq true"),
+    ("address", [104], "address [104]"),
+    ("seq", MISSING, "lacks seq (expected an integer"),
+])
+def test_a_hostile_bus_transaction_value_is_named_in_one_sentence(key, value, words):
+    message = dict(BUS)
+    if value is MISSING:
+        del message[key]
+    else:
+        message[key] = value
+    with pytest.raises(LogValueError) as raised:
+        validate_message("/bus/transaction", message, "run.mcap: /bus/transaction message 11")
+    text = str(raised.value)
+    assert text.startswith("run.mcap: /bus/transaction message 11 ")
+    assert words in text
+    assert text.endswith("the log is damaged or was not written by adcs-bench")
+
+
+def test_a_read_longer_than_the_bus_allows_or_than_was_read_is_named():
+    with pytest.raises(LogValueError, match="read_length 300 .*0..252"):
+        validate_message("/bus/transaction", {**BUS, "read_length": 300}, "w", max_read_bytes=252)
+    with pytest.raises(LogValueError, match=r"has read .*expected 3 bytes, as read_length says"):
+        validate_message("/bus/transaction", {**BUS, "read_length": 3, "read": "AQ==", "status": "ok"}, "w")
+
+
+def test_a_quaternion_of_three_and_an_unknown_gain_are_named():
+    state = _message(SIX, "/fixture/state", 0)
+    with pytest.raises(LogValueError, match=r"body_from_lab_quaternion \[1, 0, 0\] \(expected a list of 4"):
+        validate_message("/fixture/state", {**state, "body_from_lab_quaternion": [1, 0, 0]}, "w")
+    reading = _message(SUN, "/light/reading", 0)
+    with pytest.raises(LogValueError, match=r"gain 3 \(expected one of 1, 4, 16, 60\)"):
+        validate_message("/light/reading", {**reading, "gain": 3}, "w")
+
+
+def test_json_that_nests_too_deep_or_is_no_json_or_has_a_5000_digit_number_is_one_sentence():
+    for data, words in ((b"[" * 100_000 + b"]" * 100_000, "nests too deeply"), (b"{not json", "not valid JSON"),
+                        (b'{"seq": ' + b"9" * 5000 + b"}", "not valid JSON")):
+        with pytest.raises(LogValueError, match=words):
+            parse_json(data, "run.mcap: /bus/transaction message 1")
+
+
+def test_free_form_event_fields_nested_deeply_are_refused():
+    event = _message(SUN, "/procedure/event", 0)
+    deep: dict = {}
+    for _ in range(100):
+        deep = {"a": deep}
+    with pytest.raises(LogValueError, match="at most 32 levels of nesting"):
+        validate_message("/procedure/event", {**event, "fields": deep}, "w")
+
+
+def test_measurements_from_the_result_metadata_are_checked():
+    good = json.dumps([{"name": "x", "value": 1.0, "unit": "mg", "low": None, "high": 2.0, "outcome": "PASS"}])
+    assert measurements_from_json(good, "w")[0]["value"] == 1.0
+    for bad, words in (("[{]", "not valid JSON"), ('{"a": 1}', "expected a list"),
+                       (good.replace("1.0", '"1.0"'), 'value "1.0"'), (good.replace('"PASS"', '"MAYBE"'), "MAYBE"),
+                       (good.replace("2.0", "1e308"), "high 1e+308"), (good.replace("1.0", "NaN"), "value nan")):
+        with pytest.raises(LogValueError, match=re.escape(words)):
+            measurements_from_json(bad, "run.mcap: the result metadata")
+
+
+def _run_metadata(path: Path) -> dict:
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as fh:
+        return next(dict(m.metadata) for m in make_reader(fh).iter_metadata() if m.name == "run")
+
+
+@pytest.mark.parametrize("key, value, words", [
+    ("wiring", '{"imu_address": 999, "mux_address": 112, "faces": []}', "imu_address 999 (expected an integer 8..119)"),
+    ("wiring", "not json", "wiring is not valid JSON"),
+    ("options", '{"capture_seconds": -1}', "capture_seconds -1"),
+    ("options", '{"rate_hz": "fast"}', 'rate_hz "fast"'),
+    ("start_time_unix", "1e30", "start_time_unix"),
+    ("max_read_bytes", "-5", "max_read_bytes"),
+    ("serial", "x" * 20_000, "serial"),
+])
+def test_the_run_metadata_is_checked(key, value, words):
+    meta = {**_run_metadata(SIX), key: value}
+    with pytest.raises(LogValueError) as raised:
+        validate_run_metadata(meta, "run.mcap: the run metadata")
+    assert words in str(raised.value)
+
+
+def test_the_result_document_is_checked_down_to_what_the_reports_read():
+    doc = _message(SIX, "/result", 0)
+    assert validate_result_document(doc, "w") is doc
+    doc["data"]["imu"]["accel_range_g"] = 3
+    with pytest.raises(LogValueError, match=r"data\) has imu.accel_range_g 3 \(expected one of 2, 4, 8, 16\)"):
+        validate_result_document(doc, "run.mcap: /result message 1")
+    doc = _message(SUN, "/result", 0)
+    doc["data"]["lamps"][1]["truth_body"] = [1.0, 1.0, 1.0]
+    with pytest.raises(LogValueError, match=r"lamps\[1\].truth_body \[1.0, 1.0, 1.0\] \(expected a unit vector"):
+        validate_result_document(doc, "w")
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in LOGS.glob("*.mcap")))
+def test_every_recorded_log_passes_every_check(name):
+    from mcap.reader import make_reader
+
+    with open(LOGS / name, "rb") as fh:
+        reader = make_reader(fh)
+        meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+        validate_run_metadata(meta["run"], name)
+        measurements_from_json(meta["result"]["measurements"], name)
+        for _, channel, message in reader.iter_messages():
+            validate_message(channel.topic, parse_json(message.data, name), name, int(meta["run"]["max_read_bytes"]))
+
+
+# ----------------------------------------------------------------- hostile logs through the commands
+VALUES = {"text": "hostile", "null": None, "nan": float("nan"), "1e308": 1e308, "-1": -1, "huge": HUGE,
+          "list": [1, 2], "nested": {"a": {"b": [1]}}, "missing": MISSING}
+
+# (log, topic, index, path in the message, values tried, the commands that read it)
+TARGETS = [
+    (SUN, "/bus/transaction", 10, ("read_length",), ("-1", "huge", "text"), ("replay",)),
+    (SUN, "/bus/transaction", 40, ("address",), ("huge", "null"), ("replay",)),
+    (SUN, "/bus/transaction", 70, ("read",), ("text", "nested"), ("replay",)),
+    (SUN, "/bus/transaction", 90, ("status",), ("text", "missing"), ("replay",)),
+    (SUN, "/procedure/event", 1, ("fields", "lamp_directions_fixture", 1), ("list", "nan"), ("replay",)),
+    (SUN, "/procedure/event", 1, ("fields", "lamps"), ("huge", "-1", "text"), ("replay",)),
+    (SUN, "/fixture/state", 1, ("placed",), ("text", "list"), ("replay",)),
+    (SUN, "/operator/prompt", 0, ("answer",), ("nested",), ("replay",)),
+    (SUN, "/light/reading", 5, ("gain",), ("-1", "text", "missing"), ("reanalyze", "plot:gain")),
+    (SUN, "/light/reading", 7, ("clear",), ("1e308", "huge", "nan"), ("reanalyze", "plot:clear")),
+    (SUN, "/result", 0, ("data", "lamps", 1, "truth_body"), ("list", "text"), ("reanalyze", "report")),
+    (SUN, "/result", 0, ("data", "faces", 2, "face"), ("huge", "nested"), ("reanalyze", "report")),
+    (SUN, "/result", 0, ("steps", 0, "outcome"), ("text",), ("reanalyze", "report")),
+    (SUN, "/measurement", 2, ("value",), ("text", "1e308"), ("reanalyze", "replay", "plot:value")),
+    (SIX, "/procedure/event", 10, ("fields", "samples"), ("-1", "text"), ("reanalyze",)),
+    (SIX, "/imu/sample", 3000, ("accel_counts",), ("list", "huge"), ("reanalyze", "plot:accel_counts")),
+    (SIX, "/imu/sample", 3001, ("sample_time",), ("nan", "1e308"), ("reanalyze", "plot:sample_time")),
+    (SIX, "/result", 0, ("data", "imu", "accel_range_g"), ("-1", "text"), ("reanalyze", "report")),
+    (SIX, "/result", 0, ("calibration", "accel", "matrix", 0), ("list",), ("report",)),
+]
+CASES = [(log, topic, index, path, value, commands) for log, topic, index, path, values, commands in TARGETS
+         for value in values]
+
+
+def _ids(case) -> str:
+    log, topic, index, path, value, _ = case
+    return f"{log.stem.split('_')[0]}{topic.replace('/', '.')}[{index}].{'.'.join(map(str, path))}={value}"
+
+
+def _run_command(command: str, log: Path, topic: str, tmp_path: Path, capsys):
+    if command == "replay":
+        return run_cli(["run", PROCEDURE[next(k for k in PROCEDURE if k.name == log.name)], "--replay", log, "--out",
+                        tmp_path / "out", "--quiet"], capsys)
+    if command.startswith("plot:"):
+        return run_cli(["log", "plot", log, "--topic", topic, "--field", command[5:], "-o", tmp_path / "p.png"],
+                       capsys)
+    if command == "report":
+        return run_cli(["log", "report", log, "-o", tmp_path / "report"], capsys)
+    return run_cli(["log", command, log], capsys)
+
+
+@pytest.mark.parametrize("case", CASES, ids=[_ids(c) for c in CASES])
+def test_a_valid_crc_log_with_one_hostile_value_gets_one_sentence_or_succeeds(case, tmp_path, capsys):
+    source, topic, index, path, value, commands = case
+    log = rewrite(source, tmp_path / source.name, topic=topic, index=index, change=json_change(path, VALUES[value]))
+    for command in commands:
+        code, out, err = _run_command(command, log, topic, tmp_path, capsys)
+        assert "internal error" not in out + err and "Traceback" not in out + err, (command, out, err)
+        assert not list(tmp_path.rglob("traceback.txt")), command
+        if code != 0 and not (command == "reanalyze" and code == 1):
+            assert_one_sentence(code, out, err, str(log))
+        if command == "report" and code != 0:
+            assert not (tmp_path / "report").exists() or not any((tmp_path / "report").iterdir()), \
+                "a report refused must write no file"
+
+
+def test_a_negative_read_length_stops_the_replay_before_it_starts(tmp_path, capsys):
+    log = rewrite(SUN, tmp_path / "run.mcap", topic="/bus/transaction", index=1233,
+                  change=json_change(("read_length",), -5))
+    code, out, err = run_cli(["run", "sun-vector", "--replay", log, "--out", tmp_path / "out"], capsys)
+    assert_one_sentence(code, out, err, f"{log}: /bus/transaction message 1234 has read_length -5 (expected an "
+                                        "integer 0..65536)", "the log is damaged or was not written by adcs-bench")
+    assert not (tmp_path / "out").exists()
+
+
+def test_hostile_run_metadata_stops_the_replay_naming_the_key(tmp_path, capsys):
+    def hostile(meta):
+        wiring = json.loads(meta["wiring"])
+        wiring["imu_address"] = 999
+        return {**meta, "wiring": json.dumps(wiring)}
+
+    log = rewrite(SIX, tmp_path / "run.mcap", metadata="run", change_metadata=hostile)
+    code, out, err = run_cli(["run", "six-position", "--replay", log, "--out", tmp_path / "out"], capsys)
+    assert_one_sentence(code, out, err, "the run metadata wiring has imu_address 999")
+
+
+def test_a_message_that_is_not_json_stops_the_reanalysis_naming_it(tmp_path, capsys):
+    log = rewrite(SUN, tmp_path / "run.mcap", topic="/light/reading", index=3, change=raw_change(b"{not json"))
+    code, out, err = run_cli(["log", "reanalyze", log], capsys)
+    assert_one_sentence(code, out, err, "/light/reading message 4 is not valid JSON")
+
+
+def test_a_hostile_result_writes_no_report_file(tmp_path, capsys):
+    log = rewrite(SIX, tmp_path / "run.mcap", topic="/result", index=0,
+                  change=json_change(("calibration", "accel", "offset"), [1.0, math.inf, 0.0]))
+    code, out, err = run_cli(["log", "report", log, "-o", tmp_path / "report"], capsys)
+    assert_one_sentence(code, out, err, "the /result message has calibration.accel.offset[1] inf")
+    assert not (tmp_path / "report").exists()
+
+
+def test_a_plotted_value_too_large_for_a_float_is_named(tmp_path, capsys):
+    log = rewrite(SUN, tmp_path / "run.mcap", topic="/light/reading", index=2,
+                  change=json_change(("clear",), 10 ** 400))
+    code, out, err = run_cli(["log", "plot", log, "--topic", "/light/reading", "--field", "clear", "-o",
+                              tmp_path / "p.png"], capsys)
+    assert_one_sentence(code, out, err, "/light/reading message 3 has clear an integer of 401 digits")
+
+
+def test_recorded_logs_still_replay_reanalyse_and_report(tmp_path, capsys):
+    for log in (SUN, SIX):
+        copy = tmp_path / log.name
+        shutil.copy(log, copy)
+        assert run_cli(["log", "reanalyze", copy], capsys)[0] == 0
+        assert run_cli(["log", "report", copy, "-o", tmp_path / log.stem], capsys)[0] == 0
+
+
+@pytest.mark.parametrize("data, words", [
+    (b'{"sample_time":NaN,"accel_counts":[1,2,3],"position":"+Z up","phase":"capture"}', "sample_time nan"),
+    (b'{"sample_time":1.8e9,"accel_counts":[1,2,99999],"position":"+Z up","phase":"capture"}',
+     "accel_counts[2] 99999 (expected an integer -32768..32767)"),
+    (b'{"sample_time":1.8e9,"accel_counts":[1,2],"position":"+Z up","phase":"capture"}', "accel_counts [1, 2]"),
+])
+def test_the_fast_capture_reader_names_a_value_out_of_range(data, words):
+    from bench.reanalysis import _capture_sample
+
+    with pytest.raises(LogValueError, match=re.escape(words)):
+        _capture_sample(data, "run.mcap", 7)
