@@ -1,21 +1,32 @@
 """``bench log campaign``: one row per run under a folder, the pass rate, and the spread of key results.
 
 Reads only each log's summary and metadata (``bench.logfile.summarise``), on
-every core, so thousands of logs take seconds.
+every core, so thousands of logs take seconds. A log that cannot be read
+(damaged, hostile values, permission denied, or anything else going wrong
+inside its reader) is a row with outcome UNREADABLE and the reason in its
+note, and the campaign goes on: it exits 0 once the folder could be walked,
+and a script finds such logs as ``"outcome": "UNREADABLE"`` rows (counted in
+``"unreadable"`` of ``--json``). Only a folder that is no folder is an error
+(exit 2).
 """
 
 from __future__ import annotations
 
 import os
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from bench.errors import BenchError
+from bench.errors import BenchError, ConfigError
+from bench.log_values import check_readable, fail, validate_measurements, validate_run_metadata
 from bench.logfile import summarise
+
+OUTCOMES = ("PASS", "FAIL", "ERROR", "ABORTED")
+MAX_REASON = 500  # characters of an unexpected exception's text kept in a row's note
 
 KEY_RESULTS = {
     "six-position": ("accel.zero_g_offset.x", "accel.zero_g_offset.y", "accel.zero_g_offset.z",
@@ -38,35 +49,90 @@ class CampaignRow:
     note: str = ""
 
 
+def _unreadable(path: str, reason: str) -> CampaignRow:
+    return CampaignRow(path, "", "", "", "UNREADABLE", {}, reason)
+
+
 def _row(path: str) -> CampaignRow | None:
+    """The log's row; whatever goes wrong reading it becomes its reason, never the end of the campaign."""
     try:
-        s = summarise(path)
+        return _summary_row(path)
     except BenchError as exc:
-        return CampaignRow(path, "", "", "", "UNREADABLE", {}, str(exc))
-    run = s.run
+        return _unreadable(path, str(exc))
+    except PermissionError:
+        return _unreadable(path, f"cannot read {path}: permission denied; give yourself read access (chmod u+r) "
+                                 "or run as a user who may read it")
+    except Exception as exc:  # damaged data can make a reader raise anything; the other logs still count
+        why = f"{type(exc).__name__}: {exc}"[:MAX_REASON]
+        return _unreadable(path, f"{path} cannot be read ({why}): run 'bench log verify' on it")
+
+
+def _summary_row(path: str) -> CampaignRow | None:
+    check_readable(Path(path))
+    s = summarise(path)
+    run = validate_run_metadata(s.run, f"{path}: the run metadata")
     if run.get("kind") == "simulation":  # `bench simulate` output is not a unit's run
         return None
+    measurements = validate_measurements(s.measurements, f"{path}: the result metadata")
     outcome = s.result.get("outcome", "UNFINISHED") if s.finished else "UNFINISHED"
+    if s.finished and outcome not in OUTCOMES:
+        fail(f"{path}: the result metadata", ("outcome",), outcome, "one of " + ", ".join(OUTCOMES))
     keys = KEY_RESULTS.get(run.get("procedure", ""), ())
-    results = {m["name"]: m["value"] for m in s.measurements if m["name"] in keys and m["value"] is not None}
+    results = {m["name"]: m["value"] for m in measurements if m["name"] in keys and m["value"] is not None}
     return CampaignRow(path, run.get("serial", ""), run.get("procedure", ""), run.get("start_time", "")[:19],
                        outcome, results, "" if s.finished else s.note)
 
 
+def find_logs(folder: Path) -> tuple[list[str], list[CampaignRow]]:
+    """Every *.mcap under ``folder`` (sorted), and a row for each folder that cannot be listed.
+
+    An explicit stack, not recursion (a folder thousands of levels deep is fine); symbolic links to folders
+    are not followed and each folder is visited once, so a link loop cannot hang the walk.
+    """
+    files: list[str] = []
+    problems: list[CampaignRow] = []
+    stack, seen = [str(folder)], set()
+    while stack:
+        here = stack.pop()
+        try:
+            info = os.stat(here)
+            if (info.st_dev, info.st_ino) in seen:
+                continue
+            seen.add((info.st_dev, info.st_ino))
+            with os.scandir(here) as entries:
+                listed = list(entries)
+        except OSError as exc:
+            problems.append(_unreadable(here, f"cannot list the folder {here}: {exc.strerror or exc}"))
+            continue
+        for entry in listed:
+            try:
+                if entry.is_dir(follow_symlinks=False):
+                    stack.append(entry.path)
+                elif entry.name.endswith(".mcap") and entry.is_file():
+                    files.append(entry.path)
+            except OSError as exc:
+                problems.append(_unreadable(entry.path, f"cannot look at {entry.path}: {exc.strerror or exc}"))
+    return sorted(files), problems
+
+
 def campaign(folder: str | Path, workers: int | None = None) -> list[CampaignRow]:
     folder = Path(folder)
+    if not folder.exists():
+        raise ConfigError(f"the folder {folder} does not exist: give the folder that holds the run folders")
     if not folder.is_dir():
-        raise BenchError(f"{folder} is not a folder: give the folder that holds the run folders")
-    files = sorted(str(p) for p in folder.rglob("*.mcap") if p.is_file())
-    if not files:
-        return []
+        raise ConfigError(f"{folder} is not a folder: give the folder that holds the run folders (for one log, "
+                          "use 'bench log info')")
+    files, problems = find_logs(folder)
     workers = workers or os.cpu_count() or 1
     if workers == 1 or len(files) < 8:
         rows = [_row(f) for f in files]
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            rows = list(pool.map(_row, files, chunksize=max(1, len(files) // (workers * 4))))
-    return [r for r in rows if r is not None]
+        try:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                rows = list(pool.map(_row, files, chunksize=max(1, len(files) // (workers * 4))))
+        except BrokenProcessPool:  # a worker died (killed, out of memory): read the logs here instead
+            rows = [_row(f) for f in files]
+    return [r for r in rows if r is not None] + problems
 
 
 def spread(rows: list[CampaignRow]) -> dict[str, dict[str, dict[str, float]]]:
@@ -86,4 +152,5 @@ def campaign_document(rows: list[CampaignRow]) -> dict[str, Any]:
     judged = [r for r in rows if r.outcome in ("PASS", "FAIL")]
     passed = sum(r.outcome == "PASS" for r in judged)
     return {"runs": [r.__dict__ for r in rows], "count": len(rows), "judged": len(judged), "passed": passed,
+            "unreadable": sum(r.outcome == "UNREADABLE" for r in rows),
             "pass_rate": passed / len(judged) if judged else None, "spread": spread(rows)}
