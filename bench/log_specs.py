@@ -10,6 +10,7 @@ replay, re-analysis and the reports read. :mod:`bench.log_values` compiles it.
 from __future__ import annotations
 
 import copy
+import math
 from typing import Any
 
 import numpy as np
@@ -66,7 +67,7 @@ def mapping(values: dict[str, Any]) -> dict[str, Any]:
 
 
 def _is_unit(v) -> bool:
-    return abs(float(np.linalg.norm(v)) - 1.0) <= 1e-3
+    return abs(math.sqrt(sum(x * x for x in v)) - 1.0) <= 1e-3
 
 
 def _is_rotation(m) -> bool:

@@ -43,9 +43,15 @@ class _Bad(Exception):
 
 
 def _field_name(path: tuple) -> str:
+    """``fields.poses[1].name``; a key from the log that is not a short printable name is shown quoted."""
     out = ""
     for part in path:
-        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+        if isinstance(part, int):
+            out += f"[{part}]"
+            continue
+        if not (part.isprintable() and 0 < len(part) <= MAX_SHOWN and " " not in part):
+            part = show(part)
+        out += f".{part}" if out else part
     return out
 
 

@@ -292,3 +292,47 @@ def test_the_fast_capture_reader_names_a_value_out_of_range(data, words):
 
     with pytest.raises(LogValueError, match=re.escape(words)):
         _capture_sample(data, "run.mcap", 7)
+
+
+# ----------------------------------------------------------------- random JSON values anywhere in a real message
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+JSON_VALUES = st.recursive(
+    st.none() | st.booleans() | st.integers(min_value=-10 ** 40, max_value=10 ** 40)
+    | st.floats(allow_nan=True, allow_infinity=True) | st.text(max_size=30),
+    lambda children: st.lists(children, max_size=4) | st.dictionaries(st.text(max_size=8), children, max_size=4),
+    max_leaves=12)
+SAMPLES = [(topic, _message(log, topic, index)) for log, topic, index in (
+    (SUN, "/bus/transaction", 10), (SUN, "/procedure/event", 1), (SUN, "/light/reading", 5), (SUN, "/result", 0),
+    (SUN, "/measurement", 0), (SUN, "/fixture/state", 1), (SUN, "/operator/prompt", 0), (SIX, "/imu/sample", 9),
+    (SIX, "/procedure/event", 10), (SIX, "/result", 0), (LOGS / "attitude_check_emulated.mcap", "/mag/sample", 3))]
+
+
+def _leaves(doc, path=()):
+    yield path
+    if isinstance(doc, dict):
+        for k, v in doc.items():
+            yield from _leaves(v, (*path, k))
+    elif isinstance(doc, list):
+        for i, v in enumerate(doc[:3]):
+            yield from _leaves(v, (*path, i))
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.sampled_from(range(len(SAMPLES))), st.data(), JSON_VALUES)
+def test_any_json_value_anywhere_is_accepted_or_named_in_one_line(which, data, value):
+    import copy
+
+    topic, message = SAMPLES[which]
+    message = copy.deepcopy(message)
+    path = data.draw(st.sampled_from(list(_leaves(message))[1:]))
+    from tests.bench.hostile_logs import set_path
+
+    set_path(message, path, value)
+    try:
+        assert validate_message(topic, message, "run.mcap: x message 1") is message
+    except LogValueError as exc:
+        text = str(exc)
+        assert text.startswith("run.mcap: x message 1 ") and "\n" not in text and "\x1b" not in text
+        assert text.endswith("the log is damaged or was not written by adcs-bench")
