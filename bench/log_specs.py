@@ -132,10 +132,11 @@ RESULT_MEASUREMENT = obj({"name": NAME, "value": number(null=True), "unit": NAME
                           "high": number(null=True), "outcome": text(enum=["PASS", "FAIL"]),
                           "description": text(), "step": NAME},
                          ["name", "value", "unit", "low", "high", "outcome"])
+RESULT_MEASUREMENT_WITH_STEP = {**RESULT_MEASUREMENT, "required": [*RESULT_MEASUREMENT["required"], "step"]}
 
 STEP = obj({"name": NAME, "title": text(1000), "outcome": text(enum=[*OUTCOMES, "SKIPPED"]),
             "started": number(null=True), "ended": number(null=True), "message": text()},
-           ["name", "title", "outcome"])
+           ["name", "title", "outcome", "message"])
 
 RESULT_DOCUMENT = obj({
     "schema": NAME, "procedure": NAME, "title": text(1000), "outcome": text(enum=OUTCOMES),
@@ -143,7 +144,7 @@ RESULT_DOCUMENT = obj({
     "software": obj({"name": NAME, "version": NAME}, ["version"]),
     "started": text(64, null=True), "ended": text(64, null=True), "duration_s": number(0, 1e9, null=True),
     "error": text(null=True), "aborted": text(null=True), "warnings": listing(text(), 10_000),
-    "steps": listing(STEP, 10_000), "measurements": listing(RESULT_MEASUREMENT, 100_000),
+    "steps": listing(STEP, 10_000), "measurements": listing(RESULT_MEASUREMENT_WITH_STEP, 100_000),
     "data": {"type": ["object", "null"]},
     "calibration": obj({"accel": obj({
         "matrix": MATRIX3, "offset": vector(3), "matrix_std_error": MATRIX3, "offset_std_error": vector(3),
@@ -156,8 +157,8 @@ MAG_CALIBRATION = obj({"hard_iron_uT": FIELD_UT, "soft_iron": INVERTIBLE, "sourc
                       ["hard_iron_uT", "soft_iron", "source"], null=True)
 RESULT_FACE = obj({"face": NAME, "normal_body": UNIT_VECTOR, "mux_channel": integer(0, 7), "identified": BOOL,
                    "problem": text(), "responsivity_used": result_number(), "dark_counts": result_number()},
-                  ["face", "normal_body", "identified"])
-LIGHT_SETTINGS = {"dark_readings": integer(1, 10_000), "threshold_sigma": number(0, 1e6),
+                  ["face", "normal_body", "identified", "problem", "responsivity_used", "dark_counts"])
+LIGHT_SETTINGS = {"dark_readings": integer(1, 10_000), "threshold_sigma": number(1e-6, 1e6),
                   "readings_per_lamp": integer(1, 10_000)}
 
 # The `data` of each procedure's result document, as far as re-analysis and the report sections read it.
@@ -173,24 +174,29 @@ RESULT_DATA: dict[str, dict[str, Any]] = {
         "calibration": obj({"matrix": MATRIX3, "offset": vector(3), "offset_std_error": vector(3)},
                            ["matrix", "offset", "offset_std_error"], null=True)}, ["imu"]),
     "sun-vector": obj({
-        "faces": listing(RESULT_FACE, MAX_FACES),
+        "faces": listing(RESULT_FACE, MAX_FACES, 1),
         "lamps": listing(obj({"index": integer(0, MAX_LAMPS - 1), "truth_body": UNIT_VECTOR,
                               "estimate_body": vector(3, null=True), "error_deg": result_number(0, 360),
                               "faces_used": listing(NAME, MAX_FACES), "reason": text(),
                               "faces": mapping(obj({"clear": number(0, 65535), "atime": integer(0, 255),
                                                     "gain": {"type": "integer", "enum": list(GAINS)},
                                                     "saturated": BOOL}, ["clear", "atime", "gain", "saturated"]))},
-                             ["index", "truth_body", "estimate_body", "error_deg", "faces_used"]), MAX_LAMPS),
+                             ["index", "truth_body", "estimate_body", "error_deg", "faces_used", "faces"]),
+                     MAX_LAMPS),
         "settings": obj(LIGHT_SETTINGS, ["dark_readings", "threshold_sigma"]),
         "face_calibration": mapping(obj({"responsivity": number(0, 1e6), "dark_offset_counts": number()},
                                         ["responsivity", "dark_offset_counts"])),
         "rms_error_deg": result_number(0, 360), "max_error_deg": result_number(0, 360)},
         ["faces", "lamps"]),
     "attitude-check": obj({
-        "faces": listing(RESULT_FACE, MAX_FACES),
+        "faces": listing(RESULT_FACE, MAX_FACES, 1),
         "poses": listing(obj({"name": NAME, "body_from_fixture": ROTATION, "error_deg": result_number(0, 360),
-                              "three_sigma_deg": result_number(), "faces_used": listing(NAME, MAX_FACES),
-                              "reason": text()}, ["name", "body_from_fixture"]), 1000),
+                              "three_sigma_deg": result_number(), "sun_error_deg": result_number(),
+                              "field_error_deg": result_number(), "field_magnitude_error_pct": result_number(),
+                              "tilt_deg": result_number(), "faces_used": listing(NAME, MAX_FACES), "reason": text()},
+                             ["name", "body_from_fixture", "error_deg", "three_sigma_deg", "sun_error_deg",
+                              "field_error_deg", "field_magnitude_error_pct", "tilt_deg", "faces_used", "reason"]),
+                         1000),
         "lamp": obj({"index": integer(0, MAX_LAMPS - 1), "direction_fixture": UNIT_VECTOR},
                     ["index", "direction_fixture"]),
         "lab_field_fixture_uT": FIELD_UT, "lab_field_source": text(1000), "magnetometer_calibration": MAG_CALIBRATION,
@@ -213,7 +219,7 @@ EVENT_FIELDS: dict[str, dict[str, Any]] = {
                            "magnetometer_calibration": MAG_CALIBRATION},
                           ["lamp", "lab_field_fixture_uT", "lab_field_source", "poses"]),
     "responsivity": obj({"responsivities": mapping(number(1e-9, 1e6)), "source": text(1000)}, ["responsivities"]),
-    "capture_done": obj({"position": text(MAX_NAME, enum=POSITION_KEYS), "samples": integer(0, 10 ** 9)},
+    "capture_done": obj({"position": text(MAX_NAME, enum=POSITION_KEYS), "samples": integer(1, 10 ** 9)},
                         ["position", "samples"]),
 }
 

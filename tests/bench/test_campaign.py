@@ -101,13 +101,24 @@ def test_campaign_of_a_file_is_a_usage_error(tmp_path, capsys):
     assert "does not exist" in capsys.readouterr().err
 
 
-def test_a_folder_1200_levels_deep_is_walked(tmp_path, capsys):
-    deep = str(tmp_path)
-    for _ in range(1200):  # one level at a time: pathlib's own mkdir(parents=True) recurses
-        deep += "/d"
-        os.mkdir(deep)
-    shutil.copy(SIX, deep + "/run.mcap")
-    code, doc, err = _campaign_json(tmp_path, capsys)
+@pytest.fixture
+def deep_folder(tmp_path):
+    """A folder 1,200 levels deep with a log at the bottom, made and removed one level at a time (pathlib's
+    mkdir(parents=True) and shutil.rmtree, which pytest cleans up with, both recurse)."""
+    levels = [str(tmp_path / "deep")]
+    for _ in range(1200):
+        levels.append(levels[-1] + "/d")
+    for level in levels:
+        os.mkdir(level)
+    shutil.copy(SIX, levels[-1] + "/run.mcap")
+    yield levels[0]
+    os.remove(levels[-1] + "/run.mcap")
+    for level in reversed(levels):
+        os.rmdir(level)
+
+
+def test_a_folder_1200_levels_deep_is_walked(deep_folder, capsys):
+    code, doc, err = _campaign_json(deep_folder, capsys)
     assert code == 0, err
     assert doc["count"] == 1 and doc["runs"][0]["outcome"] == "PASS"
 

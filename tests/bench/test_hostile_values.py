@@ -336,3 +336,13 @@ def test_any_json_value_anywhere_is_accepted_or_named_in_one_line(which, data, v
         text = str(exc)
         assert text.startswith("run.mcap: x message 1 ") and "\n" not in text and "\x1b" not in text
         assert text.endswith("the log is damaged or was not written by adcs-bench")
+
+
+@pytest.mark.parametrize("argv", [["run", "sun-vector", "--replay"], ["log", "reanalyze"]])
+def test_a_log_the_user_may_not_read_is_one_sentence(argv, tmp_path, capsys, monkeypatch):
+    log = tmp_path / "run.mcap"
+    shutil.copy(SUN, log)
+    real = __import__("os").access
+    monkeypatch.setattr("bench.log_values.os.access", lambda p, mode: False if str(p) == str(log) else real(p, mode))
+    code, out, err = run_cli([*argv, log], capsys)  # the tests run as root, who may read anything: pretend
+    assert_one_sentence(code, out, err, f"cannot read {log}: permission denied;")
