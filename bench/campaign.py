@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from bench.errors import BenchError, ConfigError
-from bench.log_values import check_readable, fail, validate_measurements, validate_run_metadata
+from bench.log_values import PERMISSION_DENIED, check_readable, fail, validate_measurements, validate_run_metadata
 from bench.logfile import summarise
 
 OUTCOMES = ("PASS", "FAIL", "ERROR", "ABORTED")
@@ -60,8 +60,7 @@ def _row(path: str) -> CampaignRow | None:
     except BenchError as exc:
         return _unreadable(path, str(exc))
     except PermissionError:
-        return _unreadable(path, f"cannot read {path}: permission denied; give yourself read access (chmod u+r) "
-                                 "or run as a user who may read it")
+        return _unreadable(path, PERMISSION_DENIED.format(path=path))
     except Exception as exc:  # damaged data can make a reader raise anything; the other logs still count
         why = f"{type(exc).__name__}: {exc}"[:MAX_REASON]
         return _unreadable(path, f"{path} cannot be read ({why}): run 'bench log verify' on it")

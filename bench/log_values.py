@@ -393,9 +393,18 @@ def start_time(meta: dict[str, str], where: str) -> float:
     return _metadata_number(meta, "start_time_unix", where, specs.EPOCH_LOW_S, specs.EPOCH_HIGH_S, "a time")
 
 
+PERMISSION_DENIED = ("cannot read {path}: permission denied; give yourself read access (chmod u+r) or run as a "
+                     "user who may read it")
+
+
 def check_readable(path: Path) -> None:
     """One sentence for a log the user may not read (instead of a PermissionError deep in a reader)."""
-    if path.exists() and not path.is_dir() and not os.access(path, os.R_OK):
-        raise LogError(f"cannot read {path}: permission denied; give yourself read access (chmod u+r) or run "
-                       "as a user who may read it")
-
+    if not path.exists() or path.is_dir():
+        return
+    try:
+        if not os.access(path, os.R_OK):
+            raise PermissionError(path)
+        with open(path, "rb"):
+            pass
+    except PermissionError:
+        raise LogError(PERMISSION_DENIED.format(path=path)) from None

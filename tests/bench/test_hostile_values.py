@@ -346,3 +346,19 @@ def test_a_log_the_user_may_not_read_is_one_sentence(argv, tmp_path, capsys, mon
     monkeypatch.setattr("bench.log_values.os.access", lambda p, mode: False if str(p) == str(log) else real(p, mode))
     code, out, err = run_cli([*argv, log], capsys)  # the tests run as root, who may read anything: pretend
     assert_one_sentence(code, out, err, f"cannot read {log}: permission denied;")
+
+
+def test_check_readable_turns_a_refused_open_into_the_permission_sentence(tmp_path, monkeypatch):
+    from bench.log_values import check_readable
+    from bench.logfile import LogError
+
+    log = tmp_path / "run.mcap"
+    shutil.copy(SUN, log)
+    check_readable(log)  # readable: nothing to say
+
+    def refuse(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr("bench.log_values.open", refuse, raising=False)
+    with pytest.raises(LogError, match=re.escape(f"cannot read {log}: permission denied; give yourself read access")):
+        check_readable(log)
