@@ -211,7 +211,11 @@ def _array_check(spec, expected: str) -> Check:
         if not low <= len(value) <= high:
             raise _Bad(path, value, expected)
         for i, v in enumerate(value):
-            item(v, (*path, i))
+            try:
+                item(v, ())
+            except _Bad as bad:  # the path is built only on the way out of a failure: no tuples on success
+                bad.path = (*path, i, *bad.path)
+                raise
 
     return check
 
@@ -232,12 +236,17 @@ def _object_check(spec, expected: str) -> Check:
             return
         for key, v in value.items():
             known = properties.get(key)
-            if known is not None:
-                known(v, (*path, key))
-            elif values is not None:
+            if known is None and values is not None:
                 if len(key) > specs.MAX_NAME:
                     raise _Bad(path, key, f"keys of at most {specs.MAX_NAME} characters")
-                values(v, (*path, key))
+                known = values
+            if known is None:
+                continue
+            try:
+                known(v, ())
+            except _Bad as bad:  # the path is built only on the way out of a failure
+                bad.path = (*path, key, *bad.path)
+                raise
 
     return check
 
