@@ -402,8 +402,7 @@ def start_time(meta: dict[str, str], where: str) -> float:
     return _metadata_number(meta, "start_time_unix", where, specs.EPOCH_LOW_S, specs.EPOCH_HIGH_S, "a time")
 
 
-PERMISSION_DENIED = ("cannot read {path}: permission denied; give yourself read access (chmod u+r) or run as a "
-                     "user who may read it")
+PERMISSION_DENIED = "cannot read {path}: permission denied; ask for read access or copy the file"  # as check_file
 
 
 def check_readable(path: Path) -> None:

@@ -360,5 +360,5 @@ def test_check_readable_turns_a_refused_open_into_the_permission_sentence(tmp_pa
         raise PermissionError(13, "Permission denied")
 
     monkeypatch.setattr("bench.log_values.open", refuse, raising=False)
-    with pytest.raises(LogError, match=re.escape(f"cannot read {log}: permission denied; give yourself read access")):
+    with pytest.raises(LogError, match=re.escape(f"cannot read {log}: permission denied; ask for read access")):
         check_readable(log)
