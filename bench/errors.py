@@ -23,6 +23,11 @@ class ConfigError(BenchError):
     exit_code = EXIT_USAGE
 
 
+class LogError(BenchError):
+    """A log file that cannot be read as asked: missing, unreadable, damaged or holding values the bench never
+    writes (exit 3)."""
+
+
 class HardwareError(BenchError):
     """The unit or the bench hardware did not behave (no answer, wrong chip, bus fault)."""
 

@@ -23,8 +23,8 @@ from pathlib import Path
 from typing import Any
 
 from bench import log_specs as specs
+from bench.errors import LogError
 from bench.log_checks import Bad, Check, compile_spec, field_name, show
-from bench.logfile import LogError
 
 DAMAGED = "the log is damaged or was not written by adcs-bench"
 

@@ -18,8 +18,10 @@ from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from bench.errors import LogError
 from bench.log_scan import ChunkContents, Walk, chunk_contents
 from bench.log_schema import RESULT_METADATA, RUN_METADATA, metadata_crc_ok
+from bench.log_values import parse_json, validate_message
 from bench.mcap_reader import DamagedLog, McapFile, Summary
 from bench.mcap_records import MessageIndex, Op, RecordError
 from bench.records import Measurement, MeasurementSpec, Outcome, RunRecord, StepRecord, decide_outcome
@@ -119,10 +121,15 @@ def _collect(found: Found, op: int, record, topics: set[str], problems: list[str
             problems.append(f"a message near byte {offset} names channel {record.channel_id}, which no channel "
                             "record before it defines")
         elif channel.topic in topics:
+            where = f"the {channel.topic} message near byte {offset}"
             try:
-                found.decoded.setdefault(channel.topic, []).append(json.loads(record.data))
-            except (ValueError, RecursionError):
-                problems.append(f"a {channel.topic} message near byte {offset} is not JSON")
+                message = parse_json(record.data, where)
+                if channel.topic != "/sim/estimate":
+                    message = validate_message(channel.topic, message, where)
+            except LogError as exc:
+                problems.append(str(exc))
+                return
+            found.decoded.setdefault(channel.topic, []).append(message)
 
 
 def _structure(path: Path, found: Found, problems: list[str]) -> None:

@@ -12,27 +12,23 @@ damaged data. ``verify`` and ``recover`` walk the file record by record
 from __future__ import annotations
 
 import errno
-import json
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from bench.errors import BenchError
+from bench.errors import LogError
 from bench.log_recover import Recovery
 from bench.log_recover import recover as recover_file
 from bench.log_scan import Walk, chunk_contents
 from bench.log_schema import METADATA_CRC_KEY, RESULT_METADATA, RUN_METADATA
+from bench.log_values import PERMISSION_DENIED, measurements_from_json, parse_json, validate_run_metadata
 from bench.log_verify import verify as verify_file
 from bench.mcap_reader import DamagedLog, McapFile, Summary
 from bench.mcap_records import MAGIC, Op, RecordError
 
 # what reading a damaged file can still raise past the checks (kept for the callers that catch it)
 READ_ERRORS = (DamagedLog, RecordError, OSError, ValueError, RecursionError, MemoryError)
-
-
-class LogError(BenchError):
-    """A log file that cannot be read as asked (exit 3)."""
 
 
 def check_file(path: Path) -> None:
@@ -48,7 +44,7 @@ def check_file(path: Path) -> None:
         with path.open("rb") as fh:
             head = fh.read(len(MAGIC))
     except PermissionError:
-        raise LogError(f"cannot read {path}: permission denied; ask for read access or copy the file") from None
+        raise LogError(PERMISSION_DENIED.format(path=path)) from None
     except OSError as exc:
         raise LogError(f"cannot read {path} ({exc.strerror or exc}): check the disk and the path") from None
     if size == 0:
@@ -107,11 +103,7 @@ def _shown(metadata: dict[str, str]) -> dict[str, str]:
 
 
 def _measurements(path: Path, result: dict[str, str]) -> list[dict[str, Any]]:
-    try:  # MERGE: replaced by bench.log_values.measurements_from_json
-        found = json.loads(result.get("measurements", "[]"))
-    except (ValueError, RecursionError):
-        raise LogError(f"{path}: the result metadata's measurements are not JSON") from None
-    return found
+    return measurements_from_json(result.get("measurements", "[]"), f"{path}: the result metadata")
 
 
 def summarise(path: str | Path) -> LogSummary:
@@ -137,8 +129,9 @@ def summarise(path: str | Path) -> LogSummary:
         n = stats.channel_message_counts.get(cid, 0)
         topics.append(TopicSummary(channel.topic, n, n / span if n > 1 else None))
     result = _shown(metadata.get(RESULT_METADATA, {}))
-    return LogSummary(str(path), True, size, _shown(metadata.get(RUN_METADATA, {})), result, start, end,
-                      stats.message_count, topics, _measurements(path, result))
+    run = validate_run_metadata(_shown(metadata.get(RUN_METADATA, {})), f"{path}: the run metadata")
+    return LogSummary(str(path), True, size, run, result, start, end, stats.message_count, topics,
+                      _measurements(path, result))
 
 
 def _scan_unfinished(path: Path, size: int) -> LogSummary:
@@ -164,7 +157,7 @@ def _scan_unfinished(path: Path, size: int) -> LogSummary:
                     raise damaged(path, RecordError(f"the chunk at byte {item.offset}: {exc}")) from None
             for opcode, record in records:
                 if opcode == Op.METADATA and record.name == RUN_METADATA:
-                    run = _shown(record.metadata)
+                    run = validate_run_metadata(_shown(record.metadata), f"{path}: the run metadata")
                 elif opcode == Op.CHANNEL:
                     counts.setdefault(record.topic, 0)
                     topic_of[record.id] = record.topic
@@ -217,8 +210,8 @@ def iter_topic(path: str | Path, topic: str) -> Iterator[tuple[int, dict[str, An
             known = ", ".join(sorted({c.topic for c in summary.channels.values()}))
             raise LogError(f"{path} has no topic {topic!r}: it has {known}")
         try:
-            for message in mcap.messages(summary, ids):
-                yield message.log_time, json.loads(message.data)
+            for n, message in enumerate(mcap.messages(summary, ids), start=1):
+                yield message.log_time, parse_json(message.data, f"{path}: {topic} message {n}")
         except READ_ERRORS as exc:
             raise damaged(path, exc) from None
 

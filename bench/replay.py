@@ -18,9 +18,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from mcap.reader import make_reader
 
 from bench.errors import HardwareError
+from bench.log_schema import RUN_METADATA
 from bench.log_values import (
     LogValueError,
     check_readable,
@@ -32,7 +32,7 @@ from bench.log_values import (
     validate_message,
     validate_run_metadata,
 )
-from bench.logfile import READ_ERRORS, LogError, check_file
+from bench.logfile import LogError, check_file, fast_messages, read_metadata
 from bench.operator import Prompt
 from bench.runner import RunSetup
 from drivers.i2c import BusDisconnected, I2CError, I2CNack, I2CTimeout
@@ -261,22 +261,14 @@ def read_recording(path: str | Path) -> Recording:
     check_file(path)
     check_readable(path)
     messages: dict[str, list] = defaultdict(list)
-    with path.open("rb") as fh:
-        try:
-            reader = make_reader(fh)
-            run = next((dict(m.metadata) for m in reader.iter_metadata() if m.name == "run"), None)
-            if run is None:
-                raise LogError(f"{path} has no run metadata: it was not written by a bench run")
-            validate_run_metadata(run, f"{path}: the run metadata")
-            max_read_bytes = int(run.get("max_read_bytes", 252))
-            for _, channel, message in reader.iter_messages(topics=list(TOPICS), log_time_order=False):
-                topic = channel.topic
-                where = f"{path}: {topic} message {len(messages[topic]) + 1}"
-                messages[topic].append(validate_message(topic, parse_json(message.data, where), where,
-                                                        max_read_bytes))
-        except READ_ERRORS as exc:
-            raise LogError(f"{path} cannot be replayed: it cannot be read to the end "
-                           f"({str(exc) or type(exc).__name__}); run 'bench log verify' on it") from None
+    run = read_metadata(path).get(RUN_METADATA)  # checked: summary CRC, index, the record's own CRC
+    if run is None:
+        raise LogError(f"{path} has no run metadata: it was not written by a bench run")
+    validate_run_metadata(run, f"{path}: the run metadata")
+    max_read_bytes = int(run.get("max_read_bytes", 252))
+    for topic, _, data in fast_messages(path, set(TOPICS)):  # checked: data-section and chunk CRCs, bounds
+        where = f"{path}: {topic} message {len(messages[topic]) + 1}"
+        messages[topic].append(validate_message(topic, parse_json(data, where), where, max_read_bytes))
     messages["/bus/transaction"].sort(key=lambda t: t["seq"])
     return Recording(path, run, messages)
 

@@ -362,3 +362,40 @@ def test_check_readable_turns_a_refused_open_into_the_permission_sentence(tmp_pa
     monkeypatch.setattr("bench.log_values.open", refuse, raising=False)
     with pytest.raises(LogError, match=re.escape(f"cannot read {log}: permission denied; ask for read access")):
         check_readable(log)
+
+
+@pytest.mark.parametrize("change", ["not json", "text value", "nested"])
+def test_hostile_result_metadata_gets_one_sentence_from_info_and_a_row_from_campaign(tmp_path, capsys, change):
+    def hostile(meta):
+        measurements = json.loads(meta["measurements"])
+        if change == "not json":
+            return {**meta, "measurements": meta["measurements"][:-3]}
+        if change == "text value":
+            measurements[0]["value"] = "hostile"
+            return {**meta, "measurements": json.dumps(measurements)}
+        return {**meta, "measurements": "[" * 100_000 + "]" * 100_000}
+
+    folder = tmp_path / "runs" / "a"
+    folder.mkdir(parents=True)
+    log = rewrite(SUN, folder / "run.mcap", metadata="result", change_metadata=hostile)
+    for argv in (["log", "info", log], ["log", "info", log, "--json"]):
+        code, out, err = run_cli(argv, capsys)
+        assert_one_sentence(code, out, err, str(log), "the result metadata")
+    code, out, err = run_cli(["log", "campaign", tmp_path / "runs", "--json"], capsys)
+    assert code == 0 and json.loads(out)["runs"][0]["outcome"] == "UNREADABLE"
+
+
+@pytest.mark.parametrize("value", ["text", "nested", "missing"])
+def test_verify_names_a_hostile_measurement_instead_of_failing_inside(tmp_path, capsys, value):
+    log = rewrite(SUN, tmp_path / "run.mcap", topic="/measurement", index=1,
+                  change=json_change(("value",), VALUES[value]))
+    code, out, err = run_cli(["log", "verify", log], capsys)
+    assert code == 3 and "internal error" not in out + err and "Traceback" not in out + err
+    assert "/measurement message" in out and "value" in out
+
+
+def test_export_of_a_message_nested_beyond_reason_is_one_sentence(tmp_path, capsys):
+    log = rewrite(SUN, tmp_path / "run.mcap", topic="/result", index=0,
+                  change=lambda data: b"[" * 200_000 + b"]" * 200_000)
+    code, out, err = run_cli(["log", "export", log, "--topic", "/result", "--format", "jsonl"], capsys)
+    assert_one_sentence(code, out, err, "/result message 1")

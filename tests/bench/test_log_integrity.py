@@ -25,6 +25,8 @@ from bench.clock import VirtualClock
 from bench.log_schema import IMU_SAMPLE, MEASUREMENT, PROCEDURE_EVENT, RESULT
 from bench.logfile import LogError, iter_topic, recover, summarise, verify
 from bench.mcap_records import MAGIC, Op
+from bench.records import Measurement, Outcome, RunRecord
+from bench.reports.result import build_result
 from bench.runlog import RunLog
 from tests.bench.mcap_forge import bomb_log, footer_of, patch_statistics, summary_records
 from tests.conftest import DATA
@@ -36,7 +38,7 @@ OLD_LOGS = sorted((DATA / "logs").glob("*.mcap"))
 def small_log(path: Path) -> Path:
     """A small but complete run log: run metadata, events, samples in two chunks, measurements, a result."""
     clock = VirtualClock(1_700_000_000.0)
-    log = RunLog(path, clock, {"procedure": "six-position", "serial": "SN-7", "station": "emulated"},
+    log = RunLog(path, clock, {"procedure": "record", "serial": "SN-7", "station": "emulated"},
                  topics=(IMU_SAMPLE, PROCEDURE_EVENT, MEASUREMENT, RESULT))
     for i in range(40):
         clock.sleep(0.05)
@@ -44,12 +46,12 @@ def small_log(path: Path) -> Path:
                                "temperature_counts": 0, "accel_g": [0, 0, 1], "gyro_dps": [0, 0, 0],
                                "temperature_c": 21.0})
     log.write(PROCEDURE_EVENT, {"time": clock.now(), "step": "solve", "event": "e", "message": "m"})
-    m = {"time": clock.now(), "name": "accel.x", "value": 1.5, "unit": "mg", "low": -10.0, "high": 10.0,
-         "outcome": "PASS"}
-    log.write(MEASUREMENT, m)
-    result = {"procedure": "six-position", "outcome": "PASS", "measurements": [m], "steps": []}
+    record = RunRecord("record", "SN-7", "emulated", "0.1.0", 1_700_000_000.0, "Record", ended=clock.now())
+    record.measurements = [Measurement("record.imu_dropped_samples", 0.0, "count", None, 0.0, Outcome.PASS)]
+    result = build_result(record, Outcome.PASS)
+    log.write(MEASUREMENT, {"time": clock.now(), **result["measurements"][0]})
     log.write(RESULT, result)
-    log.close({"outcome": "PASS", "measurements": json.dumps([m])})
+    log.close({"outcome": "PASS", "measurements": json.dumps(result["measurements"])})
     return path
 
 
