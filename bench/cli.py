@@ -8,7 +8,6 @@ one sentence, never a traceback.
 from __future__ import annotations
 
 import argparse
-import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -18,6 +17,8 @@ from bench import __version__
 from bench.errors import EXIT_ABORTED, EXIT_ERROR, EXIT_USAGE, BenchError, ConfigError
 from bench.operator import AutoOperator, ConsoleOperator, Prompt
 from bench.records import Outcome
+from bench.safe_files import output_error
+from bench.signals import cause_of, signals_live
 from drivers.chip import DeviceIdentityError
 from drivers.i2c import I2CError
 
@@ -156,12 +157,8 @@ def cmd_procedures(console: Console) -> int:
 
 
 def cmd_run(args, console: Console) -> int:
-    from bench.reports.terminal import print_summary
+    """A run: preparing it may be interrupted (nothing is recorded yet); the runner decides from then on."""
     from bench.runner import execute
-    from bench.session import ProcedureOptions, emulated_setup, station_limits, station_setup
-    from bench.station import load_station
-    from fixtures import DEFAULT_PROFILE
-    from fixtures.profile import load_profile
     from procedures import REGISTRY
 
     if args.procedure not in REGISTRY:
@@ -169,6 +166,38 @@ def cmd_run(args, console: Console) -> int:
                           "(see 'bench procedures')")
     if getattr(args, "replay", None) is not None:
         return cmd_replay(args, console)
+    with signals_live():
+        setup, bench = _prepare_run(args, console)
+    try:
+        result = execute(setup)
+    finally:
+        close = getattr(bench, "close", None)
+        if close is not None:
+            close()
+    return _report_run(console, result)
+
+
+def _report_run(console: Console, result) -> int:
+    """The summary, then the run's exit code (a full disk makes it an ERROR, whatever the measurements)."""
+    from bench.reports.terminal import print_summary
+
+    print_summary(console, result.result, result.run_dir)
+    err = Console(stderr=True, highlight=False)
+    if result.output_error:
+        _tell(err, f"error: {result.output_error}")
+    if result.late_signal:
+        _tell(err, f"note: {result.late_signal} after the verdict; the reports were finished and the verdict "
+                   "stands")
+    return EXIT_BY_OUTCOME[result.outcome]
+
+
+def _prepare_run(args, console: Console):
+    """(RunSetup, bench) from the command line, after checking it."""
+    from bench.session import ProcedureOptions, emulated_setup, station_limits, station_setup
+    from bench.station import load_station
+    from fixtures import DEFAULT_PROFILE
+    from fixtures.profile import load_profile
+
     station = load_station(args.station) if args.station else None
     emulated = args.emulate or (station is not None and station.emulated)
     if not emulated and (args.auto or args.profile or args.emulate_mistake):
@@ -209,26 +238,19 @@ def cmd_run(args, console: Console) -> int:
     else:
         setup, bench = emulated_setup(args.procedure, load_profile(args.profile or DEFAULT_PROFILE), args.out,
                                       **common)
-    try:
-        result = execute(setup)
-    finally:
-        close = getattr(bench, "close", None)
-        if close is not None:
-            close()
-    print_summary(console, result.result, result.run_dir)
-    return EXIT_BY_OUTCOME[result.outcome]
+    return setup, bench
 
 
 def cmd_replay(args, console: Console) -> int:
     from bench.replay import compare_with_recording, replay_setup
-    from bench.reports.terminal import print_summary
     from bench.runner import execute
 
-    if args.emulate or args.station or args.profile:
-        raise ConfigError("--replay takes the run from its log: leave out --emulate, --station and --profile")
-    setup, recording = replay_setup(args.replay, args.procedure, args.out, None if args.quiet else console)
+    with signals_live():
+        if args.emulate or args.station or args.profile:
+            raise ConfigError("--replay takes the run from its log: leave out --emulate, --station and --profile")
+        setup, recording = replay_setup(args.replay, args.procedure, args.out, None if args.quiet else console)
     result = execute(setup)
-    print_summary(console, result.result, result.run_dir)
+    code = _report_run(console, result)
     differences = compare_with_recording(result.result, recording)
     if result.outcome is Outcome.ERROR:
         pass
@@ -238,7 +260,7 @@ def cmd_replay(args, console: Console) -> int:
     else:
         console.print(f"The replay reproduced all {len(result.result['measurements'])} recorded measurements.",
                       style="bold green", markup=False, soft_wrap=True)
-    return EXIT_BY_OUTCOME[result.outcome]
+    return code
 
 
 def cmd_emulate(args) -> int:
@@ -267,24 +289,12 @@ def cmd_check(args, console: Console) -> int:
     return 0 if all(r.ok for r in rows) else EXIT_ERROR
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = _build_parser()
-    args = parser.parse_args(argv)
-    console = Console(highlight=False)
-    err = Console(stderr=True, highlight=False)
-    try:
+def _dispatch(args, parser: argparse.ArgumentParser, console: Console) -> int:
+    if args.command in ("run", "record"):
+        return _run_or_record(args, console)  # it says where a stop signal is taken
+    with signals_live():
         if args.command == "procedures":
             return cmd_procedures(console)
-        if args.command == "run":
-            return cmd_run(args, console)
-        if args.command == "record":
-            if not 0 < args.duration <= 24 * 3600:
-                raise ConfigError(f"--duration must be above 0 s and at most a day, not {args.duration:g}")
-            if not 4 <= args.rate <= 1000:
-                raise ConfigError(f"--rate must be between 4 and 1000 Hz, not {args.rate:g}")
-            args.procedure, args.capture_seconds, args.calibrate_faces, args.calibration = "record", 2.0, False, []
-            args.calibrate_magnetometer = False
-            return cmd_run(args, console)
         if args.command == "emulate":
             return cmd_emulate(args)
         if args.command == "check":
@@ -302,20 +312,64 @@ def main(argv: list[str] | None = None) -> int:
             return handler(args, console)
         parser.print_help()
         return EXIT_USAGE
+
+
+def _run_or_record(args, console: Console) -> int:
+    if args.command == "record":
+        if not 0 < args.duration <= 24 * 3600:
+            raise ConfigError(f"--duration must be above 0 s and at most a day, not {args.duration:g}")
+        if not 4 <= args.rate <= 1000:
+            raise ConfigError(f"--rate must be between 4 and 1000 Hz, not {args.rate:g}")
+        args.procedure, args.capture_seconds, args.calibrate_faces, args.calibration = "record", 2.0, False, []
+        args.calibrate_magnetometer = False
+    return cmd_run(args, console)
+
+
+def _check_common(args) -> None:
+    """Values several commands share, checked before anything starts."""
+    seed = getattr(args, "seed", None)
+    if seed is not None and not 0 <= seed < 2**64:
+        raise ConfigError(f"--seed takes a whole number from 0 to 2**64-1, not {seed}")
+
+
+def _tell(err: Console, text: str) -> None:
+    """One sentence on stderr; if the terminal is gone (SIGHUP) there is nobody to tell."""
+    try:
+        err.print(text, markup=False, soft_wrap=True)
+    except (OSError, ValueError):
+        pass
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command line; the ``bench`` script (:mod:`bench.entry`) calls it with the stop signals blocked."""
+    parser = _build_parser()
+    args = parser.parse_args(argv)
+    console = Console(highlight=False)
+    err = Console(stderr=True, highlight=False)
+    try:
+        _check_common(args)
+        return _dispatch(args, parser, console)
     except BenchError as exc:
-        err.print(f"error: {exc}", markup=False, soft_wrap=True)
+        _tell(err, f"error: {exc}")
         return exc.exit_code
     except (I2CError, DeviceIdentityError) as exc:  # hardware trouble before a run started (opening a port)
-        err.print(f"error: {exc}", markup=False, soft_wrap=True)
+        _tell(err, f"error: {exc}")
         return EXIT_ERROR
-    except KeyboardInterrupt:
-        err.print("aborted: Ctrl-C pressed before the run started; nothing was recorded", markup=False, soft_wrap=True)
+    except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM or SIGHUP outside a run's steps
+        recorded = "before the run started; nothing was recorded" if args.command in ("run", "record") else ""
+        _tell(err, f"aborted: {cause_of(exc)} {recorded}".rstrip())
         return EXIT_ABORTED
+    except OSError as exc:
+        from bench.runner import DISK_ERRNOS  # loaded by then for a run; deferred to keep 'bench log' light
+
+        _tell(err, f"error: {output_error(exc, Path(exc.filename or '?'))}" if exc.errno in DISK_ERRNOS
+              else _internal_error(exc))
+        return EXIT_ERROR
     except Exception as exc:  # a bug: still one sentence for the technician, never a traceback
-        err.print(f"internal error: {type(exc).__name__}: {exc} (a bench software bug; please report it with the "
-                  "command you ran)", markup=False, soft_wrap=True)
+        _tell(err, _internal_error(exc))
         return EXIT_ERROR
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+def _internal_error(exc: Exception) -> str:
+    return (f"internal error: {type(exc).__name__}: {exc} (a bench software bug; please report it with the "
+            "command you ran)")

@@ -47,7 +47,16 @@ class ConsoleOperator:
 
     def __init__(self, console: Console | None = None, stdin: TextIO | None = None):
         self.console = console or Console(highlight=False)
-        self.stdin = stdin or sys.stdin
+        self.stdin = stdin or sys.stdin  # None when the command was started with standard input closed
+
+    def _read_answer(self) -> str:
+        """One line typed by the technician; "" when nobody can answer (no standard input, or it is gone)."""
+        if self.stdin is None:
+            return ""
+        try:
+            return self.stdin.readline()
+        except (OSError, ValueError):  # EIO once the terminal is gone, ValueError on a closed stream
+            return ""
 
     def say(self, text: str, level: str = "info") -> None:
         self.console.print(text, style=_STYLES.get(level, ""), markup=False)
@@ -56,7 +65,7 @@ class ConsoleOperator:
         self.console.print(prompt.text, style=_STYLES["instruction"], markup=False)
         hint = " [abort to stop]" if prompt.kind != "serial" else ""
         self.console.print(f"> {hint}", end=" ", markup=False)
-        line = self.stdin.readline()
+        line = self._read_answer()
         if line == "":
             raise OperatorAbort("standard input closed while the bench was waiting for the technician's answer")
         answer = line.strip()

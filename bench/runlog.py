@@ -9,6 +9,7 @@ times come from the run's clock.
 
 from __future__ import annotations
 
+import functools
 import json
 import time
 from pathlib import Path
@@ -18,6 +19,8 @@ import numpy as np
 from mcap.writer import CompressionType, Writer
 
 from bench.log_schema import ALL_TOPICS, RESULT_METADATA, RUN_METADATA, Topic
+from bench.safe_files import OutputError, output_error
+from bench.signals import signals_blocked
 
 FLUSH_INTERVAL_S = 1.0
 PROFILE = ""  # no ROS profile: plain JSON channels
@@ -33,7 +36,34 @@ def _plain(value: Any) -> Any:
     raise TypeError(f"a {type(value).__name__} cannot go into the run log as JSON")
 
 
+LOG_THEN = "run again (what was logged before can be salvaged with 'bench log recover')"
+
+
+def _guarded(method):
+    """Run a RunLog method that writes to the file so that neither a signal nor the disk can leave it half done.
+
+    A stop signal waits until the record is written (see :mod:`bench.signals`). An OSError (a full disk, an
+    I/O error) becomes an :class:`OutputError` sentence naming the folder and the file; the log stops writing
+    from then on (``failure`` says why), keeping what reached the disk for ``bench log recover``.
+    """
+
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        if getattr(self, "failure", None) is not None:
+            return None
+        with signals_blocked():
+            try:
+                return method(self, *args, **kwargs)
+            except OSError as exc:
+                raise self._failed(exc) from None
+
+    return wrapper
+
+
 class RunLog:
+    failure: OutputError | None = None  # why the log stopped writing (the disk), if it did
+
+    @_guarded
     def __init__(self, path: str | Path, clock, metadata: dict[str, str], topics=ALL_TOPICS):
         self.path = Path(path)
         self.clock = clock
@@ -58,6 +88,7 @@ class RunLog:
             topic=topic.name, message_encoding="json", schema_id=schema_id)
         self._sequence[topic.name] = 0
 
+    @_guarded
     def write(self, topic: Topic, message: dict[str, Any], at: float | None = None) -> None:
         """Log ``message`` on ``topic`` at time ``at`` (seconds; default: the clock's now)."""
         if self.closed:
@@ -72,6 +103,7 @@ class RunLog:
         self.message_count += 1
         self._after()
 
+    @_guarded
     def write_encoded(self, topic: Topic, times_s: list[float], payloads: list[bytes]) -> None:
         """Log many messages already encoded as JSON (the hot path for sensor samples)."""
         if self.closed or not payloads:
@@ -101,12 +133,14 @@ class RunLog:
         if time.monotonic() - self._last_flush_wall >= FLUSH_INTERVAL_S:
             self.flush()
 
+    @_guarded
     def flush(self) -> None:
         if not self.closed:
             self._writer.flush()
             self._chunk_first_ns = self._chunk_last_ns = None
             self._last_flush_wall = time.monotonic()
 
+    @_guarded
     def close(self, result_metadata: dict[str, str] | None = None) -> None:
         """Finish the file (summary, index, footer). Safe to call twice."""
         if self.closed:
@@ -116,3 +150,17 @@ class RunLog:
         self._writer.finish()
         self._file.close()
         self.closed = True
+
+    def _failed(self, exc: OSError) -> OutputError:
+        """Stop writing after ``exc``: close the file without finishing it (that would write again)."""
+        self.failure = output_error(exc, self.path, LOG_THEN)
+        self.closed = True
+        handle = getattr(self, "_file", None)
+        if handle is not None:
+            try:
+                handle.close()
+            except OSError:  # its buffer cannot reach the disk either
+                pass
+        if getattr(self, "message_count", None) is None:  # failed while opening: nothing was recorded
+            self.path.unlink(missing_ok=True)
+        return self.failure

@@ -3,15 +3,28 @@
 However the run ends (pass, fail, hardware fault, the technician stopping
 it, Ctrl-C, a bug) the log is finished properly, result.json is written from
 the record, and the outcome comes from :func:`bench.records.decide_outcome`.
+
+Signals (Ctrl-C, SIGTERM, SIGHUP; see :mod:`bench.signals`): a step can be
+interrupted, and then the run ends ABORTED with the cause; everything else the
+runner does (opening the folder and the log, ending a step, cleaning up,
+finishing the log, writing the reports) holds a signal until it is done. One
+that comes after the last step ended is only noted: the verdict exists, the
+reports are finished and the verdict stands.
+
+A full disk (or an I/O error) is an ERROR named as such: the log stops where
+the disk did (``bench log recover`` salvages it), no output is left half
+written, and a result.json that would contradict the exit code is withdrawn.
 """
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import platform
 import time
 import traceback
+from contextlib import suppress
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,8 +42,12 @@ from bench.reports.result import build_result
 from bench.retrying_bus import RetryingBus
 from bench.rundir import make_run_dir
 from bench.runlog import RunLog
+from bench.safe_files import OutputError, output_error, write_text_atomic
+from bench.signals import cause_of, signals_blocked, signals_live, take_pending
 from drivers.chip import DeviceIdentityError
 from drivers.i2c import I2CError
+
+DISK_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EIO})
 
 
 @dataclass
@@ -55,6 +72,8 @@ class RunResult:
     outcome: Outcome
     run_dir: Path
     result: dict[str, Any]
+    output_error: str | None = None  # the run's files could not all be written (the outcome is then ERROR)
+    late_signal: str | None = None  # a stop signal that came after the verdict existed (the verdict stands)
 
 
 def describe_failure(exc: BaseException, step: str) -> str:
@@ -63,12 +82,19 @@ def describe_failure(exc: BaseException, step: str) -> str:
         return str(exc)
     if isinstance(exc, DeviceIdentityError):
         return str(exc)
+    if _disk_error(exc):
+        return str(output_error(exc, Path(exc.filename or "?")))
     if isinstance(exc, I2CError):
         where = f" at address 0x{exc.address:02x}" if exc.address is not None else ""
         return (f"I2C communication failed{where} during '{step}' ({exc}): check the unit's power and "
                 "wiring, then run again")
     return (f"internal error during '{step}' ({type(exc).__name__}: {exc}): this is a bench software bug, "
             "please report it with the run folder")
+
+
+def _disk_error(exc: BaseException) -> bool:
+    """A full, read-only or failing disk: named as such, and no traceback.txt (it is not a bug)."""
+    return isinstance(exc, OSError) and exc.errno in DISK_ERRNOS
 
 
 def sha256_of(path: Path) -> str:
@@ -80,6 +106,12 @@ def sha256_of(path: Path) -> str:
 
 
 def execute(setup: RunSetup) -> RunResult:
+    """Run ``setup``'s procedure and leave its folder; stop signals are taken only inside the steps."""
+    with signals_blocked():
+        return _execute(setup)
+
+
+def _execute(setup: RunSetup) -> RunResult:
     procedure = setup.procedure
     steps = procedure.steps()
     specs = apply_limits(declared_measurements(procedure), procedure.name, setup.limit_overrides)
@@ -107,52 +139,107 @@ def execute(setup: RunSetup) -> RunResult:
     try:
         _run_steps(ctx, steps, record, run_dir)
     finally:
-        cleanup = getattr(procedure, "cleanup", None)
-        if cleanup is not None:
-            try:
-                cleanup(ctx)
-            except Exception as exc:  # the unit may be gone; the record already says why
-                ctx.event("cleanup_failed", f"cleanup after the run failed: {exc}", level="warning", show=False)
-        record.ended = clock.now()
-        outcome = decide_outcome(record)
-        result = build_result(record, outcome)
+        _cleanup(procedure, ctx)
+    return _finish(ctx, log, record, run_dir)
+
+
+def _cleanup(procedure: Procedure, ctx: RunContext) -> None:
+    cleanup = getattr(procedure, "cleanup", None)
+    if cleanup is None:
+        return
+    try:
+        cleanup(ctx)
+    except Exception as exc:  # the unit may be gone; the record already says why
+        with suppress(OutputError):  # the disk may be gone too; the log's failure says so
+            ctx.event("cleanup_failed", f"cleanup after the run failed: {exc}", level="warning", show=False)
+
+
+def _finish(ctx: RunContext, log: RunLog, record: RunRecord, run_dir: Path) -> RunResult:
+    """The verdict, into the log and the reports; a full disk on the way makes it an ERROR that says so."""
+    record.ended = ctx.clock.now()
+    result = build_result(record, decide_outcome(record))
+    with suppress(OutputError):  # the log's failure, kept in log.failure
         log.write(RESULT, result)
         log.close(result_metadata(result))
+    if log.failure is not None:
+        record.error = str(log.failure)
+        result = build_result(record, decide_outcome(record))
+    outcome = Outcome(result["outcome"])
     result["log"] = {"file": log.path.name, "sha256": sha256_of(log.path)}
-    write_reports(run_dir, result)
-    return RunResult(record, outcome, run_dir, result)
+    problem = _write_outputs(run_dir, result, log)
+    if problem is not None:
+        outcome = Outcome.ERROR
+    return RunResult(record, outcome, run_dir, result, output_error=problem, late_signal=take_pending())
+
+
+def _write_outputs(run_dir: Path, result: dict[str, Any], log: RunLog) -> str | None:
+    """Write the reports; on failure, one sentence, and no result.json left saying other than ERROR."""
+    try:
+        write_reports(run_dir, result)
+    except (OutputError, OSError) as exc:
+        if not isinstance(exc, OutputError):
+            target = Path(exc.filename) if exc.filename else run_dir / "result.json"
+            if target.parent == run_dir:  # written in place: what reached the disk is a truncated file
+                target.unlink(missing_ok=True)
+            exc = output_error(exc, target)
+        problem = str(exc)
+    else:
+        return None
+    if result["outcome"] != Outcome.ERROR.value:
+        (run_dir / "result.json").unlink(missing_ok=True)
+        if log.failure is None:
+            problem += (f" (the log {log.path.name} is finished and holds the {result['outcome']} verdict: "
+                        f"'bench log report {log.path}' writes the reports from it)")
+    return problem
 
 
 def _run_steps(ctx: RunContext, steps, record: RunRecord, run_dir: Path) -> None:
-    for step, step_record in zip(steps, record.steps, strict=True):
-        ctx.current_step = step.name
-        ctx.allowed = {m.name for m in step.measurements}
-        step_record.started = ctx.clock.now()
-        ctx.event("step_started", step.title, show=False)
-        first_measurement = len(record.measurements)
-        try:
+    try:
+        for step, step_record in zip(steps, record.steps, strict=True):
+            if not _run_step(ctx, step, step_record, record, run_dir):
+                return
+    except OutputError as exc:  # the log could not write an event between the steps: the disk
+        record.error = record.error or str(exc)
+
+
+def _run_step(ctx: RunContext, step, step_record: StepRecord, record: RunRecord, run_dir: Path) -> bool:
+    """Run one step (the only place a stop signal is taken); False when the run must end here."""
+    ctx.current_step = step.name
+    ctx.allowed = {m.name for m in step.measurements}
+    step_record.started = ctx.clock.now()
+    ctx.event("step_started", step.title, show=False)
+    first_measurement = len(record.measurements)
+    try:
+        with signals_live():
             step.run(ctx)
-        except (OperatorAbort, KeyboardInterrupt) as exc:
-            reason = str(exc) if isinstance(exc, OperatorAbort) else "Ctrl-C pressed"
-            record.aborted = reason
-            _end_step(ctx, step_record, Outcome.ABORTED, f"aborted: {reason}")
-            return
-        except Exception as exc:
-            message = describe_failure(exc, step.title)
-            if not isinstance(exc, (BenchError, I2CError, DeviceIdentityError)):
-                (run_dir / "traceback.txt").write_text(traceback.format_exc())
-            record.error = message
-            _end_step(ctx, step_record, Outcome.ERROR, message)
-            return
-        taken = record.measurements[first_measurement:]
-        missing = ctx.allowed - {m.name for m in taken}
-        if missing:
-            record.error = f"step '{step.title}' did not record {', '.join(sorted(missing))}: a bench software bug"
-            _end_step(ctx, step_record, Outcome.ERROR, record.error)
-            return
-        failed = [m.name for m in taken if m.outcome is not Outcome.PASS]
-        _end_step(ctx, step_record, Outcome.FAIL if failed else Outcome.PASS,
-                  f"outside limits: {', '.join(failed)}" if failed else "")
+    except (OperatorAbort, KeyboardInterrupt) as exc:
+        reason = str(exc) if isinstance(exc, OperatorAbort) else cause_of(exc)
+        record.aborted = reason
+        _end_step(ctx, step_record, Outcome.ABORTED, f"aborted: {reason}")
+        return False
+    except Exception as exc:
+        message = describe_failure(exc, step.title)
+        if not isinstance(exc, (BenchError, I2CError, DeviceIdentityError)) and not _disk_error(exc):
+            _write_traceback(run_dir)
+        record.error = message
+        _end_step(ctx, step_record, Outcome.ERROR, message)
+        return False
+    taken = record.measurements[first_measurement:]
+    missing = ctx.allowed - {m.name for m in taken}
+    if missing:
+        record.error = f"step '{step.title}' did not record {', '.join(sorted(missing))}: a bench software bug"
+        _end_step(ctx, step_record, Outcome.ERROR, record.error)
+        return False
+    failed = [m.name for m in taken if m.outcome is not Outcome.PASS]
+    _end_step(ctx, step_record, Outcome.FAIL if failed else Outcome.PASS,
+              f"outside limits: {', '.join(failed)}" if failed else "")
+    return True
+
+
+def _write_traceback(run_dir: Path) -> None:
+    """traceback.txt for a bug, whole or not at all (a disk too full for it is no reason to stop)."""
+    with suppress(OutputError, OSError):
+        write_text_atomic(run_dir / "traceback.txt", traceback.format_exc())
 
 
 def _end_step(ctx: RunContext, step_record: StepRecord, outcome: Outcome, message: str) -> None:

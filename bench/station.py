@@ -113,9 +113,25 @@ def _bus(root: Table) -> BusConfig:
         kwargs.update(interface=t.string("interface", required=True), channel=t.string("channel", required=True),
                       bitrate=t.integer("bitrate", 500_000, low=10_000, high=1_000_000),
                       node_id=t.integer("node_id", 0x10, low=1, high=0x7F))
-        kwargs["options"] = t.free_table("options")
+        kwargs["options"] = _can_options(t)
     t.done()
     return BusConfig(**kwargs)
+
+
+CAN_NAMED_KEYS = ("interface", "channel", "bitrate", "node_id")  # set in [bus]; python-can takes them once
+
+
+def _can_options(bus: Table) -> dict:
+    """[bus.options]: passed to python-can as they are, except the keys [bus] itself sets (given twice they
+    would reach python-can as a duplicate argument), and only plain values."""
+    options = bus.free_table("options")
+    for name, value in options.items():
+        if name in CAN_NAMED_KEYS:
+            raise ConfigError(f"{bus.source}: key 'bus.options.{name}' repeats 'bus.{name}': set it once, in [bus]")
+        if isinstance(value, (dict, list)) or not isinstance(value, (str, int, float, bool)):
+            raise ConfigError(f"{bus.source}: key 'bus.options.{name}' must be a string, number or true/false, "
+                              f"not {value!r}")
+    return options
 
 
 def _unit(root: Table) -> UnitWiring | None:

@@ -8,24 +8,54 @@ errors, and complains about keys nobody asked for.
 from __future__ import annotations
 
 import math
+import stat
 import tomllib
 from pathlib import Path
 from typing import Any
 
 from bench.errors import ConfigError
 
+MAX_CONFIG_BYTES = 1024 * 1024  # 1 MiB: a profile, station, limit or calibration file is a few kilobytes
 
-def load_toml(path: str | Path, what: str) -> dict[str, Any]:
+
+def read_config_file(path: str | Path, what: str) -> bytes:
+    """The bytes of a configuration file, refusing what is not one.
+
+    ``/dev/zero`` or a huge file must not be read until memory runs out, and a
+    FIFO or a terminal would block the command forever: only a regular file
+    of at most :data:`MAX_CONFIG_BYTES` is read (at most one byte more than
+    that, to tell).
+    """
     path = Path(path)
     try:
+        mode = path.stat().st_mode
+        if stat.S_ISDIR(mode):
+            raise IsADirectoryError
+        if not stat.S_ISREG(mode):
+            raise ConfigError(f"the {what} path {path} is not a regular file (a device, a pipe or a socket): "
+                              "name a file")
         with path.open("rb") as fh:
-            return tomllib.load(fh)
+            data = fh.read(MAX_CONFIG_BYTES + 1)
     except FileNotFoundError:
         raise ConfigError(f"the {what} file {path} does not exist: check the path") from None
     except IsADirectoryError:
-        raise ConfigError(f"the {what} path {path} is a folder, not a TOML file: name the file") from None
+        raise ConfigError(f"the {what} path {path} is a folder, not a file: name the file") from None
     except PermissionError:
         raise ConfigError(f"the {what} file {path} cannot be read (permission denied)") from None
+    except OSError as exc:
+        raise ConfigError(f"the {what} file {path} cannot be read ({exc.strerror or exc}): check the path and "
+                          "the device") from None
+    if len(data) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"the {what} file {path} is larger than {MAX_CONFIG_BYTES // (1024 * 1024)} MiB, far "
+                          "more than any configuration file: check the path")
+    return data
+
+
+def load_toml(path: str | Path, what: str) -> dict[str, Any]:
+    path = Path(path)
+    data = read_config_file(path, what)
+    try:
+        return tomllib.loads(data.decode("utf-8"))
     except UnicodeDecodeError:
         raise ConfigError(f"the {what} file {path} is not UTF-8 text: save it as UTF-8 TOML") from None
     except tomllib.TOMLDecodeError as exc:

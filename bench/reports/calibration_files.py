@@ -11,14 +11,14 @@ from typing import Any
 import numpy as np
 
 from bench.errors import ConfigError
+from bench.tomlconfig import read_config_file
 
 
 def _load(path: Path) -> dict:
+    text = read_config_file(path, "calibration")
     try:
-        doc = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"the calibration file {path} does not exist: check the path") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        doc = json.loads(text.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise ConfigError(f"the calibration file {path} is not readable JSON ({exc}): give a calibration.json "
                           "written by the bench") from None
     if not isinstance(doc, dict):

@@ -10,8 +10,14 @@ from pathlib import Path
 import pytest
 
 from bench.errors import EXIT_ERROR, EXIT_USAGE, ConfigError
-from bench.safe_files import (OutputError, atomic_output, refuse_overwriting_inputs, same_file, write_bytes_atomic,
-                              write_text_atomic)
+from bench.safe_files import (
+    OutputError,
+    atomic_output,
+    refuse_overwriting_inputs,
+    same_file,
+    write_bytes_atomic,
+    write_text_atomic,
+)
 
 LOG_BYTES = b"\x89MCAP0\r\n" + bytes(range(256)) * 40
 
