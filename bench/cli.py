@@ -264,13 +264,17 @@ def cmd_replay(args, console: Console) -> int:
 
 
 def cmd_emulate(args) -> int:
-    from bench.emulate_command import run_emulator
+    from bench.emulate_command import check_output_folder, run_emulator
     from fixtures import DEFAULT_PROFILE
     from fixtures.profile import load_profile
 
     for name in ("nack_rate", "drop_rate", "corrupt_rate"):
         if not 0 <= getattr(args, name) <= 1:
             raise ConfigError(f"--{name.replace('_', '-')} is a fraction from 0 to 1, not {getattr(args, name):g}")
+    if args.stop_after is not None and not 0 <= args.stop_after <= 365 * 24 * 3600:
+        raise ConfigError(f"--stop-after is a time from 0 s to a year, not {args.stop_after:g}")
+    if args.station_out is not None:
+        check_output_folder(args.station_out, "--station-out")
     profile = load_profile(args.profile or DEFAULT_PROFILE)
     if args.who_am_i is not None:
         if not 0 <= args.who_am_i <= 255:

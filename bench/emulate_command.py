@@ -11,6 +11,7 @@ panel controller's text protocol). Standard input takes the commands of
 from __future__ import annotations
 
 import gc
+import os
 import select
 import signal
 import sys
@@ -18,6 +19,7 @@ from pathlib import Path
 
 from bench.clock import RealClock
 from bench.errors import ConfigError
+from bench.safe_files import write_text_atomic
 from drivers.emulated.buspirate import EmulatedBusPirate
 from drivers.emulated.can_bridge_node import CanBridgeNode, SlcanAdapter
 from drivers.emulated.faults import FaultyBus
@@ -54,6 +56,17 @@ def station_text(profile, endpoints: dict[str, PtyEndpoint]) -> str:
     return "\n".join(lines)
 
 
+def check_output_folder(target: Path, option: str) -> None:
+    """Refuse, before anything is served, an output path whose folder cannot take a file."""
+    folder = target.parent
+    if target.is_dir():
+        raise ConfigError(f"{option} {target} is a folder: give the path of a file to write")
+    if not folder.is_dir():
+        raise ConfigError(f"{option} {target}: the folder {folder} does not exist: create it or give another path")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ConfigError(f"{option} {target}: the folder {folder} is not writable: give another path")
+
+
 def run_emulator(profile, serve: list[str], seed: int | None, station_out: Path | None, nack_rate: float,
                  drop_rate: float, corrupt_rate: float, stop_after_s: float | None, out=sys.stdout,
                  stdin=sys.stdin) -> int:
@@ -75,7 +88,7 @@ def run_emulator(profile, serve: list[str], seed: int | None, station_out: Path 
     for name, endpoint in endpoints.items():
         print(f"{name}: {endpoint.path}", file=out, flush=True)
     if station_out is not None:
-        station_out.write_text(station_text(profile, endpoints))
+        write_text_atomic(station_out, station_text(profile, endpoints), follow_symlink=True)
         print(f"station: {station_out}", file=out, flush=True)
     gc.collect()
     gc.freeze()  # the emulator's heap is set up: keep full collections from stalling its answers

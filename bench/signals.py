@@ -53,8 +53,11 @@ def cause_of_signal(signum: int) -> str:
     return _CAUSES.get(signum, f"stopped by signal {signum}")
 
 
+_MAIN = threading.main_thread()  # constant: the thread Python runs signal handlers in
+
+
 def _main_thread() -> bool:
-    return threading.current_thread() is threading.main_thread()
+    return threading.current_thread() is _MAIN
 
 
 def _on_stop_signal(signum: int, frame) -> None:
@@ -88,17 +91,20 @@ def restore(previous: set[int]) -> None:
     signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
-@contextmanager
-def signals_blocked() -> Iterator[None]:
-    """A region that must not be cut short: a stop signal waits until it ends (then, if live, it is raised)."""
-    if not _main_thread():
-        yield
-        return
-    previous = block()
-    try:
-        yield
-    finally:
-        restore(previous)
+class signals_blocked:  # noqa: N801 (used like the context-manager functions beside it)
+    """A region that must not be cut short: a stop signal waits until it ends (then, if live, it is raised).
+
+    A class rather than a generator: the run log enters one for every record it writes (hundreds a second).
+    """
+
+    __slots__ = ("_previous",)
+
+    def __enter__(self) -> None:
+        self._previous = block() if threading.current_thread() is _MAIN else None
+
+    def __exit__(self, *exc_info) -> None:
+        if self._previous is not None:
+            restore(self._previous)
 
 
 @contextmanager
@@ -107,8 +113,9 @@ def signals_live() -> Iterator[None]:
     if not _main_thread():
         yield
         return
-    previous = signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, ())  # the mask as it is
     try:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)  # a pending signal is raised right here
         yield
     finally:
         restore(previous)
