@@ -183,7 +183,7 @@ def _report_run(console: Console, result) -> int:
 
     print_summary(console, result.result, result.run_dir)
     err = Console(stderr=True, highlight=False)
-    if result.output_error:
+    if result.output_error and result.output_error != result.result.get("error"):
         _tell(err, f"error: {result.output_error}")
     if result.late_signal:
         _tell(err, f"note: {result.late_signal} after the verdict; the reports were finished and the verdict "

@@ -21,6 +21,7 @@ from __future__ import annotations
 import errno
 import hashlib
 import json
+import os
 import platform
 import time
 import traceback
@@ -173,24 +174,25 @@ def _finish(ctx: RunContext, log: RunLog, record: RunRecord, run_dir: Path) -> R
 
 
 def _write_outputs(run_dir: Path, result: dict[str, Any], log: RunLog) -> str | None:
-    """Write the reports; on failure, one sentence, and no result.json left saying other than ERROR."""
+    """Write the reports; on failure, one sentence, and no result.json left that contradicts the exit code.
+
+    The log's own failure, when there was one, is the sentence (it came first and says what to do).
+    """
+    before = set(os.listdir(run_dir))
     try:
         write_reports(run_dir, result)
-    except (OutputError, OSError) as exc:
-        if not isinstance(exc, OutputError):
-            target = Path(exc.filename) if exc.filename else run_dir / "result.json"
-            if target.parent == run_dir:  # written in place: what reached the disk is a truncated file
-                target.unlink(missing_ok=True)
-            exc = output_error(exc, target)
+    except OutputError as exc:
         problem = str(exc)
+    except OSError as exc:  # a writer that is not atomic: what it began in the folder may be truncated
+        for name in set(os.listdir(run_dir)) - before:
+            (run_dir / name).unlink(missing_ok=True)
+        problem = str(output_error(exc, run_dir / (Path(exc.filename).name if exc.filename else "the reports"),
+                                   f"remake the reports with 'bench log report {log.path}'"))
     else:
         return None
     if result["outcome"] != Outcome.ERROR.value:
         (run_dir / "result.json").unlink(missing_ok=True)
-        if log.failure is None:
-            problem += (f" (the log {log.path.name} is finished and holds the {result['outcome']} verdict: "
-                        f"'bench log report {log.path}' writes the reports from it)")
-    return problem
+    return str(log.failure) if log.failure is not None else problem
 
 
 def _run_steps(ctx: RunContext, steps, record: RunRecord, run_dir: Path) -> None:

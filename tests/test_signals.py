@@ -1,0 +1,161 @@
+"""Ctrl-C, SIGTERM (a CI timeout) and SIGHUP (a closed SSH session) at any moment of a real ``bench`` process.
+
+Each ends in one sentence and no traceback: before the verdict the run is
+ABORTED (exit 4) with the cause named and a finished log; once the verdict
+exists the reports are finished and the exit code is the verdict's. These
+start real processes and wait for files, never for fixed times, so that a
+loaded machine only makes them slower.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "COLUMNS": "200", "PYTHONPATH": str(ROOT)}
+RUN = ["run", "six-position", "--emulate", "--auto", "--seed", "1", "--quiet", "--out", "runs"]
+RECORD = ["record", "--emulate", "--auto", "--seed", "1", "--quiet", "--duration", "30", "--out", "runs"]
+TIMEOUT_S = 120.0
+REPORTS = ("result.json", "report.md", "report.html", "junit.xml", "calibration.json", "calibration.h")
+
+
+def start(args, cwd: Path) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "bench", *args], cwd=cwd, env=ENV, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def wait_for(condition, proc: subprocess.Popen, what: str) -> None:
+    deadline = time.monotonic() + TIMEOUT_S
+    while not condition():
+        if proc.poll() is not None:
+            pytest.fail(f"bench ended (exit {proc.returncode}) before {what}: {proc.stderr.read()}")
+        if time.monotonic() > deadline:
+            proc.kill()
+            pytest.fail(f"no {what} within {TIMEOUT_S:g} s")
+        time.sleep(0.002)
+
+
+def finish(proc: subprocess.Popen) -> tuple[int, str, str]:
+    out, err = proc.communicate(timeout=TIMEOUT_S)
+    return proc.returncode, out, err
+
+
+def run_folder(cwd: Path) -> Path | None:
+    folders = sorted((cwd / "runs").glob("*/")) if (cwd / "runs").is_dir() else []
+    assert len(folders) <= 1
+    return folders[0] if folders else None
+
+
+def file_in_run(cwd: Path, name: str, min_bytes: int = 1):
+    def present() -> bool:
+        folder = run_folder(cwd)
+        return folder is not None and (folder / name).is_file() and (folder / name).stat().st_size >= min_bytes
+    return present
+
+
+def log_verify(log: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "bench", "log", "verify", str(log)], env=ENV, capture_output=True,
+                          text=True, timeout=TIMEOUT_S)
+
+
+def signals_blocked_in(pid: int) -> bool:
+    """True once the process blocks SIGINT (the entry module has taken charge); False if it cannot be told."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    mask = next((int(line.split()[1], 16) for line in status.splitlines() if line.startswith("SigBlk:")), 0)
+    return bool(mask & (1 << (signal.SIGINT - 1)))
+
+
+def assert_one_sentence(err: str) -> None:
+    assert "Traceback" not in err
+    assert len([line for line in err.splitlines() if line.strip()]) <= 1, err
+
+
+def assert_aborted_with_finished_log(cwd: Path, code: int, out: str, err: str, cause: str) -> None:
+    assert code == 4, (out, err)
+    assert_one_sentence(err)
+    assert cause in out + err
+    folder = run_folder(cwd)
+    result = json.loads((folder / "result.json").read_text())
+    assert result["outcome"] == "ABORTED" and cause in result["aborted"]
+    verify = log_verify(folder / "run.mcap")
+    assert verify.returncode == 0, verify.stdout + verify.stderr
+
+
+def test_ctrl_c_while_the_command_loads_is_one_sentence_and_exit_4(tmp_path):
+    proc = start(RUN, tmp_path)
+    started = time.monotonic()
+    # as soon as the entry module has blocked the signals (or, if that cannot be seen, during the imports)
+    wait_for(lambda: signals_blocked_in(proc.pid) or time.monotonic() - started > 0.15, proc, "the imports")
+    proc.send_signal(signal.SIGINT)
+    code, out, err = finish(proc)
+    assert code == 4, (out, err)
+    assert_one_sentence(err)
+    assert "Ctrl-C pressed" in err and "nothing was recorded" in err
+    assert run_folder(tmp_path) is None  # nothing half made
+
+
+def test_sigterm_during_a_run_aborts_it_naming_the_signal_with_a_finished_log(tmp_path):
+    proc = start(RUN, tmp_path)
+    wait_for(file_in_run(tmp_path, "run.mcap", 20_000), proc, "a run log with samples")
+    proc.send_signal(signal.SIGTERM)
+    code, out, err = finish(proc)
+    assert_aborted_with_finished_log(tmp_path, code, out, err, "SIGTERM")
+
+
+def test_sighup_during_a_recording_aborts_it_naming_the_signal_with_a_finished_log(tmp_path):
+    proc = start(RECORD, tmp_path)
+    wait_for(file_in_run(tmp_path, "run.mcap", 200_000), proc, "a recording under way")
+    proc.send_signal(signal.SIGHUP)
+    code, out, err = finish(proc)
+    assert_aborted_with_finished_log(tmp_path, code, out, err, "SIGHUP")
+
+
+def test_ctrl_c_twice_while_the_reports_are_written_keeps_the_verdict_and_every_report(tmp_path):
+    proc = start(RUN, tmp_path)
+    wait_for(file_in_run(tmp_path, "result.json"), proc, "result.json")
+    proc.send_signal(signal.SIGINT)
+    time.sleep(0.001)
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+    code, out, err = finish(proc)
+    folder = run_folder(tmp_path)
+    assert code == 0, (out, err)
+    assert_one_sentence(err)
+    assert "verdict stands" in err or err == ""  # the note, unless the process had already finished
+    assert json.loads((folder / "result.json").read_text())["outcome"] == "PASS"
+    for name in REPORTS:
+        assert (folder / name).stat().st_size > 0, name
+    assert not [p.name for p in folder.iterdir() if p.name.startswith(".")]  # no temporary file left
+    assert log_verify(folder / "run.mcap").returncode == 0
+
+
+def test_a_signal_while_the_command_exits_does_not_change_its_exit_code(tmp_path):
+    proc = start(RUN, tmp_path)
+    for line in proc.stdout:  # the summary's last line is printed just before the command returns
+        if line.startswith("Run folder:"):
+            proc.send_signal(signal.SIGTERM)
+            break
+    code, out, err = finish(proc)
+    assert code == 0, (out, err)
+    assert "Traceback" not in err and "Fatal Python error" not in err
+    assert json.loads((run_folder(tmp_path) / "result.json").read_text())["outcome"] == "PASS"
+
+
+def test_standard_input_closed_is_an_abort_in_one_sentence(tmp_path):
+    proc = subprocess.run(["sh", "-c", 'exec "$0" -m bench run six-position --emulate --quiet --out runs 0<&-',
+                           sys.executable], cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=TIMEOUT_S)
+    assert proc.returncode == 4, proc.stdout + proc.stderr
+    assert "Traceback" not in proc.stdout + proc.stderr and "internal error" not in proc.stdout + proc.stderr
+    assert "standard input closed" in proc.stdout
+    assert not (run_folder(tmp_path) / "traceback.txt").exists()
