@@ -1,0 +1,132 @@
+"""Mistakes on the command line, in configuration files and at the emulator's console: exit 2, one sentence.
+
+None of them may reach the code as an internal error (exit 3), and a file
+that is not a configuration file (a device, a pipe, something huge) is refused
+before it is read, never read until memory runs out or forever.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from bench.cli import main
+from bench.tomlconfig import MAX_CONFIG_BYTES
+from drivers.emulated.faults import FaultyBus
+from fixtures import DATA_DIR, DEFAULT_PROFILE
+from fixtures.emulated_bench import build_emulated_bench
+from fixtures.emulator_console import EmulatorConsole
+from fixtures.profile import load_profile
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "COLUMNS": "200", "PYTHONPATH": str(ROOT)}
+RUN = ["run", "six-position", "--emulate", "--auto", "--quiet", "--capture-seconds", "1"]
+
+
+def one_usage_error(capsys, argv) -> str:
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert "internal error" not in captured.err and "Traceback" not in captured.err
+    assert len(captured.err.strip().splitlines()) == 1, captured.err
+    return captured.err
+
+
+def test_a_bus_option_that_repeats_a_bus_key_is_a_configuration_error(tmp_path, capsys):
+    text = (DATA_DIR / "stations" / "can_slcan.toml").read_text()
+    station = tmp_path / "station.toml"
+    station.write_text(text.replace("sleep_after_open = 2.0", 'bitrate = "fast"'))
+    err = one_usage_error(capsys, ["run", "six-position", "--station", str(station), "--serial", "S1",
+                                   "--out", str(tmp_path / "runs")])
+    assert "bus.options.bitrate" in err and not (tmp_path / "runs").exists()
+
+
+def test_a_bus_option_that_is_a_table_is_a_configuration_error(tmp_path, capsys):
+    text = (DATA_DIR / "stations" / "can_slcan.toml").read_text()
+    station = tmp_path / "station.toml"
+    station.write_text(text.replace("sleep_after_open = 2.0", "sleep_after_open = 2.0\n[bus.options.extra]\na = 1"))
+    assert "bus.options.extra" in one_usage_error(capsys, ["check", "--station", str(station)])
+
+
+@pytest.mark.parametrize("argv", [
+    RUN + ["--seed", "-1"],
+    ["record", "--emulate", "--auto", "--duration", "1", "--seed", "-1"],
+    ["simulate", "attitude", "--duration", "1", "--seed", "-1"],
+], ids=["run", "record", "simulate"])
+def test_a_negative_seed_is_a_usage_error(tmp_path, capsys, argv):
+    err = one_usage_error(capsys, argv + ["--out", str(tmp_path / "runs")])
+    assert "--seed" in err and not (tmp_path / "runs").exists()
+
+
+def test_emulate_refuses_a_station_file_in_a_missing_folder_before_serving(tmp_path, capsys):
+    err = one_usage_error(capsys, ["emulate", "--serve", "buspirate", "--station-out",
+                                   str(tmp_path / "no" / "such" / "station.toml")])
+    assert "--station-out" in err and "does not exist" in err
+
+
+def test_emulate_refuses_a_negative_stop_after(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "bench", "emulate", "--serve", "buspirate", "--stop-after", "-1"],
+                          cwd=tmp_path, env=ENV, input="quit\n", capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert "--stop-after" in proc.stderr and "ready" not in proc.stdout
+
+
+@pytest.fixture
+def console():
+    bench = build_emulated_bench(load_profile(DEFAULT_PROFILE), seed=1)
+    return EmulatorConsole(bench, FaultyBus(bench.bus), {}), bench
+
+
+@pytest.mark.parametrize("line", ["temperature nan", "temperature inf", "temperature 1000", "shake nan",
+                                  "shake -1", "field nan 0 0", "nack nan", "pose quat nan 0 0 1",
+                                  "who_am_i 0x1ff"])
+def test_the_emulator_console_refuses_values_no_lab_has(console, line):
+    c, bench = console
+    before = bench.world.temperature_c
+    reply = c.execute(line)
+    assert reply.startswith("error:"), reply
+    assert bench.world.temperature_c == before
+
+
+def big_file(path: Path) -> Path:
+    with path.open("w") as fh:  # valid TOML (comments) and JSON-ish: only its size is wrong
+        line = "#" * 1023 + "\n"
+        for _ in range(MAX_CONFIG_BYTES // len(line) + 2):
+            fh.write(line)
+    return path
+
+
+@pytest.mark.parametrize("option", ["--profile", "--limits"])
+def test_a_configuration_file_over_the_size_cap_is_refused(tmp_path, capsys, option):
+    err = one_usage_error(capsys, RUN + [option, str(big_file(tmp_path / "big.toml")), "--out",
+                                         str(tmp_path / "runs")])
+    assert "larger than 1 MiB" in err and not (tmp_path / "runs").exists()
+
+
+def test_a_station_file_over_the_size_cap_is_refused(tmp_path, capsys):
+    assert "larger than 1 MiB" in one_usage_error(capsys, ["check", "--station", str(big_file(tmp_path / "s.toml"))])
+
+
+def test_a_calibration_file_over_the_size_cap_is_refused(tmp_path, capsys):
+    err = one_usage_error(capsys, ["run", "sun-vector", "--emulate", "--auto", "--quiet", "--calibration",
+                                   str(big_file(tmp_path / "calibration.json")), "--out", str(tmp_path / "runs")])
+    assert "larger than 1 MiB" in err
+
+
+@pytest.mark.parametrize("option", ["--profile", "--station", "--limits", "--calibration"])
+def test_a_device_given_as_a_configuration_file_is_refused_unread(tmp_path, capsys, option):
+    procedure = "sun-vector" if option == "--calibration" else "six-position"
+    argv = ["run", procedure, "--auto", "--quiet", option, "/dev/zero", "--out", str(tmp_path / "runs")]
+    err = one_usage_error(capsys, argv if option == "--station" else argv + ["--emulate"])
+    assert "/dev/zero" in err and "not a regular file" in err
+
+
+def test_a_fifo_given_as_a_configuration_file_is_refused_without_waiting_for_a_writer(tmp_path):
+    fifo = tmp_path / "limits.toml"
+    os.mkfifo(fifo)
+    proc = subprocess.run([sys.executable, "-m", "bench", *RUN, "--limits", str(fifo), "--out", "runs"],
+                          cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and "not a regular file" in proc.stderr, proc.stderr
