@@ -28,6 +28,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 STOP_SIGNALS = frozenset({signal.SIGINT, signal.SIGTERM, signal.SIGHUP})
+NAMED_FIRST = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)  # when several wait, the cause named is the first
 
 _CAUSES = {
     signal.SIGINT: "Ctrl-C pressed",
@@ -127,7 +128,7 @@ def take_pending() -> str | None:
         return None
     waiting = signal.sigpending() & STOP_SIGNALS
     cause = None
-    for signum in sorted(waiting, reverse=True):  # SIGTERM (15) before SIGINT (2) before SIGHUP (1)
+    for signum in (s for s in NAMED_FIRST if s in waiting):
         while signal.sigtimedwait([signum], 0) is not None:  # it may wait for the process and the thread both
             cause = cause or cause_of_signal(signum)
     return cause

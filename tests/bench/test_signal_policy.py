@@ -1,0 +1,76 @@
+"""The signal policy inside one process: what is held, what is raised, and what a run records for each."""
+
+from __future__ import annotations
+
+import os
+import signal
+
+import pytest
+
+from bench.operator import ScriptedOperator
+from bench.records import Outcome
+from bench.signals import STOP_SIGNALS, Stopped, cause_of, install_policy, signals_blocked, signals_live, take_pending
+from tests.conftest import emulated_run
+
+
+@pytest.fixture
+def policy():
+    """The entry module's policy, for the length of a test (pytest's own handlers and mask come back after)."""
+    saved = {signum: signal.getsignal(signum) for signum in STOP_SIGNALS}
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, ())
+    install_policy()
+    yield
+    take_pending()
+    signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+    for signum, handler in saved.items():
+        signal.signal(signum, handler)
+
+
+def test_sigterm_and_sighup_are_raised_as_a_named_keyboard_interrupt(policy):
+    for signum, words in ((signal.SIGTERM, "SIGTERM"), (signal.SIGHUP, "SIGHUP")):
+        with pytest.raises(Stopped) as info:
+            os.kill(os.getpid(), signum)
+            signal.sigtimedwait([], 0)  # any call lets the handler run
+        assert isinstance(info.value, KeyboardInterrupt) and words in cause_of(info.value)
+    assert cause_of(KeyboardInterrupt()) == "Ctrl-C pressed"
+
+
+def test_a_signal_in_a_blocked_region_waits_for_its_end(policy):
+    reached_the_end = False
+    with pytest.raises(Stopped):
+        with signals_blocked():
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(1000):  # plenty of chances for a handler to run, were the signal not held
+                pass
+            reached_the_end = True
+    assert reached_the_end
+
+
+def test_a_held_signal_can_be_collected_instead_of_raised(policy):
+    with signals_blocked():
+        os.kill(os.getpid(), signal.SIGHUP)
+        os.kill(os.getpid(), signal.SIGINT)
+        assert "SIGHUP" in take_pending()
+        assert take_pending() is None
+    # nothing left to raise once the region ends
+
+
+def test_a_live_region_raises_a_signal_held_before_it(policy):
+    with signals_blocked():
+        os.kill(os.getpid(), signal.SIGINT)
+        with pytest.raises(KeyboardInterrupt):
+            with signals_live():
+                pytest.fail("the held Ctrl-C should have been raised on entering")
+        assert signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, ())  # blocked again afterwards
+
+
+def test_sigterm_during_a_step_aborts_the_run_naming_it(tmp_path, policy):
+    def answer(prompt):
+        os.kill(os.getpid(), signal.SIGTERM)  # a CI timeout while the bench waits for the technician
+        signal.sigtimedwait([], 0)
+        return ""
+
+    run, _ = emulated_run(tmp_path, operator=ScriptedOperator(answer))
+    assert run.outcome is Outcome.ABORTED
+    assert "SIGTERM" in run.record.aborted and "SIGTERM" in run.result["aborted"]
+    assert run.late_signal is None
