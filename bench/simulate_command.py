@@ -9,6 +9,7 @@ from rich.table import Table
 
 from bench.errors import EXIT_ABORTED, ConfigError
 from bench.rundir import make_run_dir
+from bench.signals import Stopped
 from bench.simulation.sensors import SUITES
 
 MAX_DURATION_S = 24 * 3600
@@ -54,9 +55,10 @@ def cmd_simulate(args, console: Console) -> int:
             result = attitude_study.run(options)
             stats = study_statistics(result)
             outputs.write_all(result, folder, stats)
-    except KeyboardInterrupt:
-        console.print(f"aborted: Ctrl-C during the simulation; {folder} holds only what was written before it "
-                      "(run it again to have the whole study)", markup=False, soft_wrap=True)
+    except KeyboardInterrupt as exc:
+        what = str(exc) if isinstance(exc, Stopped) else "Ctrl-C"
+        console.print(f"aborted: {what} during the simulation; {folder} holds only what was written "
+                      "before it (run it again to have the whole study)", markup=False, soft_wrap=True)
         return EXIT_ABORTED
     table = Table(title=f"Attitude study: {args.sensors}, {args.duration:g} s, seed {args.seed}, {args.runs} run(s)")
     table.add_column("quantity")
