@@ -29,6 +29,7 @@ def main(argv: list[str] | None = None) -> int:
         code = _run(argv)
     finally:
         signals.ignore_stop_signals()
+        _forget_caught_interrupts()
         _flush()
         signals.restore(previous)  # the pending signals are discarded: they are ignored now
     return code
@@ -42,6 +43,17 @@ def _run(argv: list[str] | None) -> int:
     except KeyboardInterrupt as exc:  # while the command line was still loading
         _say(f"aborted: {signals.cause_of(exc)} before the command started; nothing was recorded")
         return EXIT_ABORTED
+
+
+def _forget_caught_interrupts() -> None:
+    """Keep CPython from turning a handled Ctrl-C into exit 130 under ``python -m bench``.
+
+    CPython (3.11 and 3.12) remembers a KeyboardInterrupt that ended a string ``exec`` (dataclasses and
+    namedtuple build their methods that way while modules load) even after it was caught, and under
+    ``-m`` it then ends the process by SIGINT whatever exit code the command returned. Evaluating a
+    string resets that memory; the stop signals are ignored by now, so nothing can set it again.
+    """
+    exec("None", {})  # noqa: S102 (a constant string: see the docstring)
 
 
 def _say(text: str) -> None:

@@ -159,3 +159,25 @@ def test_standard_input_closed_is_an_abort_in_one_sentence(tmp_path):
     assert "Traceback" not in proc.stdout + proc.stderr and "internal error" not in proc.stdout + proc.stderr
     assert "standard input closed" in proc.stdout
     assert not (run_folder(tmp_path) / "traceback.txt").exists()
+
+
+def test_a_ctrl_c_handled_while_modules_load_does_not_become_exit_130_under_python_m(tmp_path):
+    # CPython remembers a KeyboardInterrupt that ended a string exec (dataclasses build methods so) even
+    # once it is caught, and under -m would exit by SIGINT; the entry module must make the exit code stand
+    probe = tmp_path / "probe"
+    probe.mkdir()
+    (probe / "__init__.py").write_text("")
+    (probe / "__main__.py").write_text(
+        "import sys\n"
+        "import bench.cli\n"
+        "from bench import entry\n"
+        "def cli_main(argv):\n"
+        "    try:\n"
+        "        exec('raise KeyboardInterrupt', {})\n"
+        "    except KeyboardInterrupt:\n"
+        "        return 4\n"
+        "bench.cli.main = cli_main\n"
+        "sys.exit(entry.main())\n")
+    proc = subprocess.run([sys.executable, "-m", "probe"], cwd=tmp_path, capture_output=True, text=True,
+                          env={**ENV, "PYTHONPATH": f"{ROOT}:{tmp_path}"}, timeout=TIMEOUT_S)
+    assert proc.returncode == 4, proc.stderr
