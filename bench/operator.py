@@ -54,6 +54,7 @@ class ConsoleOperator:
         if self.stdin is None:
             return ""
         try:
+            self.console.file.flush()  # the question must be out before the wait (stdout may be a pipe)
             return self.stdin.readline()
         except (OSError, ValueError):  # EIO once the terminal is gone, ValueError on a closed stream
             return ""

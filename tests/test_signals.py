@@ -181,3 +181,29 @@ def test_a_ctrl_c_handled_while_modules_load_does_not_become_exit_130_under_pyth
     proc = subprocess.run([sys.executable, "-m", "probe"], cwd=tmp_path, capture_output=True, text=True,
                           env={**ENV, "PYTHONPATH": f"{ROOT}:{tmp_path}"}, timeout=TIMEOUT_S)
     assert proc.returncode == 4, proc.stderr
+
+
+def read_until(proc: subprocess.Popen, words: str) -> str:
+    """stdout (raw bytes, no buffering on our side) until ``words`` appear; fail after TIMEOUT_S."""
+    import select
+
+    seen, deadline = b"", time.monotonic() + TIMEOUT_S
+    while words.encode() not in seen:
+        ready, _, _ = select.select([proc.stdout], [], [], max(0.0, deadline - time.monotonic()))
+        chunk = os.read(proc.stdout.fileno(), 65536) if ready else b""
+        if not chunk:
+            proc.kill()
+            pytest.fail(f"'{words}' never came on stdout (got {seen[-300:]!r})")
+        seen += chunk
+    return seen.decode(errors="replace")
+
+
+def test_sighup_while_the_technician_is_asked_aborts_naming_it(tmp_path):
+    # the question reaches a pipe before the bench waits (an SSH session's output is not a terminal either)
+    proc = subprocess.Popen([sys.executable, "-m", "bench", "run", "six-position", "--emulate", "--out", "runs"],
+                            cwd=tmp_path, env=ENV, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    read_until(proc, "[abort to stop]")
+    proc.send_signal(signal.SIGHUP)
+    out, err = proc.communicate(timeout=TIMEOUT_S)
+    assert_aborted_with_finished_log(tmp_path, proc.returncode, out.decode(), err.decode(), "SIGHUP")
