@@ -153,7 +153,8 @@ class RunLog:
 
     def _failed(self, exc: OSError) -> OutputError:
         """Stop writing after ``exc``: close the file without finishing it (that would write again)."""
-        self.failure = output_error(exc, self.path, LOG_THEN)
+        opening = getattr(self, "message_count", None) is None  # failed while opening: nothing was recorded
+        self.failure = output_error(exc, self.path, "run again" if opening else LOG_THEN)
         self.closed = True
         handle = getattr(self, "_file", None)
         if handle is not None:
@@ -161,6 +162,6 @@ class RunLog:
                 handle.close()
             except OSError:  # its buffer cannot reach the disk either
                 pass
-        if getattr(self, "message_count", None) is None:  # failed while opening: nothing was recorded
+        if opening:
             self.path.unlink(missing_ok=True)
         return self.failure

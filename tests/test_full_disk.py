@@ -182,3 +182,18 @@ def test_a_run_on_a_really_full_file_system(tmp_path, size):
             assert saved.returncode == 0, saved.stdout + saved.stderr
     finally:
         subprocess.run(["umount", "-l", str(disk)], capture_output=True)
+
+
+def test_a_log_that_cannot_even_be_created_says_so_without_promising_a_recovery(tmp_path, monkeypatch):
+    real_open = pathlib.Path.open
+
+    def open_(self, mode="r", *args, **kwargs):
+        if self.name == "run.mcap" and mode == "wb":  # no free inode: the file cannot be created
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(self))
+        return real_open(self, mode, *args, **kwargs)
+
+    monkeypatch.setattr(pathlib.Path, "open", open_)
+    with pytest.raises(OutputError) as info:
+        RunLog(tmp_path / "run.mcap", VirtualClock(0.0), {"procedure": "p"})
+    assert "no space left" in str(info.value) and "recover" not in str(info.value)
+    assert not (tmp_path / "run.mcap").exists()
