@@ -83,7 +83,7 @@ def output_error(exc: OSError, target: Path, then: str = "run the command again"
     if exc.errno in _DENIED:
         return OutputError(f"permission denied writing {name} in {folder}: give a folder you may write to (or "
                            f"fix its permissions), then {then}")
-    if exc.errno == errno.ENOENT:
+    if exc.errno == errno.ENOENT and not target.parent.is_dir():
         return OutputError(f"the folder {folder} does not exist, so {name} cannot be written: create it or give "
                            "another path")
     if exc.errno in (errno.EISDIR, errno.ENOTEMPTY, errno.EEXIST):
@@ -202,7 +202,7 @@ def atomic_output(target: Path, *, inputs: Iterable[Path] = (), text: bool = Fal
             yield handle
         return
     target = _checked_target(target, follow_symlink)
-    temp = target.parent / f".{target.name}.{secrets.token_hex(6)}.tmp"
+    temp = target.parent / f".{target.name[:100]}.{secrets.token_hex(6)}.tmp"  # short enough for any name
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
     try:
         fd = os.open(temp, flags, TEMP_MODE)

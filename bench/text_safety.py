@@ -65,6 +65,18 @@ def safe_text(text: Any, style: str = "") -> Text:
     return Text(terminal_safe(text), style=style)
 
 
+def print_safe(console: Any, text: Any, style: str = "") -> None:
+    """Print one message (its parts from a log or a technician) on a rich console as plain, terminal-safe
+    text, wrapped as the terminal wraps it."""
+    console.print(safe_text(text, style), soft_wrap=True, highlight=False)
+
+
+def plot_label(text: Any) -> str:
+    """Text for a matplotlib label, title or tick: controls made visible and '$' escaped, so a value
+    such as ``$\\frac{$`` is drawn as written instead of parsed as mathtext (which can fail the plot)."""
+    return terminal_safe(text).replace("$", r"\$")
+
+
 _XML_FORBIDDEN = re.compile("[^\t\n\r\u0020-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
 
 

@@ -7,15 +7,18 @@ or Markdown, or inject code into the calibration header flight software compiles
 
 import contextlib
 import io
+import json
 import re
 import shutil
 import subprocess
+import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
 
 from bench.cli import main
+from bench.reports import write_reports
 
 INJECTION = "X */ int injected_by_serial = 1; /*"
 TERMINAL = "\x1b[2J\x1b]0;pwned\x07EVIL"
@@ -67,6 +70,28 @@ def test_log_info_and_campaign_print_no_raw_control_character(runs, key, capsys)
         assert printed.count("\\x1b[2J\\x1b]0;pwned\\x07EVIL") >= 2
     if key == "markup":
         assert printed.count("[bold red]M[/bold red]") >= 2
+
+
+def test_bench_log_verify_reanalyze_and_report_print_no_raw_control_character(runs, capsys):
+    run_dir, _ = runs["terminal"]
+    assert main(["log", "verify", str(run_dir / "run.mcap")]) == 0
+    assert main(["log", "reanalyze", str(run_dir / "run.mcap")]) == 0
+    assert main(["log", "report", str(run_dir / "run.mcap")]) == 0
+    printed = capsys.readouterr()
+    assert not RAW_CONTROL.search(printed.out + printed.err)
+
+
+def test_an_export_to_a_terminal_shows_logged_text_escaped_and_to_a_pipe_as_it_is(runs, capsys, monkeypatch):
+    run_dir, _ = runs["terminal"]
+    assert main(["log", "export", str(run_dir / "run.mcap"), "--topic", "/result", "--format", "jsonl"]) == 0
+    assert "\\u001b[2J" in capsys.readouterr().out  # JSON escapes it itself
+    monkeypatch.setattr(sys.stdout, "isatty", lambda: True)
+    assert main(["log", "export", str(run_dir / "run.mcap"), "--topic", "/result"]) == 0
+    shown = capsys.readouterr().out
+    assert "\\x1b[2J\\x1b]0;pwned\\x07EVIL" in shown and not RAW_CONTROL.search(shown)
+    monkeypatch.setattr(sys.stdout, "isatty", lambda: False)
+    assert main(["log", "export", str(run_dir / "run.mcap"), "--topic", "/result"]) == 0
+    assert TERMINAL in capsys.readouterr().out  # the data itself, for a file or a pipe
 
 
 @pytest.mark.parametrize("key", list(SERIALS))
@@ -154,3 +179,13 @@ def test_the_calibration_header_compiles_clean_and_holds_the_serial_exactly(runs
     out, symbols = compile_and_run(runs[key][0], tmp_path, "-std=c99", "-trigraphs")
     assert out == SERIALS[key].encode()
     assert "injected" not in symbols
+
+
+def test_a_logged_name_that_looks_like_mathtext_is_drawn_not_parsed(runs, tmp_path):
+    """A position key of ``$\\frac{$`` from a (hostile) log used to fail the plot, and with it every report."""
+    result = json.loads((runs["markup"][0] / "result.json").read_text())
+    for p in result["data"]["positions"]:
+        p["key"] = "$\\frac{$ " + p["key"]
+    written = write_reports(tmp_path, result, log=runs["markup"][0] / "run.mcap")
+    assert {p.name for p in written} >= {"report.html", "report.md", "junit.xml"}
+    assert "data:image/png;base64," in (tmp_path / "report.html").read_text()
