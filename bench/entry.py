@@ -1,0 +1,76 @@
+"""The ``bench`` console script: the signal policy is in force before anything heavy is imported.
+
+Importing rich, numpy and mcap takes about 0.3 s; a Ctrl-C (or SIGTERM,
+SIGHUP) then must end the command in one sentence with exit code 4, not a
+traceback and 130. So this module imports only the standard library and
+:mod:`bench.signals`, blocks the stop signals, and imports the command line
+afterwards (the deferred import below is deliberate). Threads started by the
+libraries inherit the blocked mask, so a signal is always taken by the main
+thread where the command can handle it.
+
+At the very end the stop signals are ignored before the interpreter flushes
+and shuts down, so a signal while exiting cannot turn a finished command into
+130 or a SIGABRT during finalisation.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from bench import signals
+
+EXIT_ABORTED = 4  # bench.errors.EXIT_ABORTED; not imported from there so that nothing else loads first
+
+
+def main(argv: list[str] | None = None) -> int:
+    previous = signals.block()
+    signals.install_policy()
+    try:
+        code = _run(argv)
+    finally:
+        signals.ignore_stop_signals()
+        _forget_caught_interrupts()
+        _flush()
+        signals.restore(previous)  # the pending signals are discarded: they are ignored now
+    return code
+
+
+def _run(argv: list[str] | None) -> int:
+    try:
+        from bench.cli import main as cli_main  # deferred: see the module docstring
+
+        return cli_main(argv)
+    except KeyboardInterrupt as exc:  # while the command line was still loading
+        _say(f"aborted: {signals.cause_of(exc)} before the command started; nothing was recorded")
+        return EXIT_ABORTED
+
+
+def _forget_caught_interrupts() -> None:
+    """Keep CPython from turning a handled Ctrl-C into exit 130 under ``python -m bench``.
+
+    CPython (3.11 and 3.12) remembers a KeyboardInterrupt that ended a string ``exec`` (dataclasses and
+    namedtuple build their methods that way while modules load) even after it was caught, and under
+    ``-m`` it then ends the process by SIGINT whatever exit code the command returned. Evaluating a
+    string resets that memory; the stop signals are ignored by now, so nothing can set it again.
+    """
+    exec("None", {})  # noqa: S102 (a constant string: see the docstring)
+
+
+def _say(text: str) -> None:
+    try:
+        print(text, file=sys.stderr, flush=True)
+    except (OSError, ValueError):  # the terminal is gone (SIGHUP) or stderr is closed: nothing to tell
+        pass
+
+
+def _flush() -> None:
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            if stream is not None:
+                stream.flush()
+        except (OSError, ValueError):
+            pass
+
+
+if __name__ == "__main__":
+    sys.exit(main())
