@@ -206,6 +206,10 @@ RESULT_DATA: dict[str, dict[str, Any]] = {
         ["faces", "poses", "lamp", "lab_field_fixture_uT", "lab_field_source", "settings"]),
 }
 
+# The list in each procedure's data that a report section is made from: until it has an entry (a run stopped
+# early), the data's other required fields are not there yet either, and only their types are checked.
+RESULT_DATA_MAIN = {"six-position": "positions", "sun-vector": "lamps", "attitude-check": "poses"}
+
 # The fields of the /procedure/event events that replay and re-analysis build from.
 EVENT_FIELDS: dict[str, dict[str, Any]] = {
     "panel_identified": obj({"idn": text(1000), "lamps": integer(1, MAX_LAMPS), "body_from_fixture": ROTATION,

@@ -69,6 +69,7 @@ _TOPIC_CHECKS = {name: compile_spec(spec) for name, spec in specs.TOPIC_SPECS.it
 _EVENT_CHECKS = {name: compile_spec(spec) for name, spec in specs.EVENT_FIELDS.items()}
 _RESULT_CHECK = compile_spec(specs.RESULT_DOCUMENT)
 _DATA_CHECKS = {name: compile_spec(spec) for name, spec in specs.RESULT_DATA.items()}
+_EARLY_DATA_CHECKS = {name: compile_spec({**spec, "required": []}) for name, spec in specs.RESULT_DATA.items()}
 _MEASUREMENTS = compile_spec({"type": "array", "items": specs.RESULT_MEASUREMENT})
 _RUN_CHECK = compile_spec(specs.RUN_METADATA)
 _OPTIONS_CHECK = compile_spec(specs.RUN_OPTIONS)
@@ -131,9 +132,11 @@ def measurements_from_json(text: str, where: str) -> list[dict]:
 def validate_result_document(doc: Any, where: str) -> dict:
     """The /result document (result.json without the log's hash), checked down to what the reports read."""
     run_check(_RESULT_CHECK, doc, where)
-    data = _DATA_CHECKS.get(doc["procedure"])
-    if data is not None:
-        run_check(data, doc.get("data") or {}, f"{where} (its {doc['procedure']} data)")
+    procedure, data = doc["procedure"], doc.get("data") or {}
+    started = isinstance(data, dict) and bool(data.get(specs.RESULT_DATA_MAIN.get(procedure, ""), None))
+    check = (_DATA_CHECKS if started else _EARLY_DATA_CHECKS).get(procedure)
+    if check is not None:
+        run_check(check, data, f"{where} (its {procedure} data)")
     return doc
 
 

@@ -195,3 +195,22 @@ def test_a_run_killed_at_any_moment_leaves_all_but_its_last_second(tmp_path, kil
         times = [json.loads(m.data)["sample_time"] for _, _, m in make_reader(fh).iter_messages()]
     if kill_after_s > 1.0:
         assert times and max(times) >= killed_at - 1.0
+
+
+@pytest.mark.parametrize("procedure", ["six-position", "sun-vector", "attitude-check"])
+def test_a_run_aborted_at_its_first_prompt_verifies_and_its_reports_can_be_remade(tmp_path, procedure, capsys):
+    from bench.operator import ScriptedOperator
+    from bench.records import Outcome
+    from bench.runner import execute
+    from bench.session import emulated_setup
+    from fixtures import DEFAULT_PROFILE
+    from fixtures.profile import load_profile
+
+    setup, _ = emulated_setup(procedure, load_profile(DEFAULT_PROFILE), tmp_path / "runs", seed=1,
+                              operator=ScriptedOperator(["abort"] * 10))
+    result = execute(setup)
+    assert result.outcome is Outcome.ABORTED
+    log = result.run_dir / "run.mcap"
+    assert verify(log) == []
+    assert main(["log", "report", str(log), "-o", str(tmp_path / "again")]) == 0
+    assert json.loads((tmp_path / "again" / "result.json").read_text())["outcome"] == "ABORTED"
