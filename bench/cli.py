@@ -19,6 +19,7 @@ from bench.operator import AutoOperator, ConsoleOperator, Prompt
 from bench.records import Outcome
 from bench.safe_files import output_error
 from bench.signals import cause_of, signals_live
+from bench.text_safety import decodable, terminal_safe
 from drivers.chip import DeviceIdentityError
 from drivers.i2c import I2CError
 
@@ -143,7 +144,7 @@ def _ask_serial(operator) -> str:
     for _ in range(3):
         answer = operator.ask(Prompt("serial", "Scan or type the unit's serial number, then press Enter."))
         if answer.strip():
-            return answer.strip()
+            return decodable(answer.strip())
         operator.say("A serial number is needed to file the run.", "warning")
     raise ConfigError("no serial number was given: pass --serial or type it when asked")
 
@@ -227,7 +228,8 @@ def _prepare_run(args, console: Console):
                                calibrate_magnetometer=getattr(args, "calibrate_magnetometer", False),
                                duration_s=getattr(args, "duration", 10.0),
                                rate_hz=getattr(args, "rate", 1000.0))
-    common = dict(operator=operator, serial=args.serial, options=options, limit_overrides=args.limits,
+    serial = None if args.serial is None else decodable(args.serial)
+    common = dict(operator=operator, serial=serial, options=options, limit_overrides=args.limits,
                   ask_serial=_ask_serial, seed=args.seed, script=script)
     if station is not None and args.profile is None:
         setup, bench = station_setup(args.procedure, station, args.out, **common)
@@ -339,7 +341,7 @@ def _check_common(args) -> None:
 def _tell(err: Console, text: str) -> None:
     """One sentence on stderr; if the terminal is gone (SIGHUP) there is nobody to tell."""
     try:
-        err.print(text, markup=False, soft_wrap=True)
+        err.print(terminal_safe(text), markup=False, soft_wrap=True)
     except (OSError, ValueError):
         pass
 

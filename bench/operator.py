@@ -15,6 +15,7 @@ from typing import Any, Protocol, TextIO
 from rich.console import Console
 
 from bench.errors import OperatorAbort
+from bench.text_safety import terminal_safe
 
 ABORT_WORDS = {"abort", "quit", "q", "stop"}
 
@@ -42,6 +43,11 @@ _STYLES = {"info": "", "warning": "bold yellow", "error": "bold red", "success":
            "instruction": "bold cyan"}
 
 
+def _shown(text: str) -> str:
+    """What the bench says can quote a serial, a station's names or a replayed log: never raw terminal codes."""
+    return terminal_safe(text, multiline=True)
+
+
 class ConsoleOperator:
     """A technician at a terminal: rich output, answers typed (or scanned) on standard input."""
 
@@ -60,10 +66,10 @@ class ConsoleOperator:
             return ""
 
     def say(self, text: str, level: str = "info") -> None:
-        self.console.print(text, style=_STYLES.get(level, ""), markup=False)
+        self.console.print(_shown(text), style=_STYLES.get(level, ""), markup=False)
 
     def ask(self, prompt: Prompt) -> str:
-        self.console.print(prompt.text, style=_STYLES["instruction"], markup=False)
+        self.console.print(_shown(prompt.text), style=_STYLES["instruction"], markup=False)
         hint = " [abort to stop]" if prompt.kind != "serial" else ""
         self.console.print(f"> {hint}", end=" ", markup=False)
         line = self._read_answer()
@@ -77,9 +83,9 @@ class ConsoleOperator:
     def status(self, text: str) -> None:
         """On a terminal the status line is rewritten in place; in a log file each one is a line."""
         if self.console.is_terminal:
-            self.console.print(f"  {text}", style="dim", markup=False, end="\r", soft_wrap=True)
+            self.console.print(f"  {_shown(text)}", style="dim", markup=False, end="\r", soft_wrap=True)
         else:
-            self.console.print(f"  {text}", style="dim", markup=False, soft_wrap=True)
+            self.console.print(f"  {_shown(text)}", style="dim", markup=False, soft_wrap=True)
 
 
 class AutoOperator:
@@ -90,16 +96,16 @@ class AutoOperator:
 
     def say(self, text: str, level: str = "info") -> None:
         if self.console is not None:
-            self.console.print(text, style=_STYLES.get(level, ""), markup=False)
+            self.console.print(_shown(text), style=_STYLES.get(level, ""), markup=False)
 
     def ask(self, prompt: Prompt) -> str:
         if self.console is not None:
-            self.console.print(f"{prompt.text}\n> (auto) {prompt.default}", style="dim", markup=False)
+            self.console.print(_shown(f"{prompt.text}\n> (auto) {prompt.default}"), style="dim", markup=False)
         return prompt.default
 
     def status(self, text: str) -> None:
         if self.console is not None:
-            self.console.print(f"  {text}", style="dim", markup=False)
+            self.console.print(f"  {_shown(text)}", style="dim", markup=False)
 
 
 class ScriptedOperator:

@@ -137,3 +137,9 @@ def c_string_literal(text: Any) -> str:
         else:
             out.append(f"\\{byte:03o}")
     return '"' + "".join(out) + '"'
+
+
+def decodable(text: str) -> str:
+    """A command-line argument with the bytes that were not UTF-8 (carried as lone surrogates) shown as
+    ``\\xff`` escapes, so that it can be stored in a log and a JSON file as the text the user sees."""
+    return text.encode("utf-8", "surrogateescape").decode("utf-8", "backslashreplace")

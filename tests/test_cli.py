@@ -227,3 +227,34 @@ def test_sun_vector_options_are_refused_elsewhere(tmp_path, capsys):
     assert "belongs to the sun-vector procedure" in capsys.readouterr().err
     assert main(["run", "six-position", "--emulate", "--auto", "--calibration", "cal.json"]) == 2
     assert "belongs to the sun-vector and attitude-check procedures" in capsys.readouterr().err
+
+
+def test_a_serial_that_is_not_utf8_is_filed_as_its_visible_escapes(tmp_path, capsys):
+    import json as json_
+
+    from bench.cli import main as cli_main
+
+    serial = b"\xff\xfe bad".decode("utf-8", "surrogateescape")  # what Python makes of such a command-line byte
+    code = cli_main(["run", "six-position", "--emulate", "--auto", "--quiet", "--seed", "1", "--capture-seconds",
+                     "0.2", "--out", str(tmp_path), "--serial", serial])
+    assert code == 0, capsys.readouterr().err
+    (run,) = tmp_path.iterdir()
+    assert json_.loads((run / "result.json").read_text())["dut"]["serial"] == "\\xff\\xfe bad"
+
+
+def test_what_the_technician_is_told_never_carries_raw_terminal_codes():
+    import io
+
+    from rich.console import Console
+
+    from bench.operator import AutoOperator, ConsoleOperator, Prompt
+
+    out = io.StringIO()
+    console = Console(file=out, force_terminal=True)
+    hostile = "unit \x1b]0;pwned\x07 \x1b[2J ready"
+    for operator in (AutoOperator(console), ConsoleOperator(console, stdin=io.StringIO("\n"))):
+        operator.say(hostile)
+        operator.status(hostile)
+        operator.ask(Prompt("place", hostile + "\nsecond line"))
+    text = out.getvalue()
+    assert "\x1b]0;" not in text and "\x07" not in text and "\x1b[2J" not in text and "second line" in text
