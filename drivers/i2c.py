@@ -30,6 +30,41 @@ class BusDisconnected(I2CError):
     """The transport itself is gone (adapter unplugged, port closed)."""
 
 
+class LinkFaultError(I2CError):
+    """The link between the host and the bus (a serial bridge, its cable) lost or corrupted bytes.
+
+    Distinct from a NACK or a wrong chip: the device may be perfectly good, so a
+    run that sees this ends as an ERROR naming the link, never as a FAIL of the unit.
+    Its message is one sentence naming the link and what to do.
+    """
+
+
+DEFAULT_LINK_NAME = "the I2C link"
+LINK_ADVICE = "check the cable and the USB port, lower the bus speed, then run again"
+
+
+def link_name(bus) -> str:
+    """How to name the link ``bus`` travels over in a sentence ("the Bus Pirate link on /dev/ttyUSB0").
+
+    Transports say it in a ``link_name`` attribute; wrappers (recording, retrying,
+    a multiplexer channel) pass their inner bus's on.
+    """
+    for _ in range(8):  # wrappers nest a few deep at most
+        name = getattr(bus, "link_name", None)
+        if isinstance(name, str):
+            return name
+        inner = getattr(bus, "inner", None) or getattr(getattr(bus, "mux", None), "bus", None)
+        if inner is None:
+            return DEFAULT_LINK_NAME
+        bus = inner
+    return DEFAULT_LINK_NAME
+
+
+def link_fault(bus, what: str, address: int | None = None) -> LinkFaultError:
+    """The error for corruption seen on ``bus``: '<the link> <what>: <advice>'."""
+    return LinkFaultError(f"{link_name(bus)} {what}: {LINK_ADVICE}", address)
+
+
 @runtime_checkable
 class I2CBus(Protocol):
     """A host-side I2C bus.

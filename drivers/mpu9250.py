@@ -19,6 +19,7 @@ from drivers.i2c import (
     I2CError,
     I2CNack,
     I2CTimeout,
+    link_fault,
     read_register,
     read_registers,
     write_register,
@@ -26,6 +27,8 @@ from drivers.i2c import (
 
 RESET_SETTLE_S = 0.1  # H_RESET needs 100 ms before the chip answers normally
 DEFAULT_MAX_READ_BYTES = 252  # 18 frames; a transport that can read more says so in max_read_bytes
+INT_STATUS_RESERVED = 0xA6  # bits 7, 5, 2, 1 of INT_STATUS read 0 (register map, 0x3A)
+IDENTITY_REREADS = 4  # WHO_AM_I reads after an unexpected value, before the chip is blamed
 
 
 @dataclass(frozen=True)
@@ -76,7 +79,9 @@ class ImuCounts:
 @dataclass(frozen=True)
 class FifoRead:
     counts: ImuCounts
-    overflowed: bool  # the FIFO filled up and lost data since the previous read; it was reset
+    overflowed: bool  # samples were lost since the previous read (see ``cause``); the FIFO was reset
+    cause: str = ""  # when overflowed: "overflow" (the FIFO filled up) or "link" (the link garbled a read)
+    detail: str = ""  # what was seen, for the log
 
 
 def _decode_frames(data: bytes) -> ImuCounts:
@@ -93,11 +98,24 @@ class MPU9250:
         self.address = address
         self.config = ImuConfig()
         self.written: dict[str, int] = {}  # last value written to each configuration register
+        self._last_status = 0  # INT_STATUS as last read
 
     # -- identity and set-up -------------------------------------------------
     def probe(self) -> ChipIdentity:
-        """Read WHO_AM_I; accept an MPU-9250, accept an MPU-9255 with a warning, refuse the rest."""
+        """Read WHO_AM_I; accept an MPU-9250, accept an MPU-9255 with a warning, refuse the rest.
+
+        An unexpected value is read again a few times before the chip is blamed: a chip answers
+        its identity the same way every time, so values that differ mean the link corrupted them
+        (a :class:`~drivers.i2c.LinkFaultError`). Only a consistent wrong value is a wrong chip.
+        """
         value = read_register(self.bus, self.address, regs.MAP["WHO_AM_I"].address)
+        if value not in (regs.WHO_AM_I_MPU9250, regs.WHO_AM_I_MPU9255):
+            values = [value] + [read_register(self.bus, self.address, regs.MAP["WHO_AM_I"].address)
+                                for _ in range(IDENTITY_REREADS)]
+            if len(set(values)) > 1:
+                seen = ", ".join(f"0x{v:02x}" for v in values)
+                raise link_fault(self.bus, f"corrupted the identity of the device at 0x{self.address:02x} "
+                                 f"(WHO_AM_I read {len(values)} times: {seen})", self.address)
         if value == regs.WHO_AM_I_MPU9250:
             return ChipIdentity("MPU-9250", value, self.address)
         if value == regs.WHO_AM_I_MPU9255:
@@ -193,8 +211,14 @@ class MPU9250:
         m = regs.MAP
         started = self._now()
         count = self.fifo_count_bytes()
-        if count > regs.FIFO_DEPTH_BYTES - regs.FIFO_FRAME_BYTES and self._overflowed():
-            return self._restart_fifo()
+        if count > regs.FIFO_DEPTH_BYTES:  # more than the FIFO holds: the count was corrupted on the link
+            again = self.fifo_count_bytes()
+            if again > regs.FIFO_DEPTH_BYTES:
+                return self._restart_fifo("link", f"FIFO_COUNT read {count} and {again} bytes, more than the "
+                                                  f"{regs.FIFO_DEPTH_BYTES} the FIFO holds")
+            count = again
+        if count > regs.FIFO_DEPTH_BYTES - regs.FIFO_FRAME_BYTES and self._overflow_status() != "clear":
+            return self._restart_fifo(*self._overflow_cause())
         frames = count // regs.FIFO_FRAME_BYTES
         remaining = frames * regs.FIFO_FRAME_BYTES
         chunks = []
@@ -212,12 +236,12 @@ class MPU9250:
                 remaining -= n
         except (BusDisconnected, I2CNack):
             raise  # nothing was read (a NACK is retried below us): the unit or the link is gone
-        except I2CError:
+        except I2CError as exc:
             # A timeout or a garbled reply while popping: the popped bytes may be lost and the frame
-            # boundary with them. Start again from an empty FIFO and report the loss like an overflow.
-            return self._restart_fifo()
-        if self._may_have_overflowed(count, started) and self._overflowed():  # the popped frames may be shifted
-            return self._restart_fifo()
+            # boundary with them. Start again from an empty FIFO and report the loss, caused by the link.
+            return self._restart_fifo("link", f"a FIFO read was garbled ({exc})")
+        if self._may_have_overflowed(count, started) and self._overflow_status() != "clear":
+            return self._restart_fifo(*self._overflow_cause())  # the popped frames may be shifted
         return FifoRead(_decode_frames(b"".join(chunks)), overflowed=False)
 
     def _now(self) -> float | None:
@@ -233,13 +257,24 @@ class MPU9250:
         added = (now - started) * self.config.sample_rate_hz * 1.1 + 2
         return count + added * regs.FIFO_FRAME_BYTES >= regs.FIFO_DEPTH_BYTES
 
-    def _overflowed(self) -> bool:
+    def _overflow_status(self) -> str:
+        """"overflow", "clear", or "garbled" when INT_STATUS has reserved bits set (it is clear-on-read,
+        so it cannot be read again: the FIFO is restarted as after a link fault)."""
         status = regs.MAP["INT_STATUS"]
-        return bool(status.decode(read_register(self.bus, self.address, status.address))["FIFO_OFLOW_INT"])
+        value = read_register(self.bus, self.address, status.address)
+        self._last_status = value
+        if value & INT_STATUS_RESERVED:
+            return "garbled"
+        return "overflow" if status.decode(value)["FIFO_OFLOW_INT"] else "clear"
 
-    def _restart_fifo(self) -> FifoRead:
+    def _overflow_cause(self) -> tuple[str, str]:
+        if self._last_status & INT_STATUS_RESERVED:
+            return "link", f"INT_STATUS read 0x{self._last_status:02x}, with reserved bits set"
+        return "overflow", "the FIFO overflowed"
+
+    def _restart_fifo(self, cause: str = "overflow", detail: str = "the FIFO overflowed") -> FifoRead:
         self._write("USER_CTRL", regs.MAP["USER_CTRL"].compose(FIFO_EN=1, FIFO_RST=1))
-        return FifoRead(_decode_frames(b""), overflowed=True)
+        return FifoRead(_decode_frames(b""), overflowed=True, cause=cause, detail=detail)
 
     def _write(self, name: str, value: int) -> None:
         write_register(self.bus, self.address, regs.MAP[name].address, value)

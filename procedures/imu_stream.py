@@ -13,9 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bench.analysis.imu_plausibility import SPIKE_DLPF_SETTINGS, check_samples, frames_of, last_plausible
 from bench.analysis.stillness import StillnessThresholds, check_stillness
 from bench.errors import HardwareError
 from bench.log_schema import IMU_SAMPLE
+from drivers.i2c import LINK_ADVICE, link_name
 from drivers.mpu9250 import MPU9250
 
 DRAIN_INTERVAL_S = 0.015
@@ -30,7 +32,15 @@ class ImuBatch:
     accel_g: np.ndarray  # (n, 3) nominal scale, uncalibrated, sensor frame
     gyro_dps: np.ndarray  # (n, 3)
     temperature_c: np.ndarray  # (n,)
-    overflowed: bool
+    overflowed: bool  # samples were lost before these (the FIFO overflowed, or the link garbled a read)
+    cause: str = ""  # why samples were lost: "overflow" or "link"
+    implausible: int = 0  # samples the chip cannot have produced (corrupted on the link; see imu_plausibility)
+    evidence: str = ""  # what was seen, for the log
+
+    @property
+    def link_fault(self) -> bool:
+        """The link lost or corrupted something in this batch."""
+        return self.implausible > 0 or (self.overflowed and self.cause == "link")
 
     def __len__(self) -> int:
         return len(self.times)
@@ -42,13 +52,16 @@ class ImuBatch:
 
         return ImuBatch(*(cat(n) for n in ("times", "accel_counts", "gyro_counts", "temperature_counts",
                                            "accel_g", "gyro_dps", "temperature_c")),
-                        overflowed=any(b.overflowed for b in batches))
+                        overflowed=any(b.overflowed for b in batches),
+                        cause=next((b.cause for b in batches if b.cause), ""),
+                        implausible=sum(b.implausible for b in batches),
+                        evidence="; ".join(b.evidence for b in batches if b.evidence))
 
     def slice(self, start: int | None, stop: int | None) -> ImuBatch:
         part = slice(start, stop)
         return ImuBatch(self.times[part], self.accel_counts[part], self.gyro_counts[part],
                         self.temperature_counts[part], self.accel_g[part], self.gyro_dps[part],
-                        self.temperature_c[part], self.overflowed)
+                        self.temperature_c[part], self.overflowed, self.cause, self.implausible, self.evidence)
 
     def tail(self, n: int) -> ImuBatch:
         return self.slice(len(self) - n, None)
@@ -61,10 +74,17 @@ class ImuStream:
         self.log = log
         self.drain_interval_s = drain_interval_s
         self.samples = 0
-        self.overflows = 0
+        self.overflows = 0  # FIFO overflows (the link or the host did not keep up)
+        self.link_faults = 0  # reads the link garbled, or that held samples the chip cannot have produced
+        self._previous: np.ndarray | None = None  # the last plausible sample, to judge the next read's first
+
+    @property
+    def link_name(self) -> str:
+        return link_name(self.imu.bus)
 
     def start(self) -> None:
         self.imu.start_fifo()
+        self._previous = None
 
     def stop(self) -> None:
         self.imu.stop_fifo()
@@ -82,10 +102,21 @@ class ImuStream:
         n = len(counts)
         period_s = 1.0 / self.imu.config.sample_rate_hz
         times = now - (n - 1 - np.arange(n)) * period_s
+        if fifo.overflowed:
+            self._previous = None  # the FIFO restarted: what comes next does not follow the last sample
+        frames = frames_of(counts.accel, counts.temperature, counts.gyro)
+        config = self.imu.config
+        check = check_samples(frames, self._previous, spikes=config.dlpf_cfg in SPIKE_DLPF_SETTINGS
+                              and config.accel_dlpf_cfg in SPIKE_DLPF_SETTINGS)
+        if n:
+            self._previous = last_plausible(frames, check)
+        evidence = "; ".join(e for e in (fifo.detail if fifo.cause == "link" else "", check.evidence) if e)
         batch = ImuBatch(times, counts.accel, counts.gyro, counts.temperature, self.imu.accel_g(counts),
-                         self.imu.gyro_dps(counts), self.imu.temperature_c(counts), fifo.overflowed)
+                         self.imu.gyro_dps(counts), self.imu.temperature_c(counts), fifo.overflowed,
+                         fifo.cause, check.count, evidence)
         self.samples += n
-        self.overflows += int(fifo.overflowed)
+        self.overflows += int(fifo.overflowed and fifo.cause != "link")
+        self.link_faults += int(batch.link_fault)
         self._log(batch, phase, position)
         return batch
 
@@ -111,20 +142,23 @@ def wait_until_still(ctx, stream: ImuStream, label: str, window_s: float, thresh
                      timeout_s: float) -> np.ndarray:
     """Read until one window of ``window_s`` is still; return its mean acceleration (g, uncalibrated).
 
-    A FIFO overflow restarts the window (samples were lost, so it is not one stretch of time); no still
-    window within ``timeout_s`` is a hardware error that names the place, ``label``.
+    A FIFO overflow restarts the window (samples were lost, so it is not one stretch of time), and so
+    does a read the link garbled or corrupted (its samples are not the unit's). No still window within
+    ``timeout_s`` is a hardware error that names the place, ``label``, and the cause: motion when windows
+    were judged and found moving, else the link or the overflows that kept every window from filling.
     """
     need = max(2, int(round(window_s * stream.imu.config.sample_rate_hz)))
     deadline = ctx.clock.now() + timeout_s
     window: list[ImuBatch] = []
     next_status = ctx.clock.now() + 1.0
     ctx.event("waiting_still", f"Waiting for the unit to be still ({label})…", show=False)
+    causes = {"motion": 0, "overflow": 0, "link": 0}
     while ctx.clock.now() < deadline:
         batch = stream.read("settle", label)
-        if batch.overflowed:
+        if batch.link_fault or batch.overflowed:
             window = []
-            ctx.event("fifo_overflow", "IMU FIFO overflowed; samples were lost and the window restarts",
-                      level="warning", show=False)
+            log_lost_samples(ctx, stream, batch, "the window restarts")
+            causes["link" if batch.link_fault else "overflow"] += 1
             continue
         window.append(batch)
         joined = ImuBatch.join(window)
@@ -138,9 +172,41 @@ def wait_until_still(ctx, stream: ImuStream, label: str, window_s: float, thresh
                       f"{check.accel_std_mg:.1f} mg; gyro drift {check.gyro_drift_dps:.2f} °/s",
                       show=False, **check.__dict__)
             return joined.accel_g.mean(axis=0)
+        causes["motion"] += 1
         if ctx.clock.now() >= next_status:
             ctx.operator.status(f"waiting for stillness: accel drift {check.accel_drift_mg:.1f} mg, "
                                 f"gyro drift {check.gyro_drift_dps:.2f} °/s")
             next_status = ctx.clock.now() + 1.0
-    raise HardwareError(f"the unit did not keep still within {timeout_s:g} s at {label}: "
-                        "make sure the fixture stands on a steady bench and nothing moves it")
+    raise spoilt_error(stream, causes, f"the unit was not found still within {timeout_s:g} s at {label}",
+                       f"the unit did not keep still within {timeout_s:g} s at {label}: make sure the fixture "
+                       "stands on a steady bench and nothing moves it")
+
+
+def log_lost_samples(ctx, stream: ImuStream, batch: ImuBatch, then: str) -> None:
+    """One event for a read whose samples cannot be used: a link fault (with its evidence) or an overflow."""
+    if batch.link_fault:
+        ctx.event("link_fault", f"{stream.link_name} corrupted or lost IMU data ({batch.evidence}); {then}",
+                  level="warning", show=False, reason="link_fault", evidence=batch.evidence,
+                  implausible_samples=batch.implausible, link_faults=stream.link_faults)
+    else:
+        ctx.event("fifo_overflow", f"IMU FIFO overflowed; samples were lost and {then}", level="warning",
+                  show=False, reason="fifo_overflow", overflows=stream.overflows)
+
+
+def spoilt_error(stream: ImuStream, causes: dict[str, int], what: str, motion_sentence: str) -> HardwareError:
+    """The one sentence for a place where nothing usable came: it names the real cause, with counts.
+
+    ``causes`` counts the tries lost to "link" (corrupted or garbled reads), "overflow" (the FIFO filled:
+    the link or the host could not keep up) and "motion"; ``motion_sentence`` is said when motion alone
+    is to blame. Link faults are named first: they also cause overflows (a garbled read costs time).
+    """
+    counts = (f"{causes['link']} by link faults, {causes['overflow']} by FIFO overflows, "
+              f"{causes['motion']} by motion")
+    if causes["link"]:
+        return HardwareError(f"{stream.link_name} corrupted or lost IMU data, so {what} ({counts}; "
+                             f"{stream.link_faults} link faults in the run), which says nothing about the unit: "
+                             f"{LINK_ADVICE}")
+    if causes["overflow"] and not causes["motion"]:
+        return HardwareError(f"the IMU FIFO kept overflowing, so {what} ({counts}): {stream.link_name} or the host "
+                             "could not keep up; close other programs, check the link, then run again")
+    return HardwareError(motion_sentence)

@@ -22,8 +22,10 @@ from bench.errors import HardwareError
 from bench.operator import Prompt
 from bench.procedure import Step
 from bench.records import MeasurementSpec
+from drivers.i2c import link_fault
 from drivers.mpu9250 import MPU9250, ImuConfig
-from procedures.imu_stream import ImuBatch, ImuStream, wait_until_still
+from procedures.imu_stream import ImuBatch, ImuStream, log_lost_samples, spoilt_error, wait_until_still
+from procedures.link_faults import naming_link_faults
 
 UP_AXIS_WORDS = {"+X": "+X", "-X": "−X", "+Y": "+Y", "-Y": "−Y", "+Z": "+Z", "-Z": "−Z"}
 
@@ -110,7 +112,7 @@ class SixPositionCalibration:
                               lambda ctx, p=position, n=i: self.capture_position(ctx, p, n)))
         steps.append(Step("solve", "Solve the 12 calibration parameters and judge them", self.solve,
                           _offset_specs() + _sensitivity_specs() + _cross_axis_specs() + (RESIDUAL_SPEC,)))
-        return steps
+        return naming_link_faults(steps)
 
     # -- step 1 --------------------------------------------------------------------
     def connect(self, ctx: RunContext) -> None:
@@ -124,8 +126,12 @@ class SixPositionCalibration:
         config = self.settings.imu
         imu.configure(config)
         readback = imu.read_back_config()
-        wrong = {name: f"0x{value:02x}" for name, value in readback.items()
-                 if name in imu.written and imu.written[name] != value}
+        wrong = self._not_kept(imu, readback)
+        if wrong:  # read again before blaming the unit: a chip holds its registers, a bad link garbles them
+            again = imu.read_back_config()
+            if again != readback:
+                raise link_fault(ctx.bus, f"corrupted the MPU-9250's configuration as read back (read {readback}, "
+                                 f"then {again})", imu.address)
         if wrong:
             raise HardwareError(f"the MPU-9250 did not keep its configuration (read back {wrong}): "
                                 "check the unit's power and I2C wiring")
@@ -135,6 +141,11 @@ class SixPositionCalibration:
         self.imu = imu
         self.stream = ImuStream(imu, ctx.clock, ctx.log)
         self.stream.start()
+
+    @staticmethod
+    def _not_kept(imu: MPU9250, readback: dict[str, int]) -> dict[str, str]:
+        return {name: f"0x{value:02x}" for name, value in readback.items()
+                if name in imu.written and imu.written[name] != value}
 
     # -- steps 2..7 ----------------------------------------------------------------
     def _prompt(self, ctx: RunContext, position: Position, number: int, attempt: int) -> Prompt:
@@ -173,15 +184,18 @@ class SixPositionCalibration:
                 continue
             ctx.event("orientation_ok", f"{position.key} confirmed (tilt {seen.tilt_deg:.1f}°).",
                       position=position.key, tilt_deg=seen.tilt_deg)
+            causes = {"motion": 0, "overflow": 0, "link": 0}
             while discarded < s.max_captures:
-                samples = self._capture(ctx, position)
+                samples, cause = self._capture(ctx, position)
                 if samples is not None:
                     self.captures.append(PositionCapture(position, samples, attempt, discarded))
                     return
                 discarded += 1
+                causes[cause] += 1
                 self._wait_until_still(ctx, position)
-            raise HardwareError(f"every capture at {position.key} was spoilt by motion ({discarded} tries): "
-                                "make sure nothing touches or shakes the jig, then run again")
+            raise spoilt_error(self.stream, causes, f"every capture at {position.key} was spoilt",
+                               f"every capture at {position.key} was spoilt by motion ({discarded} tries): "
+                               "make sure nothing touches or shakes the jig, then run again")
         raise HardwareError(f"the unit was not found {position.key} after {s.max_placements} placements: "
                             "check the jig and the axis markings on the unit")
 
@@ -190,8 +204,10 @@ class SixPositionCalibration:
         s = self.settings
         return wait_until_still(ctx, self.stream, position.key, s.stillness_window_s, s.stillness, s.still_timeout_s)
 
-    def _capture(self, ctx: RunContext, position: Position) -> ImuBatch | None:
-        """Capture the configured time of samples, or None if the unit moved during it."""
+    def _capture(self, ctx: RunContext, position: Position) -> tuple[ImuBatch | None, str]:
+        """Capture the configured time of samples: (samples, "") or, when the capture is discarded,
+        (None, why): "motion" (the unit moved), "overflow" (the FIFO overflowed) or "link" (the link
+        garbled a read or corrupted samples)."""
         s = self.settings
         need = int(round(s.capture_seconds * s.imu.sample_rate_hz))
         window = max(2, int(round(s.stillness_window_s * s.imu.sample_rate_hz)))
@@ -201,10 +217,16 @@ class SixPositionCalibration:
         batches, have, checked = [], 0, 0
         while have < need:
             batch = self.stream.read("capture", position.key)
+            if batch.link_fault:
+                log_lost_samples(ctx, self.stream, batch, "the capture is discarded")
+                ctx.event("capture_discarded", f"Capture at {position.key} discarded: {self.stream.link_name} "
+                          "corrupted or lost IMU data; capturing again.", level="warning", reason="link_fault",
+                          evidence=batch.evidence)
+                return None, "link"
             if batch.overflowed:
                 ctx.event("capture_discarded", f"Capture at {position.key} discarded: the IMU FIFO overflowed "
                           "and samples were lost; capturing again.", level="warning", reason="fifo_overflow")
-                return None
+                return None, "overflow"
             batches.append(batch)
             have += len(batch)
             joined = ImuBatch.join(batches)
@@ -217,13 +239,13 @@ class SixPositionCalibration:
                               f"{check.accel_drift_mg:.1f} mg, spread {check.accel_std_mg:.1f} mg; gyro drift "
                               f"{check.gyro_drift_dps:.2f} °/s): keep the jig still; capturing again.",
                               level="warning", reason="motion", **check.__dict__)
-                    return None
+                    return None, "motion"
                 checked += window
         samples = ImuBatch.join(batches).slice(0, need)
         ctx.event("capture_done", f"Captured {need} samples at {position.key}, "
                   f"{float(samples.temperature_c.mean()):.1f} °C.", position=position.key, samples=need,
                   temperature_c=float(samples.temperature_c.mean()))
-        return samples
+        return samples, ""
 
     # -- step 8 ----------------------------------------------------------------------
     def solve(self, ctx: RunContext) -> None:

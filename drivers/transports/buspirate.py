@@ -7,10 +7,16 @@ between its write and its read, so a register read is two 0x08 commands
 (write [addr<<1, reg], then read from [addr<<1 | 1]). Devices that keep their
 register pointer across a stop (every chip the bench talks to) do not mind.
 
-A reply that makes no sense (a lost or corrupted byte) resynchronises the
-link (binary mode and I2C mode entered again, speed and peripherals set
-again) and the command is sent once more. Closing returns the Bus Pirate to
-its text terminal.
+Every status byte the protocol defines is checked: 0x01 for a command that
+succeeded, 0x00 for a NACK of the 0x08 command (followed by nothing), "BBIO1"
+and "I2C1" for the mode changes. A reply that makes no sense (a lost or
+corrupted byte) resynchronises the link (binary mode and I2C mode entered
+again, speed and peripherals set again) and the command is sent once more;
+each one is counted in ``link_faults``. A transaction the link garbles twice is
+a :class:`BusPirateProtocolError`, a link fault naming the port. Data bytes
+carry no checksum, so their corruption can only be caught above this layer
+(by repeated identity reads and the plausibility of samples). Closing returns
+the Bus Pirate to its text terminal.
 """
 
 from __future__ import annotations
@@ -19,7 +25,7 @@ import time
 
 import serial
 
-from drivers.i2c import BusDisconnected, I2CError, I2CNack, I2CTimeout, check_address
+from drivers.i2c import LINK_ADVICE, BusDisconnected, I2CError, I2CNack, I2CTimeout, LinkFaultError, check_address
 
 SPEED_COMMANDS = {5: 0x60, 50: 0x61, 100: 0x62, 400: 0x63}  # kHz
 PERIPHERALS = 0x40
@@ -29,10 +35,11 @@ WRITE_THEN_READ = 0x08
 MAX_WRITE_THEN_READ = 4096  # firmware limit of 0x08, each way
 ENTER_TRIES = 25  # the protocol asks for up to 20; a few more ride out a noisy start
 REPLY_TIMEOUT_S = 0.5
+START_ATTEMPTS = 3  # entering I2C mode from scratch, on a link that garbles a reply now and then
 
 
-class BusPirateProtocolError(I2CError):
-    """The Bus Pirate answered something the protocol does not allow."""
+class BusPirateProtocolError(LinkFaultError):
+    """The Bus Pirate answered something the protocol does not allow: the serial link garbled its replies."""
 
 
 class _Garbled(I2CError):
@@ -52,6 +59,7 @@ class BusPirateI2C:
         self.pullups = pullups
         self.power = power
         self.resyncs = 0
+        self.link_faults = 0  # replies garbled on the link (each resynchronised; most then recovered)
         self._closed = False
         self._start()
 
@@ -68,6 +76,11 @@ class BusPirateI2C:
             raise BusDisconnected(f"the Bus Pirate port {url} cannot be opened ({text}): check the cable and "
                                   "the port name") from None
         return cls(port, f"Bus Pirate on {url}", **options)
+
+    @property
+    def link_name(self) -> str:
+        """For sentences about link faults: "the Bus Pirate link on /dev/ttyUSB0"."""
+        return "the " + self.name.replace("Bus Pirate on ", "Bus Pirate link on ", 1)
 
     # -- link management -------------------------------------------------------------
     def _io(self, data: bytes, reply_length: int) -> bytes:
@@ -118,16 +131,18 @@ class BusPirateI2C:
         """Binary mode, I2C mode, speed, power and pull-ups; once more from scratch if a reply is garbled."""
         peripherals = (PERIPHERALS | (PERIPHERAL_POWER if self.power else 0)
                        | (PERIPHERAL_PULLUPS if self.pullups else 0))
-        for attempt in (1, 2):
+        for attempt in range(1, START_ATTEMPTS + 1):
             try:
                 self._enter_binary()
                 self._expect(b"\x02", b"I2C1")
                 self._expect(bytes([SPEED_COMMANDS[self.speed_khz]]), b"\x01")
                 self._expect(bytes([peripherals]), b"\x01")
                 return
-            except BusPirateProtocolError:
-                if attempt == 2:
-                    raise
+            except BusPirateProtocolError as exc:
+                self.link_faults += 1
+                if attempt == START_ATTEMPTS:
+                    raise BusPirateProtocolError(f"{self.link_name} garbled the set-up of I2C mode {attempt} times "
+                                                 f"({exc}): {LINK_ADVICE}") from None
 
     def _resync(self) -> None:
         self.resyncs += 1
@@ -181,11 +196,15 @@ class BusPirateI2C:
                     return self._write_then_read(address, bytes([(address << 1) | 1]), read_length)
                 return b""
             except _Garbled as exc:
+                self.link_faults += 1
                 self._resync()
                 if attempt == attempts:
                     if "did not answer" in str(exc):
                         raise I2CTimeout(str(exc), address) from None
-                    raise BusPirateProtocolError(str(exc), address) from None
+                    raise BusPirateProtocolError(
+                        f"{self.link_name} garbled a transaction with 0x{address:02x} "
+                        f"{'twice' if attempts == 2 else 'once'} ({exc}; {self.link_faults} garbled replies "
+                        f"so far): {LINK_ADVICE}", address) from None
         raise AssertionError("unreachable")
 
     def close(self) -> None:

@@ -1,0 +1,108 @@
+"""Could these IMU samples have come from the chip, or did the link corrupt them? Pure functions.
+
+The Bus Pirate's binary protocol (like most serial bridges) carries no
+checksum, so a corrupted data byte arrives as a plausible-looking number. The
+physics gives two checks that need no extra bus traffic:
+
+- A sample the link corrupted in its high byte jumps by thousands of counts
+  and comes straight back at the next sample. The chip's own output cannot do
+  that: with the digital low-pass filter on (DLPF settings 2..6, 5 to 99 Hz)
+  a swing away and back within two sample periods (a 500 Hz component at a
+  1 kHz rate) is attenuated at least tenfold, and the input is clipped at full
+  scale before the filter, so even a violent knock moves the output smoothly.
+  A knock moves many consecutive samples; a corrupted byte moves one.
+- A frame of nothing but 0xFF (or 0x00) bytes is filler (what a chip reads
+  past the end of its FIFO, or a stuck line), not a measurement: under gravity
+  the three accelerometer axes cannot all read -1 (or 0) counts.
+
+Corruption of a low byte (at most 255 counts: 16 mg or 2 °/s at the default
+ranges, in one sample of thousands averaged) cannot be told from noise, and
+does not need to be: it shifts a capture's mean by microg.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+SPIKE_COUNTS = 4000  # a jump away and straight back larger than this is not the chip's output (any channel)
+CALM_FRACTION = 0.25  # an edge sample is judged only when the rest of the batch moves less than this of the limit
+MIN_CALM_STEPS = 2  # steps besides the edge one needed to call the rest of a batch calm
+FILLER_VALUES = (-1, 0)  # every channel of a frame reading this (0xFFFF or 0x0000) is filler
+SPIKE_DLPF_SETTINGS = range(2, 7)  # DLPF settings (gyro and accelerometer) under which the spike test holds
+
+
+@dataclass(frozen=True)
+class Plausibility:
+    implausible: np.ndarray  # (n,) bool: samples the chip cannot have produced
+    evidence: str  # the first few, for the log ("" when none)
+
+    @property
+    def count(self) -> int:
+        return int(np.count_nonzero(self.implausible))
+
+
+def frames_of(accel: np.ndarray, temperature: np.ndarray, gyro: np.ndarray) -> np.ndarray:
+    """(n, 7) counts in the FIFO's order: accel x, y, z, temperature, gyro x, y, z."""
+    return np.column_stack([np.asarray(accel, dtype=np.int64).reshape(-1, 3),
+                            np.asarray(temperature, dtype=np.int64).reshape(-1),
+                            np.asarray(gyro, dtype=np.int64).reshape(-1, 3)])
+
+
+def _spikes(x: np.ndarray, limit: int) -> np.ndarray:
+    """(m,) bool over the rows of ``x`` (m, 7): interior rows that jump away and straight back."""
+    flagged = np.zeros(len(x), bool)
+    if len(x) < 3:
+        return flagged
+    before = x[1:-1] - x[:-2]
+    after = x[1:-1] - x[2:]
+    across = np.abs(x[2:] - x[:-2])
+    spike = ((np.abs(before) > limit) & (np.abs(after) > limit) & (np.sign(before) == np.sign(after))
+             & (across < limit / 2))
+    flagged[1:-1] = spike.any(axis=1)
+    return flagged
+
+
+def _edge_jump(x: np.ndarray, edge: int, limit: int) -> bool:
+    """Does the row at ``edge`` (0 or -1) jump by more than ``limit`` from its one neighbour, while every
+    other step of ``x`` is calm? (A knock moves many steps; a corrupted sample moves one.)"""
+    if len(x) < 2 + MIN_CALM_STEPS:
+        return False
+    steps = np.abs(np.diff(x, axis=0))
+    edge_step, others = (steps[0], steps[1:]) if edge == 0 else (steps[-1], steps[:-1])
+    return bool(edge_step.max() > limit and others.max() < CALM_FRACTION * limit)
+
+
+def check_samples(frames: np.ndarray, previous: np.ndarray | None = None, spikes: bool = True,
+                  limit: int = SPIKE_COUNTS) -> Plausibility:
+    """Flag the samples of one FIFO read (``frames``, (n, 7) counts) that the chip cannot have produced.
+
+    ``previous`` is the last plausible sample before them (None right after the FIFO started), so the
+    first one is judged against its real neighbour; ``spikes`` False (a DLPF setting outside
+    :data:`SPIKE_DLPF_SETTINGS`) keeps only the filler check.
+    """
+    frames = np.asarray(frames, dtype=np.int64).reshape(-1, 7)
+    n = len(frames)
+    flagged = np.zeros(n, bool)
+    for value in FILLER_VALUES:
+        flagged |= np.all(frames == value, axis=1)
+    if spikes and n:
+        lead = 0 if previous is None else 1
+        x = frames if previous is None else np.vstack([np.asarray(previous, dtype=np.int64).reshape(1, 7), frames])
+        flagged |= _spikes(x, limit)[lead:]
+        if previous is None and _edge_jump(x, 0, limit):
+            flagged[0] = True
+        if _edge_jump(x, -1, limit):
+            flagged[-1] = True
+    evidence = ""
+    if flagged.any():
+        shown = np.flatnonzero(flagged)[:3]
+        evidence = "; ".join(f"sample {i} of {n}: {frames[i].tolist()}" for i in shown)
+    return Plausibility(flagged, evidence)
+
+
+def last_plausible(frames: np.ndarray, check: Plausibility) -> np.ndarray | None:
+    """The last sample of a read that passed, to judge the next read's first one against."""
+    good = np.flatnonzero(~check.implausible)
+    return None if not len(good) else np.asarray(frames, dtype=np.int64).reshape(-1, 7)[good[-1]]
