@@ -26,6 +26,7 @@ import time
 import serial
 
 from drivers.i2c import LINK_ADVICE, BusDisconnected, I2CError, I2CNack, I2CTimeout, LinkFaultError, check_address
+from drivers.serial_port import PortUnavailable, open_exclusive
 
 SPEED_COMMANDS = {5: 0x60, 50: 0x61, 100: 0x62, 400: 0x63}  # kHz
 PERIPHERALS = 0x40
@@ -66,14 +67,12 @@ class BusPirateI2C:
     @classmethod
     def open(cls, url: str, **options) -> BusPirateI2C:
         try:
-            port = serial.serial_for_url(url, baudrate=115200, timeout=REPLY_TIMEOUT_S, write_timeout=1.0,
-                                         exclusive=True)
-        except serial.SerialException as exc:
-            text = str(exc)
-            if "busy" in text.lower() or "lock" in text.lower() or getattr(exc, "errno", None) == 16:
+            port = open_exclusive(url, baudrate=115200, timeout=REPLY_TIMEOUT_S, write_timeout=1.0)
+        except PortUnavailable as exc:
+            if exc.busy:
                 raise BusDisconnected(f"the Bus Pirate port {url} is busy (another program has it open): "
                                       "close that program and try again") from None
-            raise BusDisconnected(f"the Bus Pirate port {url} cannot be opened ({text}): check the cable and "
+            raise BusDisconnected(f"the Bus Pirate port {url} cannot be opened ({exc}): check the cable and "
                                   "the port name") from None
         return cls(port, f"Bus Pirate on {url}", **options)
 
