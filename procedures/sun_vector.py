@@ -10,6 +10,7 @@ angle to the truth, the lamp's direction rotated into the body frame.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -22,12 +23,29 @@ from bench.procedure import Step
 from bench.records import MeasurementSpec
 from drivers import tcs34725_registers as tcs_regs
 from drivers.chip import DeviceIdentityError
-from drivers.i2c import I2CError
+from drivers.i2c import I2CError, LinkFaultError
 from drivers.tca9548a import TCA9548A
 from drivers.tcs34725 import RANGE_LADDER, TCS34725, RgbcReading, dn40, measure_auto_many, measure_together
 from fixtures.light_panel import PanelLamp
+from procedures.link_faults import naming_link_faults
+from procedures.repeat_readings import repeatable
 
 REFERENCE_SETTING = 1  # RANGE_LADDER index at which dark counts are judged: 154 ms, gain 1
+
+
+def _setting_text(setting: tuple[int, int]) -> str:
+    atime, gain = setting
+    return f"{tcs_regs.integration_ms(atime):.0f} ms ×{gain}"
+
+
+class TimedReading(NamedTuple):
+    """A reading and the clock time it was taken (a repeatable reading's attributes pass through)."""
+
+    time: float
+    reading: RgbcReading
+
+    def __getattr__(self, name):
+        return getattr(self.reading, name)
 
 
 @dataclass(frozen=True)
@@ -78,7 +96,7 @@ class SunVectorTest:
                            "the faces, and press Enter.")
 
     def steps(self) -> list[Step]:
-        return [
+        return naming_link_faults([
             Step("identify", "Identify the face sensors and the light panel", self.identify,
                  (MeasurementSpec("light.sensors_unidentified", "count",
                                   "configured face sensors that did not answer as a TCS3472x"),)),
@@ -96,7 +114,7 @@ class SunVectorTest:
                                   "lamps that left too few usable faces to fix a direction"),
                   MeasurementSpec("light.saturated_readings", "count",
                                   "face readings saturated even at the least sensitive setting"))),
-        ]
+        ])
 
     @property
     def _usable(self) -> list[FaceState]:
@@ -123,6 +141,8 @@ class SunVectorTest:
                 sensor.power_on()
             except DeviceIdentityError as exc:
                 face.problem = str(exc)
+            except LinkFaultError:
+                raise  # the link, not the face: the run ends as an ERROR naming it
             except I2CError as exc:
                 face.problem = (f"no light sensor answered on face {face.spec.name} ({channel.describe()}): {exc}")
             else:
@@ -138,32 +158,44 @@ class SunVectorTest:
 
     # -- step 2 --------------------------------------------------------------------
     def _log_reading(self, ctx: RunContext, face: FaceState, reading: RgbcReading, phase: str,
-                     lamp: int | None) -> None:
+                     lamp: int | None, at: float | None = None) -> None:
+        """Log one reading, at ``at`` (when it was taken) or now."""
+        t = ctx.clock.now() if at is None else at
         light = dn40(reading.clear, reading.red, reading.green, reading.blue, reading.atime, reading.gain)
-        ctx.log.write(LIGHT_READING, {"time": ctx.clock.now(), "face": face.spec.name,
+        ctx.log.write(LIGHT_READING, {"time": t, "face": face.spec.name,
                                       "mux_channel": face.spec.mux_channel, "phase": phase, "lamp": lamp,
-                                      **reading.as_dict(), "lux": light.lux, "cct_k": light.cct_k})
+                                      **reading.as_dict(), "lux": light.lux, "cct_k": light.cct_k}, at=t)
 
     def dark_frame(self, ctx: RunContext) -> None:
         panel = ctx.fixture
         panel.switch(None)
         ctx.fixture_state("all off", 1, self._lit_state(panel))
         faces = self._usable
-        sensors = [f.sensor for f in faces]
         for index, setting in enumerate(RANGE_LADDER):  # every face integrates at once
-            clears = [[] for _ in faces]
-            for _ in range(self.settings.dark_readings):
-                for face, reading, bucket in zip(faces, measure_together(sensors, [setting] * len(faces)), clears,
-                                                 strict=True):
-                    self._log_reading(ctx, face, reading, "dark", None)
-                    bucket.append(reading.clear)
-            for face, bucket in zip(faces, clears, strict=True):
-                face.dark_mean[index] = float(np.mean(bucket))
-                face.dark_sigma[index] = float(np.std(bucket, ddof=1))
+            taken = self._dark_set(ctx, setting, self.settings.dark_readings)
+            sets = repeatable(ctx, [f.spec.name for f in faces], taken,
+                              lambda k, setting=setting: self._dark_set(ctx, setting, k),
+                              [None] * len(faces), f"in the dark frame at {_setting_text(setting)}")
+            for face, bucket in zip(faces, sets, strict=True):
+                for t, reading in bucket:
+                    self._log_reading(ctx, face, reading, "dark", None, at=t)
+                clears = [r.clear for _, r in bucket]
+                face.dark_mean[index] = float(np.mean(clears))
+                face.dark_sigma[index] = float(np.std(clears, ddof=1))
         self._pool_noise()
         for face in self.faces:
             value = face.dark_mean.get(REFERENCE_SETTING, float("nan"))
             ctx.measure(f"light.dark_counts.{face.spec.name}", value)
+
+    def _dark_set(self, ctx: RunContext, setting: tuple[int, int], count: int) -> list[list[TimedReading]]:
+        """``count`` dark readings of every face at one setting, each with the time it was taken."""
+        faces = self._usable
+        sets: list[list[TimedReading]] = [[] for _ in faces]
+        for _ in range(count):
+            for bucket, reading in zip(sets, measure_together([f.sensor for f in faces], [setting] * len(faces)),
+                                       strict=True):
+                bucket.append(TimedReading(ctx.clock.now(), reading))
+        return sets
 
     def _pool_noise(self) -> None:
         """Use at least the faces' pooled noise at each setting: a few readings can understate one face's."""
@@ -186,14 +218,24 @@ class SunVectorTest:
         """
         faces = self._usable
         ranged = measure_auto_many([f.sensor for f in faces], [f.setting for f in faces])
-        readings = [[reading] for reading, _ in ranged]
         settings = [RANGE_LADDER[index] for _, index in ranged]
-        for _ in range(self.settings.readings_per_lamp - 1):
-            for bucket, reading in zip(readings, measure_together([f.sensor for f in faces], settings),
-                                       strict=True):
-                bucket.append(reading)
+
+        def more(count: int) -> list[list[RgbcReading]]:
+            readings: list[list[RgbcReading]] = [[] for _ in faces]
+            for _ in range(count):
+                for bucket, reading in zip(readings, measure_together([f.sensor for f in faces], settings),
+                                           strict=True):
+                    bucket.append(reading)
+            return readings
+
+        first = [[reading] + extra for (reading, _), extra in
+                 zip(ranged, more(self.settings.readings_per_lamp - 1), strict=True)]
+        readings = repeatable(ctx, [f.spec.name for f in faces], first, more,
+                              [f.dark_sigma[index] for f, (_, index) in zip(faces, ranged, strict=True)],
+                              f"under lamp {lamp}")
         out = {}
-        for face, (first, index), bucket in zip(faces, ranged, readings, strict=True):
+        for face, (_, index), bucket in zip(faces, ranged, readings, strict=True):
+            first = bucket[0]
             face.setting = index
             for r in bucket:
                 self._log_reading(ctx, face, r, "lamp", lamp)
