@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drivers import ak8963_registers as regs
-from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper
+from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper, confirm_identity
 from drivers.i2c import I2CBus, read_register, read_registers, write_register
 
 
@@ -33,7 +33,13 @@ class AK8963:
         self.bits = 16
 
     def probe(self) -> ChipIdentity:
-        value = read_register(self.bus, self.address, regs.MAP["WIA"].address)
+        """Read WIA; an unexpected value is read again before the chip is blamed (see confirm_identity)."""
+
+        def wia() -> int:
+            return read_register(self.bus, self.address, regs.MAP["WIA"].address)
+
+        value = confirm_identity(self.bus, wia, wia(), (regs.WIA_VALUE,),
+                                 f"the magnetometer at 0x{self.address:02x} (WIA)", self.address)
         if value != regs.WIA_VALUE:
             raise DeviceIdentityError(
                 f"the magnetometer at I2C address 0x{self.address:02x} answered WIA = 0x{value:02x}, not 0x48 "

@@ -12,14 +12,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from drivers import mpu9250_registers as regs
-from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper
+from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper, confirm_identity
 from drivers.i2c import (
     BusDisconnected,
     I2CBus,
     I2CError,
     I2CNack,
     I2CTimeout,
-    link_fault,
     read_register,
     read_registers,
     write_register,
@@ -28,7 +27,6 @@ from drivers.i2c import (
 RESET_SETTLE_S = 0.1  # H_RESET needs 100 ms before the chip answers normally
 DEFAULT_MAX_READ_BYTES = 252  # 18 frames; a transport that can read more says so in max_read_bytes
 INT_STATUS_RESERVED = 0xA6  # bits 7, 5, 2, 1 of INT_STATUS read 0 (register map, 0x3A)
-IDENTITY_REREADS = 4  # WHO_AM_I reads after an unexpected value, before the chip is blamed
 
 
 @dataclass(frozen=True)
@@ -108,14 +106,11 @@ class MPU9250:
         its identity the same way every time, so values that differ mean the link corrupted them
         (a :class:`~drivers.i2c.LinkFaultError`). Only a consistent wrong value is a wrong chip.
         """
-        value = read_register(self.bus, self.address, regs.MAP["WHO_AM_I"].address)
-        if value not in (regs.WHO_AM_I_MPU9250, regs.WHO_AM_I_MPU9255):
-            values = [value] + [read_register(self.bus, self.address, regs.MAP["WHO_AM_I"].address)
-                                for _ in range(IDENTITY_REREADS)]
-            if len(set(values)) > 1:
-                seen = ", ".join(f"0x{v:02x}" for v in values)
-                raise link_fault(self.bus, f"corrupted the identity of the device at 0x{self.address:02x} "
-                                 f"(WHO_AM_I read {len(values)} times: {seen})", self.address)
+        def who_am_i() -> int:
+            return read_register(self.bus, self.address, regs.MAP["WHO_AM_I"].address)
+
+        value = confirm_identity(self.bus, who_am_i, who_am_i(), (regs.WHO_AM_I_MPU9250, regs.WHO_AM_I_MPU9255),
+                                 f"the device at 0x{self.address:02x} (WHO_AM_I)", self.address)
         if value == regs.WHO_AM_I_MPU9250:
             return ChipIdentity("MPU-9250", value, self.address)
         if value == regs.WHO_AM_I_MPU9255:

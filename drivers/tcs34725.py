@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from drivers import tcs34725_registers as regs
-from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper
+from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper, confirm_identity
 from drivers.i2c import I2CBus, I2CTimeout
 
 # Gain/integration settings from least to most sensitive: (ATIME, gain).
@@ -87,7 +87,13 @@ class TCS34725:
         self.bus.transfer(self.address, bytes([regs.COMMAND | register, value & 0xFF]))
 
     def probe(self) -> ChipIdentity:
-        value = self._read(regs.MAP["ID"].address, 1)[0]
+        """Read ID; an unexpected value is read again before the sensor is blamed (see confirm_identity)."""
+
+        def chip_id() -> int:
+            return self._read(regs.MAP["ID"].address, 1)[0]
+
+        value = confirm_identity(self.bus, chip_id, chip_id(), regs.KNOWN_IDS, f"the light sensor on {self.where}",
+                                 self.address)
         part = regs.KNOWN_IDS.get(value)
         if part is None:
             raise DeviceIdentityError(

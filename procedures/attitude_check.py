@@ -30,11 +30,12 @@ from bench.procedure import Step
 from bench.records import MeasurementSpec
 from bench.reports.calibration_files import MagnetometerCalibration
 from drivers.ak8963 import AK8963
-from drivers.i2c import I2CError
+from drivers.i2c import I2CError, LinkFaultError
 from drivers.mpu9250 import MPU9250, ImuConfig
 from fixtures.attitude_fixture import Pose
 from fixtures.light_panel import PanelLamp
 from procedures.imu_stream import ImuStream, wait_until_still
+from procedures.link_faults import naming_link_faults
 from procedures.sun_vector import FaceSpec, SunVectorTest
 
 MAG_PERIOD_S = 0.01  # continuous mode 2: a sample every 10 ms
@@ -136,7 +137,7 @@ class AttitudeCheck:
             MeasurementSpec("attitude.field_magnitude_error_pct", "%",
                             "largest |(|B measured| − |B lab|)| / |B lab| over the poses (a sign of "
                             "uncorrected hard iron)"))))
-        return steps
+        return naming_link_faults(steps)
 
     # -- step 1 --------------------------------------------------------------------
     def identify(self, ctx: RunContext) -> None:
@@ -156,6 +157,8 @@ class AttitudeCheck:
         mag = AK8963(ctx.bus, ctx.clock)
         try:
             mag.probe()
+        except LinkFaultError:
+            raise  # the link, not the magnetometer
         except I2CError as exc:
             raise HardwareError(f"the AK8963 magnetometer did not answer behind the MPU-9250's bypass ({exc}): "
                                 "the attitude check needs it; check the unit") from None

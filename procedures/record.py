@@ -17,11 +17,12 @@ from bench.procedure import Step
 from bench.records import MeasurementSpec
 from drivers.ak8963 import AK8963
 from drivers.chip import DeviceIdentityError
-from drivers.i2c import I2CError
+from drivers.i2c import I2CError, LinkFaultError, link_fault
 from drivers.mpu9250 import MPU9250, ImuConfig
 from drivers.tca9548a import TCA9548A
 from drivers.tcs34725 import RANGE_LADDER, TCS34725, dn40
-from procedures.imu_stream import ImuStream
+from procedures.imu_stream import ImuStream, log_lost_samples
+from procedures.link_faults import naming_link_faults
 
 LIGHT_SETTING = RANGE_LADDER[1]  # 154 ms, gain 1
 STATUS_INTERVAL_S = 1.0
@@ -58,11 +59,12 @@ class RecordCapture:
         self.stream: ImuStream | None = None
         self.mag: AK8963 | None = None
         self.sensors: list[tuple[FaceSpec, TCS34725]] = []
-        self.counts = {"imu": 0, "mag": 0, "mag_overflow": 0, "mag_overrun": 0, "light": 0, "fifo_overflows": 0}
+        self.counts = {"imu": 0, "mag": 0, "mag_overflow": 0, "mag_overrun": 0, "light": 0, "fifo_overflows": 0,
+                       "link_faults": 0}
         self.expected_imu = 0.0
 
     def steps(self) -> list[Step]:
-        return [
+        return naming_link_faults([
             Step("connect", "Identify and set up the sensors", self.connect),
             Step("capture", f"Capture {self.duration_s:g} s", self.capture,
                  (MeasurementSpec("record.imu_rate_error_pct", "%",
@@ -72,7 +74,7 @@ class RecordCapture:
                   MeasurementSpec("record.fifo_overflows", "count", "times the IMU FIFO overflowed"),
                   MeasurementSpec("record.mag_overflow_samples", "count",
                                   "magnetometer samples flagged HOFL (field out of range)"))),
-        ]
+        ])
 
     def connect(self, ctx: RunContext) -> None:
         imu = MPU9250(ctx.bus, ctx.clock, self.imu_address)
@@ -90,6 +92,8 @@ class RecordCapture:
             mag.start_continuous(100, 16)
             self.mag = mag
             ctx.event("magnetometer", f"AK8963 at 100 Hz, ASA {mag.asa}", asa=list(mag.asa))
+        except LinkFaultError:
+            raise  # the link, not the magnetometer: the run ends as an ERROR naming it
         except (I2CError, DeviceIdentityError) as exc:
             ctx.event("magnetometer_missing", f"no magnetometer recorded: {exc}", level="warning")
         if self.faces:
@@ -100,6 +104,8 @@ class RecordCapture:
                     sensor.probe()
                     sensor.power_on()
                     sensor.configure(*LIGHT_SETTING)
+                except LinkFaultError:
+                    raise
                 except (I2CError, DeviceIdentityError) as exc:
                     ctx.event("sensor_missing", f"face {face.name} not recorded: {exc}", level="warning")
                     continue
@@ -163,7 +169,10 @@ class RecordCapture:
                 next_drain += self.drain_interval_s
                 batch = self.stream.read_now("record")
                 self.counts["imu"] += len(batch)
-                if batch.overflowed:
+                if batch.link_fault:
+                    self.counts["link_faults"] += 1
+                    log_lost_samples(ctx, self.stream, batch, "the recording goes on")
+                elif batch.overflowed:
                     self.counts["fifo_overflows"] += 1
                     ctx.event("fifo_overflow", "the IMU FIFO overflowed: samples were lost", level="warning",
                               show=False)
@@ -177,6 +186,10 @@ class RecordCapture:
         cpu_s = time.process_time() - cpu_start
         dropped = max(0, round(elapsed * rate - self.counts["imu"] - in_fifo) - 1)  # ±1 frame at the edges
         self._status(ctx, elapsed, rate)
+        if self.counts["link_faults"]:  # lost or corrupted samples say nothing about the unit: no verdict
+            ctx.record.data.update({"duration_s": elapsed, "counts": dict(self.counts)})
+            raise link_fault(ctx.bus, f"corrupted or lost IMU data {self.counts['link_faults']} times during the "
+                             f"recording (every sample is in the log, the faulty ones marked by link_fault events)")
         ctx.measure("record.imu_rate_error_pct", ((self.counts["imu"] + in_fifo) / elapsed / rate - 1.0) * 100.0)
         ctx.measure("record.imu_dropped_samples", dropped)
         ctx.measure("record.fifo_overflows", self.counts["fifo_overflows"])
