@@ -1,15 +1,19 @@
 """An I2CBus wrapper that writes every transaction, and its outcome, to the run log.
 
 It sits between the drivers and whatever transport the station uses, so the
-log holds the byte-level truth of the run whatever the hardware was.
+log holds the byte-level truth of the run whatever the hardware was. A
+transport that counts the replies its link garbled (``link_faults``, with
+``last_link_fault`` describing the latest) gets each one logged as a
+``link_fault`` event next to the transaction it spoilt, even when the
+transport recovered by sending it again.
 """
 
 from __future__ import annotations
 
 import base64
 
-from bench.log_schema import BUS_TRANSACTION
-from drivers.i2c import BusDisconnected, I2CBus, I2CError, I2CNack, I2CTimeout
+from bench.log_schema import BUS_TRANSACTION, PROCEDURE_EVENT
+from drivers.i2c import BusDisconnected, I2CBus, I2CError, I2CNack, I2CTimeout, link_name
 
 
 def _b64(data: bytes) -> str:
@@ -40,15 +44,30 @@ class RecordingBus:
         t = self.clock.now()
         seq = self.transactions
         self.transactions += 1
+        faults = getattr(self.inner, "link_faults", 0)
         try:
             data = send(address, write, read_length)
         except I2CError as exc:
             status = ("nack" if isinstance(exc, I2CNack) else "timeout" if isinstance(exc, I2CTimeout)
                       else "disconnected" if isinstance(exc, BusDisconnected) else "error")
             self._record(seq, t, address, write, read_length, b"", status, str(exc))
+            self._link_faults(seq, address, faults)
             raise
         self._record(seq, t, address, write, read_length, data, "ok", "")
+        self._link_faults(seq, address, faults)
         return data
+
+    def _link_faults(self, seq: int, address: int, before) -> None:
+        """Log the replies the transport's link garbled during transaction ``seq``, if it counts them."""
+        now = getattr(self.inner, "link_faults", 0)
+        if not isinstance(now, int) or not isinstance(before, int) or now <= before:
+            return
+        detail = str(getattr(self.inner, "last_link_fault", ""))
+        self.log.write(PROCEDURE_EVENT, {
+            "time": self.clock.now(), "step": "", "event": "link_fault", "level": "warning",
+            "message": f"{link_name(self.inner)} garbled {now - before} repl{'y' if now - before == 1 else 'ies'} "
+                       f"during transaction {seq} with 0x{address:02x} ({detail}); it resynchronised",
+            "fields": {"reason": "link_fault", "evidence": detail, "transaction": seq, "link_faults": now}})
 
     def _record(self, seq, t, address, write, read_length, data, status, error) -> None:
         message = {"seq": seq, "time": t, "end": self.clock.now(), "bus": self.name, "address": address,

@@ -50,3 +50,14 @@ def repeatable(ctx, names: Sequence[str], readings: list[list], more: Callable[[
     raise link_fault(ctx.bus, f"corrupted the light readings {what} (face {refused} still disagreed with its "
                      f"own repeats after {MAX_RETAKES} retakes; a flickering lamp would do the same, so check "
                      "the lamp too)")
+
+
+def log_panel_link_faults(ctx, controller) -> None:
+    """Have every reply the light panel's link garbles (and the driver sent again) logged as a link fault."""
+
+    def garbled(command: str, replies: list[str]) -> None:
+        ctx.event("link_fault", f"the link to the {controller.name} garbled {len(replies)} repl"
+                  f"{'y' if len(replies) == 1 else 'ies'} to '{command}'; sent again.", level="warning", show=False,
+                  reason="link_fault", evidence=replies, command=command)
+
+    controller.on_garbled = garbled

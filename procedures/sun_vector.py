@@ -28,7 +28,7 @@ from drivers.tca9548a import TCA9548A
 from drivers.tcs34725 import RANGE_LADDER, TCS34725, RgbcReading, dn40, measure_auto_many, measure_together
 from fixtures.light_panel import PanelLamp
 from procedures.link_faults import naming_link_faults
-from procedures.repeat_readings import repeatable
+from procedures.repeat_readings import log_panel_link_faults, repeatable
 
 REFERENCE_SETTING = 1  # RANGE_LADDER index at which dark counts are judged: 154 ms, gain 1
 
@@ -124,6 +124,7 @@ class SunVectorTest:
     def identify(self, ctx: RunContext) -> None:
         panel = ctx.fixture
         ctx.ask(Prompt("setup", self.setup_text, context={"fixture": panel.name}))
+        log_panel_link_faults(ctx, panel.controller)
         idn = panel.controller.identify()
         count = panel.controller.lamp_count()
         if count != len(self.lamps):

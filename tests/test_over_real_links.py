@@ -205,3 +205,78 @@ def test_attitude_check_over_the_bus_pirate_and_the_panel_pty(tmp_path):
     assert result["data"]["lab_field_source"] == "station file [lab] magnetic_field_uT"
     assert [p["name"] for p in result["data"]["poses"]] == ["reference", "turn-z-45", "tip-x-90"]
     assert all(p["error_deg"] < 2.0 for p in result["data"]["poses"])
+
+
+def test_a_light_panel_port_in_use_is_reported_busy(tmp_path, emulator):
+    # before: the panel's port was opened shared, and the run went on to PASS beside the other program
+    import serial
+
+    holder = serial.serial_for_url(emulator.paths["light-panel"], exclusive=True)
+    try:
+        bench = Bench(tmp_path, ["run", "sun-vector", "--station", str(emulator.station), "--serial", "X",
+                                 "--out", "runs"])
+        assert bench.finish() == 3
+    finally:
+        holder.close()
+    text = "\n".join(bench.out.seen)
+    assert f"the light panel controller port {emulator.paths['light-panel']} is busy" in text
+    assert "close that program" in text and "Traceback" not in text
+
+
+def drive_six_positions_until_the_end(bench, emulator, timeout_s=240.0):
+    """Place the unit at each prompt, for as long as the bench asks (a faulty link may end the run early)."""
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    number = 1
+    keys = ("+Z up", "-Z up", "+Y up", "-Y up", "+X up", "-X up")
+    while bench.proc.poll() is None and number <= 6 and time.monotonic() < deadline:
+        try:
+            bench.out.wait_for(f"Position {number} of 6: {keys[number - 1]}.", max(1.0, deadline - time.monotonic()))
+        except AssertionError:
+            break  # the run ended (or asked nothing more): its exit code and output say why
+        emulator.command(f"pose {keys[number - 1]}")
+        bench.answer()
+        number += 1
+    return bench.finish(max(10.0, deadline - time.monotonic()))
+
+
+def test_corrupted_bytes_on_the_bus_pirate_are_a_link_fault_not_motion(tmp_path):
+    # before: "every capture at ... was spoilt by motion" or "WHO_AM_I = 0x2b ... check which chip is fitted"
+    emu = Emulator(tmp_path, four_lamp_profile(tmp_path), ["--corrupt-rate", "0.0005"], serve=("buspirate",))
+    try:
+        bench = Bench(tmp_path, ["run", "six-position", "--station", str(emu.station), "--serial", "CORRUPT",
+                                 "--capture-seconds", "1", "--out", "runs"])
+        code = drive_six_positions_until_the_end(bench, emu)
+    finally:
+        emu.stop()
+    text = "\n".join(bench.out.seen)
+    assert code in (0, 3) and "Traceback" not in text and "internal error" not in text, text[-2000:]
+    if code == 3:
+        assert "the Bus Pirate link on /dev/" in text and "spoilt by motion" not in text, text[-2000:]
+    (run_dir,) = run_dirs(tmp_path / "runs")
+    result = json.loads((run_dir / "result.json").read_text())
+    assert result["outcome"] in ("PASS", "ERROR")
+
+
+def test_corrupted_bytes_on_both_links_never_fail_a_good_unit(tmp_path):
+    # before: FAIL (a lamp off by 4.4°, no link fault reported) or "internal error ... ValueError 'm'"
+    emu = Emulator(tmp_path, four_lamp_profile(tmp_path), ["--corrupt-rate", "0.002"])
+    try:
+        bench = Bench(tmp_path, ["run", "sun-vector", "--station", str(emu.station), "--serial", "CORRUPT-SV",
+                                 "--out", "runs"])
+        bench.out.wait_for("Mount the unit on the light-panel fixture")
+        bench.answer()
+        code = bench.finish(240)
+    finally:
+        emu.stop()
+    text = "\n".join(bench.out.seen)
+    assert code in (0, 3) and "Traceback" not in text and "internal error" not in text, text[-2000:]
+    if code == 3:
+        assert "link" in text.split("ERROR", 1)[-1], text[-2000:]
+    from mcap.reader import make_reader
+
+    (run_dir,) = run_dirs(tmp_path / "runs")
+    with open(run_dir / "run.mcap", "rb") as fh:
+        events = [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages(topics=["/procedure/event"])]
+    assert code == 3 or any(e["event"] == "link_fault" for e in events)  # a pass had corruption to recover from

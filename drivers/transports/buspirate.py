@@ -61,6 +61,7 @@ class BusPirateI2C:
         self.power = power
         self.resyncs = 0
         self.link_faults = 0  # replies garbled on the link (each resynchronised; most then recovered)
+        self.last_link_fault = ""  # what the latest one looked like, for the log
         self._closed = False
         self._start()
 
@@ -139,6 +140,7 @@ class BusPirateI2C:
                 return
             except BusPirateProtocolError as exc:
                 self.link_faults += 1
+                self.last_link_fault = str(exc)
                 if attempt == START_ATTEMPTS:
                     raise BusPirateProtocolError(f"{self.link_name} garbled the set-up of I2C mode {attempt} times "
                                                  f"({exc}): {LINK_ADVICE}") from None
@@ -196,6 +198,7 @@ class BusPirateI2C:
                 return b""
             except _Garbled as exc:
                 self.link_faults += 1
+                self.last_link_fault = str(exc)
                 self._resync()
                 if attempt == attempts:
                     if "did not answer" in str(exc):
