@@ -126,3 +126,32 @@ def test_a_badly_corrupting_link_is_an_error_naming_it_not_a_fail(tmp_path, seed
     result = run_over_a_faulty_bus_pirate(tmp_path, "sun-vector", seed, corrupt=0.01)
     assert result.outcome is Outcome.ERROR
     assert result.record.error.startswith(LINK) and result.record.error.endswith("then run again")
+
+
+def test_a_configuration_read_back_garbled_once_is_the_link_not_the_unit(tmp_path):
+    # before: "the MPU-9250 did not keep its configuration (read back {'CONFIG': '0x59'}): check the unit's power"
+    from tests.drivers.test_link_fault_checks import CorruptingBus
+
+    def corrupt_config_once(setup, _):
+        setup.bus = CorruptingBus(setup.bus, 0x1A)
+
+    setup, bench = emulated_setup("six-position", load_profile(DEFAULT_PROFILE), tmp_path, seed=1,
+                                  options=ProcedureOptions(capture_seconds=1.0))
+    corrupt_config_once(setup, bench)
+    result = execute(setup)
+    assert result.outcome is Outcome.ERROR
+    assert result.record.error.startswith(f"{LINK} corrupted the MPU-9250's configuration as read back")
+    assert "did not keep its configuration" not in result.record.error
+
+
+def test_a_recording_over_a_corrupting_link_is_an_error_not_a_fail(tmp_path):
+    from dataclasses import replace
+
+    setup, bench = emulated_setup("record", load_profile(DEFAULT_PROFILE), tmp_path, seed=1,
+                                  options=replace(ProcedureOptions(), duration_s=2.0))
+    link = EmulatedSerialLink(EmulatedBusPirate(setup.bus), corrupt_rate=0.0005, seed=1)
+    setup.bus = BusPirateI2C(link, "Bus Pirate on /dev/ttyUSB7")
+    result = execute(setup)
+    assert result.outcome is Outcome.ERROR
+    assert result.record.error.startswith(f"{LINK} corrupted or lost IMU data")
+    assert events(result, "link_fault")
