@@ -20,6 +20,7 @@ import numpy as np
 
 from bench.analysis import rotations, wahba
 from bench.analysis.magnetometer import HardIronFitError, fit_hard_iron
+from bench.analysis.repeats import outliers
 from bench.analysis.stillness import StillnessThresholds
 from bench.analysis.sun_vector import angle_deg
 from bench.context import LoggingOperator, RunContext
@@ -30,7 +31,7 @@ from bench.procedure import Step
 from bench.records import MeasurementSpec
 from bench.reports.calibration_files import MagnetometerCalibration
 from drivers.ak8963 import AK8963
-from drivers.i2c import I2CError, LinkFaultError
+from drivers.i2c import I2CError, LinkFaultError, link_fault, link_name
 from drivers.mpu9250 import MPU9250, ImuConfig
 from fixtures.attitude_fixture import Pose
 from fixtures.light_panel import PanelLamp
@@ -39,6 +40,9 @@ from procedures.link_faults import naming_link_faults
 from procedures.sun_vector import FaceSpec, SunVectorTest
 
 MAG_PERIOD_S = 0.01  # continuous mode 2: a sample every 10 ms
+MAG_RETAKES = 2  # sets of magnetometer samples taken again when one disagrees with the rest
+MAG_LEVEL_FRACTION = 0.02  # of the field, for a unit that settles slowly on its pose
+MAG_FLOOR_UT = 2.0  # a few quantisation steps (0.15 µT each) beyond the noise
 MAX_FIT_FIELD_ERROR = 0.10  # a hard-iron fit whose sphere's radius is further than this from |B_lab| is refused
 
 
@@ -223,7 +227,24 @@ class AttitudeCheck:
                             "check the fixture and the axis markings on the unit")
 
     def _read_field(self, ctx: RunContext) -> np.ndarray:
-        """The mean of the configured number of AK8963 samples (µT, body frame), uncorrected."""
+        """The mean of the configured number of AK8963 samples (µT, body frame), uncorrected.
+
+        The field at a still pose is constant, so the samples must agree within the noise; a set with one
+        that does not (a byte corrupted on the link) is logged as a link fault and taken again whole, so the
+        set used is the last one logged (as re-analysis reads it).
+        """
+        for attempt in range(MAG_RETAKES + 1):
+            fields = np.array(self._field_samples(ctx))
+            bad = outliers(fields, level_fraction=MAG_LEVEL_FRACTION, floor=MAG_FLOOR_UT)
+            if not bad:
+                return fields.mean(axis=0)
+            ctx.event("link_fault", f"{link_name(ctx.bus)} corrupted magnetometer samples: {len(bad)} of "
+                      f"{len(fields)} disagreed with the rest; reading them again.", level="warning", show=False,
+                      reason="link_fault", evidence=fields[bad].tolist(), attempt=attempt + 1)
+        raise link_fault(ctx.bus, f"corrupted the magnetometer's samples in {MAG_RETAKES + 1} sets in a row "
+                         "(samples of a still unit that disagree with the rest)", self.mag.address)
+
+    def _field_samples(self, ctx: RunContext) -> list[np.ndarray]:
         s = self.settings
         fields = []
         deadline = ctx.clock.now() + s.mag_timeout_s
@@ -243,7 +264,7 @@ class AttitudeCheck:
                           level="warning", show=False)
                 continue
             fields.append(reading.field_uT)
-        return np.mean(fields, axis=0)
+        return fields
 
     def measure_pose(self, ctx: RunContext, pose: Pose, number: int) -> None:
         s = self.settings

@@ -21,10 +21,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-NOISE_SIGMAS = 10.0
+from bench.analysis.repeats import outliers
+
 LEVEL_FRACTION = 0.03
 FLOOR_COUNTS = 10.0
-MAD_TO_SIGMA = 1.4826  # a normal distribution's standard deviation per median absolute deviation
 CHANNELS = ("clear", "red", "green", "blue")
 
 
@@ -38,22 +38,14 @@ def disagreeing(readings: Sequence, noise_counts: float | None = None) -> list[i
     A reading is out when a channel exceeds the full scale of its integration time, or lies further
     from the channel's median over the repeats than the tolerance; ``noise_counts`` is one reading's
     noise when it is known (the dark frame's), else it is estimated robustly from the repeats
-    themselves (their median absolute deviation), which needs at least four of them.
+    themselves (see :func:`bench.analysis.repeats.outliers`).
     """
     if not readings:
         return []
     values = np.array([_counts(r) for r in readings])  # (n, 4)
     full_scale = np.array([r.full_scale for r in readings], dtype=float)
     out = set(np.flatnonzero((values > full_scale[:, None]).any(axis=1)).tolist())
-    if len(readings) >= 3:
-        median = np.median(values, axis=0)
-        deviation = np.abs(values - median)
-        if noise_counts is None:
-            noise = MAD_TO_SIGMA * np.median(deviation, axis=0) if len(readings) >= 4 else np.zeros(4)
-        else:
-            noise = np.full(4, float(noise_counts))
-        tolerance = NOISE_SIGMAS * noise + LEVEL_FRACTION * np.abs(median) + FLOOR_COUNTS
-        out |= set(np.flatnonzero((deviation > tolerance).any(axis=1)).tolist())
+    out |= set(outliers(values, noise_counts, LEVEL_FRACTION, FLOOR_COUNTS))
     return sorted(out)
 
 
