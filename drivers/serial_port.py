@@ -23,18 +23,17 @@ class PortUnavailable(Exception):
 
 
 def open_exclusive(url: str, **settings) -> serial.SerialBase:
-    """The port, opened for this program alone, or :class:`PortUnavailable`."""
+    """The port, opened for this program alone, or :class:`PortUnavailable`.
+
+    (pyserial takes ``exclusive`` for every port type: a POSIX port is locked with flock, a Windows
+    port is exclusive anyway, URL handlers such as ``socket://`` and ``loop://`` ignore it.)
+    """
     try:
         return serial.serial_for_url(url, exclusive=True, **settings)
-    except ValueError as exc:  # a URL handler that knows no exclusive access: nothing else can hold it
-        if "exclusive" not in str(exc):
-            raise PortUnavailable(str(exc), busy=False) from None
     except serial.SerialException as exc:
         raise PortUnavailable(str(exc), busy=_busy(exc)) from None
-    try:
-        return serial.serial_for_url(url, **settings)
-    except (serial.SerialException, ValueError) as exc:
-        raise PortUnavailable(str(exc), busy=isinstance(exc, serial.SerialException) and _busy(exc)) from None
+    except ValueError as exc:  # a malformed URL or setting
+        raise PortUnavailable(str(exc), busy=False) from None
 
 
 def _busy(exc: serial.SerialException) -> bool:
