@@ -7,13 +7,16 @@ sensitivity (ASA) and rotated into the accelerometer frame.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from drivers import ak8963_registers as regs
 from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper, confirm_identity
 from drivers.i2c import I2CBus, read_register, read_registers, write_register
+
+ST1_RESERVED = 0xFC  # ST1 bits 7..2 read 0 (register map)
+ST2_RESERVED = 0xE7  # ST2 bits 7..5 and 2..0 read 0
 
 
 @dataclass(frozen=True)
@@ -22,6 +25,7 @@ class MagReading:
     raw_counts: tuple[int, int, int]  # HX, HY, HZ as the chip reported them (its own axes)
     overflow: bool  # HOFL: the field exceeded the range; the sample is invalid
     data_overrun: bool  # DOR: a measurement was skipped because the previous one was not read
+    garbled: str = ""  # why the status bytes cannot be the chip's (reserved bits set, BITM not as set up)
 
 
 class AK8963:
@@ -78,9 +82,15 @@ class AK8963:
         """
         data = read_registers(self.bus, self.address, regs.MAP["ST1"].address, 8)
         st1 = regs.MAP["ST1"].decode(data[0])
+        if data[0] & ST1_RESERVED:  # not the chip's ST1: the link corrupted it, DRDY with it
+            return replace(self.decode(data[1:]), garbled=f"ST1 read 0x{data[0]:02x}, with reserved bits set")
         if not st1["DRDY"]:
             return None
-        return self.decode(data[1:], bool(st1["DOR"]))
+        reading = self.decode(data[1:], bool(st1["DOR"]))
+        st2 = data[7]
+        if st2 & ST2_RESERVED or bool(regs.MAP["ST2"].decode(st2)["BITM"]) != (self.bits == 16):
+            return replace(reading, garbled=f"ST2 read 0x{st2:02x} ({self.bits}-bit output set up)")
+        return reading
 
     def decode(self, data: bytes, data_overrun: bool = False) -> MagReading:
         """HXL..HZH and ST2 (7 bytes) to a reading in the accelerometer frame."""

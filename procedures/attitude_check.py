@@ -256,6 +256,11 @@ class AttitudeCheck:
             reading = self.mag.read()
             if reading is None:
                 continue
+            if reading.garbled:  # not logged as a sample: re-analysis must not average it in
+                ctx.event("link_fault", f"{link_name(ctx.bus)} corrupted a magnetometer sample "
+                          f"({reading.garbled}); it was left out.", level="warning", show=False,
+                          reason="link_fault", evidence=reading.garbled)
+                continue
             ctx.log.write(MAG_SAMPLE, {"sample_time": ctx.clock.now(), "field_uT": reading.field_uT.tolist(),
                                        "raw_counts": list(reading.raw_counts), "overflow": reading.overflow,
                                        "data_overrun": reading.data_overrun})

@@ -17,7 +17,7 @@ from bench.procedure import Step
 from bench.records import MeasurementSpec
 from drivers.ak8963 import AK8963
 from drivers.chip import DeviceIdentityError
-from drivers.i2c import I2CError, LinkFaultError, link_fault
+from drivers.i2c import I2CError, LinkFaultError, link_fault, link_name
 from drivers.mpu9250 import MPU9250, ImuConfig
 from drivers.tca9548a import TCA9548A
 from drivers.tcs34725 import RANGE_LADDER, TCS34725, dn40
@@ -132,6 +132,11 @@ class RecordCapture:
         reading = self.mag.read()
         if reading is None:
             return False
+        if reading.garbled:
+            self.counts["link_faults"] += 1
+            ctx.event("link_fault", f"{link_name(ctx.bus)} corrupted a magnetometer sample ({reading.garbled})",
+                      level="warning", show=False, reason="link_fault", evidence=reading.garbled)
+            return True
         self.counts["mag"] += 1
         self.counts["mag_overflow"] += int(reading.overflow)
         self.counts["mag_overrun"] += int(reading.data_overrun)
