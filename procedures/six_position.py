@@ -10,6 +10,7 @@ judged against the datasheet limits.
 
 from __future__ import annotations
 
+import gc
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -140,6 +141,10 @@ class SixPositionCalibration:
                   registers=readback, sample_rate_hz=config.sample_rate_hz)
         self.imu = imu
         self.stream = ImuStream(imu, ctx.clock, ctx.log)
+        # A full collection of the heap (numpy, scipy, rich...) can stall a drain for >10 ms, more on a
+        # loaded host, of the FIFO's 36 ms: freeze what exists before the FIFO runs (undone in cleanup).
+        gc.collect()
+        gc.freeze()
         self.stream.start()
 
     @staticmethod
@@ -285,5 +290,6 @@ class SixPositionCalibration:
                   f"{residuals.max():.2f} mg.", show=False)
 
     def cleanup(self, ctx: RunContext) -> None:
+        gc.unfreeze()
         if self.stream is not None:
             self.stream.stop()

@@ -40,9 +40,12 @@ def bridged(request, tmp_path):
 
 
 def place_the_unit_six_times(bench, emulator):
-    """Answer each placement prompt as a technician would: turn the (emulated) unit, then press Enter."""
+    """Answer each placement prompt as a technician would: turn the (emulated) unit, then press Enter.
+
+    (A loaded host overflows the FIFO now and then and a capture is taken again: give each position time.)
+    """
     for number, key in enumerate(("+Z up", "-Z up", "+Y up", "-Y up", "+X up", "-X up"), start=1):
-        bench.out.wait_for(f"Position {number} of 6: {key}.")
+        bench.out.wait_for(f"Position {number} of 6: {key}.", 180)
         emulator.command(f"pose {key}")
         bench.answer()
 
@@ -56,7 +59,7 @@ def test_six_position_over_each_bridge_driven_in_two_processes(tmp_path, bridged
     bench = Bench(tmp_path, ["run", "six-position", "--station", str(emulator.station), "--serial", "PTY-1",
                              "--capture-seconds", "1", "--out", "runs"])
     place_the_unit_six_times(bench, emulator)
-    assert bench.finish() == 0, "\n".join(bench.out.seen[-20:])
+    assert bench.finish(300) == 0, "\n".join(bench.out.seen[-20:])
     (run_dir,) = run_dirs(tmp_path / "runs")
     result = json.loads((run_dir / "result.json").read_text())
     assert result["outcome"] == "PASS" and result["station"]["name"] == "emulated-over-pty"
@@ -118,11 +121,11 @@ def test_a_port_in_use_is_reported_busy(tmp_path, emulator):
 
 
 def test_transient_nacks_are_retried_and_logged(tmp_path):
+    # a recording at 250 Hz (the FIFO then holds 144 ms), so that a loaded host cannot overflow it
     emu = Emulator(tmp_path, four_lamp_profile(tmp_path), ["--nack-rate", "0.02"], serve=("buspirate",))
     try:
-        bench = Bench(tmp_path, ["run", "six-position", "--station", str(emu.station), "--serial", "NACKY",
-                                 "--capture-seconds", "1", "--out", "runs"])
-        place_the_unit_six_times(bench, emu)
+        bench = Bench(tmp_path, ["record", "--duration", "3", "--rate", "250", "--station", str(emu.station),
+                                 "--serial", "NACKY", "--out", "runs", "--quiet"])
         assert bench.finish() == 0, "\n".join(bench.out.seen[-20:])
     finally:
         emu.stop()

@@ -35,6 +35,11 @@ class CanBridgeI2C:
             raise BusDisconnected(f"the {self.name} speaks bridge protocol version {version}, not {p.VERSION}")
         self.max_read_bytes = max_bytes
 
+    @property
+    def link_name(self) -> str:
+        """For sentences about link faults: "the link to the CAN bridge on slcan channel /dev/ttyACM0 node 16"."""
+        return f"the link to the {self.name}"
+
     @classmethod
     def open(cls, interface: str, channel: str, bitrate: int = 500_000, node_id: int = 0x10,
              **options) -> CanBridgeI2C:
