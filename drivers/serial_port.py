@@ -1,0 +1,42 @@
+"""Opening a serial port (pyserial: any port name or URL) for this program alone.
+
+Two programs on one serial port interleave their bytes: each sees the other's
+replies as garbage. So every port the bench opens is opened exclusively
+(pyserial's ``exclusive=True``, an advisory lock that every pyserial program and
+most serial tools honour), and a port another program holds is reported as busy
+rather than used.
+"""
+
+from __future__ import annotations
+
+import errno
+
+import serial
+
+
+class PortUnavailable(Exception):
+    """The port could not be opened; ``busy`` says whether another program holds it."""
+
+    def __init__(self, text: str, busy: bool):
+        super().__init__(text)
+        self.busy = busy
+
+
+def open_exclusive(url: str, **settings) -> serial.SerialBase:
+    """The port, opened for this program alone, or :class:`PortUnavailable`.
+
+    (pyserial takes ``exclusive`` for every port type: a POSIX port is locked with flock, a Windows
+    port is exclusive anyway, URL handlers such as ``socket://`` and ``loop://`` ignore it.)
+    """
+    try:
+        return serial.serial_for_url(url, exclusive=True, **settings)
+    except serial.SerialException as exc:
+        raise PortUnavailable(str(exc), busy=_busy(exc)) from None
+    except ValueError as exc:  # a malformed URL or setting
+        raise PortUnavailable(str(exc), busy=False) from None
+
+
+def _busy(exc: serial.SerialException) -> bool:
+    text = str(exc).lower()
+    return (getattr(exc, "errno", None) in (errno.EBUSY, errno.EAGAIN) or "busy" in text or "lock" in text
+            or "resource temporarily unavailable" in text)
