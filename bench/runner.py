@@ -46,7 +46,7 @@ from bench.runlog import RunLog
 from bench.safe_files import OutputError, output_error, write_text_atomic
 from bench.signals import cause_of, signals_blocked, signals_live, take_pending
 from drivers.chip import DeviceIdentityError
-from drivers.i2c import I2CError
+from drivers.i2c import I2CError, LinkFaultError
 
 DISK_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EIO})
 
@@ -81,7 +81,7 @@ def describe_failure(exc: BaseException, step: str) -> str:
     """One sentence for the technician naming what failed and what to do."""
     if isinstance(exc, BenchError):
         return str(exc)
-    if isinstance(exc, DeviceIdentityError):
+    if isinstance(exc, (DeviceIdentityError, LinkFaultError)):  # their sentence names the chip or the link
         return str(exc)
     if _disk_error(exc):
         return str(output_error(exc, Path(exc.filename or "?")))

@@ -36,7 +36,6 @@ from drivers.mpu9250 import MPU9250, ImuConfig
 from fixtures.attitude_fixture import Pose
 from fixtures.light_panel import PanelLamp
 from procedures.imu_stream import ImuStream, wait_until_still
-from procedures.link_faults import naming_link_faults
 from procedures.sun_vector import FaceSpec, SunVectorTest
 
 MAG_PERIOD_S = 0.01  # continuous mode 2: a sample every 10 ms
@@ -141,7 +140,7 @@ class AttitudeCheck:
             MeasurementSpec("attitude.field_magnitude_error_pct", "%",
                             "largest |(|B measured| − |B lab|)| / |B lab| over the poses (a sign of "
                             "uncorrected hard iron)"))))
-        return naming_link_faults(steps)
+        return steps
 
     # -- step 1 --------------------------------------------------------------------
     def identify(self, ctx: RunContext) -> None:

@@ -22,7 +22,6 @@ from drivers.mpu9250 import MPU9250, ImuConfig
 from drivers.tca9548a import TCA9548A
 from drivers.tcs34725 import RANGE_LADDER, TCS34725, dn40
 from procedures.imu_stream import ImuStream, log_lost_samples
-from procedures.link_faults import naming_link_faults
 
 LIGHT_SETTING = RANGE_LADDER[1]  # 154 ms, gain 1
 STATUS_INTERVAL_S = 1.0
@@ -64,7 +63,7 @@ class RecordCapture:
         self.expected_imu = 0.0
 
     def steps(self) -> list[Step]:
-        return naming_link_faults([
+        return [
             Step("connect", "Identify and set up the sensors", self.connect),
             Step("capture", f"Capture {self.duration_s:g} s", self.capture,
                  (MeasurementSpec("record.imu_rate_error_pct", "%",
@@ -74,7 +73,7 @@ class RecordCapture:
                   MeasurementSpec("record.fifo_overflows", "count", "times the IMU FIFO overflowed"),
                   MeasurementSpec("record.mag_overflow_samples", "count",
                                   "magnetometer samples flagged HOFL (field out of range)"))),
-        ])
+        ]
 
     def connect(self, ctx: RunContext) -> None:
         imu = MPU9250(ctx.bus, ctx.clock, self.imu_address)

@@ -26,7 +26,6 @@ from bench.records import MeasurementSpec
 from drivers.i2c import link_fault
 from drivers.mpu9250 import MPU9250, ImuConfig
 from procedures.imu_stream import ImuBatch, ImuStream, log_lost_samples, spoilt_error, wait_until_still
-from procedures.link_faults import naming_link_faults
 
 UP_AXIS_WORDS = {"+X": "+X", "-X": "−X", "+Y": "+Y", "-Y": "−Y", "+Z": "+Z", "-Z": "−Z"}
 
@@ -113,7 +112,7 @@ class SixPositionCalibration:
                               lambda ctx, p=position, n=i: self.capture_position(ctx, p, n)))
         steps.append(Step("solve", "Solve the 12 calibration parameters and judge them", self.solve,
                           _offset_specs() + _sensitivity_specs() + _cross_axis_specs() + (RESIDUAL_SPEC,)))
-        return naming_link_faults(steps)
+        return steps
 
     # -- step 1 --------------------------------------------------------------------
     def connect(self, ctx: RunContext) -> None:

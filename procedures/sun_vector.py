@@ -27,7 +27,6 @@ from drivers.i2c import I2CError, LinkFaultError
 from drivers.tca9548a import TCA9548A
 from drivers.tcs34725 import RANGE_LADDER, TCS34725, RgbcReading, dn40, measure_auto_many, measure_together
 from fixtures.light_panel import PanelLamp
-from procedures.link_faults import naming_link_faults
 from procedures.repeat_readings import log_panel_link_faults, repeatable
 
 REFERENCE_SETTING = 1  # RANGE_LADDER index at which dark counts are judged: 154 ms, gain 1
@@ -96,7 +95,7 @@ class SunVectorTest:
                            "the faces, and press Enter.")
 
     def steps(self) -> list[Step]:
-        return naming_link_faults([
+        return [
             Step("identify", "Identify the face sensors and the light panel", self.identify,
                  (MeasurementSpec("light.sensors_unidentified", "count",
                                   "configured face sensors that did not answer as a TCS3472x"),)),
@@ -114,7 +113,7 @@ class SunVectorTest:
                                   "lamps that left too few usable faces to fix a direction"),
                   MeasurementSpec("light.saturated_readings", "count",
                                   "face readings saturated even at the least sensitive setting"))),
-        ])
+        ]
 
     @property
     def _usable(self) -> list[FaceState]:
