@@ -25,7 +25,11 @@ def open_transport(station: Station):
     if bus.transport == "can":
         from drivers.transports.can_bridge import CanBridgeI2C
 
-        return CanBridgeI2C.open(bus.interface, bus.channel, bus.bitrate, bus.node_id, **bus.options)
+        try:
+            return CanBridgeI2C.open(bus.interface, bus.channel, bus.bitrate, bus.node_id, **bus.options)
+        except TypeError as exc:  # python-can's interface refused an [bus.options] entry's name or type
+            raise ConfigError(f"{station.path}: the [bus.options] are not what python-can's {bus.interface!r} "
+                              f"interface takes ({exc}): check each option's name and type") from None
     raise ConfigError(f"{station.path}: transport {bus.transport!r} is not a real transport")
 
 

@@ -138,3 +138,21 @@ def test_station_check_prints_station_text_as_written_never_as_terminal_codes_or
     text = out.getvalue()
     assert "\x1b]0;" not in text and "\x07" not in text and "\x1b[2J" not in text
     assert "[bold]X[/bold]" in text and "\\x1b" in text
+
+
+def test_a_bus_option_the_can_interface_refuses_is_a_configuration_error(tmp_path, monkeypatch):
+    import can
+
+    from bench.errors import ConfigError
+    from bench.real_bench import open_transport
+    from bench.station import load_station
+
+    def refusing_bus(**kwargs):  # what python-can does with an option of the wrong type, e.g. a text delay
+        raise TypeError("unsupported operand type(s) for +: 'float' and 'str'")
+
+    monkeypatch.setattr(can, "Bus", refusing_bus)
+    station = tmp_path / "can.toml"
+    station.write_text('[station]\nname = "s"\n[bus]\ntransport = "can"\ninterface = "slcan"\n'
+                       'channel = "/dev/null"\n[bus.options]\nsleep_after_open = "x"\n')
+    with pytest.raises(ConfigError, match=r"\[bus.options\] are not what python-can's 'slcan' interface takes"):
+        open_transport(load_station(station))
