@@ -32,7 +32,8 @@ from tests.bench.mcap_forge import bomb_log, footer_of, patch_statistics, summar
 from tests.conftest import DATA
 
 ROOT = Path(__file__).resolve().parents[2]
-OLD_LOGS = sorted((DATA / "logs").glob("*.mcap"))
+OLD_LOGS = sorted(p for p in (DATA / "logs").glob("*.mcap") if not p.stem.endswith("_crc"))  # adcs-bench 0.1.0
+NEW_LOGS = sorted((DATA / "logs").glob("*_crc.mcap"))  # adcs-bench 0.2.0
 
 
 def small_log(path: Path) -> Path:
@@ -229,3 +230,17 @@ def test_logs_written_before_the_data_section_crc_still_verify_and_read(log):
     s = summarise(log)
     assert s.finished and s.result["outcome"] in ("PASS", "FAIL") and s.measurements
     assert sum(1 for _ in iter_topic(log, "/result")) == 1
+
+
+@pytest.mark.parametrize("log", NEW_LOGS, ids=[p.name for p in NEW_LOGS])
+def test_recorded_logs_of_today_s_format_carry_every_crc_and_verify(log):
+    data = log.read_bytes()
+    summary_start, _, summary_crc = footer_of(data)
+    (data_crc,) = struct.unpack_from("<I", data, summary_start - 4)
+    assert data_crc == zlib.crc32(data[:summary_start - 13]) and summary_crc
+    assert verify(log) == []
+    assert summarise(log).run["procedure"] in ("six-position", "sun-vector", "attitude-check")
+
+
+def test_both_log_formats_are_kept_in_the_recorded_logs():
+    assert len(OLD_LOGS) >= 6 and len(NEW_LOGS) >= 3

@@ -10,7 +10,7 @@ from bench.cli import main
 from bench.reanalysis import reanalyze
 from fixtures import PROFILES_DIR
 from fixtures.six_position_jig import OperatorScript
-from tests.conftest import emulated_run, emulated_sun_run
+from tests.conftest import DATA, emulated_run, emulated_sun_run
 
 
 @pytest.fixture(scope="module")
@@ -115,3 +115,13 @@ def test_the_fast_capture_reader_agrees_with_json(runs):
     assert checked > 5000
     assert _capture_sample(b'{"phase":"capture","position":"+Z up","accel_counts":[1,2,3],"sample_time":1.8e9}') \
         == {"phase": "capture", "position": "+Z up", "accel_counts": [1, 2, 3], "sample_time": 1.8e9}
+
+
+RECORDED_LOGS = sorted((DATA / "logs").glob("*.mcap"))
+
+
+@pytest.mark.parametrize("log", RECORDED_LOGS, ids=[p.name for p in RECORDED_LOGS])
+def test_every_recorded_log_of_either_format_reanalyses_to_its_logged_measurements(log):
+    r = reanalyze(log)
+    assert r.rows and all(row.identical for row in r.rows), [row.name for row in r.rows if not row.identical]
+    assert not r.outcome_changed

@@ -15,7 +15,10 @@ from tests.conftest import DATA, emulated_run, emulated_sun_run
 LOGS = DATA / "logs"
 RECORDED = [("six-position", "six_position_emulated.mcap"), ("sun-vector", "sun_vector_emulated.mcap"),
             ("sun-vector", "sun_vector_buspirate_pty.mcap"), ("sun-vector", "sun_vector_slcan_pty.mcap"),
-            ("sun-vector", "sun_vector_can_virtual.mcap"), ("attitude-check", "attitude_check_emulated.mcap")]
+            ("sun-vector", "sun_vector_can_virtual.mcap"), ("attitude-check", "attitude_check_emulated.mcap"),
+            # the same emulated runs in the log format of adcs-bench 0.2.0 (data-section CRC, sealed metadata)
+            ("six-position", "six_position_emulated_crc.mcap"), ("sun-vector", "sun_vector_emulated_crc.mcap"),
+            ("attitude-check", "attitude_check_emulated_crc.mcap")]
 
 
 def replay(path, procedure, out):

@@ -2,6 +2,10 @@
 
     python tests/data/logs/record_emulated_logs.py [six_position_emulated attitude_check_emulated ...]
 
+Each is written as ``<name>_crc.mcap``, in today's log format (data-section CRC, self-checking metadata, since
+adcs-bench 0.2.0). The logs without ``_crc`` were recorded by adcs-bench 0.1.0 and are kept as they are: they are
+the proof that earlier logs stay readable and replayable, and cannot be made again.
+
 The logs recorded over pseudo-terminals or python-can's virtual bus are made as the README beside this
 script says; this script makes the ones recorded on the in-process emulated bench.
 """
@@ -69,8 +73,9 @@ def main() -> None:
             raise SystemExit(f"unknown log {name!r}: choose from {', '.join(RECORDINGS)}")
         with tempfile.TemporaryDirectory() as tmp:
             log = RECORDINGS[name](Path(tmp))
-            shutil.copy(log, HERE / f"{name}.mcap")
-        print(f"recorded {name}.mcap ({(HERE / f'{name}.mcap').stat().st_size} bytes)")
+            target = HERE / f"{name}_crc.mcap"
+            shutil.copy(log, target)
+        print(f"recorded {target.name} ({target.stat().st_size} bytes)")
 
 
 if __name__ == "__main__":
