@@ -1,17 +1,24 @@
 """bench log figures: info on a small and a large log (the ratio shows it does not scan),
 re-analysis speed in multiples of real time, export messages per second, campaign runs per second.
 
+Baselines measured in the same run: the ``mcap`` package's own reader on the same files (its summary and
+metadata for info, its message iterator for export). It checks no summary CRC, no data-section CRC and no
+bounds, so the difference is what the bench's checks cost.
+
     python benchmarks/log_review.py [--large-minutes 10] [--campaign-runs 200]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import shutil
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from mcap.reader import make_reader
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -25,6 +32,13 @@ from bench.runner import execute  # noqa: E402
 from bench.session import ProcedureOptions, emulated_setup  # noqa: E402
 from fixtures import DEFAULT_PROFILE  # noqa: E402
 from fixtures.profile import load_profile  # noqa: E402
+
+
+def mcap_summary(path: Path) -> None:
+    with path.open("rb") as fh:
+        reader = make_reader(fh)
+        reader.get_summary()
+        list(reader.iter_metadata())
 
 
 def best_of(fn, repeats: int = 5) -> float:
@@ -62,9 +76,11 @@ def main() -> None:
         big = tmp / "big.mcap"
         large_log(big, args.large_minutes)
         t_small, t_big = best_of(lambda: summarise(small)), best_of(lambda: summarise(big))
-        print(f"bench log info: {small.stat().st_size / 1e6:.1f} MB in {t_small * 1e3:.1f} ms, "
-              f"{big.stat().st_size / 1e6:.0f} MB in {t_big * 1e3:.1f} ms (ratio {t_big / t_small:.1f} for "
-              f"{big.stat().st_size / small.stat().st_size:.0f}x the size)")
+        b_small, b_big = best_of(lambda: mcap_summary(small)), best_of(lambda: mcap_summary(big))
+        print(f"bench log info: {small.stat().st_size / 1e6:.1f} MB in {t_small * 1e3:.2f} ms, "
+              f"{big.stat().st_size / 1e6:.0f} MB in {t_big * 1e3:.2f} ms (ratio {t_big / t_small:.1f} for "
+              f"{big.stat().st_size / small.stat().st_size:.0f}x the size); baseline, mcap's unchecked summary "
+              f"and metadata: {b_small * 1e3:.2f} ms and {b_big * 1e3:.2f} ms")
         duration = result.record.ended - result.record.started
         t = best_of(lambda: reanalyze(small), 3)
         print(f"bench log reanalyze (six-position, {duration:.1f} s of run): {t:.2f} s, "
@@ -77,7 +93,12 @@ def main() -> None:
               f"{sun_duration / t:.0f}x real time")
         t0 = time.perf_counter()
         n = sum(1 for _ in iter_topic(big, "/imu/sample"))
-        print(f"export read-out: {n / (time.perf_counter() - t0):,.0f} messages/s (/imu/sample of the large log)")
+        rate = n / (time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        with big.open("rb") as fh:
+            b = sum(1 for _, _, m in make_reader(fh).iter_messages(topics=["/imu/sample"]) if json.loads(m.data))
+        print(f"export read-out: {rate:,.0f} messages/s (/imu/sample of the large log, every CRC checked); "
+              f"baseline, mcap's reader with the same JSON decoding: {b / (time.perf_counter() - t0):,.0f}/s")
         folder = tmp / "campaign"
         folder.mkdir()
         for i in range(args.campaign_runs):

@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -46,3 +51,19 @@ def emulated_sun_run(out: Path, profile=DEFAULT_PROFILE, seed: int = 7, calibrat
 @pytest.fixture
 def out(tmp_path: Path) -> Path:
     return tmp_path / "runs"
+
+
+@contextlib.contextmanager
+def small_tmpfs(where: Path, options: str):
+    """A tmpfs mounted at ``where`` (``options`` such as "size=64k" or "ro,size=64k") for the duration: a real
+    full or read-only disk. Skips, saying why, where mounting needs a root it does not have."""
+    where.mkdir(parents=True, exist_ok=True)
+    if sys.platform != "linux" or os.geteuid() != 0 or shutil.which("mount") is None:
+        pytest.skip("mounting a small tmpfs needs root on Linux with mount(8); the injected disk errors cover the rest")
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(where)], capture_output=True, text=True)
+    if done.returncode != 0:
+        pytest.skip(f"mounting a tmpfs is not permitted here ({done.stderr.strip()})")
+    try:
+        yield where
+    finally:
+        subprocess.run(["umount", "-l", str(where)], capture_output=True)

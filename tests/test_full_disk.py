@@ -14,7 +14,6 @@ import io
 import json
 import os
 import pathlib
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -26,6 +25,7 @@ from bench.clock import VirtualClock
 from bench.log_schema import PROCEDURE_EVENT
 from bench.runlog import RunLog
 from bench.safe_files import OutputError, output_error
+from tests.conftest import small_tmpfs
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "COLUMNS": "200", "PYTHONPATH": str(ROOT)}
@@ -147,21 +147,10 @@ def test_a_bug_on_a_full_disk_leaves_no_empty_traceback(tmp_path, monkeypatch, c
     assert not (only_run(tmp_path / "runs") / "traceback.txt").exists()
 
 
-def mount_small_disk(where: Path, size: str) -> None:
-    where.mkdir()
-    if os.geteuid() != 0 or shutil.which("mount") is None:
-        pytest.skip("mounting a small tmpfs needs root and mount(8); the injected full disks cover the rest")
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(where)], capture_output=True,
-                          text=True)
-    if done.returncode != 0:
-        pytest.skip(f"mounting a tmpfs is not permitted here ({done.stderr.strip()})")
-
-
 @pytest.mark.parametrize("size", ["1m", "2400k"])
 def test_a_run_on_a_really_full_file_system(tmp_path, size):
     disk = tmp_path / "disk"
-    mount_small_disk(disk, size)
-    try:
+    with small_tmpfs(disk, f"size={size}"):
         proc = subprocess.run([sys.executable, "-m", "bench", *RUN, "--out", str(disk / "runs")], cwd=tmp_path,
                               env=ENV, capture_output=True, text=True, timeout=300)
         said = proc.stdout + proc.stderr
@@ -180,8 +169,6 @@ def test_a_run_on_a_really_full_file_system(tmp_path, size):
                                     str(tmp_path / "saved.mcap")], env=ENV, capture_output=True, text=True,
                                    timeout=120)
             assert saved.returncode == 0, saved.stdout + saved.stderr
-    finally:
-        subprocess.run(["umount", "-l", str(disk)], capture_output=True)
 
 
 def test_a_log_that_cannot_even_be_created_says_so_without_promising_a_recovery(tmp_path, monkeypatch):

@@ -3,8 +3,6 @@
 import os
 import re
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -12,7 +10,7 @@ import pytest
 from bench.cli import main
 from bench.errors import EXIT_ERROR, EXIT_USAGE
 from bench.log_commands import plot_file_name
-from tests.conftest import emulated_run
+from tests.conftest import emulated_run, small_tmpfs
 
 
 @pytest.fixture(scope="module")
@@ -110,14 +108,8 @@ def test_plot_with_an_unknown_image_type_is_a_usage_error(run_dir, tmp_path, cap
 def test_report_onto_a_really_full_disk_says_so_and_leaves_only_whole_files(pristine, tmp_path, capsys):
     """`bench log report -o` onto a 64 KiB tmpfs: the reports need about 85 KiB, so one of them cannot be
     written; every file there is whole (as a report into a roomy folder makes it) or absent."""
-    if sys.platform != "linux" or os.geteuid() != 0 or shutil.which("mount") is None:
-        pytest.skip("mounting a tiny tmpfs needs root on Linux with mount(8)")
     tiny = tmp_path / "tiny"
-    tiny.mkdir()
-    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(tiny)], capture_output=True)
-    if mounted.returncode != 0:
-        pytest.skip(f"mount is not permitted here: {mounted.stderr.decode().strip()}")
-    try:
+    with small_tmpfs(tiny, "size=64k"):
         code = main(["log", "report", str(pristine / "run.mcap"), "-o", str(tiny)])
         err = capsys.readouterr().err
         assert code == EXIT_ERROR
@@ -126,24 +118,14 @@ def test_report_onto_a_really_full_disk_says_so_and_leaves_only_whole_files(pris
         for p in tiny.iterdir():
             assert p.read_bytes() == (pristine / p.name).read_bytes(), p.name  # whole, never truncated
         assert "report.html" not in {p.name for p in tiny.iterdir()}
-    finally:
-        subprocess.run(["umount", str(tiny)], check=False)
 
 
 def test_report_onto_a_read_only_device_is_one_sentence(pristine, tmp_path, capsys):
-    if sys.platform != "linux" or os.geteuid() != 0 or shutil.which("mount") is None:
-        pytest.skip("mounting a read-only tmpfs needs root on Linux with mount(8)")
     ro = tmp_path / "ro"
-    ro.mkdir()
-    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=64k", "tmpfs", str(ro)], capture_output=True)
-    if mounted.returncode != 0:
-        pytest.skip(f"mount is not permitted here: {mounted.stderr.decode().strip()}")
-    try:
+    with small_tmpfs(ro, "ro,size=64k"):
         assert main(["log", "report", str(pristine / "run.mcap"), "-o", str(ro)]) == EXIT_ERROR
         assert f"error: the device holding {ro} is read-only, so result.json cannot be written there" in \
             capsys.readouterr().err
         assert main(["log", "report", str(pristine / "run.mcap"), "-o", str(ro / "sub")]) == EXIT_ERROR
         assert capsys.readouterr().err == (f"error: cannot create the folder {ro / 'sub'} for the reports (Read-only "
                                            "file system): give another folder with -o\n")
-    finally:
-        subprocess.run(["umount", str(ro)], check=False)

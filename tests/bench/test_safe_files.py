@@ -2,7 +2,6 @@
 
 import errno
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -18,6 +17,7 @@ from bench.safe_files import (
     write_bytes_atomic,
     write_text_atomic,
 )
+from tests.conftest import small_tmpfs
 
 LOG_BYTES = b"\x89MCAP0\r\n" + bytes(range(256)) * 40
 
@@ -190,19 +190,11 @@ else:
 
 def test_a_real_full_file_system_never_leaves_a_truncated_output(tmp_path):
     """A 64 KiB tmpfs filled to the brim: the write fails with the sentence, the old file stays whole."""
-    if sys.platform != "linux" or os.geteuid() != 0 or shutil.which("mount") is None:
-        pytest.skip("mounting a tiny tmpfs needs root on Linux with mount(8)")
     mnt = tmp_path / "tiny"
-    mnt.mkdir()
-    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mnt)], capture_output=True)
-    if mounted.returncode != 0:
-        pytest.skip(f"mount is not permitted here: {mounted.stderr.decode().strip()}")
-    try:
+    with small_tmpfs(mnt, "size=64k"):
         run = subprocess.run([sys.executable, "-c", FULL_DISK_SCRIPT, str(mnt)], capture_output=True, text=True,
                              timeout=60)
         assert run.stdout.strip() == (f"no space left on the device holding {mnt} while writing calibration.h: "
                                       "free some space, then run the command again"), run.stderr
         assert (mnt / "calibration.h").read_bytes() == b"old header\n"
         assert sorted(p.name for p in mnt.iterdir()) == ["calibration.h", "filler"]
-    finally:
-        subprocess.run(["umount", str(mnt)], check=False)
