@@ -219,6 +219,7 @@ class SixPositionCalibration:
                   position=position.key)
         ctx.fixture.capture_started(position)
         batches, have, checked = [], 0, 0
+        unjudged: ImuBatch | None = None  # the samples after the last judged window: at most a window and a drain
         while have < need:
             batch = self.stream.read("capture", position.key)
             if batch.link_fault:
@@ -233,9 +234,11 @@ class SixPositionCalibration:
                 return None, "overflow"
             batches.append(batch)
             have += len(batch)
-            joined = ImuBatch.join(batches)
+            # constant work per drain, however long the capture: only the unjudged tail is joined (joining every
+            # batch so far on each drain made a long capture quadratic, and one join outlasted the FIFO's margin)
+            unjudged = batch if unjudged is None else ImuBatch.join([unjudged, batch])
             while checked + window <= min(have, need):  # judge each full window as it completes
-                part = joined.slice(checked, checked + window)
+                part = unjudged.slice(0, window)
                 check = check_stillness(part.accel_g, part.gyro_dps, s.stillness)
                 if not check.still:
                     ctx.event("capture_discarded",
@@ -244,6 +247,7 @@ class SixPositionCalibration:
                               f"{check.gyro_drift_dps:.2f} °/s): keep the jig still; capturing again.",
                               level="warning", reason="motion", **check.__dict__)
                     return None, "motion"
+                unjudged = unjudged.slice(window, None)
                 checked += window
         samples = ImuBatch.join(batches).slice(0, need)
         ctx.event("capture_done", f"Captured {need} samples at {position.key}, "

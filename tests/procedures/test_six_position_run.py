@@ -177,3 +177,27 @@ def test_same_seed_same_result(tmp_path):
     a, _ = emulated_run(tmp_path / "a", seed=5)
     b, _ = emulated_run(tmp_path / "b", seed=5)
     assert [m.value for m in a.record.measurements] == [m.value for m in b.record.measurements]
+
+
+def test_the_work_of_a_capture_grows_linearly_with_its_length(tmp_path, monkeypatch):
+    """Work per FIFO drain must not grow with the capture's length (a 200 s capture once took 20 min, and one
+    join of everything captured so far outlasted the FIFO's margin): doubling the capture at most about doubles
+    the samples joined, where re-joining every drain quadruples them."""
+    from procedures import imu_stream
+
+    joined = []
+    real_join = imu_stream.ImuBatch.join
+
+    def counting_join(batches):
+        out = real_join(batches)
+        joined.append(len(out))
+        return out
+
+    monkeypatch.setattr(imu_stream.ImuBatch, "join", staticmethod(counting_join))
+    totals = []
+    for seconds in (3.0, 6.0):
+        joined.clear()
+        result, _ = emulated_run(tmp_path / f"{seconds:g}", seed=5, capture_seconds=seconds)
+        assert result.outcome.value == "PASS"
+        totals.append(sum(joined))
+    assert totals[1] < 2.3 * totals[0], totals
