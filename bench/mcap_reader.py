@@ -53,6 +53,7 @@ _PREFIX = struct.Struct("<BQ")
 _MESSAGE_HEAD = struct.Struct("<HIQQ")
 _CHUNK_INDEX_HEAD = struct.Struct("<QQQQI")
 _SIZES = struct.Struct("<QQ")
+_U16 = struct.Struct("<H")
 CRC_BLOCK_BYTES = 1 << 20
 MAX_SUMMARY_BYTES = 256 * 1024 * 1024
 
@@ -66,13 +67,27 @@ class Summary:
     footer: Footer
     data_end_offset: int  # where the Data End record starts (the data section's CRC covers every byte before it)
     data_section_crc: int  # 0: the writer did not compute one (logs written before adcs-bench 0.2)
-    schemas: dict[int, Schema] = field(default_factory=dict)
+    schema_records: list[tuple[int, memoryview]] = field(default_factory=list)  # (file offset, body)
     channels: dict[int, Channel] = field(default_factory=dict)
     statistics: Statistics | None = None
     chunk_index_records: list[tuple[int, memoryview]] = field(default_factory=list)  # (file offset, body)
     metadata_indexes: list[MetadataIndex] = field(default_factory=list)
     attachment_index_count: int = 0
     summary_offsets: list[SummaryOffset] = field(default_factory=list)
+
+    @cached_property
+    def schemas(self) -> dict[int, Schema]:
+        """Parsed when asked for: the summary-only readers need just their ids."""
+        try:
+            return {s.id: s for s in (parse(Op.SCHEMA, body, offset) for offset, body in self.schema_records)}
+        except RecordError as exc:
+            raise _damaged(str(exc), exc.offset) from None
+
+    @cached_property
+    def schema_ids(self) -> set[int]:
+        if any(len(body) < 2 for _, body in self.schema_records):
+            raise _damaged("a schema record is shorter than its fields")
+        return {_U16.unpack_from(body, 0)[0] for _, body in self.schema_records}
 
     @cached_property
     def chunk_indexes(self) -> list[ChunkIndex]:
@@ -265,9 +280,9 @@ class McapFile:
 
 def _fill(summary: Summary, records) -> None:
     for offset, opcode, body in records:
-        record = None if opcode == Op.CHUNK_INDEX else parse(opcode, body, offset)
+        record = None if opcode in (Op.CHUNK_INDEX, Op.SCHEMA) else parse(opcode, body, offset)
         if opcode == Op.SCHEMA:
-            summary.schemas[record.id] = record
+            summary.schema_records.append((offset, body))
         elif opcode == Op.CHANNEL:
             summary.channels[record.id] = record
         elif opcode == Op.STATISTICS:
@@ -305,7 +320,7 @@ def _check_summary(s: Summary, summary_start: int, footer_offset: int) -> None:
     """The summary must describe a file like this one: the checks a valid CRC cannot make for a forged file."""
     data_end = s.data_end_offset
     for channel in s.channels.values():
-        if channel.schema_id and channel.schema_id not in s.schemas:
+        if channel.schema_id and channel.schema_id not in s.schema_ids:
             raise _damaged(f"channel {channel.id} ({channel.topic[:40]!r}) names schema {channel.schema_id}, "
                            "which the summary does not hold")
     spans = _chunk_spans(s.chunk_index_records)
@@ -325,7 +340,8 @@ def _check_summary(s: Summary, summary_start: int, footer_offset: int) -> None:
     stats = s.statistics
     if stats is None:
         raise _damaged("the summary holds no statistics record")
-    counted = {"channel": (stats.channel_count, len(s.channels)), "schema": (stats.schema_count, len(s.schemas)),
+    counted = {"channel": (stats.channel_count, len(s.channels)),
+               "schema": (stats.schema_count, len(s.schema_ids)),
                "chunk": (stats.chunk_count, len(spans)),
                "metadata": (stats.metadata_count, len(s.metadata_indexes)),
                "attachment": (stats.attachment_count, s.attachment_index_count)}

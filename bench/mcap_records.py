@@ -57,53 +57,70 @@ class RecordError(Exception):
         self.offset = offset
 
 
+_U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
+
+
 class Fields:
-    """Reads the fields of one record's body in order, never past its end."""
+    """Reads the fields of one record's body in order, never past its end (every summary reader parses a few
+    hundred of these per log, so each field is one bounds check and one struct call)."""
 
     def __init__(self, body: bytes | memoryview, offset: int, what: str):
-        self.body, self.pos, self.offset, self.what = body, 0, offset, what
+        self.body, self.pos, self.size, self.offset, self.what = body, 0, len(body), offset, what
+
+    def _short(self) -> RecordError:
+        return RecordError(f"the {self.what} record is shorter than its fields", self.offset)
+
+    def _span(self, n: int) -> tuple[int, int]:
+        start, end = self.pos, self.pos + n
+        if n < 0 or end > self.size:
+            raise self._short()
+        self.pos = end
+        return start, end
 
     def _take(self, n: int) -> bytes:
-        if n < 0 or self.pos + n > len(self.body):
-            raise RecordError(f"the {self.what} record is shorter than its fields", self.offset)
-        out = bytes(self.body[self.pos:self.pos + n])
-        self.pos += n
-        return out
+        start, end = self._span(n)
+        return bytes(self.body[start:end])
+
+    def _number(self, layout: struct.Struct) -> int:
+        start, _ = self._span(layout.size)
+        return layout.unpack_from(self.body, start)[0]
 
     def u8(self) -> int:
-        return self._take(1)[0]
+        start, _ = self._span(1)
+        return self.body[start]
 
     def u16(self) -> int:
-        return struct.unpack("<H", self._take(2))[0]
+        return self._number(_U16)
 
     def u32(self) -> int:
-        return struct.unpack("<I", self._take(4))[0]
+        return self._number(_U32)
 
     def u64(self) -> int:
-        return struct.unpack("<Q", self._take(8))[0]
+        return self._number(_U64)
 
     def text(self) -> str:
-        raw = self._take(self.u32())
+        start, end = self._span(self._number(_U32))
         try:
-            return raw.decode("utf-8")
+            return str(self.body[start:end], "utf-8")
         except UnicodeDecodeError:
             raise RecordError(f"a text field of the {self.what} record is not UTF-8", self.offset) from None
 
     def blob32(self) -> bytes:
-        return self._take(self.u32())
+        return self._take(self._number(_U32))
 
     def blob64(self) -> bytes:
-        return self._take(self.u64())
+        return self._take(self._number(_U64))
 
     def rest(self) -> bytes:
-        return self._take(len(self.body) - self.pos)
+        return self._take(self.size - self.pos)
 
     def block(self) -> Fields:
         """A uint32-length-prefixed block (a map or an array) as a reader of its own."""
-        return Fields(self._take(self.u32()), self.offset, self.what)
+        start, end = self._span(self._number(_U32))
+        return Fields(self.body[start:end], self.offset, self.what)
 
     def at_end(self) -> bool:
-        return self.pos >= len(self.body)
+        return self.pos >= self.size
 
     def text_map(self) -> dict[str, str]:
         block, out = self.block(), {}
