@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from bench.errors import BenchError, ConfigError
-from bench.log_values import PERMISSION_DENIED, check_readable, fail, validate_measurements, validate_run_metadata
+from bench.log_values import PERMISSION_DENIED, check_readable, fail
 from bench.logfile import summarise
 
 OUTCOMES = ("PASS", "FAIL", "ERROR", "ABORTED")
@@ -68,11 +68,10 @@ def _row(path: str) -> CampaignRow | None:
 
 def _summary_row(path: str) -> CampaignRow | None:
     check_readable(Path(path))
-    s = summarise(path)
-    run = validate_run_metadata(s.run, f"{path}: the run metadata")
+    s = summarise(path)  # checks what it returns: the run metadata and the measurements are valid
+    run, measurements = s.run, s.measurements
     if run.get("kind") == "simulation":  # `bench simulate` output is not a unit's run
         return None
-    measurements = validate_measurements(s.measurements, f"{path}: the result metadata")
     outcome = s.result.get("outcome", "UNFINISHED") if s.finished else "UNFINISHED"
     if s.finished and outcome not in OUTCOMES:
         fail(f"{path}: the result metadata", ("outcome",), outcome, "one of " + ", ".join(OUTCOMES))
