@@ -24,6 +24,7 @@ from drivers.chip import DeviceIdentityError
 from drivers.i2c import I2CError
 
 EXIT_BY_OUTCOME = {Outcome.PASS: 0, Outcome.FAIL: 1, Outcome.ERROR: EXIT_ERROR, Outcome.ABORTED: EXIT_ABORTED}
+MIN_CAPTURE_S = 0.01
 MISTAKE_KINDS = ("wrong-face", "bump")
 
 
@@ -210,8 +211,8 @@ def _prepare_run(args, console: Console):
     if station is None and not args.emulate:
         raise ConfigError("say where to run: --emulate for the emulated bench, or --station FILE for a station "
                           "(examples in fixtures/stations/)")
-    if not 0 < args.capture_seconds <= 600:
-        raise ConfigError(f"--capture-seconds must be above 0 and at most 600, not {args.capture_seconds:g}")
+    if not MIN_CAPTURE_S <= args.capture_seconds <= 600:  # ten samples at the IMU's 1 kHz, at the least
+        raise ConfigError(f"--capture-seconds must be from {MIN_CAPTURE_S:g} to 600 s, not {args.capture_seconds:g}")
     if args.procedure != "sun-vector" and args.calibrate_faces:
         raise ConfigError("--calibrate-faces belongs to the sun-vector procedure")
     if args.procedure != "attitude-check" and args.calibrate_magnetometer:

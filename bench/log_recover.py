@@ -57,6 +57,25 @@ class _Copy:
             self.metadata += 1
 
 
+class _Counted:
+    """The output as the MCAP writer needs it: its offsets come from ``tell``, which a pipe or a device (a user's
+    ``-o /dev/stdout``) cannot answer, so the bytes written are counted instead."""
+
+    def __init__(self, stream):
+        self.stream, self.written = stream, 0
+
+    def write(self, data: bytes) -> int:
+        self.stream.write(data)
+        self.written += len(data)
+        return len(data)
+
+    def tell(self) -> int:
+        return self.written
+
+    def flush(self) -> None:
+        self.stream.flush()
+
+
 def _summary_definitions(path: Path) -> list[tuple[int, object]]:
     """The schemas and channels of an intact summary: the messages of later chunks stay readable when the chunk
     that first defined their channel is the one that is damaged."""
@@ -73,8 +92,9 @@ def _summary_definitions(path: Path) -> list[tuple[int, object]]:
 def recover(path: Path, out: Path) -> Recovery:
     size = path.stat().st_size
     skipped: list[tuple[int, str]] = []
-    with path.open("rb") as fh, atomic_output(out, inputs=[path]) as target:
-        writer = Writer(target, compression=CompressionType.ZSTD, enable_crcs=True, enable_data_crcs=True)
+    # the user's own -o: a link they give is followed and a device or pipe written in place, as export does
+    with path.open("rb") as fh, atomic_output(out, inputs=[path], follow_symlink=True) as target:
+        writer = Writer(_Counted(target), compression=CompressionType.ZSTD, enable_crcs=True, enable_data_crcs=True)
         writer.start(profile="", library="adcs-bench recover")
         copy = _Copy(writer)
         for opcode, record in _summary_definitions(path):

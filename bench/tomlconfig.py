@@ -60,6 +60,9 @@ def load_toml(path: str | Path, what: str) -> dict[str, Any]:
         raise ConfigError(f"the {what} file {path} is not UTF-8 text: save it as UTF-8 TOML") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"the {what} file {path} is not valid TOML ({exc}): fix the syntax") from None
+    except RecursionError:  # tomllib recurses into nested arrays and tables
+        raise ConfigError(f"the {what} file {path} nests arrays or tables too deeply to read: no bench "
+                          "configuration needs more than a few levels") from None
 
 
 class Table:

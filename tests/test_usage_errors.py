@@ -130,3 +130,19 @@ def test_a_fifo_given_as_a_configuration_file_is_refused_without_waiting_for_a_w
     proc = subprocess.run([sys.executable, "-m", "bench", *RUN, "--limits", str(fifo), "--out", "runs"],
                           cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "not a regular file" in proc.stderr, proc.stderr
+
+
+@pytest.mark.parametrize("nesting", ["x = " + "[" * 500 + "]" * 500, "x = " + "{a=" * 2000 + "1" + "}" * 2000])
+@pytest.mark.parametrize("option", ["--limits", "--profile"])
+def test_a_configuration_nested_beyond_reason_is_one_sentence(tmp_path, capsys, nesting, option):
+    deep = tmp_path / "deep.toml"
+    deep.write_text(nesting + "\n")
+    assert "nests arrays or tables too deeply" in one_usage_error(capsys, [*RUN, option, str(deep), "--out",
+                                                                          str(tmp_path / "runs")])
+
+
+@pytest.mark.parametrize("seconds", ["0.0005", "1e-9", "0.009"])
+def test_a_capture_shorter_than_ten_samples_is_a_usage_error(tmp_path, capsys, seconds):
+    argv = ["run", "six-position", "--emulate", "--auto", "--quiet", "--capture-seconds", seconds, "--out",
+            str(tmp_path / "runs")]
+    assert "--capture-seconds must be from 0.01 to 600 s" in one_usage_error(capsys, argv)

@@ -129,3 +129,20 @@ def test_report_onto_a_read_only_device_is_one_sentence(pristine, tmp_path, caps
         assert main(["log", "report", str(pristine / "run.mcap"), "-o", str(ro / "sub")]) == EXIT_ERROR
         assert capsys.readouterr().err == (f"error: cannot create the folder {ro / 'sub'} for the reports (Read-only "
                                            "file system): give another folder with -o\n")
+
+
+def test_recover_onto_a_device_or_a_pipe_writes_through_it_and_never_replaces_it(pristine, tmp_path):
+    """As root, renaming over /dev/null would break it for the whole system: a node stays the node it was."""
+    import stat
+    import threading
+
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    received = []
+    reader = threading.Thread(target=lambda: received.append(fifo.read_bytes()))
+    reader.start()
+    assert main(["log", "recover", str(pristine / "run.mcap"), "-o", str(fifo)]) == 0
+    reader.join(30)
+    assert stat.S_ISFIFO(fifo.stat().st_mode) and received and received[0].startswith(b"\x89MCAP0")
+    assert main(["log", "recover", str(pristine / "run.mcap"), "-o", os.devnull]) == 0
+    assert stat.S_ISCHR(os.stat(os.devnull).st_mode)
