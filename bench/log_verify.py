@@ -19,8 +19,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from bench.errors import LogError
-from bench.log_scan import ChunkContents, Walk, chunk_contents
-from bench.log_schema import RESULT_METADATA, RUN_METADATA, metadata_crc_ok
+from bench.log_scan import Walk, chunk_contents
+from bench.log_schema import METADATA_CRC_KEY, RESULT_METADATA, RUN_METADATA, metadata_crc_ok
 from bench.log_values import parse_json, validate_message
 from bench.mcap_reader import DamagedLog, McapFile, Summary
 from bench.mcap_records import MessageIndex, Op, RecordError
@@ -30,20 +30,44 @@ MAX_PROBLEMS = 20  # a badly damaged file would otherwise list thousands
 
 
 @dataclass
+class ChunkFacts:
+    """What one chunk and the message indexes after it really hold: kept small, so that verify's memory is
+    bounded by one chunk, not by the file (a forged file of honest-looking chunks once took gigabytes)."""
+
+    length: int  # the chunk record, prefix included
+    header: tuple  # (start time, end time, compression, compressed size, uncompressed size)
+    messages: dict[int, list[tuple[int, int]]]  # channel -> (log time, offset); emptied once its indexes are read
+    channels: set[int] = field(default_factory=set)
+    index_length: int = 0
+    index_offsets: dict[int, int] = field(default_factory=dict)  # channel -> file offset of its message index
+    bad_index: set[int] = field(default_factory=set)  # channels whose message index differs from the messages
+
+    def take_index(self, offset: int, length: int, record: MessageIndex) -> None:
+        self.index_length += length
+        self.index_offsets[record.channel_id] = offset
+        if sorted(record.entries) != sorted(self.messages.get(record.channel_id, ())):
+            self.bad_index.add(record.channel_id)
+
+    def seal(self) -> None:
+        """Forget the messages once their indexes have been compared (idempotent)."""
+        if self.messages:
+            self.channels, self.messages = set(self.messages), {}
+
+
+@dataclass
 class Found:
     """What walking the file found, to hold the summary against."""
 
     schemas: dict[int, object] = field(default_factory=dict)
     channels: dict[int, object] = field(default_factory=dict)
-    chunks: dict[int, tuple[int, object, ChunkContents]] = field(default_factory=dict)  # offset -> (len, hdr, …)
-    message_indexes: dict[int, MessageIndex] = field(default_factory=dict)  # file offset -> record
-    index_lengths: dict[int, int] = field(default_factory=dict)  # chunk offset -> bytes of message index after it
+    chunks: dict[int, ChunkFacts] = field(default_factory=dict)  # file offset -> what the chunk holds
     metadata: dict[int, tuple[int, object]] = field(default_factory=dict)  # offset -> (length, record)
     counts: Counter = field(default_factory=Counter)  # channel -> messages
     times: list[int] = field(default_factory=list)  # [first, last] log time
     data_end: tuple[int, int, int] | None = None  # (offset, stored CRC, computed CRC)
     decoded: dict[str, list] = field(default_factory=dict)  # topic -> messages verify re-judges
     footer: bool = False
+    unchecked_chunks: int = 0  # chunks written without a CRC (zero)
 
 
 def verify(path: str | Path) -> list[str]:
@@ -62,7 +86,7 @@ def verify(path: str | Path) -> list[str]:
 def _walk(path: Path, problems: list[str]) -> Found:
     found = Found()
     wanted_topics = {"/measurement", "/result", "/sim/estimate"}
-    last_chunk: int | None = None
+    last: ChunkFacts | None = None
     with path.open("rb") as fh:
         walk = Walk(fh, path.stat().st_size)
         for item in walk.records():
@@ -74,17 +98,23 @@ def _walk(path: Path, problems: list[str]) -> Found:
                     problems.append(f"the chunk at byte {item.offset} is damaged ({exc}): 'bench log recover' "
                                     "saves the rest")
                     continue
-                found.chunks[item.offset] = (item.length, record, contents)
-                found.index_lengths[item.offset] = 0
-                last_chunk = item.offset
+                if last is not None:
+                    last.seal()
+                found.unchecked_chunks += record.uncompressed_crc == 0
+                last = found.chunks[item.offset] = ChunkFacts(
+                    item.length, (record.message_start_time, record.message_end_time, record.compression,
+                                  len(record.payload), record.uncompressed_size), contents.messages)
                 for _, inner_op, inner in contents.records:
                     _collect(found, inner_op, inner, wanted_topics, problems, item.offset)
             elif op == Op.MESSAGE_INDEX:
-                found.message_indexes[item.offset] = record
-                if last_chunk is not None:
-                    found.index_lengths[last_chunk] += item.length
+                if last is None:
+                    problems.append(f"the message index at byte {item.offset} follows no chunk")
+                else:
+                    last.take_index(item.offset, item.length, record)
             else:
-                last_chunk = None
+                if last is not None:
+                    last.seal()
+                last = None
                 if op == Op.METADATA:
                     found.metadata[item.offset] = (item.length, record)
                     if not metadata_crc_ok(record.metadata):
@@ -140,6 +170,13 @@ def _structure(path: Path, found: Found, problems: list[str]) -> None:
     offset, stored, computed = found.data_end
     if stored and stored != computed:
         problems.append("the data section does not match its CRC: some byte before the summary has changed")
+    sealed = any(METADATA_CRC_KEY in rec.metadata for _, rec in found.metadata.values())
+    if sealed and not stored:  # adcs-bench 0.2.0 and later always write it: a zero is a CRC that was wiped
+        problems.append("the data section's CRC is zero, but the log was written with every CRC on (its metadata "
+                        "is sealed): the file was altered")
+    if sealed and found.unchecked_chunks:
+        problems.append(f"{found.unchecked_chunks} chunk(s) carry no CRC, but the log was written with every CRC on: "
+                        "the file was altered")
     try:
         with McapFile(path) as mcap:
             summary = mcap.summary()
@@ -156,10 +193,11 @@ def _structure(path: Path, found: Found, problems: list[str]) -> None:
     if indexed != actual:
         problems.append("the summary's metadata index does not match the metadata records in the file")
     stats = summary.statistics
-    if stats.message_count != sum(found.counts.values()) or dict(stats.channel_message_counts) != {
-            k: v for k, v in found.counts.items()}:
+    if stats.message_count != sum(found.counts.values()):
         problems.append(f"the statistics count {stats.message_count} messages but the file holds "
                         f"{sum(found.counts.values())}")
+    elif dict(stats.channel_message_counts) != dict(found.counts):
+        problems.append("the statistics' message counts per channel differ from the messages in the file")
     if found.times and (stats.message_start_time, stats.message_end_time) != tuple(found.times):
         problems.append("the statistics' time span differs from the messages' times")
 
@@ -169,21 +207,19 @@ def _chunks_against_index(found: Found, summary: Summary, problems: list[str]) -
     if set(by_offset) != set(found.chunks):
         problems.append(f"the chunk index lists {len(by_offset)} chunks but the file holds {len(found.chunks)}")
         return
-    for offset, (length, header, contents) in found.chunks.items():
+    for offset, facts in found.chunks.items():
+        facts.seal()
         index = by_offset[offset]
         if (index.chunk_length, index.message_start_time, index.message_end_time, index.compression,
                 index.compressed_size, index.uncompressed_size, index.message_index_length) != (
-                length, header.message_start_time, header.message_end_time, header.compression,
-                len(header.payload), header.uncompressed_size, found.index_lengths[offset]):
+                facts.length, *facts.header, facts.index_length):
             problems.append(f"the chunk index entry for the chunk at byte {offset} does not match the chunk")
-            continue
-        for channel, entries in contents.messages.items():
-            record = found.message_indexes.get(index.message_index_offsets.get(channel, -1))
-            if record is None or record.channel_id != channel or sorted(record.entries) != sorted(entries):
-                problems.append(f"the message index of channel {channel} for the chunk at byte {offset} does not "
-                                "match the chunk's messages")
-        if set(index.message_index_offsets) - set(contents.messages):
-            problems.append(f"the chunk index entry for the chunk at byte {offset} indexes channels it does not hold")
+        elif facts.bad_index or set(facts.index_offsets) != facts.channels:
+            problems.append(f"the message index after the chunk at byte {offset} does not match the chunk's "
+                            "messages")
+        elif index.message_index_offsets != facts.index_offsets:
+            problems.append(f"the chunk index entry for the chunk at byte {offset} points to other message indexes "
+                            "than the ones after the chunk")
 
 
 def _result(found: Found, problems: list[str]) -> None:

@@ -12,6 +12,7 @@ damaged data. ``verify`` and ``recover`` walk the file record by record
 from __future__ import annotations
 
 import errno
+import json
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -106,6 +107,27 @@ def _measurements(path: Path, result: dict[str, str]) -> list[dict[str, Any]]:
     return measurements_from_json(result.get("measurements", "[]"), f"{path}: the result metadata")
 
 
+def _hold_unsealed_against_result(mcap: McapFile, summary: Summary, metadata: dict[str, dict[str, str]]) -> None:
+    """A log from before the metadata CRC (adcs-bench 0.1.0) has no CRC over its metadata: what ``info`` and
+    campaigns show of it is first held against the /result message, whose chunk has one (one chunk read)."""
+    result, run = metadata.get(RESULT_METADATA), metadata.get(RUN_METADATA, {})
+    if result is None or METADATA_CRC_KEY in result:
+        return
+    message = mcap.last_message(summary, "/result")
+    if message is None:
+        raise DamagedLog("the result metadata has no /result message to agree with")
+    try:
+        doc = json.loads(message.data)
+        same = (doc["outcome"] == result.get("outcome") and doc["procedure"] == run.get("procedure")
+                and str(doc["dut"]["serial"]) == run.get("serial")
+                and json.loads(result.get("measurements", "[]")) == doc["measurements"])
+    except (ValueError, RecursionError, KeyError, TypeError):
+        same = False
+    if not same:
+        raise DamagedLog("the result metadata or the run metadata differs from the /result message (this log "
+                         "predates the metadata CRC, so one of them was altered)")
+
+
 def summarise(path: str | Path) -> LogSummary:
     """What the log is, from its summary and metadata only (each checked); a log without a summary is walked."""
     path = Path(path)
@@ -116,6 +138,11 @@ def summarise(path: str | Path) -> LogSummary:
                 return _scan_unfinished(path, mcap.size)
             summary = mcap.summary()
             metadata = mcap.metadata(summary)
+            result = _shown(metadata.get(RESULT_METADATA, {}))
+            run = validate_run_metadata(_shown(metadata.get(RUN_METADATA, {})), f"{path}: the run metadata")
+            measurements = _measurements(path, result)
+            if not summary.data_section_crc:
+                _hold_unsealed_against_result(mcap, summary, metadata)
             size = mcap.size
     except READ_ERRORS as exc:
         raise damaged(path, exc) from None
@@ -128,10 +155,7 @@ def summarise(path: str | Path) -> LogSummary:
     for cid, channel in sorted(summary.channels.items(), key=lambda kv: kv[1].topic):
         n = stats.channel_message_counts.get(cid, 0)
         topics.append(TopicSummary(channel.topic, n, n / span if n > 1 else None))
-    result = _shown(metadata.get(RESULT_METADATA, {}))
-    run = validate_run_metadata(_shown(metadata.get(RUN_METADATA, {})), f"{path}: the run metadata")
-    return LogSummary(str(path), True, size, run, result, start, end, stats.message_count, topics,
-                      _measurements(path, result))
+    return LogSummary(str(path), True, size, run, result, start, end, stats.message_count, topics, measurements)
 
 
 def _scan_unfinished(path: Path, size: int) -> LogSummary:
@@ -190,8 +214,12 @@ def open_messages(path: Path, topics: set[str] | None) -> tuple[McapFile, Summar
         if not mcap.is_finished():
             raise LogError(f"{path} has no summary (the run did not finish): run 'bench log recover' first")
         summary = mcap.summary()
-        if mcap.data_section_crc_ok(summary) is False:
+        crc_ok = mcap.data_section_crc_ok(summary)
+        if crc_ok is False:
             raise DamagedLog("the data section does not match its CRC")
+        if crc_ok is None and any(METADATA_CRC_KEY in m for m in mcap.metadata(summary).values()):
+            raise DamagedLog("the data section's CRC is zero, but the log was written with every CRC on (its "
+                             "metadata is sealed): the file was altered")
         return mcap, summary, summary.topic_ids(topics)
     except LogError:
         mcap.__exit__()

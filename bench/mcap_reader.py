@@ -217,6 +217,15 @@ class McapFile:
             raise _damaged("the metadata records do not match the data section's CRC")
         return out
 
+    def last_message(self, summary: Summary, topic: str) -> Message | None:
+        """The last message of ``topic``, from the one chunk that holds it last (its CRC checked)."""
+        ids = set(summary.topic_ids({topic}))
+        chunks = [c for c in summary.chunk_indexes if ids & set(c.message_index_offsets)]
+        if not chunks:
+            return None
+        found = list(self._chunk_messages(summary, max(chunks, key=lambda c: c.message_end_time), ids))
+        return max(found, key=lambda m: m.log_time) if found else None
+
     # ------------------------------------------------------------------ messages
     def chunk_records(self, index: ChunkIndex) -> bytes:
         """The decompressed records of the chunk ``index`` describes, checked against the index and the CRC."""

@@ -24,7 +24,8 @@ RECORD_PREFIX_BYTES = 9  # opcode (1) + record length (8)
 FOOTER_BYTES = RECORD_PREFIX_BYTES + 8 + 8 + 4
 MESSAGE_PREFIX_BYTES = 2 + 4 + 8 + 8  # channel id, sequence, log time, publish time
 MIN_MESSAGE_RECORD_BYTES = RECORD_PREFIX_BYTES + MESSAGE_PREFIX_BYTES
-MAX_CHUNK_BYTES = 256 * 1024 * 1024  # uncompressed; the run log writes chunks of at most ~0.5 MiB
+MAX_CHUNK_BYTES = 32 * 1024 * 1024  # uncompressed; the run log writes chunks of about 0.5 MiB, recover of 1 MiB
+MAX_COMPRESSION_RATIO = 200  # run logs compress 6- to 35-fold: a chunk claiming more is built to exhaust a reader
 MAX_RECORD_BYTES = 256 * 1024 * 1024  # any other record
 
 
@@ -361,6 +362,9 @@ def inflate(chunk: ChunkHeader, offset: int, limit: int = MAX_CHUNK_BYTES) -> by
     if declared > limit:
         raise RecordError(f"a chunk declares {declared} uncompressed bytes, more than the {limit} a run log "
                           "can hold in one chunk", offset)
+    if declared > MAX_COMPRESSION_RATIO * max(len(chunk.payload), 1024):
+        raise RecordError(f"a chunk of {len(chunk.payload)} bytes declares {declared} uncompressed, more than "
+                          f"{MAX_COMPRESSION_RATIO} times its size: no run log compresses so well", offset)
     if chunk.compression == "":
         data = chunk.payload
     elif chunk.compression == "zstd":

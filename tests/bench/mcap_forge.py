@@ -60,13 +60,24 @@ def patch_statistics(data: bytes, **changes: int) -> bytes:
     return with_summary_crc(bytes(out))
 
 
-def bomb_log(inflated_bytes: int, declared_bytes: int) -> bytes:
+def flood_log(megabytes: int) -> bytes:
+    """A small MCAP whose one chunk honestly declares ``megabytes`` MiB of the smallest message records (sizes
+    true, CRC valid): not a bomb by size, but millions of records for a reader to walk."""
+    message = record(Op.MESSAGE, struct.pack("<HIQQ", 1, 0, 1_700_000_000_100_000_000, 0))
+    records = message * ((megabytes << 20) // len(message))
+    return bomb_log(0, len(records), records=records)
+
+
+def bomb_log(inflated_bytes: int, declared_bytes: int, records: bytes | None = None) -> bytes:
     """A small, well-formed MCAP whose one chunk inflates to ``inflated_bytes`` while declaring ``declared_bytes``
-    (no chunk CRC, summary CRC valid): the decompression bomb."""
+    (no chunk CRC, summary CRC valid): the decompression bomb. ``records`` replaces the zeros it inflates to."""
     compressor = zstandard.ZstdCompressor(level=1)
     stream = compressor.compressobj()
     zero = bytes(1 << 20)
-    payload = b"".join(stream.compress(zero) for _ in range(inflated_bytes // len(zero))) + stream.flush()
+    if records is not None:
+        payload = zstandard.ZstdCompressor(level=19).compress(records)
+    else:
+        payload = b"".join(stream.compress(zero) for _ in range(inflated_bytes // len(zero))) + stream.flush()
     schema = record(Op.SCHEMA, struct.pack("<H", 1) + text("s") + text("jsonschema") + struct.pack("<I", 2) + b"{}")
     channel = record(Op.CHANNEL, struct.pack("<HH", 1, 1) + text("/imu/sample") + text("json") + struct.pack("<I", 0))
     t0, t1 = 1_700_000_000_000_000_000, 1_700_000_000_500_000_000

@@ -28,7 +28,7 @@ from bench.mcap_records import MAGIC, Op
 from bench.records import Measurement, Outcome, RunRecord
 from bench.reports.result import build_result
 from bench.runlog import RunLog
-from tests.bench.mcap_forge import bomb_log, footer_of, patch_statistics, summary_records
+from tests.bench.mcap_forge import bomb_log, flood_log, footer_of, patch_statistics, summary_records
 from tests.conftest import DATA
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -144,10 +144,12 @@ def test_a_summary_that_lies_with_a_valid_crc_is_refused(intact, tmp_path, capsy
     assert verify(forged)
 
 
-@pytest.mark.parametrize("inflated, declared", [(1 << 30, 1000), (1 << 30, 1 << 30)])
-def test_a_decompression_bomb_is_refused_in_bounded_memory_by_every_command(tmp_path, inflated, declared):
+@pytest.mark.parametrize("kind", ["lies about its size", "declares 1 GiB", "a flood of 30 MiB of true records"])
+def test_a_decompression_bomb_is_refused_in_bounded_memory_by_every_command(tmp_path, kind):
     bomb = tmp_path / "bomb.mcap"
-    bomb.write_bytes(bomb_log(inflated, declared))
+    bomb.write_bytes({"lies about its size": lambda: bomb_log(1 << 30, 1000),
+                      "declares 1 GiB": lambda: bomb_log(1 << 30, 1 << 30),
+                      "a flood of 30 MiB of true records": lambda: flood_log(30)}[kind]())
     assert bomb.stat().st_size < 200_000
     script = ("import resource, sys\nfrom bench.cli import main\ncodes = [main(a.split('|')) for a in sys.argv[1:]]\n"
               "print(codes, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
@@ -244,3 +246,35 @@ def test_recorded_logs_of_today_s_format_carry_every_crc_and_verify(log):
 
 def test_both_log_formats_are_kept_in_the_recorded_logs():
     assert len(OLD_LOGS) >= 6 and len(NEW_LOGS) >= 3
+
+
+def test_a_wiped_data_section_crc_and_chunk_crc_do_not_make_an_altered_log_pass(intact, tmp_path):
+    """Zeroing a CRC field means "not computed" in MCAP; a log whose metadata is sealed was written with every CRC
+    on, so a zero there is a wiped CRC, and the data it no longer protects must not be believed."""
+    data = bytearray(intact.read_bytes())
+    summary_start, _, _ = footer_of(bytes(data))
+    struct.pack_into("<I", data, summary_start - 4, 0)  # the Data End record's CRC
+    index = next(body for _, op, body in summary_records(bytes(data)) if op == Op.CHUNK_INDEX)
+    chunk = struct.unpack_from("<Q", index, 16)[0]
+    struct.pack_into("<I", data, chunk + 9 + 24, 0)  # that chunk's CRC
+    data[chunk + 80] ^= 0x10  # and a change inside it
+    forged = tmp_path / "forged.mcap"
+    forged.write_bytes(bytes(data))
+    assert verify_finds_damage(forged)
+    with pytest.raises(LogError, match="CRC is zero"):
+        list(iter_topic(forged, "/imu/sample"))
+
+
+def test_a_log_from_before_the_metadata_crc_has_its_result_metadata_checked_against_its_result(tmp_path):
+    """A 0.1.0 log's metadata carries no CRC of its own: info and campaign hold its result metadata against the
+    /result message (whose chunk has a CRC) before they show it."""
+    old = DATA / "logs" / "sun_vector_emulated.mcap"
+    data = bytearray(old.read_bytes())
+    at = data.find(b'"light.rms_error_deg","value":0.')
+    assert at > 0
+    data[at + len(b'"light.rms_error_deg","value":0.')] ^= 0x01  # one digit of a key result in the metadata
+    flipped = tmp_path / "run.mcap"
+    flipped.write_bytes(bytes(data))
+    with pytest.raises(LogError, match="result metadata"):
+        summarise(flipped)
+    assert summarise(old).finished
