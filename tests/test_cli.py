@@ -104,7 +104,7 @@ def test_a_bad_profile_is_one_sentence_and_exit_2(tmp_path, profile_text, words)
     (["run", "six-position", "--emulate", "--profile", "missing.toml"], "does not exist"),
     (["run", "six-position"], "say where to run: --emulate for the emulated bench, or --station FILE"),
     (["run", "sixposition", "--emulate"], "unknown procedure 'sixposition'"),
-    (["run", "six-position", "--emulate", "--capture-seconds", "0"], "--capture-seconds must be above 0"),
+    (["run", "six-position", "--emulate", "--capture-seconds", "0"], "--capture-seconds must be from 0.01 to 600 s"),
     (["run", "six-position", "--emulate", "--emulate-mistake", "drop=1"], "--emulate-mistake 'drop=1'"),
     (["run", "six-position", "--auto"], "only make sense with --emulate"),
     (["run", "attitude-check", "--emulate", "--emulate-mistake", "bump=1"], "belongs to the six-position procedure"),
