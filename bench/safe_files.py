@@ -168,18 +168,24 @@ def _commit(handle: IO, temp: Path, target: Path, then: str) -> None:
 
 
 @contextmanager
+def _write_errors_named(target: Path, then: str) -> Iterator[None]:
+    """A full disk (or a device gone read-only) met while the caller writes becomes the one sentence."""
+    try:
+        yield
+    except OSError as exc:
+        if exc.errno in _WRITE_ERRNOS:
+            raise output_error(exc, target, then) from None
+        raise
+
+
+@contextmanager
 def _stream(target: Path, text: bool, newline: str | None, then: str) -> Iterator[IO]:
     try:
         handle = open(target, **_open_mode(text, newline))  # noqa: SIM115 (closed below)
     except OSError as exc:
         raise output_error(exc, target, then) from None
-    with handle:
-        try:
-            yield handle
-        except OSError as exc:
-            if exc.errno in _WRITE_ERRNOS:
-                raise output_error(exc, target, then) from None
-            raise
+    with handle, _write_errors_named(target, then):
+        yield handle
 
 
 @contextmanager
@@ -211,12 +217,8 @@ def atomic_output(target: Path, *, inputs: Iterable[Path] = (), text: bool = Fal
     handle = os.fdopen(fd, **_open_mode(text, newline))
     committed = False
     try:
-        try:
+        with _write_errors_named(target, then):
             yield handle
-        except OSError as exc:
-            if exc.errno in _WRITE_ERRNOS:
-                raise output_error(exc, target, then) from None
-            raise
         _commit(handle, temp, target, then)
         committed = True
     finally:
