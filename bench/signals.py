@@ -23,6 +23,7 @@ Only the main thread may call these (Python runs signal handlers there).
 from __future__ import annotations
 
 import signal
+import sys
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -78,9 +79,42 @@ def install_policy() -> None:
 
 
 def ignore_stop_signals() -> None:
-    """For the last moments of the process: a signal now must not turn a finished command into 130 or SIGABRT."""
+    """For the last moments of the process: a signal now must not turn a finished command into 130 or SIGABRT.
+
+    A signal the C-level handler has already noted (on any thread that does not block it) is run by the
+    interpreter later, at a bytecode boundary; if the Python-level handler is SIG_IGN by then, CPython
+    prints "Signal 15 ignored due to race condition" with a traceback. So the handlers first become a
+    Python no-op, which takes every signal already noted; then SIG_IGN, which also discards any still
+    pending in the kernel. The one instant left (a signal noted inside ``signal.signal`` itself) is
+    answered by :func:`_quiet_ignored_signal_reports`.
+    """
+    for signum in STOP_SIGNALS:
+        signal.signal(signum, _ignored_at_exit)
+    _quiet_ignored_signal_reports()
     for signum in STOP_SIGNALS:
         signal.signal(signum, signal.SIG_IGN)
+
+
+def _ignored_at_exit(signum: int, frame) -> None:
+    """The command has finished: a stop signal now changes nothing."""
+
+
+_IGNORED_SIGNAL_REPORTS = frozenset(f"Signal {signum} ignored due to race condition" for signum in STOP_SIGNALS)
+
+
+def _quiet_ignored_signal_reports() -> None:
+    """Drop CPython's report of a stop signal it ignored at exit (we ignore them on purpose); pass on the rest."""
+    passed_on = sys.unraisablehook
+    if getattr(passed_on, "quiet_for_stop_signals", False):
+        return
+
+    def hook(unraisable) -> None:
+        if isinstance(unraisable.exc_value, OSError) and str(unraisable.exc_value) in _IGNORED_SIGNAL_REPORTS:
+            return
+        passed_on(unraisable)
+
+    hook.quiet_for_stop_signals = True
+    sys.unraisablehook = hook
 
 
 def block() -> set[int]:

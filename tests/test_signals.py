@@ -152,6 +152,31 @@ def test_a_signal_while_the_command_exits_does_not_change_its_exit_code(tmp_path
     assert json.loads((run_folder(tmp_path) / "result.json").read_text())["outcome"] == "PASS"
 
 
+def test_signals_raining_on_the_exit_sequence_never_print_a_race_report_or_change_the_code(tmp_path):
+    # A signal noted by the C handler on another thread is run by the interpreter later; CPython reports
+    # "Signal 15 ignored due to race condition" with a traceback if the handler is SIG_IGN by then.
+    # Another process sends SIGTERM as fast as it can while the command's exit sequence runs many times.
+    child = tmp_path / "child.py"
+    child.write_text(
+        "import os, signal, subprocess, sys, threading, time\n"
+        "import bench.cli\n"
+        "from bench import entry\n"
+        "reports = []\n"
+        "sys.unraisablehook = lambda u: reports.append(str(u.exc_value))\n"
+        "signal.signal(signal.SIGTERM, signal.SIG_IGN)\n"
+        "threading.Thread(target=lambda: time.sleep(600), daemon=True).start()  # takes signals, unblocked\n"
+        "sender = subprocess.Popen(['sh', '-c', f'while kill -TERM {os.getpid()} 2>/dev/null; do :; done'])\n"
+        "bench.cli.main = lambda argv: 0\n"
+        "codes = {entry.main([]) for _ in range(5000)}\n"
+        "sender.kill()\n"
+        "sys.unraisablehook(type('U', (), {'exc_value': OSError('another report')})())\n"
+        "print(sorted(codes), reports)\n")
+    proc = subprocess.run([sys.executable, str(child)], cwd=tmp_path, env=ENV, capture_output=True, text=True,
+                          timeout=TIMEOUT_S)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "[0] ['another report']", proc.stdout  # other reports still pass through
+
+
 def test_standard_input_closed_is_an_abort_in_one_sentence(tmp_path):
     proc = subprocess.run(["sh", "-c", 'exec "$0" -m bench run six-position --emulate --quiet --out runs 0<&-',
                            sys.executable], cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=TIMEOUT_S)
