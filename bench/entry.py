@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _run(argv: list[str] | None) -> int:
     try:
-        from bench.cli import main as cli_main  # deferred: see the module docstring
+        from bench.cli.app import main as cli_main  # deferred: see the module docstring
 
         return cli_main(argv)
     except KeyboardInterrupt as exc:  # while the command line was still loading

@@ -22,14 +22,14 @@ from mcap.reader import make_reader
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench.campaign import campaign  # noqa: E402
-from bench.clock import VirtualClock  # noqa: E402
-from bench.log_schema import IMU_SAMPLE  # noqa: E402
-from bench.logfile import iter_topic, summarise  # noqa: E402
-from bench.reanalysis import reanalyze  # noqa: E402
-from bench.runlog import RunLog  # noqa: E402
-from bench.runner import execute  # noqa: E402
-from bench.session import ProcedureOptions, emulated_setup  # noqa: E402
+from bench.log.campaign import campaign  # noqa: E402
+from bench.log.logfile import iter_topic, summarise  # noqa: E402
+from bench.log.reanalysis import reanalyze  # noqa: E402
+from bench.log.runlog import RunLog  # noqa: E402
+from bench.log.schema import IMU_SAMPLE  # noqa: E402
+from bench.run.clock import VirtualClock  # noqa: E402
+from bench.run.runner import execute  # noqa: E402
+from bench.run.session import ProcedureOptions, emulated_setup  # noqa: E402
 from fixtures import DEFAULT_PROFILE  # noqa: E402
 from fixtures.profile import load_profile  # noqa: E402
 

@@ -19,10 +19,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bench.recording_bus import RecordingBus  # noqa: E402
-from bench.runlog import RunLog  # noqa: E402
-from bench.runner import execute  # noqa: E402
-from bench.session import emulated_setup  # noqa: E402
+from bench.log.runlog import RunLog  # noqa: E402
+from bench.run.recording_bus import RecordingBus  # noqa: E402
+from bench.run.runner import execute  # noqa: E402
+from bench.run.session import emulated_setup  # noqa: E402
 from drivers.mpu9250 import MPU9250, ImuConfig  # noqa: E402
 from fixtures import DEFAULT_PROFILE  # noqa: E402
 from fixtures.emulated_bench import build_emulated_bench  # noqa: E402

@@ -24,7 +24,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from bench.clock import RealClock  # noqa: E402
+from bench.run.clock import RealClock  # noqa: E402
 from drivers.emulated.bus import EmulatedI2CBus  # noqa: E402
 from drivers.emulated.mpu9250 import EmulatedMPU9250  # noqa: E402
 from fixtures.profile import parse_profile  # noqa: E402

@@ -41,8 +41,8 @@ def _faces_and_panel(wiring, bench, needs: str):
 
 
 def _sun_vector(options, wiring, bench) -> tuple[Any, Any]:
+    from bench.config.calibration_files import read_calibrations
     from bench.errors import ConfigError
-    from bench.reports.calibration_files import read_calibrations
     from procedures.sun_vector import SunVectorTest
 
     faces, panel = _faces_and_panel(wiring, bench, "the sun-vector test needs")
@@ -60,8 +60,8 @@ def _sun_vector(options, wiring, bench) -> tuple[Any, Any]:
 def _attitude_check(options, wiring, bench) -> tuple[Any, Any]:
     import numpy as np
 
+    from bench.config.calibration_files import Calibrations, read_calibrations
     from bench.errors import ConfigError
-    from bench.reports.calibration_files import Calibrations, read_calibrations
     from fixtures.attitude_fixture import (
         AttitudeCheckSetup,
         AttitudeFixture,

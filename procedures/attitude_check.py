@@ -23,13 +23,13 @@ from bench.analysis.magnetometer import HardIronFitError, fit_hard_iron
 from bench.analysis.repeats import outliers
 from bench.analysis.stillness import StillnessThresholds
 from bench.analysis.sun_vector import angle_deg
-from bench.context import LoggingOperator, RunContext
+from bench.config.calibration_files import MagnetometerCalibration
 from bench.errors import HardwareError
-from bench.log_schema import ATTITUDE_ESTIMATE, MAG_SAMPLE
-from bench.operator import Prompt
-from bench.procedure import Step
-from bench.records import MeasurementSpec
-from bench.reports.calibration_files import MagnetometerCalibration
+from bench.log.schema import ATTITUDE_ESTIMATE, MAG_SAMPLE
+from bench.run.context import LoggingOperator, RunContext
+from bench.run.operator import Prompt
+from bench.run.procedure import Step
+from bench.run.records import MeasurementSpec
 from drivers.ak8963 import AK8963
 from drivers.i2c import I2CError, LinkFaultError, link_fault, link_name
 from drivers.mpu9250 import MPU9250, ImuConfig

@@ -16,7 +16,7 @@ import numpy as np
 from bench.analysis.imu_plausibility import SPIKE_DLPF_SETTINGS, check_samples, frames_of, last_plausible
 from bench.analysis.stillness import StillnessThresholds, check_stillness
 from bench.errors import HardwareError
-from bench.log_schema import IMU_SAMPLE
+from bench.log.schema import IMU_SAMPLE
 from drivers.i2c import LINK_ADVICE, link_name
 from drivers.mpu9250 import MPU9250
 
@@ -121,7 +121,7 @@ class ImuStream:
         return batch
 
     def _log(self, b: ImuBatch, phase: str, position: str) -> None:
-        """One /imu/sample message per sample (schema in bench.log_schema), encoded by hand for speed."""
+        """One /imu/sample message per sample (schema in bench.log.schema), encoded by hand for speed."""
         if not len(b):
             return
         tail = json.dumps({"position": position, "phase": phase}, separators=(",", ":"))[1:]

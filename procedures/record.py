@@ -11,10 +11,10 @@ import gc
 import time
 from dataclasses import dataclass
 
-from bench.context import RunContext
-from bench.log_schema import LIGHT_READING, MAG_SAMPLE
-from bench.procedure import Step
-from bench.records import MeasurementSpec
+from bench.log.schema import LIGHT_READING, MAG_SAMPLE
+from bench.run.context import RunContext
+from bench.run.procedure import Step
+from bench.run.records import MeasurementSpec
 from drivers.ak8963 import AK8963
 from drivers.chip import DeviceIdentityError
 from drivers.i2c import I2CError, LinkFaultError, link_fault, link_name

@@ -18,11 +18,11 @@ import numpy as np
 from bench.analysis import six_position as analysis
 from bench.analysis.six_position import AXES, POSITIONS, Position
 from bench.analysis.stillness import StillnessThresholds, check_stillness, detect_orientation
-from bench.context import LoggingOperator, RunContext
 from bench.errors import HardwareError
-from bench.operator import Prompt
-from bench.procedure import Step
-from bench.records import MeasurementSpec
+from bench.run.context import LoggingOperator, RunContext
+from bench.run.operator import Prompt
+from bench.run.procedure import Step
+from bench.run.records import MeasurementSpec
 from drivers.i2c import link_fault
 from drivers.mpu9250 import MPU9250, ImuConfig
 from procedures.imu_stream import ImuBatch, ImuStream, log_lost_samples, spoilt_error, wait_until_still

@@ -15,12 +15,12 @@ from typing import NamedTuple
 import numpy as np
 
 from bench.analysis import sun_vector as sv
-from bench.context import RunContext
 from bench.errors import HardwareError
-from bench.log_schema import LIGHT_READING, SUN_ESTIMATE
-from bench.operator import Prompt
-from bench.procedure import Step
-from bench.records import MeasurementSpec
+from bench.log.schema import LIGHT_READING, SUN_ESTIMATE
+from bench.run.context import RunContext
+from bench.run.operator import Prompt
+from bench.run.procedure import Step
+from bench.run.records import MeasurementSpec
 from drivers import tcs34725_registers as tcs_regs
 from drivers.chip import DeviceIdentityError
 from drivers.i2c import I2CError, LinkFaultError

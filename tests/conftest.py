@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from bench.runner import execute
-from bench.session import ProcedureOptions, emulated_setup
+from bench.run.runner import execute
+from bench.run.session import ProcedureOptions, emulated_setup
 from fixtures import DEFAULT_PROFILE
 from fixtures.profile import load_profile
 

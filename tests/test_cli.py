@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from bench.cli import main
+from bench.cli.app import main
 
 BENCH = [sys.executable, "-m", "bench"]
 
@@ -232,7 +232,7 @@ def test_sun_vector_options_are_refused_elsewhere(tmp_path, capsys):
 def test_a_serial_that_is_not_utf8_is_filed_as_its_visible_escapes(tmp_path, capsys):
     import json as json_
 
-    from bench.cli import main as cli_main
+    from bench.cli.app import main as cli_main
 
     serial = b"\xff\xfe bad".decode("utf-8", "surrogateescape")  # what Python makes of such a command-line byte
     code = cli_main(["run", "six-position", "--emulate", "--auto", "--quiet", "--seed", "1", "--capture-seconds",
@@ -247,7 +247,7 @@ def test_what_the_technician_is_told_never_carries_raw_terminal_codes():
 
     from rich.console import Console
 
-    from bench.operator import AutoOperator, ConsoleOperator, Prompt
+    from bench.run.operator import AutoOperator, ConsoleOperator, Prompt
 
     out = io.StringIO()
     console = Console(file=out, force_terminal=True)

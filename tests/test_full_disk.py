@@ -20,10 +20,10 @@ from pathlib import Path
 
 import pytest
 
-from bench.cli import main
-from bench.clock import VirtualClock
-from bench.log_schema import PROCEDURE_EVENT
-from bench.runlog import RunLog
+from bench.cli.app import main
+from bench.log.runlog import RunLog
+from bench.log.schema import PROCEDURE_EVENT
+from bench.run.clock import VirtualClock
 from bench.safe_files import OutputError, output_error
 from tests.conftest import small_tmpfs
 
@@ -131,7 +131,7 @@ def test_a_disk_that_fills_while_the_reports_are_written_withdraws_the_verdict_f
 
 
 def test_a_bug_on_a_full_disk_leaves_no_empty_traceback(tmp_path, monkeypatch, capsys):
-    import bench.runner
+    import bench.run.runner
     from procedures.six_position import SixPositionCalibration
 
     def broken(self, ctx):
@@ -141,7 +141,7 @@ def test_a_bug_on_a_full_disk_leaves_no_empty_traceback(tmp_path, monkeypatch, c
         raise output_error(OSError(errno.ENOSPC, os.strerror(errno.ENOSPC)), Path(target))
 
     monkeypatch.setattr(SixPositionCalibration, "connect", broken)
-    monkeypatch.setattr(bench.runner, "write_text_atomic", full)
+    monkeypatch.setattr(bench.run.runner, "write_text_atomic", full)
     code = main(RUN + ["--capture-seconds", "1", "--out", str(tmp_path / "runs")])
     assert code == 3 and "a bench bug" in capsys.readouterr().out
     assert not (only_run(tmp_path / "runs") / "traceback.txt").exists()

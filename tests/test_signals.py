@@ -159,14 +159,14 @@ def test_signals_raining_on_the_exit_sequence_never_print_a_race_report_or_chang
     child = tmp_path / "child.py"
     child.write_text(
         "import os, signal, subprocess, sys, threading, time\n"
-        "import bench.cli\n"
+        "import bench.cli.app\n"
         "from bench import entry\n"
         "reports = []\n"
         "sys.unraisablehook = lambda u: reports.append(str(u.exc_value))\n"
         "signal.signal(signal.SIGTERM, signal.SIG_IGN)\n"
         "threading.Thread(target=lambda: time.sleep(600), daemon=True).start()  # takes signals, unblocked\n"
         "sender = subprocess.Popen(['sh', '-c', f'while kill -TERM {os.getpid()} 2>/dev/null; do :; done'])\n"
-        "bench.cli.main = lambda argv: 0\n"
+        "bench.cli.app.main = lambda argv: 0\n"
         "codes = {entry.main([]) for _ in range(5000)}\n"
         "sender.kill()\n"
         "sys.unraisablehook(type('U', (), {'exc_value': OSError('another report')})())\n"
@@ -194,14 +194,14 @@ def test_a_ctrl_c_handled_while_modules_load_does_not_become_exit_130_under_pyth
     (probe / "__init__.py").write_text("")
     (probe / "__main__.py").write_text(
         "import sys\n"
-        "import bench.cli\n"
+        "import bench.cli.app\n"
         "from bench import entry\n"
         "def cli_main(argv):\n"
         "    try:\n"
         "        exec('raise KeyboardInterrupt', {})\n"
         "    except KeyboardInterrupt:\n"
         "        return 4\n"
-        "bench.cli.main = cli_main\n"
+        "bench.cli.app.main = cli_main\n"
         "sys.exit(entry.main())\n")
     proc = subprocess.run([sys.executable, "-m", "probe"], cwd=tmp_path, capture_output=True, text=True,
                           env={**ENV, "PYTHONPATH": f"{ROOT}:{tmp_path}"}, timeout=TIMEOUT_S)

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from bench.cli import main
-from bench.tomlconfig import MAX_CONFIG_BYTES
+from bench.cli.app import main
+from bench.config.tomlconfig import MAX_CONFIG_BYTES
 from drivers.emulated.faults import FaultyBus
 from fixtures import DATA_DIR, DEFAULT_PROFILE
 from fixtures.emulated_bench import build_emulated_bench

@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from bench.reports.calibration_files import calibration_files
+from bench.config.calibration_files import calibration_files
 from bench.reports.html import html_report
 from bench.reports.junit import junit_xml
 from bench.reports.markdown import markdown_report

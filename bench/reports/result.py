@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from bench.records import Outcome, RunRecord
+from bench.run.records import Outcome, RunRecord
 
 RESULT_SCHEMA = "adcs-bench/result/1"
 

@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from bench import log_schema as topics
-from bench.runlog import RunLog
+from bench.log import schema as topics
+from bench.log.runlog import RunLog
 from bench.safe_files import write_bytes_atomic, write_text_atomic
 from bench.simulation.attitude_study import StudyResult
 

@@ -12,7 +12,7 @@ import zlib
 
 import zstandard
 
-from bench.mcap_records import FOOTER_BYTES, MAGIC, RECORD_PREFIX_BYTES, Op, split_records
+from bench.log.mcap_records import FOOTER_BYTES, MAGIC, RECORD_PREFIX_BYTES, Op, split_records
 
 
 def record(opcode: int, body: bytes) -> bytes:

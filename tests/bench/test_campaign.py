@@ -6,9 +6,9 @@ import shutil
 
 import pytest
 
-from bench import campaign as campaign_module
-from bench.campaign import campaign, campaign_document, find_logs
-from bench.cli import main
+from bench.cli.app import main
+from bench.log import campaign as campaign_module
+from bench.log.campaign import campaign, campaign_document, find_logs
 from tests.bench.hostile_logs import rewrite
 from tests.conftest import DATA
 
@@ -85,7 +85,7 @@ def test_anything_raised_while_reading_one_log_is_that_logs_row(tmp_path, monkey
 
 def test_a_log_the_user_may_not_read_is_named_as_such(tmp_path, monkeypatch):
     shutil.copy(SIX, tmp_path / "locked.mcap")
-    monkeypatch.setattr("bench.log_values.os.access", lambda path, mode: False)  # the tests run as root
+    monkeypatch.setattr("bench.log.values.os.access", lambda path, mode: False)  # the tests run as root
     (row,) = campaign(tmp_path, workers=1)
     assert row.outcome == "UNREADABLE"
     assert row.note.startswith(f"cannot read {tmp_path / 'locked.mcap'}: permission denied;")

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from bench.cli import main
+from bench.cli.app import main
 from bench.reports import write_reports
 
 INJECTION = "X */ int injected_by_serial = 1; /*"

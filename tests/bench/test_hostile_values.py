@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from bench.cli import main
-from bench.log_values import (
+from bench.cli.app import main
+from bench.log.values import (
     LogValueError,
     measurements_from_json,
     parse_json,
@@ -288,7 +288,7 @@ def test_recorded_logs_still_replay_reanalyse_and_report(tmp_path, capsys):
     (b'{"sample_time":1.8e9,"accel_counts":[1,2],"position":"+Z up","phase":"capture"}', "accel_counts [1, 2]"),
 ])
 def test_the_fast_capture_reader_names_a_value_out_of_range(data, words):
-    from bench.reanalysis import _capture_sample
+    from bench.log.reanalysis import _capture_sample
 
     with pytest.raises(LogValueError, match=re.escape(words)):
         _capture_sample(data, "run.mcap", 7)
@@ -343,14 +343,14 @@ def test_a_log_the_user_may_not_read_is_one_sentence(argv, tmp_path, capsys, mon
     log = tmp_path / "run.mcap"
     shutil.copy(SUN, log)
     real = __import__("os").access
-    monkeypatch.setattr("bench.log_values.os.access", lambda p, mode: False if str(p) == str(log) else real(p, mode))
+    monkeypatch.setattr("bench.log.values.os.access", lambda p, mode: False if str(p) == str(log) else real(p, mode))
     code, out, err = run_cli([*argv, log], capsys)  # the tests run as root, who may read anything: pretend
     assert_one_sentence(code, out, err, f"cannot read {log}: permission denied;")
 
 
 def test_check_readable_turns_a_refused_open_into_the_permission_sentence(tmp_path, monkeypatch):
-    from bench.log_values import check_readable
-    from bench.logfile import LogError
+    from bench.log.logfile import LogError
+    from bench.log.values import check_readable
 
     log = tmp_path / "run.mcap"
     shutil.copy(SUN, log)
@@ -359,7 +359,7 @@ def test_check_readable_turns_a_refused_open_into_the_permission_sentence(tmp_pa
     def refuse(*args, **kwargs):
         raise PermissionError(13, "Permission denied")
 
-    monkeypatch.setattr("bench.log_values.open", refuse, raising=False)
+    monkeypatch.setattr("bench.log.values.open", refuse, raising=False)
     with pytest.raises(LogError, match=re.escape(f"cannot read {log}: permission denied; ask for read access")):
         check_readable(log)
 

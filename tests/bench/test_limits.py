@@ -1,8 +1,8 @@
 import pytest
 
+from bench.config.limits import apply_limits
 from bench.errors import ConfigError
-from bench.limits import apply_limits
-from bench.procedure import declared_measurements
+from bench.run.procedure import declared_measurements
 from procedures.six_position import SixPositionCalibration
 
 

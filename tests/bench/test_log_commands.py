@@ -11,8 +11,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from bench.cli import main
-from bench.logfile import recover, summarise, verify
+from bench.cli.app import main
+from bench.log.logfile import recover, summarise, verify
 from tests.conftest import emulated_run, emulated_sun_run
 
 
@@ -161,9 +161,9 @@ def test_the_cli_on_a_damaged_file_prints_no_traceback(six, tmp_path):
 
 KILL_SCRIPT = """
 import sys, time
-from bench.clock import RealClock
-from bench.log_schema import IMU_SAMPLE
-from bench.runlog import RunLog
+from bench.run.clock import RealClock
+from bench.log.schema import IMU_SAMPLE
+from bench.log.runlog import RunLog
 log = RunLog(sys.argv[1], RealClock(), {"procedure": "kill-test"})
 i = 0
 while True:
@@ -199,10 +199,10 @@ def test_a_run_killed_at_any_moment_leaves_all_but_its_last_second(tmp_path, kil
 
 @pytest.mark.parametrize("procedure", ["six-position", "sun-vector", "attitude-check"])
 def test_a_run_aborted_at_its_first_prompt_verifies_and_its_reports_can_be_remade(tmp_path, procedure, capsys):
-    from bench.operator import ScriptedOperator
-    from bench.records import Outcome
-    from bench.runner import execute
-    from bench.session import emulated_setup
+    from bench.run.operator import ScriptedOperator
+    from bench.run.records import Outcome
+    from bench.run.runner import execute
+    from bench.run.session import emulated_setup
     from fixtures import DEFAULT_PROFILE
     from fixtures.profile import load_profile
 

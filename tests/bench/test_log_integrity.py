@@ -20,14 +20,14 @@ from pathlib import Path
 
 import pytest
 
-from bench.cli import main
-from bench.clock import VirtualClock
-from bench.log_schema import IMU_SAMPLE, MEASUREMENT, PROCEDURE_EVENT, RESULT
-from bench.logfile import LogError, iter_topic, recover, summarise, verify
-from bench.mcap_records import MAGIC, Op
-from bench.records import Measurement, Outcome, RunRecord
+from bench.cli.app import main
+from bench.log.logfile import LogError, iter_topic, recover, summarise, verify
+from bench.log.mcap_records import MAGIC, Op
+from bench.log.runlog import RunLog
+from bench.log.schema import IMU_SAMPLE, MEASUREMENT, PROCEDURE_EVENT, RESULT
 from bench.reports.result import build_result
-from bench.runlog import RunLog
+from bench.run.clock import VirtualClock
+from bench.run.records import Measurement, Outcome, RunRecord
 from tests.bench.mcap_forge import bomb_log, flood_log, footer_of, patch_statistics, summary_records
 from tests.conftest import DATA
 
@@ -151,7 +151,8 @@ def test_a_decompression_bomb_is_refused_in_bounded_memory_by_every_command(tmp_
                       "declares 1 GiB": lambda: bomb_log(1 << 30, 1 << 30),
                       "a flood of 30 MiB of true records": lambda: flood_log(30)}[kind]())
     assert bomb.stat().st_size < 200_000
-    script = ("import resource, sys\nfrom bench.cli import main\ncodes = [main(a.split('|')) for a in sys.argv[1:]]\n"
+    script = ("import resource, sys\nfrom bench.cli.app import main\n"
+              "codes = [main(a.split('|')) for a in sys.argv[1:]]\n"
               "print(codes, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
     commands = [f"log|verify|{bomb}", f"log|export|{bomb}|--topic|/imu/sample|-o|{tmp_path / 'e.csv'}",
                 f"log|recover|{bomb}|-o|{tmp_path / 'r.mcap'}", f"log|reanalyze|{bomb}", f"log|info|{bomb}"]

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from bench.cli import main
+from bench.cli.app import main
+from bench.cli.log_commands import plot_file_name
 from bench.errors import EXIT_ERROR, EXIT_USAGE
-from bench.log_commands import plot_file_name
 from tests.conftest import emulated_run, small_tmpfs
 
 

@@ -5,9 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from bench.campaign import campaign, campaign_document
-from bench.cli import main
-from bench.reanalysis import reanalyze
+from bench.cli.app import main
+from bench.log.campaign import campaign, campaign_document
+from bench.log.reanalysis import reanalyze
 from fixtures import PROFILES_DIR
 from fixtures.six_position_jig import OperatorScript
 from tests.conftest import DATA, emulated_run, emulated_sun_run
@@ -101,8 +101,8 @@ def test_plot_of_a_vector_field(runs, tmp_path):
 
 
 def test_the_fast_capture_reader_agrees_with_json(runs):
-    from bench.logfile import fast_messages
-    from bench.reanalysis import _capture_sample
+    from bench.log.logfile import fast_messages
+    from bench.log.reanalysis import _capture_sample
 
     _, six, _, _ = runs
     checked = 0

@@ -2,7 +2,7 @@
 
 import math
 
-from bench.records import MeasurementSpec, Outcome, RunRecord, StepRecord, decide_outcome
+from bench.run.records import MeasurementSpec, Outcome, RunRecord, StepRecord, decide_outcome
 
 
 def record(*values_and_limits, error=None, aborted=None):

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from bench.records import Outcome
-from bench.replay import compare_with_recording, replay_setup
-from bench.runner import execute
+from bench.log.replay import compare_with_recording, replay_setup
+from bench.run.records import Outcome
+from bench.run.runner import execute
 from fixtures.six_position_jig import OperatorScript
 from tests.conftest import DATA, emulated_run, emulated_sun_run
 
@@ -68,7 +68,7 @@ def test_a_changed_register_sequence_stops_the_replay_naming_the_transaction(tmp
 
 
 def test_replay_from_the_command_line(tmp_path, capsys):
-    from bench.cli import main
+    from bench.cli.app import main
 
     log = tmp_path / "run.mcap"
     shutil.copy(LOGS / "sun_vector_emulated.mcap", log)
@@ -81,7 +81,7 @@ def test_replay_from_the_command_line(tmp_path, capsys):
 
 def test_the_replayed_log_is_itself_a_complete_log(tmp_path):
     result, _ = replay(LOGS / "sun_vector_emulated.mcap", "sun-vector", tmp_path)
-    from bench.logfile import verify
+    from bench.log.logfile import verify
 
     assert verify(result.run_dir / "run.mcap") == []
     run = json.loads((result.run_dir / "result.json").read_text())

@@ -1,6 +1,6 @@
 import pytest
 
-from bench.rundir import make_run_dir, run_folder_name, sanitise
+from bench.run.rundir import make_run_dir, run_folder_name, sanitise
 
 
 @pytest.mark.parametrize("text, expected", [

@@ -7,9 +7,9 @@ import textwrap
 
 from mcap.reader import NonSeekingReader, make_reader
 
-from bench.clock import VirtualClock
-from bench.log_schema import IMU_SAMPLE, PROCEDURE_EVENT, with_metadata_crc
-from bench.runlog import RunLog
+from bench.log.runlog import RunLog
+from bench.log.schema import IMU_SAMPLE, PROCEDURE_EVENT, with_metadata_crc
+from bench.run.clock import VirtualClock
 
 
 def test_messages_schemas_and_metadata_round_trip(tmp_path):
@@ -37,9 +37,9 @@ def test_a_killed_writer_leaves_all_but_the_last_second(tmp_path):
     path = tmp_path / "run.mcap"
     script = textwrap.dedent(f"""
         import os
-        from bench.clock import VirtualClock
-        from bench.log_schema import IMU_SAMPLE
-        from bench.runlog import RunLog
+        from bench.run.clock import VirtualClock
+        from bench.log.schema import IMU_SAMPLE
+        from bench.log.runlog import RunLog
         clock = VirtualClock(0.0)
         log = RunLog({str(path)!r}, clock, {{}})
         for i in range(10_000):  # 10 s of data at 1 kHz

@@ -7,8 +7,8 @@ import signal
 
 import pytest
 
-from bench.operator import ScriptedOperator
-from bench.records import Outcome
+from bench.run.operator import ScriptedOperator
+from bench.run.records import Outcome
 from bench.signals import STOP_SIGNALS, Stopped, cause_of, install_policy, signals_blocked, signals_live, take_pending
 from tests.conftest import emulated_run
 

@@ -4,8 +4,8 @@ from pathlib import Path
 
 import pytest
 
+from bench.config.station import load_station
 from bench.errors import ConfigError
-from bench.station import load_station
 from fixtures import DATA_DIR
 
 STATIONS = sorted((DATA_DIR / "stations").glob("*.toml"))
@@ -82,7 +82,7 @@ def test_the_attitude_check_settings_of_a_station(tmp_path):
 
 
 def test_station_limit_overrides_are_checked_when_the_procedure_runs(tmp_path):
-    from bench.cli import main
+    from bench.cli.app import main
 
     path = tmp_path / "station.toml"
     path.write_text('[station]\nname = "s"\n[bus]\ntransport = "emulated"\n'
@@ -93,7 +93,7 @@ def test_station_limit_overrides_are_checked_when_the_procedure_runs(tmp_path):
 
 
 def test_station_limit_overrides_apply(tmp_path):
-    from bench.cli import main
+    from bench.cli.app import main
 
     path = tmp_path / "station.toml"
     path.write_text('[station]\nname = "strict-bench"\n[bus]\ntransport = "emulated"\n'
@@ -109,7 +109,7 @@ def test_station_limit_overrides_apply(tmp_path):
 
 
 def test_check_on_the_emulated_station_finds_everything(capsys):
-    from bench.cli import main
+    from bench.cli.app import main
 
     assert main(["check", "--station", str(DATA_DIR / "stations" / "emulated.toml")]) == 0
     out = capsys.readouterr().out
@@ -117,7 +117,7 @@ def test_check_on_the_emulated_station_finds_everything(capsys):
 
 
 def test_check_names_what_does_not_answer(capsys):
-    from bench.cli import main
+    from bench.cli.app import main
 
     assert main(["check", "--station", str(DATA_DIR / "stations" / "linux_i2c.toml")]) == 3
     out = capsys.readouterr().out
@@ -129,7 +129,7 @@ def test_station_check_prints_station_text_as_written_never_as_terminal_codes_or
 
     from rich.console import Console
 
-    from bench.check import CheckRow, print_check
+    from bench.cli.check import CheckRow, print_check
 
     out = io.StringIO()
     console = Console(file=out, force_terminal=True, width=200)
@@ -143,9 +143,9 @@ def test_station_check_prints_station_text_as_written_never_as_terminal_codes_or
 def test_a_bus_option_the_can_interface_refuses_is_a_configuration_error(tmp_path, monkeypatch):
     import can
 
+    from bench.config.station import load_station
     from bench.errors import ConfigError
-    from bench.real_bench import open_transport
-    from bench.station import load_station
+    from bench.run.real_bench import open_transport
 
     def refusing_bus(**kwargs):  # what python-can does with an option of the wrong type, e.g. a text delay
         raise TypeError("unsupported operand type(s) for +: 'float' and 'str'")

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from rich.console import Console
 from rich.table import Table
 
-from bench.reports.calibration_files import calibration_header
+from bench.config.calibration_files import calibration_header
 from bench.text_safety import (
     c_comment_text,
     c_string_literal,

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from bench.clock import VirtualClock
+from bench.run.clock import VirtualClock
 from drivers import ak8963_registers as regs
 from drivers.ak8963 import AK8963
 from drivers.chip import DeviceIdentityError

@@ -7,7 +7,7 @@ import can
 import numpy as np
 import pytest
 
-from bench.clock import VirtualClock
+from bench.run.clock import VirtualClock
 from drivers import can_bridge_protocol as p
 from drivers.emulated.bus import EmulatedI2CBus
 from drivers.emulated.can_bridge_node import CanBridgeNode, SlcanAdapter, attach_to_python_can

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from bench.clock import VirtualClock
+from bench.run.clock import VirtualClock
 from drivers import mpu9250_registers as regs
 from drivers.emulated.bus import EmulatedI2CBus
 from drivers.emulated.mpu9250 import EmulatedMPU9250

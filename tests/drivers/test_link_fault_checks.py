@@ -5,7 +5,7 @@ bytes; and that a clean link costs no extra transaction."""
 import numpy as np
 import pytest
 
-from bench.clock import VirtualClock
+from bench.run.clock import VirtualClock
 from drivers.chip import DeviceIdentityError
 from drivers.emulated.buspirate import EmulatedBusPirate
 from drivers.emulated.serial_link import EmulatedSerialLink
@@ -129,8 +129,8 @@ def test_bus_pirate_status_bytes_garbled_twice_are_a_link_fault_naming_the_port(
 
 
 def test_the_link_is_named_through_every_wrapper():
-    from bench.recording_bus import RecordingBus
-    from bench.retrying_bus import RetryingBus
+    from bench.run.recording_bus import RecordingBus
+    from bench.run.retrying_bus import RetryingBus
     from drivers.tca9548a import TCA9548A
 
     clock, bus, _ = make()

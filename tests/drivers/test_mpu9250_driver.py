@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from bench.clock import VirtualClock
+from bench.run.clock import VirtualClock
 from drivers.chip import DeviceIdentityError
 from drivers.emulated.bus import EmulatedI2CBus
 from drivers.emulated.mpu9250 import EmulatedMPU9250
@@ -114,7 +114,7 @@ def test_fifo_overflow_is_reported_and_the_fifo_recovers():
 
 
 def test_a_fifo_read_that_times_out_is_not_retried_but_reported_as_lost_samples():
-    from bench.retrying_bus import RetryingBus
+    from bench.run.retrying_bus import RetryingBus
     from drivers.i2c import I2CTimeout
 
     clock, bus, imu = make()

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from bench.clock import VirtualClock
+from bench.run.clock import VirtualClock
 from drivers import tcs34725_registers as regs
 from drivers.chip import DeviceIdentityError
 from drivers.emulated.bus import EmulatedI2CBus

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from smbus2 import SMBus
 
-from bench.clock import VirtualClock
+from bench.run.clock import VirtualClock
 from drivers.emulated.bus import EmulatedI2CBus
 from drivers.emulated.buspirate import EmulatedBusPirate
 from drivers.emulated.mpu9250 import EmulatedMPU9250
@@ -194,7 +194,7 @@ def test_a_port_that_does_not_exist_is_one_sentence():
 
 def test_fifo_reads_over_a_lossy_bus_pirate_lose_samples_but_never_invent_them():
     clock, bus = emulated_bus()
-    from bench.retrying_bus import RetryingBus
+    from bench.run.retrying_bus import RetryingBus
 
     link = EmulatedSerialLink(EmulatedBusPirate(bus), drop_rate=0.0005, seed=8)
     imu = MPU9250(RetryingBus(BusPirateI2C(link), clock), clock)  # the stack a run uses

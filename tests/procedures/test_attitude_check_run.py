@@ -9,12 +9,12 @@ from mcap.reader import make_reader
 from scipy.spatial.transform import Rotation
 
 from bench.analysis import rotations, wahba
-from bench.cli import main
+from bench.cli.app import main
 from bench.errors import ConfigError
-from bench.operator import ScriptedOperator
-from bench.records import Outcome
-from bench.runner import execute
-from bench.session import ProcedureOptions, emulated_setup
+from bench.run.operator import ScriptedOperator
+from bench.run.records import Outcome
+from bench.run.runner import execute
+from bench.run.session import ProcedureOptions, emulated_setup
 from fixtures import DEFAULT_PROFILE
 from fixtures.attitude_fixture import AttitudeCheckSetup, Pose, default_poses
 from fixtures.profile import load_profile
@@ -76,8 +76,8 @@ def test_the_logged_estimates_are_quest_on_the_logged_vectors_and_the_truth_is_e
 
 
 def test_a_fresh_run_replays_through_the_drivers_and_reanalyses_identically(calibrated, tmp_path):
-    from bench.reanalysis import reanalyze
-    from bench.replay import compare_with_recording, replay_setup
+    from bench.log.reanalysis import reanalyze
+    from bench.log.replay import compare_with_recording, replay_setup
 
     setup, recording = replay_setup(calibrated.run_dir / "run.mcap", "attitude-check", tmp_path)
     replayed = execute(setup)
@@ -91,7 +91,7 @@ def test_a_fresh_run_replays_through_the_drivers_and_reanalyses_identically(cali
 
 def test_reanalysis_uses_todays_quest(calibrated, monkeypatch):
     from bench.analysis import wahba as wahba_module
-    from bench.reanalysis import reanalyze
+    from bench.log.reanalysis import reanalyze
 
     real = wahba_module.solve
 
@@ -172,7 +172,7 @@ class _RealLikeBench:
 
 
 def test_a_station_without_the_lab_field_is_a_configuration_error():
-    from bench.station import UnitWiring
+    from bench.config.station import UnitWiring
     from fixtures.emulated_bench import build_emulated_bench
     from procedures import REGISTRY
 

@@ -7,9 +7,9 @@ import json
 import pytest
 from mcap.reader import make_reader
 
-from bench.records import Outcome
-from bench.runner import execute
-from bench.session import ProcedureOptions, emulated_setup
+from bench.run.records import Outcome
+from bench.run.runner import execute
+from bench.run.session import ProcedureOptions, emulated_setup
 from drivers.emulated.buspirate import EmulatedBusPirate
 from drivers.emulated.serial_link import EmulatedSerialLink
 from drivers.transports.buspirate import BusPirateI2C

@@ -5,9 +5,9 @@ import json
 import pytest
 from mcap.reader import make_reader
 
-from bench.records import Outcome
-from bench.runner import execute
-from bench.session import ProcedureOptions, emulated_setup
+from bench.run.records import Outcome
+from bench.run.runner import execute
+from bench.run.session import ProcedureOptions, emulated_setup
 from fixtures import DEFAULT_PROFILE
 from fixtures.profile import load_profile
 
@@ -61,7 +61,7 @@ def test_draining_the_fifo_too_slowly_is_reported_as_overflows_and_drops(tmp_pat
 def test_the_command_line_records(tmp_path, capsys):
     import os
 
-    from bench.cli import main
+    from bench.cli.app import main
 
     os.chdir(tmp_path)
     assert main(["record", "--duration", "2", "--rate", "500", "--emulate", "--auto", "--quiet"]) == 0

@@ -4,9 +4,9 @@ import json
 
 from mcap.reader import make_reader
 
-from bench.records import Outcome
-from bench.runner import execute
-from bench.session import ProcedureOptions, emulated_setup
+from bench.run.records import Outcome
+from bench.run.runner import execute
+from bench.run.session import ProcedureOptions, emulated_setup
 from drivers.i2c import I2CNack
 from fixtures import DEFAULT_PROFILE
 from fixtures.profile import load_profile

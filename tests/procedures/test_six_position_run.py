@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from bench.operator import ScriptedOperator
-from bench.records import Outcome
+from bench.run.operator import ScriptedOperator
+from bench.run.records import Outcome
 from fixtures import PROFILES_DIR
 from fixtures.profile import load_profile
 from fixtures.six_position_jig import OperatorScript
@@ -131,8 +131,8 @@ def test_a_bump_during_capture_discards_it_and_captures_again(tmp_path):
 
 
 def test_a_jig_that_never_stops_shaking_ends_as_error_with_a_sentence(tmp_path):
-    from bench.runner import execute
-    from bench.session import ProcedureOptions, emulated_setup
+    from bench.run.runner import execute
+    from bench.run.session import ProcedureOptions, emulated_setup
 
     setup, bench = emulated_setup("six-position", load_profile(PROFILES_DIR / "default.toml"), tmp_path, seed=1,
                                   options=ProcedureOptions(capture_seconds=1.0))

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from bench.records import Outcome
-from bench.reports.calibration_files import read_face_responsivities
+from bench.config.calibration_files import read_face_responsivities
+from bench.run.records import Outcome
 from fixtures import PROFILES_DIR
 from fixtures.profile import load_profile
 from tests.conftest import emulated_sun_run

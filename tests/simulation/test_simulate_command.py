@@ -7,7 +7,7 @@ import pytest
 from mcap.reader import make_reader
 
 from bench.analysis import rotations
-from bench.cli import main
+from bench.cli.app import main
 
 
 @pytest.fixture(scope="module")
@@ -121,6 +121,6 @@ def test_ctrl_c_during_a_simulation_is_one_sentence_and_exit_4(tmp_path):
 
 
 def test_a_campaign_over_a_folder_leaves_simulations_out(study_folder):
-    from bench.campaign import campaign
+    from bench.log.campaign import campaign
 
     assert campaign(study_folder.parent) == []  # a simulation is no unit's run

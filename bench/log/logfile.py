@@ -1,12 +1,12 @@
 """Reading run logs after the fact: open with a clear word on what is wrong, summarise, read messages.
 
 Everything here works from the MCAP file alone and trusts nothing in it
-(:mod:`bench.mcap_reader` checks every CRC and bound). ``summarise`` reads
+(:mod:`bench.log.mcap_reader` checks every CRC and bound). ``summarise`` reads
 only the summary section and the metadata records it indexes, so its time does
 not grow with the file; the message readers check the data section's CRC
 before they hand over anything, so a command that reads data never works on
 damaged data. ``verify`` and ``recover`` walk the file record by record
-(:mod:`bench.log_verify`, :mod:`bench.log_recover`).
+(:mod:`bench.log.verify`, :mod:`bench.log.recover`).
 """
 
 from __future__ import annotations
@@ -19,14 +19,14 @@ from pathlib import Path
 from typing import Any
 
 from bench.errors import LogError
-from bench.log_recover import Recovery
-from bench.log_recover import recover as recover_file
-from bench.log_scan import Walk, chunk_contents
-from bench.log_schema import METADATA_CRC_KEY, RESULT_METADATA, RUN_METADATA
-from bench.log_values import PERMISSION_DENIED, measurements_from_json, parse_json, validate_run_metadata
-from bench.log_verify import verify as verify_file
-from bench.mcap_reader import DamagedLog, McapFile, Summary
-from bench.mcap_records import MAGIC, Op, RecordError
+from bench.log.mcap_reader import DamagedLog, McapFile, Summary
+from bench.log.mcap_records import MAGIC, Op, RecordError
+from bench.log.recover import Recovery
+from bench.log.recover import recover as recover_file
+from bench.log.scan import Walk, chunk_contents
+from bench.log.schema import METADATA_CRC_KEY, RESULT_METADATA, RUN_METADATA
+from bench.log.values import PERMISSION_DENIED, measurements_from_json, parse_json, validate_run_metadata
+from bench.log.verify import verify as verify_file
 
 # what reading a damaged file can still raise past the checks (kept for the callers that catch it)
 READ_ERRORS = (DamagedLog, RecordError, OSError, ValueError, RecursionError, MemoryError)
@@ -291,7 +291,7 @@ def verify(path: str | Path) -> list[str]:
 
 
 def recover(path: str | Path, out: str | Path) -> Recovery:
-    """Write a finished, indexed MCAP holding every complete record of a damaged one (see bench.log_recover)."""
+    """Write a finished, indexed MCAP holding every complete record of a damaged one (see bench.log.recover)."""
     path = Path(path)
     check_file(path)
     return recover_file(path, Path(out))

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 from rich.console import Console
 from rich.table import Table
 
+from bench.config.station import Station
 from bench.errors import BenchError
-from bench.station import Station
 from bench.text_safety import safe_text
 from drivers.ak8963 import AK8963
 from drivers.chip import DeviceIdentityError
@@ -45,7 +45,7 @@ def check_station(station: Station) -> list[CheckRow]:
 
             bench = build_emulated_bench(station.emulation_profile())
         else:
-            from bench.real_bench import RealBench
+            from bench.run.real_bench import RealBench
 
             bench = RealBench(station)
     except (I2CError, BenchError) as exc:

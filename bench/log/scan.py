@@ -16,7 +16,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import BinaryIO
 
-from bench.mcap_records import (
+from bench.log.mcap_records import (
     MAGIC,
     MAX_RECORD_BYTES,
     OPCODE_NAMES,

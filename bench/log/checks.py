@@ -1,4 +1,4 @@
-"""A small JSON-schema subset compiled into plain Python checks: the engine under :mod:`bench.log_values`.
+"""A small JSON-schema subset compiled into plain Python checks: the engine under :mod:`bench.log.values`.
 
 Supports what the log's schemas use (type, with null; properties, required,
 additionalProperties; enum; items, minItems, maxItems; minimum, maximum;
@@ -16,7 +16,7 @@ import json
 from collections.abc import Callable
 from typing import Any
 
-from bench import log_specs as specs
+from bench.log import specs as specs
 
 MAX_DEPTH = 32  # nesting of free-form objects (event fields, prompt context): the bench writes at most 4
 MAX_SHOWN = 40  # characters of a bad value quoted in the sentence

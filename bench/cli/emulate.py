@@ -17,8 +17,8 @@ import signal
 import sys
 from pathlib import Path
 
-from bench.clock import RealClock
 from bench.errors import ConfigError
+from bench.run.clock import RealClock
 from bench.safe_files import write_text_atomic
 from drivers.emulated.buspirate import EmulatedBusPirate
 from drivers.emulated.can_bridge_node import CanBridgeNode, SlcanAdapter

@@ -5,11 +5,11 @@ A log that passes its CRC checks can still hold a value no bench ever wrote
 a check such a value surfaces far away as a KeyError or an OverflowError,
 which the CLI can only call "a bench software bug". Here each value meets the
 type, the keys, the enum and the array length of the topic's JSON schema in
-:mod:`bench.log_schema`, plus the range the code relies on (:mod:`bench.log_specs`),
+:mod:`bench.log.schema`, plus the range the code relies on (:mod:`bench.log.specs`),
 and a bad one ends in one sentence naming the log, the message and the field.
 
 The checks are compiled once into plain Python closures by
-:mod:`bench.log_checks` (no jsonschema on the hot paths): a message costs a
+:mod:`bench.log.checks` (no jsonschema on the hot paths): a message costs a
 few microseconds.
 """
 
@@ -22,9 +22,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from bench import log_specs as specs
 from bench.errors import LogError
-from bench.log_checks import Bad, Check, compile_spec, field_name, show
+from bench.log import specs as specs
+from bench.log.checks import Bad, Check, compile_spec, field_name, show
 
 DAMAGED = "the log is damaged or was not written by adcs-bench"
 

@@ -18,10 +18,10 @@ import numpy as np
 
 from bench.analysis import six_position as sixpos
 from bench.analysis import sun_vector as sv
-from bench.log_specs import EPOCH_HIGH_S, EPOCH_LOW_S, MAX_NAME
-from bench.log_values import LogValueError, check_readable, fields_validator, parse_json, validate_message
-from bench.logfile import READ_ERRORS, LogError, fast_messages
-from bench.records import Measurement, Outcome, RunRecord, StepRecord, decide_outcome
+from bench.log.logfile import READ_ERRORS, LogError, fast_messages
+from bench.log.specs import EPOCH_HIGH_S, EPOCH_LOW_S, MAX_NAME
+from bench.log.values import LogValueError, check_readable, fields_validator, parse_json, validate_message
+from bench.run.records import Measurement, Outcome, RunRecord, StepRecord, decide_outcome
 from drivers import tcs34725_registers as tcs_regs
 
 TOPICS = ("/result", "/measurement", "/procedure/event", "/imu/sample", "/light/reading", "/mag/sample",
@@ -249,7 +249,7 @@ def _attitude_check(messages, path) -> dict[str, float]:
     """Each pose's sun vector from its light readings, its field from its magnetometer samples, QUEST, and the
     error against the pose: the pose's readings are the ones logged after the previous pose's estimate."""
     from bench.analysis import rotations, wahba
-    from bench.reports.calibration_files import MagnetometerCalibration
+    from bench.config.calibration_files import MagnetometerCalibration
 
     data = messages["/result"][-1]["data"]
     settings = data["settings"]
@@ -330,6 +330,6 @@ def reanalyze(path: str | Path) -> Reanalysis:
 
 
 def _judge(value: float, low: float | None, high: float | None) -> Outcome:
-    from bench.records import MeasurementSpec
+    from bench.run.records import MeasurementSpec
 
     return MeasurementSpec("", "", "", low, high).judge(value, "").outcome

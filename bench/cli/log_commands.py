@@ -12,11 +12,11 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.errors import EXIT_ERROR, ConfigError
-from bench.log_specs import MAX_NUMBER
-from bench.log_values import fail, validate_measurements, validate_result_document
-from bench.logfile import LogError, iter_topic, last_message, recover, summarise, verify
+from bench.log.logfile import LogError, iter_topic, last_message, recover, summarise, verify
+from bench.log.specs import MAX_NUMBER
+from bench.log.values import fail, validate_measurements, validate_result_document
 from bench.reports.text import format_limits, format_value
-from bench.rundir import sanitise
+from bench.run.rundir import sanitise
 from bench.safe_files import OutputError, atomic_output, refuse_overwriting_inputs
 from bench.text_safety import plot_label, print_safe, safe_text, terminal_safe
 
@@ -116,7 +116,7 @@ def _refuse_simulation(path: Path, what: str) -> None:
 
 def cmd_report(args, console: Console) -> int:
     from bench.reports import write_reports
-    from bench.runner import sha256_of
+    from bench.run.runner import sha256_of
 
     path = Path(args.file)
     _refuse_simulation(path, "make a report from")
@@ -195,7 +195,7 @@ def cmd_export(args, console: Console) -> int:
 
 
 def cmd_campaign(args, console: Console) -> int:
-    from bench.campaign import campaign, campaign_document
+    from bench.log.campaign import campaign, campaign_document
 
     rows = campaign(args.folder)
     doc = campaign_document(rows)
@@ -317,7 +317,7 @@ def _plottable(value, where: str, field: str) -> float | list[float]:
 
 
 def cmd_reanalyze(args, console: Console) -> int:
-    from bench.reanalysis import reanalyze
+    from bench.log.reanalysis import reanalyze
 
     _refuse_simulation(Path(args.file), "re-analyse")
     r = reanalyze(args.file)

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bench.config.tomlconfig import Table, load_toml
 from bench.errors import ConfigError
-from bench.tomlconfig import Table, load_toml
 from fixtures import PROFILES_DIR
 from fixtures.attitude_fixture import POSE_NAME, AttitudeCheckSetup, Pose
 from fixtures.profile import Profile, load_profile, read_rotation, read_unit_vector

@@ -10,10 +10,10 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+from bench.config.station import Station, UnitWiring
 from bench.errors import ConfigError
-from bench.operator import AutoOperator
-from bench.runner import RunSetup
-from bench.station import Station, UnitWiring
+from bench.run.operator import AutoOperator
+from bench.run.runner import RunSetup
 
 
 @dataclass(frozen=True)
@@ -91,7 +91,7 @@ def station_setup(procedure_name: str, station: Station, out_root: Path, *, oper
                               script=script, serial=serial, options=options, limit_overrides=limits,
                               ask_serial=ask_serial, wiring=station.unit, station=station.name,
                               attitude_setup=station.attitude)
-    from bench.real_bench import RealBench
+    from bench.run.real_bench import RealBench
 
     bench = RealBench(station)
     try:

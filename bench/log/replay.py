@@ -20,8 +20,9 @@ from typing import Any
 import numpy as np
 
 from bench.errors import HardwareError
-from bench.log_schema import RUN_METADATA
-from bench.log_values import (
+from bench.log.logfile import LogError, check_file, fast_messages, read_metadata
+from bench.log.schema import RUN_METADATA
+from bench.log.values import (
     LogValueError,
     check_readable,
     fail,
@@ -32,9 +33,8 @@ from bench.log_values import (
     validate_message,
     validate_run_metadata,
 )
-from bench.logfile import LogError, check_file, fast_messages, read_metadata
-from bench.operator import Prompt
-from bench.runner import RunSetup
+from bench.run.operator import Prompt
+from bench.run.runner import RunSetup
 from drivers.i2c import BusDisconnected, I2CError, I2CNack, I2CTimeout
 
 TOPICS = ("/bus/transaction", "/operator/prompt", "/fixture/state", "/procedure/event", "/result", "/measurement")
@@ -216,7 +216,7 @@ def _logged_fields(path, events, name: str, what: str) -> dict[str, Any]:
 
 
 def _attitude_check(path, events, states, options, wiring, clock):
-    from bench.reports.calibration_files import MagnetometerCalibration
+    from bench.config.calibration_files import MagnetometerCalibration
     from fixtures.attitude_fixture import Pose
     from fixtures.light_panel import LightPanel, PanelLamp
     from procedures.attitude_check import AttitudeCheck

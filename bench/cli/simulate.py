@@ -8,7 +8,7 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.errors import EXIT_ABORTED, ConfigError
-from bench.rundir import make_run_dir
+from bench.run.rundir import make_run_dir
 from bench.signals import Stopped
 from bench.simulation.sensors import SUITES
 

@@ -1,6 +1,6 @@
 """``bench log recover``: a finished, indexed MCAP holding every whole record of a damaged or unfinished log.
 
-The damaged file is walked record by record (:mod:`bench.log_scan`). A chunk
+The damaged file is walked record by record (:mod:`bench.log.scan`). A chunk
 that fails its CRC or its bounds is skipped and named, and the walk goes on
 past it; a record that cannot be framed (the file was cut, or a length field
 was hit) ends the walk, and everything before it is saved. The output is
@@ -15,9 +15,9 @@ from pathlib import Path
 
 from mcap.writer import CompressionType, Writer
 
-from bench.log_scan import Walk, chunk_contents
-from bench.mcap_reader import DamagedLog, McapFile
-from bench.mcap_records import MAGIC, Op, RecordError
+from bench.log.mcap_reader import DamagedLog, McapFile
+from bench.log.mcap_records import MAGIC, Op, RecordError
+from bench.log.scan import Walk, chunk_contents
 from bench.safe_files import atomic_output
 
 

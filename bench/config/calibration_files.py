@@ -10,9 +10,9 @@ from typing import Any
 
 import numpy as np
 
+from bench.config.tomlconfig import read_config_file
 from bench.errors import ConfigError
 from bench.text_safety import c_comment_text, c_string_literal
-from bench.tomlconfig import read_config_file
 
 
 def _load(path: Path) -> dict:

@@ -6,16 +6,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from bench.log_schema import FIXTURE_STATE, MEASUREMENT, OPERATOR_PROMPT, PROCEDURE_EVENT
-from bench.operator import Operator, Prompt
-from bench.records import Measurement, MeasurementSpec, RunRecord
+from bench.log.schema import FIXTURE_STATE, MEASUREMENT, OPERATOR_PROMPT, PROCEDURE_EVENT
+from bench.run.operator import Operator, Prompt
+from bench.run.records import Measurement, MeasurementSpec, RunRecord
 
 
 @dataclass
 class RunContext:
     clock: Any
     operator: Operator
-    log: Any  # bench.runlog.RunLog
+    log: Any  # bench.log.runlog.RunLog
     bus: Any  # the recording I2C bus every driver must use
     fixture: Any  # the procedure's fixture (jig, panel)
     record: RunRecord

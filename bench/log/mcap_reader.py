@@ -22,8 +22,7 @@ from functools import cached_property
 from pathlib import Path
 from typing import BinaryIO
 
-from bench.log_schema import METADATA_CRC_KEY, metadata_crc_ok
-from bench.mcap_records import (
+from bench.log.mcap_records import (
     FOOTER_BYTES,
     MAGIC,
     MAX_RECORD_BYTES,
@@ -47,6 +46,7 @@ from bench.mcap_records import (
     parse,
     split_records,
 )
+from bench.log.schema import METADATA_CRC_KEY, metadata_crc_ok
 
 DATA_END_BYTES = RECORD_PREFIX_BYTES + 4
 _PREFIX = struct.Struct("<BQ")

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from mcap.writer import CompressionType, Writer
 
-from bench.log_schema import ALL_TOPICS, RESULT_METADATA, RUN_METADATA, Topic, with_metadata_crc
+from bench.log.schema import ALL_TOPICS, RESULT_METADATA, RUN_METADATA, Topic, with_metadata_crc
 from bench.safe_files import OutputError, output_error
 from bench.signals import signals_blocked
 

@@ -1,6 +1,6 @@
 """``bench log campaign``: one row per run under a folder, the pass rate, and the spread of key results.
 
-Reads only each log's summary and metadata (``bench.logfile.summarise``), on
+Reads only each log's summary and metadata (``bench.log.logfile.summarise``), on
 every core, so thousands of logs take seconds. A log that cannot be read
 (damaged, hostile values, permission denied, or anything else going wrong
 inside its reader) is a row with outcome UNREADABLE and the reason in its
@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 
 from bench.errors import BenchError, ConfigError
-from bench.log_values import PERMISSION_DENIED, check_readable, fail
-from bench.logfile import summarise
+from bench.log.logfile import summarise
+from bench.log.values import PERMISSION_DENIED, check_readable, fail
 
 OUTCOMES = ("PASS", "FAIL", "ERROR", "ABORTED")
 MAX_REASON = 500  # characters of an unexpected exception's text kept in a row's note

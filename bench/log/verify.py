@@ -1,7 +1,7 @@
 """``bench log verify``: every byte and CRC of a run log checked, the summary held against the records, and the
 logged result decided again from the logged measurements.
 
-The structural half walks the file once (:mod:`bench.log_scan`): each record
+The structural half walks the file once (:mod:`bench.log.scan`): each record
 framed within the file, each chunk inflated within its declared size and
 checked against its CRC, each message index against the messages it indexes,
 the data section against its CRC (logs written before adcs-bench 0.2 have
@@ -19,12 +19,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from bench.errors import LogError
-from bench.log_scan import Walk, chunk_contents
-from bench.log_schema import METADATA_CRC_KEY, RESULT_METADATA, RUN_METADATA, metadata_crc_ok
-from bench.log_values import parse_json, validate_message
-from bench.mcap_reader import DamagedLog, McapFile, Summary
-from bench.mcap_records import MessageIndex, Op, RecordError
-from bench.records import Measurement, MeasurementSpec, Outcome, RunRecord, StepRecord, decide_outcome
+from bench.log.mcap_reader import DamagedLog, McapFile, Summary
+from bench.log.mcap_records import MessageIndex, Op, RecordError
+from bench.log.scan import Walk, chunk_contents
+from bench.log.schema import METADATA_CRC_KEY, RESULT_METADATA, RUN_METADATA, metadata_crc_ok
+from bench.log.values import parse_json, validate_message
+from bench.run.records import Measurement, MeasurementSpec, Outcome, RunRecord, StepRecord, decide_outcome
 
 MAX_PROBLEMS = 20  # a badly damaged file would otherwise list thousands
 

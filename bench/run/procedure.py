@@ -1,7 +1,7 @@
 """What a procedure is: named steps, each declaring the measurements it takes.
 
 A procedure module builds a list of :class:`Step`; the runner executes them
-against a :class:`~bench.context.RunContext`. A step function may only record
+against a :class:`~bench.run.context.RunContext`. A step function may only record
 the measurements it declared, and a recorded value outside its limits fails
 the step by itself.
 """
@@ -12,10 +12,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
-from bench.records import MeasurementSpec
+from bench.run.records import MeasurementSpec
 
 if TYPE_CHECKING:
-    from bench.context import RunContext
+    from bench.run.context import RunContext
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,7 @@
 
 However the run ends (pass, fail, hardware fault, the technician stopping
 it, Ctrl-C, a bug) the log is finished properly, result.json is written from
-the record, and the outcome comes from :func:`bench.records.decide_outcome`.
+the record, and the outcome comes from :func:`bench.run.records.decide_outcome`.
 
 Signals (Ctrl-C, SIGTERM, SIGHUP; see :mod:`bench.signals`): a step can be
 interrupted, and then the run ends ABORTED with the cause; everything else the
@@ -31,18 +31,18 @@ from pathlib import Path
 from typing import Any
 
 from bench import __version__
-from bench.context import RunContext
+from bench.config.limits import apply_limits
 from bench.errors import BenchError, OperatorAbort
-from bench.limits import apply_limits
-from bench.log_schema import RESULT
-from bench.procedure import Procedure, declared_measurements
-from bench.recording_bus import RecordingBus
-from bench.records import Outcome, RunRecord, StepRecord, decide_outcome
+from bench.log.runlog import RunLog
+from bench.log.schema import RESULT
 from bench.reports import write_reports
 from bench.reports.result import build_result
-from bench.retrying_bus import RetryingBus
-from bench.rundir import make_run_dir
-from bench.runlog import RunLog
+from bench.run.context import RunContext
+from bench.run.procedure import Procedure, declared_measurements
+from bench.run.recording_bus import RecordingBus
+from bench.run.records import Outcome, RunRecord, StepRecord, decide_outcome
+from bench.run.retrying_bus import RetryingBus
+from bench.run.rundir import make_run_dir
 from bench.safe_files import OutputError, output_error, write_text_atomic
 from bench.signals import cause_of, signals_blocked, signals_live, take_pending
 from drivers.chip import DeviceIdentityError

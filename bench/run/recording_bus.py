@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import base64
 
-from bench.log_schema import BUS_TRANSACTION, PROCEDURE_EVENT
+from bench.log.schema import BUS_TRANSACTION, PROCEDURE_EVENT
 from drivers.i2c import BusDisconnected, I2CBus, I2CError, I2CNack, I2CTimeout, link_name
 
 

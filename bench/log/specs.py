@@ -1,10 +1,10 @@
 """What each value in a run log may be: the topics' JSON schemas with the ranges the code relies on.
 
-The schemas of :mod:`bench.log_schema` say the types, keys, enums and array
+The schemas of :mod:`bench.log.schema` say the types, keys, enums and array
 lengths; this table adds what they cannot (an I2C address is 0..127, a time
 lies between 2000 and 2100, a gain is one the TCS34725 has, a direction is a
 unit vector) and describes the event fields and the result document that
-replay, re-analysis and the reports read. :mod:`bench.log_values` compiles it.
+replay, re-analysis and the reports read. :mod:`bench.log.values` compiles it.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from bench.analysis.six_position import POSITIONS
-from bench.log_schema import ALL_TOPICS, SIMULATION_TOPICS
+from bench.log.schema import ALL_TOPICS, SIMULATION_TOPICS
 from drivers.tcs34725_registers import GAINS
 
 MAX_TEXT = 10_000  # characters of any text (event messages and error sentences are far shorter)

@@ -20,9 +20,9 @@ from __future__ import annotations
 from collections.abc import Iterable
 from pathlib import Path
 
+from bench.config.tomlconfig import Table, load_toml
 from bench.errors import ConfigError
-from bench.records import MeasurementSpec
-from bench.tomlconfig import Table, load_toml
+from bench.run.records import MeasurementSpec
 from fixtures import LIMITS_DIR
 
 

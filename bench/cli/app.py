@@ -15,8 +15,8 @@ from rich.console import Console
 
 from bench import __version__
 from bench.errors import EXIT_ABORTED, EXIT_ERROR, EXIT_USAGE, BenchError, ConfigError
-from bench.operator import AutoOperator, ConsoleOperator, Prompt
-from bench.records import Outcome
+from bench.run.operator import AutoOperator, ConsoleOperator, Prompt
+from bench.run.records import Outcome
 from bench.safe_files import output_error
 from bench.signals import cause_of, signals_live
 from bench.text_safety import decodable, terminal_safe
@@ -160,7 +160,7 @@ def cmd_procedures(console: Console) -> int:
 
 def cmd_run(args, console: Console) -> int:
     """A run: preparing it may be interrupted (nothing is recorded yet); the runner decides from then on."""
-    from bench.runner import execute
+    from bench.run.runner import execute
     from procedures import REGISTRY
 
     if args.procedure not in REGISTRY:
@@ -195,8 +195,8 @@ def _report_run(console: Console, result) -> int:
 
 def _prepare_run(args, console: Console):
     """(RunSetup, bench) from the command line, after checking it."""
-    from bench.session import ProcedureOptions, emulated_setup, station_limits, station_setup
-    from bench.station import load_station
+    from bench.config.station import load_station
+    from bench.run.session import ProcedureOptions, emulated_setup, station_limits, station_setup
     from fixtures import DEFAULT_PROFILE
     from fixtures.profile import load_profile
 
@@ -245,8 +245,8 @@ def _prepare_run(args, console: Console):
 
 
 def cmd_replay(args, console: Console) -> int:
-    from bench.replay import compare_with_recording, replay_setup
-    from bench.runner import execute
+    from bench.log.replay import compare_with_recording, replay_setup
+    from bench.run.runner import execute
 
     with signals_live():
         if args.emulate or args.station or args.profile:
@@ -267,7 +267,7 @@ def cmd_replay(args, console: Console) -> int:
 
 
 def cmd_emulate(args) -> int:
-    from bench.emulate_command import check_output_folder, run_emulator
+    from bench.cli.emulate import check_output_folder, run_emulator
     from fixtures import DEFAULT_PROFILE
     from fixtures.profile import load_profile
 
@@ -288,8 +288,8 @@ def cmd_emulate(args) -> int:
 
 
 def cmd_check(args, console: Console) -> int:
-    from bench.check import check_station, print_check
-    from bench.station import load_station
+    from bench.cli.check import check_station, print_check
+    from bench.config.station import load_station
 
     rows = check_station(load_station(args.station))
     print_check(console, rows)
@@ -307,11 +307,11 @@ def _dispatch(args, parser: argparse.ArgumentParser, console: Console) -> int:
         if args.command == "check":
             return cmd_check(args, console)
         if args.command == "simulate":
-            from bench.simulate_command import cmd_simulate
+            from bench.cli.simulate import cmd_simulate
 
             return cmd_simulate(args, console)
         if args.command == "log":
-            from bench import log_commands
+            from bench.cli import log_commands
 
             handler = getattr(log_commands, f"cmd_{args.log_command}", None) if args.log_command else None
             if handler is None:
@@ -367,7 +367,7 @@ def main(argv: list[str] | None = None) -> int:
         _tell(err, f"aborted: {cause_of(exc)} {recorded}".rstrip())
         return EXIT_ABORTED
     except OSError as exc:
-        from bench.runner import DISK_ERRNOS  # loaded by then for a run; deferred to keep 'bench log' light
+        from bench.run.runner import DISK_ERRNOS  # loaded by then for a run; deferred to keep 'bench log' light
 
         _tell(err, f"error: {output_error(exc, Path(exc.filename or '?'))}" if exc.errno in DISK_ERRNOS
               else _internal_error(exc))

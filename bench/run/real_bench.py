@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from bench.clock import RealClock
+from bench.config.station import Station
 from bench.errors import ConfigError
-from bench.station import Station
+from bench.run.clock import RealClock
 from fixtures.light_panel import LightPanel, LightPanelController, PanelLamp
 from fixtures.six_position_jig import ManualJig
 
