@@ -12,7 +12,7 @@ from typing import Any
 
 
 def _six_position(options, wiring, bench) -> tuple[Any, Any]:
-    from procedures.six_position import SixPositionCalibration
+    from procedures.six_position.procedure import SixPositionCalibration
 
     return SixPositionCalibration(capture_seconds=options.capture_seconds, imu_address=wiring.imu_address), bench.jig
 
@@ -20,7 +20,7 @@ def _six_position(options, wiring, bench) -> tuple[Any, Any]:
 def _check_faces(responsivities, wiring, options) -> None:
     from bench.errors import ConfigError
 
-    unknown = sorted(set(responsivities) - {f.face for f in wiring.faces})
+    unknown = sorted(set(responsivities) - {f.name for f in wiring.faces})
     if unknown:
         raise ConfigError(f"the calibration file {', '.join(map(str, options.calibration))} names faces this unit "
                           f"does not have: {', '.join(unknown)}")
@@ -29,7 +29,6 @@ def _check_faces(responsivities, wiring, options) -> None:
 def _faces_and_panel(wiring, bench, needs: str):
     """The face sensors as the light procedures take them, and the light panel; both must be configured."""
     from bench.errors import ConfigError
-    from procedures.sun_vector import FaceSpec
 
     if not wiring.faces:
         raise ConfigError("no face sensors are configured ([[tcs34725]] in the profile, [[unit.face]] in the "
@@ -37,13 +36,13 @@ def _faces_and_panel(wiring, bench, needs: str):
     panel = bench.panel
     if not panel.lamps:
         raise ConfigError(f"the light panel has no lamps configured ([[light_panel.lamp]]): {needs} them")
-    return [FaceSpec(f.face, f.normal_body, f.mux_channel) for f in wiring.faces], panel
+    return list(wiring.faces), panel
 
 
 def _sun_vector(options, wiring, bench) -> tuple[Any, Any]:
     from bench.config.calibration_files import read_calibrations
     from bench.errors import ConfigError
-    from procedures.sun_vector import SunVectorTest
+    from procedures.sun_vector.procedure import SunVectorTest
 
     faces, panel = _faces_and_panel(wiring, bench, "the sun-vector test needs")
     responsivities = None
@@ -69,7 +68,7 @@ def _attitude_check(options, wiring, bench) -> tuple[Any, Any]:
         choose_lamp,
         default_poses,
     )
-    from procedures.attitude_check import AttitudeCheck
+    from procedures.attitude_check.procedure import AttitudeCheck
 
     faces, panel = _faces_and_panel(wiring, bench, "the attitude check needs")
     config = getattr(bench, "attitude_setup", None) or AttitudeCheckSetup()
@@ -103,9 +102,9 @@ def _attitude_check(options, wiring, bench) -> tuple[Any, Any]:
 
 
 def _record(options, wiring, bench) -> tuple[Any, Any]:
-    from procedures.record import FaceSpec, RecordCapture
+    from procedures.record.procedure import RecordCapture
 
-    faces = [FaceSpec(f.face, f.mux_channel) for f in wiring.faces]
+    faces = list(wiring.faces)
     procedure = RecordCapture(options.duration_s, options.rate_hz, wiring.imu_address, wiring.mux_address, faces)
     return procedure, bench.jig
 

@@ -132,7 +132,7 @@ def test_a_disk_that_fills_while_the_reports_are_written_withdraws_the_verdict_f
 
 def test_a_bug_on_a_full_disk_leaves_no_empty_traceback(tmp_path, monkeypatch, capsys):
     import bench.run.runner
-    from procedures.six_position import SixPositionCalibration
+    from procedures.six_position.procedure import SixPositionCalibration
 
     def broken(self, ctx):
         raise RuntimeError("a bench bug")

@@ -75,12 +75,12 @@ def check_station(station: Station) -> list[CheckRow]:
             _probe(rows, "TCA9548A", f"0x{unit.mux_address:02x}", lambda: f"control byte 0x{mux.read_control():02x}")
             for face in unit.faces:
                 channel = mux.channel(face.mux_channel)
-                sensor = TCS34725(channel, clock, where=f"face {face.face} ({channel.describe()})")
+                sensor = TCS34725(channel, clock, where=f"face {face.name} ({channel.describe()})")
                 def sensor_answer(s=sensor) -> str:
                     identity = s.probe()
                     return f"{identity.part} (ID 0x{identity.who_am_i:02x})"
 
-                _probe(rows, f"TCS34725 face {face.face}", channel.describe(), sensor_answer)
+                _probe(rows, f"TCS34725 face {face.name}", channel.describe(), sensor_answer)
             try:
                 mux.select(None)
             except I2CError:

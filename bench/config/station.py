@@ -15,33 +15,13 @@ from pathlib import Path
 import numpy as np
 
 from bench.config.tomlconfig import Table, load_toml
+from bench.config.wiring import FaceWiring, UnitWiring
 from bench.errors import ConfigError
 from fixtures import PROFILES_DIR
 from fixtures.attitude_fixture import POSE_NAME, AttitudeCheckSetup, Pose
 from fixtures.profile import Profile, load_profile, read_rotation, read_unit_vector
 
 TRANSPORTS = ("emulated", "linux-i2c", "buspirate", "can")
-
-
-@dataclass(frozen=True)
-class FaceWiring:
-    face: str
-    normal_body: np.ndarray
-    mux_channel: int
-
-
-@dataclass(frozen=True)
-class UnitWiring:
-    """Where the unit's devices answer: the same for an emulated unit and a real one."""
-
-    imu_address: int = 0x68
-    mux_address: int = 0x70
-    faces: tuple[FaceWiring, ...] = ()
-
-    @classmethod
-    def from_profile(cls, profile: Profile) -> UnitWiring:
-        return cls(profile.imu.address, profile.mux_address,
-                   tuple(FaceWiring(f.face, f.normal_body, f.mux_channel) for f in profile.faces))
 
 
 @dataclass(frozen=True)

@@ -147,7 +147,7 @@ def _six_position(messages, path) -> dict[str, float]:
     cal = sixpos.fit(np.vstack(raws), np.vstack(expected))
     figures = sixpos.sensor_figures(cal, lsb_per_g)
     residuals = sixpos.position_residuals_mg(cal, np.array(means), np.array(targets))
-    from procedures.six_position import measurement_values
+    from procedures.six_position.procedure import measurement_values
 
     return measurement_values(figures, residuals)
 
@@ -171,7 +171,7 @@ def _dark_frame(messages, names) -> tuple[dict, dict]:
 
 def _face_values(faces, dark_mean) -> dict[str, float]:
     from drivers.tcs34725 import RANGE_LADDER
-    from procedures.sun_vector import REFERENCE_SETTING
+    from procedures.sun_vector.procedure import REFERENCE_SETTING
 
     ref = RANGE_LADDER[REFERENCE_SETTING]
     values = {f"light.dark_counts.{f['face']}": dark_mean.get((f["face"], *ref), float("nan")) for f in faces}

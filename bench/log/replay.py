@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from bench.config.wiring import FaceWiring
 from bench.errors import HardwareError
 from bench.log.logfile import LogError, check_file, fast_messages, read_metadata
 from bench.log.schema import RUN_METADATA
@@ -219,8 +220,7 @@ def _attitude_check(path, events, states, options, wiring, clock):
     from bench.config.calibration_files import MagnetometerCalibration
     from fixtures.attitude_fixture import Pose
     from fixtures.light_panel import LightPanel, PanelLamp
-    from procedures.attitude_check import AttitudeCheck
-    from procedures.sun_vector import FaceSpec
+    from procedures.attitude_check.procedure import AttitudeCheck
 
     panel_fields = _logged_fields(path, events, "panel_identified", "identifying the light panel")
     setup = _logged_fields(path, events, "attitude_setup", "finding the MPU-9250 and the AK8963")
@@ -241,11 +241,16 @@ def _attitude_check(path, events, states, options, wiring, clock):
     if responsivity is not None and responsivity["fields"].get("source") == "calibration file":
         used = responsivity["fields"]["responsivities"]
         _responsivities(path, used, wiring["faces"])
-    faces = [FaceSpec(x["face"], np.asarray(x["normal_body"]), x["mux_channel"]) for x in wiring["faces"]]
+    faces = _faces(wiring)
     procedure = AttitudeCheck(faces, lamps, setup["lamp"], poses, np.asarray(setup["lab_field_fixture_uT"]),
                               setup["lab_field_source"], wiring["mux_address"], wiring["imu_address"], used,
                               magnetometer, calibrate_magnetometer=bool(options.get("calibrate_magnetometer")))
     return procedure, fixture
+
+
+def _faces(wiring: dict[str, Any]) -> list[FaceWiring]:
+    """The unit's faces as the run's metadata recorded them."""
+    return [FaceWiring(x["face"], np.asarray(x["normal_body"], float), x["mux_channel"]) for x in wiring["faces"]]
 
 
 @dataclass
@@ -300,7 +305,7 @@ def _responsivities(path, used: dict[str, float] | None, faces: list[dict[str, A
 
 
 def _six_position(path, events, states, options, wiring, clock):
-    from procedures.six_position import SixPositionCalibration
+    from procedures.six_position.procedure import SixPositionCalibration
 
     procedure = SixPositionCalibration(_option(options, "capture_seconds", path), imu_address=wiring["imu_address"])
     return procedure, ReplayJig(states)
@@ -308,7 +313,7 @@ def _six_position(path, events, states, options, wiring, clock):
 
 def _sun_vector(path, events, states, options, wiring, clock):
     from fixtures.light_panel import LightPanel, PanelLamp
-    from procedures.sun_vector import FaceSpec, SunVectorTest
+    from procedures.sun_vector.procedure import SunVectorTest
 
     f = _logged_fields(path, events, "panel_identified", "identifying the light panel")
     _check_lamp_states(path, states, f["lamps"])
@@ -319,17 +324,16 @@ def _sun_vector(path, events, states, options, wiring, clock):
     from_file = bool(options.get("calibration"))
     if from_file:
         _responsivities(path, used, wiring["faces"])
-    faces = [FaceSpec(x["face"], np.asarray(x["normal_body"]), x["mux_channel"]) for x in wiring["faces"]]
+    faces = _faces(wiring)
     procedure = SunVectorTest(faces, lamps, wiring["mux_address"], used if from_file else None,
                               _option(options, "calibrate_faces", path))
     return procedure, fixture
 
 
 def _record(path, events, states, options, wiring, clock):
-    from procedures.record import FaceSpec as RecordFace
-    from procedures.record import RecordCapture
+    from procedures.record.procedure import RecordCapture
 
-    faces = [RecordFace(x["face"], x["mux_channel"]) for x in wiring["faces"]]
+    faces = _faces(wiring)
     procedure = RecordCapture(_option(options, "duration_s", path), _option(options, "rate_hz", path),
                               wiring["imu_address"], wiring["mux_address"], faces)
     return procedure, ReplayJig(states)

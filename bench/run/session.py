@@ -37,7 +37,7 @@ def replay_metadata(options: ProcedureOptions | None, wiring: UnitWiring) -> dic
                                "calibrate_magnetometer": opts.calibrate_magnetometer,
                                "duration_s": opts.duration_s, "rate_hz": opts.rate_hz}),
         "wiring": json.dumps({"imu_address": wiring.imu_address, "mux_address": wiring.mux_address,
-                              "faces": [{"face": f.face, "normal_body": list(map(float, f.normal_body)),
+                              "faces": [{"face": f.name, "normal_body": list(map(float, f.normal_body)),
                                          "mux_channel": f.mux_channel} for f in wiring.faces]}),
     }
 

@@ -3,7 +3,7 @@ import pytest
 from bench.config.limits import apply_limits
 from bench.errors import ConfigError
 from bench.run.procedure import declared_measurements
-from procedures.six_position import SixPositionCalibration
+from procedures.six_position.procedure import SixPositionCalibration
 
 
 def specs():

@@ -6,9 +6,9 @@ from collections.abc import Callable
 from typing import Any
 
 from bench.reports.section import ReportSection
-from bench.reports.sections.attitude_check import attitude_check_section
-from bench.reports.sections.six_position import six_position_section
-from bench.reports.sections.sun_vector import sun_vector_section
+from procedures.attitude_check.report import attitude_check_section
+from procedures.six_position.report import six_position_section
+from procedures.sun_vector.report import sun_vector_section
 
 SECTIONS: dict[str, Callable[[dict[str, Any]], ReportSection | None]] = {
     "six-position": six_position_section,

@@ -24,6 +24,7 @@ from bench.analysis.repeats import outliers
 from bench.analysis.stillness import StillnessThresholds
 from bench.analysis.sun_vector import angle_deg
 from bench.config.calibration_files import MagnetometerCalibration
+from bench.config.wiring import FaceWiring
 from bench.errors import HardwareError
 from bench.log.schema import ATTITUDE_ESTIMATE, MAG_SAMPLE
 from bench.run.context import LoggingOperator, RunContext
@@ -36,7 +37,7 @@ from drivers.mpu9250 import MPU9250, ImuConfig
 from fixtures.attitude_fixture import Pose
 from fixtures.light_panel import PanelLamp
 from procedures.imu_stream import ImuStream, wait_until_still
-from procedures.sun_vector import FaceSpec, SunVectorTest
+from procedures.sun_vector.procedure import SunVectorTest
 
 MAG_PERIOD_S = 0.01  # continuous mode 2: a sample every 10 ms
 MAG_RETAKES = 2  # sets of magnetometer samples taken again when one disagrees with the rest
@@ -98,7 +99,7 @@ class AttitudeCheck:
     title = "Attitude check: QUEST on the sun vector and the field against the fixture's poses"
     summary = "Attitude check with QUEST (face sensors and AK8963) against the fixture's known poses"
 
-    def __init__(self, faces: list[FaceSpec], lamps: list[PanelLamp], lamp: int, poses: tuple[Pose, ...],
+    def __init__(self, faces: list[FaceWiring], lamps: list[PanelLamp], lamp: int, poses: tuple[Pose, ...],
                  lab_field_fixture_uT: np.ndarray, lab_field_source: str, mux_address: int = 0x70,
                  imu_address: int = 0x68, responsivities: dict[str, float] | None = None,
                  magnetometer: MagnetometerCalibration | None = None, settings: Settings | None = None,

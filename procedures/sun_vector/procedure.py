@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 
 from bench.analysis import sun_vector as sv
+from bench.config.wiring import FaceWiring
 from bench.errors import HardwareError
 from bench.log.schema import LIGHT_READING, SUN_ESTIMATE
 from bench.run.context import RunContext
@@ -47,13 +48,6 @@ class TimedReading(NamedTuple):
         return getattr(self.reading, name)
 
 
-@dataclass(frozen=True)
-class FaceSpec:
-    name: str  # "+X"
-    normal_body: np.ndarray
-    mux_channel: int
-
-
 @dataclass
 class Settings:
     dark_readings: int = 8  # per face and per gain/integration setting
@@ -63,7 +57,7 @@ class Settings:
 
 @dataclass
 class FaceState:
-    spec: FaceSpec
+    spec: FaceWiring
     sensor: TCS34725 | None = None
     identity: str = ""
     problem: str = ""
@@ -78,7 +72,7 @@ class SunVectorTest:
     title = "Light-panel sun-vector test"
     summary = "Light-panel sun-vector test with the TCS34725 face sensors"
 
-    def __init__(self, faces: list[FaceSpec], lamps: list[PanelLamp], mux_address: int = 0x70,
+    def __init__(self, faces: list[FaceWiring], lamps: list[PanelLamp], mux_address: int = 0x70,
                  responsivities: dict[str, float] | None = None, calibrate_faces: bool = False,
                  settings: Settings | None = None):
         self.faces = [FaceState(f, responsivity=(responsivities or {}).get(f.name, 1.0)) for f in faces]

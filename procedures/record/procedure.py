@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import gc
 import time
-from dataclasses import dataclass
 
+from bench.config.wiring import FaceWiring
 from bench.log.schema import LIGHT_READING, MAG_SAMPLE
 from bench.run.context import RunContext
 from bench.run.procedure import Step
@@ -31,19 +31,13 @@ MAG_EARLY_S = 0.001
 MAG_RETRY_S = 0.001
 
 
-@dataclass(frozen=True)
-class FaceSpec:
-    name: str
-    mux_channel: int
-
-
 class RecordCapture:
     name = "record"
     title = "Streaming capture"
     summary = "Record IMU (FIFO), magnetometer and light sensors into an MCAP log"
 
     def __init__(self, duration_s: float, rate_hz: float = 1000.0, imu_address: int = 0x68,
-                 mux_address: int = 0x70, faces: list[FaceSpec] | None = None,
+                 mux_address: int = 0x70, faces: list[FaceWiring] | None = None,
                  drain_interval_s: float = RECORD_DRAIN_INTERVAL_S):
         divider = round(1000.0 / rate_hz) - 1
         if not 0 <= divider <= 255:
@@ -57,7 +51,7 @@ class RecordCapture:
         self.imu: MPU9250 | None = None
         self.stream: ImuStream | None = None
         self.mag: AK8963 | None = None
-        self.sensors: list[tuple[FaceSpec, TCS34725]] = []
+        self.sensors: list[tuple[FaceWiring, TCS34725]] = []
         self.counts = {"imu": 0, "mag": 0, "mag_overflow": 0, "mag_overrun": 0, "light": 0, "fifo_overflows": 0,
                        "link_faults": 0}
         self.expected_imu = 0.0
