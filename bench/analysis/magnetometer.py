@@ -5,11 +5,15 @@ whatever the attitude: |m − h|² = R². Written as 2 mᵀh + (R² − |h|²) =
 c = R² − |h|², so a least-squares fit needs no starting guess and no knowledge of the attitudes, only
 readings that point in enough directions (at least four, not on one plane or cone). Soft iron (the
 sphere squeezed into an ellipsoid) is not fitted: it needs many more attitudes than a fixture's poses.
+
+:class:`MagnetometerCalibration` is the model a fit (or a calibration file) gives and a procedure applies;
+reading and writing it as calibration.json is :mod:`bench.config.calibration_files`' business.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -51,3 +55,24 @@ def fit_hard_iron(fields_uT) -> HardIronFit:
     radius = float(np.sqrt(r2))
     residual = np.linalg.norm(m - h, axis=1) - radius
     return HardIronFit(h, radius, float(np.sqrt(np.mean(residual ** 2))), condition, len(m))
+
+
+@dataclass(frozen=True)
+class MagnetometerCalibration:
+    """B = soft_iron⁻¹ · (m − hard_iron_uT), in the accelerometer (body) frame of the AK8963 driver."""
+
+    hard_iron_uT: np.ndarray
+    soft_iron: np.ndarray
+    source: str
+
+    def correct(self, measured_uT: np.ndarray) -> np.ndarray:
+        return np.linalg.solve(self.soft_iron, np.asarray(measured_uT, float) - self.hard_iron_uT)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"hard_iron_uT": self.hard_iron_uT.tolist(), "soft_iron": self.soft_iron.tolist(),
+                "source": self.source}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> MagnetometerCalibration:
+        """The inverse of :meth:`as_dict`, for a calibration read back from a run's log."""
+        return cls(np.asarray(d["hard_iron_uT"], float), np.asarray(d["soft_iron"], float), d["source"])

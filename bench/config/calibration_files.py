@@ -1,4 +1,8 @@
-"""calibration.json and calibration.h: the numbers flight software (and later runs) load."""
+"""calibration.json and calibration.h: the numbers flight software (and later runs) load.
+
+This module reads and writes the files; the calibration models themselves live with the analysis that
+fits and applies them (:class:`bench.analysis.magnetometer.MagnetometerCalibration`), which knows no files.
+"""
 
 from __future__ import annotations
 
@@ -10,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from bench.analysis.magnetometer import MagnetometerCalibration
 from bench.config.tomlconfig import read_config_file
 from bench.errors import ConfigError
 from bench.text_safety import c_comment_text, c_string_literal
@@ -48,27 +53,6 @@ def _responsivities(path: Path, faces: dict) -> dict[str, float]:
                               f"not {value!r}")
         out[name] = float(value)
     return out
-
-
-@dataclass(frozen=True)
-class MagnetometerCalibration:
-    """B = soft_iron⁻¹ · (m − hard_iron_uT), in the accelerometer (body) frame of the AK8963 driver."""
-
-    hard_iron_uT: np.ndarray
-    soft_iron: np.ndarray
-    source: str
-
-    def correct(self, measured_uT: np.ndarray) -> np.ndarray:
-        return np.linalg.solve(self.soft_iron, np.asarray(measured_uT, float) - self.hard_iron_uT)
-
-    def as_dict(self) -> dict[str, Any]:
-        return {"hard_iron_uT": self.hard_iron_uT.tolist(), "soft_iron": self.soft_iron.tolist(),
-                "source": self.source}
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> MagnetometerCalibration:
-        """The inverse of :meth:`as_dict`, for a calibration read back from a run's log."""
-        return cls(np.asarray(d["hard_iron_uT"], float), np.asarray(d["soft_iron"], float), d["source"])
 
 
 def _numbers(path: Path, key: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from bench.analysis.magnetometer import HardIronFitError, fit_hard_iron
+from bench.analysis.magnetometer import HardIronFitError, MagnetometerCalibration, fit_hard_iron
 
 FIELD_UT = np.array([16.0, 3.0, -48.0])
 HARD_IRON_UT = np.array([12.0, -8.0, 5.0])
@@ -37,3 +37,13 @@ def test_turns_about_one_axis_only_cannot_fix_the_hard_iron():
 def test_too_few_readings_are_refused():
     with pytest.raises(HardIronFitError, match="at least four"):
         fit_hard_iron(readings(Rotation.random(3, random_state=4)))
+
+
+def test_a_calibration_removes_hard_and_soft_iron_and_survives_its_log_form():
+    soft = np.array([[1.1, 0.02, 0.0], [0.02, 0.95, 0.01], [0.0, 0.01, 1.03]])
+    cal = MagnetometerCalibration(HARD_IRON_UT, soft, "calibration.json")
+    measured = soft @ FIELD_UT + HARD_IRON_UT
+    np.testing.assert_allclose(cal.correct(measured), FIELD_UT, atol=1e-12)
+    again = MagnetometerCalibration.from_dict(cal.as_dict())
+    np.testing.assert_allclose(again.correct(measured), FIELD_UT, atol=1e-12)
+    assert again.source == "calibration.json"
