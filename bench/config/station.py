@@ -14,12 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.config.tomlconfig import Table, load_toml
+from bench.config.tomlconfig import Table, load_toml, read_rotation, read_unit_vector
 from bench.config.wiring import FaceWiring, UnitWiring
 from bench.errors import ConfigError
 from fixtures import PROFILES_DIR
 from fixtures.attitude_fixture import POSE_NAME, AttitudeCheckSetup, Pose
-from fixtures.profile import Profile, load_profile, read_rotation, read_unit_vector
+from fixtures.profile import Profile, load_profile
 
 TRANSPORTS = ("emulated", "linux-i2c", "buspirate", "can")
 
@@ -198,7 +198,7 @@ def load_station(path: str | Path) -> Station:
     root.done()
     station = Station(str(path), name, operator, bus, unit or UnitWiring(), panel, limits, attitude)
     if bus.transport == "emulated" and unit is None:
-        station = Station(str(path), name, operator, bus, UnitWiring.from_profile(station.emulation_profile()),
+        station = Station(str(path), name, operator, bus, station.emulation_profile().wiring(),
                           panel, limits, attitude)
     if bus.transport != "emulated" and panel is not None and panel.port == "emulated":
         raise ConfigError(f"{path}: key 'light_panel.port' can be \"emulated\" only with bus.transport = "

@@ -2,7 +2,8 @@
 
 A typo in a key must not be silently ignored, so every table is read through
 a :class:`Table` that checks types, names the file and the dotted key in its
-errors, and complains about keys nobody asked for.
+errors, and complains about keys nobody asked for. The frames' vectors and
+rotations every file holds are read here too, checked once.
 """
 
 from __future__ import annotations
@@ -13,8 +14,11 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from bench.errors import ConfigError
 
+IDENTITY_3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
 MAX_CONFIG_BYTES = 1024 * 1024  # 1 MiB: a profile, station, limit or calibration file is a few kilobytes
 
 
@@ -185,3 +189,20 @@ class Table:
         if unknown:
             names = ", ".join(f"'{self.key(k)}'" for k in unknown)
             raise ConfigError(f"{self.source}: unknown key {names}: check the spelling against the documentation")
+
+
+def read_unit_vector(t: Table, name: str) -> np.ndarray:
+    """A direction (any non-zero length), returned normalised."""
+    v = np.array(t.vector(name, 3) or [0.0, 0.0, 0.0])
+    norm = np.linalg.norm(v)
+    if norm < 1e-9:
+        raise ConfigError(f"{t.source}: key '{t.key(name)}' is required and must be a non-zero vector")
+    return v / norm
+
+
+def read_rotation(t: Table, name: str) -> np.ndarray:
+    """A 3×3 rotation matrix (identity when absent), checked orthonormal with determinant +1."""
+    m = np.array(t.matrix(name, 3, 3, IDENTITY_3))
+    if not np.allclose(m @ m.T, np.eye(3), atol=1e-6) or np.linalg.det(m) < 0:
+        raise ConfigError(f"{t.source}: key '{t.key(name)}' must be a rotation matrix (orthonormal, det +1)")
+    return m

@@ -1,12 +1,15 @@
-"""A unit's wiring: where each of its devices answers, the same for an emulated unit and a real one."""
+"""A unit's wiring: where each of its devices answers, the same for an emulated unit and a real one.
+
+Plain values, importing nothing of the bench: a station's [unit] table is read into them
+(:mod:`bench.config.station`) and an emulation profile describes its own (``fixtures.profile.Profile.wiring``),
+so the fixtures below the configuration can name a wiring without importing the configuration readers.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
-
-from fixtures.profile import Profile
 
 
 @dataclass(frozen=True)
@@ -25,8 +28,3 @@ class UnitWiring:
     imu_address: int = 0x68
     mux_address: int = 0x70
     faces: tuple[FaceWiring, ...] = ()
-
-    @classmethod
-    def from_profile(cls, profile: Profile) -> UnitWiring:
-        return cls(profile.imu.address, profile.mux_address,
-                   tuple(FaceWiring(f.face, np.asarray(f.normal_body, float), f.mux_channel) for f in profile.faces))

@@ -65,7 +65,7 @@ def emulated_setup(procedure_name: str, profile, out_root: Path, *, seed: int | 
     operator = operator or AutoOperator()
     bench = build_emulated_bench(profile, seed=seed, script=script)
     bench.attitude_setup = attitude_setup
-    wiring = wiring or UnitWiring.from_profile(profile)
+    wiring = wiring or profile.wiring()
     procedure, fixture = _build(procedure_name, options, wiring, bench)
     serial = serial or profile.serial or (ask_serial(operator) if ask_serial else "UNKNOWN")
     setup = RunSetup(procedure=procedure, out_root=Path(out_root), serial=serial, station=station,

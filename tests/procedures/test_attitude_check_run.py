@@ -172,13 +172,12 @@ class _RealLikeBench:
 
 
 def test_a_station_without_the_lab_field_is_a_configuration_error():
-    from bench.config.station import UnitWiring
     from fixtures.emulated_bench import build_emulated_bench
     from procedures import REGISTRY
 
     bench = build_emulated_bench(PROFILE, seed=1)
     with pytest.raises(ConfigError, match=r"needs the lab's magnetic field: add \[lab\] magnetic_field_uT"):
-        REGISTRY["attitude-check"][1](ProcedureOptions(), UnitWiring.from_profile(PROFILE), _RealLikeBench(bench.panel))
+        REGISTRY["attitude-check"][1](ProcedureOptions(), PROFILE.wiring(), _RealLikeBench(bench.panel))
 
 
 def test_the_command_line_runs_it_with_a_calibration_file(tmp_path, capsys):
