@@ -20,7 +20,6 @@ import numpy as np
 
 from drivers import mpu9250_registers as regs
 from drivers.emulated.register_device import RegisterDevice
-from fixtures.profile import ImuProfile
 
 _ACCEL_FS = {v: k for k, v in regs.ACCEL_RANGE_G_TO_FS_SEL.items()}
 _GYRO_FS = {v: k for k, v in regs.GYRO_RANGE_DPS_TO_FS_SEL.items()}
@@ -32,7 +31,9 @@ class ImuTruth(Protocol):
 
 
 class EmulatedMPU9250(RegisterDevice):
-    def __init__(self, world: ImuTruth, profile: ImuProfile, rng: np.random.Generator):
+    def __init__(self, world: ImuTruth, profile, rng: np.random.Generator):
+        # profile: the unit's IMU error terms (.accel and .gyro each with gain, offset, noise_density; .who_am_i),
+        # plain values: the twin knows no emulation profile (fixtures sit above drivers)
         self.world = world
         self.profile = profile
         self.rng = rng
