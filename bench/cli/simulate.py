@@ -10,7 +10,9 @@ from rich.table import Table
 from bench.errors import EXIT_ABORTED, ConfigError
 from bench.run.rundir import make_run_dir
 from bench.signals import Stopped
+from bench.simulation import attitude_study, outputs
 from bench.simulation.sensors import SUITES
+from bench.simulation.statistics import study_statistics
 
 MAX_DURATION_S = 24 * 3600
 MAX_RUNS = 1000
@@ -30,9 +32,6 @@ def parse_rate(text: str) -> tuple[float, float, float]:
 
 
 def cmd_simulate(args, console: Console) -> int:
-    from bench.simulation import attitude_study, outputs
-    from bench.simulation.statistics import study_statistics
-
     if args.study != "attitude":
         raise ConfigError(f"unknown study '{args.study}': the only study is 'attitude'")
     if args.sensors not in SUITES:

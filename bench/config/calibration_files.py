@@ -34,13 +34,13 @@ def _load(path: Path) -> dict:
 
 
 def read_face_responsivities(path: str | Path) -> dict[str, float]:
-    """The "faces" responsivities of a calibration.json written by ``sun-vector --calibrate-faces``."""
+    """The "faces" responsivities of a calibration.json written by a face-calibration run."""
     path = Path(path)
     doc = _load(path)
     faces = doc.get("faces")
     if not isinstance(faces, dict) or not faces:
         raise ConfigError(f"the calibration file {path} holds no \"faces\" calibration: give the calibration.json "
-                          "of a 'bench run sun-vector --calibrate-faces' run")
+                          "of a face-calibration run (--calibrate-faces)")
     return _responsivities(path, faces)
 
 

@@ -24,6 +24,7 @@ from bench.log import schema as topics
 from bench.log.runlog import RunLog
 from bench.safe_files import write_bytes_atomic, write_text_atomic
 from bench.simulation.attitude_study import StudyResult
+from bench.simulation.sensors import SUN_REF, dipole_field_nt
 
 DEG = np.pi / 180
 AXES = ("x", "y", "z")
@@ -58,8 +59,6 @@ def write_log(result: StudyResult, path: Path, started: float, stats: dict[str, 
         vector_at = {int(k): i for i, k in enumerate(m.vector_index)}
         star_at = {int(k): i for i, k in enumerate(m.star_tracker_index)} if m.star_tracker is not None else {}
         quest_err = result.quest_error_rad()[0]
-        from bench.simulation.sensors import SUN_REF, dipole_field_nt
-
         for k, tk in enumerate(t):
             at = started + float(tk)
             log.write(topics.SIM_TRUTH, {"t_s": float(tk), "quaternion": _list(result.q_true[k]),
@@ -95,10 +94,10 @@ def write_log(result: StudyResult, path: Path, started: float, stats: dict[str, 
 
 def _three_axes(t, error, sigma, ylabels, title, scatter=None, ylims=None, from_index=0) -> bytes:
     """Three stacked time series of an error with its ±3σ (and optionally QUEST's scatter), as PNG."""
-    import matplotlib
+    import matplotlib  # deferred: matplotlib is heavy and only the report's figures need it
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred too, and only after the Agg backend is chosen
 
     k = slice(from_index, None)
     fig, axes = plt.subplots(3, 1, figsize=(9, 7 if scatter is not None else 6), sharex=True)
