@@ -2,18 +2,12 @@
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
+from bench.run.clock import iso_time
 from bench.run.records import Outcome, RunRecord
 
 RESULT_SCHEMA = "adcs-bench/result/1"
-
-
-def iso_time(t: float | None) -> str | None:
-    if t is None:
-        return None
-    return time.strftime("%Y-%m-%dT%H:%M:%S", time.gmtime(t)) + f".{int((t % 1) * 1000):03d}Z"
 
 
 def build_result(record: RunRecord, outcome: Outcome) -> dict[str, Any]:

@@ -58,3 +58,11 @@ class VirtualClock:
     def advance(self, seconds: float) -> None:
         """Time spent by an emulated device or bus (a transaction's bit time)."""
         self.sleep(seconds)
+
+
+def iso_time(t: float | None) -> str | None:
+    """A clock's time as ISO 8601 UTC to the millisecond ("2026-01-02T03:04:05.678Z"), None for None: the one
+    way the log's metadata and result.json write a run's times."""
+    if t is None:
+        return None
+    return time.strftime("%Y-%m-%dT%H:%M:%S", time.gmtime(t)) + f".{int((t % 1) * 1000):03d}Z"

@@ -23,7 +23,6 @@ import hashlib
 import json
 import os
 import platform
-import time
 import traceback
 from contextlib import suppress
 from dataclasses import dataclass, field
@@ -37,6 +36,7 @@ from bench.log.runlog import RunLog
 from bench.log.schema import RESULT
 from bench.reports import write_reports
 from bench.reports.result import build_result
+from bench.run.clock import iso_time
 from bench.run.context import RunContext
 from bench.run.procedure import Procedure, declared_measurements
 from bench.run.recording_bus import RecordingBus
@@ -121,7 +121,7 @@ def _execute(setup: RunSetup) -> RunResult:
     run_dir = make_run_dir(setup.out_root, started, procedure.name, setup.serial)
     metadata = {
         "procedure": procedure.name, "serial": setup.serial, "station": setup.station,
-        "software_version": __version__, "start_time": _iso(started), "start_time_unix": repr(started),
+        "software_version": __version__, "start_time": iso_time(started), "start_time_unix": repr(started),
         "emulated": str(setup.emulated).lower(), "python": platform.python_version(),
         "max_read_bytes": str(getattr(setup.bus, "max_read_bytes", 252)), **setup.metadata,
     }
@@ -258,7 +258,3 @@ def result_metadata(result: dict[str, Any]) -> dict[str, str]:
             "serial": str(result["dut"]["serial"]), "error": result.get("error") or "",
             "aborted": result.get("aborted") or "",
             "measurements": json.dumps(result["measurements"], separators=(",", ":"))}
-
-
-def _iso(t: float) -> str:
-    return time.strftime("%Y-%m-%dT%H:%M:%S", time.gmtime(t)) + f".{int((t % 1) * 1000):03d}Z"
