@@ -75,14 +75,56 @@ class I2CBus(Protocol):
     an :class:`I2CError` subclass.
 
     A transport may also say how many bytes one read can carry in a
-    ``max_read_bytes`` attribute (drivers split longer reads; default 252).
-    A bus that retries failed transactions offers ``transfer_without_retry``
-    for reads that are not idempotent (popping a FIFO).
+    ``max_read_bytes`` attribute (drivers split longer reads; default
+    :data:`DEFAULT_MAX_READ_BYTES`, see :func:`max_read_bytes`). A bus that
+    retries failed transactions offers ``transfer_without_retry`` for reads
+    that are not idempotent (popping a FIFO; see :func:`transfer_without_retry`).
     """
 
     def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes: ...
 
     def close(self) -> None: ...
+
+
+DEFAULT_MAX_READ_BYTES = 252  # bytes: 18 IMU FIFO frames of 14, what any bridge carries in one read
+
+
+def max_read_bytes(bus) -> int:
+    """The longest read ``bus`` carries in one transaction: what it says, or :data:`DEFAULT_MAX_READ_BYTES`."""
+    return getattr(bus, "max_read_bytes", DEFAULT_MAX_READ_BYTES)
+
+
+def transfer_without_retry(bus):
+    """``bus``'s transfer for a read that must not be repeated behind the caller's back (popping a FIFO):
+    its ``transfer_without_retry`` when it has one (it retries otherwise), else its plain ``transfer``."""
+    return getattr(bus, "transfer_without_retry", bus.transfer)
+
+
+class BusWrapper:
+    """The base of a bus in front of another (recording, retrying, fault injection).
+
+    A wrapper changes what happens around a transaction, never what the bus
+    underneath can do: its ``max_read_bytes`` is the inner bus's, its
+    ``transfer_without_retry`` reaches the inner bus's own no-retry path, and
+    :func:`link_name` finds the link through ``inner``. Subclasses override
+    ``transfer`` (and ``transfer_without_retry`` when they add retries).
+    """
+
+    def __init__(self, inner):
+        self.inner = inner
+
+    @property
+    def max_read_bytes(self) -> int:
+        return max_read_bytes(self.inner)
+
+    def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
+        return self.inner.transfer(address, write, read_length)
+
+    def transfer_without_retry(self, address: int, write: bytes, read_length: int = 0) -> bytes:
+        return transfer_without_retry(self.inner)(address, write, read_length)
+
+    def close(self) -> None:
+        self.inner.close()
 
 
 def check_address(address: int) -> None:

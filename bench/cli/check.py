@@ -38,7 +38,7 @@ def _probe(rows: list[CheckRow], device: str, where: str, probe) -> None:
 def check_station(station: Station) -> list[CheckRow]:
     rows: list[CheckRow] = []
     transport = station.bus.transport
-    where_bus = station.bus.port or station.bus.channel or station.bus.profile
+    where_bus = station.bus.where
     try:
         if station.emulated:
             from fixtures.emulated_bench import build_emulated_bench

@@ -77,31 +77,46 @@ def run_emulator(profile, serve: list[str], seed: int | None, station_out: Path 
     bench = build_emulated_bench(profile, seed=seed, clock=clock)
     faults = FaultyBus(bench.bus, nack_rate=nack_rate, stop_after_s=stop_after_s, seed=seed or 0)
     endpoints: dict[str, PtyEndpoint] = {}
-    for name in dict.fromkeys(serve):
-        if name == "buspirate":
-            device = EmulatedBusPirate(faults)
-        elif name == "slcan":
-            device = SlcanAdapter(CanBridgeNode(faults, BRIDGE_NODE_ID))
-        else:
-            device = LineDevice(bench.panel_controller.handle)
-        endpoints[name] = PtyEndpoint(name, device.feed, drop_rate, corrupt_rate, seed or 0)
-    for name, endpoint in endpoints.items():
-        print(f"{name}: {endpoint.path}", file=out, flush=True)
-    if station_out is not None:
-        write_text_atomic(station_out, station_text(profile, endpoints), follow_symlink=True)
-        print(f"station: {station_out}", file=out, flush=True)
-    gc.collect()
-    gc.freeze()  # the emulator's heap is set up: keep full collections from stalling its answers
-    print("ready", file=out, flush=True)
-    console = EmulatorConsole(bench, faults, endpoints)
-    stopping = []
-    signal.signal(signal.SIGTERM, lambda *_: stopping.append(True))
+    previous_sigterm = signal.getsignal(signal.SIGTERM)
+    try:
+        for name in dict.fromkeys(serve):
+            endpoints[name] = PtyEndpoint(name, _device(name, bench, faults).feed, drop_rate, corrupt_rate, seed or 0)
+        for name, endpoint in endpoints.items():
+            print(f"{name}: {endpoint.path}", file=out, flush=True)
+        if station_out is not None:
+            write_text_atomic(station_out, station_text(profile, endpoints), follow_symlink=True)
+            print(f"station: {station_out}", file=out, flush=True)
+        gc.collect()
+        gc.freeze()  # the emulator's heap is set up: keep full collections from stalling its answers
+        print("ready", file=out, flush=True)
+        stopping: list[bool] = []
+        signal.signal(signal.SIGTERM, lambda *_: stopping.append(True))
+        _serve(EmulatorConsole(bench, faults, endpoints), endpoints, stopping, out, stdin)
+    finally:
+        signal.signal(signal.SIGTERM, previous_sigterm)  # the caller's handler back, whatever ended the serving
+        gc.unfreeze()  # what was frozen is collectable again once the emulator is gone
+        for endpoint in endpoints.values():
+            endpoint.close()
+    return 0
+
+
+def _device(name: str, bench, faults: FaultyBus):
+    """The byte-level device served as ``name``, in front of the (fault-injecting) emulated bus."""
+    if name == "buspirate":
+        return EmulatedBusPirate(faults)
+    if name == "slcan":
+        return SlcanAdapter(CanBridgeNode(faults, BRIDGE_NODE_ID))
+    return LineDevice(bench.panel_controller.handle)
+
+
+def _serve(console: EmulatorConsole, endpoints: dict[str, PtyEndpoint], stopping: list[bool], out, stdin) -> None:
+    """Answer the endpoints and the console's commands until ``quit``, a stop signal or nothing left to serve."""
     watch_stdin = stdin is not None
     try:
         while not console.quit and not stopping:
             sources = [e for e in endpoints.values() if e.open] + ([stdin] if watch_stdin else [])
             if not sources:
-                break
+                return
             try:
                 ready, _, _ = select.select(sources, [], [], 0.5)
             except InterruptedError:
@@ -119,7 +134,3 @@ def run_emulator(profile, serve: list[str], seed: int | None, station_out: Path 
                     source.service()
     except KeyboardInterrupt:
         pass
-    finally:
-        for endpoint in endpoints.values():
-            endpoint.close()
-    return 0

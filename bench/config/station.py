@@ -9,7 +9,7 @@ wrong type or a missing required key is an error naming the key and the file.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -17,26 +17,27 @@ import numpy as np
 from bench.config.tomlconfig import Table, load_toml
 from bench.config.wiring import FaceWiring, UnitWiring
 from bench.errors import ConfigError
+from drivers.transports import TransportConfigError, TransportSettings, read_transport
 from fixtures import PROFILES_DIR
 from fixtures.attitude_fixture import POSE_NAME, AttitudeCheckSetup, Pose
 from fixtures.profile import Profile, load_profile, read_rotation, read_unit_vector
 
-TRANSPORTS = ("emulated", "linux-i2c", "buspirate", "can")
-
 
 @dataclass(frozen=True)
 class BusConfig:
+    """[bus]: the transport's registered name and the settings that transport read (drivers.transports)."""
+
     transport: str
-    port: str = ""  # linux-i2c device, Bus Pirate port or URL
-    speed_khz: int = 400
-    pullups: bool = True
-    power: bool = True
-    interface: str = ""  # can: python-can interface name
-    channel: str = ""  # can: python-can channel
-    bitrate: int = 500_000
-    node_id: int = 0x10
-    options: dict = field(default_factory=dict)  # can: extra python-can keyword arguments
-    profile: str = ""  # emulated: the emulation profile
+    settings: TransportSettings
+
+    @property
+    def emulated(self) -> bool:
+        return self.settings.emulated
+
+    @property
+    def where(self) -> str:
+        """The port, channel or profile the transport reaches the unit through."""
+        return self.settings.where
 
 
 @dataclass(frozen=True)
@@ -59,10 +60,10 @@ class Station:
 
     @property
     def emulated(self) -> bool:
-        return self.bus.transport == "emulated"
+        return self.bus.emulated
 
     def emulation_profile(self) -> Profile:
-        return load_profile(resolve_profile(self.bus.profile, Path(self.path).parent))
+        return load_profile(resolve_profile(self.bus.settings.profile, Path(self.path).parent))
 
 
 def resolve_profile(name: str, base: Path) -> Path:
@@ -74,44 +75,14 @@ def resolve_profile(name: str, base: Path) -> Path:
 
 
 def _bus(root: Table) -> BusConfig:
+    """[bus]: its ``transport`` names the transport, which reads the rest of the table itself."""
     t = root.table("bus", required=True)
-    transport = t.string("transport", required=True)
-    if transport not in TRANSPORTS:
-        raise ConfigError(f"{t.source}: key 'bus.transport' must be one of {', '.join(TRANSPORTS)}, "
-                          f"not {transport!r}")
-    kwargs: dict = {"transport": transport}
-    if transport == "emulated":
-        kwargs["profile"] = t.string("profile", "default.toml")
-    elif transport in ("linux-i2c", "buspirate"):
-        kwargs["port"] = t.string("port", required=True)
-        if transport == "buspirate":
-            speed = t.integer("speed_khz", 400)
-            if speed not in (5, 50, 100, 400):
-                raise ConfigError(f"{t.source}: key 'bus.speed_khz' must be 5, 50, 100 or 400, not {speed}")
-            kwargs.update(speed_khz=speed, pullups=t.boolean("pullups", True), power=t.boolean("power", True))
-    else:
-        kwargs.update(interface=t.string("interface", required=True), channel=t.string("channel", required=True),
-                      bitrate=t.integer("bitrate", 500_000, low=10_000, high=1_000_000),
-                      node_id=t.integer("node_id", 0x10, low=1, high=0x7F))
-        kwargs["options"] = _can_options(t)
+    try:
+        name, settings = read_transport(t)
+    except TransportConfigError as exc:
+        raise ConfigError(f"{t.source}: {exc}") from None
     t.done()
-    return BusConfig(**kwargs)
-
-
-CAN_NAMED_KEYS = ("interface", "channel", "bitrate", "node_id")  # set in [bus]; python-can takes them once
-
-
-def _can_options(bus: Table) -> dict:
-    """[bus.options]: passed to python-can as they are, except the keys [bus] itself sets (given twice they
-    would reach python-can as a duplicate argument), and only plain values."""
-    options = bus.free_table("options")
-    for name, value in options.items():
-        if name in CAN_NAMED_KEYS:
-            raise ConfigError(f"{bus.source}: key 'bus.options.{name}' repeats 'bus.{name}': set it once, in [bus]")
-        if isinstance(value, (dict, list)) or not isinstance(value, (str, int, float, bool)):
-            raise ConfigError(f"{bus.source}: key 'bus.options.{name}' must be a string, number or true/false, "
-                              f"not {value!r}")
-    return options
+    return BusConfig(name, settings)
 
 
 def _unit(root: Table) -> UnitWiring | None:
@@ -197,10 +168,10 @@ def load_station(path: str | Path) -> Station:
     limits = _limits(root)
     root.done()
     station = Station(str(path), name, operator, bus, unit or UnitWiring(), panel, limits, attitude)
-    if bus.transport == "emulated" and unit is None:
+    if bus.emulated and unit is None:
         station = Station(str(path), name, operator, bus, UnitWiring.from_profile(station.emulation_profile()),
                           panel, limits, attitude)
-    if bus.transport != "emulated" and panel is not None and panel.port == "emulated":
+    if not bus.emulated and panel is not None and panel.port == "emulated":
         raise ConfigError(f"{path}: key 'light_panel.port' can be \"emulated\" only with bus.transport = "
                           "\"emulated\"")
     return station

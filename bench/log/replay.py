@@ -36,7 +36,7 @@ from bench.log.values import (
 )
 from bench.run.operator import Prompt
 from bench.run.runner import RunSetup
-from drivers.i2c import BusDisconnected, I2CError, I2CNack, I2CTimeout
+from drivers.i2c import DEFAULT_MAX_READ_BYTES, BusDisconnected, I2CError, I2CNack, I2CTimeout
 
 TOPICS = ("/bus/transaction", "/operator/prompt", "/fixture/state", "/procedure/event", "/result", "/measurement")
 
@@ -85,7 +85,8 @@ def _describe(address: int, write: bytes, read_length: int) -> str:
 
 
 class ReplayBus:
-    def __init__(self, transactions: list[dict[str, Any]], clock: ReplayClock, max_read_bytes: int = 252):
+    def __init__(self, transactions: list[dict[str, Any]], clock: ReplayClock,
+                 max_read_bytes: int = DEFAULT_MAX_READ_BYTES):
         self.transactions = transactions
         self.clock = clock
         self.max_read_bytes = max_read_bytes
@@ -270,7 +271,7 @@ def read_recording(path: str | Path) -> Recording:
     if run is None:
         raise LogError(f"{path} has no run metadata: it was not written by a bench run")
     validate_run_metadata(run, f"{path}: the run metadata")
-    max_read_bytes = int(run.get("max_read_bytes", 252))
+    max_read_bytes = int(run.get("max_read_bytes", DEFAULT_MAX_READ_BYTES))
     for topic, _, data in fast_messages(path, set(TOPICS)):  # checked: data-section and chunk CRCs, bounds
         where = f"{path}: {topic} message {len(messages[topic]) + 1}"
         messages[topic].append(validate_message(topic, parse_json(data, where), where, max_read_bytes))
@@ -356,7 +357,7 @@ def replay_setup(path: str | Path, procedure_name: str, out_root: Path, console=
     where = f"{path}: the run metadata"
     wiring, options = run_wiring(run, where), run_options(run, where)
     clock = ReplayClock(start_time(run, where))
-    bus = ReplayBus(rec.messages["/bus/transaction"], clock, int(run.get("max_read_bytes", 252)))
+    bus = ReplayBus(rec.messages["/bus/transaction"], clock, int(run.get("max_read_bytes", DEFAULT_MAX_READ_BYTES)))
     operator = ReplayOperator(rec.messages["/operator/prompt"], console)
     build = BUILDERS.get(procedure_name)
     if build is None:

@@ -7,30 +7,18 @@ import numpy as np
 from bench.config.station import Station
 from bench.errors import ConfigError
 from bench.run.clock import RealClock
+from drivers.transports import TransportConfigError
 from fixtures.light_panel import LightPanel, LightPanelController, PanelLamp
 from fixtures.six_position_jig import ManualJig
 
 
 def open_transport(station: Station):
-    """The station's I2C transport, opened (errors are BusDisconnected sentences)."""
-    bus = station.bus
-    if bus.transport == "linux-i2c":
-        from drivers.transports.linux_i2c import LinuxI2CBus
-
-        return LinuxI2CBus(bus.port)
-    if bus.transport == "buspirate":
-        from drivers.transports.buspirate import BusPirateI2C
-
-        return BusPirateI2C.open(bus.port, speed_khz=bus.speed_khz, pullups=bus.pullups, power=bus.power)
-    if bus.transport == "can":
-        from drivers.transports.can_bridge import CanBridgeI2C
-
-        try:
-            return CanBridgeI2C.open(bus.interface, bus.channel, bus.bitrate, bus.node_id, **bus.options)
-        except TypeError as exc:  # python-can's interface refused an [bus.options] entry's name or type
-            raise ConfigError(f"{station.path}: the [bus.options] are not what python-can's {bus.interface!r} "
-                              f"interface takes ({exc}): check each option's name and type") from None
-    raise ConfigError(f"{station.path}: transport {bus.transport!r} is not a real transport")
+    """The station's I2C transport, opened (errors are BusDisconnected sentences, or a ConfigError naming the
+    station file when the transport refuses a setting only opening it can check)."""
+    try:
+        return station.bus.settings.open()
+    except TransportConfigError as exc:
+        raise ConfigError(f"{station.path}: {exc}") from None
 
 
 class RealBench:

@@ -13,32 +13,36 @@ from __future__ import annotations
 import base64
 
 from bench.log.schema import BUS_TRANSACTION, PROCEDURE_EVENT
-from drivers.i2c import BusDisconnected, I2CBus, I2CError, I2CNack, I2CTimeout, link_name
+from drivers.i2c import (
+    BusDisconnected,
+    BusWrapper,
+    I2CBus,
+    I2CError,
+    I2CNack,
+    I2CTimeout,
+    link_name,
+    transfer_without_retry,
+)
 
 
 def _b64(data: bytes) -> str:
     return base64.b64encode(data).decode("ascii")
 
 
-class RecordingBus:
+class RecordingBus(BusWrapper):
     def __init__(self, bus: I2CBus, log, clock, name: str):
-        self.inner = bus
+        super().__init__(bus)
         self.log = log
         self.clock = clock
         self.name = name
         self.transactions = 0
-
-    @property
-    def max_read_bytes(self) -> int:
-        return getattr(self.inner, "max_read_bytes", 252)
 
     def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
         return self._transfer(self.inner.transfer, address, write, read_length)
 
     def transfer_without_retry(self, address: int, write: bytes, read_length: int = 0) -> bytes:
         """The transport's own no-retry path when it has one (a Bus Pirate would otherwise repeat it)."""
-        return self._transfer(getattr(self.inner, "transfer_without_retry", self.inner.transfer), address, write,
-                              read_length)
+        return self._transfer(transfer_without_retry(self.inner), address, write, read_length)
 
     def _transfer(self, send, address: int, write: bytes, read_length: int) -> bytes:
         t = self.clock.now()
@@ -75,6 +79,3 @@ class RecordingBus:
         if error:
             message["error"] = error
         self.log.write(BUS_TRANSACTION, message, at=t)
-
-    def close(self) -> None:
-        self.inner.close()

@@ -11,24 +11,20 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from drivers.i2c import I2CNack, I2CTimeout
+from drivers.i2c import BusWrapper, I2CNack, I2CTimeout, transfer_without_retry
 
 DEFAULT_RETRIES = 3
 BACKOFF_S = 0.001
 
 
-class RetryingBus:
+class RetryingBus(BusWrapper):
     def __init__(self, bus, clock, on_retry: Callable[[int, int, Exception], None] | None = None,
                  retries: int = DEFAULT_RETRIES):
-        self.inner = bus
+        super().__init__(bus)
         self.clock = clock
         self.on_retry = on_retry
         self.retries = retries
         self.retried = 0
-
-    @property
-    def max_read_bytes(self) -> int:
-        return getattr(self.inner, "max_read_bytes", 252)
 
     def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
         return self._with_retries(self.inner.transfer, (I2CNack, I2CTimeout), address, write, read_length)
@@ -37,8 +33,7 @@ class RetryingBus:
         """For reads that change the device (a FIFO pops what it gives): after a timeout the bytes
         may be gone, and repeating the read would return the next ones, or filler, as if they were
         these; so only a NACK, after which nothing was read, is tried again."""
-        send = getattr(self.inner, "transfer_without_retry", self.inner.transfer)
-        return self._with_retries(send, (I2CNack,), address, write, read_length)
+        return self._with_retries(transfer_without_retry(self.inner), (I2CNack,), address, write, read_length)
 
     def _with_retries(self, send, retryable: tuple[type[Exception], ...], address: int, write: bytes,
                       read_length: int) -> bytes:
@@ -53,6 +48,3 @@ class RetryingBus:
                     self.on_retry(address, attempt + 1, exc)
                 self.clock.sleep(BACKOFF_S * (attempt + 1))
         raise AssertionError("unreachable")
-
-    def close(self) -> None:
-        self.inner.close()

@@ -46,7 +46,7 @@ from bench.run.rundir import make_run_dir
 from bench.safe_files import OutputError, output_error, write_text_atomic
 from bench.signals import cause_of, signals_blocked, signals_live, take_pending
 from drivers.chip import DeviceIdentityError
-from drivers.i2c import I2CError, LinkFaultError
+from drivers.i2c import I2CError, LinkFaultError, max_read_bytes
 
 DISK_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EIO})
 
@@ -123,7 +123,7 @@ def _execute(setup: RunSetup) -> RunResult:
         "procedure": procedure.name, "serial": setup.serial, "station": setup.station,
         "software_version": __version__, "start_time": _iso(started), "start_time_unix": repr(started),
         "emulated": str(setup.emulated).lower(), "python": platform.python_version(),
-        "max_read_bytes": str(getattr(setup.bus, "max_read_bytes", 252)), **setup.metadata,
+        "max_read_bytes": str(max_read_bytes(setup.bus)), **setup.metadata,
     }
     log = RunLog(run_dir / "run.mcap", clock, metadata)
     record = RunRecord(procedure.name, setup.serial, setup.station, __version__, started, procedure.title)

@@ -100,7 +100,7 @@ def station_setup(procedure_name: str, station: Station, out_root: Path, *, oper
     except BaseException:
         bench.close()
         raise
-    bus_name = f"{station.bus.transport}:{station.bus.port or station.bus.channel}"
+    bus_name = f"{station.bus.transport}:{station.bus.where}"
     setup = RunSetup(procedure=procedure, out_root=Path(out_root), serial=serial, station=station.name,
                      clock=bench.clock, operator=operator, bus=bench.bus, bus_name=bus_name, fixture=fixture,
                      emulated=False, limit_overrides=limits,

@@ -4,16 +4,18 @@ Each :class:`PtyEndpoint` owns a pty pair: clients open its ``path`` (the
 slave side) with pyserial; the server reads the master side, hands the bytes
 to the device and writes its replies back. The server keeps its own handle on
 the slave side so that a client closing the port does not hang up the pty.
-Reply bytes can be dropped or corrupted for fault injection, and an endpoint
-can be closed mid-session to emulate an unplugged adapter.
+Reply bytes can be dropped or corrupted for fault injection (by a
+:class:`~drivers.emulated.faults.ReplyGarbler`), and an endpoint can be
+closed mid-session to emulate an unplugged adapter.
 """
 
 from __future__ import annotations
 
 import os
-import random
 import tty
 from collections.abc import Callable
+
+from drivers.emulated.faults import ReplyGarbler
 
 
 class PtyEndpoint:
@@ -21,9 +23,7 @@ class PtyEndpoint:
                  corrupt_rate: float = 0.0, seed: int = 0):
         self.name = name
         self.handle = handle
-        self.drop_rate = drop_rate
-        self.corrupt_rate = corrupt_rate
-        self._rng = random.Random(seed)
+        self.garble = ReplyGarbler(drop_rate, corrupt_rate, seed)
         self.master, self._slave = os.openpty()
         tty.setraw(self._slave)
         tty.setraw(self.master)
@@ -39,23 +39,12 @@ class PtyEndpoint:
             data = os.read(self.master, 65536)
         except OSError:
             return
-        reply = self.handle(data)
-        if reply and (self.drop_rate or self.corrupt_rate):
-            reply = self._garble(reply)
+        reply = self.garble(self.handle(data))
         if reply:
             try:
                 os.write(self.master, reply)
             except OSError:
                 pass
-
-    def _garble(self, reply: bytes) -> bytes:
-        out = bytearray()
-        for byte in reply:
-            r = self._rng.random()
-            if r < self.drop_rate:
-                continue
-            out.append(byte ^ 0x5A if r < self.drop_rate + self.corrupt_rate else byte)
-        return bytes(out)
 
     def close(self) -> None:
         """Unplug: both sides closed, a client sees its port fail."""

@@ -3,37 +3,32 @@
 Used by tests (and the in-process emulated station) to run a serial
 transport against its emulated far end without a pseudo-terminal. Fault
 injection: a fraction of the device's reply bytes can be dropped or
-corrupted, reproducibly from a seed.
+corrupted, reproducibly from a seed (by a
+:class:`~drivers.emulated.faults.ReplyGarbler`, as on a pseudo-terminal).
 """
 
 from __future__ import annotations
 
-import random
+from drivers.emulated.faults import ReplyGarbler
 
 
 class EmulatedSerialLink:
     def __init__(self, device, drop_rate: float = 0.0, corrupt_rate: float = 0.0, seed: int = 0):
         self.device = device
-        self.drop_rate = drop_rate
-        self.corrupt_rate = corrupt_rate
-        self._rng = random.Random(seed)
+        self.garble = ReplyGarbler(drop_rate, corrupt_rate, seed)
         self._out = bytearray()
         self.is_open = True
-        self.faults = 0
 
     def write(self, data: bytes) -> int:
         if not self.is_open:
             raise OSError("the emulated serial link is closed")
-        for byte in self.device.feed(bytes(data)):
-            r = self._rng.random()
-            if r < self.drop_rate:
-                self.faults += 1
-                continue
-            if r < self.drop_rate + self.corrupt_rate:
-                self.faults += 1
-                byte ^= 0x5A
-            self._out.append(byte)
+        self._out += self.garble(self.device.feed(bytes(data)))
         return len(data)
+
+    @property
+    def faults(self) -> int:
+        """Reply bytes dropped or corrupted so far."""
+        return self.garble.faults
 
     @property
     def in_waiting(self) -> int:

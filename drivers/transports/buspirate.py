@@ -17,16 +17,22 @@ a :class:`BusPirateProtocolError`, a link fault naming the port. Data bytes
 carry no checksum, so their corruption can only be caught above this layer
 (by repeated identity reads and the plausibility of samples). Closing returns
 the Bus Pirate to its text terminal.
+
+Station keys (``transport = "buspirate"``): ``port`` (a pyserial port name or
+URL), ``speed_khz`` (5, 50, 100 or 400; default 400), ``pullups`` and
+``power`` (default true).
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import serial
 
 from drivers.i2c import LINK_ADVICE, BusDisconnected, I2CError, I2CNack, I2CTimeout, LinkFaultError, check_address
 from drivers.serial_port import PortUnavailable, open_exclusive
+from drivers.transports import ConfigTable, TransportConfigError
 
 SPEED_COMMANDS = {5: 0x60, 50: 0x61, 100: 0x62, 400: 0x63}  # kHz
 PERIPHERALS = 0x40
@@ -47,8 +53,38 @@ class _Garbled(I2CError):
     """A reply lost or corrupted on the link: worth a resynchronisation and one more try."""
 
 
+@dataclass(frozen=True)
+class BusPirateSettings:
+    port: str  # a pyserial port name or URL
+    speed_khz: int = 400
+    pullups: bool = True  # the Bus Pirate's pull-up resistors on SDA/SCL
+    power: bool = True  # its supplies
+    emulated = False
+
+    @property
+    def where(self) -> str:
+        return self.port
+
+    def open(self) -> BusPirateI2C:
+        return BusPirateI2C.open(self.port, speed_khz=self.speed_khz, pullups=self.pullups, power=self.power)
+
+
+def _speeds_text() -> str:
+    """"5, 50, 100 or 400": the speeds the firmware has a command for."""
+    speeds = [str(s) for s in sorted(SPEED_COMMANDS)]
+    return f"{', '.join(speeds[:-1])} or {speeds[-1]}"
+
+
 class BusPirateI2C:
     max_read_bytes = MAX_WRITE_THEN_READ
+
+    @classmethod
+    def from_config(cls, table: ConfigTable) -> BusPirateSettings:
+        port = table.string("port", required=True)
+        speed = table.integer("speed_khz", 400)
+        if speed not in SPEED_COMMANDS:
+            raise TransportConfigError(f"key '{table.key('speed_khz')}' must be {_speeds_text()}, not {speed}")
+        return BusPirateSettings(port, speed, table.boolean("pullups", True), table.boolean("power", True))
 
     def __init__(self, port, name: str = "Bus Pirate", speed_khz: int = 400, pullups: bool = True,
                  power: bool = True):

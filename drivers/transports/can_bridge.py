@@ -3,23 +3,72 @@
 The frame protocol is in ``docs/can_i2c_bridge.md`` (shared constants in
 :mod:`drivers.can_bridge_protocol`). Node status codes map to the bench's
 typed errors; a node that does not answer is an I2C timeout.
+
+Station keys (``transport = "can"``): ``interface`` and ``channel`` (python-can's),
+``bitrate`` (default 500000), ``node_id`` (1..127, default 0x10) and
+``[bus.options]``, more keyword arguments for python-can's ``Bus()``.
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 
 import can
 
 from drivers import can_bridge_protocol as p
 from drivers.i2c import BusDisconnected, I2CError, I2CNack, I2CTimeout, check_address
+from drivers.transports import ConfigTable, TransportConfigError
 
 STATUS_TIMEOUT_S = 0.1
 FRAME_GAP_TIMEOUT_S = 0.05
 DEFAULT_MAX_BYTES = 256
+NAMED_KEYS = ("interface", "channel", "bitrate", "node_id")  # set in [bus]; python-can takes each once
+
+
+@dataclass(frozen=True)
+class CanBridgeSettings:
+    interface: str  # python-can interface name
+    channel: str  # python-can channel
+    bitrate: int = 500_000
+    node_id: int = 0x10
+    options: dict = field(default_factory=dict)  # extra python-can keyword arguments
+    options_key: str = field(default="bus.options", compare=False)  # their table, for sentences
+    emulated = False
+
+    @property
+    def where(self) -> str:
+        return self.channel
+
+    def open(self) -> CanBridgeI2C:
+        try:
+            return CanBridgeI2C.open(self.interface, self.channel, self.bitrate, self.node_id, **self.options)
+        except TypeError as exc:  # python-can's interface refused an option's name or type
+            raise TransportConfigError(f"the [{self.options_key}] are not what python-can's {self.interface!r} "
+                                       f"interface takes ({exc}): check each option's name and type") from None
+
+
+def _options(table: ConfigTable) -> dict:
+    """[bus.options]: passed to python-can as they are, except the keys [bus] itself sets (given twice they
+    would reach python-can as a duplicate argument), and only plain values."""
+    options = table.free_table("options")
+    for name, value in options.items():
+        key = f"{table.key('options')}.{name}"
+        if name in NAMED_KEYS:
+            raise TransportConfigError(f"key '{key}' repeats '{table.key(name)}': set it once, in [{table.prefix}]")
+        if isinstance(value, (dict, list)) or not isinstance(value, (str, int, float, bool)):
+            raise TransportConfigError(f"key '{key}' must be a string, number or true/false, not {value!r}")
+    return options
 
 
 class CanBridgeI2C:
+    @classmethod
+    def from_config(cls, table: ConfigTable) -> CanBridgeSettings:
+        return CanBridgeSettings(
+            table.string("interface", required=True), table.string("channel", required=True),
+            table.integer("bitrate", 500_000, low=10_000, high=1_000_000),
+            table.integer("node_id", 0x10, low=1, high=0x7F), _options(table), table.key("options"))
+
     def __init__(self, bus: can.BusABC, node_id: int = 0x10, name: str = "CAN bridge", owns_bus: bool = True):
         if not 1 <= node_id <= 0x7F:
             raise ValueError(f"a bridge node ID is 1..127, not {node_id}")

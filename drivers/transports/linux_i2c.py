@@ -6,16 +6,20 @@ transaction with no 32-byte SMBus block limit. Kernel errors map to the
 bench's typed errors: ENXIO/EREMOTEIO/EIO (no acknowledge) to I2CNack,
 ETIMEDOUT/EAGAIN (bus stuck or arbitration lost) to I2CTimeout, ENODEV/EBADF
 (adapter gone) to BusDisconnected.
+
+Station keys (``transport = "linux-i2c"``): ``port``, the i2c-dev device.
 """
 
 from __future__ import annotations
 
 import errno
 import os
+from dataclasses import dataclass
 
 from smbus2 import SMBus, i2c_msg
 
 from drivers.i2c import BusDisconnected, I2CError, I2CNack, I2CTimeout, check_address
+from drivers.transports import ConfigTable
 
 MAX_TRANSFER_BYTES = 8192  # the kernel's limit per I2C_RDWR message
 _NACK = {errno.ENXIO, errno.EREMOTEIO, errno.EIO}
@@ -23,8 +27,25 @@ _TIMEOUT = {errno.ETIMEDOUT, errno.EAGAIN}
 _GONE = {errno.ENODEV, errno.EBADF, errno.ESHUTDOWN}
 
 
+@dataclass(frozen=True)
+class LinuxI2CSettings:
+    port: str  # the i2c-dev device, /dev/i2c-N
+    emulated = False
+
+    @property
+    def where(self) -> str:
+        return self.port
+
+    def open(self) -> LinuxI2CBus:
+        return LinuxI2CBus(self.port)
+
+
 class LinuxI2CBus:
     max_read_bytes = MAX_TRANSFER_BYTES
+
+    @classmethod
+    def from_config(cls, table: ConfigTable) -> LinuxI2CSettings:
+        return LinuxI2CSettings(table.string("port", required=True))
 
     def __init__(self, device: str = "/dev/i2c-1", smbus: SMBus | None = None):
         """Open ``device``; tests pass ``smbus``, an SMBus whose ioctl layer they stand in for."""

@@ -19,7 +19,7 @@ def test_every_example_station_file_loads(path):
 
 def test_the_buspirate_example_says_what_the_bench_needs():
     station = load_station(DATA_DIR / "stations" / "buspirate.toml")
-    assert station.bus.port == "/dev/ttyUSB0" and station.bus.speed_khz == 400
+    assert station.bus.settings.port == "/dev/ttyUSB0" and station.bus.settings.speed_khz == 400
     assert [f.name for f in station.unit.faces] == ["+X", "-X", "+Y", "-Y", "+Z", "-Z"]
     assert station.panel.port == "/dev/ttyACM0" and len(station.panel.lamp_directions_fixture) == 4
     assert station.limits["six-position"]["accel.max_position_residual"]["high"] == 8.0
