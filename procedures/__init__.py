@@ -14,7 +14,8 @@ from typing import Any
 def _six_position(options, wiring, bench) -> tuple[Any, Any]:
     from procedures.six_position.procedure import SixPositionCalibration
 
-    return SixPositionCalibration(capture_seconds=options.capture_seconds, imu_address=wiring.imu_address), bench.jig
+    return SixPositionCalibration(capture_seconds=options.capture_seconds, imu_address=wiring.imu_address,
+                                  imu_part=wiring.imu_part), bench.jig
 
 
 def _check_faces(responsivities, wiring, options) -> None:
@@ -97,7 +98,8 @@ def _attitude_check(options, wiring, bench) -> tuple[Any, Any]:
         fixture = AttitudeFixture(panel)
     procedure = AttitudeCheck(faces, panel.lamps, lamp, poses, lab_field, source, wiring.mux_address,
                               wiring.imu_address, cal.faces, cal.magnetometer,
-                              calibrate_magnetometer=options.calibrate_magnetometer)
+                              calibrate_magnetometer=options.calibrate_magnetometer, imu_part=wiring.imu_part,
+                              magnetometer_part=wiring.magnetometer_part)
     return procedure, fixture
 
 
@@ -105,7 +107,8 @@ def _record(options, wiring, bench) -> tuple[Any, Any]:
     from procedures.record.procedure import RecordCapture
 
     faces = list(wiring.faces)
-    procedure = RecordCapture(options.duration_s, options.rate_hz, wiring.imu_address, wiring.mux_address, faces)
+    procedure = RecordCapture(options.duration_s, options.rate_hz, wiring.imu_address, wiring.mux_address, faces,
+                              imu_part=wiring.imu_part, magnetometer_part=wiring.magnetometer_part)
     return procedure, bench.jig
 
 

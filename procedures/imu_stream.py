@@ -15,10 +15,10 @@ import numpy as np
 
 from bench.analysis.imu_plausibility import SPIKE_DLPF_SETTINGS, check_samples, frames_of, last_plausible
 from bench.analysis.stillness import StillnessThresholds, check_stillness
+from bench.devices.capabilities import Imu
 from bench.errors import HardwareError
 from bench.log.schema import IMU_SAMPLE
 from drivers.i2c import LINK_ADVICE, link_name
-from drivers.mpu9250 import MPU9250
 
 DRAIN_INTERVAL_S = 0.015
 
@@ -68,7 +68,7 @@ class ImuBatch:
 
 
 class ImuStream:
-    def __init__(self, imu: MPU9250, clock, log, drain_interval_s: float = DRAIN_INTERVAL_S):
+    def __init__(self, imu: Imu, clock, log, drain_interval_s: float = DRAIN_INTERVAL_S):
         self.imu = imu
         self.clock = clock
         self.log = log

@@ -1,4 +1,10 @@
-"""A unit's wiring: where each of its devices answers, the same for an emulated unit and a real one."""
+"""A unit's wiring: where each of its devices answers and which part sits there, the same for an emulated
+unit and a real one.
+
+The part names (``"mpu9250"``, ``"ak8963"``, ``"tcs34725"``) are keys of the parts registry
+(:mod:`bench.devices.parts`); their defaults are the unit the bench was built for, so a station file, a
+profile or a recorded log that names no part means that unit.
+"""
 
 from __future__ import annotations
 
@@ -8,25 +14,34 @@ import numpy as np
 
 from fixtures.profile import Profile
 
+DEFAULT_IMU_PART = "mpu9250"
+DEFAULT_MAGNETOMETER_PART = "ak8963"
+DEFAULT_LIGHT_PART = "tcs34725"
+
 
 @dataclass(frozen=True)
 class FaceWiring:
-    """A light sensor on one face of the unit: the face's name, its outward normal and its multiplexer channel."""
+    """A light sensor on one face of the unit: the face's name, its outward normal, its multiplexer channel
+    and the part fitted there."""
 
     name: str  # "+X"
     normal_body: np.ndarray
     mux_channel: int
+    part: str = DEFAULT_LIGHT_PART
 
 
 @dataclass(frozen=True)
 class UnitWiring:
-    """Where the unit's devices answer: the same for an emulated unit and a real one."""
+    """Where the unit's devices answer and which part is at each place."""
 
     imu_address: int = 0x68
     mux_address: int = 0x70
     faces: tuple[FaceWiring, ...] = ()
+    imu_part: str = DEFAULT_IMU_PART
+    magnetometer_part: str = DEFAULT_MAGNETOMETER_PART
 
     @classmethod
     def from_profile(cls, profile: Profile) -> UnitWiring:
-        return cls(profile.imu.address, profile.mux_address,
-                   tuple(FaceWiring(f.face, np.asarray(f.normal_body, float), f.mux_channel) for f in profile.faces))
+        faces = tuple(FaceWiring(f.face, np.asarray(f.normal_body, float), f.mux_channel, f.part)
+                      for f in profile.faces)
+        return cls(profile.imu.address, profile.mux_address, faces, profile.imu_part, profile.magnetometer_part)

@@ -24,16 +24,17 @@ from bench.analysis.repeats import outliers
 from bench.analysis.stillness import StillnessThresholds
 from bench.analysis.sun_vector import angle_deg
 from bench.config.calibration_files import MagnetometerCalibration
-from bench.config.wiring import FaceWiring
+from bench.config.wiring import DEFAULT_IMU_PART, DEFAULT_MAGNETOMETER_PART, FaceWiring, UnitWiring
+from bench.devices.assembly import ImuPlan, MagnetometerPlan, open_unit
+from bench.devices.capabilities import Imu, Magnetometer
 from bench.errors import HardwareError
 from bench.log.schema import ATTITUDE_ESTIMATE, MAG_SAMPLE
 from bench.run.context import LoggingOperator, RunContext
 from bench.run.operator import Prompt
 from bench.run.procedure import Step
 from bench.run.records import MeasurementSpec
-from drivers.ak8963 import AK8963
-from drivers.i2c import I2CError, LinkFaultError, link_fault, link_name
-from drivers.mpu9250 import MPU9250, ImuConfig
+from drivers.i2c import I2CError, link_fault, link_name
+from drivers.mpu9250 import ImuConfig
 from fixtures.attitude_fixture import Pose
 from fixtures.light_panel import PanelLamp
 from procedures.imu_stream import ImuStream, wait_until_still
@@ -103,7 +104,8 @@ class AttitudeCheck:
                  lab_field_fixture_uT: np.ndarray, lab_field_source: str, mux_address: int = 0x70,
                  imu_address: int = 0x68, responsivities: dict[str, float] | None = None,
                  magnetometer: MagnetometerCalibration | None = None, settings: Settings | None = None,
-                 calibrate_magnetometer: bool = False):
+                 calibrate_magnetometer: bool = False, imu_part: str = DEFAULT_IMU_PART,
+                 magnetometer_part: str = DEFAULT_MAGNETOMETER_PART):
         self.light = SunVectorTest(faces, lamps, mux_address, responsivities)
         self.light.setup_text = ("Mount the unit on the light-panel fixture in its reference orientation, close the "
                                  "panel's cover so no room light reaches the faces, and press Enter. You will be "
@@ -113,12 +115,13 @@ class AttitudeCheck:
         self.lab_field_fixture_uT = np.asarray(lab_field_fixture_uT, dtype=float)
         self.lab_field_source = lab_field_source
         self.imu_address = imu_address
+        self.imu_part, self.magnetometer_part = imu_part, magnetometer_part
         self.magnetometer_calibration = magnetometer
         self.calibrate_magnetometer = calibrate_magnetometer
         self.settings = settings or Settings()
-        self.imu: MPU9250 | None = None
+        self.imu: Imu | None = None
         self.stream: ImuStream | None = None
-        self.mag: AK8963 | None = None
+        self.mag: Magnetometer | None = None
         self.results: list[PoseResult] = []
 
     def steps(self) -> list[Step]:
@@ -149,29 +152,17 @@ class AttitudeCheck:
             raise HardwareError(f"lamp {self.lamp} is not in the panel's lamp table (0..{len(self.light.lamps) - 1}): "
                                 "fix [attitude_check] lamp in the station file")
         self.light.identify(ctx)
-        imu = MPU9250(ctx.bus, ctx.clock, self.imu_address)
-        identity = imu.probe()
-        if identity.warning:
-            ctx.event("identity_warning", identity.warning, level="warning")
-        imu.reset()
-        imu.configure(self.settings.imu)
-        imu.enable_bypass()
-        self.imu = imu
-        self.stream = ImuStream(imu, ctx.clock, ctx.log)
-        mag = AK8963(ctx.bus, ctx.clock)
-        try:
-            mag.probe()
-        except LinkFaultError:
-            raise  # the link, not the magnetometer
-        except I2CError as exc:
-            raise HardwareError(f"the AK8963 magnetometer did not answer behind the MPU-9250's bypass ({exc}): "
-                                "the attitude check needs it; check the unit") from None
-        mag.read_sensitivity_adjustment()
-        mag.start_continuous(100, 16)
-        self.mag = mag
+        unit = open_unit(ctx, UnitWiring(self.imu_address, imu_part=self.imu_part,
+                                         magnetometer_part=self.magnetometer_part),
+                         imu=ImuPlan(self.settings.imu), magnetometer=MagnetometerPlan("the attitude check"))
+        identity, mag = unit.imu_identity, unit.magnetometer
+        self.imu = unit.imu
+        self.stream = ImuStream(unit.imu, ctx.clock, ctx.log)
+        self.mag = mag.device
         cal = self.magnetometer_calibration
         lamp = self.light.lamps[self.lamp]
-        ctx.event("attitude_setup", f"{identity.part} and AK8963 (ASA {mag.asa}) found; lamp {self.lamp} at "
+        ctx.event("attitude_setup", f"{identity.part} and {mag.identity.part} ({mag.started.text}) found; lamp "
+                  f"{self.lamp} at "
                   f"{np.round(lamp.direction_fixture, 3).tolist()} in the fixture frame, lab field "
                   f"{np.round(self.lab_field_fixture_uT, 2).tolist()} µT ({self.lab_field_source}); magnetometer "
                   + ("hard iron " + str(np.round(cal.hard_iron_uT, 2).tolist()) + " µT from " + cal.source
@@ -180,7 +171,7 @@ class AttitudeCheck:
                   lab_field_fixture_uT=self.lab_field_fixture_uT.tolist(), lab_field_source=self.lab_field_source,
                   poses=[{"name": p.name, "description": p.description,
                           "body_from_fixture": p.body_from_fixture.tolist()} for p in self.poses],
-                  magnetometer_calibration=cal.as_dict() if cal else None, asa=list(mag.asa),
+                  magnetometer_calibration=cal.as_dict() if cal else None, **mag.started.fields,
                   settings={"sun_sigma_deg": self.settings.sun_sigma_deg,
                             "field_sigma_deg": self.settings.field_sigma_deg,
                             "tilt_tolerance_deg": self.settings.tilt_tolerance_deg,

@@ -10,17 +10,16 @@ from __future__ import annotations
 import gc
 import time
 
-from bench.config.wiring import FaceWiring
+from bench.config.wiring import DEFAULT_IMU_PART, DEFAULT_MAGNETOMETER_PART, FaceWiring, UnitWiring
+from bench.devices.assembly import FacesPlan, ImuPlan, MagnetometerPlan, open_unit
+from bench.devices.capabilities import Imu, LightSensor, Magnetometer
 from bench.log.schema import LIGHT_READING, MAG_SAMPLE
 from bench.run.context import RunContext
 from bench.run.procedure import Step
 from bench.run.records import MeasurementSpec
-from drivers.ak8963 import AK8963
-from drivers.chip import DeviceIdentityError
-from drivers.i2c import I2CError, LinkFaultError, link_fault, link_name
-from drivers.mpu9250 import MPU9250, ImuConfig
-from drivers.tca9548a import TCA9548A
-from drivers.tcs34725 import RANGE_LADDER, TCS34725, dn40
+from drivers.i2c import link_fault, link_name
+from drivers.mpu9250 import ImuConfig
+from drivers.tcs34725 import RANGE_LADDER, dn40
 from procedures.imu_stream import ImuStream, log_lost_samples
 
 LIGHT_SETTING = RANGE_LADDER[1]  # 154 ms, gain 1
@@ -38,7 +37,8 @@ class RecordCapture:
 
     def __init__(self, duration_s: float, rate_hz: float = 1000.0, imu_address: int = 0x68,
                  mux_address: int = 0x70, faces: list[FaceWiring] | None = None,
-                 drain_interval_s: float = RECORD_DRAIN_INTERVAL_S):
+                 drain_interval_s: float = RECORD_DRAIN_INTERVAL_S, imu_part: str = DEFAULT_IMU_PART,
+                 magnetometer_part: str = DEFAULT_MAGNETOMETER_PART):
         divider = round(1000.0 / rate_hz) - 1
         if not 0 <= divider <= 255:
             raise ValueError(f"the IMU rate must be between 4 and 1000 Hz, not {rate_hz:g}")
@@ -48,10 +48,11 @@ class RecordCapture:
         self.imu_address = imu_address
         self.mux_address = mux_address
         self.faces = faces or []
-        self.imu: MPU9250 | None = None
+        self.imu_part, self.magnetometer_part = imu_part, magnetometer_part
+        self.imu: Imu | None = None
         self.stream: ImuStream | None = None
-        self.mag: AK8963 | None = None
-        self.sensors: list[tuple[FaceWiring, TCS34725]] = []
+        self.mag: Magnetometer | None = None
+        self.sensors: list[tuple[FaceWiring, LightSensor]] = []
         self.counts = {"imu": 0, "mag": 0, "mag_overflow": 0, "mag_overrun": 0, "light": 0, "fifo_overflows": 0,
                        "link_faults": 0}
         self.expected_imu = 0.0
@@ -70,42 +71,16 @@ class RecordCapture:
         ]
 
     def connect(self, ctx: RunContext) -> None:
-        imu = MPU9250(ctx.bus, ctx.clock, self.imu_address)
-        identity = imu.probe()
-        if identity.warning:
-            ctx.event("identity_warning", identity.warning, level="warning")
-        imu.reset()
-        imu.configure(self.config)
-        self.imu = imu
-        try:
-            imu.enable_bypass()
-            mag = AK8963(ctx.bus, ctx.clock)
-            mag.probe()
-            mag.read_sensitivity_adjustment()
-            mag.start_continuous(100, 16)
-            self.mag = mag
-            ctx.event("magnetometer", f"AK8963 at 100 Hz, ASA {mag.asa}", asa=list(mag.asa))
-        except LinkFaultError:
-            raise  # the link, not the magnetometer: the run ends as an ERROR naming it
-        except (I2CError, DeviceIdentityError) as exc:
-            ctx.event("magnetometer_missing", f"no magnetometer recorded: {exc}", level="warning")
-        if self.faces:
-            mux = TCA9548A(ctx.bus, self.mux_address)
-            for face in self.faces:
-                sensor = TCS34725(mux.channel(face.mux_channel), ctx.clock, where=f"face {face.name}")
-                try:
-                    sensor.probe()
-                    sensor.power_on()
-                    sensor.configure(*LIGHT_SETTING)
-                except LinkFaultError:
-                    raise
-                except (I2CError, DeviceIdentityError) as exc:
-                    ctx.event("sensor_missing", f"face {face.name} not recorded: {exc}", level="warning")
-                    continue
-                self.sensors.append((face, sensor))
+        wiring = UnitWiring(self.imu_address, self.mux_address, tuple(self.faces), self.imu_part,
+                            self.magnetometer_part)
+        unit = open_unit(ctx, wiring, imu=ImuPlan(self.config), magnetometer=MagnetometerPlan(),
+                         faces=FacesPlan(LIGHT_SETTING, recording=True))
+        self.imu = unit.imu
+        self.mag = unit.magnetometer.device if unit.magnetometer else None
+        self.sensors = [(face.wiring, face.sensor) for face in unit.faces if face.sensor is not None]
         ctx.event("configured", f"IMU at {self.config.sample_rate_hz:g} Hz, magnetometer "
                   f"{'on' if self.mag else 'off'}, {len(self.sensors)} light sensors", show=True)
-        self.stream = ImuStream(imu, ctx.clock, ctx.log, self.drain_interval_s)
+        self.stream = ImuStream(unit.imu, ctx.clock, ctx.log, self.drain_interval_s)
 
     def _light(self, ctx: RunContext) -> None:
         now = ctx.clock.now()

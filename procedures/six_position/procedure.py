@@ -18,13 +18,15 @@ import numpy as np
 from bench.analysis import six_position as analysis
 from bench.analysis.six_position import AXES, POSITIONS, Position
 from bench.analysis.stillness import StillnessThresholds, check_stillness, detect_orientation
+from bench.config.wiring import DEFAULT_IMU_PART, UnitWiring
+from bench.devices.assembly import ImuPlan, open_unit
+from bench.devices.capabilities import Imu
 from bench.errors import HardwareError
 from bench.run.context import LoggingOperator, RunContext
 from bench.run.operator import Prompt
 from bench.run.procedure import Step
 from bench.run.records import MeasurementSpec
-from drivers.i2c import link_fault
-from drivers.mpu9250 import MPU9250, ImuConfig
+from drivers.mpu9250 import ImuConfig
 from procedures.imu_stream import ImuBatch, ImuStream, log_lost_samples, spoilt_error, wait_until_still
 
 UP_AXIS_WORDS = {"+X": "+X", "-X": "−X", "+Y": "+Y", "-Y": "−Y", "+Z": "+Z", "-Z": "−Z"}
@@ -98,10 +100,12 @@ class SixPositionCalibration:
     title = "Six-position accelerometer calibration"
     summary = "Six-position accelerometer calibration of the MPU-9250"
 
-    def __init__(self, capture_seconds: float = 2.0, settings: Settings | None = None, imu_address: int = 0x68):
+    def __init__(self, capture_seconds: float = 2.0, settings: Settings | None = None, imu_address: int = 0x68,
+                 imu_part: str = DEFAULT_IMU_PART):
         self.settings = settings or Settings(capture_seconds=capture_seconds)
         self.imu_address = imu_address
-        self.imu: MPU9250 | None = None
+        self.imu_part = imu_part
+        self.imu: Imu | None = None
         self.stream: ImuStream | None = None
         self.captures: list[PositionCapture] = []
 
@@ -116,40 +120,15 @@ class SixPositionCalibration:
 
     # -- step 1 --------------------------------------------------------------------
     def connect(self, ctx: RunContext) -> None:
-        imu = MPU9250(ctx.bus, ctx.clock, self.imu_address)
-        identity = imu.probe()
-        ctx.event("identified", f"{identity.part} found at I2C address 0x{identity.address:02x}",
-                  who_am_i=identity.who_am_i, part=identity.part)
-        if identity.warning:
-            ctx.event("identity_warning", identity.warning, level="warning")
-        imu.reset()
-        config = self.settings.imu
-        imu.configure(config)
-        readback = imu.read_back_config()
-        wrong = self._not_kept(imu, readback)
-        if wrong:  # read again before blaming the unit: a chip holds its registers, a bad link garbles them
-            again = imu.read_back_config()
-            if again != readback:
-                raise link_fault(ctx.bus, f"corrupted the MPU-9250's configuration as read back (read {readback}, "
-                                 f"then {again})", imu.address)
-        if wrong:
-            raise HardwareError(f"the MPU-9250 did not keep its configuration (read back {wrong}): "
-                                "check the unit's power and I2C wiring")
-        ctx.event("configured", f"±{config.accel_range_g} g, ±{config.gyro_range_dps} °/s, "
-                  f"{config.sample_rate_hz:g} Hz output, DLPF {config.dlpf_cfg}/{config.accel_dlpf_cfg}",
-                  registers=readback, sample_rate_hz=config.sample_rate_hz)
-        self.imu = imu
-        self.stream = ImuStream(imu, ctx.clock, ctx.log)
+        unit = open_unit(ctx, UnitWiring(self.imu_address, imu_part=self.imu_part),
+                         imu=ImuPlan(self.settings.imu, announce=True, verify=True))
+        self.imu = unit.imu
+        self.stream = ImuStream(unit.imu, ctx.clock, ctx.log)
         # A full collection of the heap (numpy, scipy, rich...) can stall a drain for >10 ms, more on a
         # loaded host, of the FIFO's 36 ms: freeze what exists before the FIFO runs (undone in cleanup).
         gc.collect()
         gc.freeze()
         self.stream.start()
-
-    @staticmethod
-    def _not_kept(imu: MPU9250, readback: dict[str, int]) -> dict[str, str]:
-        return {name: f"0x{value:02x}" for name, value in readback.items()
-                if name in imu.written and imu.written[name] != value}
 
     # -- steps 2..7 ----------------------------------------------------------------
     def _prompt(self, ctx: RunContext, position: Position, number: int, attempt: int) -> Prompt:

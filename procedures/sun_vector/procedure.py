@@ -16,6 +16,8 @@ import numpy as np
 
 from bench.analysis import sun_vector as sv
 from bench.config.wiring import FaceWiring
+from bench.devices.assembly import FacesPlan, open_faces
+from bench.devices.capabilities import LightSensor
 from bench.errors import HardwareError
 from bench.log.schema import LIGHT_READING, SUN_ESTIMATE
 from bench.run.context import RunContext
@@ -23,10 +25,7 @@ from bench.run.operator import Prompt
 from bench.run.procedure import Step
 from bench.run.records import MeasurementSpec
 from drivers import tcs34725_registers as tcs_regs
-from drivers.chip import DeviceIdentityError
-from drivers.i2c import I2CError, LinkFaultError
-from drivers.tca9548a import TCA9548A
-from drivers.tcs34725 import RANGE_LADDER, TCS34725, RgbcReading, dn40, measure_auto_many, measure_together
+from drivers.tcs34725 import RANGE_LADDER, RgbcReading, dn40, measure_auto_many, measure_together
 from fixtures.light_panel import PanelLamp
 from procedures.repeat_readings import log_panel_link_faults, repeatable
 
@@ -58,7 +57,7 @@ class Settings:
 @dataclass
 class FaceState:
     spec: FaceWiring
-    sensor: TCS34725 | None = None
+    sensor: LightSensor | None = None
     identity: str = ""
     problem: str = ""
     responsivity: float = 1.0
@@ -126,26 +125,10 @@ class SunVectorTest:
         ctx.event("panel_identified", f"Light panel: {idn}, {count} lamps.", idn=idn, lamps=count,
                   body_from_fixture=np.asarray(panel.body_from_fixture).tolist(),
                   lamp_directions_fixture=[np.asarray(lamp.direction_fixture).tolist() for lamp in self.lamps])
-        mux = TCA9548A(ctx.bus, self.mux_address)
-        for face in self.faces:
-            channel = mux.channel(face.spec.mux_channel)
-            sensor = TCS34725(channel, ctx.clock, where=f"face {face.spec.name} ({channel.describe()})")
-            try:
-                identity = sensor.probe()
-                sensor.power_on()
-            except DeviceIdentityError as exc:
-                face.problem = str(exc)
-            except LinkFaultError:
-                raise  # the link, not the face: the run ends as an ERROR naming it
-            except I2CError as exc:
-                face.problem = (f"no light sensor answered on face {face.spec.name} ({channel.describe()}): {exc}")
-            else:
-                face.sensor, face.identity = sensor, identity.part
-                ctx.event("sensor_identified", f"Face {face.spec.name}: {identity.part} on {channel.describe()}",
-                          show=False, face=face.spec.name, part=identity.part, id=identity.who_am_i)
-                continue
-            ctx.event("sensor_missing", face.problem, level="warning", face=face.spec.name)
-        mux.select(None)
+        opened = open_faces(ctx, self.mux_address, [f.spec for f in self.faces], FacesPlan())
+        for face, up in zip(self.faces, opened, strict=True):
+            face.sensor, face.problem = up.sensor, up.problem
+            face.identity = up.identity.part if up.identity else ""
         ctx.measure("light.sensors_unidentified", sum(f.sensor is None for f in self.faces))
         ctx.event("responsivity", f"Face responsivities: {self.responsivity_source}.", show=False,
                   responsivities={f.spec.name: f.responsivity for f in self.faces}, source=self.responsivity_source)
