@@ -15,7 +15,15 @@ from pathlib import Path
 import numpy as np
 
 from bench.config.tomlconfig import Table, load_toml
-from bench.config.wiring import FaceWiring, UnitWiring
+from bench.config.wiring import (
+    DEFAULT_IMU_PART,
+    DEFAULT_LIGHT_PART,
+    DEFAULT_MAGNETOMETER_PART,
+    FaceWiring,
+    UnitWiring,
+)
+from bench.devices.capabilities import Imu, LightSensor, Magnetometer
+from bench.devices.parts import part_for
 from bench.errors import ConfigError
 from fixtures import PROFILES_DIR
 from fixtures.attitude_fixture import POSE_NAME, AttitudeCheckSetup, Pose
@@ -114,6 +122,13 @@ def _can_options(bus: Table) -> dict:
     return options
 
 
+def _part(t: Table, name: str, capability: type, default: str) -> str:
+    """A part key (``imu_part``, a face's ``part``): a registered part of ``capability`` (bench.devices.parts)."""
+    part = t.string(name, default)
+    part_for(capability, part, f"{t.source}: key '{t.key(name)}'")
+    return part
+
+
 def _unit(root: Table) -> UnitWiring | None:
     if not root.has("unit"):
         return None
@@ -121,12 +136,15 @@ def _unit(root: Table) -> UnitWiring | None:
     faces = []
     for f in t.tables("face"):
         faces.append(FaceWiring(f.string("face", required=True), read_unit_vector(f, "normal_body"),
-                                f.integer("mux_channel", required=True, low=0, high=7)))
+                                f.integer("mux_channel", required=True, low=0, high=7),
+                                _part(f, "part", LightSensor, DEFAULT_LIGHT_PART)))
         f.done()
     if len({f.mux_channel for f in faces}) != len(faces):
         raise ConfigError(f"{t.source}: two [[unit.face]] entries share a mux_channel; each needs its own")
     wiring = UnitWiring(t.integer("imu_address", 0x68, low=0x08, high=0x77),
-                        t.integer("mux_address", 0x70, low=0x70, high=0x77), tuple(faces))
+                        t.integer("mux_address", 0x70, low=0x70, high=0x77), tuple(faces),
+                        _part(t, "imu_part", Imu, DEFAULT_IMU_PART),
+                        _part(t, "magnetometer_part", Magnetometer, DEFAULT_MAGNETOMETER_PART))
     t.done()
     return wiring
 
