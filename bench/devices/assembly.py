@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from bench.devices.capabilities import Imu, LightSensor, Magnetometer
-from bench.devices.parts import MAGNETOMETER_RATE_HZ, Part, Started, part_for
+from bench.devices.parts import Part, Started, part_for
 from bench.errors import HardwareError
 from drivers.chip import ChipIdentity, DeviceIdentityError
 from drivers.i2c import I2CError, LinkFaultError, link_fault
@@ -140,7 +140,7 @@ def open_magnetometer(ctx, wiring, imu: Imu, plan: MagnetometerPlan) -> Magnetom
         except (I2CError, DeviceIdentityError) as exc:
             ctx.event("magnetometer_missing", f"no magnetometer recorded: {exc}", level="warning")
             return None
-        ctx.event("magnetometer", f"{up.identity.part} at {MAGNETOMETER_RATE_HZ:g} Hz, {up.started.text}",
+        ctx.event("magnetometer", f"{up.identity.part} at {up.started.rate_hz:g} Hz, {up.started.text}",
                   **up.started.fields)
         return up
     if part.reach is not None:

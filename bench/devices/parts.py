@@ -31,7 +31,7 @@ from drivers.tcs34725 import TCS34725
 from drivers.tcs34725_registers import ADDRESS as TCS34725_ADDRESS
 
 KINDS = {Imu: "IMU", Magnetometer: "magnetometer", LightSensor: "light sensor"}
-MAGNETOMETER_RATE_HZ = 100.0  # every procedure samples the field at the fastest continuous rate
+AK8963_RATE_HZ = 100.0  # continuous mode 2, the fastest: the procedures poll the field every 10 ms
 
 
 @dataclass
@@ -52,8 +52,10 @@ class TwinSite:
 
 @dataclass(frozen=True)
 class Started:
-    """What a magnetometer's start sequence set up: a few words for messages, and the same as log fields."""
+    """What a magnetometer's start sequence set up: its output rate, a few words for messages, and the same
+    as log fields."""
 
+    rate_hz: float  # a new sample this often
     text: str  # "ASA (177, 178, 167)"
     fields: dict
 
@@ -95,8 +97,8 @@ def _tcs34725_twin(site: TwinSite) -> EmulatedTCS34725:
 def _start_ak8963(mag: AK8963) -> Started:
     """Fuse-ROM sensitivity adjustment, then continuous measurement at 100 Hz, 16-bit."""
     mag.read_sensitivity_adjustment()
-    mag.start_continuous(MAGNETOMETER_RATE_HZ, 16)
-    return Started(f"ASA {mag.asa}", {"asa": list(mag.asa)})
+    mag.start_continuous(AK8963_RATE_HZ, 16)
+    return Started(AK8963_RATE_HZ, f"ASA {mag.asa}", {"asa": list(mag.asa)})
 
 
 def _through_bypass(imu: MPU9250) -> None:

@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from bench.config.station import Station
+from bench.devices.bench_fixtures import LabField, station_lab_field
 from bench.errors import ConfigError
 from bench.run.clock import RealClock
+from fixtures.attitude_fixture import AttitudeCheckSetup, AttitudeFixture, Pose
 from fixtures.light_panel import LightPanel, LightPanelController, PanelLamp
 from fixtures.six_position_jig import ManualJig
 
@@ -56,8 +58,15 @@ class RealBench:
         return self._panel
 
     @property
-    def attitude_setup(self):
+    def attitude_setup(self) -> AttitudeCheckSetup:
         return self.station.attitude
+
+    def lab_field(self) -> LabField | None:
+        """Only the station's survey: a real bench has no other way to know the field."""
+        return station_lab_field(self.station.attitude)
+
+    def attitude_fixture(self, poses: tuple[Pose, ...]) -> AttitudeFixture:
+        return AttitudeFixture(self.panel)  # the technician sets the unit in each pose by hand
 
     def close(self) -> None:
         if self._panel is not None:

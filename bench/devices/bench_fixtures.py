@@ -1,0 +1,53 @@
+"""What every bench (emulated, real) supplies to the procedures' builders, so that none sniffs attributes.
+
+A builder takes the bench as :class:`BenchFixtures` and asks it, never ``getattr``: the clock, the six-position
+jig, the light panel, the station's attitude-check setup, the lab's magnetic field and the attitude fixture
+for a set of poses. ``fixtures.emulated_bench.EmulatedBench`` and ``bench.run.real_bench.RealBench`` satisfy
+it structurally (``tests/devices/test_bench_fixtures.py`` checks both). The fixture types are named in
+comments, not imported: this package sits below ``fixtures`` (see ``bench/devices/__init__.py``).
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple, Protocol, runtime_checkable
+
+import numpy as np
+
+STATION_LAB_FIELD = "station file [lab] magnetic_field_uT"
+
+
+class LabField(NamedTuple):
+    """The lab's magnetic field (µT, fixture frame) and where the bench knows it from, for the log."""
+
+    field_fixture_uT: np.ndarray
+    source: str  # STATION_LAB_FIELD, or "emulation profile [ak8963] lab_field_uT"
+
+
+@runtime_checkable
+class BenchFixtures(Protocol):
+    """The fixtures of one bench. ``panel`` (fixtures.light_panel.LightPanel) may open the panel's port when
+    first asked for, and raises a ConfigError when the station has none; ``attitude_setup``
+    (fixtures.attitude_fixture.AttitudeCheckSetup) is the station's [lab] and [attitude_check], None when
+    it says nothing."""
+
+    clock: Any  # bench.run.clock: RealClock or VirtualClock
+    jig: Any  # fixtures.six_position_jig: ManualJig or EmulatedJig
+    attitude_setup: Any
+
+    @property
+    def panel(self) -> Any: ...
+
+    def lab_field(self) -> LabField | None:
+        """The lab's field: the station's survey first, else what the bench itself knows (an emulated world's);
+        None when neither says."""
+
+    def attitude_fixture(self, poses: tuple) -> Any:
+        """The light panel as the fixture (fixtures.attitude_fixture.AttitudeFixture) the unit is set down on
+        in ``poses`` (fixtures.attitude_fixture.Pose): by the technician's hands, or by the emulator."""
+
+
+def station_lab_field(setup: Any) -> LabField | None:
+    """The field a station's [lab] gives (``setup.lab_field_fixture_uT``), if it gives one."""
+    if setup is None or setup.lab_field_fixture_uT is None:
+        return None
+    return LabField(np.asarray(setup.lab_field_fixture_uT, float), STATION_LAB_FIELD)
