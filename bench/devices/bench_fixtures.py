@@ -28,7 +28,7 @@ class BenchFixtures(Protocol):
     """The fixtures of one bench. ``panel`` (fixtures.light_panel.LightPanel) may open the panel's port when
     first asked for, and raises a ConfigError when the station has none; ``attitude_setup``
     (fixtures.attitude_fixture.AttitudeCheckSetup) is the station's [lab] and [attitude_check], None when
-    it says nothing."""
+    it says nothing. (``isinstance(bench, BenchFixtures)`` reads every member, so it opens a real panel.)"""
 
     clock: Any  # bench.run.clock: RealClock or VirtualClock
     jig: Any  # fixtures.six_position_jig: ManualJig or EmulatedJig
