@@ -8,14 +8,13 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.config.station import Station
+from bench.config.wiring import UnitWiring
+from bench.devices.parts import PARTS, Part
 from bench.errors import BenchError
 from bench.text_safety import safe_text
-from drivers.ak8963 import AK8963
 from drivers.chip import DeviceIdentityError
 from drivers.i2c import I2CError
-from drivers.mpu9250 import MPU9250
 from drivers.tca9548a import TCA9548A
-from drivers.tcs34725 import TCS34725
 
 
 @dataclass(frozen=True)
@@ -35,6 +34,43 @@ def _probe(rows: list[CheckRow], device: str, where: str, probe) -> None:
         rows.append(CheckRow(device, where, answer, True))
 
 
+def _identity_answer(part: Part, identity) -> str:
+    return f"{identity.part} ({part.identity_register} 0x{identity.who_am_i:02x})" + (
+        f"; {identity.warning}" if identity.warning else "")
+
+
+def _check_unit(rows: list[CheckRow], bus, clock, unit: UnitWiring) -> None:
+    """A row for the IMU, the magnetometer, the multiplexer and each face's sensor, by the parts wired there."""
+    imu_part, mag_part = PARTS[unit.imu_part], PARTS[unit.magnetometer_part]
+    imu = imu_part.driver(bus, clock, unit.imu_address)
+    _probe(rows, imu_part.label, f"0x{unit.imu_address:02x}", lambda: _identity_answer(imu_part, imu_part.probe(imu)))
+    mag = mag_part.driver(bus, clock)
+
+    def magnetometer_answer() -> str:
+        if mag_part.reach is not None:
+            mag_part.reach(imu)
+        identity = mag_part.probe(mag)
+        facts = f", {mag_part.facts(mag)}" if mag_part.facts is not None else ""
+        return f"{identity.part} ({mag_part.identity_register} 0x{identity.who_am_i:02x}{facts})"
+
+    via = f" via the {imu_part.label} bypass" if mag_part.reach is not None else ""
+    _probe(rows, mag_part.label, f"0x{mag.address:02x}{via}", magnetometer_answer)
+    if not unit.faces:
+        return
+    mux = TCA9548A(bus, unit.mux_address)
+    _probe(rows, "TCA9548A", f"0x{unit.mux_address:02x}", lambda: f"control byte 0x{mux.read_control():02x}")
+    for face in unit.faces:
+        part = PARTS[face.part]
+        channel = mux.channel(face.mux_channel)
+        sensor = part.driver(channel, clock, where=f"face {face.name} ({channel.describe()})")
+        _probe(rows, f"{part.label} face {face.name}", channel.describe(),
+               lambda s=sensor, p=part: _identity_answer(p, p.probe(s)))
+    try:
+        mux.select(None)
+    except I2CError:
+        pass
+
+
 def check_station(station: Station) -> list[CheckRow]:
     rows: list[CheckRow] = []
     transport = station.bus.transport
@@ -52,39 +88,7 @@ def check_station(station: Station) -> list[CheckRow]:
         return [CheckRow("transport", f"{transport} {where_bus}", str(exc), False)]
     rows.append(CheckRow("transport", f"{transport} {where_bus}", "open", True))
     try:
-        bus, clock, unit = bench.bus, bench.clock, station.unit
-        imu = MPU9250(bus, clock, unit.imu_address)
-
-        def imu_answer() -> str:
-            identity = imu.probe()
-            return f"{identity.part} (WHO_AM_I 0x{identity.who_am_i:02x})" + (
-                f"; {identity.warning}" if identity.warning else "")
-
-        _probe(rows, "MPU-9250", f"0x{unit.imu_address:02x}", imu_answer)
-
-        def magnetometer_answer() -> str:
-            imu.enable_bypass()
-            mag = AK8963(bus, clock)
-            identity = mag.probe()
-            asa = mag.read_sensitivity_adjustment()
-            return f"{identity.part} (WIA 0x{identity.who_am_i:02x}, ASA {asa[0]} {asa[1]} {asa[2]})"
-
-        _probe(rows, "AK8963", "0x0c via the MPU-9250 bypass", magnetometer_answer)
-        if unit.faces:
-            mux = TCA9548A(bus, unit.mux_address)
-            _probe(rows, "TCA9548A", f"0x{unit.mux_address:02x}", lambda: f"control byte 0x{mux.read_control():02x}")
-            for face in unit.faces:
-                channel = mux.channel(face.mux_channel)
-                sensor = TCS34725(channel, clock, where=f"face {face.name} ({channel.describe()})")
-                def sensor_answer(s=sensor) -> str:
-                    identity = s.probe()
-                    return f"{identity.part} (ID 0x{identity.who_am_i:02x})"
-
-                _probe(rows, f"TCS34725 face {face.name}", channel.describe(), sensor_answer)
-            try:
-                mux.select(None)
-            except I2CError:
-                pass
+        _check_unit(rows, bench.bus, bench.clock, station.unit)
         if station.panel is not None or station.emulated:
             def panel_answer() -> str:
                 panel = bench.panel

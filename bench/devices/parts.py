@@ -72,6 +72,7 @@ class Part:
     start: Callable[[Any], Started] | None = None  # a magnetometer's start: continuous measurement
     reach: Callable[[Any], None] | None = None  # for a part behind the IMU: put it on the host bus (given the IMU)
     reached: str = ""  # where it answers, for messages: "behind the MPU-9250's bypass"
+    facts: Callable[[Any], str] | None = None  # `bench check`: what else it tells unstarted ("ASA 177 178 167")
 
 
 def _mpu9250_twin(site: TwinSite) -> EmulatedMPU9250:
@@ -101,6 +102,10 @@ def _start_ak8963(mag: AK8963) -> Started:
     return Started(AK8963_RATE_HZ, f"ASA {mag.asa}", {"asa": list(mag.asa)})
 
 
+def _ak8963_facts(mag: AK8963) -> str:
+    return "ASA {} {} {}".format(*mag.read_sensitivity_adjustment())
+
+
 def _through_bypass(imu: MPU9250) -> None:
     imu.enable_bypass()
 
@@ -108,7 +113,7 @@ def _through_bypass(imu: MPU9250) -> None:
 PARTS: dict[str, Part] = {
     "mpu9250": Part("mpu9250", "MPU-9250", Imu, MPU9250, _mpu9250_twin, "WHO_AM_I"),
     "ak8963": Part("ak8963", "AK8963", Magnetometer, AK8963, _ak8963_twin, "WIA", start=_start_ak8963,
-                   reach=_through_bypass, reached="behind the MPU-9250's bypass"),
+                   reach=_through_bypass, reached="behind the MPU-9250's bypass", facts=_ak8963_facts),
     "tcs34725": Part("tcs34725", "TCS34725", LightSensor, TCS34725, _tcs34725_twin, "ID"),
 }
 
