@@ -162,8 +162,7 @@ class AttitudeCheck:
         cal = self.magnetometer_calibration
         lamp = self.light.lamps[self.lamp]
         ctx.event("attitude_setup", f"{identity.part} and {mag.identity.part} ({mag.started.text}) found; lamp "
-                  f"{self.lamp} at "
-                  f"{np.round(lamp.direction_fixture, 3).tolist()} in the fixture frame, lab field "
+                  f"{self.lamp} at {np.round(lamp.direction_fixture, 3).tolist()} in the fixture frame, lab field "
                   f"{np.round(self.lab_field_fixture_uT, 2).tolist()} µT ({self.lab_field_source}); magnetometer "
                   + ("hard iron " + str(np.round(cal.hard_iron_uT, 2).tolist()) + " µT from " + cal.source
                      if cal else "not calibrated (used as measured)") + ".",
