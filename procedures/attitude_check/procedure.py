@@ -25,7 +25,7 @@ from bench.analysis.stillness import StillnessThresholds
 from bench.analysis.sun_vector import angle_deg
 from bench.config.calibration_files import MagnetometerCalibration
 from bench.config.wiring import DEFAULT_IMU_PART, DEFAULT_MAGNETOMETER_PART, FaceWiring, UnitWiring
-from bench.devices.assembly import ImuPlan, MagnetometerPlan, open_unit
+from bench.devices.assembly import ImuPlan, MagnetometerPlan, open_imu, open_magnetometer
 from bench.devices.capabilities import Imu, Magnetometer
 from bench.errors import HardwareError
 from bench.log.schema import ATTITUDE_ESTIMATE, MAG_SAMPLE
@@ -152,12 +152,10 @@ class AttitudeCheck:
             raise HardwareError(f"lamp {self.lamp} is not in the panel's lamp table (0..{len(self.light.lamps) - 1}): "
                                 "fix [attitude_check] lamp in the station file")
         self.light.identify(ctx)
-        unit = open_unit(ctx, UnitWiring(self.imu_address, imu_part=self.imu_part,
-                                         magnetometer_part=self.magnetometer_part),
-                         imu=ImuPlan(self.settings.imu), magnetometer=MagnetometerPlan("the attitude check"))
-        identity, mag = unit.imu_identity, unit.magnetometer
-        self.imu = unit.imu
-        self.stream = ImuStream(unit.imu, ctx.clock, ctx.log)
+        wiring = UnitWiring(self.imu_address, imu_part=self.imu_part, magnetometer_part=self.magnetometer_part)
+        self.imu, identity = open_imu(ctx, wiring, ImuPlan(self.settings.imu))
+        self.stream = ImuStream(self.imu, ctx.clock, ctx.log)  # before the magnetometer: cleanup stops the FIFO
+        mag = open_magnetometer(ctx, wiring, self.imu, MagnetometerPlan("the attitude check"))
         self.mag = mag.device
         cal = self.magnetometer_calibration
         lamp = self.light.lamps[self.lamp]
