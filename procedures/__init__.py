@@ -2,7 +2,8 @@
 
 Each entry builds the procedure and picks its fixture from the command-line
 options, the unit's wiring (from a station file or an emulation profile) and
-the bench it runs on (anything with a ``jig`` and a ``panel``).
+the bench it runs on (bench.devices.bench_fixtures.BenchFixtures: clock, jig, panel, lab field, attitude
+fixture).
 """
 
 from __future__ import annotations
@@ -62,25 +63,16 @@ def _attitude_check(options, wiring, bench) -> tuple[Any, Any]:
 
     from bench.config.calibration_files import Calibrations, read_calibrations
     from bench.errors import ConfigError
-    from fixtures.attitude_fixture import (
-        AttitudeCheckSetup,
-        AttitudeFixture,
-        EmulatedAttitudeFixture,
-        choose_lamp,
-        default_poses,
-    )
+    from fixtures.attitude_fixture import AttitudeCheckSetup, choose_lamp, default_poses
     from procedures.attitude_check.procedure import AttitudeCheck
 
     faces, panel = _faces_and_panel(wiring, bench, "the attitude check needs")
-    config = getattr(bench, "attitude_setup", None) or AttitudeCheckSetup()
-    world = getattr(bench, "world", None)
-    if config.lab_field_fixture_uT is not None:
-        lab_field, source = config.lab_field_fixture_uT, "station file [lab] magnetic_field_uT"
-    elif world is not None:
-        lab_field, source = world.lab_field_uT, "emulation profile [ak8963] lab_field_uT"
-    else:
+    config = bench.attitude_setup or AttitudeCheckSetup()
+    known = bench.lab_field()  # the station's survey, else an emulated world's (bench.devices.bench_fixtures)
+    if known is None:
         raise ConfigError("the attitude check needs the lab's magnetic field: add [lab] magnetic_field_uT = "
                           "[x, y, z] (µT, fixture frame, from a survey of the bench) to the station file")
+    lab_field, source = known
     if not np.linalg.norm(lab_field) > 1.0:
         raise ConfigError(f"the lab's magnetic field {np.asarray(lab_field).tolist()} µT is too weak to fix an "
                           "attitude (below 1 µT): give the surveyed field ([lab] magnetic_field_uT)")
@@ -92,10 +84,7 @@ def _attitude_check(options, wiring, bench) -> tuple[Any, Any]:
     cal = read_calibrations(options.calibration) if options.calibration else Calibrations()
     if cal.faces is not None:
         _check_faces(cal.faces, wiring, options)
-    if world is not None:
-        fixture = EmulatedAttitudeFixture(panel, world, bench.lighting, bench.clock, poses)
-    else:
-        fixture = AttitudeFixture(panel)
+    fixture = bench.attitude_fixture(poses)
     procedure = AttitudeCheck(faces, panel.lamps, lamp, poses, lab_field, source, wiring.mux_address,
                               wiring.imu_address, cal.faces, cal.magnetometer,
                               calibrate_magnetometer=options.calibrate_magnetometer, imu_part=wiring.imu_part,

@@ -170,6 +170,12 @@ class _RealLikeBench:
         self.panel = panel
         self.attitude_setup = None
 
+    def lab_field(self):
+        return None  # no [lab] in the station, no world to ask
+
+    def attitude_fixture(self, poses):
+        raise AssertionError("the builder must refuse before it asks for the fixture")
+
 
 def test_a_station_without_the_lab_field_is_a_configuration_error():
     from bench.config.station import UnitWiring
