@@ -23,8 +23,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[3]))
 
-from bench.runner import execute  # noqa: E402
-from bench.session import ProcedureOptions, emulated_setup  # noqa: E402
+from bench.run.runner import execute  # noqa: E402
+from bench.run.session import ProcedureOptions, emulated_setup  # noqa: E402
 from fixtures import DEFAULT_PROFILE  # noqa: E402
 from fixtures.attitude_fixture import AttitudeCheckSetup, default_poses  # noqa: E402
 from fixtures.profile import load_profile  # noqa: E402
