@@ -1,122 +1,104 @@
-"""Scripted procedures, one module each, listed by the name typed on the command line.
+"""The procedures this bench can run: a registry of :class:`~bench.run.descriptor.ProcedureDescriptor`.
 
-Each entry builds the procedure and picks its fixture from the command-line
-options, the unit's wiring (from a station file or an emulation profile) and
-the bench it runs on (anything with a ``jig`` and a ``panel``).
+Each procedure is a folder here whose package exports ``DESCRIPTOR``; others
+come from installed packages through the entry-point group
+``adcs_bench.procedures`` (each entry point names a descriptor), and tests or
+plugins may :func:`register` one. Only the command line (``bench.cli``) and the
+tests look procedures up here; the framework is handed the descriptor.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any
+import importlib
+from collections.abc import Iterator, Mapping
+from importlib.metadata import entry_points
+
+from bench.errors import ConfigError
+from bench.run.descriptor import ProcedureDescriptor, unknown_procedure
+
+ENTRY_POINT_GROUP = "adcs_bench.procedures"
+BUILT_IN = ("six_position", "sun_vector", "attitude_check", "record")  # subpackages, in `bench procedures` order
+
+_registered: dict[str, ProcedureDescriptor] = {}
+_discovered: list[bool] = []  # set once the built-in and installed descriptors are in
 
 
-def _six_position(options, wiring, bench) -> tuple[Any, Any]:
-    from procedures.six_position.procedure import SixPositionCalibration
-
-    return SixPositionCalibration(capture_seconds=options.capture_seconds, imu_address=wiring.imu_address), bench.jig
-
-
-def _check_faces(responsivities, wiring, options) -> None:
-    from bench.errors import ConfigError
-
-    unknown = sorted(set(responsivities) - {f.name for f in wiring.faces})
-    if unknown:
-        raise ConfigError(f"the calibration file {', '.join(map(str, options.calibration))} names faces this unit "
-                          f"does not have: {', '.join(unknown)}")
-
-
-def _faces_and_panel(wiring, bench, needs: str):
-    """The face sensors as the light procedures take them, and the light panel; both must be configured."""
-    from bench.errors import ConfigError
-
-    if not wiring.faces:
-        raise ConfigError("no face sensors are configured ([[tcs34725]] in the profile, [[unit.face]] in the "
-                          f"station file): {needs} them")
-    panel = bench.panel
-    if not panel.lamps:
-        raise ConfigError(f"the light panel has no lamps configured ([[light_panel.lamp]]): {needs} them")
-    return list(wiring.faces), panel
+def _discover() -> None:
+    """The built-in descriptors, then the installed ones (a broken plugin is an error naming it)."""
+    for package in BUILT_IN:
+        _add(importlib.import_module(f"{__name__}.{package}").DESCRIPTOR)
+    for point in entry_points(group=ENTRY_POINT_GROUP):
+        try:
+            descriptor = point.load()
+        except Exception as exc:  # a plugin's own bug: name it, in one sentence
+            raise ConfigError(f"the procedure plugin {point.name!r} ({point.value}) cannot be loaded: "
+                              f"{type(exc).__name__}: {exc}") from None
+        if not isinstance(descriptor, ProcedureDescriptor):
+            raise ConfigError(f"the procedure plugin {point.name!r} ({point.value}) is not a ProcedureDescriptor")
+        if descriptor.name not in _registered:
+            _add(descriptor)
 
 
-def _sun_vector(options, wiring, bench) -> tuple[Any, Any]:
-    from bench.config.calibration_files import read_calibrations
-    from bench.errors import ConfigError
-    from procedures.sun_vector.procedure import SunVectorTest
-
-    faces, panel = _faces_and_panel(wiring, bench, "the sun-vector test needs")
-    responsivities = None
-    if options.calibration:
-        responsivities = read_calibrations(options.calibration).faces
-        if responsivities is None:
-            raise ConfigError(f"no \"faces\" calibration in {', '.join(map(str, options.calibration))}: give the "
-                              "calibration.json of a 'bench run sun-vector --calibrate-faces' run")
-        _check_faces(responsivities, wiring, options)
-    procedure = SunVectorTest(faces, panel.lamps, wiring.mux_address, responsivities, options.calibrate_faces)
-    return procedure, panel
+def _add(descriptor: ProcedureDescriptor) -> None:
+    _registered[descriptor.name] = descriptor
 
 
-def _attitude_check(options, wiring, bench) -> tuple[Any, Any]:
-    import numpy as np
-
-    from bench.config.calibration_files import Calibrations, read_calibrations
-    from bench.errors import ConfigError
-    from fixtures.attitude_fixture import (
-        AttitudeCheckSetup,
-        AttitudeFixture,
-        EmulatedAttitudeFixture,
-        choose_lamp,
-        default_poses,
-    )
-    from procedures.attitude_check.procedure import AttitudeCheck
-
-    faces, panel = _faces_and_panel(wiring, bench, "the attitude check needs")
-    config = getattr(bench, "attitude_setup", None) or AttitudeCheckSetup()
-    world = getattr(bench, "world", None)
-    if config.lab_field_fixture_uT is not None:
-        lab_field, source = config.lab_field_fixture_uT, "station file [lab] magnetic_field_uT"
-    elif world is not None:
-        lab_field, source = world.lab_field_uT, "emulation profile [ak8963] lab_field_uT"
-    else:
-        raise ConfigError("the attitude check needs the lab's magnetic field: add [lab] magnetic_field_uT = "
-                          "[x, y, z] (µT, fixture frame, from a survey of the bench) to the station file")
-    if not np.linalg.norm(lab_field) > 1.0:
-        raise ConfigError(f"the lab's magnetic field {np.asarray(lab_field).tolist()} µT is too weak to fix an "
-                          "attitude (below 1 µT): give the surveyed field ([lab] magnetic_field_uT)")
-    directions = [lamp.direction_fixture for lamp in panel.lamps]
-    lamp = config.lamp if config.lamp is not None else choose_lamp(directions, lab_field)
-    if not 0 <= lamp < len(panel.lamps):
-        raise ConfigError(f"[attitude_check] lamp = {lamp} is not in the lamp table (0..{len(panel.lamps) - 1})")
-    poses = config.poses or default_poses(panel.body_from_fixture)
-    cal = read_calibrations(options.calibration) if options.calibration else Calibrations()
-    if cal.faces is not None:
-        _check_faces(cal.faces, wiring, options)
-    if world is not None:
-        fixture = EmulatedAttitudeFixture(panel, world, bench.lighting, bench.clock, poses)
-    else:
-        fixture = AttitudeFixture(panel)
-    procedure = AttitudeCheck(faces, panel.lamps, lamp, poses, lab_field, source, wiring.mux_address,
-                              wiring.imu_address, cal.faces, cal.magnetometer,
-                              calibrate_magnetometer=options.calibrate_magnetometer)
-    return procedure, fixture
+def _all() -> dict[str, ProcedureDescriptor]:
+    if not _discovered:
+        _discovered.append(True)
+        _discover()
+    return _registered
 
 
-def _record(options, wiring, bench) -> tuple[Any, Any]:
-    from procedures.record.procedure import RecordCapture
-
-    faces = list(wiring.faces)
-    procedure = RecordCapture(options.duration_s, options.rate_hz, wiring.imu_address, wiring.mux_address, faces)
-    return procedure, bench.jig
+def register(descriptor: ProcedureDescriptor) -> ProcedureDescriptor:
+    """Add a procedure (or replace one of the same name); returns it, so it can decorate an assignment."""
+    _all()[descriptor.name] = descriptor
+    return descriptor
 
 
-# name -> (one-line summary, builder(options, wiring, bench) -> (procedure, fixture))
-REGISTRY: dict[str, tuple[str, Callable[..., tuple[Any, Any]]]] = {
-    "six-position": ("Six-position accelerometer calibration of the MPU-9250 (seed Table 1, 12 parameters "
-                     "by least squares)", _six_position),
-    "sun-vector": ("Light-panel sun-vector test with the TCS34725 face sensors (dark frame, each lamp alone, "
-                   "least-squares sun vector)", _sun_vector),
-    "attitude-check": ("Attitude check: QUEST on the face sensors' sun vector and the AK8963's field against "
-                       "the fixture's known poses", _attitude_check),
-    "record": ("Streaming capture of IMU (FIFO), magnetometer and light sensors into an MCAP log "
-               "(also 'bench record')", _record),
-}
+def unregister(name: str) -> None:
+    """Take a registered procedure away again (tests that registered one clean up with this)."""
+    _all().pop(name, None)
+
+
+def get(name: str) -> ProcedureDescriptor:
+    """The descriptor of ``name``; ConfigError with the sentence naming the known ones otherwise."""
+    found = _all().get(name)
+    if found is None:
+        raise unknown_procedure(name, names())
+    return found
+
+
+def find(name: str) -> ProcedureDescriptor | None:
+    """The descriptor of ``name``, or None (a log of a procedure this installation lacks)."""
+    return _all().get(name)
+
+
+def names() -> list[str]:
+    return list(_all())
+
+
+def all() -> list[ProcedureDescriptor]:  # the registry's own word (shadows the builtin here only)
+    return list(_all().values())
+
+
+def key_results(name: str) -> tuple[str, ...]:
+    """The key results a campaign tabulates for ``name`` (none for a procedure this installation lacks)."""
+    found = find(name)
+    return found.key_results if found is not None else ()
+
+
+class _Names(Mapping):
+    """name -> descriptor, read-only and live (``name in REGISTRY`` and ``', '.join(REGISTRY)`` work)."""
+
+    def __getitem__(self, name: str) -> ProcedureDescriptor:
+        return _all()[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(_all())
+
+    def __len__(self) -> int:
+        return len(_all())
+
+
+REGISTRY: Mapping[str, ProcedureDescriptor] = _Names()  # for bench.config.station's check of [limits.<name>]

@@ -13,7 +13,15 @@ from pathlib import Path
 
 from rich.console import Console
 
+import procedures
 from bench import __version__
+from bench.cli.procedure_options import (
+    BenchParser,
+    add_options,
+    emulation_only_flags,
+    emulation_only_names,
+    options_from_args,
+)
 from bench.errors import EXIT_ABORTED, EXIT_ERROR, EXIT_USAGE, BenchError, ConfigError
 from bench.run.operator import AutoOperator, ConsoleOperator, Prompt
 from bench.run.records import Outcome
@@ -24,34 +32,45 @@ from drivers.chip import DeviceIdentityError
 from drivers.i2c import I2CError
 
 EXIT_BY_OUTCOME = {Outcome.PASS: 0, Outcome.FAIL: 1, Outcome.ERROR: EXIT_ERROR, Outcome.ABORTED: EXIT_ABORTED}
-MIN_CAPTURE_S = 0.01
-MISTAKE_KINDS = ("wrong-face", "bump")
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="bench", description="adcs-bench: attitude sensor test bench")
+    descriptors = procedures.all()
+    parser = BenchParser(prog="bench", description="adcs-bench: attitude sensor test bench")
+    parser.descriptors = descriptors
     parser.add_argument("--version", action="version", version=f"adcs-bench {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.add_parser("procedures", help="list the procedures this bench can run")
+    _add_run(sub, descriptors)
+    _add_emulate(sub)
+    _add_log(sub)
+    _add_simulate(sub)
+    check = sub.add_parser("check", help="probe every device a station file names and say what answered")
+    check.add_argument("--station", type=Path, required=True, help="station file (TOML)")
+    return parser
+
+
+def _add_run(sub, descriptors) -> None:
+    """``bench run <procedure>``, one subcommand per descriptor with its own flags; and the aliases."""
     run = sub.add_parser("run", help="run a procedure on a unit under test")
-    run.add_argument("procedure", help="procedure name (see 'bench procedures')")
-    _add_run_options(run)
-    run.add_argument("--capture-seconds", type=float, default=2.0,
-                     help="six-position: capture time per position (s)")
-    run.add_argument("--calibrate-faces", action="store_true",
-                     help="sun-vector: fit each face's responsivity and write it to calibration.json")
-    run.add_argument("--calibration", type=Path, action="append", default=[],
-                     help="sun-vector, attitude-check: use the face responsivities (\"faces\") and the magnetometer's "
-                          "hard iron (\"magnetometer\") of this calibration.json; may be repeated")
-    run.add_argument("--calibrate-magnetometer", action="store_true",
-                     help="attitude-check: fit the AK8963's hard iron to the poses' fields (a sphere fit) and write "
-                          "it to calibration.json for the next run")
-    run.add_argument("--replay", type=Path, metavar="FILE",
-                     help="run again, drivers included, on the bus transactions recorded in this run.mcap")
-    record = sub.add_parser("record", help="stream IMU, magnetometer and light sensors into an MCAP log")
-    record.add_argument("--duration", type=float, required=True, metavar="S", help="how long to record (s)")
-    record.add_argument("--rate", type=float, default=1000.0, metavar="HZ", help="IMU output rate (4..1000 Hz)")
-    _add_run_options(record)
+    names = run.add_subparsers(dest="procedure", metavar="PROCEDURE", required=True,
+                               help="procedure name (see 'bench procedures')")
+    for d in descriptors:
+        p = names.add_parser(d.name, help=d.summary, description=d.summary)
+        _add_run_options(p)
+        p.add_argument("--replay", type=Path, metavar="FILE",
+                       help="run again, drivers included, on the bus transactions recorded in this run.mcap")
+        add_options(p, d)
+        p.set_defaults(runs=True)
+    for d in descriptors:
+        if d.alias is not None:
+            p = sub.add_parser(d.alias, help=d.summary, description=f"the same as 'bench run {d.name}'")
+            add_options(p, d)
+            _add_run_options(p)
+            p.set_defaults(runs=True, procedure=d.name, replay=None)
+
+
+def _add_emulate(sub) -> None:
     emulate = sub.add_parser("emulate", help="serve the emulated unit and fixtures on pseudo-terminals")
     emulate.add_argument("--profile", type=Path, help="emulation profile TOML (default: the default unit)")
     emulate.add_argument("--serve", action="append", default=[], metavar="ENDPOINT",
@@ -65,6 +84,9 @@ def _build_parser() -> argparse.ArgumentParser:
     emulate.add_argument("--stop-after", type=float, metavar="S", help="fault: the unit stops answering after S s")
     emulate.add_argument("--who-am-i", type=lambda text: int(text, 0), metavar="0xNN",
                          help="fault: the MPU-9250 answers WHO_AM_I with this value")
+
+
+def _add_log(sub) -> None:
     log = sub.add_parser("log", help="review, verify, recover, report or export a run log (MCAP)")
     logs = log.add_subparsers(dest="log_command", metavar="LOG_COMMAND")
     p = logs.add_parser("info", help="what the log holds, from its summary")
@@ -93,6 +115,9 @@ def _build_parser() -> argparse.ArgumentParser:
     p = logs.add_parser("campaign", help="one row per run under a folder, pass rate, spread of key results")
     p.add_argument("folder", type=Path)
     p.add_argument("--json", action="store_true")
+
+
+def _add_simulate(sub) -> None:
     simulate = sub.add_parser("simulate", help="simulation studies of the attitude algorithms (seed section 4)")
     simulate.add_argument("study", help="the study to run: attitude")
     simulate.add_argument("--duration", type=float, default=600.0, metavar="S", help="simulated time (s), default 600")
@@ -104,12 +129,10 @@ def _build_parser() -> argparse.ArgumentParser:
     simulate.add_argument("--runs", type=int, default=1,
                           help="Monte Carlo runs (statistics over all; log and plots show the first)")
     simulate.add_argument("--out", type=Path, default=Path("runs"), help="folder for result folders (default ./runs)")
-    check = sub.add_parser("check", help="probe every device a station file names and say what answered")
-    check.add_argument("--station", type=Path, required=True, help="station file (TOML)")
-    return parser
 
 
 def _add_run_options(parser: argparse.ArgumentParser) -> None:
+    """The options every procedure's run takes."""
     parser.add_argument("--emulate", action="store_true", help="run on the emulated bench (no hardware)")
     parser.add_argument("--station", type=Path, help="station file (TOML) describing the bench's hardware")
     parser.add_argument("--profile", type=Path, help="emulation profile TOML (default: the in-spec default unit)")
@@ -119,25 +142,7 @@ def _add_run_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("runs"), help="folder for run folders (default ./runs)")
     parser.add_argument("--limits", type=Path, action="append", default=[],
                         help="limit override file (TOML, same format as the defaults); may be repeated")
-    parser.add_argument("--emulate-mistake", action="append", default=[], metavar="KIND=N",
-                        help="emulation only: the emulated technician makes a mistake at position N "
-                             "(KIND: wrong-face or bump); may be repeated")
     parser.add_argument("--quiet", action="store_true", help="print only the summary")
-
-
-def _mistakes(values: list[str]):
-    from bench.analysis.six_position import POSITIONS
-    from fixtures.six_position_jig import OperatorScript
-
-    script = OperatorScript()
-    for value in values:
-        kind, _, number = value.partition("=")
-        if kind not in MISTAKE_KINDS or not number.isdigit() or not 1 <= int(number) <= len(POSITIONS):
-            raise ConfigError(f"--emulate-mistake '{value}' is not KIND=N with KIND one of "
-                              f"{', '.join(MISTAKE_KINDS)} and N a position number 1..{len(POSITIONS)}")
-        key = POSITIONS[int(number) - 1].key
-        (script.wrong_face_first if kind == "wrong-face" else script.bump_during_capture).add(key)
-    return script
 
 
 def _ask_serial(operator) -> str:
@@ -151,25 +156,20 @@ def _ask_serial(operator) -> str:
 
 
 def cmd_procedures(console: Console) -> int:
-    from procedures import REGISTRY
-
-    for name, (summary, _) in REGISTRY.items():
-        console.print(f"{name:<16} {summary}", markup=False, highlight=False)
+    for d in procedures.all():
+        console.print(f"{d.name:<16} {d.summary}", markup=False, highlight=False)
     return 0
 
 
 def cmd_run(args, console: Console) -> int:
     """A run: preparing it may be interrupted (nothing is recorded yet); the runner decides from then on."""
     from bench.run.runner import execute
-    from procedures import REGISTRY
 
-    if args.procedure not in REGISTRY:
-        raise ConfigError(f"unknown procedure '{args.procedure}': choose one of {', '.join(REGISTRY)} "
-                          "(see 'bench procedures')")
-    if getattr(args, "replay", None) is not None:
-        return cmd_replay(args, console)
+    descriptor = procedures.get(args.procedure)
+    if args.replay is not None:
+        return cmd_replay(args, console, descriptor)
     with signals_live():
-        setup, bench = _prepare_run(args, console)
+        setup, bench = _prepare_run(args, console, descriptor)
     try:
         result = execute(setup)
     finally:
@@ -193,17 +193,15 @@ def _report_run(console: Console, result) -> int:
     return EXIT_BY_OUTCOME[result.outcome]
 
 
-def _prepare_run(args, console: Console):
-    """(RunSetup, bench) from the command line, after checking it."""
+def _where(args, descriptor, options):
+    """The station file (or None) and whether the run is emulated, after checking the options agree."""
     from bench.config.station import load_station
-    from bench.run.session import ProcedureOptions, emulated_setup, station_limits, station_setup
-    from fixtures import DEFAULT_PROFILE
-    from fixtures.profile import load_profile
 
     station = load_station(args.station) if args.station else None
     emulated = args.emulate or (station is not None and station.emulated)
-    if not emulated and (args.auto or args.profile or args.emulate_mistake):
-        raise ConfigError("--auto, --profile and --emulate-mistake only make sense with --emulate or an "
+    if not emulated and (args.auto or args.profile or emulation_only_flags(descriptor, options)):
+        named = ["--auto", "--profile", *emulation_only_names(descriptor)]
+        raise ConfigError(f"{', '.join(named[:-1])} and {named[-1]} only make sense with --emulate or an "
                           "emulated station")
     if args.emulate and station is not None and not station.emulated:
         raise ConfigError(f"--emulate and the station file {args.station} (transport "
@@ -211,47 +209,42 @@ def _prepare_run(args, console: Console):
     if station is None and not args.emulate:
         raise ConfigError("say where to run: --emulate for the emulated bench, or --station FILE for a station "
                           "(examples in fixtures/stations/)")
-    if not MIN_CAPTURE_S <= args.capture_seconds <= 600:  # ten samples at the IMU's 1 kHz, at the least
-        raise ConfigError(f"--capture-seconds must be from {MIN_CAPTURE_S:g} to 600 s, not {args.capture_seconds:g}")
-    if args.procedure != "sun-vector" and args.calibrate_faces:
-        raise ConfigError("--calibrate-faces belongs to the sun-vector procedure")
-    if args.procedure != "attitude-check" and args.calibrate_magnetometer:
-        raise ConfigError("--calibrate-magnetometer belongs to the attitude-check procedure")
-    if args.procedure not in ("sun-vector", "attitude-check") and args.calibration:
-        raise ConfigError("--calibration belongs to the sun-vector and attitude-check procedures")
-    if args.emulate_mistake and args.procedure != "six-position":
-        raise ConfigError("--emulate-mistake belongs to the six-position procedure (on the attitude check, type "
-                          "'pose NAME' at a prompt to set the emulated unit in another pose)")
-    script = _mistakes(args.emulate_mistake)
+    return station
+
+
+def _prepare_run(args, console: Console, descriptor):
+    """(RunSetup, bench) from the command line, after checking it."""
+    from bench.run.session import emulated_setup, station_limits, station_setup
+    from fixtures import DEFAULT_PROFILE
+    from fixtures.profile import load_profile
+
+    options = options_from_args(descriptor, args)
+    station = _where(args, descriptor, options)
+    descriptor.check(options)
     operator = AutoOperator(None if args.quiet else console) if args.auto else ConsoleOperator(console)
-    options = ProcedureOptions(capture_seconds=args.capture_seconds, calibrate_faces=args.calibrate_faces,
-                               calibration=tuple(args.calibration),
-                               calibrate_magnetometer=getattr(args, "calibrate_magnetometer", False),
-                               duration_s=getattr(args, "duration", 10.0),
-                               rate_hz=getattr(args, "rate", 1000.0))
     serial = None if args.serial is None else decodable(args.serial)
     common = dict(operator=operator, serial=serial, options=options, limit_overrides=args.limits,
-                  ask_serial=_ask_serial, seed=args.seed, script=script)
+                  ask_serial=_ask_serial, seed=args.seed)
     if station is not None and args.profile is None:
-        setup, bench = station_setup(args.procedure, station, args.out, **common)
+        setup, bench = station_setup(descriptor, station, args.out, **common)
     elif station is not None:  # an emulated station with another profile: the station's name and limits stay
-        common["limit_overrides"] = station_limits(station, args.procedure) + list(args.limits)
-        setup, bench = emulated_setup(args.procedure, load_profile(args.profile), args.out, station=station.name,
+        common["limit_overrides"] = station_limits(station, descriptor.name) + list(args.limits)
+        setup, bench = emulated_setup(descriptor, load_profile(args.profile), args.out, station=station.name,
                                       attitude_setup=station.attitude, **common)
     else:
-        setup, bench = emulated_setup(args.procedure, load_profile(args.profile or DEFAULT_PROFILE), args.out,
+        setup, bench = emulated_setup(descriptor, load_profile(args.profile or DEFAULT_PROFILE), args.out,
                                       **common)
     return setup, bench
 
 
-def cmd_replay(args, console: Console) -> int:
+def cmd_replay(args, console: Console, descriptor) -> int:
     from bench.log.replay import compare_with_recording, replay_setup
     from bench.run.runner import execute
 
     with signals_live():
         if args.emulate or args.station or args.profile:
             raise ConfigError("--replay takes the run from its log: leave out --emulate, --station and --profile")
-        setup, recording = replay_setup(args.replay, args.procedure, args.out, None if args.quiet else console)
+        setup, recording = replay_setup(args.replay, descriptor, args.out, None if args.quiet else console)
     result = execute(setup)
     code = _report_run(console, result)
     differences = compare_with_recording(result.result, recording)
@@ -297,8 +290,8 @@ def cmd_check(args, console: Console) -> int:
 
 
 def _dispatch(args, parser: argparse.ArgumentParser, console: Console) -> int:
-    if args.command in ("run", "record"):
-        return _run_or_record(args, console)  # it says where a stop signal is taken
+    if getattr(args, "runs", False):
+        return cmd_run(args, console)  # it says where a stop signal is taken
     with signals_live():
         if args.command == "procedures":
             return cmd_procedures(console)
@@ -321,17 +314,6 @@ def _dispatch(args, parser: argparse.ArgumentParser, console: Console) -> int:
         return EXIT_USAGE
 
 
-def _run_or_record(args, console: Console) -> int:
-    if args.command == "record":
-        if not 0 < args.duration <= 24 * 3600:
-            raise ConfigError(f"--duration must be above 0 s and at most a day, not {args.duration:g}")
-        if not 4 <= args.rate <= 1000:
-            raise ConfigError(f"--rate must be between 4 and 1000 Hz, not {args.rate:g}")
-        args.procedure, args.capture_seconds, args.calibrate_faces, args.calibration = "record", 2.0, False, []
-        args.calibrate_magnetometer = False
-    return cmd_run(args, console)
-
-
 def _check_common(args) -> None:
     """Values several commands share, checked before anything starts."""
     seed = getattr(args, "seed", None)
@@ -349,11 +331,12 @@ def _tell(err: Console, text: str) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """The command line; the ``bench`` script (:mod:`bench.entry`) calls it with the stop signals blocked."""
-    parser = _build_parser()
-    args = parser.parse_args(argv)
     console = Console(highlight=False)
     err = Console(stderr=True, highlight=False)
+    args = None
     try:
+        parser = _build_parser()
+        args = parser.parse_args(argv)
         _check_common(args)
         return _dispatch(args, parser, console)
     except BenchError as exc:
@@ -363,7 +346,7 @@ def main(argv: list[str] | None = None) -> int:
         _tell(err, f"error: {exc}")
         return EXIT_ERROR
     except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM or SIGHUP outside a run's steps
-        recorded = "before the run started; nothing was recorded" if args.command in ("run", "record") else ""
+        recorded = "before the run started; nothing was recorded" if getattr(args, "runs", False) else ""
         _tell(err, f"aborted: {cause_of(exc)} {recorded}".rstrip())
         return EXIT_ABORTED
     except OSError as exc:

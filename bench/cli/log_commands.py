@@ -11,6 +11,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
+import procedures
 from bench.errors import EXIT_ERROR, ConfigError
 from bench.log.logfile import LogError, iter_topic, last_message, recover, summarise, verify
 from bench.log.specs import MAX_NUMBER
@@ -132,7 +133,8 @@ def cmd_report(args, console: Console) -> int:
         raise OutputError(f"cannot create the folder {terminal_safe(out)} for the reports ({exc.strerror}): give "
                           "another folder with -o") from None
     try:
-        written = write_reports(out, result, log=path)
+        descriptor = procedures.find(str(result.get("procedure", "")))  # a log of a procedure not installed: no section
+        written = write_reports(out, result, log=path, section=descriptor.section if descriptor else None)
     except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
         raise LogError(f"{terminal_safe(path)}: the logged result is incomplete or damaged ({type(exc).__name__}: "
                        f"{terminal_safe(exc)}), so no report can be made from it") from None
@@ -197,8 +199,8 @@ def cmd_export(args, console: Console) -> int:
 def cmd_campaign(args, console: Console) -> int:
     from bench.log.campaign import campaign, campaign_document
 
-    rows = campaign(args.folder)
-    doc = campaign_document(rows)
+    rows = campaign(args.folder, procedures.key_results)
+    doc = campaign_document(rows, procedures.key_results)
     if args.json:
         print(json.dumps(doc, indent=2))
         return 0
@@ -320,7 +322,7 @@ def cmd_reanalyze(args, console: Console) -> int:
     from bench.log.reanalysis import reanalyze
 
     _refuse_simulation(Path(args.file), "re-analyse")
-    r = reanalyze(args.file)
+    r = reanalyze(args.file, procedures.find)
     table = _table(f"Re-analysis of {args.file} ({r.procedure})", ("measurement", "unit", "logged", "recomputed",
                                                                    "logged outcome", "recomputed outcome", ""))
     for row in r.rows:

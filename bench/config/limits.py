@@ -1,4 +1,5 @@
-"""Pass/fail limits: defaults in a data file per procedure, overridable per station.
+"""Pass/fail limits: defaults in a data file per procedure (``procedures/<name>/limits.toml``), overridable
+per station and per run (``--limits``).
 
 File format (TOML), one table per measurement name::
 
@@ -23,11 +24,6 @@ from pathlib import Path
 from bench.config.tomlconfig import Table, load_toml
 from bench.errors import ConfigError
 from bench.run.records import MeasurementSpec
-from fixtures import LIMITS_DIR
-
-
-def default_limits_path(procedure: str) -> Path:
-    return LIMITS_DIR / f"{procedure.replace('-', '_')}.toml"
 
 
 def _read_limits(path: Path, specs: dict[str, MeasurementSpec]) -> dict[str, tuple[float | None, float | None]]:
@@ -65,15 +61,16 @@ def _matching(name: str, specs: dict[str, MeasurementSpec]) -> list[str]:
     return [name] if name in specs else []
 
 
-def apply_limits(specs: Iterable[MeasurementSpec], procedure: str,
+def apply_limits(specs: Iterable[MeasurementSpec], defaults_path: Path,
                  overrides: Iterable[Path | tuple[dict, str]] = ()) -> dict[str, MeasurementSpec]:
     """The procedure's measurement specs with their limits filled in from the files.
 
-    ``overrides`` are limit files, or (table, source) pairs such as a station's
+    ``defaults_path`` is the procedure's default limits file (its descriptor's ``default_limits``, the
+    ``limits.toml`` in its folder); ``overrides`` are limit files, or (table, source) pairs such as a station's
     ``[limits.<procedure>]``, applied in order over the defaults.
     """
     by_name = {s.name: s for s in specs}
-    path = default_limits_path(procedure)
+    path = Path(defaults_path)
     defaults = _read_limits(path, by_name)
     missing = sorted(set(by_name) - set(defaults))
     if missing:

@@ -13,6 +13,7 @@ and a script finds such logs as ``"outcome": "UNREADABLE"`` rows (counted in
 from __future__ import annotations
 
 import os
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
@@ -28,14 +29,7 @@ from bench.log.values import PERMISSION_DENIED, check_readable, fail
 OUTCOMES = ("PASS", "FAIL", "ERROR", "ABORTED")
 MAX_REASON = 500  # characters of an unexpected exception's text kept in a row's note
 
-KEY_RESULTS = {
-    "six-position": ("accel.zero_g_offset.x", "accel.zero_g_offset.y", "accel.zero_g_offset.z",
-                     "accel.sensitivity_error.x", "accel.sensitivity_error.y", "accel.sensitivity_error.z",
-                     "accel.max_position_residual"),
-    "sun-vector": ("light.rms_error_deg", "light.lamps_undetermined"),
-    "attitude-check": ("attitude.rms_error_deg", "attitude.poses_undetermined", "attitude.field_magnitude_error_pct"),
-    "record": ("record.imu_dropped_samples", "record.imu_rate_error_pct"),
-}
+KeyResults = Callable[[str], Sequence[str]]  # procedure name -> the measurements a campaign tabulates for it
 
 
 @dataclass
@@ -45,7 +39,7 @@ class CampaignRow:
     procedure: str
     date: str
     outcome: str
-    results: dict[str, float]
+    results: dict[str, float]  # every logged value when read; only the key results once campaign() returns it
     note: str = ""
 
 
@@ -75,8 +69,7 @@ def _summary_row(path: str) -> CampaignRow | None:
     outcome = s.result.get("outcome", "UNFINISHED") if s.finished else "UNFINISHED"
     if s.finished and outcome not in OUTCOMES:
         fail(f"{path}: the result metadata", ("outcome",), outcome, "one of " + ", ".join(OUTCOMES))
-    keys = KEY_RESULTS.get(run.get("procedure", ""), ())
-    results = {m["name"]: m["value"] for m in measurements if m["name"] in keys and m["value"] is not None}
+    results = {m["name"]: m["value"] for m in measurements if m["value"] is not None}
     return CampaignRow(path, run.get("serial", ""), run.get("procedure", ""), run.get("start_time", "")[:19],
                        outcome, results, "" if s.finished else s.note)
 
@@ -113,7 +106,9 @@ def find_logs(folder: Path) -> tuple[list[str], list[CampaignRow]]:
     return sorted(files), problems
 
 
-def campaign(folder: str | Path, workers: int | None = None) -> list[CampaignRow]:
+def campaign(folder: str | Path, key_results: KeyResults, workers: int | None = None) -> list[CampaignRow]:
+    """A row per log under ``folder``, each with the key results ``key_results`` names for its procedure (the
+    lookup runs here, not in the worker processes, so a procedure registered at run time counts too)."""
     folder = Path(folder)
     if not folder.exists():
         raise ConfigError(f"the folder {folder} does not exist: give the folder that holds the run folders")
@@ -130,14 +125,19 @@ def campaign(folder: str | Path, workers: int | None = None) -> list[CampaignRow
                 rows = list(pool.map(_row, files, chunksize=max(1, len(files) // (workers * 4))))
         except BrokenProcessPool:  # a worker died (killed, out of memory): read the logs here instead
             rows = [_row(f) for f in files]
-    return [r for r in rows if r is not None] + problems
+    rows = [r for r in rows if r is not None]
+    for r in rows:
+        keys = key_results(r.procedure) if r.procedure else ()
+        r.results = {k: r.results[k] for k in keys if k in r.results}
+    return rows + problems
 
 
-def spread(rows: list[CampaignRow]) -> dict[str, dict[str, dict[str, float]]]:
-    """Per procedure and key result: n, mean, std, min, max across the runs that have it."""
+def spread(rows: list[CampaignRow], key_results: KeyResults) -> dict[str, dict[str, dict[str, float]]]:
+    """Per procedure (in the order the rows first name them) and key result: n, mean, std, min, max across the
+    runs that have it."""
     out: dict[str, dict[str, dict[str, float]]] = {}
-    for procedure, keys in KEY_RESULTS.items():
-        for key in keys:
+    for procedure in dict.fromkeys(r.procedure for r in rows if r.procedure):
+        for key in key_results(procedure):
             values = np.array([r.results[key] for r in rows if r.procedure == procedure and key in r.results])
             if len(values):
                 out.setdefault(procedure, {})[key] = {
@@ -146,9 +146,9 @@ def spread(rows: list[CampaignRow]) -> dict[str, dict[str, dict[str, float]]]:
     return out
 
 
-def campaign_document(rows: list[CampaignRow]) -> dict[str, Any]:
+def campaign_document(rows: list[CampaignRow], key_results: KeyResults) -> dict[str, Any]:
     judged = [r for r in rows if r.outcome in ("PASS", "FAIL")]
     passed = sum(r.outcome == "PASS" for r in judged)
     return {"runs": [r.__dict__ for r in rows], "count": len(rows), "judged": len(judged), "passed": passed,
             "unreadable": sum(r.outcome == "UNREADABLE" for r in rows),
-            "pass_rate": passed / len(judged) if judged else None, "spread": spread(rows)}
+            "pass_rate": passed / len(judged) if judged else None, "spread": spread(rows, key_results)}

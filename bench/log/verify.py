@@ -24,7 +24,7 @@ from bench.log.mcap_records import MessageIndex, Op, RecordError
 from bench.log.scan import Walk, chunk_contents
 from bench.log.schema import METADATA_CRC_KEY, RESULT_METADATA, RUN_METADATA, metadata_crc_ok
 from bench.log.values import parse_json, validate_message
-from bench.run.records import Measurement, MeasurementSpec, Outcome, RunRecord, StepRecord, decide_outcome
+from bench.run.records import rejudge
 
 MAX_PROBLEMS = 20  # a badly damaged file would otherwise list thousands
 
@@ -246,27 +246,16 @@ def _judge_result(result: dict, measurements: list[dict], found: Found, problems
     logged = meta.get("outcome")
     if logged is not None and logged != result.get("outcome"):
         problems.append(f"the result metadata says {logged} but the /result message says {result.get('outcome')}")
-    record = RunRecord(str(result.get("procedure", "")), "", "", "", 0.0)
-    record.steps = [StepRecord(s["name"], s.get("title", ""), Outcome(s["outcome"])) for s in result.get("steps", [])]
-    record.measurements = [Measurement.from_dict({**m, "outcome": judge(m)}) for m in measurements]
-    record.error, record.aborted = result.get("error"), result.get("aborted")
-    recomputed = decide_outcome(record).value
-    if recomputed != result.get("outcome"):
+    judged, recomputed = rejudge(result, measurements)
+    if recomputed.value != result.get("outcome"):
         problems.append(f"the logged measurements give {recomputed}, but the logged result is {result.get('outcome')}")
-    for m in measurements:
-        outcome = judge(m)
-        if outcome != m.get("outcome"):
+    for m, again in zip(measurements, judged, strict=True):
+        if again.outcome.value != m.get("outcome"):
             problems.append(f"measurement {m.get('name')} = {m.get('value')} against {m.get('low')}..{m.get('high')} "
-                            f"is {outcome}, but the log says {m.get('outcome')}")
+                            f"is {again.outcome}, but the log says {m.get('outcome')}")
     if len(measurements) != len(result.get("measurements", [])):
         problems.append(f"{len(measurements)} /measurement messages but the result lists "
                         f"{len(result.get('measurements', []))}")
     if "measurements" in meta and json.loads(meta["measurements"]) != result.get("measurements"):
         problems.append("the result metadata's measurements differ from the /result message's")
 
-
-def judge(m: dict) -> str:
-    """A logged measurement judged again against its logged limits."""
-    value = m.get("value")
-    spec = MeasurementSpec(m.get("name", ""), m.get("unit", ""), "", m.get("low"), m.get("high"))
-    return spec.judge(float("nan") if value is None else value, "").outcome.value

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -10,24 +11,27 @@ from bench.config.calibration_files import calibration_files
 from bench.reports.html import html_report
 from bench.reports.junit import junit_xml
 from bench.reports.markdown import markdown_report
-from bench.reports.sections import section_for
+from bench.reports.section import ReportSection
 from bench.safe_files import check_output, write_text_atomic
 from bench.text_safety import terminal_safe
+
+Sectioner = Callable[[dict[str, Any]], ReportSection | None]  # the procedure's own part of the report, if any
 
 REPORT_NAMES = ("result.json", "calibration.json", "calibration.h", "report.md", "report.html", "junit.xml")
 
 
-def readable_reports(result: dict[str, Any]) -> dict[str, str]:
+def readable_reports(result: dict[str, Any], section: Sectioner | None = None) -> dict[str, str]:
     """Everything but result.json, by file name: the calibration files (when there is a calibration) and
-    the Markdown, HTML and JUnit reports."""
+    the Markdown, HTML and JUnit reports, with the procedure's ``section`` (its descriptor's) in them."""
     files = calibration_files(result["calibration"], result) if result.get("calibration") is not None else {}
-    section = section_for(result)
+    section = section(result) if section is not None else None
     files.update({"report.md": markdown_report(result, section), "report.html": html_report(result, section),
                   "junit.xml": junit_xml(result)})
     return files
 
 
-def write_reports(run_dir: Path, result: dict[str, Any], *, log: Path | None = None) -> list[Path]:
+def write_reports(run_dir: Path, result: dict[str, Any], *, log: Path | None = None,
+                  section: Sectioner | None = None) -> list[Path]:
     """result.json first (the record of truth), then the calibration, then the readable reports.
 
     Every file is written atomically (whole or absent), never through a symbolic link and never over the
@@ -40,6 +44,6 @@ def write_reports(run_dir: Path, result: dict[str, Any], *, log: Path | None = N
     for name in REPORT_NAMES:
         check_output(run_dir / name, inputs=[log], label=f"the report file {terminal_safe(run_dir / name)}")
     written = [write_text_atomic(run_dir / "result.json", json.dumps(result, indent=2) + "\n", **options)]
-    for name, text in readable_reports(result).items():
+    for name, text in readable_reports(result, section).items():
         written.append(write_text_atomic(run_dir / name, text, **options))
     return written

@@ -4,20 +4,38 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from bench.log.schema import FIXTURE_STATE, MEASUREMENT, OPERATOR_PROMPT, PROCEDURE_EVENT
 from bench.run.operator import Operator, Prompt
 from bench.run.records import Measurement, MeasurementSpec, RunRecord
 
 
+class Fixture(Protocol):
+    """What the framework itself asks of a procedure's fixture (a jig, a light panel, an attitude fixture):
+    a name and, for :meth:`RunContext.fixture_state`, the unit's attitude when it knows it. Each procedure
+    uses the rest of its own fixture's interface."""
+
+    name: str
+
+    def attitude_quaternion(self) -> Any: ...  # body from lab, scalar first; None when the fixture cannot tell
+
+
 @dataclass
 class RunContext:
+    """What a step gets.
+
+    ``bus`` is the I2C bus every driver must be given: the station's transport wrapped so that each
+    transaction is recorded into the log (``/bus/transaction``, what a replay answers from) and a
+    transient error is retried and logged. A driver opened on anything else would talk to the unit
+    unrecorded, and the run could be neither verified nor replayed.
+    """
+
     clock: Any
     operator: Operator
     log: Any  # bench.log.runlog.RunLog
-    bus: Any  # the recording I2C bus every driver must use
-    fixture: Any  # the procedure's fixture (jig, panel)
+    bus: Any  # the recording, retrying I2C bus every driver must use (see above)
+    fixture: Fixture  # the procedure's fixture (jig, panel), as its descriptor's build returned it
     record: RunRecord
     specs: dict[str, MeasurementSpec]
     run_dir: Path

@@ -27,9 +27,8 @@ class Step:
 
 
 class Procedure(Protocol):
-    name: str  # as typed on the command line: "six-position"
+    name: str  # as typed on the command line (its descriptor's name)
     title: str
-    summary: str  # one line for `bench procedures`
 
     def steps(self) -> list[Step]: ...
 

@@ -4,7 +4,8 @@ A :class:`MeasurementSpec` is declared by the step that takes it (name, unit,
 what it means); its limits come from the limit files. Judging a value against
 its limits happens when the value is recorded, so a value outside its limits
 fails its step by itself. :func:`decide_outcome` reads a finished record and
-nothing else.
+nothing else; :func:`rejudge` decides a logged run again with it, and
+:func:`same_value` is the one tolerance a replay or re-analysis is held to.
 """
 
 from __future__ import annotations
@@ -121,3 +122,33 @@ def decide_outcome(record: RunRecord) -> Outcome:
     if any(m.outcome is not Outcome.PASS for m in record.measurements):
         return Outcome.FAIL
     return Outcome.PASS
+
+
+def same_value(a: float | None, b: float | None, rel: float = 1e-9) -> bool:
+    """Two values of one measurement agree: both absent (not finite), or within ``rel`` of the first (an
+    absolute ``rel`` below 1). Replays and re-analyses are held to the recording by this one rule."""
+    if a is None or b is None or not math.isfinite(a) or not math.isfinite(b):
+        return (a is None or not math.isfinite(a)) and (b is None or not math.isfinite(b))
+    return abs(a - b) <= rel * max(1.0, abs(a))
+
+
+def judge_logged(m: dict[str, Any]) -> Measurement:
+    """A logged measurement (its /measurement message) judged again against its logged limits."""
+    value = m.get("value")
+    spec = MeasurementSpec(m.get("name", ""), m.get("unit", ""), m.get("description", ""), m.get("low"), m.get("high"))
+    return spec.judge(float("nan") if value is None else value, m.get("step", ""))
+
+
+def rejudge(result: dict[str, Any], measurements: list[dict[str, Any]]) -> tuple[list[Measurement], Outcome]:
+    """A logged run decided again by the rule of a live run (:func:`decide_outcome`).
+
+    Each measurement is judged against its logged limits, and the outcome is decided from them with the
+    steps, error and abort the logged ``result`` gives. ``bench log verify`` holds the log's own verdict to
+    this; ``bench log reanalyze`` hands it recomputed values.
+    """
+    judged = [judge_logged(m) for m in measurements]
+    record = RunRecord(str(result.get("procedure", "")), "", "", "", 0.0)
+    record.steps = [StepRecord(s["name"], s.get("title", ""), Outcome(s["outcome"])) for s in result.get("steps", [])]
+    record.measurements = judged
+    record.error, record.aborted = result.get("error"), result.get("aborted")
+    return judged, decide_outcome(record)

@@ -38,6 +38,7 @@ from bench.log.schema import RESULT
 from bench.reports import write_reports
 from bench.reports.result import build_result
 from bench.run.context import RunContext
+from bench.run.descriptor import ProcedureDescriptor
 from bench.run.procedure import Procedure, declared_measurements
 from bench.run.recording_bus import RecordingBus
 from bench.run.records import Outcome, RunRecord, StepRecord, decide_outcome
@@ -54,6 +55,7 @@ DISK_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, e
 @dataclass
 class RunSetup:
     procedure: Procedure
+    descriptor: ProcedureDescriptor  # the procedure's default limits and report section
     out_root: Path
     serial: str
     station: str
@@ -115,7 +117,7 @@ def execute(setup: RunSetup) -> RunResult:
 def _execute(setup: RunSetup) -> RunResult:
     procedure = setup.procedure
     steps = procedure.steps()
-    specs = apply_limits(declared_measurements(procedure), procedure.name, setup.limit_overrides)
+    specs = apply_limits(declared_measurements(procedure), setup.descriptor.default_limits, setup.limit_overrides)
     clock = setup.clock
     started = clock.now()
     run_dir = make_run_dir(setup.out_root, started, procedure.name, setup.serial)
@@ -141,7 +143,7 @@ def _execute(setup: RunSetup) -> RunResult:
         _run_steps(ctx, steps, record, run_dir)
     finally:
         _cleanup(procedure, ctx)
-    return _finish(ctx, log, record, run_dir)
+    return _finish(ctx, log, record, run_dir, setup.descriptor)
 
 
 def _cleanup(procedure: Procedure, ctx: RunContext) -> None:
@@ -155,7 +157,8 @@ def _cleanup(procedure: Procedure, ctx: RunContext) -> None:
             ctx.event("cleanup_failed", f"cleanup after the run failed: {exc}", level="warning", show=False)
 
 
-def _finish(ctx: RunContext, log: RunLog, record: RunRecord, run_dir: Path) -> RunResult:
+def _finish(ctx: RunContext, log: RunLog, record: RunRecord, run_dir: Path,
+            descriptor: ProcedureDescriptor) -> RunResult:
     """The verdict, into the log and the reports; a full disk on the way makes it an ERROR that says so."""
     record.ended = ctx.clock.now()
     result = build_result(record, decide_outcome(record))
@@ -167,20 +170,20 @@ def _finish(ctx: RunContext, log: RunLog, record: RunRecord, run_dir: Path) -> R
         result = build_result(record, decide_outcome(record))
     outcome = Outcome(result["outcome"])
     result["log"] = {"file": log.path.name, "sha256": sha256_of(log.path)}
-    problem = _write_outputs(run_dir, result, log)
+    problem = _write_outputs(run_dir, result, log, descriptor)
     if problem is not None:
         outcome = Outcome.ERROR
     return RunResult(record, outcome, run_dir, result, output_error=problem, late_signal=take_pending())
 
 
-def _write_outputs(run_dir: Path, result: dict[str, Any], log: RunLog) -> str | None:
+def _write_outputs(run_dir: Path, result: dict[str, Any], log: RunLog, descriptor: ProcedureDescriptor) -> str | None:
     """Write the reports; on failure, one sentence, and no result.json left that contradicts the exit code.
 
     The log's own failure, when there was one, is the sentence (it came first and says what to do).
     """
     before = set(os.listdir(run_dir))
     try:
-        write_reports(run_dir, result)
+        write_reports(run_dir, result, section=descriptor.section)
     except OutputError as exc:
         problem = str(exc)
     except OSError as exc:  # a writer that is not atomic: what it began in the folder may be truncated

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bench.analysis import rotations, wahba
+from bench.analysis import rotations
 from bench.analysis.magnetometer import HardIronFitError, fit_hard_iron
 from bench.analysis.repeats import outliers
 from bench.analysis.stillness import StillnessThresholds
@@ -36,6 +36,7 @@ from drivers.i2c import I2CError, LinkFaultError, link_fault, link_name
 from drivers.mpu9250 import MPU9250, ImuConfig
 from fixtures.attitude_fixture import Pose
 from fixtures.light_panel import PanelLamp
+from procedures.attitude_check.analysis import field_body, field_magnitude_error_pct, pose_set_values, solve_pose
 from procedures.imu_stream import ImuStream, wait_until_still
 from procedures.sun_vector.procedure import SunVectorTest
 
@@ -97,7 +98,6 @@ class PoseResult:
 class AttitudeCheck:
     name = "attitude-check"
     title = "Attitude check: QUEST on the sun vector and the field against the fixture's poses"
-    summary = "Attitude check with QUEST (face sensors and AK8963) against the fixture's known poses"
 
     def __init__(self, faces: list[FaceWiring], lamps: list[PanelLamp], lamp: int, poses: tuple[Pose, ...],
                  lab_field_fixture_uT: np.ndarray, lab_field_source: str, mux_address: int = 0x70,
@@ -227,7 +227,7 @@ class AttitudeCheck:
                             "check the fixture and the axis markings on the unit")
 
     def _read_field(self, ctx: RunContext) -> np.ndarray:
-        """The mean of the configured number of AK8963 samples (µT, body frame), uncorrected.
+        """The configured number of AK8963 samples (µT, body frame, (n, 3)), uncorrected.
 
         The field at a still pose is constant, so the samples must agree within the noise; a set with one
         that does not (a byte corrupted on the link) is logged as a link fault and taken again whole, so the
@@ -237,7 +237,7 @@ class AttitudeCheck:
             fields = np.array(self._field_samples(ctx))
             bad = outliers(fields, level_fraction=MAG_LEVEL_FRACTION, floor=MAG_FLOOR_UT)
             if not bad:
-                return fields.mean(axis=0)
+                return fields
             ctx.event("link_fault", f"{link_name(ctx.bus)} corrupted magnetometer samples: {len(bad)} of "
                       f"{len(fields)} disagreed with the rest; reading them again.", level="warning", show=False,
                       reason="link_fault", evidence=fields[bad].tolist(), attempt=attempt + 1)
@@ -283,35 +283,29 @@ class AttitudeCheck:
         finally:
             ctx.fixture.switch(None)
         result.faces_used = [self.light.faces[i].spec.name for i in estimate.lit_faces]
-        raw = self._read_field(ctx)
-        cal = self.magnetometer_calibration
-        field_body = cal.correct(raw) if cal is not None else raw
-        result.field_raw_uT, result.field_body_uT = raw, field_body
+        samples = self._read_field(ctx)
+        raw, field = field_body(samples, None), field_body(samples, self.magnetometer_calibration)
+        result.field_raw_uT, result.field_body_uT = raw, field
         lab = self.lab_field_fixture_uT
-        result.field_error_deg = angle_deg(field_body, pose.body_from_fixture @ lab)
-        result.field_magnitude_error_pct = float(100 * (np.linalg.norm(field_body) / np.linalg.norm(lab) - 1))
+        result.field_error_deg = angle_deg(field, pose.body_from_fixture @ lab)
+        result.field_magnitude_error_pct = field_magnitude_error_pct(field, lab)
         truth_q = rotations.matrix_to_quaternion(pose.body_from_fixture)
-        if not estimate.determined:
-            result.reason = f"sun vector undetermined: {estimate.reason}"
-        else:
+        if estimate.determined:
             result.sun_body = estimate.direction_body
             result.sun_error_deg = angle_deg(estimate.direction_body, pose.body_from_fixture @ lamp.direction_fixture)
-            sigmas = np.radians([s.sun_sigma_deg, s.field_sigma_deg])
-            try:
-                solution = wahba.solve([estimate.direction_body, field_body], [lamp.direction_fixture, lab],
-                                       1.0 / sigmas ** 2, method="quest")
-            except wahba.WahbaError as exc:
-                result.reason = f"attitude undetermined: {exc}"
-            else:
-                result.estimate = solution.quaternion
-                result.error_deg = float(np.degrees(rotations.angle_between(solution.quaternion, truth_q)))
-                result.covariance_rad2 = solution.covariance
-                result.three_sigma_deg = float(3 * np.degrees(np.sqrt(np.trace(solution.covariance))))
-                result.loss = float(solution.loss)
+        solution = solve_pose(estimate, field, lamp.direction_fixture, lab, (s.sun_sigma_deg, s.field_sigma_deg),
+                              pose.body_from_fixture)
+        result.reason = solution.reason
+        if solution.quaternion is not None:
+            result.estimate = solution.quaternion
+            result.error_deg = solution.error_deg
+            result.covariance_rad2 = solution.covariance_rad2
+            result.three_sigma_deg = float(3 * np.degrees(np.sqrt(np.trace(solution.covariance_rad2))))
+            result.loss = solution.loss
         ctx.log.write(ATTITUDE_ESTIMATE, {
             "time": ctx.clock.now(), "pose": pose.name, "lamp": self.lamp,
             "sun_body": None if result.sun_body is None else result.sun_body.tolist(),
-            "sun_fixture": lamp.direction_fixture.tolist(), "field_body_uT": field_body.tolist(),
+            "sun_fixture": lamp.direction_fixture.tolist(), "field_body_uT": field.tolist(),
             "field_fixture_uT": lab.tolist(), "truth_quaternion": truth_q.tolist(),
             "estimate_quaternion": None if result.estimate is None else result.estimate.tolist(),
             "error_deg": result.error_deg,
@@ -329,11 +323,12 @@ class AttitudeCheck:
     # -- last step -------------------------------------------------------------------
     def judge(self, ctx: RunContext) -> None:
         errors = [r.error_deg for r in self.results if r.error_deg is not None]
-        rms = float(np.sqrt(np.mean(np.square(errors)))) if errors else float("nan")
-        magnitude = [abs(r.field_magnitude_error_pct) for r in self.results if r.field_magnitude_error_pct is not None]
-        ctx.measure("attitude.rms_error_deg", rms)
-        ctx.measure("attitude.poses_undetermined", sum(r.error_deg is None for r in self.results))
-        ctx.measure("attitude.field_magnitude_error_pct", max(magnitude) if magnitude else float("nan"))
+        values = pose_set_values([float("nan") if r.error_deg is None else r.error_deg for r in self.results],
+                                 [r.field_magnitude_error_pct for r in self.results
+                                  if r.field_magnitude_error_pct is not None])
+        for name, value in values.items():
+            ctx.measure(name, value)
+        rms = values["attitude.rms_error_deg"]
         cal = self.magnetometer_calibration
         lamp = self.light.lamps[self.lamp]
         ctx.record.data.update({

@@ -1,1 +1,5 @@
-"""The record procedure."""
+"""The streaming capture ('bench record'): one folder (procedure, replay, limits)."""
+
+from procedures.record.descriptor import DESCRIPTOR
+
+__all__ = ["DESCRIPTOR"]

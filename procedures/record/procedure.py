@@ -22,6 +22,7 @@ from drivers.mpu9250 import MPU9250, ImuConfig
 from drivers.tca9548a import TCA9548A
 from drivers.tcs34725 import RANGE_LADDER, TCS34725, dn40
 from procedures.imu_stream import ImuStream, log_lost_samples
+from procedures.record.analysis import acquisition_values
 
 LIGHT_SETTING = RANGE_LADDER[1]  # 154 ms, gain 1
 STATUS_INTERVAL_S = 1.0
@@ -34,7 +35,6 @@ MAG_RETRY_S = 0.001
 class RecordCapture:
     name = "record"
     title = "Streaming capture"
-    summary = "Record IMU (FIFO), magnetometer and light sensors into an MCAP log"
 
     def __init__(self, duration_s: float, rate_hz: float = 1000.0, imu_address: int = 0x68,
                  mux_address: int = 0x70, faces: list[FaceWiring] | None = None,
@@ -182,16 +182,15 @@ class RecordCapture:
         in_fifo = self.imu.fifo_count_bytes() // 14  # made during the last read, not lost
         elapsed = ctx.clock.now() - start
         cpu_s = time.process_time() - cpu_start
-        dropped = max(0, round(elapsed * rate - self.counts["imu"] - in_fifo) - 1)  # ±1 frame at the edges
+        values, dropped = acquisition_values(self.counts["imu"], in_fifo, elapsed, rate, self.counts["fifo_overflows"],
+                                             self.counts["mag_overflow"])
         self._status(ctx, elapsed, rate)
         if self.counts["link_faults"]:  # lost or corrupted samples say nothing about the unit: no verdict
             ctx.record.data.update({"duration_s": elapsed, "counts": dict(self.counts)})
             raise link_fault(ctx.bus, f"corrupted or lost IMU data {self.counts['link_faults']} times during the "
                              f"recording (every sample is in the log, the faulty ones marked by link_fault events)")
-        ctx.measure("record.imu_rate_error_pct", ((self.counts["imu"] + in_fifo) / elapsed / rate - 1.0) * 100.0)
-        ctx.measure("record.imu_dropped_samples", dropped)
-        ctx.measure("record.fifo_overflows", self.counts["fifo_overflows"])
-        ctx.measure("record.mag_overflow_samples", self.counts["mag_overflow"])
+        for name, value in values.items():
+            ctx.measure(name, value)
         ctx.record.data.update({"duration_s": elapsed, "imu_rate_hz": rate, "counts": dict(self.counts),
                                 "imu_dropped_samples": dropped, "capture_cpu_s": cpu_s,
                                 "capture_cpu_fraction_of_one_core": cpu_s / elapsed})

@@ -15,7 +15,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bench.analysis import six_position as analysis
 from bench.analysis.six_position import AXES, POSITIONS, Position
 from bench.analysis.stillness import StillnessThresholds, check_stillness, detect_orientation
 from bench.errors import HardwareError
@@ -26,6 +25,7 @@ from bench.run.records import MeasurementSpec
 from drivers.i2c import link_fault
 from drivers.mpu9250 import MPU9250, ImuConfig
 from procedures.imu_stream import ImuBatch, ImuStream, log_lost_samples, spoilt_error, wait_until_still
+from procedures.six_position.analysis import solve
 
 UP_AXIS_WORDS = {"+X": "+X", "-X": "−X", "+Y": "+Y", "-Y": "−Y", "+Z": "+Z", "-Z": "−Z"}
 
@@ -83,20 +83,9 @@ class PositionCapture:
         }
 
 
-def measurement_values(figures: analysis.SensorFigures, residuals_mg: np.ndarray) -> dict[str, float]:
-    """The procedure's measurements, by name, from the calibration's figures (also used by re-analysis)."""
-    values = {f"accel.zero_g_offset.{a}": float(figures.zero_g_offset_mg[i]) for i, a in enumerate(AXES)}
-    values.update({f"accel.sensitivity_error.{a}": float(figures.sensitivity_error_pct[i]) for i, a in enumerate(AXES)})
-    values.update({f"accel.cross_axis.{a}{b}": float(figures.cross_axis_pct[i, j])
-                   for i, a in enumerate(AXES) for j, b in enumerate(AXES) if i != j})
-    values["accel.max_position_residual"] = float(np.max(residuals_mg))
-    return values
-
-
 class SixPositionCalibration:
     name = "six-position"
     title = "Six-position accelerometer calibration"
-    summary = "Six-position accelerometer calibration of the MPU-9250"
 
     def __init__(self, capture_seconds: float = 2.0, settings: Settings | None = None, imu_address: int = 0x68):
         self.settings = settings or Settings(capture_seconds=capture_seconds)
@@ -258,14 +247,9 @@ class SixPositionCalibration:
     # -- step 8 ----------------------------------------------------------------------
     def solve(self, ctx: RunContext) -> None:
         lsb_per_g = self.settings.imu.accel_lsb_per_g
-        raw = np.vstack([c.samples.accel_counts for c in self.captures]).astype(float)
-        expected = np.vstack([np.tile(c.position.expected_g, (len(c.samples), 1)) for c in self.captures])
-        cal = analysis.fit(raw, expected)
-        figures = analysis.sensor_figures(cal, lsb_per_g)
-        means = np.array([c.samples.accel_counts.mean(axis=0) for c in self.captures])
-        targets = np.array([c.position.expected_g for c in self.captures])
-        residuals = analysis.position_residuals_mg(cal, means, targets)
-        for name, value in measurement_values(figures, residuals).items():
+        solution = solve([(c.samples.accel_counts, c.position.expected_g) for c in self.captures], lsb_per_g)
+        cal, figures, means, residuals = solution.calibration, solution.figures, solution.means, solution.residuals_mg
+        for name, value in solution.values.items():
             ctx.measure(name, value)
         positions = []
         for capture, calibrated, residual in zip(self.captures, cal.apply(means), residuals, strict=True):

@@ -29,8 +29,16 @@ from drivers.tca9548a import TCA9548A
 from drivers.tcs34725 import RANGE_LADDER, TCS34725, RgbcReading, dn40, measure_auto_many, measure_together
 from fixtures.light_panel import PanelLamp
 from procedures.repeat_readings import log_panel_link_faults, repeatable
-
-REFERENCE_SETTING = 1  # RANGE_LADDER index at which dark counts are judged: 154 ms, gain 1
+from procedures.sun_vector.analysis import (
+    REFERENCE_SETTING,
+    DarkFrame,
+    FaceReadings,
+    dark_frame,
+    face_values,
+    lamp_error_deg,
+    lamp_estimate,
+    set_values,
+)
 
 
 def _setting_text(setting: tuple[int, int]) -> str:
@@ -70,7 +78,6 @@ class FaceState:
 class SunVectorTest:
     name = "sun-vector"
     title = "Light-panel sun-vector test"
-    summary = "Light-panel sun-vector test with the TCS34725 face sensors"
 
     def __init__(self, faces: list[FaceWiring], lamps: list[PanelLamp], mux_address: int = 0x70,
                  responsivities: dict[str, float] | None = None, calibrate_faces: bool = False,
@@ -84,6 +91,7 @@ class SunVectorTest:
         self.lamp_results: list[dict] = []
         self.signals = np.full((len(faces), len(lamps)), np.nan)  # nominal-responsivity signals, for the fit
         self.saturated_readings = 0
+        self.dark = DarkFrame()
         self.setup_text = ("Mount the unit on the light-panel fixture in its reference orientation (body axes as the "
                            "station's body_from_fixture describes), close the panel's cover so no room light reaches "
                            "the faces, and press Enter.")
@@ -146,7 +154,9 @@ class SunVectorTest:
                 continue
             ctx.event("sensor_missing", face.problem, level="warning", face=face.spec.name)
         mux.select(None)
-        ctx.measure("light.sensors_unidentified", sum(f.sensor is None for f in self.faces))
+        identified = face_values([f.spec.name for f in self.faces], [f.sensor is not None for f in self.faces],
+                                 DarkFrame())
+        ctx.measure("light.sensors_unidentified", identified["light.sensors_unidentified"])
         ctx.event("responsivity", f"Face responsivities: {self.responsivity_source}.", show=False,
                   responsivities={f.spec.name: f.responsivity for f in self.faces}, source=self.responsivity_source)
 
@@ -165,7 +175,8 @@ class SunVectorTest:
         panel.switch(None)
         ctx.fixture_state("all off", 1, self._lit_state(panel))
         faces = self._usable
-        for index, setting in enumerate(RANGE_LADDER):  # every face integrates at once
+        clears: dict[tuple[str, int, int], list[int]] = {}
+        for setting in RANGE_LADDER:  # every face integrates at once
             taken = self._dark_set(ctx, setting, self.settings.dark_readings)
             sets = repeatable(ctx, [f.spec.name for f in faces], taken,
                               lambda k, setting=setting: self._dark_set(ctx, setting, k),
@@ -173,13 +184,16 @@ class SunVectorTest:
             for face, bucket in zip(faces, sets, strict=True):
                 for t, reading in bucket:
                     self._log_reading(ctx, face, reading, "dark", None, at=t)
-                clears = [r.clear for _, r in bucket]
-                face.dark_mean[index] = float(np.mean(clears))
-                face.dark_sigma[index] = float(np.std(clears, ddof=1))
-        self._pool_noise()
+                clears[(face.spec.name, *setting)] = [r.clear for _, r in bucket]
+        self.dark = dark_frame(clears, [f.spec.name for f in faces])
+        for face in faces:
+            for index, setting in enumerate(RANGE_LADDER):
+                face.dark_mean[index] = self.dark.mean[(face.spec.name, *setting)]
+                face.dark_sigma[index] = self.dark.sigma[(face.spec.name, *setting)]
+        values = face_values([f.spec.name for f in self.faces], [f.sensor is not None for f in self.faces],
+                             self.dark)
         for face in self.faces:
-            value = face.dark_mean.get(REFERENCE_SETTING, float("nan"))
-            ctx.measure(f"light.dark_counts.{face.spec.name}", value)
+            ctx.measure(f"light.dark_counts.{face.spec.name}", values[f"light.dark_counts.{face.spec.name}"])
 
     def _dark_set(self, ctx: RunContext, setting: tuple[int, int], count: int) -> list[list[TimedReading]]:
         """``count`` dark readings of every face at one setting, each with the time it was taken."""
@@ -191,21 +205,14 @@ class SunVectorTest:
                 bucket.append(TimedReading(ctx.clock.now(), reading))
         return sets
 
-    def _pool_noise(self) -> None:
-        """Use at least the faces' pooled noise at each setting: a few readings can understate one face's."""
-        for index in range(len(RANGE_LADDER)):
-            faces = self._usable
-            for face, sigma in zip(faces, sv.pooled_dark_sigma([f.dark_sigma[index] for f in faces]), strict=True):
-                face.dark_sigma[index] = sigma
-
     @staticmethod
     def _lit_state(panel) -> str:
         lit = panel.controller.lit()
         return "all off" if lit is None else f"lamp {lit}"
 
     # -- step 3 --------------------------------------------------------------------
-    def read_faces(self, ctx: RunContext, lamp: int) -> dict[str, tuple[float, float, bool, dict]]:
-        """Per usable face: (signal, sigma, usable, details), signals in normalised clear units (counts / CPL).
+    def read_faces(self, ctx: RunContext, lamp: int) -> dict[str, tuple[FaceReadings, dict]]:
+        """Per usable face: its readings under the lamp, and their details for the result.
 
         The faces auto-range and integrate together; each then takes further
         readings at the setting it settled on, and their mean is kept.
@@ -234,33 +241,29 @@ class SunVectorTest:
             for r in bucket:
                 self._log_reading(ctx, face, r, "lamp", lamp)
             saturated = any(r.saturated for r in bucket)
-            clears = [r.clear for r in bucket]
-            signal, sigma = sv.face_signal(clears, face.dark_mean[index], face.dark_sigma[index],
-                                           self.settings.dark_readings, first.counts_per_lux)
+            clears = tuple(r.clear for r in bucket)
             details = {"clear": float(np.mean(clears)), "dark": face.dark_mean[index], "atime": first.atime,
                        "gain": first.gain, "saturated": saturated}
-            out[face.spec.name] = (signal, sigma, not saturated, details)
+            out[face.spec.name] = (FaceReadings(clears, first.atime, first.gain, saturated), details)
         return out
 
     def measure_sun(self, ctx: RunContext, lamp: int) -> tuple[sv.SunEstimate, dict]:
         """Read every face under the lamp that is lit and estimate the sun vector (body frame); returns the
         estimate and the per-face details (signals in normalised clear units, responsivity-corrected)."""
-        normals = np.array([f.spec.normal_body for f in self.faces])
-        signals = np.zeros(len(self.faces))
-        sigmas = np.ones(len(self.faces))
-        usable = np.zeros(len(self.faces), bool)
-        details = {}
         read = self.read_faces(ctx, lamp)
+        result = lamp_estimate([(f.spec.name, f.spec.normal_body) for f in self.faces],
+                               {name: readings for name, (readings, _) in read.items()}, self.dark,
+                               {f.spec.name: f.responsivity for f in self.faces}, self.settings.dark_readings,
+                               self.settings.threshold_sigma)
+        self.saturated_readings += result.saturated
+        details = {}
         for i, face in enumerate(self.faces):
-            if face.sensor is None:
+            if face.spec.name not in read:
                 continue
-            signal, sigma, ok, detail = read[face.spec.name]
-            self.saturated_readings += int(detail["saturated"])
-            self.signals[i, lamp] = signal if ok else np.nan
-            signals[i], sigmas[i], usable[i] = signal / face.responsivity, sigma / face.responsivity, ok
-            details[face.spec.name] = {**detail, "signal": signals[i], "sigma": sigmas[i]}
-        estimate = sv.estimate_sun_vector(normals, signals, sigmas, self.settings.threshold_sigma, usable)
-        return estimate, details
+            readings, detail = read[face.spec.name]
+            self.signals[i, lamp] = np.nan if readings.saturated else result.nominal[face.spec.name]
+            details[face.spec.name] = {**detail, "signal": result.signals[i], "sigma": result.sigmas[i]}
+        return result.estimate, details
 
     def switch_checked(self, ctx: RunContext, lamp: int) -> None:
         """Light one lamp alone and check that the controller says so."""
@@ -278,7 +281,7 @@ class SunVectorTest:
             self.switch_checked(ctx, lamp.index)
             estimate, details = self.measure_sun(ctx, lamp.index)
             truth = panel.direction_body(lamp.index)
-            error = sv.angle_deg(estimate.direction_body, truth) if estimate.determined else float("nan")
+            error = lamp_error_deg(estimate, truth)
             entry = {
                 "index": lamp.index, "direction_fixture": lamp.direction_fixture.tolist(),
                 "truth_body": truth.tolist(),
@@ -312,11 +315,11 @@ class SunVectorTest:
     # -- step 4 --------------------------------------------------------------------
     def judge(self, ctx: RunContext) -> None:
         errors = [e["error_deg"] for e in self.lamp_results if e["error_deg"] is not None]
-        rms = float(np.sqrt(np.mean(np.square(errors)))) if errors else float("nan")
-        undetermined = sum(e["error_deg"] is None for e in self.lamp_results)
-        ctx.measure("light.rms_error_deg", rms)
-        ctx.measure("light.lamps_undetermined", undetermined)
-        ctx.measure("light.saturated_readings", self.saturated_readings)
+        values = set_values([float("nan") if e["error_deg"] is None else e["error_deg"] for e in self.lamp_results],
+                            self.saturated_readings)
+        for name, value in values.items():
+            ctx.measure(name, value)
+        rms = values["light.rms_error_deg"]
         data = {
             "lamps": self.lamp_results,
             "faces": self.faces_data(),

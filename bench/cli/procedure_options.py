@@ -1,0 +1,90 @@
+"""A procedure's command-line options, made from its descriptor's options dataclass.
+
+Each procedure's flags exist only under ``bench run <name>`` (and its alias), so
+``argparse`` itself refuses a flag of another procedure; :class:`BenchParser`
+turns that refusal, and an unknown procedure name, into the one sentence a
+technician needs (exit 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from collections.abc import Iterable
+from typing import Any
+
+from bench.errors import ConfigError
+from bench.run.descriptor import ProcedureDescriptor, option_fields, unknown_procedure
+
+
+class BenchParser(argparse.ArgumentParser):
+    """argparse, with the procedures' own sentences for the two mistakes it cannot word well."""
+
+    descriptors: list[ProcedureDescriptor] = []  # set on the top parser by the command line
+
+    def _check_value(self, action: argparse.Action, value: Any) -> None:
+        if isinstance(action, argparse._SubParsersAction) and action.dest == "procedure" and \
+                value not in action.choices:
+            raise unknown_procedure(value, list(action.choices))
+        super()._check_value(action, value)
+
+    def parse_args(self, args=None, namespace=None):  # type: ignore[override]
+        parsed, extras = self.parse_known_args(args, namespace)
+        if extras:
+            foreign = foreign_option(extras, getattr(parsed, "procedure", None), self.descriptors)
+            if foreign is not None:
+                raise foreign
+            self.error(f"unrecognized arguments: {' '.join(extras)}")
+        return parsed
+
+
+def foreign_option(extras: Iterable[str], procedure: str | None,
+                   descriptors: list[ProcedureDescriptor]) -> ConfigError | None:
+    """The sentence for a flag that belongs to other procedures than the one being run, if that is the mistake."""
+    for word in extras:
+        flag = word.split("=", 1)[0]
+        owners = [d.name for d in descriptors if flag in flags(d) and d.name != procedure]
+        if word.startswith("--") and owners:
+            plural = "s" if len(owners) > 1 else ""
+            return ConfigError(f"{flag} belongs to the {' and '.join(owners)} procedure{plural}")
+    return None
+
+
+def flags(descriptor: ProcedureDescriptor) -> list[str]:
+    return [f.metadata["flag"] for f in option_fields(descriptor.options)]
+
+
+def add_options(parser: argparse.ArgumentParser, descriptor: ProcedureDescriptor) -> None:
+    """One flag per field of the descriptor's options dataclass, its value stored under the field's name."""
+    for f in option_fields(descriptor.options):
+        meta = f.metadata
+        default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+        kwargs: dict[str, Any] = {"dest": f.name, "help": meta["help"]}
+        if isinstance(default, bool):
+            kwargs["action"] = "store_true"
+        elif isinstance(default, tuple):
+            kwargs.update(action="append", type=meta["parse"], default=None, metavar=meta["metavar"])
+        else:
+            kwargs.update(type=meta["parse"], default=default, metavar=meta["metavar"])
+            kwargs["help"] += f" (default {default:g})" if isinstance(default, float) else ""
+        parser.add_argument(meta["flag"], **kwargs)
+
+
+def options_from_args(descriptor: ProcedureDescriptor, args: argparse.Namespace) -> Any:
+    """The descriptor's options dataclass filled in from the parsed command line."""
+    values = {}
+    for f in option_fields(descriptor.options):
+        value = getattr(args, f.name, None)
+        if value is not None:
+            values[f.name] = tuple(value) if isinstance(value, list) else value
+    return descriptor.options(**values)
+
+
+def emulation_only_flags(descriptor: ProcedureDescriptor, options: Any) -> list[str]:
+    """The emulation-only flags ``options`` sets (refused on a real station)."""
+    return [f.metadata["flag"] for f in option_fields(descriptor.options)
+            if f.metadata.get("emulation_only") and getattr(options, f.name)]
+
+
+def emulation_only_names(descriptor: ProcedureDescriptor) -> list[str]:
+    return [f.metadata["flag"] for f in option_fields(descriptor.options) if f.metadata.get("emulation_only")]

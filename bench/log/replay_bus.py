@@ -1,0 +1,120 @@
+"""The replay's stand-ins for the hardware and the technician: bus, clock and operator from a log.
+
+The replay bus answers the drivers' transactions from the recording, in
+order, and refuses anything else: when the drivers ask for something the
+recording does not hold (a changed register sequence), the run stops as
+ERROR naming the transaction, what was asked and what was recorded. The
+run's clock follows the log: each replayed transaction sets it to the times
+the recording gives, and waiting in between adds what is waited. The
+technician's answers come from the log too.
+"""
+
+from __future__ import annotations
+
+import base64
+from typing import Any
+
+from bench.errors import HardwareError, OperatorAbort
+from bench.run.operator import Prompt
+from drivers.i2c import BusDisconnected, I2CError, I2CNack, I2CTimeout
+
+
+class ReplayDivergence(HardwareError):
+    """The drivers asked for a transaction the recording does not hold."""
+
+
+class ReplayClock:
+    """The run's clock in a replay.
+
+    A wait ends no earlier than the recording's next transaction began (within
+    a second): on a real-time recording the procedure decided what to do next
+    at about that moment, late by the host's scheduling, and deciding at the
+    same clock value is what makes it decide the same way.
+    """
+
+    is_virtual = True
+    CATCH_UP_S = 1.0
+
+    def __init__(self, start: float):
+        self._now = start
+        self.next_recorded = lambda: None  # the replay bus tells when its next transaction began
+
+    def now(self) -> float:
+        return self._now
+
+    def sleep(self, seconds: float) -> None:
+        if seconds > 0:
+            target = self._now + seconds
+            upcoming = self.next_recorded()
+            if upcoming is not None and target < upcoming < target + self.CATCH_UP_S:
+                target = upcoming
+            self._now = target
+
+    def advance(self, seconds: float) -> None:
+        self.sleep(seconds)
+
+    def follow(self, t: float) -> None:
+        """The recording says it is ``t`` now (never backwards)."""
+        self._now = max(self._now, t)
+
+
+def _describe(address: int, write: bytes, read_length: int) -> str:
+    return f"address 0x{address:02x}, write [{write.hex(' ') or 'nothing'}], read {read_length} bytes"
+
+
+class ReplayBus:
+    def __init__(self, transactions: list[dict[str, Any]], clock: ReplayClock, max_read_bytes: int = 252):
+        self.transactions = transactions
+        self.clock = clock
+        self.max_read_bytes = max_read_bytes
+        self.position = 0
+        clock.next_recorded = self.next_start
+
+    def next_start(self) -> float | None:
+        return self.transactions[self.position]["time"] if self.position < len(self.transactions) else None
+
+    def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
+        k = self.position
+        asked = _describe(address, bytes(write), read_length)
+        if k >= len(self.transactions):
+            raise ReplayDivergence(f"replay transaction {k}: the drivers asked for {asked}, but the recording ends "
+                                   f"after {len(self.transactions)} transactions")
+        rec = self.transactions[k]
+        rec_write = base64.b64decode(rec["write"])
+        if (rec["address"], rec_write, rec["read_length"]) != (address, bytes(write), read_length):
+            raise ReplayDivergence(
+                f"replay transaction {k}: the drivers asked for {asked}, but the recording holds "
+                f"{_describe(rec['address'], rec_write, rec['read_length'])}: the drivers' register sequence has "
+                "changed since the recording")
+        self.position += 1
+        self.clock.follow(rec["time"])
+        self.clock.follow(rec.get("end", rec["time"]))
+        status = rec["status"]
+        if status == "ok":
+            return base64.b64decode(rec["read"])
+        error = {"nack": I2CNack, "timeout": I2CTimeout, "disconnected": BusDisconnected}.get(status, I2CError)
+        raise error(rec.get("error") or f"recorded {status}", address)
+
+    def close(self) -> None:
+        pass
+
+
+class ReplayOperator:
+    """Gives the recorded answers, prompt by prompt; prints what a console operator would when given one."""
+
+    def __init__(self, prompts: list[dict[str, Any]], console=None):
+        self.answers = [p.get("answer") for p in prompts]
+        self.console = console
+
+    def say(self, text: str, level: str = "info") -> None:
+        if self.console is not None:
+            self.console.print(text, markup=False)
+
+    def ask(self, prompt: Prompt) -> str:
+        answer = self.answers.pop(0) if self.answers else prompt.default
+        if answer is None:  # the recording's technician stopped here
+            raise OperatorAbort("the recorded run was stopped at this prompt")
+        return answer
+
+    def status(self, text: str) -> None:
+        pass

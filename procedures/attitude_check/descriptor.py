@@ -1,0 +1,31 @@
+"""The attitude check as the framework sees it: its options and its entries."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from bench.run.descriptor import ProcedureDescriptor, lazy, option
+from procedures.sun_vector.descriptor import CALIBRATION_HELP
+
+
+@dataclass(frozen=True)
+class AttitudeCheckOptions:
+    calibration: tuple[Path, ...] = option((), "--calibration", CALIBRATION_HELP, parse=Path)
+    calibrate_magnetometer: bool = option(False, "--calibrate-magnetometer",
+                                          "fit the AK8963's hard iron to the poses' fields (a sphere fit) and write "
+                                          "it to calibration.json for the next run")
+
+
+DESCRIPTOR = ProcedureDescriptor(
+    name="attitude-check",
+    summary="Attitude check: QUEST on the face sensors' sun vector and the AK8963's field against the fixture's "
+            "known poses",
+    options=AttitudeCheckOptions,
+    build=lazy("procedures.attitude_check.build:build"),
+    rebuild=lazy("procedures.attitude_check.replay:rebuild"),
+    reanalyse=lazy("procedures.attitude_check.analysis:reanalyse"),
+    report_section=lazy("procedures.attitude_check.report:attitude_check_section"),
+    key_results=("attitude.rms_error_deg", "attitude.poses_undetermined", "attitude.field_magnitude_error_pct"),
+    default_limits=Path(__file__).resolve().parent / "limits.toml",
+)

@@ -1,0 +1,30 @@
+"""The streaming capture as the framework sees it: its options and its entries (also 'bench record')."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from bench.run.descriptor import ProcedureDescriptor, lazy, option
+
+MAX_DURATION_S = 24 * 3600.0
+MIN_RATE_HZ, MAX_RATE_HZ = 4.0, 1000.0  # the MPU-9250's output rate: 1 kHz / (1 + divider), divider 0..255
+
+
+@dataclass(frozen=True)
+class RecordOptions:
+    duration_s: float = option(10.0, "--duration", "how long to record (s)", metavar="S", parse=float)
+    rate_hz: float = option(1000.0, "--rate", "IMU output rate (4..1000 Hz)", metavar="HZ", parse=float)
+
+
+DESCRIPTOR = ProcedureDescriptor(
+    name="record",
+    summary="Streaming capture of IMU (FIFO), magnetometer and light sensors into an MCAP log (also 'bench record')",
+    options=RecordOptions,
+    build=lazy("procedures.record.build:build"),
+    check=lazy("procedures.record.build:check"),
+    rebuild=lazy("procedures.record.replay:rebuild"),
+    key_results=("record.imu_dropped_samples", "record.imu_rate_error_pct"),
+    default_limits=Path(__file__).resolve().parent / "limits.toml",
+    alias="record",
+)

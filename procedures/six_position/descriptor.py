@@ -1,0 +1,37 @@
+"""The six-position procedure as the framework sees it: its options and its entries."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from bench.run.descriptor import ProcedureDescriptor, lazy, option
+
+MIN_CAPTURE_S = 0.01  # ten samples at the IMU's 1 kHz, at the least
+MAX_CAPTURE_S = 600.0
+MISTAKE_KINDS = ("wrong-face", "bump")
+
+
+@dataclass(frozen=True)
+class SixPositionOptions:
+    capture_seconds: float = option(2.0, "--capture-seconds", "capture time per position (s)", parse=float)
+    emulate_mistake: tuple[str, ...] = option(
+        (), "--emulate-mistake", "emulation only: the emulated technician makes a mistake at position N (KIND: "
+        "wrong-face or bump); may be repeated", metavar="KIND=N", parse=str,
+        emulation_only=True)
+
+
+DESCRIPTOR = ProcedureDescriptor(
+    name="six-position",
+    summary="Six-position accelerometer calibration of the MPU-9250 (seed Table 1, 12 parameters by least squares)",
+    options=SixPositionOptions,
+    build=lazy("procedures.six_position.build:build"),
+    check=lazy("procedures.six_position.build:check"),
+    rebuild=lazy("procedures.six_position.replay:rebuild"),
+    reanalyse=lazy("procedures.six_position.analysis:reanalyse"),
+    report_section=lazy("procedures.six_position.report:six_position_section"),
+    key_results=("accel.zero_g_offset.x", "accel.zero_g_offset.y", "accel.zero_g_offset.z",
+                 "accel.sensitivity_error.x", "accel.sensitivity_error.y", "accel.sensitivity_error.z",
+                 "accel.max_position_residual"),
+    default_limits=Path(__file__).resolve().parent / "limits.toml",
+)
