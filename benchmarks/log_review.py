@@ -22,6 +22,7 @@ from mcap.reader import make_reader
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+import procedures  # noqa: E402
 from bench.log.campaign import campaign  # noqa: E402
 from bench.log.logfile import iter_topic, summarise  # noqa: E402
 from bench.log.reanalysis import reanalyze  # noqa: E402
@@ -29,9 +30,10 @@ from bench.log.runlog import RunLog  # noqa: E402
 from bench.log.schema import IMU_SAMPLE  # noqa: E402
 from bench.run.clock import VirtualClock  # noqa: E402
 from bench.run.runner import execute  # noqa: E402
-from bench.run.session import ProcedureOptions, emulated_setup  # noqa: E402
+from bench.run.session import emulated_setup  # noqa: E402
 from fixtures import DEFAULT_PROFILE  # noqa: E402
 from fixtures.profile import load_profile  # noqa: E402
+from procedures.six_position.descriptor import SixPositionOptions  # noqa: E402
 
 
 def mcap_summary(path: Path) -> None:
@@ -69,8 +71,8 @@ def main() -> None:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        setup, _ = emulated_setup("six-position", load_profile(DEFAULT_PROFILE), tmp / "runs", seed=1,
-                                  options=ProcedureOptions(capture_seconds=2.0))
+        setup, _ = emulated_setup(procedures.get("six-position"), load_profile(DEFAULT_PROFILE), tmp / "runs", seed=1,
+                                  options=SixPositionOptions(capture_seconds=2.0))
         result = execute(setup)
         small = result.run_dir / "run.mcap"
         big = tmp / "big.mcap"
@@ -82,13 +84,13 @@ def main() -> None:
               f"{big.stat().st_size / small.stat().st_size:.0f}x the size); baseline, mcap's unchecked summary "
               f"and metadata: {b_small * 1e3:.2f} ms and {b_big * 1e3:.2f} ms")
         duration = result.record.ended - result.record.started
-        t = best_of(lambda: reanalyze(small), 3)
+        t = best_of(lambda: reanalyze(small, procedures.find), 3)
         print(f"bench log reanalyze (six-position, {duration:.1f} s of run): {t:.2f} s, "
               f"{duration / t:.0f}x real time (target >= 200x)")
-        sun_setup, _ = emulated_setup("sun-vector", load_profile(DEFAULT_PROFILE), tmp / "runs", seed=1)
+        sun_setup, _ = emulated_setup(procedures.get("sun-vector"), load_profile(DEFAULT_PROFILE), tmp / "runs", seed=1)
         sun = execute(sun_setup)
         sun_duration = sun.record.ended - sun.record.started
-        t = best_of(lambda: reanalyze(sun.run_dir / "run.mcap"), 3)
+        t = best_of(lambda: reanalyze(sun.run_dir / "run.mcap", procedures.find), 3)
         print(f"bench log reanalyze (sun-vector, {sun_duration:.1f} s of run): {t:.2f} s, "
               f"{sun_duration / t:.0f}x real time")
         t0 = time.perf_counter()
@@ -105,7 +107,7 @@ def main() -> None:
             (folder / f"run{i:05d}").mkdir()
             shutil.copy(small, folder / f"run{i:05d}" / "run.mcap")
         t0 = time.perf_counter()
-        rows = campaign(folder)
+        rows = campaign(folder, procedures.key_results)
         dt = time.perf_counter() - t0
         print(f"bench log campaign: {len(rows)} runs in {dt:.2f} s, {len(rows) / dt:,.0f} runs/s (all cores)")
 

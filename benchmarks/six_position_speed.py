@@ -19,6 +19,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+import procedures  # noqa: E402
 from bench.log.runlog import RunLog  # noqa: E402
 from bench.run.recording_bus import RecordingBus  # noqa: E402
 from bench.run.runner import execute  # noqa: E402
@@ -31,7 +32,7 @@ from procedures.imu_stream import ImuStream  # noqa: E402
 
 
 def whole_run(out: Path) -> None:
-    setup, _ = emulated_setup("six-position", load_profile(DEFAULT_PROFILE), out, seed=1)
+    setup, _ = emulated_setup(procedures.get("six-position"), load_profile(DEFAULT_PROFILE), out, seed=1)
     wall0 = time.perf_counter()
     result = execute(setup)
     wall = time.perf_counter() - wall0

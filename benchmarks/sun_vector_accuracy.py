@@ -21,18 +21,20 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+import procedures  # noqa: E402
 from bench.run.runner import execute  # noqa: E402
-from bench.run.session import ProcedureOptions, emulated_setup  # noqa: E402
+from bench.run.session import emulated_setup  # noqa: E402
 from fixtures import PROFILES_DIR  # noqa: E402
 from fixtures.profile import load_profile  # noqa: E402
+from procedures.sun_vector.descriptor import SunVectorOptions  # noqa: E402
 
 
 def lamp_errors(result) -> list[float]:
     return [lamp["error_deg"] for lamp in result.record.data["lamps"] if lamp["error_deg"] is not None]
 
 
-def run(profile, out: Path, seed: int, options: ProcedureOptions):
-    setup, _ = emulated_setup("sun-vector", profile, out, seed=seed, options=options)
+def run(profile, out: Path, seed: int, options: SunVectorOptions):
+    setup, _ = emulated_setup(procedures.get("sun-vector"), profile, out, seed=seed, options=options)
     wall0 = time.perf_counter()
     result = execute(setup)
     return result, time.perf_counter() - wall0
@@ -42,11 +44,11 @@ def study(name: str, seeds: int, out: Path) -> None:
     profile = load_profile(PROFILES_DIR / name)
     uncalibrated, calibrated, walls = [], [], []
     for seed in range(seeds):
-        first, wall = run(profile, out, seed, ProcedureOptions(calibrate_faces=True))
+        first, wall = run(profile, out, seed, SunVectorOptions(calibrate_faces=True))
         walls.append(wall)
         uncalibrated += lamp_errors(first)
         second, wall = run(profile, out, 1000 + seed,
-                           ProcedureOptions(calibration=(first.run_dir / "calibration.json",)))
+                           SunVectorOptions(calibration=(first.run_dir / "calibration.json",)))
         walls.append(wall)
         calibrated += lamp_errors(second)
     for label, errors in (("uncalibrated", uncalibrated), ("calibrated", calibrated)):

@@ -12,10 +12,13 @@ from pathlib import Path
 
 import pytest
 
+import procedures
 from bench.run.runner import execute
-from bench.run.session import ProcedureOptions, emulated_setup
+from bench.run.session import emulated_setup
 from fixtures import DEFAULT_PROFILE
 from fixtures.profile import load_profile
+from procedures.six_position.descriptor import SixPositionOptions
+from procedures.sun_vector.descriptor import SunVectorOptions
 
 DATA = Path(__file__).parent / "data"
 
@@ -31,8 +34,8 @@ def _profile(profile):
 def emulated_run(out: Path, profile=DEFAULT_PROFILE, seed: int = 7, script=None, operator=None,
                  capture_seconds: float = 1.0, limit_overrides=()):
     """A six-position run on the emulated bench (1 s captures to keep the suite quick)."""
-    setup, bench = emulated_setup("six-position", _profile(profile), out, seed=seed, operator=operator,
-                                  script=script, options=ProcedureOptions(capture_seconds=capture_seconds),
+    setup, bench = emulated_setup(procedures.get("six-position"), _profile(profile), out, seed=seed, operator=operator,
+                                  script=script, options=SixPositionOptions(capture_seconds=capture_seconds),
                                   limit_overrides=limit_overrides)
     return execute(setup), bench
 
@@ -40,8 +43,8 @@ def emulated_run(out: Path, profile=DEFAULT_PROFILE, seed: int = 7, script=None,
 def emulated_sun_run(out: Path, profile=DEFAULT_PROFILE, seed: int = 7, calibrate_faces: bool = False,
                      calibration: Path | None = None, operator=None, bench_hook=None):
     """A sun-vector run on the emulated bench; ``bench_hook`` may alter the bench before it starts."""
-    setup, bench = emulated_setup("sun-vector", _profile(profile), out, seed=seed, operator=operator,
-                                  options=ProcedureOptions(calibrate_faces=calibrate_faces,
+    setup, bench = emulated_setup(procedures.get("sun-vector"), _profile(profile), out, seed=seed, operator=operator,
+                                  options=SunVectorOptions(calibrate_faces=calibrate_faces,
                                                            calibration=() if calibration is None else (calibration,)))
     if bench_hook is not None:
         bench_hook(bench)

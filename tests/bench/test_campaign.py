@@ -6,6 +6,7 @@ import shutil
 
 import pytest
 
+import procedures
 from bench.cli.app import main
 from bench.log import campaign as campaign_module
 from bench.log.campaign import campaign, campaign_document, find_logs
@@ -74,7 +75,7 @@ def test_anything_raised_while_reading_one_log_is_that_logs_row(tmp_path, monkey
         return real(path)
 
     monkeypatch.setattr(campaign_module, "summarise", summarise)
-    rows = {os.path.basename(r.file): r for r in campaign(tmp_path, workers=1)}
+    rows = {os.path.basename(r.file): r for r in campaign(tmp_path, procedures.key_results, workers=1)}
     assert rows["good.mcap"].outcome == "PASS"
     assert rows["bad.mcap"].outcome == "UNREADABLE"
     if isinstance(exc, PermissionError):
@@ -86,7 +87,7 @@ def test_anything_raised_while_reading_one_log_is_that_logs_row(tmp_path, monkey
 def test_a_log_the_user_may_not_read_is_named_as_such(tmp_path, monkeypatch):
     shutil.copy(SIX, tmp_path / "locked.mcap")
     monkeypatch.setattr("bench.log.values.os.access", lambda path, mode: False)  # the tests run as root
-    (row,) = campaign(tmp_path, workers=1)
+    (row,) = campaign(tmp_path, procedures.key_results, workers=1)
     assert row.outcome == "UNREADABLE"
     assert row.note.startswith(f"cannot read {tmp_path / 'locked.mcap'}: permission denied;")
 
@@ -143,7 +144,7 @@ def test_a_folder_that_cannot_be_listed_is_a_row(tmp_path, monkeypatch):
         return real(path)
 
     monkeypatch.setattr(campaign_module.os, "scandir", scandir)
-    rows = campaign(tmp_path, workers=1)
+    rows = campaign(tmp_path, procedures.key_results, workers=1)
     assert [r.outcome for r in rows] == ["PASS", "UNREADABLE"]
     assert rows[1].note == f"cannot list the folder {tmp_path / 'locked'}: Permission denied"
-    assert campaign_document(rows)["unreadable"] == 1
+    assert campaign_document(rows, procedures.key_results)["unreadable"] == 1

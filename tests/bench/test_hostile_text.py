@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 
+import procedures
 from bench.cli.app import main
 from bench.reports import write_reports
 
@@ -186,6 +187,7 @@ def test_a_logged_name_that_looks_like_mathtext_is_drawn_not_parsed(runs, tmp_pa
     result = json.loads((runs["markup"][0] / "result.json").read_text())
     for p in result["data"]["positions"]:
         p["key"] = "$\\frac{$ " + p["key"]
-    written = write_reports(tmp_path, result, log=runs["markup"][0] / "run.mcap")
+    written = write_reports(tmp_path, result, log=runs["markup"][0] / "run.mcap",
+                            section=procedures.get("six-position").section)
     assert {p.name for p in written} >= {"report.html", "report.md", "junit.xml"}
     assert "data:image/png;base64," in (tmp_path / "report.html").read_text()

@@ -1,5 +1,6 @@
 import pytest
 
+import procedures
 from bench.config.limits import apply_limits
 from bench.errors import ConfigError
 from bench.run.procedure import declared_measurements
@@ -11,7 +12,7 @@ def specs():
 
 
 def test_defaults_are_the_datasheet_limits():
-    limits = apply_limits(specs(), "six-position")
+    limits = apply_limits(specs(), procedures.get("six-position").default_limits)
     assert (limits["accel.zero_g_offset.x"].low, limits["accel.zero_g_offset.x"].high) == (-60.0, 60.0)
     assert (limits["accel.zero_g_offset.z"].low, limits["accel.zero_g_offset.z"].high) == (-80.0, 80.0)
     assert limits["accel.sensitivity_error.y"].high == 3.0
@@ -23,7 +24,7 @@ def test_defaults_are_the_datasheet_limits():
 def test_an_override_file_changes_only_what_it_names(tmp_path):
     f = tmp_path / "station_limits.toml"
     f.write_text('["accel.zero_g_offset.z"]\nunit = "mg"\nlow = -20.0\nhigh = 20.0\n')
-    limits = apply_limits(specs(), "six-position", [f])
+    limits = apply_limits(specs(), procedures.get("six-position").default_limits, [f])
     assert limits["accel.zero_g_offset.z"].high == 20.0
     assert limits["accel.zero_g_offset.x"].high == 60.0
 
@@ -40,5 +41,5 @@ def test_bad_override_files_name_the_problem(tmp_path, text, words):
     f = tmp_path / "bad.toml"
     f.write_text(text)
     with pytest.raises(ConfigError, match=words.replace("(", r"\(")) as info:
-        apply_limits(specs(), "six-position", [f])
+        apply_limits(specs(), procedures.get("six-position").default_limits, [f])
     assert str(f) in str(info.value)

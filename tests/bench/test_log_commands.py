@@ -11,6 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+import procedures
 from bench.cli.app import main
 from bench.log.logfile import recover, summarise, verify
 from tests.conftest import emulated_run, emulated_sun_run
@@ -206,7 +207,7 @@ def test_a_run_aborted_at_its_first_prompt_verifies_and_its_reports_can_be_remad
     from fixtures import DEFAULT_PROFILE
     from fixtures.profile import load_profile
 
-    setup, _ = emulated_setup(procedure, load_profile(DEFAULT_PROFILE), tmp_path / "runs", seed=1,
+    setup, _ = emulated_setup(procedures.get(procedure), load_profile(DEFAULT_PROFILE), tmp_path / "runs", seed=1,
                               operator=ScriptedOperator(["abort"] * 10))
     result = execute(setup)
     assert result.outcome is Outcome.ABORTED

@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+import procedures
 from bench.cli.app import main
 from bench.log.campaign import campaign, campaign_document
 from bench.log.reanalysis import reanalyze
@@ -26,7 +27,7 @@ def runs(tmp_path_factory):
 def test_reanalysis_of_both_procedures_is_identical(runs):
     _, six, bad, sun = runs
     for run in (six, bad, sun):
-        r = reanalyze(run.run_dir / "run.mcap")
+        r = reanalyze(run.run_dir / "run.mcap", procedures.find)
         assert not r.outcome_changed and all(row.identical for row in r.rows), r.procedure
         assert len(r.rows) == len(run.record.measurements)
 
@@ -49,7 +50,7 @@ def test_a_changed_analysis_shows_up_as_differences_and_exit_1(runs, monkeypatch
 
 def test_campaign_rows_pass_rate_and_spread(runs):
     root, six, bad, sun = runs
-    doc = campaign_document(campaign(root, workers=1))
+    doc = campaign_document(campaign(root, procedures.key_results, workers=1), procedures.key_results)
     assert doc["count"] == 3 and doc["judged"] == 3 and doc["passed"] == 2
     assert doc["pass_rate"] == pytest.approx(2 / 3)
     z = doc["spread"]["six-position"]["accel.zero_g_offset.z"]
@@ -77,7 +78,7 @@ def test_campaign_uses_every_core_on_many_logs(runs, tmp_path):
     data = (six.run_dir / "run.mcap").read_bytes()
     for i in range(12):
         (tmp_path / f"run{i}.mcap").write_bytes(data)
-    rows = campaign(tmp_path, workers=2)
+    rows = campaign(tmp_path, procedures.key_results, workers=2)
     assert len(rows) == 12 and all(r.outcome == "PASS" for r in rows)
 
 
@@ -122,6 +123,6 @@ RECORDED_LOGS = sorted((DATA / "logs").glob("*.mcap"))
 
 @pytest.mark.parametrize("log", RECORDED_LOGS, ids=[p.name for p in RECORDED_LOGS])
 def test_every_recorded_log_of_either_format_reanalyses_to_its_logged_measurements(log):
-    r = reanalyze(log)
+    r = reanalyze(log, procedures.find)
     assert r.rows and all(row.identical for row in r.rows), [row.name for row in r.rows if not row.identical]
     assert not r.outcome_changed

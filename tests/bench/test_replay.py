@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+import procedures
 from bench.log.replay import compare_with_recording, replay_setup
 from bench.run.records import Outcome
 from bench.run.runner import execute
@@ -22,7 +23,7 @@ RECORDED = [("six-position", "six_position_emulated.mcap"), ("sun-vector", "sun_
 
 
 def replay(path, procedure, out):
-    setup, recording = replay_setup(path, procedure, out)
+    setup, recording = replay_setup(path, procedures.get(procedure), out)
     result = execute(setup)
     return result, recording
 

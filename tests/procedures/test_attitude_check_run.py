@@ -8,16 +8,18 @@ import pytest
 from mcap.reader import make_reader
 from scipy.spatial.transform import Rotation
 
+import procedures
 from bench.analysis import rotations, wahba
 from bench.cli.app import main
 from bench.errors import ConfigError
 from bench.run.operator import ScriptedOperator
 from bench.run.records import Outcome
 from bench.run.runner import execute
-from bench.run.session import ProcedureOptions, emulated_setup
+from bench.run.session import emulated_setup
 from fixtures import DEFAULT_PROFILE
 from fixtures.attitude_fixture import AttitudeCheckSetup, Pose, default_poses
 from fixtures.profile import load_profile
+from procedures.attitude_check.descriptor import AttitudeCheckOptions
 
 PROFILE = load_profile(DEFAULT_PROFILE)
 
@@ -31,8 +33,9 @@ def magnetometer_calibration(path, profile=PROFILE):
 
 
 def attitude_run(out, profile=PROFILE, calibration=(), operator=None, setup=None, seed=3, calibrate=False):
-    options = ProcedureOptions(calibration=tuple(calibration), calibrate_magnetometer=calibrate)
-    run_setup, bench = emulated_setup("attitude-check", profile, out, seed=seed, operator=operator, options=options,
+    options = AttitudeCheckOptions(calibration=tuple(calibration), calibrate_magnetometer=calibrate)
+    run_setup, bench = emulated_setup(procedures.get("attitude-check"), profile, out, seed=seed, operator=operator,
+                                      options=options,
                                       attitude_setup=setup)
     return execute(run_setup), bench
 
@@ -79,12 +82,12 @@ def test_a_fresh_run_replays_through_the_drivers_and_reanalyses_identically(cali
     from bench.log.reanalysis import reanalyze
     from bench.log.replay import compare_with_recording, replay_setup
 
-    setup, recording = replay_setup(calibrated.run_dir / "run.mcap", "attitude-check", tmp_path)
+    setup, recording = replay_setup(calibrated.run_dir / "run.mcap", procedures.get("attitude-check"), tmp_path)
     replayed = execute(setup)
     assert replayed.outcome is Outcome.PASS and compare_with_recording(replayed.result, recording) == []
     assert [p["estimate_quaternion"] for p in replayed.result["data"]["poses"]] == \
         [p["estimate_quaternion"] for p in calibrated.result["data"]["poses"]]
-    again = reanalyze(calibrated.run_dir / "run.mcap")
+    again = reanalyze(calibrated.run_dir / "run.mcap", procedures.find)
     assert again.procedure == "attitude-check" and not again.outcome_changed
     assert len(again.rows) == len(calibrated.record.measurements) and all(row.identical for row in again.rows)
 
@@ -101,7 +104,7 @@ def test_reanalysis_uses_todays_quest(calibrated, monkeypatch):
         return replace(sol, quaternion=q)
 
     monkeypatch.setattr(wahba_module, "solve", tilted)
-    again = reanalyze(calibrated.run_dir / "run.mcap")
+    again = reanalyze(calibrated.run_dir / "run.mcap", procedures.find)
     assert again.outcome_changed and not any(r.identical for r in again.rows if r.name.startswith("attitude.error"))
 
 
@@ -174,11 +177,11 @@ class _RealLikeBench:
 def test_a_station_without_the_lab_field_is_a_configuration_error():
     from bench.config.station import UnitWiring
     from fixtures.emulated_bench import build_emulated_bench
-    from procedures import REGISTRY
 
     bench = build_emulated_bench(PROFILE, seed=1)
     with pytest.raises(ConfigError, match=r"needs the lab's magnetic field: add \[lab\] magnetic_field_uT"):
-        REGISTRY["attitude-check"][1](ProcedureOptions(), UnitWiring.from_profile(PROFILE), _RealLikeBench(bench.panel))
+        procedures.get("attitude-check").build(AttitudeCheckOptions(), UnitWiring.from_profile(PROFILE),
+                                               _RealLikeBench(bench.panel))
 
 
 def test_the_command_line_runs_it_with_a_calibration_file(tmp_path, capsys):

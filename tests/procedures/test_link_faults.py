@@ -7,21 +7,25 @@ import json
 import pytest
 from mcap.reader import make_reader
 
+import procedures
 from bench.run.records import Outcome
 from bench.run.runner import execute
-from bench.run.session import ProcedureOptions, emulated_setup
+from bench.run.session import emulated_setup
 from drivers.emulated.buspirate import EmulatedBusPirate
 from drivers.emulated.serial_link import EmulatedSerialLink
 from drivers.transports.buspirate import BusPirateI2C
 from fixtures import DEFAULT_PROFILE
 from fixtures.profile import load_profile
+from procedures.record.descriptor import RecordOptions
+from procedures.six_position.descriptor import SixPositionOptions
 
 LINK = "the Bus Pirate link on /dev/ttyUSB7"
 
 
 def run_over_a_faulty_bus_pirate(tmp_path, procedure, seed, corrupt=0.0, drop=0.0, prepare=None):
-    setup, bench = emulated_setup(procedure, load_profile(DEFAULT_PROFILE), tmp_path, seed=seed,
-                                  options=ProcedureOptions(capture_seconds=1.0))
+    options = SixPositionOptions(capture_seconds=1.0) if procedure == "six-position" else None  # others: defaults
+    setup, bench = emulated_setup(procedures.get(procedure), load_profile(DEFAULT_PROFILE), tmp_path, seed=seed,
+                                  options=options)
     link = EmulatedSerialLink(EmulatedBusPirate(setup.bus), drop_rate=drop, corrupt_rate=corrupt, seed=seed)
     setup.bus = BusPirateI2C(link, "Bus Pirate on /dev/ttyUSB7")
     setup.bus_name = "buspirate:/dev/ttyUSB7"
@@ -86,8 +90,8 @@ def test_a_host_too_slow_for_the_fifo_is_named_as_overflows_not_motion(tmp_path)
         def close(self):
             pass
 
-    setup, bench = emulated_setup("six-position", load_profile(DEFAULT_PROFILE), tmp_path, seed=1,
-                                  options=ProcedureOptions(capture_seconds=1.0))
+    setup, bench = emulated_setup(procedures.get("six-position"), load_profile(DEFAULT_PROFILE), tmp_path, seed=1,
+                                  options=SixPositionOptions(capture_seconds=1.0))
     setup.bus = StallingBus(setup.bus, bench.clock)
     result = execute(setup)
     assert result.outcome is Outcome.ERROR
@@ -135,8 +139,8 @@ def test_a_configuration_read_back_garbled_once_is_the_link_not_the_unit(tmp_pat
     def corrupt_config_once(setup, _):
         setup.bus = CorruptingBus(setup.bus, 0x1A)
 
-    setup, bench = emulated_setup("six-position", load_profile(DEFAULT_PROFILE), tmp_path, seed=1,
-                                  options=ProcedureOptions(capture_seconds=1.0))
+    setup, bench = emulated_setup(procedures.get("six-position"), load_profile(DEFAULT_PROFILE), tmp_path, seed=1,
+                                  options=SixPositionOptions(capture_seconds=1.0))
     corrupt_config_once(setup, bench)
     result = execute(setup)
     assert result.outcome is Outcome.ERROR
@@ -145,10 +149,9 @@ def test_a_configuration_read_back_garbled_once_is_the_link_not_the_unit(tmp_pat
 
 
 def test_a_recording_over_a_corrupting_link_is_an_error_not_a_fail(tmp_path):
-    from dataclasses import replace
 
-    setup, bench = emulated_setup("record", load_profile(DEFAULT_PROFILE), tmp_path, seed=1,
-                                  options=replace(ProcedureOptions(), duration_s=2.0))
+    setup, bench = emulated_setup(procedures.get("record"), load_profile(DEFAULT_PROFILE), tmp_path, seed=1,
+                                  options=RecordOptions(duration_s=2.0))
     link = EmulatedSerialLink(EmulatedBusPirate(setup.bus), corrupt_rate=0.0005, seed=1)
     setup.bus = BusPirateI2C(link, "Bus Pirate on /dev/ttyUSB7")
     result = execute(setup)

@@ -5,16 +5,18 @@ import json
 import pytest
 from mcap.reader import make_reader
 
+import procedures
 from bench.run.records import Outcome
 from bench.run.runner import execute
-from bench.run.session import ProcedureOptions, emulated_setup
+from bench.run.session import emulated_setup
 from fixtures import DEFAULT_PROFILE
 from fixtures.profile import load_profile
+from procedures.record.descriptor import RecordOptions
 
 
 def record(tmp_path, duration_s=3.0, rate_hz=1000.0, tweak=None):
-    setup, bench = emulated_setup("record", load_profile(DEFAULT_PROFILE), tmp_path, seed=2,
-                                  options=ProcedureOptions(duration_s=duration_s, rate_hz=rate_hz))
+    setup, bench = emulated_setup(procedures.get("record"), load_profile(DEFAULT_PROFILE), tmp_path, seed=2,
+                                  options=RecordOptions(duration_s=duration_s, rate_hz=rate_hz))
     if tweak:
         tweak(setup.procedure)
     return execute(setup)

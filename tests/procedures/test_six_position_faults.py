@@ -4,12 +4,14 @@ import json
 
 from mcap.reader import make_reader
 
+import procedures
 from bench.run.records import Outcome
 from bench.run.runner import execute
-from bench.run.session import ProcedureOptions, emulated_setup
+from bench.run.session import emulated_setup
 from drivers.i2c import I2CNack
 from fixtures import DEFAULT_PROFILE
 from fixtures.profile import load_profile
+from procedures.six_position.descriptor import SixPositionOptions
 
 
 class DyingBus:
@@ -30,8 +32,8 @@ class DyingBus:
 
 
 def test_a_unit_that_stops_answering_ends_as_error_and_keeps_the_log(tmp_path):
-    setup, _ = emulated_setup("six-position", load_profile(DEFAULT_PROFILE), tmp_path, seed=1,
-                              options=ProcedureOptions(capture_seconds=1.0))
+    setup, _ = emulated_setup(procedures.get("six-position"), load_profile(DEFAULT_PROFILE), tmp_path, seed=1,
+                              options=SixPositionOptions(capture_seconds=1.0))
     setup.bus = DyingBus(setup.bus, alive=1500)
     result = execute(setup)
     assert result.outcome is Outcome.ERROR

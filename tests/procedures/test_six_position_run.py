@@ -131,11 +131,14 @@ def test_a_bump_during_capture_discards_it_and_captures_again(tmp_path):
 
 
 def test_a_jig_that_never_stops_shaking_ends_as_error_with_a_sentence(tmp_path):
+    import procedures
     from bench.run.runner import execute
-    from bench.run.session import ProcedureOptions, emulated_setup
+    from bench.run.session import emulated_setup
+    from procedures.six_position.descriptor import SixPositionOptions
 
-    setup, bench = emulated_setup("six-position", load_profile(PROFILES_DIR / "default.toml"), tmp_path, seed=1,
-                                  options=ProcedureOptions(capture_seconds=1.0))
+    setup, bench = emulated_setup(procedures.get("six-position"), load_profile(PROFILES_DIR / "default.toml"), tmp_path,
+                                  seed=1,
+                                  options=SixPositionOptions(capture_seconds=1.0))
     bench.world.bump(bench.clock.now(), duration_s=1e6, accel_amplitude_g=0.05)  # a pump on the bench
     result = execute(setup)
     assert result.outcome is Outcome.ERROR

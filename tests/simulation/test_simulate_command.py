@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
+import procedures
 from bench.analysis import rotations
 from bench.cli.app import main
 
@@ -123,4 +124,4 @@ def test_ctrl_c_during_a_simulation_is_one_sentence_and_exit_4(tmp_path):
 def test_a_campaign_over_a_folder_leaves_simulations_out(study_folder):
     from bench.log.campaign import campaign
 
-    assert campaign(study_folder.parent) == []  # a simulation is no unit's run
+    assert campaign(study_folder.parent, procedures.key_results) == []  # a simulation is no unit's run

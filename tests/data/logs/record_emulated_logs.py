@@ -24,19 +24,24 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[3]))
 
 from bench.runner import execute  # noqa: E402
-from bench.session import ProcedureOptions, emulated_setup  # noqa: E402
+
+import procedures  # noqa: E402
+from bench.run.session import emulated_setup  # noqa: E402
 from fixtures import DEFAULT_PROFILE  # noqa: E402
 from fixtures.attitude_fixture import AttitudeCheckSetup, default_poses  # noqa: E402
 from fixtures.profile import load_profile  # noqa: E402
 from fixtures.six_position_jig import OperatorScript  # noqa: E402
+from procedures.attitude_check.descriptor import AttitudeCheckOptions  # noqa: E402
+from procedures.six_position.descriptor import SixPositionOptions  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 
 
 def six_position(out: Path) -> Path:
     script = OperatorScript(wrong_face_first={"-Z up"}, bump_during_capture={"+X up"})
-    setup, bench = emulated_setup("six-position", load_profile(DEFAULT_PROFILE), out, seed=11, script=script,
-                                  options=ProcedureOptions(capture_seconds=0.2))
+    setup, bench = emulated_setup(procedures.get("six-position"), load_profile(DEFAULT_PROFILE), out, seed=11,
+                                  script=script,
+                                  options=SixPositionOptions(capture_seconds=0.2))
     bench.jig.turn_duration_s = 0.3
     return execute(setup).run_dir / "run.mcap"
 
@@ -45,7 +50,7 @@ def sun_vector(out: Path) -> Path:
     profile = load_profile(DEFAULT_PROFILE)
     lamps = tuple(profile.light_panel.lamps[i] for i in (0, 4, 8, 12))
     profile = replace(profile, light_panel=replace(profile.light_panel, lamps=lamps))
-    setup, _ = emulated_setup("sun-vector", profile, out, seed=11)
+    setup, _ = emulated_setup(procedures.get("sun-vector"), profile, out, seed=11)
     return execute(setup).run_dir / "run.mcap"
 
 
@@ -56,8 +61,8 @@ def attitude_check(out: Path) -> Path:
     calibration.write_text(json.dumps({"magnetometer": {"hard_iron_uT": profile.magnetometer.hard_iron_uT.tolist(),
                                                         "soft_iron": profile.magnetometer.soft_iron.tolist()}}))
     poses = tuple(p for p in default_poses(np.eye(3)) if p.name in ("reference", "turn-z-45"))
-    setup, _ = emulated_setup("attitude-check", profile, out, seed=11,
-                              options=ProcedureOptions(calibration=(calibration,)),
+    setup, _ = emulated_setup(procedures.get("attitude-check"), profile, out, seed=11,
+                              options=AttitudeCheckOptions(calibration=(calibration,)),
                               attitude_setup=AttitudeCheckSetup(lamp=4, poses=poses))
     return execute(setup).run_dir / "run.mcap"
 
