@@ -70,3 +70,23 @@ def test_the_command_line_records(tmp_path, capsys):
     assert "record.imu_dropped_samples" in capsys.readouterr().out
     assert main(["record", "--duration", "2", "--rate", "2000", "--emulate"]) == 2
     assert "--rate must be between 4 and 1000 Hz" in capsys.readouterr().err
+
+
+def test_bench_run_record_takes_the_same_options_as_the_alias(tmp_path, capsys):
+    import json
+    import os
+
+    from bench.cli.app import main
+
+    os.chdir(tmp_path)
+    assert main(["run", "record", "--duration", "1", "--rate", "250", "--emulate", "--auto", "--quiet",
+                 "--out", "runs"]) == 0
+    (folder,) = (tmp_path / "runs").iterdir()
+    result = json.loads((folder / "result.json").read_text())
+    assert result["procedure"] == "record" and result["data"]["imu_rate_hz"] == 250
+    assert 0.9 < result["data"]["duration_s"] < 1.2
+    capsys.readouterr()
+    assert main(["run", "record", "--duration", "0", "--emulate"]) == 2
+    assert "--duration must be above 0 s and at most a day, not 0" in capsys.readouterr().err
+    assert main(["record", "--capture-seconds", "1", "--emulate"]) == 2
+    assert "--capture-seconds belongs to the six-position procedure" in capsys.readouterr().err
