@@ -61,13 +61,13 @@ def _add_run(sub, descriptors) -> None:
         p.add_argument("--replay", type=Path, metavar="FILE",
                        help="run again, drivers included, on the bus transactions recorded in this run.mcap")
         add_options(p, d)
-        p.set_defaults(runs=True)
+        p.set_defaults(runs_procedure=True)
     for d in descriptors:
         if d.alias is not None:
             p = sub.add_parser(d.alias, help=d.summary, description=f"the same as 'bench run {d.name}'")
             add_options(p, d)
             _add_run_options(p)
-            p.set_defaults(runs=True, procedure=d.name, replay=None)
+            p.set_defaults(runs_procedure=True, procedure=d.name, replay=None)
 
 
 def _add_emulate(sub) -> None:
@@ -290,7 +290,7 @@ def cmd_check(args, console: Console) -> int:
 
 
 def _dispatch(args, parser: argparse.ArgumentParser, console: Console) -> int:
-    if getattr(args, "runs", False):
+    if getattr(args, "runs_procedure", False):
         return cmd_run(args, console)  # it says where a stop signal is taken
     with signals_live():
         if args.command == "procedures":
@@ -346,7 +346,7 @@ def main(argv: list[str] | None = None) -> int:
         _tell(err, f"error: {exc}")
         return EXIT_ERROR
     except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM or SIGHUP outside a run's steps
-        recorded = "before the run started; nothing was recorded" if getattr(args, "runs", False) else ""
+        recorded = "before the run started; nothing was recorded" if getattr(args, "runs_procedure", False) else ""
         _tell(err, f"aborted: {cause_of(exc)} {recorded}".rstrip())
         return EXIT_ABORTED
     except OSError as exc:
