@@ -54,3 +54,15 @@ def test_a_lazy_entry_imports_its_target_only_when_called():
     assert join("a", "b") == "a/b"
     with pytest.raises(ModuleNotFoundError):
         lazy("no_such_module_here:thing")()
+
+
+FRAMEWORK = Path(__file__).resolve().parents[2] / "bench"
+NAMES = ("six-position", "sun-vector", "attitude-check", "\"record\"", "import procedures", "from procedures")
+
+
+@pytest.mark.parametrize("module", ["run/descriptor.py", "run/session.py", "run/runner.py", "run/context.py",
+                                    "run/records.py", "log/replay.py", "log/replay_bus.py", "log/reanalysis.py",
+                                    "log/campaign.py", "log/verify.py", "reports/__init__.py", "config/limits.py"])
+def test_the_framework_names_no_procedure(module):
+    text = (FRAMEWORK / module).read_text()
+    assert not [n for n in NAMES if n in text]
