@@ -194,7 +194,7 @@ def _report_run(console: Console, result) -> int:
 
 
 def _where(args, descriptor, options):
-    """The station file (or None) and whether the run is emulated, after checking the options agree."""
+    """The station file (None: the emulated bench), after checking that the options agree with where the run is."""
     from bench.config.station import load_station
 
     station = load_station(args.station) if args.station else None
