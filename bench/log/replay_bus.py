@@ -63,7 +63,8 @@ def _describe(address: int, write: bytes, read_length: int) -> str:
 
 
 class ReplayBus:
-    def __init__(self, transactions: list[dict[str, Any]], clock: ReplayClock, max_read_bytes: int = DEFAULT_MAX_READ_BYTES):
+    def __init__(self, transactions: list[dict[str, Any]], clock: ReplayClock,
+                 max_read_bytes: int = DEFAULT_MAX_READ_BYTES):
         self.transactions = transactions
         self.clock = clock
         self.max_read_bytes = max_read_bytes
