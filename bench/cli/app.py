@@ -197,7 +197,7 @@ def _where(args, descriptor, options):
     """The station file (None: the emulated bench), after checking that the options agree with where the run is."""
     from bench.config.station import load_station
 
-    station = load_station(args.station) if args.station else None
+    station = load_station(args.station, procedures.names()) if args.station else None
     emulated = args.emulate or (station is not None and station.emulated)
     if not emulated and (args.auto or args.profile or emulation_only_flags(descriptor, options)):
         named = ["--auto", "--profile", *emulation_only_names(descriptor)]
@@ -284,7 +284,7 @@ def cmd_check(args, console: Console) -> int:
     from bench.cli.check import check_station, print_check
     from bench.config.station import load_station
 
-    rows = check_station(load_station(args.station))
+    rows = check_station(load_station(args.station, procedures.names()))
     print_check(console, rows)
     return 0 if all(r.ok for r in rows) else EXIT_ERROR
 

@@ -9,6 +9,7 @@ wrong type or a missing required key is an error naming the key and the file.
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -157,22 +158,24 @@ def _attitude(root: Table) -> AttitudeCheckSetup:
     return AttitudeCheckSetup(None if field is None else np.array(field, dtype=float), lamp, tuple(poses))
 
 
-def _limits(root: Table) -> dict[str, dict]:
-    """Limit overrides per procedure, checked against the procedure's measurements when it runs."""
-    from procedures import REGISTRY
-
+def _limits(root: Table, procedures: Collection[str] | None) -> dict[str, dict]:
+    """Limit overrides per procedure (each table checked against the procedure's measurements when it runs);
+    a table for a procedure this bench does not know is a mistake in the file."""
     t = root.table("limits")
     out = {}
     for procedure in list(t.data):
-        if procedure not in REGISTRY:
+        if procedures is not None and procedure not in procedures:
             raise ConfigError(f"{t.source}: key 'limits.{procedure}' names no procedure (known: "
-                              f"{', '.join(REGISTRY)})")
+                              f"{', '.join(procedures)})")
         out[procedure] = t.free_table(procedure)
     t.done()
     return out
 
 
-def load_station(path: str | Path) -> Station:
+def load_station(path: str | Path, procedures: Collection[str] | None = None) -> Station:
+    """The station file at ``path``, every key checked; ``procedures``: the names its [limits.*] tables may
+    use (the command line passes the registry's: the configuration layer knows no procedure itself; None
+    leaves the names to be checked when a procedure runs)."""
     data = load_toml(path, "station")
     root = Table(data, path)
     st = root.table("station", required=True)
@@ -183,7 +186,7 @@ def load_station(path: str | Path) -> Station:
     unit = _unit(root)
     panel = _panel(root)
     attitude = _attitude(root)
-    limits = _limits(root)
+    limits = _limits(root, procedures)
     root.done()
     station = Station(str(path), name, operator, bus, unit or UnitWiring(), panel, limits, attitude)
     if bus.emulated and unit is None:

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import pytest
 
+import procedures
 from bench.config.station import load_station
 from bench.errors import ConfigError
 from fixtures import DATA_DIR
@@ -64,7 +65,7 @@ def test_station_mistakes_name_the_key_and_the_file(tmp_path, text, words):
     path = tmp_path / "station.toml"
     path.write_text(text)
     with pytest.raises(ConfigError) as info:
-        load_station(path)
+        load_station(path, procedures.names())
     assert words in str(info.value) and str(path) in str(info.value)
 
 
