@@ -12,11 +12,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from drivers import ak8963_registers as regs
+from drivers import registers
 from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper, confirm_identity
-from drivers.i2c import I2CBus, read_register, read_registers, write_register
+from drivers.i2c import I2CBus, read_registers
 
-ST1_RESERVED = 0xFC  # ST1 bits 7..2 read 0 (register map)
-ST2_RESERVED = 0xE7  # ST2 bits 7..5 and 2..0 read 0
+ST1_RESERVED = regs.MAP.ST1.unnamed_bits  # ST1 bits 7..2 read 0 (register map)
+ST2_RESERVED = regs.MAP.ST2.unnamed_bits  # ST2 bits 7..5 and 2..0 read 0
+POLL_BYTES = regs.MAP.ST2.address - regs.MAP.ST1.address + 1  # ST1, HXL..HZH, ST2
 
 
 @dataclass(frozen=True)
@@ -40,28 +42,29 @@ class AK8963:
         """Read WIA; an unexpected value is read again before the chip is blamed (see confirm_identity)."""
 
         def wia() -> int:
-            return read_register(self.bus, self.address, regs.MAP["WIA"].address)
+            return registers.read(self.bus, self.address, regs.MAP.WIA)
 
         value = confirm_identity(self.bus, wia, wia(), (regs.WIA_VALUE,),
                                  f"the magnetometer at 0x{self.address:02x} (WIA)", self.address)
         if value != regs.WIA_VALUE:
             raise DeviceIdentityError(
-                f"the magnetometer at I2C address 0x{self.address:02x} answered WIA = 0x{value:02x}, not 0x48 "
-                "(AK8963): check that the MPU-9250's bypass is on and which chip is fitted")
+                f"the magnetometer at I2C address 0x{self.address:02x} answered WIA = 0x{value:02x}, not "
+                f"0x{regs.WIA_VALUE:02x} (AK8963): check that the MPU-9250's bypass is on and which chip is fitted")
         return ChipIdentity("AK8963", value, self.address)
 
     def _mode(self, mode: int, bits: int = 16) -> None:
-        cntl1 = regs.MAP["CNTL1"]
-        write_register(self.bus, self.address, cntl1.address, cntl1.compose(MODE=regs.MODE_POWER_DOWN))
+        cntl1 = regs.MAP.CNTL1
+        registers.write(self.bus, self.address, cntl1, cntl1.compose(MODE=regs.MODE_POWER_DOWN))
         self.clock.sleep(regs.MODE_SWITCH_WAIT_S)
         if mode != regs.MODE_POWER_DOWN:
-            write_register(self.bus, self.address, cntl1.address, cntl1.compose(MODE=mode, BIT=int(bits == 16)))
+            registers.write(self.bus, self.address, cntl1, cntl1.compose(MODE=mode, BIT=int(bits == 16)))
             self.clock.sleep(regs.MODE_SWITCH_WAIT_S)
 
     def read_sensitivity_adjustment(self) -> tuple[int, int, int]:
         """ASAX..ASAZ from the fuse ROM (readable only in fuse-ROM mode)."""
         self._mode(regs.MODE_FUSE_ROM)
-        self.asa = tuple(read_registers(self.bus, self.address, regs.MAP["ASAX"].address, 3))
+        asa = (regs.MAP.ASAX, regs.MAP.ASAY, regs.MAP.ASAZ)
+        self.asa = tuple(read_registers(self.bus, self.address, asa[0].address, len(asa)))
         self._mode(regs.MODE_POWER_DOWN)
         return self.asa
 
@@ -71,8 +74,8 @@ class AK8963:
         self._mode(mode, bits)
 
     def data_ready(self) -> bool:
-        st1 = regs.MAP["ST1"].decode(read_register(self.bus, self.address, regs.MAP["ST1"].address))
-        return bool(st1["DRDY"])
+        st1 = regs.MAP.ST1
+        return bool(st1.DRDY.decode(registers.read(self.bus, self.address, st1)))
 
     def read(self) -> MagReading | None:
         """The newest measurement, or None when none is ready.
@@ -80,23 +83,24 @@ class AK8963:
         One 8-byte burst ST1, HXL..HZH, ST2: a single transaction per poll, and
         ending on ST2 releases the data registers whether or not DRDY was set.
         """
-        data = read_registers(self.bus, self.address, regs.MAP["ST1"].address, 8)
-        st1 = regs.MAP["ST1"].decode(data[0])
+        st1 = regs.MAP.ST1
+        data = read_registers(self.bus, self.address, st1.address, POLL_BYTES)
         if data[0] & ST1_RESERVED:  # not the chip's ST1: the link corrupted it, DRDY with it
             return replace(self.decode(data[1:]), garbled=f"ST1 read 0x{data[0]:02x}, with reserved bits set")
-        if not st1["DRDY"]:
+        if not st1.DRDY.decode(data[0]):
             return None
-        reading = self.decode(data[1:], bool(st1["DOR"]))
-        st2 = data[7]
-        if st2 & ST2_RESERVED or bool(regs.MAP["ST2"].decode(st2)["BITM"]) != (self.bits == 16):
+        reading = self.decode(data[1:], bool(st1.DOR.decode(data[0])))
+        st2 = data[-1]
+        if st2 & ST2_RESERVED or bool(regs.MAP.ST2.BITM.decode(st2)) != (self.bits == 16):
             return replace(reading, garbled=f"ST2 read 0x{st2:02x} ({self.bits}-bit output set up)")
         return reading
 
     def decode(self, data: bytes, data_overrun: bool = False) -> MagReading:
         """HXL..HZH and ST2 (7 bytes) to a reading in the accelerometer frame."""
-        raw = tuple(int.from_bytes(data[i:i + 2], "little", signed=True) for i in (0, 2, 4))
-        st2 = regs.MAP["ST2"].decode(data[6])
-        bits = 16 if st2["BITM"] else 14
+        h, st2 = regs.MAP.H, regs.MAP.ST2
+        raw = h.decode(data[:h.length])
+        bits = 16 if st2.BITM.decode(data[h.length]) else 14
         scale = regs.UT_PER_LSB[bits]
         adjusted = [r * regs.adjustment(a) * scale for r, a in zip(raw, self.asa, strict=True)]
-        return MagReading(np.array(regs.accel_frame(*adjusted)), raw, bool(st2["HOFL"]), data_overrun)
+        return MagReading(np.array(regs.accel_frame(*adjusted)), raw, bool(st2.HOFL.decode(data[h.length])),
+                          data_overrun)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from drivers.registers import Field, Register, RegisterMap, data_block
+from drivers.registers import Field, Register, RegisterMap, Words, data_block
 
 ADDRESS = 0x0C
 WIA_VALUE = 0x48
@@ -17,7 +17,7 @@ MODE_SWITCH_WAIT_S = 100e-6  # through power-down between modes
 MEASUREMENT_TIME_S = 7.2e-3  # single measurement
 UT_PER_LSB = {14: 0.6, 16: 0.15}
 MAX_COUNTS = {14: 8190, 16: 32760}
-DATA_START = 0x03  # HXL; then HXH, HYL, HYH, HZL, HZH, ST2: 7 bytes, low byte first
+DATA_START = 0x03  # HXL; then HXH, HYL, HYH, HZL, HZH (MAP.H, low byte first), then ST2
 
 MAP = RegisterMap(
     "AK8963",
@@ -35,6 +35,7 @@ MAP = RegisterMap(
         Register("ASAY", 0x11, access="r"),
         Register("ASAZ", 0x12, access="r"),
     ),
+    (Words("H", "HXL", 3, byteorder="little"),),  # HX, HY, HZ on the chip's own axes
 )
 
 

@@ -12,21 +12,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from drivers import mpu9250_registers as regs
+from drivers import registers
 from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper, confirm_identity
-from drivers.i2c import (
-    BusDisconnected,
-    I2CBus,
-    I2CError,
-    I2CNack,
-    I2CTimeout,
-    read_register,
-    read_registers,
-    write_register,
-)
+from drivers.i2c import BusDisconnected, I2CBus, I2CError, I2CNack, I2CTimeout, read_registers
+from drivers.registers import Field, Register
 
 RESET_SETTLE_S = 0.1  # H_RESET needs 100 ms before the chip answers normally
 DEFAULT_MAX_READ_BYTES = 252  # 18 frames; a transport that can read more says so in max_read_bytes
-INT_STATUS_RESERVED = 0xA6  # bits 7, 5, 2, 1 of INT_STATUS read 0 (register map, 0x3A)
+INT_STATUS_RESERVED = regs.MAP.INT_STATUS.unnamed_bits  # bits 7, 5, 2, 1 of INT_STATUS read 0
 
 
 @dataclass(frozen=True)
@@ -83,8 +76,8 @@ class FifoRead:
 
 
 def _decode_frames(data: bytes) -> ImuCounts:
-    frames = np.frombuffer(data, dtype=">i2").reshape(-1, 7).astype(np.int64)
-    return ImuCounts(accel=frames[:, 0:3], temperature=frames[:, 3], gyro=frames[:, 4:7])
+    accel, temperature, gyro = regs.MAP.SAMPLE.decode(data)
+    return ImuCounts(accel=accel, temperature=temperature[:, 0], gyro=gyro)
 
 
 class MPU9250:
@@ -107,7 +100,7 @@ class MPU9250:
         (a :class:`~drivers.i2c.LinkFaultError`). Only a consistent wrong value is a wrong chip.
         """
         def who_am_i() -> int:
-            return read_register(self.bus, self.address, regs.MAP["WHO_AM_I"].address)
+            return registers.read(self.bus, self.address, regs.MAP.WHO_AM_I)
 
         value = confirm_identity(self.bus, who_am_i, who_am_i(), (regs.WHO_AM_I_MPU9250, regs.WHO_AM_I_MPU9255),
                                  f"the device at 0x{self.address:02x} (WHO_AM_I)", self.address)
@@ -116,7 +109,7 @@ class MPU9250:
         if value == regs.WHO_AM_I_MPU9255:
             return ChipIdentity(
                 "MPU-9255", value, self.address,
-                warning=f"the device at 0x{self.address:02x} is an MPU-9255 (WHO_AM_I 0x73), "
+                warning=f"the device at 0x{self.address:02x} is an MPU-9255 (WHO_AM_I 0x{regs.WHO_AM_I_MPU9255:02x}), "
                         "not an MPU-9250; it is register-compatible and the run continues",
             )
         known = regs.KNOWN_WHO_AM_I.get(value)
@@ -128,41 +121,41 @@ class MPU9250:
 
     def reset(self) -> None:
         """Hardware reset, then wake with the PLL clock (the datasheet's start-up sequence)."""
-        pwr = regs.MAP["PWR_MGMT_1"]
-        write_register(self.bus, self.address, pwr.address, pwr.compose(H_RESET=1))
+        pwr = regs.MAP.PWR_MGMT_1
+        registers.write(self.bus, self.address, pwr, pwr.compose(H_RESET=1))
         self.clock.sleep(RESET_SETTLE_S)
-        write_register(self.bus, self.address, pwr.address, pwr.compose(CLKSEL=1))
-        write_register(self.bus, self.address, regs.MAP["PWR_MGMT_2"].address, 0x00)
+        registers.write(self.bus, self.address, pwr, pwr.compose(CLKSEL=1))
+        registers.write(self.bus, self.address, regs.MAP.PWR_MGMT_2, regs.MAP.PWR_MGMT_2.compose())  # all sensors on
 
     def configure(self, config: ImuConfig) -> None:
         m = regs.MAP
         w = self._write
-        w("CONFIG", m["CONFIG"].compose(DLPF_CFG=config.dlpf_cfg))
-        w("SMPLRT_DIV", config.sample_rate_divider)
-        w("GYRO_CONFIG", m["GYRO_CONFIG"].compose(
+        w(m.CONFIG, m.CONFIG.compose(DLPF_CFG=config.dlpf_cfg))
+        w(m.SMPLRT_DIV, config.sample_rate_divider)
+        w(m.GYRO_CONFIG, m.GYRO_CONFIG.compose(
             GYRO_FS_SEL=regs.GYRO_RANGE_DPS_TO_FS_SEL[config.gyro_range_dps], FCHOICE_B=0))
-        w("ACCEL_CONFIG", m["ACCEL_CONFIG"].compose(
+        w(m.ACCEL_CONFIG, m.ACCEL_CONFIG.compose(
             ACCEL_FS_SEL=regs.ACCEL_RANGE_G_TO_FS_SEL[config.accel_range_g]))
-        w("ACCEL_CONFIG2", m["ACCEL_CONFIG2"].compose(ACCEL_FCHOICE_B=0, A_DLPF_CFG=config.accel_dlpf_cfg))
+        w(m.ACCEL_CONFIG2, m.ACCEL_CONFIG2.compose(ACCEL_FCHOICE_B=0, A_DLPF_CFG=config.accel_dlpf_cfg))
         self.config = config
 
     def enable_bypass(self) -> None:
-        """Put the AK8963 on the host bus: I2C master off, BYPASS_EN on (INT_PIN_CFG = 0x22)."""
+        """Put the AK8963 on the host bus: I2C master off (USER_CTRL's other bits kept), BYPASS_EN on."""
         m = regs.MAP
-        user = read_register(self.bus, self.address, m["USER_CTRL"].address)
-        self._write("USER_CTRL", user & ~m["USER_CTRL"].field("I2C_MST_EN").mask & 0xFF)
-        self._write("INT_PIN_CFG", m["INT_PIN_CFG"].compose(LATCH_INT_EN=1, BYPASS_EN=1))
+        self._update(m.USER_CTRL.I2C_MST_EN, 0)
+        self._write(m.INT_PIN_CFG, m.INT_PIN_CFG.compose(LATCH_INT_EN=1, BYPASS_EN=1))
 
     def read_back_config(self) -> dict[str, int]:
         """The configuration registers as the chip holds them (for the log and for checks)."""
-        names = ("CONFIG", "SMPLRT_DIV", "GYRO_CONFIG", "ACCEL_CONFIG", "ACCEL_CONFIG2", "PWR_MGMT_1")
-        return {n: read_register(self.bus, self.address, regs.MAP[n].address) for n in names}
+        m = regs.MAP
+        held = (m.CONFIG, m.SMPLRT_DIV, m.GYRO_CONFIG, m.ACCEL_CONFIG, m.ACCEL_CONFIG2, m.PWR_MGMT_1)
+        return {r.name: registers.read(self.bus, self.address, r) for r in held}
 
     # -- polled samples --------------------------------------------------------
     def read_counts(self) -> ImuCounts:
         """One 14-byte burst from ACCEL_XOUT_H: accel, temperature and gyro of the same sample."""
-        data = read_registers(self.bus, self.address, regs.DATA_START, regs.DATA_LENGTH_BYTES)
-        return _decode_frames(data)
+        sample = regs.MAP.SAMPLE
+        return _decode_frames(read_registers(self.bus, self.address, sample.address, sample.length))
 
     def accel_g(self, counts: ImuCounts) -> np.ndarray:
         return counts.accel / self.config.accel_lsb_per_g
@@ -178,19 +171,20 @@ class MPU9250:
     def start_fifo(self) -> None:
         """Empty the FIFO and start queueing every sample (accel, temperature, gyro)."""
         m = regs.MAP
-        self._write("FIFO_EN", 0x00)
-        self._write("USER_CTRL", m["USER_CTRL"].compose(FIFO_RST=1))
-        read_register(self.bus, self.address, m["INT_STATUS"].address)  # clear a stale overflow flag
-        self._write("USER_CTRL", m["USER_CTRL"].compose(FIFO_EN=1))
-        self._write("FIFO_EN", regs.FIFO_EN_ALL_SENSORS)
+        self._write(m.FIFO_EN, m.FIFO_EN.compose())
+        self._write(m.USER_CTRL, m.USER_CTRL.compose(FIFO_RST=1))
+        registers.read(self.bus, self.address, m.INT_STATUS)  # clear a stale overflow flag
+        self._write(m.USER_CTRL, m.USER_CTRL.compose(FIFO_EN=1))
+        self._write(m.FIFO_EN, regs.FIFO_EN_ALL_SENSORS)
 
     def stop_fifo(self) -> None:
-        self._write("FIFO_EN", 0x00)
-        self._write("USER_CTRL", 0x00)
+        m = regs.MAP
+        self._write(m.FIFO_EN, m.FIFO_EN.compose())
+        self._write(m.USER_CTRL, m.USER_CTRL.compose())
 
     def fifo_count_bytes(self) -> int:
-        high, low = read_registers(self.bus, self.address, regs.MAP["FIFO_COUNTH"].address, 2)
-        return ((high & 0x1F) << 8) | low
+        (count,) = registers.read_value(self.bus, self.address, regs.MAP.FIFO_COUNT)
+        return count
 
     def read_fifo(self) -> FifoRead:
         """Every whole frame queued so far.
@@ -203,7 +197,6 @@ class MPU9250:
         have added since reach the FIFO's depth, INT_STATUS is checked after the pop too. (Checking after
         every drain would cost a transaction per drain, a sixth more bus traffic at 1 kHz.)
         """
-        m = regs.MAP
         started = self._now()
         count = self.fifo_count_bytes()
         if count > regs.FIFO_DEPTH_BYTES:  # more than the FIFO holds: the count was corrupted on the link
@@ -223,7 +216,7 @@ class MPU9250:
         try:
             while remaining:
                 n = min(remaining, chunk)
-                data = pop(self.address, bytes([m["FIFO_R_W"].address]), n)
+                data = pop(self.address, bytes([regs.MAP.FIFO_R_W.address]), n)
                 if len(data) != n:
                     raise I2CTimeout(f"the FIFO read from 0x{self.address:02x} returned {len(data)} of {n} bytes",
                                      self.address)
@@ -255,12 +248,12 @@ class MPU9250:
     def _overflow_status(self) -> str:
         """"overflow", "clear", or "garbled" when INT_STATUS has reserved bits set (it is clear-on-read,
         so it cannot be read again: the FIFO is restarted as after a link fault)."""
-        status = regs.MAP["INT_STATUS"]
-        value = read_register(self.bus, self.address, status.address)
+        status = regs.MAP.INT_STATUS
+        value = registers.read(self.bus, self.address, status)
         self._last_status = value
         if value & INT_STATUS_RESERVED:
             return "garbled"
-        return "overflow" if status.decode(value)["FIFO_OFLOW_INT"] else "clear"
+        return "overflow" if status.FIFO_OFLOW_INT.decode(value) else "clear"
 
     def _overflow_cause(self) -> tuple[str, str]:
         if self._last_status & INT_STATUS_RESERVED:
@@ -268,9 +261,13 @@ class MPU9250:
         return "overflow", "the FIFO overflowed"
 
     def _restart_fifo(self, cause: str = "overflow", detail: str = "the FIFO overflowed") -> FifoRead:
-        self._write("USER_CTRL", regs.MAP["USER_CTRL"].compose(FIFO_EN=1, FIFO_RST=1))
+        self._write(regs.MAP.USER_CTRL, regs.MAP.USER_CTRL.compose(FIFO_EN=1, FIFO_RST=1))
         return FifoRead(_decode_frames(b""), overflowed=True, cause=cause, detail=detail)
 
-    def _write(self, name: str, value: int) -> None:
-        write_register(self.bus, self.address, regs.MAP[name].address, value)
-        self.written[name] = value
+    def _write(self, register: Register, value: int) -> None:
+        registers.write(self.bus, self.address, register, value)
+        self.written[register.name] = value
+
+    def _update(self, field: Field, value: int) -> None:
+        """Read-modify-write of one field, noted in :attr:`written` like any configuration write."""
+        self.written[field.register] = registers.update(self.bus, self.address, field, value)

@@ -6,7 +6,7 @@ driver and its emulated twin cannot disagree on an address or a bit.
 
 from __future__ import annotations
 
-from drivers.registers import Field, Register, RegisterMap, data_block
+from drivers.registers import Field, Frame, Register, RegisterMap, Words, data_block
 
 ADDRESS_AD0_LOW = 0x68
 ADDRESS_AD0_HIGH = 0x69
@@ -16,10 +16,8 @@ WHO_AM_I_MPU9255 = 0x73
 KNOWN_WHO_AM_I = {0x70: "MPU-6500", 0x71: "MPU-9250", 0x73: "MPU-9255", 0x68: "MPU-6050"}
 
 DATA_START = 0x3B  # ACCEL_XOUT_H; 14 bytes: accel x,y,z, temperature, gyro x,y,z (big-endian int16)
-DATA_LENGTH_BYTES = 14
-FIFO_FRAME_BYTES = 14  # with FIFO_EN = 0xF8 the FIFO holds the same layout as the data burst
 FIFO_DEPTH_BYTES = 512
-FIFO_EN_ALL_SENSORS = 0xF8  # TEMP_OUT | GYRO_X | GYRO_Y | GYRO_Z | ACCEL
+FIFO_EMPTY_READ = 0xFF  # the byte FIFO_R_W reads while the FIFO is empty
 
 ACCEL_RANGE_G_TO_FS_SEL = {2: 0, 4: 1, 8: 2, 16: 3}
 ACCEL_SENSITIVITY_LSB_PER_G = {2: 16384.0, 4: 8192.0, 8: 4096.0, 16: 2048.0}
@@ -72,7 +70,7 @@ MAP = RegisterMap(
         Register("INT_ENABLE", 0x38, fields=(Field("WOM_EN", 6), Field("FIFO_OFLOW_EN", 4),
                                               Field("RAW_RDY_EN", 0))),
         Register("INT_STATUS", 0x3A, access="r", fields=(Field("WOM_INT", 6), Field("FIFO_OFLOW_INT", 4),
-                                                          Field("RAW_DATA_RDY_INT", 0)),
+                                                          Field("FSYNC_INT", 3), Field("RAW_DATA_RDY_INT", 0)),
                  doc="cleared by reading it"),
         *data_block("", DATA_START, ("ACCEL_XOUT_H", "ACCEL_XOUT_L", "ACCEL_YOUT_H", "ACCEL_YOUT_L",
                                      "ACCEL_ZOUT_H", "ACCEL_ZOUT_L", "TEMP_OUT_H", "TEMP_OUT_L",
@@ -95,7 +93,17 @@ MAP = RegisterMap(
         Register("FIFO_R_W", 0x74, doc="reading pops one byte per byte read; the pointer does not advance"),
         Register("WHO_AM_I", 0x75, reset=WHO_AM_I_MPU9250, access="r"),
     ),
+    (
+        Words("ACCEL", "ACCEL_XOUT_H", 3),  # x, y, z
+        Words("TEMP", "TEMP_OUT_H"),
+        Words("GYRO", "GYRO_XOUT_H", 3),  # x, y, z
+        Frame("SAMPLE", ("ACCEL", "TEMP", "GYRO")),  # one 14-byte burst; also the FIFO's frame with every sensor on
+        Words("FIFO_COUNT", "FIFO_COUNTH", signed=False, valid_bits=13),  # FIFO_COUNTH holds bits 12:8
+    ),
 )
+
+FIFO_FRAME_BYTES = MAP.SAMPLE.length  # with FIFO_EN_ALL_SENSORS the FIFO holds the data burst's layout
+FIFO_EN_ALL_SENSORS = MAP.FIFO_EN.compose(TEMP_OUT=1, GYRO_XOUT=1, GYRO_YOUT=1, GYRO_ZOUT=1, ACCEL=1)
 
 
 def sample_rate_hz(config_dlpf_cfg: int, fchoice_b: int, smplrt_div: int) -> float:

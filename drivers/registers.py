@@ -1,45 +1,107 @@
 """Declarative register maps, described once and shared by a driver and its emulated twin.
 
 A :class:`RegisterMap` lists each register's address, reset value, access and
-named bit fields. The driver uses it to compose and decode register values by
-field name; the emulator uses it for reset values, for which addresses exist
-(anything else NACKs) and for which bits a write may change.
+named bit fields, and the typed values that span several registers
+(:class:`Words`: an int16 triple, a 13-bit count; :class:`Frame`: words read
+in one burst). Everything is reached by attribute, ``MAP.PWR_MGMT_1.address``,
+``MAP.ACCEL_CONFIG.ACCEL_FS_SEL.mask``, ``MAP.ACCEL.decode(data)``, so the
+names are Python names, not strings: a name the map does not hold raises an
+``AttributeError`` naming the chip and the nearest names, and a map whose own
+description is inconsistent (a word on an unmapped address, a self-clearing
+field that does not exist) fails when its module is imported.
+
+One place decodes: the driver reads bytes off the bus and hands them to the
+map; the twin keeps its registers in a bytearray indexed by address and reads
+and changes fields in it through the same objects (:meth:`Field.get`,
+:meth:`Field.set`, :meth:`Words.set`). The driver's read-modify-write of a field
+is :func:`update`.
+
+The emulator uses the map for reset values and for which bits a write may
+change: a write to an unmapped or read-only address is acknowledged and
+ignored, and an unmapped address reads 0x00 (see
+:mod:`drivers.emulated.register_device`; only an absent device NACKs).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-from dataclasses import dataclass, field
+import difflib
+from collections.abc import Iterable, Iterator, MutableSequence, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from drivers.i2c import I2CBus, read_register, read_registers, write_register
+
+BYTE_MASK = 0xFF  # registers are 8 bits wide
+WORD_BYTES = 2  # a Words value is 16 bits
+
+
+def _unknown(what: str, kind: str, name: str, known: Iterable[str]) -> AttributeError:
+    close = difflib.get_close_matches(name, list(known), n=3)
+    hint = f" (did you mean {' or '.join(close)}?)" if close else ""
+    return AttributeError(f"{what} has no {kind} {name!r}{hint}")
+
+
+def _check_name(name: str, what: str) -> None:
+    """Names become attributes: upper-case identifiers, so they never hide a method (``address``, ``decode``)."""
+    if not (name.isidentifier() and name == name.upper() and not name.startswith("_")):
+        raise ValueError(f"{what} name {name!r} is not an upper-case identifier")
 
 
 @dataclass(frozen=True)
 class Field:
-    """A run of bits inside a register, ``width`` bits starting at bit ``shift``."""
+    """A run of bits inside a register, ``width`` bits starting at bit ``shift``.
+
+    ``register`` and ``address`` are filled in by the :class:`Register` that holds it.
+    """
 
     name: str
     shift: int
     width: int = 1
+    register: str = ""
+    address: int | None = None
 
     @property
     def mask(self) -> int:
         return ((1 << self.width) - 1) << self.shift
 
+    @property
+    def limit(self) -> int:
+        """The largest value the field holds."""
+        return (1 << self.width) - 1
+
     def encode(self, value: int) -> int:
-        limit = (1 << self.width) - 1
-        if not 0 <= int(value) <= limit:
-            raise ValueError(f"field {self.name} takes 0..{limit}, not {value!r}")
+        if not 0 <= int(value) <= self.limit:
+            raise ValueError(f"field {self.name} takes 0..{self.limit}, not {value!r}")
         return (int(value) << self.shift) & self.mask
 
     def decode(self, register_value: int) -> int:
         return (register_value & self.mask) >> self.shift
 
+    def apply(self, register_value: int, value: int) -> int:
+        """``register_value`` with this field set to ``value`` and every other bit as it was."""
+        return (register_value & ~self.mask & BYTE_MASK) | self.encode(value)
+
+    # -- on a twin's register file (a bytearray indexed by address) -----------------------
+    def get(self, image: Sequence[int]) -> int:
+        return self.decode(image[self._address()])
+
+    def set(self, image: MutableSequence[int], value: int) -> None:
+        """Read-modify-write of the field in ``image``: the register's other bits stay."""
+        image[self._address()] = self.apply(image[self._address()], value)
+
+    def _address(self) -> int:
+        if self.address is None:
+            raise ValueError(f"field {self.name} belongs to no register")
+        return self.address
+
 
 @dataclass(frozen=True)
 class Register:
-    """One 8-bit register.
+    """One 8-bit register; its fields are attributes (``reg.CLKSEL``).
 
     ``access`` is ``"rw"``, ``"r"`` (writes ignored) or ``"w"``. ``self_clearing``
-    lists fields the chip clears by itself after acting on them (resets).
+    names fields the chip clears by itself after acting on them (resets).
     """
 
     name: str
@@ -50,11 +112,47 @@ class Register:
     self_clearing: tuple[str, ...] = ()
     doc: str = ""
 
+    def __post_init__(self) -> None:
+        _check_name(self.name, "register")
+        fields = tuple(replace(f, register=self.name, address=self.address) for f in self.fields)
+        object.__setattr__(self, "fields", fields)
+        taken = 0
+        for f in fields:
+            _check_name(f.name, f"register {self.name}: field")
+            if f.mask & taken or f.mask & ~BYTE_MASK or f.name in self.__dict__:
+                raise ValueError(f"register {self.name}: field {f.name} overlaps another, repeats a name or "
+                                 "leaves the byte")
+            taken |= f.mask
+            object.__setattr__(self, f.name, f)
+        for name in self.self_clearing:
+            if not isinstance(self.__dict__.get(name), Field):
+                raise ValueError(f"register {self.name}: self-clearing field {name!r} is not one of its fields")
+
+    def __getattr__(self, name: str):
+        # Reached only for a name that is neither a dataclass attribute nor a field (or before __init__ ran,
+        # when copy and pickle probe an empty instance).
+        if name.startswith("_") or "fields" not in self.__dict__:
+            raise AttributeError(name)
+        raise _unknown(f"register {self.name}", "field", name, (f.name for f in self.fields))
+
     def field(self, name: str) -> Field:
+        """A field by a name known only at run time (an operator's input); code uses the attribute."""
+        found = self.__dict__.get(name)
+        if not isinstance(found, Field):
+            raise _unknown(f"register {self.name}", "field", name, (f.name for f in self.fields))
+        return found
+
+    @property
+    def clearing_fields(self) -> tuple[Field, ...]:
+        return tuple(self.field(name) for name in self.self_clearing)
+
+    @property
+    def unnamed_bits(self) -> int:
+        """The bits no field names: reserved bits, which the chip reads as 0."""
+        taken = 0
         for f in self.fields:
-            if f.name == name:
-                return f
-        raise KeyError(f"register {self.name} has no field {name}")
+            taken |= f.mask
+        return BYTE_MASK & ~taken
 
     def compose(self, **values: int) -> int:
         """The register value with the named fields set and every other bit zero."""
@@ -76,27 +174,194 @@ class Register:
 
 
 @dataclass(frozen=True)
-class RegisterMap:
-    """The registers of one chip, looked up by name or by address."""
+class Words:
+    """``count`` 16-bit values in consecutive registers from register ``first``: one multi-byte field.
 
-    chip: str
-    registers: tuple[Register, ...]
-    _by_name: dict[str, Register] = field(init=False, repr=False, compare=False)
-    _by_address: dict[int, Register] = field(init=False, repr=False, compare=False)
+    ``byteorder`` is ``"big"`` (high byte at the lower address, the MPU-9250) or
+    ``"little"`` (the AK8963, the TCS34725). An unsigned value may have fewer
+    ``valid_bits`` (FIFO_COUNTH holds only bits 12:8 of the count): the rest read as
+    anything and are masked off. ``address`` is filled in by the map.
+    """
+
+    name: str
+    first: str
+    count: int = 1
+    byteorder: str = "big"
+    signed: bool = True
+    valid_bits: int = 16
+    address: int | None = None
 
     def __post_init__(self) -> None:
-        by_name = {r.name: r for r in self.registers}
-        by_address = {r.address: r for r in self.registers}
-        if len(by_name) != len(self.registers) or len(by_address) != len(self.registers):
-            raise ValueError(f"{self.chip} register map repeats a name or an address")
-        object.__setattr__(self, "_by_name", by_name)
-        object.__setattr__(self, "_by_address", by_address)
+        _check_name(self.name, "value")
+        if self.byteorder not in ("big", "little") or self.count < 1 or not 1 <= self.valid_bits <= 16:
+            raise ValueError(f"value {self.name}: byte order big or little, one word or more, 1..16 valid bits")
+        if self.signed and self.valid_bits != 16:
+            raise ValueError(f"value {self.name}: a signed value uses all 16 bits")
+
+    @property
+    def length(self) -> int:
+        """Bytes on the bus."""
+        return WORD_BYTES * self.count
+
+    @property
+    def addresses(self) -> range:
+        if self.address is None:
+            raise ValueError(f"value {self.name} belongs to no map")
+        return range(self.address, self.address + self.length)
+
+    @property
+    def dtype(self) -> np.dtype:
+        return np.dtype(("<" if self.byteorder == "little" else ">") + ("i2" if self.signed else "u2"))
+
+    @property
+    def valid_mask(self) -> int:
+        return (1 << self.valid_bits) - 1
+
+    def decode(self, data: bytes | Sequence[int]) -> tuple[int, ...]:
+        """The ``count`` values in ``data`` (``length`` bytes as read from the first register on)."""
+        data = bytes(data)
+        if len(data) != self.length:
+            raise ValueError(f"value {self.name} takes {self.length} bytes, not {len(data)}")
+        words = (int.from_bytes(data[i:i + WORD_BYTES], self.byteorder, signed=self.signed)  # type: ignore[arg-type]
+                 for i in range(0, self.length, WORD_BYTES))
+        return tuple(w if self.signed else w & self.valid_mask for w in words)
+
+    def encode(self, values: Iterable[int]) -> bytes:
+        """The bytes the chip holds for ``values``, in register order."""
+        values = [int(v) for v in values]
+        low, high = (-(1 << 15), (1 << 15) - 1) if self.signed else (0, self.valid_mask)
+        if len(values) != self.count or any(not low <= v <= high for v in values):
+            raise ValueError(f"value {self.name} takes {self.count} values in {low}..{high}, not {values}")
+        return b"".join(v.to_bytes(WORD_BYTES, self.byteorder, signed=self.signed)  # type: ignore[arg-type]
+                        for v in values)
+
+    # -- on a twin's register file ------------------------------------------------------
+    def get(self, image: Sequence[int]) -> tuple[int, ...]:
+        return self.decode(bytes(image[a] for a in self.addresses))
+
+    def set(self, image: MutableSequence[int], values: Iterable[int]) -> None:
+        start = self.addresses.start
+        image[start:start + self.length] = self.encode(values)
+
+
+@dataclass(frozen=True)
+class Frame:
+    """Consecutive :class:`Words` read in one burst: the MPU-9250's sample, which is also its FIFO frame.
+
+    Decoding works on many frames at once (a FIFO drain) with numpy; ``parts`` names the
+    words in register order and is resolved by the map, which checks that they are contiguous.
+    """
+
+    name: str
+    parts: tuple[str, ...]
+    words: tuple[Words, ...] = ()
+
+    @property
+    def address(self) -> int:
+        return self.words[0].addresses.start
+
+    @property
+    def length(self) -> int:
+        return sum(w.length for w in self.words)
+
+    @property
+    def width(self) -> int:
+        """Words per frame."""
+        return sum(w.count for w in self.words)
+
+    @property
+    def dtype(self) -> np.dtype:
+        return self.words[0].dtype
+
+    def columns(self, part: Words) -> range:
+        """Where ``part``'s words sit in a decoded or packed frame."""
+        start = 0
+        for w in self.words:
+            if w == part:
+                return range(start, start + w.count)
+            start += w.count
+        raise ValueError(f"{part.name} is not part of frame {self.name}")
+
+    def decode(self, data: bytes) -> tuple[np.ndarray, ...]:
+        """One int64 array of shape (n, count) per part, for the n whole frames in ``data``."""
+        frames = np.frombuffer(data, dtype=self.dtype).reshape(-1, self.width).astype(np.int64)
+        return tuple(frames[:, self.columns(w).start:self.columns(w).stop] for w in self.words)
+
+    def pack(self, *parts: np.ndarray) -> np.ndarray:
+        """Frames as the chip holds them, shape (n, width) in its word format (a row's ``.tobytes()`` is the burst).
+
+        One array per part, in the frame's order: shape (n, count), or (n,) for a one-word part, with
+        integral values already within range (a fractional one is truncated).
+        """
+        if len(parts) != len(self.words):
+            raise ValueError(f"frame {self.name} has {len(self.words)} parts, not {len(parts)}")
+        columns = [np.asarray(p).reshape(-1, w.count) for p, w in zip(parts, self.words, strict=True)]
+        return np.hstack(columns).astype(np.int64).astype(self.dtype)
+
+
+class RegisterMap:
+    """The registers of one chip, with its multi-byte values, reached by attribute (``MAP.WHO_AM_I``)."""
+
+    def __init__(self, chip: str, registers: Iterable[Register], values: Iterable[Words | Frame] = ()):
+        self.chip = chip
+        self.registers = tuple(registers)
+        self._by_address = {r.address: r for r in self.registers}
+        self._names: dict[str, Register | Words | Frame] = {}
+        for r in self.registers:
+            self._add(r.name, r)
+        if len(self._by_address) != len(self.registers):
+            raise ValueError(f"{chip} register map repeats an address")
+        for v in values:
+            self._add(v.name, self._resolve_frame(v) if isinstance(v, Frame) else self._resolve_words(v))
+
+    def _add(self, name: str, item) -> None:
+        if name in self._names or name in type(self).__dict__:
+            raise ValueError(f"{self.chip} register map repeats the name {name}")
+        self._names[name] = item
+
+    def _resolve_words(self, words: Words) -> Words:
+        first = self._names.get(words.first)
+        if not isinstance(first, Register):
+            raise ValueError(f"{self.chip} value {words.name} starts at {words.first!r}, which is no register")
+        words = replace(words, address=first.address)
+        if any(a not in self._by_address for a in words.addresses):
+            raise ValueError(f"{self.chip} value {words.name} runs past the registers the map has")
+        return words
+
+    def _resolve_frame(self, frame: Frame) -> Frame:
+        words = []
+        for part in frame.parts:
+            w = self._names.get(part)
+            if not isinstance(w, Words):
+                raise ValueError(f"{self.chip} frame {frame.name}: {part!r} is no value of the map")
+            if words and (w.address != words[-1].addresses.stop or w.dtype != words[0].dtype):
+                raise ValueError(f"{self.chip} frame {frame.name}: {part} does not follow on in the same format")
+            words.append(w)
+        if not words:
+            raise ValueError(f"{self.chip} frame {frame.name} has no parts")
+        return replace(frame, words=tuple(words))
+
+    def __getattr__(self, name: str):
+        # Reached only for a name that is not an attribute of the class or instance.
+        if name.startswith("_"):
+            raise AttributeError(name)
+        try:
+            return self._names[name]
+        except KeyError:
+            raise _unknown(f"the {self.chip} register map", "register or value", name, self._names) from None
 
     def __getitem__(self, name: str) -> Register:
-        return self._by_name[name]
+        """A register by a name known only at run time (an operator's input); code uses the attribute."""
+        found = self._names.get(name)
+        if not isinstance(found, Register):
+            raise KeyError(f"the {self.chip} register map has no register {name!r}")
+        return found
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[Register]:
         return iter(self.registers)
+
+    def __repr__(self) -> str:
+        return f"RegisterMap({self.chip!r}, {len(self.registers)} registers)"
 
     def at(self, address: int) -> Register | None:
         return self._by_address.get(address)
@@ -110,3 +375,25 @@ def data_block(prefix: str, start: int, names: Iterable[str], access: str = "r")
     return tuple(
         Register(f"{prefix}{name}", start + i, access=access) for i, name in enumerate(names)
     )
+
+
+# -- the driver's side: register-pointer chips on a bus ------------------------------------
+def read(bus: I2CBus, device: int, register: Register) -> int:
+    return read_register(bus, device, register.address)
+
+
+def write(bus: I2CBus, device: int, register: Register, value: int) -> None:
+    write_register(bus, device, register.address, value)
+
+
+def read_value(bus: I2CBus, device: int, value: Words) -> tuple[int, ...]:
+    """A multi-byte value in one burst from its first register, decoded by the map."""
+    return value.decode(read_registers(bus, device, value.addresses.start, value.length))
+
+
+def update(bus: I2CBus, device: int, field: Field, value: int) -> int:
+    """Read-modify-write of one field (one read, one write); the register's other bits stay. The byte written."""
+    address = field._address()
+    new = field.apply(read_register(bus, device, address), value)
+    write_register(bus, device, address, new)
+    return new

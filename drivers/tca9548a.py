@@ -1,4 +1,4 @@
-"""TCA9548A I2C multiplexer: one control byte, bit n connects downstream channel n.
+"""TCA9548A I2C multiplexer: one control register, bit n connects downstream channel n.
 
 :class:`MuxChannel` is an :class:`~drivers.i2c.I2CBus` for one downstream
 channel: it selects its channel before each transaction (only when another
@@ -8,32 +8,35 @@ a bus of their own to their driver.
 
 from __future__ import annotations
 
+from drivers import tca9548a_registers as regs
 from drivers.i2c import I2CBus
+from drivers.registers import BYTE_MASK
 
-DEFAULT_ADDRESS = 0x70
-CHANNELS = 8
+DEFAULT_ADDRESS = regs.DEFAULT_ADDRESS
+CHANNELS = regs.CHANNELS
 
 
 class TCA9548A:
     def __init__(self, bus: I2CBus, address: int = DEFAULT_ADDRESS):
-        if not 0x70 <= address <= 0x77:
-            raise ValueError(f"a TCA9548A sits at 0x70..0x77, not 0x{address:02x}")
+        if address not in regs.ADDRESSES:
+            raise ValueError(f"a TCA9548A sits at 0x{regs.ADDRESSES[0]:02x}..0x{regs.ADDRESSES[-1]:02x}, "
+                             f"not 0x{address:02x}")
         self.bus = bus
         self.address = address
         self.selected: int | None = None  # the control byte last written, None when unknown
 
     def write_control(self, value: int) -> None:
-        self.bus.transfer(self.address, bytes([value & 0xFF]))
-        self.selected = value & 0xFF
+        """Write the control register: the transaction's one byte (the chip has no register pointer)."""
+        self.bus.transfer(self.address, bytes([value & BYTE_MASK]))
+        self.selected = value & BYTE_MASK
 
     def read_control(self) -> int:
         return self.bus.transfer(self.address, b"", 1)[0]
 
     def select(self, channel: int | None) -> None:
         """Connect one channel (or none with None); skipped when it is already the one connected."""
-        if channel is not None and not 0 <= channel < CHANNELS:
-            raise ValueError(f"TCA9548A channels are 0..7, not {channel}")
-        value = 0 if channel is None else 1 << channel
+        control = regs.MAP.CONTROL
+        value = control.compose() if channel is None else regs.channel_bit(channel).encode(1)
         if self.selected != value:
             self.write_control(value)
 

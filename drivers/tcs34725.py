@@ -12,10 +12,13 @@ from dataclasses import dataclass
 from drivers import tcs34725_registers as regs
 from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper, confirm_identity
 from drivers.i2c import I2CBus, I2CTimeout
+from drivers.registers import BYTE_MASK, Register
 
 # Gain/integration settings from least to most sensitive: (ATIME, gain).
-# 24 ms x1, 154 ms x1, 154 ms x4, 154 ms x16, 614 ms x60.
-RANGE_LADDER: tuple[tuple[int, int], ...] = ((0xF6, 1), (0xC0, 1), (0xC0, 4), (0xC0, 16), (0x00, 60))
+# 24 ms x1, 154 ms x1, 154 ms x4, 154 ms x16, 614 ms x60 (10, 64, 64, 64 and 256 cycles of 2.4 ms).
+RANGE_LADDER: tuple[tuple[int, int], ...] = (
+    (regs.atime_for_cycles(10), 1), (regs.atime_for_cycles(64), 1), (regs.atime_for_cycles(64), 4),
+    (regs.atime_for_cycles(64), 16), (regs.atime_for_cycles(256), 60))
 DARK_FLOOR_FRACTION = 0.02  # a clear count below 2 % of full scale is too close to the dark floor
 AVALID_TIMEOUT_FACTOR = 3.0  # wait at most this many integration times for AVALID
 
@@ -76,52 +79,53 @@ class TCS34725:
         self.clock = clock
         self.address = address
         self.where = where or f"address 0x{address:02x}"
-        self.atime = 0xFF
+        self.atime = regs.MAP.ATIME.reset
         self.gain = 1
         self._ready_at = 0.0
 
-    def _read(self, register: int, length: int) -> bytes:
-        return self.bus.transfer(self.address, bytes([regs.COMMAND | regs.AUTO_INCREMENT | register]), length)
+    def _read(self, first: int, length: int) -> bytes:
+        """``length`` bytes from register address ``first`` on (the command byte with auto-increment)."""
+        return self.bus.transfer(self.address, bytes([regs.COMMAND | regs.AUTO_INCREMENT | first]), length)
 
-    def _write(self, register: int, value: int) -> None:
-        self.bus.transfer(self.address, bytes([regs.COMMAND | register, value & 0xFF]))
+    def _write(self, register: Register, value: int) -> None:
+        self.bus.transfer(self.address, bytes([regs.COMMAND | register.address, value & BYTE_MASK]))
 
     def probe(self) -> ChipIdentity:
         """Read ID; an unexpected value is read again before the sensor is blamed (see confirm_identity)."""
 
         def chip_id() -> int:
-            return self._read(regs.MAP["ID"].address, 1)[0]
+            return self._read(regs.MAP.ID.address, 1)[0]
 
         value = confirm_identity(self.bus, chip_id, chip_id(), regs.KNOWN_IDS, f"the light sensor on {self.where}",
                                  self.address)
         part = regs.KNOWN_IDS.get(value)
         if part is None:
             raise DeviceIdentityError(
-                f"the light sensor on {self.where} answered ID = 0x{value:02x}, not 0x44 (TCS34725) or 0x4D "
-                "(TCS34727): check which sensor is fitted on that channel")
+                f"the light sensor on {self.where} answered ID = 0x{value:02x}, not 0x{regs.ID_TCS34725:02X} "
+                f"(TCS34725) or 0x{regs.ID_TCS34727:02X} (TCS34727): check which sensor is fitted on that channel")
         return ChipIdentity(part, value, self.address)
 
     def power_on(self) -> None:
         """PON, the datasheet's 2.4 ms wait, then AEN: the first result comes one integration later."""
-        enable = regs.MAP["ENABLE"]
-        self._write(enable.address, enable.compose(PON=1))
+        enable = regs.MAP.ENABLE
+        self._write(enable, enable.compose(PON=1))
         self.clock.sleep(regs.POWER_ON_WAIT_S)
-        self._write(enable.address, enable.compose(PON=1, AEN=1))
+        self._write(enable, enable.compose(PON=1, AEN=1))
 
     def configure(self, atime: int, gain: int) -> None:
         if gain not in regs.GAINS:
             raise ValueError(f"gain must be one of {regs.GAINS}, not {gain}")
         if not 0 <= atime <= 255:
             raise ValueError("ATIME takes 0..255")
-        self._write(regs.MAP["ATIME"].address, atime)
-        self._write(regs.MAP["CONTROL"].address, regs.MAP["CONTROL"].compose(AGAIN=regs.GAINS.index(gain)))
+        self._write(regs.MAP.ATIME, atime)
+        self._write(regs.MAP.CONTROL, regs.MAP.CONTROL.compose(AGAIN=regs.GAINS.index(gain)))
         self.atime, self.gain = atime, gain
 
     def start(self) -> None:
         """Restart the integration (AEN off, then on): the next result integrates only light from now on."""
-        enable = regs.MAP["ENABLE"]
-        self._write(enable.address, enable.compose(PON=1))
-        self._write(enable.address, enable.compose(PON=1, AEN=1))
+        enable = regs.MAP.ENABLE
+        self._write(enable, enable.compose(PON=1))
+        self._write(enable, enable.compose(PON=1, AEN=1))
         self._ready_at = self.clock.now() + regs.POWER_ON_WAIT_S + regs.integration_ms(self.atime) / 1000.0
 
     @property
@@ -134,14 +138,15 @@ class TCS34725:
         integration_s = regs.integration_ms(self.atime) / 1000.0
         self.clock.sleep(self._ready_at - self.clock.now())
         waited, step = 0.0, max(integration_s / 10.0, 0.0024)
-        while not regs.MAP["STATUS"].decode(self._read(regs.MAP["STATUS"].address, 1)[0])["AVALID"]:
+        status = regs.MAP.STATUS
+        while not status.AVALID.decode(self._read(status.address, 1)[0]):
             if waited > AVALID_TIMEOUT_FACTOR * integration_s + 0.01:
                 raise I2CTimeout(f"the light sensor on {self.where} never reported a valid reading (AVALID)",
                                  self.address)
             self.clock.sleep(step)
             waited += step
-        data = self._read(regs.DATA_START, 8)
-        c, r, g, b = (int.from_bytes(data[i:i + 2], "little") for i in range(0, 8, 2))
+        rgbc = regs.MAP.RGBC
+        c, r, g, b = rgbc.decode(self._read(rgbc.address, rgbc.length))
         return RgbcReading(c, r, g, b, self.atime, self.gain)
 
     def read_continuous(self) -> RgbcReading | None:
@@ -151,11 +156,12 @@ class TCS34725:
         expected one integration time later. Cheaper than :meth:`measure` for
         streaming, since the integration is not restarted.
         """
-        data = self._read(regs.MAP["STATUS"].address, 9)
+        status, rgbc = regs.MAP.STATUS, regs.MAP.RGBC  # STATUS is the register just before CDATAL
+        data = self._read(status.address, 1 + rgbc.length)
         self._ready_at += regs.integration_ms(self.atime) / 1000.0
-        if not regs.MAP["STATUS"].decode(data[0])["AVALID"]:
+        if not status.AVALID.decode(data[0]):
             return None
-        c, r, g, b = (int.from_bytes(data[i:i + 2], "little") for i in range(1, 9, 2))
+        c, r, g, b = rgbc.decode(data[1:])
         return RgbcReading(c, r, g, b, self.atime, self.gain)
 
     def measure(self) -> RgbcReading:

@@ -6,11 +6,13 @@ for auto-increment. Shared by the driver and the emulated chip.
 
 from __future__ import annotations
 
-from drivers.registers import Field, Register, RegisterMap, data_block
+from drivers.registers import Field, Register, RegisterMap, Words, data_block
 
 ADDRESS = 0x29
-COMMAND = 0x80
-AUTO_INCREMENT = 0x20
+COMMAND = 0x80  # the command byte's CMD bit: the byte selects a register
+AUTO_INCREMENT = 0x20  # its TYPE field = 01: successive bytes go to successive registers
+COMMAND_ADDRESS = Field("ADDR", 0, 5)  # the register the command byte selects
+REGISTER_SPACE = COMMAND_ADDRESS.limit + 1  # addresses the command byte can select; the pointer wraps there
 ID_TCS34725 = 0x44  # also TCS34721
 ID_TCS34727 = 0x4D  # also TCS34723
 KNOWN_IDS = {ID_TCS34725: "TCS34725", ID_TCS34727: "TCS34727"}
@@ -36,7 +38,13 @@ MAP = RegisterMap(
         *data_block("", DATA_START, ("CDATAL", "CDATAH", "RDATAL", "RDATAH", "GDATAL", "GDATAH",
                                      "BDATAL", "BDATAH")),
     ),
+    (Words("RGBC", "CDATAL", 4, byteorder="little", signed=False),),  # clear, red, green, blue
 )
+
+
+def atime_for_cycles(cycles: int) -> int:
+    """The ATIME value for ``cycles`` integration cycles of 2.4 ms (1..256)."""
+    return 256 - cycles
 
 
 def integration_ms(atime: int) -> float:

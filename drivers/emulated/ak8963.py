@@ -20,8 +20,11 @@ import numpy as np
 
 from drivers import ak8963_registers as regs
 from drivers.emulated.register_device import RegisterDevice
+from drivers.registers import Field
 
 OVERFLOW_UT = 4912.0
+M = regs.MAP
+_ASA = (M.ASAX.address, M.ASAY.address, M.ASAZ.address)  # the fuse ROM's sensitivity adjustment, x, y, z
 
 
 class FieldTruth(Protocol):
@@ -35,19 +38,19 @@ class EmulatedAK8963(RegisterDevice):
         self.rng = rng
         self._next_at: float | None = None  # when the next measurement completes
         self._reading = False  # the host has read data registers but not yet ST2
-        self._held: bytes | None = None  # a measurement that came while the host was reading
-        super().__init__(regs.MAP)
-        self.registers[regs.MAP["WIA"].address] = model.wia
+        self._held: tuple[tuple[int, ...], int] | None = None  # (H, ST2) measured while the host was reading
+        super().__init__(M)
+        self.registers[M.WIA.address] = model.wia
 
     def _mode(self) -> int:
-        return regs.MAP["CNTL1"].decode(self.registers[regs.MAP["CNTL1"].address])["MODE"]
+        return M.CNTL1.MODE.get(self.registers)
 
     def _bits(self) -> int:
-        return 16 if regs.MAP["CNTL1"].decode(self.registers[regs.MAP["CNTL1"].address])["BIT"] else 14
+        return 16 if M.CNTL1.BIT.get(self.registers) else 14
 
     def write_byte(self, address: int, value: int) -> None:
         super().write_byte(address, value)
-        if address == regs.MAP["CNTL1"].address:
+        if address == M.CNTL1.address:
             mode = self._mode()
             now = self._now
             if mode in regs.CONTINUOUS_RATE_HZ:
@@ -57,10 +60,10 @@ class EmulatedAK8963(RegisterDevice):
             else:
                 self._next_at = None
 
-    def on_self_clearing(self, register: str, field: str) -> None:
-        if field == "SRST":
+    def on_self_clearing(self, field: Field) -> None:
+        if field == M.CNTL2.SRST:
             self.reset_registers()
-            self.registers[regs.MAP["WIA"].address] = self.model.wia
+            self.registers[M.WIA.address] = self.model.wia
             self._next_at, self._reading, self._held = None, False, None
 
     def transaction(self, write: bytes, read_length: int, now: float) -> bytes:
@@ -78,8 +81,7 @@ class EmulatedAK8963(RegisterDevice):
                     self._next_at = now
             else:  # single and self-test measurements fall back to power-down
                 self._next_at = None
-                cntl1 = regs.MAP["CNTL1"]
-                self.registers[cntl1.address] &= ~cntl1.field("MODE").mask & 0xFF
+                M.CNTL1.MODE.set(self.registers, regs.MODE_POWER_DOWN)
 
     def _measure(self, t: float, self_test: bool) -> None:
         bits = self._bits()
@@ -94,31 +96,31 @@ class EmulatedAK8963(RegisterDevice):
         adj = np.array([regs.adjustment(a) for a in self.model.asa])
         overflow = bool(np.any(np.abs(h) > OVERFLOW_UT))
         raw = np.clip(np.round(h / scale / adj), -regs.MAX_COUNTS[bits], regs.MAX_COUNTS[bits]).astype(int)
-        st2 = regs.MAP["ST2"].compose(BITM=int(bits == 16), HOFL=int(overflow))
-        data = b"".join(int(v).to_bytes(2, "little", signed=True) for v in raw) + bytes([st2])
+        st2 = M.ST2.compose(BITM=int(bits == 16), HOFL=int(overflow))
         if self._reading:
-            self._held = data
+            self._held = (tuple(raw), st2)
             return
-        self._latch(data)
+        self._latch(tuple(raw), st2)
 
-    def _latch(self, data: bytes) -> None:
-        st1 = regs.MAP["ST1"]
-        drdy = st1.decode(self.registers[st1.address])["DRDY"]
-        self.registers[regs.DATA_START:regs.DATA_START + 7] = data
+    def _latch(self, raw: tuple[int, ...], st2: int) -> None:
+        st1 = M.ST1
+        drdy = st1.DRDY.get(self.registers)
+        M.H.set(self.registers, raw)
+        self.registers[M.ST2.address] = st2
         self.registers[st1.address] = st1.compose(DRDY=1, DOR=int(bool(drdy)))
 
     def read_byte(self, address: int) -> int:
-        if address in (0x10, 0x11, 0x12):  # ASA: only in fuse-ROM mode
-            return self.model.asa[address - 0x10] if self._mode() == regs.MODE_FUSE_ROM else 0x00
+        if address in _ASA:  # only in fuse-ROM mode
+            return self.model.asa[_ASA.index(address)] if self._mode() == regs.MODE_FUSE_ROM else 0
         value = self.registers[address]
-        if regs.DATA_START <= address < regs.DATA_START + 6:
+        if address in M.H.addresses:
             self._reading = True
-        elif address == regs.MAP["ST2"].address:
+        elif address == M.ST2.address:
             self._reading = False
-            self.registers[regs.MAP["ST1"].address] = 0  # DRDY and DOR cleared by reading ST2
+            self.registers[M.ST1.address] = M.ST1.compose()  # DRDY and DOR cleared by reading ST2
             if self._held is not None:
                 held, self._held = self._held, None
-                self._latch(held)
+                self._latch(*held)
         return value
 
 

@@ -20,11 +20,16 @@ import numpy as np
 
 from drivers import mpu9250_registers as regs
 from drivers.emulated.register_device import RegisterDevice
+from drivers.registers import Field
 from fixtures.profile import ImuProfile
 
+M = regs.MAP
 _ACCEL_FS = {v: k for k, v in regs.ACCEL_RANGE_G_TO_FS_SEL.items()}
 _GYRO_FS = {v: k for k, v in regs.GYRO_RANGE_DPS_TO_FS_SEL.items()}
 _MAX_FIFO_FRAMES = regs.FIFO_DEPTH_BYTES // 2 + 1  # more samples than the FIFO could ever hold
+_TIMING = frozenset(r.address for r in (M.SMPLRT_DIV, M.CONFIG, M.GYRO_CONFIG))  # they set the sample clock
+_SCALES = slice(M.CONFIG.address, M.ACCEL_CONFIG2.address + 1)  # CONFIG, GYRO_CONFIG, ACCEL_CONFIG, ACCEL_CONFIG2
+_FIFO_R_W = M.FIFO_R_W.address
 
 
 class ImuTruth(Protocol):
@@ -41,70 +46,61 @@ class EmulatedMPU9250(RegisterDevice):
         self._tick_origin_s = 0.0
         self._tick_period_s = 1e-3
         self._scales_cache: tuple | None = None
-        super().__init__(regs.MAP)
-        self.registers[regs.MAP["WHO_AM_I"].address] = profile.who_am_i
+        super().__init__(M)
+        self.registers[M.WHO_AM_I.address] = profile.who_am_i
 
     # -- configuration as the registers say it -------------------------------------
-    def _field(self, register: str, field: str) -> int:
-        r = regs.MAP[register]
-        return r.field(field).decode(self.registers[r.address])
-
     @property
     def sample_rate_hz(self) -> float:
-        return regs.sample_rate_hz(self._field("CONFIG", "DLPF_CFG"), self._field("GYRO_CONFIG", "FCHOICE_B"),
-                                   self.registers[regs.MAP["SMPLRT_DIV"].address])
+        r = self.registers
+        return regs.sample_rate_hz(M.CONFIG.DLPF_CFG.get(r), M.GYRO_CONFIG.FCHOICE_B.get(r), r[M.SMPLRT_DIV.address])
 
     @property
     def bypass_enabled(self) -> bool:
         """The AK8963 is on the host bus: INT_PIN_CFG.BYPASS_EN set and the I2C master off."""
-        return bool(self._field("INT_PIN_CFG", "BYPASS_EN")) and not self._field("USER_CTRL", "I2C_MST_EN")
+        return bool(M.INT_PIN_CFG.BYPASS_EN.get(self.registers)) and not M.USER_CTRL.I2C_MST_EN.get(self.registers)
 
     @property
     def sleeping(self) -> bool:
-        return bool(self._field("PWR_MGMT_1", "SLEEP"))
+        return bool(M.PWR_MGMT_1.SLEEP.get(self.registers))
 
     # -- register side effects -----------------------------------------------------
-    def on_self_clearing(self, register: str, field: str) -> None:
-        if field == "H_RESET":
+    def on_self_clearing(self, field: Field) -> None:
+        if field == M.PWR_MGMT_1.H_RESET:
             self.reset_registers()
-            self.registers[regs.MAP["WHO_AM_I"].address] = self.profile.who_am_i
+            self.registers[M.WHO_AM_I.address] = self.profile.who_am_i
             self.fifo.clear()
             self._last_tick = None
-        elif field == "FIFO_RST":
+        elif field == M.USER_CTRL.FIFO_RST:
             self.fifo.clear()
 
     def write_byte(self, address: int, value: int) -> None:
-        timing = ("SMPLRT_DIV", "CONFIG", "GYRO_CONFIG")
         before = self.sample_rate_hz
         super().write_byte(address, value)
-        reg = regs.MAP.at(address)
-        if reg is not None and reg.name in timing and self.sample_rate_hz != before:
+        if address in _TIMING and self.sample_rate_hz != before:
             self._last_tick = None  # the sample clock restarts at the new rate
-        if reg is not None and reg.name == "FIFO_R_W":
+        if address == _FIFO_R_W:
             self._push_fifo(bytes([value]))
 
     def next_pointer(self, address: int) -> int:
-        if address == regs.MAP["FIFO_R_W"].address:
+        if address == _FIFO_R_W:
             return address  # burst reads of FIFO_R_W keep popping the FIFO
         return super().next_pointer(address)
 
     def read_block(self, length: int) -> bytes:
-        if self.pointer != regs.MAP["FIFO_R_W"].address:
+        if self.pointer != _FIFO_R_W:
             return super().read_block(length)
-        data = bytes(self.fifo[:length])  # burst from FIFO_R_W pops the FIFO; an empty FIFO reads 0xFF
+        data = bytes(self.fifo[:length])  # burst from FIFO_R_W pops the FIFO; an empty FIFO reads all ones
         del self.fifo[:length]
-        return data + b"\xff" * (length - len(data))
+        return data + bytes([regs.FIFO_EMPTY_READ]) * (length - len(data))
 
     def read_byte(self, address: int) -> int:
-        m = regs.MAP
-        if address == m["FIFO_R_W"].address:
-            return self.fifo.pop(0) if self.fifo else 0xFF
-        if address == m["FIFO_COUNTH"].address:
-            return (len(self.fifo) >> 8) & 0x1F
-        if address == m["FIFO_COUNTL"].address:
-            return len(self.fifo) & 0xFF
+        if address == _FIFO_R_W:
+            return self.fifo.pop(0) if self.fifo else regs.FIFO_EMPTY_READ
+        if address in M.FIFO_COUNT.addresses:  # the count as the chip reports it: FIFO_COUNTH, then L
+            return M.FIFO_COUNT.encode((len(self.fifo),))[address - M.FIFO_COUNT.address]
         value = self.registers[address]
-        if address == m["INT_STATUS"].address:
+        if address == M.INT_STATUS.address:
             self.registers[address] = 0  # clear on read
         return value
 
@@ -131,53 +127,54 @@ class EmulatedMPU9250(RegisterDevice):
         self._last_tick = newest
 
     def _fifo_enabled(self) -> bool:
-        return bool(self._field("USER_CTRL", "FIFO_EN")) and self.registers[regs.MAP["FIFO_EN"].address] != 0
+        return bool(M.USER_CTRL.FIFO_EN.get(self.registers)) and self.registers[M.FIFO_EN.address] != 0
 
     def _produce(self, times: np.ndarray) -> None:
         """Generate samples at ``times``; latch the newest, queue all of them in the FIFO if enabled."""
         frames = self._sample_frames(times)
-        self.registers[regs.DATA_START:regs.DATA_START + regs.DATA_LENGTH_BYTES] = frames[-1].tobytes()
-        self.registers[regs.MAP["INT_STATUS"].address] |= regs.MAP["INT_STATUS"].compose(RAW_DATA_RDY_INT=1)
+        self.registers[M.SAMPLE.address:M.SAMPLE.address + M.SAMPLE.length] = frames[-1].tobytes()
+        M.INT_STATUS.RAW_DATA_RDY_INT.set(self.registers, 1)
         if self._fifo_enabled():
             self._push_fifo(self._fifo_bytes(frames))
 
     def _fifo_bytes(self, frames: np.ndarray) -> bytes:
         """The enabled parts of each frame, in register order (accel, temperature, gyro x, y, z)."""
-        enabled = regs.MAP["FIFO_EN"].decode(self.registers[regs.MAP["FIFO_EN"].address])
+        fifo_en, sample, r = M.FIFO_EN, M.SAMPLE, self.registers
         columns = []
-        if enabled["ACCEL"]:
-            columns += [0, 1, 2]
-        if enabled["TEMP_OUT"]:
-            columns.append(3)
-        for i, name in enumerate(("GYRO_XOUT", "GYRO_YOUT", "GYRO_ZOUT")):
-            if enabled[name]:
-                columns.append(4 + i)
+        if fifo_en.ACCEL.get(r):
+            columns += list(sample.columns(M.ACCEL))
+        if fifo_en.TEMP_OUT.get(r):
+            columns += list(sample.columns(M.TEMP))
+        for column, enabled in zip(sample.columns(M.GYRO), (fifo_en.GYRO_XOUT, fifo_en.GYRO_YOUT, fifo_en.GYRO_ZOUT),
+                                   strict=True):
+            if enabled.get(r):
+                columns.append(column)
         return frames[:, columns].tobytes() if columns else b""
 
     def _push_fifo(self, data: bytes) -> None:
         self.fifo += data
         excess = len(self.fifo) - regs.FIFO_DEPTH_BYTES
         if excess > 0:
-            if self._field("CONFIG", "FIFO_MODE"):
+            if M.CONFIG.FIFO_MODE.get(self.registers):
                 del self.fifo[regs.FIFO_DEPTH_BYTES:]  # FIFO_MODE = 1: new data is dropped
             else:
                 del self.fifo[:excess]  # FIFO_MODE = 0: the oldest bytes are overwritten
             self._overflow()
 
     def _overflow(self) -> None:
-        self.registers[regs.MAP["INT_STATUS"].address] |= regs.MAP["INT_STATUS"].compose(FIFO_OFLOW_INT=1)
+        M.INT_STATUS.FIFO_OFLOW_INT.set(self.registers, 1)
 
     def _scales(self) -> tuple[float, float, float, float]:
         """(accel LSB/g, gyro LSB/(°/s), accel bandwidth Hz, gyro bandwidth Hz) as configured."""
-        key = bytes(self.registers[0x1A:0x1E])  # CONFIG, GYRO_CONFIG, ACCEL_CONFIG, ACCEL_CONFIG2
+        r = self.registers
+        key = bytes(r[_SCALES])
         if self._scales_cache is None or self._scales_cache[0] != key:
-            accel_range = _ACCEL_FS[self._field("ACCEL_CONFIG", "ACCEL_FS_SEL")]
-            gyro_range = _GYRO_FS[self._field("GYRO_CONFIG", "GYRO_FS_SEL")]
+            accel_range = _ACCEL_FS[M.ACCEL_CONFIG.ACCEL_FS_SEL.get(r)]
+            gyro_range = _GYRO_FS[M.GYRO_CONFIG.GYRO_FS_SEL.get(r)]
+            accel2 = M.ACCEL_CONFIG2
             scales = (regs.ACCEL_SENSITIVITY_LSB_PER_G[accel_range], regs.GYRO_SENSITIVITY_LSB_PER_DPS[gyro_range],
-                      regs.accel_bandwidth_hz(self._field("ACCEL_CONFIG2", "A_DLPF_CFG"),
-                                              self._field("ACCEL_CONFIG2", "ACCEL_FCHOICE_B")),
-                      regs.gyro_bandwidth_hz(self._field("CONFIG", "DLPF_CFG"),
-                                             self._field("GYRO_CONFIG", "FCHOICE_B")))
+                      regs.accel_bandwidth_hz(accel2.A_DLPF_CFG.get(r), accel2.ACCEL_FCHOICE_B.get(r)),
+                      regs.gyro_bandwidth_hz(M.CONFIG.DLPF_CFG.get(r), M.GYRO_CONFIG.FCHOICE_B.get(r)))
             self._scales_cache = (key, scales)
         return self._scales_cache[1]
 
@@ -188,11 +185,7 @@ class EmulatedMPU9250(RegisterDevice):
         accel = self._counts(self.profile.accel, force_g, accel_lsb_per_g, accel_bw_hz)
         gyro = self._counts(self.profile.gyro, rate_dps, gyro_lsb_per_dps, gyro_bw_hz)
         temp = np.round((temp_c - regs.TEMPERATURE_OFFSET_C) * regs.TEMPERATURE_LSB_PER_C)
-        frames = np.empty((len(times), 7), dtype=np.int64)
-        frames[:, 0:3] = accel
-        frames[:, 3] = np.clip(temp, -32768, 32767)
-        frames[:, 4:7] = gyro
-        return frames.astype(">i2")
+        return M.SAMPLE.pack(accel, np.clip(temp, -32768, 32767), gyro)
 
     def _counts(self, model, truth: np.ndarray, lsb_per_unit: float, bandwidth_hz: float) -> np.ndarray:
         ideal = lsb_per_unit * (truth @ model.gain.T + model.offset)

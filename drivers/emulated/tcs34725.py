@@ -26,6 +26,8 @@ import numpy as np
 from drivers import tcs34725_registers as regs
 from drivers.emulated.register_device import RegisterDevice
 
+M = regs.MAP
+
 SPECTRUM_FRACTIONS = np.array([1.0, 0.36, 0.34, 0.26])  # clear, red, green, blue
 G2_PER_CLEAR = 0.136 * 0.36 + 0.34 - 0.444 * 0.26  # DN40's G″ for one clear count of this spectrum
 
@@ -46,46 +48,48 @@ class EmulatedTCS34725(RegisterDevice):
         self.chip_id = chip_id
         self._cycle_start: float | None = None  # when the current run of cycles began (AEN set)
         self._cycles_done = 0
-        super().__init__(regs.MAP)
-        self.registers[regs.MAP["ID"].address] = chip_id
+        super().__init__(M)
+        self.registers[M.ID.address] = chip_id
 
     def transaction(self, write: bytes, read_length: int, now: float) -> bytes:
         self.update(now)
+        space = regs.REGISTER_SPACE
         if write:
             command = write[0]
             if command & regs.COMMAND:
-                self.pointer = command & 0x1F
+                self.pointer = regs.COMMAND_ADDRESS.decode(command)
             for value in write[1:]:
                 self.write_byte(self.pointer, value, now)
-                self.pointer = (self.pointer + 1) & 0x1F
-        out = bytes(self.registers[(self.pointer + i) & 0x1F] for i in range(read_length))
-        self.pointer = (self.pointer + read_length) & 0x1F  # auto-increment whether or not 0x20 was set
+                self.pointer = (self.pointer + 1) % space
+        out = bytes(self.registers[(self.pointer + i) % space] for i in range(read_length))
+        self.pointer = (self.pointer + read_length) % space  # auto-increment whether or not it was asked for
         return out
 
+    def _running(self, enable_value: int) -> bool:
+        return bool(M.ENABLE.PON.decode(enable_value) and M.ENABLE.AEN.decode(enable_value))
+
     def write_byte(self, address: int, value: int, now: float = 0.0) -> None:
-        enable = regs.MAP["ENABLE"]
-        before = enable.decode(self.registers[enable.address])
+        enable = M.ENABLE
+        was_running = self._running(self.registers[enable.address])
         super().write_byte(address, value)
         if address == enable.address:
-            after = enable.decode(value)
-            running = after["PON"] and after["AEN"]
-            if running and not (before["PON"] and before["AEN"]):
+            running = self._running(value)
+            if running and not was_running:
                 self._cycle_start, self._cycles_done = now, 0
             elif not running:
                 self._cycle_start = None
-                self.registers[regs.MAP["STATUS"].address] &= ~0x01  # AVALID cleared with AEN
+                M.STATUS.AVALID.set(self.registers, 0)  # AVALID cleared with AEN
 
     def _wait_s(self) -> float:
-        enable = regs.MAP["ENABLE"].decode(self.registers[regs.MAP["ENABLE"].address])
-        if not enable["WEN"]:
+        if not M.ENABLE.WEN.get(self.registers):
             return 0.0
-        long = regs.MAP["CONFIG"].decode(self.registers[regs.MAP["CONFIG"].address])["WLONG"]
-        return (256 - self.registers[regs.MAP["WTIME"].address]) * regs.CYCLE_MS / 1000.0 * (12 if long else 1)
+        long = M.CONFIG.WLONG.get(self.registers)
+        return (256 - self.registers[M.WTIME.address]) * regs.CYCLE_MS / 1000.0 * (12 if long else 1)
 
     def update(self, now: float) -> None:
         if self._cycle_start is None:
             return
-        atime = self.registers[regs.MAP["ATIME"].address]
+        atime = self.registers[M.ATIME.address]
         integration_s = regs.integration_ms(atime) / 1000.0
         first_end = self._cycle_start + regs.POWER_ON_WAIT_S + integration_s
         if now < first_end:
@@ -99,13 +103,12 @@ class EmulatedTCS34725(RegisterDevice):
         self._cycles_done = done
 
     def _latch(self, t0: float, t1: float, atime: int) -> None:
-        gain = regs.GAINS[regs.MAP["CONTROL"].decode(self.registers[regs.MAP["CONTROL"].address])["AGAIN"]]
+        gain = regs.GAINS[M.CONTROL.AGAIN.get(self.registers)]
         lux = self.light.face_illuminance_lux(self.normal_body, t0, t1)
         signal = self.responsivity * lux * regs.counts_per_lux(atime, gain) / G2_PER_CLEAR
         counts = signal * SPECTRUM_FRACTIONS + self.dark_counts
         if self.noise_counts > 0:
             counts = counts + self.rng.normal(0.0, self.noise_counts, 4)
         counts = np.clip(np.round(counts), 0, regs.full_scale_counts(atime)).astype(int)
-        data = b"".join(int(c).to_bytes(2, "little") for c in counts)
-        self.registers[regs.DATA_START:regs.DATA_START + 8] = data
-        self.registers[regs.MAP["STATUS"].address] |= 0x01  # AVALID
+        M.RGBC.set(self.registers, counts)
+        M.STATUS.AVALID.set(self.registers, 1)

@@ -56,7 +56,7 @@ def test_a_changed_register_sequence_stops_the_replay_naming_the_transaction(tmp
     real = mpu9250.MPU9250.configure
 
     def configure_with_an_extra_write(self, config):
-        self._write("INT_ENABLE", 0x01)  # a driver change: one more register written
+        self._write(mpu9250.regs.MAP.INT_ENABLE, 0x01)  # a driver change: one more register written
         real(self, config)
 
     monkeypatch.setattr(mpu9250.MPU9250, "configure", configure_with_an_extra_write)
