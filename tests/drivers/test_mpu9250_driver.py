@@ -175,3 +175,17 @@ def test_an_overflow_during_a_slow_pop_never_yields_shifted_frames():
         assert np.all(read.counts.accel == [0, 0, 16384])
         assert np.all(read.counts.gyro == 0)
     assert overflows > 0 and frames > 100  # (before the fix, 557 of 584 frames here were shifted)
+
+
+def test_enable_bypass_clears_only_the_i2c_master_bit_in_one_read_and_one_write():
+    _, bus, imu = make()
+    chip = bus.devices[0x68]
+    chip.registers[0x6A] = 0b0110_0000  # USER_CTRL: FIFO_EN and I2C_MST_EN
+    seen = []
+    real = bus.transfer
+    bus.transfer = lambda address, write, read_length=0: seen.append((bytes(write), read_length)) or real(
+        address, write, read_length)
+    imu.enable_bypass()
+    assert seen == [(b"\x6a", 1), (b"\x6a\x40", 0), (b"\x37\x22", 0)]
+    assert chip.registers[0x6A] == 0b0100_0000 and chip.bypass_enabled
+    assert imu.written["USER_CTRL"] == 0x40 and imu.written["INT_PIN_CFG"] == 0x22

@@ -122,3 +122,15 @@ def test_a_missing_sensor_is_a_nack_on_its_channel():
     clock, bus, _, mux = make()
     with pytest.raises(I2CNack):
         TCS34725(mux.channel(6), clock).probe()
+
+
+def test_driver_and_twin_share_one_decoding_of_the_channels():
+    clock, bus, _, mux = make(lux=500.0)
+    sensor = TCS34725(mux.channel(4), clock)
+    sensor.power_on()
+    sensor.configure(0xC0, 4)
+    reading = sensor.measure()
+    twin = bus.devices[0x70].channels[4][0x29]
+    held = regs.MAP.RGBC.get(twin.registers)
+    assert (reading.clear, reading.red, reading.green, reading.blue) == held
+    assert held == tuple(int.from_bytes(twin.registers[a:a + 2], "little") for a in range(0x14, 0x1C, 2))
