@@ -3,7 +3,7 @@
 A :class:`RegisterMap` lists each register's address, reset value, access and
 named bit fields, and the typed values that span several registers
 (:class:`Words`: an int16 triple, a 13-bit count; :class:`Frame`: words read
-in one burst). Everything is reached by attribute, ``MAP.PWR_MGMT_1.address``,
+in one burst; :mod:`drivers.register_values`). Everything is reached by attribute, ``MAP.PWR_MGMT_1.address``,
 ``MAP.ACCEL_CONFIG.ACCEL_FS_SEL.mask``, ``MAP.ACCEL.decode(data)``, so the
 names are Python names, not strings: a name the map does not hold raises an
 ``AttributeError`` naming the chip and the nearest names, and a map whose own
@@ -28,24 +28,17 @@ import difflib
 from collections.abc import Iterable, Iterator, MutableSequence, Sequence
 from dataclasses import dataclass, replace
 
-import numpy as np
-
 from drivers.i2c import I2CBus, read_register, read_registers, write_register
+from drivers.register_values import BYTE_MASK, Frame, Words, check_name
 
-BYTE_MASK = 0xFF  # registers are 8 bits wide
-WORD_BYTES = 2  # a Words value is 16 bits
+__all__ = ["BYTE_MASK", "Field", "Frame", "Register", "RegisterMap", "Words", "data_block", "read", "read_value",
+           "update", "write"]
 
 
 def _unknown(what: str, kind: str, name: str, known: Iterable[str]) -> AttributeError:
     close = difflib.get_close_matches(name, list(known), n=3)
     hint = f" (did you mean {' or '.join(close)}?)" if close else ""
     return AttributeError(f"{what} has no {kind} {name!r}{hint}")
-
-
-def _check_name(name: str, what: str) -> None:
-    """Names become attributes: upper-case identifiers, so they never hide a method (``address``, ``decode``)."""
-    if not (name.isidentifier() and name == name.upper() and not name.startswith("_")):
-        raise ValueError(f"{what} name {name!r} is not an upper-case identifier")
 
 
 @dataclass(frozen=True)
@@ -84,13 +77,15 @@ class Field:
 
     # -- on a twin's register file (a bytearray indexed by address) -----------------------
     def get(self, image: Sequence[int]) -> int:
-        return self.decode(image[self._address()])
+        return self.decode(image[self.register_address])
 
     def set(self, image: MutableSequence[int], value: int) -> None:
         """Read-modify-write of the field in ``image``: the register's other bits stay."""
-        image[self._address()] = self.apply(image[self._address()], value)
+        image[self.register_address] = self.apply(image[self.register_address], value)
 
-    def _address(self) -> int:
+    @property
+    def register_address(self) -> int:
+        """The address of the register holding the field (a field outside any register has none)."""
         if self.address is None:
             raise ValueError(f"field {self.name} belongs to no register")
         return self.address
@@ -113,12 +108,12 @@ class Register:
     doc: str = ""
 
     def __post_init__(self) -> None:
-        _check_name(self.name, "register")
+        check_name(self.name, "register")
         fields = tuple(replace(f, register=self.name, address=self.address) for f in self.fields)
         object.__setattr__(self, "fields", fields)
         taken = 0
         for f in fields:
-            _check_name(f.name, f"register {self.name}: field")
+            check_name(f.name, f"register {self.name}: field")
             if f.mask & taken or f.mask & ~BYTE_MASK or f.name in self.__dict__:
                 raise ValueError(f"register {self.name}: field {f.name} overlaps another, repeats a name or "
                                  "leaves the byte")
@@ -171,132 +166,6 @@ class Register:
     @property
     def readable(self) -> bool:
         return "r" in self.access
-
-
-@dataclass(frozen=True)
-class Words:
-    """``count`` 16-bit values in consecutive registers from register ``first``: one multi-byte field.
-
-    ``byteorder`` is ``"big"`` (high byte at the lower address, the MPU-9250) or
-    ``"little"`` (the AK8963, the TCS34725). An unsigned value may have fewer
-    ``valid_bits`` (FIFO_COUNTH holds only bits 12:8 of the count): the rest read as
-    anything and are masked off. ``address`` is filled in by the map.
-    """
-
-    name: str
-    first: str
-    count: int = 1
-    byteorder: str = "big"
-    signed: bool = True
-    valid_bits: int = 16
-    address: int | None = None
-
-    def __post_init__(self) -> None:
-        _check_name(self.name, "value")
-        if self.byteorder not in ("big", "little") or self.count < 1 or not 1 <= self.valid_bits <= 16:
-            raise ValueError(f"value {self.name}: byte order big or little, one word or more, 1..16 valid bits")
-        if self.signed and self.valid_bits != 16:
-            raise ValueError(f"value {self.name}: a signed value uses all 16 bits")
-
-    @property
-    def length(self) -> int:
-        """Bytes on the bus."""
-        return WORD_BYTES * self.count
-
-    @property
-    def addresses(self) -> range:
-        if self.address is None:
-            raise ValueError(f"value {self.name} belongs to no map")
-        return range(self.address, self.address + self.length)
-
-    @property
-    def dtype(self) -> np.dtype:
-        return np.dtype(("<" if self.byteorder == "little" else ">") + ("i2" if self.signed else "u2"))
-
-    @property
-    def valid_mask(self) -> int:
-        return (1 << self.valid_bits) - 1
-
-    def decode(self, data: bytes | Sequence[int]) -> tuple[int, ...]:
-        """The ``count`` values in ``data`` (``length`` bytes as read from the first register on)."""
-        data = bytes(data)
-        if len(data) != self.length:
-            raise ValueError(f"value {self.name} takes {self.length} bytes, not {len(data)}")
-        words = (int.from_bytes(data[i:i + WORD_BYTES], self.byteorder, signed=self.signed)  # type: ignore[arg-type]
-                 for i in range(0, self.length, WORD_BYTES))
-        return tuple(w if self.signed else w & self.valid_mask for w in words)
-
-    def encode(self, values: Iterable[int]) -> bytes:
-        """The bytes the chip holds for ``values``, in register order."""
-        values = [int(v) for v in values]
-        low, high = (-(1 << 15), (1 << 15) - 1) if self.signed else (0, self.valid_mask)
-        if len(values) != self.count or any(not low <= v <= high for v in values):
-            raise ValueError(f"value {self.name} takes {self.count} values in {low}..{high}, not {values}")
-        return b"".join(v.to_bytes(WORD_BYTES, self.byteorder, signed=self.signed)  # type: ignore[arg-type]
-                        for v in values)
-
-    # -- on a twin's register file ------------------------------------------------------
-    def get(self, image: Sequence[int]) -> tuple[int, ...]:
-        return self.decode(bytes(image[a] for a in self.addresses))
-
-    def set(self, image: MutableSequence[int], values: Iterable[int]) -> None:
-        start = self.addresses.start
-        image[start:start + self.length] = self.encode(values)
-
-
-@dataclass(frozen=True)
-class Frame:
-    """Consecutive :class:`Words` read in one burst: the MPU-9250's sample, which is also its FIFO frame.
-
-    Decoding works on many frames at once (a FIFO drain) with numpy; ``parts`` names the
-    words in register order and is resolved by the map, which checks that they are contiguous.
-    """
-
-    name: str
-    parts: tuple[str, ...]
-    words: tuple[Words, ...] = ()
-
-    @property
-    def address(self) -> int:
-        return self.words[0].addresses.start
-
-    @property
-    def length(self) -> int:
-        return sum(w.length for w in self.words)
-
-    @property
-    def width(self) -> int:
-        """Words per frame."""
-        return sum(w.count for w in self.words)
-
-    @property
-    def dtype(self) -> np.dtype:
-        return self.words[0].dtype
-
-    def columns(self, part: Words) -> range:
-        """Where ``part``'s words sit in a decoded or packed frame."""
-        start = 0
-        for w in self.words:
-            if w == part:
-                return range(start, start + w.count)
-            start += w.count
-        raise ValueError(f"{part.name} is not part of frame {self.name}")
-
-    def decode(self, data: bytes) -> tuple[np.ndarray, ...]:
-        """One int64 array of shape (n, count) per part, for the n whole frames in ``data``."""
-        frames = np.frombuffer(data, dtype=self.dtype).reshape(-1, self.width).astype(np.int64)
-        return tuple(frames[:, self.columns(w).start:self.columns(w).stop] for w in self.words)
-
-    def pack(self, *parts: np.ndarray) -> np.ndarray:
-        """Frames as the chip holds them, shape (n, width) in its word format (a row's ``.tobytes()`` is the burst).
-
-        One array per part, in the frame's order: shape (n, count), or (n,) for a one-word part, with
-        integral values already within range (a fractional one is truncated).
-        """
-        if len(parts) != len(self.words):
-            raise ValueError(f"frame {self.name} has {len(self.words)} parts, not {len(parts)}")
-        columns = [np.asarray(p).reshape(-1, w.count) for p, w in zip(parts, self.words, strict=True)]
-        return np.hstack(columns).astype(np.int64).astype(self.dtype)
 
 
 class RegisterMap:
@@ -393,7 +262,7 @@ def read_value(bus: I2CBus, device: int, value: Words) -> tuple[int, ...]:
 
 def update(bus: I2CBus, device: int, field: Field, value: int) -> int:
     """Read-modify-write of one field (one read, one write); the register's other bits stay. The byte written."""
-    address = field._address()
+    address = field.register_address
     new = field.apply(read_register(bus, device, address), value)
     write_register(bus, device, address, new)
     return new
