@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, MutableSequence, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -54,13 +55,13 @@ class Words:
         """Bytes on the bus."""
         return WORD_BYTES * self.count
 
-    @property
+    @cached_property
     def addresses(self) -> range:
         if self.address is None:
             raise ValueError(f"value {self.name} belongs to no map")
         return range(self.address, self.address + self.length)
 
-    @property
+    @cached_property
     def dtype(self) -> np.dtype:
         return np.dtype(("<" if self.byteorder == "little" else ">") + ("i2" if self.signed else "u2"))
 
@@ -111,32 +112,36 @@ class Frame:
     def address(self) -> int:
         return self.words[0].addresses.start
 
-    @property
+    @cached_property
     def length(self) -> int:
         return sum(w.length for w in self.words)
 
-    @property
+    @cached_property
     def width(self) -> int:
         """Words per frame."""
         return sum(w.count for w in self.words)
 
-    @property
+    @cached_property
     def dtype(self) -> np.dtype:
         return self.words[0].dtype
 
+    @cached_property
+    def _spans(self) -> tuple[range, ...]:
+        """Each part's columns in a frame of words, in order."""
+        stops = np.cumsum([w.count for w in self.words]).tolist()
+        return tuple(range(stop - w.count, stop) for stop, w in zip(stops, self.words, strict=True))
+
     def columns(self, part: Words) -> range:
         """Where ``part``'s words sit in a decoded or packed frame."""
-        start = 0
-        for w in self.words:
+        for w, span in zip(self.words, self._spans, strict=True):
             if w == part:
-                return range(start, start + w.count)
-            start += w.count
+                return span
         raise ValueError(f"{part.name} is not part of frame {self.name}")
 
     def decode(self, data: bytes) -> tuple[np.ndarray, ...]:
         """One int64 array of shape (n, count) per part, for the n whole frames in ``data``."""
         frames = np.frombuffer(data, dtype=self.dtype).reshape(-1, self.width).astype(np.int64)
-        return tuple(frames[:, self.columns(w).start:self.columns(w).stop] for w in self.words)
+        return tuple(frames[:, span.start:span.stop] for span in self._spans)
 
     def pack(self, *parts: np.ndarray) -> np.ndarray:
         """Frames as the chip holds them, shape (n, width) in its word format (a row's ``.tobytes()`` is the burst).
@@ -146,5 +151,7 @@ class Frame:
         """
         if len(parts) != len(self.words):
             raise ValueError(f"frame {self.name} has {len(self.words)} parts, not {len(parts)}")
-        columns = [np.asarray(p).reshape(-1, w.count) for p, w in zip(parts, self.words, strict=True)]
-        return np.hstack(columns).astype(np.int64).astype(self.dtype)
+        frames = np.empty((len(parts[0]), self.width), dtype=np.int64)
+        for part, span in zip(parts, self._spans, strict=True):
+            frames[:, span.start:span.stop] = np.asarray(part).reshape(-1, len(span))
+        return frames.astype(self.dtype)

@@ -27,6 +27,7 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable, Iterator, MutableSequence, Sequence
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 from drivers.i2c import I2CBus, read_register, read_registers, write_register
 from drivers.register_values import BYTE_MASK, Frame, Words, check_name
@@ -54,7 +55,7 @@ class Field:
     register: str = ""
     address: int | None = None
 
-    @property
+    @cached_property
     def mask(self) -> int:
         return ((1 << self.width) - 1) << self.shift
 
@@ -77,13 +78,13 @@ class Field:
 
     # -- on a twin's register file (a bytearray indexed by address) -----------------------
     def get(self, image: Sequence[int]) -> int:
-        return self.decode(image[self.register_address])
+        return (image[self.register_address] & self.mask) >> self.shift
 
     def set(self, image: MutableSequence[int], value: int) -> None:
         """Read-modify-write of the field in ``image``: the register's other bits stay."""
         image[self.register_address] = self.apply(image[self.register_address], value)
 
-    @property
+    @cached_property
     def register_address(self) -> int:
         """The address of the register holding the field (a field outside any register has none)."""
         if self.address is None:
@@ -187,6 +188,7 @@ class RegisterMap:
         if name in self._names or name in type(self).__dict__:
             raise ValueError(f"{self.chip} register map repeats the name {name}")
         self._names[name] = item
+        setattr(self, name, item)  # a plain attribute: found without a failed lookup first (drivers poll fast)
 
     def _resolve_words(self, words: Words) -> Words:
         first = self._names.get(words.first)
@@ -211,13 +213,10 @@ class RegisterMap:
         return replace(frame, words=tuple(words))
 
     def __getattr__(self, name: str):
-        # Reached only for a name that is not an attribute of the class or instance.
+        # Reached only for a name that is not an attribute of the class or instance: not in the map.
         if name.startswith("_"):
             raise AttributeError(name)
-        try:
-            return self._names[name]
-        except KeyError:
-            raise _unknown(f"the {self.chip} register map", "register or value", name, self._names) from None
+        raise _unknown(f"the {self.chip} register map", "register or value", name, self._names)
 
     def __getitem__(self, name: str) -> Register:
         """A register by a name known only at run time (an operator's input); code uses the attribute."""

@@ -14,6 +14,7 @@ noise_density · √(bandwidth of the configured filter).
 
 from __future__ import annotations
 
+import functools
 from typing import Protocol
 
 import numpy as np
@@ -30,6 +31,23 @@ _MAX_FIFO_FRAMES = regs.FIFO_DEPTH_BYTES // 2 + 1  # more samples than the FIFO 
 _TIMING = frozenset(r.address for r in (M.SMPLRT_DIV, M.CONFIG, M.GYRO_CONFIG))  # they set the sample clock
 _SCALES = slice(M.CONFIG.address, M.ACCEL_CONFIG2.address + 1)  # CONFIG, GYRO_CONFIG, ACCEL_CONFIG, ACCEL_CONFIG2
 _FIFO_R_W = M.FIFO_R_W.address
+_FIFO_COUNT = M.FIFO_COUNT
+
+
+@functools.cache
+def _fifo_columns(fifo_en_value: int) -> tuple[int, ...]:
+    """The frame's columns FIFO_EN queues, in register order (the FIFO takes them per sample, at 1 kHz)."""
+    fifo_en, sample = M.FIFO_EN, M.SAMPLE
+    columns = []
+    if fifo_en.ACCEL.decode(fifo_en_value):
+        columns += list(sample.columns(M.ACCEL))
+    if fifo_en.TEMP_OUT.decode(fifo_en_value):
+        columns += list(sample.columns(M.TEMP))
+    for column, enabled in zip(sample.columns(M.GYRO), (fifo_en.GYRO_XOUT, fifo_en.GYRO_YOUT, fifo_en.GYRO_ZOUT),
+                               strict=True):
+        if enabled.decode(fifo_en_value):
+            columns.append(column)
+    return tuple(columns)
 
 
 class ImuTruth(Protocol):
@@ -97,8 +115,8 @@ class EmulatedMPU9250(RegisterDevice):
     def read_byte(self, address: int) -> int:
         if address == _FIFO_R_W:
             return self.fifo.pop(0) if self.fifo else regs.FIFO_EMPTY_READ
-        if address in M.FIFO_COUNT.addresses:  # the count as the chip reports it: FIFO_COUNTH, then L
-            return M.FIFO_COUNT.encode((len(self.fifo),))[address - M.FIFO_COUNT.address]
+        if address in _FIFO_COUNT.addresses:  # the count as the chip reports it: FIFO_COUNTH, then L
+            return _FIFO_COUNT.encode((len(self.fifo),))[address - _FIFO_COUNT.address]
         value = self.registers[address]
         if address == M.INT_STATUS.address:
             self.registers[address] = 0  # clear on read
@@ -139,17 +157,8 @@ class EmulatedMPU9250(RegisterDevice):
 
     def _fifo_bytes(self, frames: np.ndarray) -> bytes:
         """The enabled parts of each frame, in register order (accel, temperature, gyro x, y, z)."""
-        fifo_en, sample, r = M.FIFO_EN, M.SAMPLE, self.registers
-        columns = []
-        if fifo_en.ACCEL.get(r):
-            columns += list(sample.columns(M.ACCEL))
-        if fifo_en.TEMP_OUT.get(r):
-            columns += list(sample.columns(M.TEMP))
-        for column, enabled in zip(sample.columns(M.GYRO), (fifo_en.GYRO_XOUT, fifo_en.GYRO_YOUT, fifo_en.GYRO_ZOUT),
-                                   strict=True):
-            if enabled.get(r):
-                columns.append(column)
-        return frames[:, columns].tobytes() if columns else b""
+        columns = _fifo_columns(self.registers[M.FIFO_EN.address])
+        return frames[:, list(columns)].tobytes() if columns else b""
 
     def _push_fifo(self, data: bytes) -> None:
         self.fifo += data
