@@ -140,7 +140,7 @@ class MPU9250:
         self.config = config
 
     def enable_bypass(self) -> None:
-        """Put the AK8963 on the host bus: I2C master off (USER_CTRL's other bits kept), BYPASS_EN on."""
+        """Put the AK8963 on the host bus: I2C master off (USER_CTRL's other bits kept), then BYPASS_EN on."""
         m = regs.MAP
         self._update(m.USER_CTRL.I2C_MST_EN, 0)
         self._write(m.INT_PIN_CFG, m.INT_PIN_CFG.compose(LATCH_INT_EN=1, BYPASS_EN=1))
