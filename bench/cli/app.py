@@ -163,6 +163,7 @@ def cmd_procedures(console: Console) -> int:
 
 def cmd_run(args, console: Console) -> int:
     """A run: preparing it may be interrupted (nothing is recorded yet); the runner decides from then on."""
+    # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.run.runner import execute
 
     descriptor = procedures.get(args.procedure)
@@ -181,6 +182,7 @@ def cmd_run(args, console: Console) -> int:
 
 def _report_run(console: Console, result) -> int:
     """The summary, then the run's exit code (a full disk makes it an ERROR, whatever the measurements)."""
+    # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.reports.terminal import print_summary
 
     print_summary(console, result.result, result.run_dir)
@@ -195,6 +197,7 @@ def _report_run(console: Console, result) -> int:
 
 def _where(args, descriptor, options):
     """The station file (None: the emulated bench), after checking that the options agree with where the run is."""
+    # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.config.station import load_station
 
     station = load_station(args.station, procedures.names()) if args.station else None
@@ -214,6 +217,7 @@ def _where(args, descriptor, options):
 
 def _prepare_run(args, console: Console, descriptor):
     """(RunSetup, bench) from the command line, after checking it."""
+    # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.run.session import emulated_setup, station_limits, station_setup
     from fixtures import DEFAULT_PROFILE
     from fixtures.profile import load_profile
@@ -238,6 +242,7 @@ def _prepare_run(args, console: Console, descriptor):
 
 
 def cmd_replay(args, console: Console, descriptor) -> int:
+    # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.log.replay import compare_with_recording, replay_setup
     from bench.run.runner import execute
 
@@ -260,6 +265,7 @@ def cmd_replay(args, console: Console, descriptor) -> int:
 
 
 def cmd_emulate(args) -> int:
+    # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.cli.emulate import check_output_folder, run_emulator
     from fixtures import DEFAULT_PROFILE
     from fixtures.profile import load_profile
@@ -281,6 +287,7 @@ def cmd_emulate(args) -> int:
 
 
 def cmd_check(args, console: Console) -> int:
+    # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.cli.check import check_station, print_check
     from bench.config.station import load_station
 
@@ -300,10 +307,12 @@ def _dispatch(args, parser: argparse.ArgumentParser, console: Console) -> int:
         if args.command == "check":
             return cmd_check(args, console)
         if args.command == "simulate":
+            # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
             from bench.cli.simulate import cmd_simulate
 
             return cmd_simulate(args, console)
         if args.command == "log":
+            # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
             from bench.cli import log_commands
 
             handler = getattr(log_commands, f"cmd_{args.log_command}", None) if args.log_command else None
@@ -350,6 +359,7 @@ def main(argv: list[str] | None = None) -> int:
         _tell(err, f"aborted: {cause_of(exc)} {recorded}".rstrip())
         return EXIT_ABORTED
     except OSError as exc:
+        # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
         from bench.run.runner import DISK_ERRNOS  # loaded by then for a run; deferred to keep 'bench log' light
 
         _tell(err, f"error: {output_error(exc, Path(exc.filename or '?'))}" if exc.errno in DISK_ERRNOS

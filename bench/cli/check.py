@@ -11,10 +11,12 @@ from bench.config.station import Station
 from bench.config.wiring import UnitWiring
 from bench.devices.parts import PARTS, Part
 from bench.errors import BenchError
+from bench.run.real_bench import RealBench
 from bench.text_safety import safe_text
 from drivers.chip import DeviceIdentityError
 from drivers.i2c import I2CError
 from drivers.tca9548a import TCA9548A
+from fixtures.emulated_bench import build_emulated_bench
 
 
 @dataclass(frozen=True)
@@ -77,12 +79,8 @@ def check_station(station: Station) -> list[CheckRow]:
     where_bus = station.bus.where
     try:
         if station.emulated:
-            from fixtures.emulated_bench import build_emulated_bench
-
             bench = build_emulated_bench(station.emulation_profile())
         else:
-            from bench.run.real_bench import RealBench
-
             bench = RealBench(station)
     except (I2CError, BenchError) as exc:
         return [CheckRow("transport", f"{transport} {where_bus}", str(exc), False)]

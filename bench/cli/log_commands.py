@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -37,7 +38,6 @@ def _add_row(table: Table, *cells) -> None:
 def _time(t: float | None) -> str:
     if t is None:
         return "n/a"
-    import time
     return time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime(t))
 
 
@@ -116,6 +116,7 @@ def _refuse_simulation(path: Path, what: str) -> None:
 
 
 def cmd_report(args, console: Console) -> int:
+    # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.reports import write_reports
     from bench.run.runner import sha256_of
 
@@ -197,6 +198,7 @@ def cmd_export(args, console: Console) -> int:
 
 
 def cmd_campaign(args, console: Console) -> int:
+    # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.log.campaign import campaign, campaign_document
 
     rows = campaign(args.folder, procedures.key_results)
@@ -232,6 +234,7 @@ def cmd_plot(args, console: Console) -> int:
     import matplotlib  # deferred: matplotlib takes a second to import and only plot and reports need it
 
     matplotlib.use("Agg")
+    # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     import matplotlib.pyplot as plt
 
     out = Path(args.output) if args.output else Path(args.file).with_name(plot_file_name(args.topic, args.field))
@@ -277,6 +280,7 @@ def cmd_plot(args, console: Console) -> int:
 
 
 def _image_format(out: Path) -> str:
+    # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from matplotlib.backend_bases import FigureCanvasBase  # deferred, as in cmd_plot
 
     image_format = out.suffix.lstrip(".").lower() or "png"
@@ -319,6 +323,7 @@ def _plottable(value, where: str, field: str) -> float | list[float]:
 
 
 def cmd_reanalyze(args, console: Console) -> int:
+    # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.log.reanalysis import reanalyze
 
     _refuse_simulation(Path(args.file), "re-analyse")

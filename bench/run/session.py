@@ -15,7 +15,9 @@ from typing import Any
 from bench.config.station import Station, UnitWiring
 from bench.run.descriptor import ProcedureDescriptor
 from bench.run.operator import AutoOperator
+from bench.run.real_bench import RealBench
 from bench.run.runner import RunSetup
+from fixtures.emulated_bench import build_emulated_bench
 
 
 def replay_metadata(descriptor: ProcedureDescriptor, options: Any | None, wiring: UnitWiring) -> dict[str, str]:
@@ -43,8 +45,6 @@ def emulated_setup(descriptor: ProcedureDescriptor, profile, out_root: Path, *, 
 
     The bench is returned too so that tests can reach into the emulated world.
     """
-    from fixtures.emulated_bench import build_emulated_bench
-
     options = _checked(descriptor, options)
     operator = operator or AutoOperator()
     bench = build_emulated_bench(profile, seed=seed, script=script)
@@ -76,8 +76,6 @@ def station_setup(descriptor: ProcedureDescriptor, station: Station, out_root: P
                               script=script, serial=serial, options=options, limit_overrides=limits,
                               ask_serial=ask_serial, wiring=station.unit, station=station.name,
                               attitude_setup=station.attitude)
-    from bench.run.real_bench import RealBench
-
     bench = RealBench(station)
     try:
         procedure, fixture = descriptor.build(options, station.unit, bench)

@@ -9,6 +9,8 @@ then BBIO1, I2C1, the raw start/stop/read/ACK/bulk-write commands and the
 
 from __future__ import annotations
 
+from drivers.i2c import I2CError
+
 BANNER = b"\r\nBus Pirate v3.b (emulated)\r\nFirmware v5.10 (r559)  Bootloader v4.4\r\nHiZ>"
 ZEROS_TO_ENTER = 20
 
@@ -107,8 +109,6 @@ class EmulatedBusPirate:
 
     # -- I2C on the emulated bus -----------------------------------------------------
     def _transfer(self, address: int, write: bytes, read_length: int) -> bytes | None:
-        from drivers.i2c import I2CError
-
         try:
             return self.bus.transfer(address, write, read_length)
         except I2CError:

@@ -44,10 +44,10 @@ def attitude_check_section(result: dict[str, Any]) -> ReportSection | None:
 
 
 def _plot(poses, result) -> bytes:
-    import matplotlib
+    import matplotlib  # deferred: matplotlib costs ~0.5 s and only a report with a figure needs it
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred, as above; after use("Agg")
 
     names = [plot_label(p["name"]) for p in poses]
     x = np.arange(len(names))

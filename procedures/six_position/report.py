@@ -51,10 +51,10 @@ def six_position_section(result: dict[str, Any]) -> ReportSection | None:
 
 
 def _plot(positions) -> bytes:
-    import matplotlib
+    import matplotlib  # deferred: matplotlib costs ~0.5 s and only a report with a figure needs it
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred, as above; after use("Agg")
 
     keys = [plot_label(p["key"]) for p in positions]
     expected = np.array([p["expected_g"] for p in positions])

@@ -62,10 +62,10 @@ def sun_vector_section(result: dict[str, Any]) -> ReportSection | None:
 
 
 def _sky_plot(lamps) -> bytes:
-    import matplotlib
+    import matplotlib  # deferred: matplotlib costs ~0.5 s and only a report with a figure needs it
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred, as above; after use("Agg")
 
     fig, ax = plt.subplots(figsize=(8, 4.2), layout="constrained")
     for lamp in lamps:
