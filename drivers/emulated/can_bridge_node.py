@@ -13,6 +13,7 @@ from __future__ import annotations
 import can
 
 from drivers import can_bridge_protocol as p
+from drivers.emulated.lines import LineSplitter
 from drivers.i2c import I2CError, I2CNack, I2CTimeout
 
 MAX_BYTES = 1024
@@ -92,14 +93,12 @@ class SlcanAdapter:
         self.node = node
         self.open = False
         self.bitrate_code = "S6"
-        self._buffer = b""
+        self._lines = LineSplitter(b"\r")
 
     def feed(self, data: bytes) -> bytes:
-        self._buffer += data
         out = b""
-        while b"\r" in self._buffer:
-            line, self._buffer = self._buffer.split(b"\r", 1)
-            out += self._command(line.decode("ascii", errors="replace").strip("\n"))
+        for line in self._lines.lines(data):
+            out += self._command(line.strip("\n"))
         return out
 
     def _command(self, line: str) -> bytes:

@@ -16,6 +16,7 @@ import tty
 from collections.abc import Callable
 
 from drivers.emulated.faults import ReplyGarbler
+from drivers.emulated.lines import LineSplitter
 
 
 class PtyEndpoint:
@@ -62,14 +63,12 @@ class LineDevice:
 
     def __init__(self, handle_line: Callable[[str], str]):
         self.handle_line = handle_line
-        self._buffer = b""
+        self._lines = LineSplitter(b"\n")
 
     def feed(self, data: bytes) -> bytes:
-        self._buffer += data
         out = b""
-        while b"\n" in self._buffer:
-            line, self._buffer = self._buffer.split(b"\n", 1)
-            text = line.decode("ascii", errors="replace").strip()
+        for line in self._lines.lines(data):
+            text = line.strip()
             if text:
                 out += (self.handle_line(text) + "\n").encode("ascii")
         return out
