@@ -1,0 +1,73 @@
+"""What procedures use of each kind of test fixture, as structural protocols beside the devices' own.
+
+Each fixture exists three times, side by side: on a real station (``fixtures.six_position_jig.ManualJig``,
+``fixtures.light_panel.LightPanel`` on its serial controller, ``fixtures.attitude_fixture.AttitudeFixture``),
+emulated (``EmulatedJig``, the panel on ``EmulatedPanelController``, ``EmulatedAttitudeFixture``) and in a
+replay (the procedures' ``replay`` modules rebuild them from the log). A procedure is written against these
+protocols only, so any of the three serves it; ``tests/devices/test_fixture_capabilities.py`` holds every
+implementation to them. A thermal chamber (issue 14) joins them the same way.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+
+@runtime_checkable
+class Placing(Protocol):
+    """A fixture the unit is set in by the technician (or by the emulator): it names what it holds."""
+
+    name: str
+
+    def place(self, target: Any, prompt: Any, operator: Any) -> str | None:
+        """Set the unit as ``target`` asks (asking the technician with ``prompt``); return what the fixture
+        reports was placed, when it can tell (an emulated jig knows; a manual one says None)."""
+
+    def attitude_quaternion(self) -> list[float] | None: ...  # body from lab, scalar first; None: unknown
+
+
+@runtime_checkable
+class Jig(Placing, Protocol):
+    """The six-position jig (seed Table 1): place the unit in a position, and hold it still while capturing."""
+
+    def capture_started(self, position: Any) -> None: ...  # an emulated technician may bump it now
+
+
+@runtime_checkable
+class PanelController(Protocol):
+    """The light panel's controller: identified, how many lamps, one lamp on or all off, which is lit."""
+
+    def identify(self) -> str: ...
+
+    def lamp_count(self) -> int: ...
+
+    def lamp_on(self, index: int) -> None: ...
+
+    def all_off(self) -> None: ...
+
+    def lit(self) -> int | None: ...
+
+
+@runtime_checkable
+class LightPanel(Protocol):
+    """Lamps at known directions (fixture frame) over the unit, which stands on the panel as
+    ``body_from_fixture`` says; one lamp at a time is lit."""
+
+    name: str
+    controller: PanelController
+    lamps: list  # fixtures.light_panel.PanelLamp: index and direction_fixture (unit vector)
+    body_from_fixture: np.ndarray
+    lit: int | None
+
+    def switch(self, index: int | None) -> None: ...  # one lamp alone, or None: all off; waits until settled
+
+    def direction_body(self, index: int) -> np.ndarray: ...  # the lamp's direction in the body frame (truth)
+
+    def attitude_quaternion(self) -> list[float] | None: ...
+
+
+@runtime_checkable
+class PosingPanel(LightPanel, Placing, Protocol):
+    """The attitude fixture: the light panel on which the unit is set in known poses."""
