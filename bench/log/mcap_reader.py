@@ -22,6 +22,7 @@ from functools import cached_property
 from pathlib import Path
 from typing import BinaryIO
 
+from bench.log.mcap_inflate import inflate
 from bench.log.mcap_records import (
     FOOTER_BYTES,
     MAGIC,
@@ -42,7 +43,6 @@ from bench.log.mcap_records import (
     Schema,
     Statistics,
     SummaryOffset,
-    inflate,
     parse,
     split_records,
 )

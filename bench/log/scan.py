@@ -16,6 +16,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import BinaryIO
 
+from bench.log.mcap_inflate import inflate
 from bench.log.mcap_records import (
     MAGIC,
     MAX_RECORD_BYTES,
@@ -25,7 +26,6 @@ from bench.log.mcap_records import (
     Message,
     Op,
     RecordError,
-    inflate,
     parse,
     split_records,
 )
