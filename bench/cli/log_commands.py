@@ -16,7 +16,7 @@ import procedures
 from bench.errors import EXIT_ERROR, ConfigError
 from bench.log.logfile import LogError, iter_topic, last_message, recover, summarise, verify
 from bench.log.specs import MAX_NUMBER
-from bench.log.values import fail, validate_measurements, validate_result_document
+from bench.log.values import fail, named_procedure, validate_measurements, validate_result_document
 from bench.reports.text import format_limits, format_value
 from bench.run.rundir import sanitise
 from bench.safe_files import OutputError, atomic_output, refuse_overwriting_inputs
@@ -42,7 +42,7 @@ def _time(t: float | None) -> str:
 
 
 def cmd_info(args, console: Console) -> int:
-    summary = summarise(args.file)
+    summary = summarise(args.file, procedures.find)
     if args.json:
         print(json.dumps(summary.as_dict(), indent=2))
         return 0
@@ -89,7 +89,7 @@ def _simulation_info(summary, console: Console) -> int:
 
 
 def cmd_verify(args, console: Console) -> int:
-    problems = verify(args.file)
+    problems = verify(args.file, procedures.find)
     if not problems:
         what = "a simulation log" if summarise(args.file).run.get("kind") == "simulation" else \
             "result consistent with its measurements"
@@ -125,7 +125,8 @@ def cmd_report(args, console: Console) -> int:
     result = last_message(path, "/result")
     if result is None:
         raise LogError(f"{path} holds no /result message: the run did not end, so there is no report to remake")
-    validate_result_document(result, f"{path}: the /result message")  # before any file is written
+    descriptor = named_procedure(procedures.find, result)  # a log of a procedure not installed: no section
+    validate_result_document(result, f"{path}: the /result message", descriptor)  # before any file is written
     result["log"] = {"file": path.name, "sha256": sha256_of(path)}
     out = Path(args.output) if args.output else path.parent
     try:
@@ -134,7 +135,6 @@ def cmd_report(args, console: Console) -> int:
         raise OutputError(f"cannot create the folder {terminal_safe(out)} for the reports ({exc.strerror}): give "
                           "another folder with -o") from None
     try:
-        descriptor = procedures.find(str(result.get("procedure", "")))  # a log of a procedure not installed: no section
         written = write_reports(out, result, log=path, section=descriptor.section if descriptor else None)
     except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
         raise LogError(f"{terminal_safe(path)}: the logged result is incomplete or damaged ({type(exc).__name__}: "
@@ -201,7 +201,7 @@ def cmd_campaign(args, console: Console) -> int:
     # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.log.campaign import campaign, campaign_document
 
-    rows = campaign(args.folder, procedures.key_results)
+    rows = campaign(args.folder, procedures.key_results, procedures.find)
     doc = campaign_document(rows, procedures.key_results)
     if args.json:
         print(json.dumps(doc, indent=2))
@@ -259,7 +259,8 @@ def cmd_plot(args, console: Console) -> int:
                 markersize=3, label=plot_label(f"{args.field}[{i}]" if width > 1 else args.field))
     leaf = args.field.split(".")[-1].split("[")[0]
     drawn = set()
-    for m in validate_measurements(summarise(args.file).measurements, f"{args.file}: the result metadata"):
+    for m in validate_measurements(summarise(args.file, procedures.find).measurements,
+                                   f"{args.file}: the result metadata"):
         if leaf and leaf in m["name"]:
             for bound in ("low", "high"):
                 if m[bound] is not None and (bound, m[bound]) not in drawn:

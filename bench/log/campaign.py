@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +25,7 @@ import numpy as np
 
 from bench.errors import BenchError, ConfigError
 from bench.log.logfile import summarise
-from bench.log.values import PERMISSION_DENIED, check_readable, fail
+from bench.log.values import PERMISSION_DENIED, Lookup, check_readable, fail
 
 OUTCOMES = ("PASS", "FAIL", "ERROR", "ABORTED")
 MAX_REASON = 500  # characters of an unexpected exception's text kept in a row's note
@@ -47,10 +48,10 @@ def _unreadable(path: str, reason: str) -> CampaignRow:
     return CampaignRow(path, "", "", "", "UNREADABLE", {}, reason)
 
 
-def _row(path: str) -> CampaignRow | None:
+def _row(path: str, lookup: Lookup | None = None) -> CampaignRow | None:
     """The log's row; whatever goes wrong reading it becomes its reason, never the end of the campaign."""
     try:
-        return _summary_row(path)
+        return _summary_row(path, lookup)
     except BenchError as exc:
         return _unreadable(path, str(exc))
     except PermissionError:
@@ -60,9 +61,9 @@ def _row(path: str) -> CampaignRow | None:
         return _unreadable(path, f"{path} cannot be read ({why}): run 'bench log verify' on it")
 
 
-def _summary_row(path: str) -> CampaignRow | None:
+def _summary_row(path: str, lookup: Lookup | None = None) -> CampaignRow | None:
     check_readable(Path(path))
-    s = summarise(path)  # checks what it returns: the run metadata and the measurements are valid
+    s = summarise(path, lookup)  # checks what it returns: the run metadata and the measurements are valid
     run, measurements = s.run, s.measurements
     if run.get("kind") == "simulation":  # `bench simulate` output is not a unit's run
         return None
@@ -106,9 +107,12 @@ def find_logs(folder: Path) -> tuple[list[str], list[CampaignRow]]:
     return sorted(files), problems
 
 
-def campaign(folder: str | Path, key_results: KeyResults, workers: int | None = None) -> list[CampaignRow]:
-    """A row per log under ``folder``, each with the key results ``key_results`` names for its procedure (the
-    lookup runs here, not in the worker processes, so a procedure registered at run time counts too)."""
+def campaign(folder: str | Path, key_results: KeyResults, lookup: Lookup | None = None,
+             workers: int | None = None) -> list[CampaignRow]:
+    """A row per log under ``folder``, each with the key results ``key_results`` names for its procedure (that
+    lookup runs here, not in the worker processes, so a procedure registered at run time counts too).
+    ``lookup`` (a procedure's descriptor by name, a module-level function: it goes to the workers) lets each
+    log's options be checked as its procedure declares them."""
     folder = Path(folder)
     if not folder.exists():
         raise ConfigError(f"the folder {folder} does not exist: give the folder that holds the run folders")
@@ -118,13 +122,14 @@ def campaign(folder: str | Path, key_results: KeyResults, workers: int | None = 
     files, problems = find_logs(folder)
     workers = workers or os.cpu_count() or 1
     if workers == 1 or len(files) < 8:
-        rows = [_row(f) for f in files]
+        rows = [_row(f, lookup) for f in files]
     else:
         try:
             with ProcessPoolExecutor(max_workers=workers) as pool:
-                rows = list(pool.map(_row, files, chunksize=max(1, len(files) // (workers * 4))))
+                rows = list(pool.map(partial(_row, lookup=lookup), files,
+                                     chunksize=max(1, len(files) // (workers * 4))))
         except BrokenProcessPool:  # a worker died (killed, out of memory): read the logs here instead
-            rows = [_row(f) for f in files]
+            rows = [_row(f, lookup) for f in files]
     rows = [r for r in rows if r is not None]
     for r in rows:
         keys = key_results(r.procedure) if r.procedure else ()

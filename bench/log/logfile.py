@@ -25,7 +25,14 @@ from bench.log.recover import Recovery
 from bench.log.recover import recover as recover_file
 from bench.log.scan import Walk, chunk_contents
 from bench.log.schema import METADATA_CRC_KEY, RESULT_METADATA, RUN_METADATA
-from bench.log.values import PERMISSION_DENIED, measurements_from_json, parse_json, validate_run_metadata
+from bench.log.values import (
+    PERMISSION_DENIED,
+    Lookup,
+    measurements_from_json,
+    named_procedure,
+    parse_json,
+    validate_run_metadata,
+)
 from bench.log.verify import verify as verify_file
 
 # what reading a damaged file can still raise past the checks (kept for the callers that catch it)
@@ -128,18 +135,19 @@ def _hold_unsealed_against_result(mcap: McapFile, summary: Summary, metadata: di
                          "predates the metadata CRC, so one of them was altered)")
 
 
-def summarise(path: str | Path) -> LogSummary:
-    """What the log is, from its summary and metadata only (each checked); a log without a summary is walked."""
+def summarise(path: str | Path, lookup: Lookup | None = None) -> LogSummary:
+    """What the log is, from its summary and metadata only (each checked, the options as the descriptor
+    ``lookup`` gives for the run's procedure declares them); a log without a summary is walked."""
     path = Path(path)
     check_file(path)
     try:
         with McapFile(path) as mcap:
             if not mcap.is_finished():
-                return _scan_unfinished(path, mcap.size)
+                return _scan_unfinished(path, mcap.size, lookup)
             summary = mcap.summary()
             metadata = mcap.metadata(summary)
             result = _shown(metadata.get(RESULT_METADATA, {}))
-            run = validate_run_metadata(_shown(metadata.get(RUN_METADATA, {})), f"{path}: the run metadata")
+            run = _run_metadata(_shown(metadata.get(RUN_METADATA, {})), path, lookup)
             measurements = _measurements(path, result)
             if not summary.data_section_crc:
                 _hold_unsealed_against_result(mcap, summary, metadata)
@@ -158,7 +166,11 @@ def summarise(path: str | Path) -> LogSummary:
     return LogSummary(str(path), True, size, run, result, start, end, stats.message_count, topics, measurements)
 
 
-def _scan_unfinished(path: Path, size: int) -> LogSummary:
+def _run_metadata(meta: Any, path: Path, lookup: Lookup | None) -> dict[str, str]:
+    return validate_run_metadata(meta, f"{path}: the run metadata", named_procedure(lookup, meta))
+
+
+def _scan_unfinished(path: Path, size: int, lookup: Lookup | None = None) -> LogSummary:
     """A log without a summary: walk it and count what is whole, saying where the damage begins."""
     counts: dict[str, int] = {}
     topic_of: dict[int, str] = {}
@@ -181,7 +193,7 @@ def _scan_unfinished(path: Path, size: int) -> LogSummary:
                     raise damaged(path, RecordError(f"the chunk at byte {item.offset}: {exc}")) from None
             for opcode, record in records:
                 if opcode == Op.METADATA and record.name == RUN_METADATA:
-                    run = validate_run_metadata(_shown(record.metadata), f"{path}: the run metadata")
+                    run = _run_metadata(_shown(record.metadata), path, lookup)
                 elif opcode == Op.CHANNEL:
                     counts.setdefault(record.topic, 0)
                     topic_of[record.id] = record.topic
@@ -280,12 +292,13 @@ def is_log(path: Path) -> bool:
     return path.is_file() and path.suffix == ".mcap" and path.stat().st_size > 0
 
 
-def verify(path: str | Path) -> list[str]:
-    """Every problem found, one sentence each; an empty list means the log is whole and consistent."""
+def verify(path: str | Path, lookup: Lookup | None = None) -> list[str]:
+    """Every problem found, one sentence each; an empty list means the log is whole and consistent (``lookup``:
+    the procedures whose result data is checked too)."""
     path = Path(path)
     check_file(path)
     try:
-        return verify_file(path)
+        return verify_file(path, lookup)
     except OSError as exc:
         raise damaged(path, exc) from None
 

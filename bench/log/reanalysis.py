@@ -17,7 +17,15 @@ from typing import Any
 
 from bench.log.logfile import READ_ERRORS, LogError, fast_messages
 from bench.log.specs import EPOCH_HIGH_S, EPOCH_LOW_S, MAX_NAME
-from bench.log.values import check_readable, fields_validator, parse_json, validate_message
+from bench.log.values import (
+    Lookup,
+    check_readable,
+    fields_validator,
+    named_procedure,
+    parse_json,
+    validate_event,
+    validate_message,
+)
 from bench.run.descriptor import ProcedureDescriptor
 from bench.run.records import rejudge, same_value
 
@@ -51,11 +59,13 @@ class Reanalysis:
         return self.logged_outcome != self.recomputed_outcome
 
 
-def _read(path: Path) -> dict[str, list[dict[str, Any]]]:
-    """The messages re-analysis uses, each value checked ("message N" counts a topic's messages in file order)."""
+def _read(path: Path, lookup: Lookup) -> dict[str, list[dict[str, Any]]]:
+    """The messages re-analysis uses, each value checked ("message N" counts a topic's messages in file order):
+    the events' fields once the /result has said whose they are, before anything reads them."""
     check_readable(path)
     messages: dict[str, list] = defaultdict(list)  # (log time, message), sorted below: a stable order
     counts: dict[str, int] = defaultdict(int)
+    events: list[tuple[dict[str, Any], str]] = []
     try:
         for topic, log_time, data in fast_messages(path, set(TOPICS)):
             counts[topic] += 1
@@ -65,12 +75,19 @@ def _read(path: Path) -> dict[str, list[dict[str, Any]]]:
                 messages[topic].append((log_time, _capture_sample(data, path, counts[topic])))
             else:
                 where = f"{path}: {topic} message {counts[topic]}"
-                messages[topic].append((log_time, validate_message(topic, parse_json(data, where), where)))
+                message = parse_json(data, where)
+                messages[topic].append((log_time, validate_message(topic, message, where,
+                                                                   descriptor=named_procedure(lookup, message))))
+                if topic == "/procedure/event":
+                    events.append((message, where))
     except READ_ERRORS as exc:
         raise LogError(f"{path} cannot be read to the end ({str(exc) or type(exc).__name__}): "
                        "run 'bench log verify' on it") from None
     if not messages["/result"]:
         raise LogError(f"{path} holds no /result message: the run did not end, so there is nothing to compare")
+    descriptor = named_procedure(lookup, sorted(messages["/result"], key=lambda item: item[0])[-1][1])
+    for event, where in events:
+        validate_event(event, where, descriptor)
     return {topic: [m for _, m in sorted(items, key=lambda item: item[0])] for topic, items in messages.items()}
 
 
@@ -101,7 +118,7 @@ def _capture_sample(data: bytes, path: Path | str = "the log", number: int = 0) 
 def reanalyze(path: str | Path, lookup: Callable[[str], ProcedureDescriptor | None]) -> Reanalysis:
     """Re-run the analysis of the log at ``path``; ``lookup`` gives the descriptor of the logged procedure."""
     path = Path(path)
-    messages = _read(path)
+    messages = _read(path, lookup)
     result = messages["/result"][-1]
     procedure = result["procedure"]
     descriptor = lookup(procedure)

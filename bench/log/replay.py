@@ -48,8 +48,9 @@ class Recording:
     messages: dict[str, list[dict[str, Any]]]
 
 
-def read_recording(path: str | Path) -> Recording:
-    """The run metadata and the messages a replay uses, every value checked before the replay sees it."""
+def read_recording(path: str | Path, descriptor: ProcedureDescriptor | None = None) -> Recording:
+    """The run metadata and the messages a replay uses, every value checked before the replay sees it: with
+    the descriptor of the logged procedure, its options, the events it reads back and its result data too."""
     path = Path(path)
     check_file(path)
     check_readable(path)
@@ -57,11 +58,12 @@ def read_recording(path: str | Path) -> Recording:
     run = read_metadata(path).get(RUN_METADATA)  # checked: summary CRC, index, the record's own CRC
     if run is None:
         raise LogError(f"{path} has no run metadata: it was not written by a bench run")
-    validate_run_metadata(run, f"{path}: the run metadata")
+    validate_run_metadata(run, f"{path}: the run metadata", descriptor)
+    own = descriptor if descriptor is not None and run.get("procedure") == descriptor.name else None
     max_read_bytes = int(run.get("max_read_bytes", DEFAULT_MAX_READ_BYTES))
     for topic, _, data in fast_messages(path, set(TOPICS)):  # checked: data-section and chunk CRCs, bounds
         where = f"{path}: {topic} message {len(messages[topic]) + 1}"
-        messages[topic].append(validate_message(topic, parse_json(data, where), where, max_read_bytes))
+        messages[topic].append(validate_message(topic, parse_json(data, where), where, max_read_bytes, own))
     messages["/bus/transaction"].sort(key=lambda t: t["seq"])
     return Recording(path, run, messages)
 
@@ -83,7 +85,7 @@ def faces_from_wiring(wiring: dict[str, Any]) -> list[FaceWiring]:
 def replay_setup(path: str | Path, descriptor: ProcedureDescriptor, out_root: Path,
                  console=None) -> tuple[RunSetup, Recording]:
     """The run ``path`` recorded, set up to run again through ``descriptor``'s rebuild."""
-    rec = read_recording(path)
+    rec = read_recording(path, descriptor)
     run = rec.run
     if run.get("procedure") != descriptor.name:
         raise ConfigError(f"{path} records a {run.get('procedure')!r} run, not {descriptor.name!r}: replay it as "
@@ -93,7 +95,7 @@ def replay_setup(path: str | Path, descriptor: ProcedureDescriptor, out_root: Pa
     if descriptor.rebuild is None:
         raise LogError(f"{path}: procedure {descriptor.name!r} cannot be replayed")
     where = f"{path}: the run metadata"
-    wiring, options = run_wiring(run, where), descriptor.read_options(run_options(run, where))
+    wiring, options = run_wiring(run, where), descriptor.read_options(run_options(run, where, descriptor))
     clock = ReplayClock(start_time(run, where))
     bus = ReplayBus(rec.messages["/bus/transaction"], clock, int(run.get("max_read_bytes", DEFAULT_MAX_READ_BYTES)))
     operator = ReplayOperator(rec.messages["/operator/prompt"], console)

@@ -3,19 +3,25 @@
 The schemas of :mod:`bench.log.schema` say the types, keys, enums and array
 lengths; this table adds what they cannot (an I2C address is 0..127, a time
 lies between 2000 and 2100, a gain is one the TCS34725 has, a direction is a
-unit vector) and describes the event fields and the result document that
-replay, re-analysis and the reports read. :mod:`bench.log.values` compiles it.
+unit vector) and describes the result document the reports read. What a
+procedure's own log holds (its result data, the events it reads back, its
+options) each procedure declares in its folder (:class:`ProcedureSpecs`, and
+its options dataclass); the builders here are the vocabulary for that.
+:mod:`bench.log.values` compiles it all.
 """
 
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from bench.analysis.six_position import POSITIONS
 from bench.log.schema import ALL_TOPICS, SIMULATION_TOPICS
 from drivers.tcs34725_registers import GAINS
 
@@ -27,6 +33,8 @@ MAX_READ_BYTES = 65_536  # the largest read any transport moves in one transacti
 EPOCH_LOW_S, EPOCH_HIGH_S = 946_684_800.0, 4_102_444_800.0  # 2000-01-01 .. 2100-01-01, s since the Unix epoch
 MAX_LAMPS = 64
 MAX_FACES = 8  # a TCA9548A has 8 channels
+MAX_PATH = 4096  # characters of a path in the options
+MAX_REPEATS = 16  # words of a repeatable option (--calibration A --calibration B ...)
 
 
 def number(low: float = -MAX_NUMBER, high: float = MAX_NUMBER, null: bool = False) -> dict[str, Any]:
@@ -90,7 +98,6 @@ INVERTIBLE = {**MATRIX3, "x-check": _is_invertible, "x-describe": "an invertible
 COUNTS16 = vector(3, integer(-32768, 32767))
 FIELD_UT = vector(3, number(-1e4, 1e4))  # µT: the AK8963 reads ±4912 µT
 QUATERNION = vector(4, number(-1.001, 1.001))
-POSITION_KEYS = [p.key for p in POSITIONS]
 OUTCOMES = ["PASS", "FAIL", "ERROR", "ABORTED"]
 
 # Per topic: the ranges added to the log_schema property of the same name.
@@ -155,85 +162,60 @@ RESULT_DOCUMENT = obj({
 
 MAG_CALIBRATION = obj({"hard_iron_uT": FIELD_UT, "soft_iron": INVERTIBLE, "source": text(1000)},
                       ["hard_iron_uT", "soft_iron", "source"], null=True)
-RESULT_FACE = obj({"face": NAME, "normal_body": UNIT_VECTOR, "mux_channel": integer(0, 7), "identified": BOOL,
-                   "problem": text(), "responsivity_used": result_number(), "dark_counts": result_number()},
-                  ["face", "normal_body", "identified", "problem", "responsivity_used", "dark_counts"])
-LIGHT_SETTINGS = {"dark_readings": integer(1, 10_000), "threshold_sigma": number(1e-6, 1e6),
-                  "readings_per_lamp": integer(1, 10_000)}
 
-# The `data` of each procedure's result document, as far as re-analysis and the report sections read it.
-RESULT_DATA: dict[str, dict[str, Any]] = {
-    "six-position": obj({
-        "imu": obj({"accel_range_g": {"type": "integer", "enum": [2, 4, 8, 16]}}, ["accel_range_g"]),
-        "positions": listing(obj({"key": text(MAX_NAME, enum=POSITION_KEYS), "seed_label": NAME,
-                                  "expected_g": vector(3), "raw_g": vector(3), "calibrated_g": vector(3, null=True),
-                                  "residual_mg": result_number(), "samples": integer(0, 10 ** 9),
-                                  "temperature_c": number(-300, 300), "attempts": integer(0, 10 ** 6),
-                                  "captures_discarded": integer(0, 10 ** 6)},
-                                 ["key", "seed_label", "expected_g", "raw_g", "samples", "temperature_c"]), 6),
-        "calibration": obj({"matrix": MATRIX3, "offset": vector(3), "offset_std_error": vector(3)},
-                           ["matrix", "offset", "offset_std_error"], null=True)}, ["imu"]),
-    "sun-vector": obj({
-        "faces": listing(RESULT_FACE, MAX_FACES, 1),
-        "lamps": listing(obj({"index": integer(0, MAX_LAMPS - 1), "truth_body": UNIT_VECTOR,
-                              "estimate_body": vector(3, null=True), "error_deg": result_number(0, 360),
-                              "faces_used": listing(NAME, MAX_FACES), "reason": text(),
-                              "faces": mapping(obj({"clear": number(0, 65535), "atime": integer(0, 255),
-                                                    "gain": {"type": "integer", "enum": list(GAINS)},
-                                                    "saturated": BOOL}, ["clear", "atime", "gain", "saturated"]))},
-                             ["index", "truth_body", "estimate_body", "error_deg", "faces_used", "faces"]),
-                     MAX_LAMPS),
-        "settings": obj(LIGHT_SETTINGS, ["dark_readings", "threshold_sigma"]),
-        "face_calibration": mapping(obj({"responsivity": number(0, 1e6), "dark_offset_counts": number()},
-                                        ["responsivity", "dark_offset_counts"])),
-        "rms_error_deg": result_number(0, 360), "max_error_deg": result_number(0, 360)},
-        ["faces", "lamps"]),
-    "attitude-check": obj({
-        "faces": listing(RESULT_FACE, MAX_FACES, 1),
-        "poses": listing(obj({"name": NAME, "body_from_fixture": ROTATION, "error_deg": result_number(0, 360),
-                              "three_sigma_deg": result_number(), "sun_error_deg": result_number(),
-                              "field_error_deg": result_number(), "field_magnitude_error_pct": result_number(),
-                              "tilt_deg": result_number(), "faces_used": listing(NAME, MAX_FACES), "reason": text()},
-                             ["name", "body_from_fixture", "error_deg", "three_sigma_deg", "sun_error_deg",
-                              "field_error_deg", "field_magnitude_error_pct", "tilt_deg", "faces_used", "reason"]),
-                         1000),
-        "lamp": obj({"index": integer(0, MAX_LAMPS - 1), "direction_fixture": UNIT_VECTOR},
-                    ["index", "direction_fixture"]),
-        "lab_field_fixture_uT": FIELD_UT, "lab_field_source": text(1000), "magnetometer_calibration": MAG_CALIBRATION,
-        "settings": obj({**LIGHT_SETTINGS, "sun_sigma_deg": number(1e-6, 180), "field_sigma_deg": number(1e-6, 180),
-                         "mag_samples": integer(1, 10 ** 6)},
-                        ["dark_readings", "threshold_sigma", "sun_sigma_deg", "field_sigma_deg", "mag_samples"])},
-        ["faces", "poses", "lamp", "lab_field_fixture_uT", "lab_field_source", "settings"]),
-}
 
-# The list in each procedure's data that a report section is made from: until it has an entry (a run stopped
-# early), the data's other required fields are not there yet either, and only their types are checked.
-RESULT_DATA_MAIN = {"six-position": "positions", "sun-vector": "lamps", "attitude-check": "poses"}
+@dataclass(frozen=True)
+class ProcedureSpecs:
+    """What one procedure's log holds beyond the framework's topics, as far as its replay, re-analysis and
+    report section read it: checked (by :mod:`bench.log.values`) only where the framework is handed the
+    procedure's descriptor, whose ``log_specs`` gives this.
 
-# The fields of the /procedure/event events that replay and re-analysis build from.
-EVENT_FIELDS: dict[str, dict[str, Any]] = {
-    "panel_identified": obj({"idn": text(1000), "lamps": integer(1, MAX_LAMPS), "body_from_fixture": ROTATION,
-                             "lamp_directions_fixture": listing(UNIT_VECTOR, MAX_LAMPS, 1)},
-                            ["idn", "lamps", "body_from_fixture", "lamp_directions_fixture"]),
-    "attitude_setup": obj({"lamp": integer(0, MAX_LAMPS - 1), "lamp_direction_fixture": UNIT_VECTOR,
-                           "lab_field_fixture_uT": FIELD_UT, "lab_field_source": text(1000),
-                           "poses": listing(obj({"name": NAME, "description": text(1000),
-                                                 "body_from_fixture": ROTATION},
-                                                ["name", "description", "body_from_fixture"]), 1000, 1),
-                           "magnetometer_calibration": MAG_CALIBRATION},
-                          ["lamp", "lab_field_fixture_uT", "lab_field_source", "poses"]),
-    "responsivity": obj({"responsivities": mapping(number(1e-9, 1e6)), "source": text(1000)}, ["responsivities"]),
-    "capture_done": obj({"position": text(MAX_NAME, enum=POSITION_KEYS), "samples": integer(1, 10 ** 9)},
-                        ["position", "samples"]),
-}
+    ``result_data`` is the schema of its result document's ``data``; ``result_main`` the list in that data a
+    report section is made from (until it has an entry, a run stopped early, the data's other required fields
+    are not there yet either, and only their types are checked); ``events`` the fields of the
+    /procedure/event events it reads back, by event name.
+    """
+
+    result_data: dict[str, Any] | None = None
+    result_main: str = ""
+    events: Mapping[str, dict[str, Any]] = field(default_factory=dict)
+
+
+def _word(parse) -> dict[str, Any]:
+    """One command-line word as the options JSON holds it: a number if parsed as one, else text (a path)."""
+    if parse is int:
+        return integer(-2 ** 53, 2 ** 53)
+    return number() if parse is float else text(MAX_PATH)
+
+
+def options_spec(options_type: type) -> dict[str, Any]:
+    """The options JSON of a run, from the procedure's options dataclass: each field's type from its default,
+    a number's range from its ``bounds`` (``bench.run.descriptor.option``), a repeatable flag at most
+    MAX_REPEATS words. A key the dataclass lacks is left to the reader (it ignores it)."""
+    properties: dict[str, Any] = {}
+    for f in dataclasses.fields(options_type):
+        default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+        low, high = f.metadata.get("bounds") or (-MAX_NUMBER, MAX_NUMBER)
+        if isinstance(default, bool):
+            properties[f.name] = BOOL
+        elif isinstance(default, int):
+            properties[f.name] = integer(int(max(low, -2 ** 53)), int(min(high, 2 ** 53)))
+        elif isinstance(default, float):
+            properties[f.name] = number(low, high)
+        elif isinstance(default, (tuple, list)):
+            properties[f.name] = {"type": ["array", "null"], "items": _word(f.metadata.get("parse")),
+                                  "maxItems": MAX_REPEATS}
+        elif isinstance(default, (str, Path)):
+            properties[f.name] = text(MAX_PATH)
+    return obj(properties)
+
 
 RUN_METADATA = mapping(text())
-RUN_OPTIONS = obj({"capture_seconds": number(0.001, 3600), "calibrate_faces": BOOL,
-                   "calibration": {"type": ["array", "null"], "items": text(4096), "maxItems": 16},
-                   "calibrate_magnetometer": BOOL, "duration_s": number(0.001, 86_400), "rate_hz": number(4, 1000)})
+RUN_OPTIONS = {"type": "object"}  # without the procedure's descriptor: a bounded JSON object (options_spec)
 RUN_WIRING = obj({"imu_address": integer(0x08, 0x77), "mux_address": integer(0x70, 0x77),
-                  "faces": listing(obj({"face": NAME, "normal_body": UNIT_VECTOR, "mux_channel": integer(0, 7)},
-                                       ["face", "normal_body", "mux_channel"]), MAX_FACES)},
+                  "imu_part": NAME, "magnetometer_part": NAME,  # absent in logs before the parts were logged
+                  "faces": listing(obj({"face": NAME, "normal_body": UNIT_VECTOR, "mux_channel": integer(0, 7),
+                                        "part": NAME}, ["face", "normal_body", "mux_channel"]), MAX_FACES)},
                  ["imu_address", "mux_address", "faces"])
 
 TOPIC_SPECS: dict[str, dict[str, Any]] = {t.name: _topic_spec(t) for t in (*ALL_TOPICS, *SIMULATION_TOPICS)}

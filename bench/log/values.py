@@ -19,9 +19,12 @@ import base64
 import json
 import os
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from bench.devices.capabilities import Imu, LightSensor, Magnetometer
+from bench.devices.parts import KINDS, known
 from bench.errors import LogError
 from bench.log import specs as specs
 from bench.log.checks import Bad, Check, compile_spec, field_name, show
@@ -66,33 +69,81 @@ def run_check(check: Check, value: Any, where: str) -> None:
 
 # --------------------------------------------------------------------------- the public validators
 _TOPIC_CHECKS = {name: compile_spec(spec) for name, spec in specs.TOPIC_SPECS.items()}
-_EVENT_CHECKS = {name: compile_spec(spec) for name, spec in specs.EVENT_FIELDS.items()}
 _RESULT_CHECK = compile_spec(specs.RESULT_DOCUMENT)
-_DATA_CHECKS = {name: compile_spec(spec) for name, spec in specs.RESULT_DATA.items()}
-_EARLY_DATA_CHECKS = {name: compile_spec({**spec, "required": []}) for name, spec in specs.RESULT_DATA.items()}
 _MEASUREMENTS = compile_spec({"type": "array", "items": specs.RESULT_MEASUREMENT})
 _RUN_CHECK = compile_spec(specs.RUN_METADATA)
 _OPTIONS_CHECK = compile_spec(specs.RUN_OPTIONS)
 _WIRING_CHECK = compile_spec(specs.RUN_WIRING)
 _FREE_OBJECT = compile_spec({"type": "object"})
 
+Lookup = Callable[[str], Any]  # a procedure's name -> its descriptor (bench.run.descriptor), None when unknown
 
-def validate_message(topic: str, message: Any, where: str, max_read_bytes: int = specs.MAX_READ_BYTES) -> dict:
+
+@dataclass(frozen=True)
+class _Procedure:
+    """One procedure's checks, compiled once from its descriptor (its ProcedureSpecs and options dataclass)."""
+
+    options: Check
+    events: dict[str, Check]
+    data: Check | None
+    early_data: Check | None  # the data of a run stopped before its main list had an entry
+    main: str
+
+
+_COMPILED: dict[int, tuple[Any, _Procedure]] = {}  # id(descriptor) -> (descriptor, kept so the id stays its)
+
+
+def _procedure(descriptor: Any) -> _Procedure:
+    known = _COMPILED.get(id(descriptor))
+    if known is not None and known[0] is descriptor:
+        return known[1]
+    own = descriptor.log_specs() if descriptor.log_specs is not None else specs.ProcedureSpecs()
+    data = own.result_data
+    compiled = _Procedure(compile_spec(specs.options_spec(descriptor.options)),
+                          {name: compile_spec(spec) for name, spec in own.events.items()},
+                          None if data is None else compile_spec(data),
+                          None if data is None else compile_spec({**data, "required": []}), own.result_main)
+    _COMPILED[id(descriptor)] = (descriptor, compiled)
+    return compiled
+
+
+def named_procedure(lookup: Lookup | None, document: Any) -> Any:
+    """The descriptor of the procedure a run's metadata or result document names (None: no lookup, no name,
+    or a procedure this installation lacks). Safe on an unchecked value: it only reads a text name."""
+    name = document.get("procedure") if isinstance(document, dict) else None
+    return lookup(name) if lookup is not None and isinstance(name, str) else None
+
+
+def _own(descriptor: Any, document: dict) -> Any:
+    """``descriptor`` if the (checked) document is of its procedure: another's specs are never applied."""
+    return descriptor if descriptor is not None and document.get("procedure") == descriptor.name else None
+
+
+def validate_message(topic: str, message: Any, where: str, max_read_bytes: int = specs.MAX_READ_BYTES,
+                     descriptor: Any = None) -> dict:
     """``message`` of ``topic`` as the code may use it; otherwise LogValueError with the sentence.
 
-    /procedure/event fields are checked too for the events replay and re-analysis read, and /result as the
-    whole result document. Topics the bench does not know are only held to be bounded JSON objects.
+    With ``descriptor`` (the log's procedure), the fields of the /procedure/event events it reads back are
+    checked too, and a /result of that procedure down to its data. Topics the bench does not know are only held
+    to be bounded JSON objects.
     """
     run_check(_TOPIC_CHECKS.get(topic, _FREE_OBJECT), message, where)
     if topic == "/bus/transaction":
         _transaction(message, where, max_read_bytes)
     elif topic == "/procedure/event":
-        fields = _EVENT_CHECKS.get(message["event"])
-        if fields is not None:
-            run_check(fields, message.get("fields", {}), f"{where} ({message['event']} event fields)")
+        validate_event(message, where, descriptor)
     elif topic == "/result":
-        validate_result_document(message, where)
+        validate_result_document(message, where, descriptor)
     return message
+
+
+def validate_event(event: dict, where: str, descriptor: Any) -> dict:
+    """The fields of a (checked) /procedure/event event that ``descriptor``'s procedure reads back."""
+    if descriptor is not None:
+        fields = _procedure(descriptor).events.get(event["event"])
+        if fields is not None:
+            run_check(fields, event.get("fields", {}), f"{where} ({event['event']} event fields)")
+    return event
 
 
 def fields_validator(topic: str, keys: tuple[str, ...]) -> Callable[[Any, str], dict]:
@@ -129,19 +180,24 @@ def measurements_from_json(text: str, where: str) -> list[dict]:
     return validate_measurements(parse_json(text, where), where)
 
 
-def validate_result_document(doc: Any, where: str) -> dict:
-    """The /result document (result.json without the log's hash), checked down to what the reports read."""
+def validate_result_document(doc: Any, where: str, descriptor: Any = None) -> dict:
+    """The /result document (result.json without the log's hash), checked down to what the reports read: with
+    the descriptor of its procedure, its data too."""
     run_check(_RESULT_CHECK, doc, where)
-    procedure, data = doc["procedure"], doc.get("data") or {}
-    started = isinstance(data, dict) and bool(data.get(specs.RESULT_DATA_MAIN.get(procedure, ""), None))
-    check = (_DATA_CHECKS if started else _EARLY_DATA_CHECKS).get(procedure)
+    own = _own(descriptor, doc)
+    if own is None:
+        return doc
+    checks, data = _procedure(own), doc.get("data") or {}
+    started = (isinstance(data, dict) and bool(data.get(checks.main, None))) if checks.main else True
+    check = checks.data if started else checks.early_data
     if check is not None:
-        run_check(check, data, f"{where} (its {procedure} data)")
+        run_check(check, data, f"{where} (its {doc['procedure']} data)")
     return doc
 
 
-def validate_run_metadata(meta: Any, where: str) -> dict[str, str]:
-    """The ``run`` metadata record: bounded text everywhere, numbers that parse, options and wiring JSON."""
+def validate_run_metadata(meta: Any, where: str, descriptor: Any = None) -> dict[str, str]:
+    """The ``run`` metadata record: bounded text everywhere, numbers that parse, options and wiring JSON (the
+    options as the descriptor of the run's procedure declares them, when given one)."""
     run_check(_RUN_CHECK, meta, where)
     if "start_time_unix" in meta:
         _metadata_number(meta, "start_time_unix", where, specs.EPOCH_LOW_S, specs.EPOCH_HIGH_S, "a time")
@@ -152,7 +208,7 @@ def validate_run_metadata(meta: Any, where: str) -> dict[str, str]:
             run_check(_FREE_OBJECT, parse_json(meta["options"], f"{where} options"), f"{where} options")
         return meta
     if "options" in meta:
-        run_options(meta, where)
+        run_options(meta, where, _own(descriptor, meta))
     if "wiring" in meta:
         run_wiring(meta, where)
     return meta
@@ -169,10 +225,13 @@ def _metadata_number(meta, key, where, low, high, noun, integer=False) -> float:
     return value
 
 
-def run_options(meta: dict[str, str], where: str) -> dict[str, Any]:
-    """The run's procedure options (JSON in the run metadata), checked."""
+def run_options(meta: dict[str, str], where: str, descriptor: Any = None) -> dict[str, Any]:
+    """The run's procedure options (JSON in the run metadata), checked: against ``descriptor``'s options
+    dataclass when given (the procedure's), else only as a bounded JSON object."""
     options = parse_json(meta["options"], f"{where} options")
     run_check(_OPTIONS_CHECK, options, f"{where} options")
+    if descriptor is not None:
+        run_check(_procedure(descriptor).options, options, f"{where} options")
     return options
 
 
@@ -184,7 +243,20 @@ def run_wiring(meta: dict[str, str], where: str) -> dict[str, Any]:
         seen = [f[key] for f in wiring["faces"]]
         if len(set(seen)) != len(seen):
             fail(f"{where} wiring", ("faces",), seen, f"each face with its own {key}")
+    _registered_part(wiring, ("imu_part",), Imu, where)
+    _registered_part(wiring, ("magnetometer_part",), Magnetometer, where)
+    for i in range(len(wiring["faces"])):
+        _registered_part(wiring, ("faces", i, "part"), LightSensor, where)
     return wiring
+
+
+def _registered_part(wiring: dict[str, Any], path: tuple, capability: type, where: str) -> None:
+    """A part the wiring names (absent in a log older than the parts: the default) is one registered here."""
+    value: Any = wiring
+    for key in path:
+        value = value[key] if isinstance(key, int) else value.get(key)
+    if value is not None and value not in known(capability):
+        fail(f"{where} wiring", path, value, f"a registered {KINDS[capability]} part ({', '.join(known(capability))})")
 
 
 def start_time(meta: dict[str, str], where: str) -> float:

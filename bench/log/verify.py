@@ -23,7 +23,7 @@ from bench.log.mcap_reader import DamagedLog, McapFile, Summary
 from bench.log.mcap_records import MessageIndex, Op, RecordError
 from bench.log.scan import Walk, chunk_contents
 from bench.log.schema import METADATA_CRC_KEY, RESULT_METADATA, RUN_METADATA, metadata_crc_ok
-from bench.log.values import parse_json, validate_message
+from bench.log.values import Lookup, named_procedure, parse_json, validate_message
 from bench.run.records import rejudge
 
 MAX_PROBLEMS = 20  # a badly damaged file would otherwise list thousands
@@ -70,11 +70,12 @@ class Found:
     unchecked_chunks: int = 0  # chunks written without a CRC (zero)
 
 
-def verify(path: str | Path) -> list[str]:
-    """Every problem found, one sentence each; an empty list means the log is whole and consistent."""
+def verify(path: str | Path, lookup: Lookup | None = None) -> list[str]:
+    """Every problem found, one sentence each; an empty list means the log is whole and consistent. ``lookup``
+    gives a procedure's descriptor by name: a /result of a procedure it knows is checked down to its data."""
     path = Path(path)
     problems: list[str] = []
-    found = _walk(path, problems)
+    found = _walk(path, problems, lookup)
     if not problems:
         _structure(path, found, problems)
     if problems:
@@ -83,7 +84,7 @@ def verify(path: str | Path) -> list[str]:
     return problems[:MAX_PROBLEMS]
 
 
-def _walk(path: Path, problems: list[str]) -> Found:
+def _walk(path: Path, problems: list[str], lookup: Lookup | None = None) -> Found:
     found = Found()
     wanted_topics = {"/measurement", "/result", "/sim/estimate"}
     last: ChunkFacts | None = None
@@ -105,7 +106,7 @@ def _walk(path: Path, problems: list[str]) -> Found:
                     item.length, (record.message_start_time, record.message_end_time, record.compression,
                                   len(record.payload), record.uncompressed_size), contents.messages)
                 for _, inner_op, inner in contents.records:
-                    _collect(found, inner_op, inner, wanted_topics, problems, item.offset)
+                    _collect(found, inner_op, inner, wanted_topics, problems, item.offset, lookup)
             elif op == Op.MESSAGE_INDEX:
                 if last is None:
                     problems.append(f"the message index at byte {item.offset} follows no chunk")
@@ -127,7 +128,7 @@ def _walk(path: Path, problems: list[str]) -> Found:
                 elif op == Op.FOOTER:
                     found.footer = True
                 else:
-                    _collect(found, op, record, wanted_topics, problems, item.offset)
+                    _collect(found, op, record, wanted_topics, problems, item.offset, lookup)
         if walk.problem:
             where = "" if walk.problem_offset is None else f" at byte {walk.problem_offset}"
             unfinished = "did not finish" in walk.problem
@@ -137,7 +138,8 @@ def _walk(path: Path, problems: list[str]) -> Found:
     return found
 
 
-def _collect(found: Found, op: int, record, topics: set[str], problems: list[str], offset: int) -> None:
+def _collect(found: Found, op: int, record, topics: set[str], problems: list[str], offset: int,
+             lookup: Lookup | None = None) -> None:
     if op == Op.SCHEMA:
         found.schemas[record.id] = record
     elif op == Op.CHANNEL:
@@ -155,7 +157,8 @@ def _collect(found: Found, op: int, record, topics: set[str], problems: list[str
             try:
                 message = parse_json(record.data, where)
                 if channel.topic != "/sim/estimate":
-                    message = validate_message(channel.topic, message, where)
+                    message = validate_message(channel.topic, message, where,
+                                               descriptor=named_procedure(lookup, message))
             except LogError as exc:
                 problems.append(str(exc))
                 return

@@ -22,7 +22,7 @@ import importlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from bench.errors import ConfigError
 
@@ -31,14 +31,17 @@ if TYPE_CHECKING:
 
 
 def option(default: Any, flag: str, help: str, *, metavar: str | None = None, parse: Callable | None = None,
-           emulation_only: bool = False) -> Any:
+           emulation_only: bool = False, bounds: tuple[float, float] | None = None) -> Any:
     """A field of a procedure's options dataclass: its default, its command-line flag and help.
 
     ``parse`` turns one command-line word (and a value read back from a log) into the field's type; a tuple
     default makes the flag repeatable (each word parsed), a bool default makes it a switch. An
-    ``emulation_only`` option is refused on a real station.
+    ``emulation_only`` option is refused on a real station. ``bounds`` (low, high) is the range a number read
+    back from a log may have (``bench.log.specs.options_spec``): wider than ``check`` allows a live run, so that
+    a log of another version still reads, but what the code can take.
     """
-    meta = {"flag": flag, "help": help, "metavar": metavar, "parse": parse, "emulation_only": emulation_only}
+    meta = {"flag": flag, "help": help, "metavar": metavar, "parse": parse, "emulation_only": emulation_only,
+            "bounds": bounds}
     if isinstance(default, (list, tuple, dict, set)):
         return field(default_factory=lambda: type(default)(default), metadata=meta)
     return field(default=default, metadata=meta)
@@ -101,6 +104,15 @@ def lazy(reference: str) -> Callable[..., Any]:
     return call
 
 
+class StationSection(NamedTuple):
+    """A procedure's own table of a station file: its name (``[attitude_check]``) and its reader, which takes
+    the table (``bench.config.tomlconfig.Table``), checks every key (``table.done()``) and returns the
+    settings the procedure's builder finds as ``bench.station_settings[table]``."""
+
+    table: str
+    read: Callable[[Any], Any]
+
+
 def _no_check(options: Any) -> None:
     """Options with no range to check."""
 
@@ -128,6 +140,8 @@ class ProcedureDescriptor:
     key_results: tuple[str, ...] = ()
     check: Callable[[Any], None] = _no_check
     alias: str | None = None  # a top-level command that runs this procedure too ("bench <alias>")
+    log_specs: Callable[[], Any] | None = None
+    station_section: StationSection | None = None
 
     def default_options(self) -> Any:
         return self.options()

@@ -24,6 +24,7 @@ DESCRIPTOR = ProcedureDescriptor(
     options=AttitudeCheckOptions,
     build=lazy("procedures.attitude_check.build:build"),
     rebuild=lazy("procedures.attitude_check.replay:rebuild"),
+    log_specs=lazy("procedures.attitude_check.log_specs:log_specs"),
     reanalyse=lazy("procedures.attitude_check.analysis:reanalyse"),
     report_section=lazy("procedures.attitude_check.report:attitude_check_section"),
     key_results=("attitude.rms_error_deg", "attitude.poses_undetermined", "attitude.field_magnitude_error_pct"),

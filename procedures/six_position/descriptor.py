@@ -14,7 +14,8 @@ MISTAKE_KINDS = ("wrong-face", "bump")
 
 @dataclass(frozen=True)
 class SixPositionOptions:
-    capture_seconds: float = option(2.0, "--capture-seconds", "capture time per position (s)", parse=float)
+    capture_seconds: float = option(2.0, "--capture-seconds", "capture time per position (s)", parse=float,
+                                     bounds=(0.001, 3600.0))
     emulate_mistake: tuple[str, ...] = option(
         (), "--emulate-mistake", "emulation only: the emulated technician makes a mistake at position N (KIND: "
         "wrong-face or bump); may be repeated", metavar="KIND=N", parse=str,
@@ -28,6 +29,7 @@ DESCRIPTOR = ProcedureDescriptor(
     build=lazy("procedures.six_position.build:build"),
     check=lazy("procedures.six_position.build:check"),
     rebuild=lazy("procedures.six_position.replay:rebuild"),
+    log_specs=lazy("procedures.six_position.log_specs:log_specs"),
     reanalyse=lazy("procedures.six_position.analysis:reanalyse"),
     report_section=lazy("procedures.six_position.report:six_position_section"),
     key_results=("accel.zero_g_offset.x", "accel.zero_g_offset.y", "accel.zero_g_offset.z",

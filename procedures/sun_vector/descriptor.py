@@ -25,6 +25,7 @@ DESCRIPTOR = ProcedureDescriptor(
     options=SunVectorOptions,
     build=lazy("procedures.sun_vector.build:build"),
     rebuild=lazy("procedures.sun_vector.replay:rebuild"),
+    log_specs=lazy("procedures.sun_vector.log_specs:log_specs"),
     reanalyse=lazy("procedures.sun_vector.analysis:reanalyse"),
     report_section=lazy("procedures.sun_vector.report:sun_vector_section"),
     key_results=("light.rms_error_deg", "light.lamps_undetermined"),

@@ -36,7 +36,7 @@ def test_an_older_log_s_options_read_back_with_defaults_for_what_it_lacks():
 def test_every_recorded_log_s_options_map_onto_its_descriptor(log):
     rec = read_recording(LOGS / log)
     descriptor = procedures.get(rec.run["procedure"])
-    logged = run_options(rec.run, log)
+    logged = run_options(rec.run, log, descriptor)
     options = descriptor.read_options(logged)
     for name, value in options_to_json(options).items():
         assert value == (logged.get(name) if logged.get(name) is not None else value), name

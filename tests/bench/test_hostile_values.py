@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+import procedures
 from bench.cli.app import main
 from bench.log.values import (
     LogValueError,
@@ -128,31 +129,52 @@ def _run_metadata(path: Path) -> dict:
         return next(dict(m.metadata) for m in make_reader(fh).iter_metadata() if m.name == "run")
 
 
-@pytest.mark.parametrize("key, value, words", [
-    ("wiring", '{"imu_address": 999, "mux_address": 112, "faces": []}', "imu_address 999 (expected an integer 8..119)"),
-    ("wiring", "not json", "wiring is not valid JSON"),
-    ("options", '{"capture_seconds": -1}', "capture_seconds -1"),
-    ("options", '{"rate_hz": "fast"}', 'rate_hz "fast"'),
-    ("start_time_unix", "1e30", "start_time_unix"),
-    ("max_read_bytes", "-5", "max_read_bytes"),
-    ("serial", "x" * 20_000, "serial"),
+@pytest.mark.parametrize("changes, words", [
+    ({"wiring": '{"imu_address": 999, "mux_address": 112, "faces": []}'},
+     "imu_address 999 (expected an integer 8..119)"),
+    ({"wiring": "not json"}, "wiring is not valid JSON"),
+    ({"wiring": '{"imu_address": 104, "mux_address": 112, "faces": [], "magnetometer_part": "hmc5883"}'},
+     'wiring has magnetometer_part "hmc5883" (expected a registered magnetometer part (ak8963'),
+    ({"options": '{"capture_seconds": -1}'}, "options has capture_seconds -1 (expected a finite number 0.001..3600)"),
+    ({"options": '{"rate_hz": "fast"}', "procedure": "record"}, 'rate_hz "fast"'),
+    ({"options": '{"calibration": ["a", 3]}', "procedure": "sun-vector"}, "calibration[1] 3"),
+    ({"options": "[" * 100 + "]" * 100}, "options is"),
+    ({"start_time_unix": "1e30"}, "start_time_unix"),
+    ({"max_read_bytes": "-5"}, "max_read_bytes"),
+    ({"serial": "x" * 20_000}, "serial"),
 ])
-def test_the_run_metadata_is_checked(key, value, words):
-    meta = {**_run_metadata(SIX), key: value}
+def test_the_run_metadata_is_checked(changes, words):
+    meta = {**_run_metadata(SIX), **changes}
     with pytest.raises(LogValueError) as raised:
-        validate_run_metadata(meta, "run.mcap: the run metadata")
+        validate_run_metadata(meta, "run.mcap: the run metadata", procedures.get(meta["procedure"]))
     assert words in str(raised.value)
 
 
+def test_a_run_s_options_are_checked_as_its_own_procedure_declares_them():
+    meta = {**_run_metadata(SIX), "options": '{"capture_seconds": -1, "rate_hz": "fast"}'}
+    with pytest.raises(LogValueError, match="capture_seconds -1"):
+        validate_run_metadata(meta, "w", procedures.get("six-position"))
+    assert validate_run_metadata(meta, "w") is meta  # no descriptor: a bounded JSON object is all it can say
+    assert validate_run_metadata(meta, "w", procedures.get("sun-vector")) is meta  # not its run: not applied
+    with pytest.raises(LogValueError, match='rate_hz "fast"'):
+        validate_run_metadata({**meta, "procedure": "record"}, "w", procedures.get("record"))
+
+
 def test_the_result_document_is_checked_down_to_what_the_reports_read():
+    six, sun = procedures.get("six-position"), procedures.get("sun-vector")
     doc = _message(SIX, "/result", 0)
-    assert validate_result_document(doc, "w") is doc
+    assert validate_result_document(doc, "w", six) is doc
     doc["data"]["imu"]["accel_range_g"] = 3
     with pytest.raises(LogValueError, match=r"data\) has imu.accel_range_g 3 \(expected one of 2, 4, 8, 16\)"):
-        validate_result_document(doc, "run.mcap: /result message 1")
+        validate_result_document(doc, "run.mcap: /result message 1", six)
+    assert validate_result_document(doc, "w") is doc  # without the procedure's descriptor: the generic parts
+    assert validate_result_document(doc, "w", sun) is doc  # another procedure's specs are never applied
     doc = _message(SUN, "/result", 0)
     doc["data"]["lamps"][1]["truth_body"] = [1.0, 1.0, 1.0]
     with pytest.raises(LogValueError, match=r"lamps\[1\].truth_body \[1.0, 1.0, 1.0\] \(expected a unit vector"):
+        validate_result_document(doc, "w", sun)
+    doc["steps"][0]["outcome"] = "MAYBE"
+    with pytest.raises(LogValueError, match=r"steps\[0\].outcome"):
         validate_result_document(doc, "w")
 
 
@@ -163,10 +185,12 @@ def test_every_recorded_log_passes_every_check(name):
     with open(LOGS / name, "rb") as fh:
         reader = make_reader(fh)
         meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-        validate_run_metadata(meta["run"], name)
+        descriptor = procedures.get(meta["run"]["procedure"])
+        validate_run_metadata(meta["run"], name, descriptor)
         measurements_from_json(meta["result"]["measurements"], name)
         for _, channel, message in reader.iter_messages():
-            validate_message(channel.topic, parse_json(message.data, name), name, int(meta["run"]["max_read_bytes"]))
+            validate_message(channel.topic, parse_json(message.data, name), name, int(meta["run"]["max_read_bytes"]),
+                             descriptor)
 
 
 # ----------------------------------------------------------------- hostile logs through the commands
@@ -303,7 +327,7 @@ JSON_VALUES = st.recursive(
     | st.floats(allow_nan=True, allow_infinity=True) | st.text(max_size=30),
     lambda children: st.lists(children, max_size=4) | st.dictionaries(st.text(max_size=8), children, max_size=4),
     max_leaves=12)
-SAMPLES = [(topic, _message(log, topic, index)) for log, topic, index in (
+SAMPLES = [(log, topic, _message(log, topic, index)) for log, topic, index in (
     (SUN, "/bus/transaction", 10), (SUN, "/procedure/event", 1), (SUN, "/light/reading", 5), (SUN, "/result", 0),
     (SUN, "/measurement", 0), (SUN, "/fixture/state", 1), (SUN, "/operator/prompt", 0), (SIX, "/imu/sample", 9),
     (SIX, "/procedure/event", 10), (SIX, "/result", 0), (LOGS / "attitude_check_emulated.mcap", "/mag/sample", 3))]
@@ -324,14 +348,15 @@ def _leaves(doc, path=()):
 def test_any_json_value_anywhere_is_accepted_or_named_in_one_line(which, data, value):
     import copy
 
-    topic, message = SAMPLES[which]
+    log, topic, message = SAMPLES[which]
     message = copy.deepcopy(message)
     path = data.draw(st.sampled_from(list(_leaves(message))[1:]))
     from tests.bench.hostile_logs import set_path
 
     set_path(message, path, value)
     try:
-        assert validate_message(topic, message, "run.mcap: x message 1") is message
+        descriptor = procedures.get(PROCEDURE.get(log, "attitude-check"))
+        assert validate_message(topic, message, "run.mcap: x message 1", descriptor=descriptor) is message
     except LogValueError as exc:
         text = str(exc)
         assert text.startswith("run.mcap: x message 1 ") and "\n" not in text and "\x1b" not in text

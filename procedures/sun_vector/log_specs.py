@@ -1,0 +1,59 @@
+"""What a sun-vector log holds for its replay, re-analysis and report: the result's data, the light panel's
+identity and the responsivities used (the attitude check, which runs the same light steps, shares them)."""
+
+from __future__ import annotations
+
+from bench.log.specs import (
+    BOOL,
+    MAX_FACES,
+    MAX_LAMPS,
+    NAME,
+    ROTATION,
+    UNIT_VECTOR,
+    ProcedureSpecs,
+    integer,
+    listing,
+    mapping,
+    number,
+    obj,
+    result_number,
+    text,
+    vector,
+)
+from drivers.tcs34725_registers import GAINS
+
+RESULT_FACE = obj({"face": NAME, "normal_body": UNIT_VECTOR, "mux_channel": integer(0, 7), "identified": BOOL,
+                   "problem": text(), "responsivity_used": result_number(), "dark_counts": result_number()},
+                  ["face", "normal_body", "identified", "problem", "responsivity_used", "dark_counts"])
+LIGHT_SETTINGS = {"dark_readings": integer(1, 10_000), "threshold_sigma": number(1e-6, 1e6),
+                  "readings_per_lamp": integer(1, 10_000)}
+
+RESULT_DATA = obj({
+    "faces": listing(RESULT_FACE, MAX_FACES, 1),
+    "lamps": listing(obj({"index": integer(0, MAX_LAMPS - 1), "truth_body": UNIT_VECTOR,
+                          "estimate_body": vector(3, null=True), "error_deg": result_number(0, 360),
+                          "faces_used": listing(NAME, MAX_FACES), "reason": text(),
+                          "faces": mapping(obj({"clear": number(0, 65535), "atime": integer(0, 255),
+                                                "gain": {"type": "integer", "enum": list(GAINS)},
+                                                "saturated": BOOL}, ["clear", "atime", "gain", "saturated"]))},
+                         ["index", "truth_body", "estimate_body", "error_deg", "faces_used", "faces"]),
+                     MAX_LAMPS),
+    "settings": obj(LIGHT_SETTINGS, ["dark_readings", "threshold_sigma"]),
+    "face_calibration": mapping(obj({"responsivity": number(0, 1e6), "dark_offset_counts": number()},
+                                    ["responsivity", "dark_offset_counts"])),
+    "rms_error_deg": result_number(0, 360), "max_error_deg": result_number(0, 360)},
+    ["faces", "lamps"])
+
+# The events a light run's replay and re-analysis build from.
+LIGHT_EVENTS = {
+    "panel_identified": obj({"idn": text(1000), "lamps": integer(1, MAX_LAMPS), "body_from_fixture": ROTATION,
+                             "lamp_directions_fixture": listing(UNIT_VECTOR, MAX_LAMPS, 1)},
+                            ["idn", "lamps", "body_from_fixture", "lamp_directions_fixture"]),
+    "responsivity": obj({"responsivities": mapping(number(1e-9, 1e6)), "source": text(1000)}, ["responsivities"]),
+}
+
+SPECS = ProcedureSpecs(result_data=RESULT_DATA, result_main="lamps", events=LIGHT_EVENTS)
+
+
+def log_specs() -> ProcedureSpecs:
+    return SPECS
