@@ -10,8 +10,9 @@ tests look procedures up here; the framework is handed the descriptor.
 from __future__ import annotations
 
 import importlib
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from importlib.metadata import entry_points
+from typing import Any
 
 from bench.errors import ConfigError
 from bench.run.descriptor import ProcedureDescriptor, unknown_procedure
@@ -80,6 +81,11 @@ def names() -> list[str]:
 
 def all() -> list[ProcedureDescriptor]:  # the registry's own word (shadows the builtin here only)
     return list(_all().values())
+
+
+def station_sections() -> dict[str, Callable[[Any], Any]]:
+    """The procedures' own station-file tables (``[attitude_check]``) and their readers, for load_station."""
+    return {d.station_section.table: d.station_section.read for d in all() if d.station_section is not None}
 
 
 def key_results(name: str) -> tuple[str, ...]:

@@ -200,7 +200,9 @@ def _where(args, descriptor, options):
     # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.config.station import load_station
 
-    station = load_station(args.station, procedures.names()) if args.station else None
+    station = None
+    if args.station:
+        station = load_station(args.station, procedures.names(), procedures.station_sections())
     emulated = args.emulate or (station is not None and station.emulated)
     if not emulated and (args.auto or args.profile or emulation_only_flags(descriptor, options)):
         named = ["--auto", "--profile", *emulation_only_names(descriptor)]
@@ -234,7 +236,8 @@ def _prepare_run(args, console: Console, descriptor):
     elif station is not None:  # an emulated station with another profile: the station's name and limits stay
         common["limit_overrides"] = station_limits(station, descriptor.name) + list(args.limits)
         setup, bench = emulated_setup(descriptor, load_profile(args.profile), args.out, station=station.name,
-                                      attitude_setup=station.attitude, **common)
+                                      station_settings=station.settings, lab_field_uT=station.lab_field_uT,
+                                      **common)
     else:
         setup, bench = emulated_setup(descriptor, load_profile(args.profile or DEFAULT_PROFILE), args.out,
                                       **common)
@@ -291,7 +294,7 @@ def cmd_check(args, console: Console) -> int:
     from bench.cli.check import check_station, print_check
     from bench.config.station import load_station
 
-    rows = check_station(load_station(args.station, procedures.names()))
+    rows = check_station(load_station(args.station, procedures.names(), procedures.station_sections()))
     print_check(console, rows)
     return 0 if all(r.ok for r in rows) else EXIT_ERROR
 

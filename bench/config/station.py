@@ -2,16 +2,19 @@
 
 A station names its I2C transport and port, where the unit's devices sit
 (IMU address, multiplexer and channel per face), the light panel
-controller's port and lamp table, and limit overrides. The format is in
+controller's port and lamp table, the lab's magnetic field, limit overrides,
+and the procedures' own tables (read by the procedures' readers, which the
+command line hands :func:`load_station`). The format is in
 ``fixtures/stations/README.md``; every key is checked, and an unknown key, a
 wrong type or a missing required key is an error naming the key and the file.
 """
 
 from __future__ import annotations
 
-from collections.abc import Collection
-from dataclasses import dataclass
+from collections.abc import Callable, Collection, Mapping
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -28,7 +31,6 @@ from bench.devices.parts import part_for
 from bench.errors import ConfigError
 from drivers.transports import TransportConfigError, TransportSettings, read_transport
 from fixtures import PROFILES_DIR
-from fixtures.attitude_fixture import POSE_NAME, AttitudeCheckSetup, Pose
 from fixtures.profile import Profile, load_profile
 
 
@@ -65,7 +67,8 @@ class Station:
     unit: UnitWiring
     panel: PanelConfig | None
     limits: dict[str, dict]  # procedure -> {measurement: {unit, low, high}}
-    attitude: AttitudeCheckSetup = AttitudeCheckSetup()
+    lab_field_uT: np.ndarray | None = None  # [lab] magnetic_field_uT: the surveyed field, fixture frame
+    settings: Mapping[str, Any] = field(default_factory=dict)  # a procedure's table name -> what its reader gave
 
     @property
     def emulated(self) -> bool:
@@ -134,28 +137,22 @@ def _panel(root: Table) -> PanelConfig | None:
     return panel
 
 
-def _attitude(root: Table) -> AttitudeCheckSetup:
-    """[lab] magnetic_field_uT and [attitude_check] (lamp, poses): what the attitude check needs to know."""
-    field = None
-    if root.has("lab"):
-        lab = root.table("lab")
-        field = lab.vector("magnetic_field_uT", 3)
-        lab.done()
-    lamp, poses = None, []
-    if root.has("attitude_check"):
-        t = root.table("attitude_check")
-        lamp = t.integer("lamp", None, low=0) if t.has("lamp") else None
-        for p in t.tables("pose"):
-            name = p.string("name", required=True)
-            if not POSE_NAME.match(name):
-                raise ConfigError(f"{p.source}: key '{p.key('name')}' = {name!r} must be 1 to 32 letters, digits, "
-                                  "'-' or '_' (it becomes part of a measurement name)")
-            poses.append(Pose(name, p.string("description", f"in pose {name}"), read_rotation(p, "body_from_fixture")))
-            p.done()
-        t.done()
-        if len({p.name for p in poses}) != len(poses):
-            raise ConfigError(f"{t.source}: two [[attitude_check.pose]] entries share a name; each needs its own")
-    return AttitudeCheckSetup(None if field is None else np.array(field, dtype=float), lamp, tuple(poses))
+def _lab(root: Table) -> np.ndarray | None:
+    """[lab] magnetic_field_uT: the lab's surveyed field (µT, fixture frame), a property of the bench."""
+    if not root.has("lab"):
+        return None
+    lab = root.table("lab")
+    surveyed = lab.vector("magnetic_field_uT", 3)
+    lab.done()
+    return None if surveyed is None else np.array(surveyed, dtype=float)
+
+
+SectionReader = Callable[[Table], Any]  # reads a procedure's own table, checks every key, returns its settings
+
+
+def _sections(root: Table, readers: Mapping[str, SectionReader] | None) -> dict[str, Any]:
+    """The procedures' own tables the station has, each read by its procedure's reader."""
+    return {name: read(root.table(name)) for name, read in (readers or {}).items() if root.has(name)}
 
 
 def _limits(root: Table, procedures: Collection[str] | None) -> dict[str, dict]:
@@ -172,10 +169,13 @@ def _limits(root: Table, procedures: Collection[str] | None) -> dict[str, dict]:
     return out
 
 
-def load_station(path: str | Path, procedures: Collection[str] | None = None) -> Station:
+def load_station(path: str | Path, procedures: Collection[str] | None = None,
+                 sections: Mapping[str, SectionReader] | None = None) -> Station:
     """The station file at ``path``, every key checked; ``procedures``: the names its [limits.*] tables may
     use (the command line passes the registry's: the configuration layer knows no procedure itself; None
-    leaves the names to be checked when a procedure runs)."""
+    leaves the names to be checked when a procedure runs); ``sections``: the procedures' own tables and their
+    readers (``procedures.station_sections()``), whose settings end up in ``Station.settings`` (a table no
+    reader claims is an unknown key)."""
     data = load_toml(path, "station")
     root = Table(data, path)
     st = root.table("station", required=True)
@@ -185,13 +185,13 @@ def load_station(path: str | Path, procedures: Collection[str] | None = None) ->
     bus = _bus(root)
     unit = _unit(root)
     panel = _panel(root)
-    attitude = _attitude(root)
+    lab_field_uT = _lab(root)
+    settings = _sections(root, sections)
     limits = _limits(root, procedures)
     root.done()
-    station = Station(str(path), name, operator, bus, unit or UnitWiring(), panel, limits, attitude)
+    station = Station(str(path), name, operator, bus, unit or UnitWiring(), panel, limits, lab_field_uT, settings)
     if bus.emulated and unit is None:
-        station = Station(str(path), name, operator, bus, station.emulation_profile().wiring(),
-                          panel, limits, attitude)
+        station = replace(station, unit=station.emulation_profile().wiring())
     if not bus.emulated and panel is not None and panel.port == "emulated":
         raise ConfigError(f"{path}: key 'light_panel.port' can be \"emulated\" only with bus.transport = "
                           "\"emulated\"")

@@ -1,14 +1,16 @@
 """What every bench (emulated, real) supplies to the procedures' builders, so that none sniffs attributes.
 
-A builder takes the bench as :class:`BenchFixtures` and asks it, never ``getattr``: the clock, the six-position
-jig, the light panel, the station's attitude-check setup, the lab's magnetic field and the attitude fixture
-for a set of poses. ``fixtures.emulated_bench.EmulatedBench`` and ``bench.run.real_bench.RealBench`` satisfy
-it structurally (``tests/devices/test_bench_fixtures.py`` checks both). The fixture types are named in
-comments, not imported: this package sits below ``fixtures`` (see ``bench/devices/__init__.py``).
+A builder takes the bench as :class:`BenchFixtures` and asks it, never ``getattr``: the clock, the jig the
+unit is set in by hand, the light panel, the station's settings for each procedure, the lab's magnetic field
+and the attitude fixture for a set of poses. ``fixtures.emulated_bench.EmulatedBench`` and
+``bench.run.real_bench.RealBench`` satisfy it structurally (``tests/devices/test_bench_fixtures.py`` checks
+both). The fixture types are named in comments, not imported: this package sits below ``fixtures`` (see
+``bench/devices/__init__.py``).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
@@ -26,13 +28,15 @@ class LabField(NamedTuple):
 @runtime_checkable
 class BenchFixtures(Protocol):
     """The fixtures of one bench. ``panel`` (fixtures.light_panel.LightPanel) may open the panel's port when
-    first asked for, and raises a ConfigError when the station has none; ``attitude_setup``
-    (fixtures.attitude_fixture.AttitudeCheckSetup) is the station's [lab] and [attitude_check], None when
-    it says nothing. (``isinstance(bench, BenchFixtures)`` reads every member, so it opens a real panel.)"""
+    first asked for, and raises a ConfigError when the station has none; ``station_settings`` holds a
+    procedure's own table of the station file by its name, as the procedure's reader gave it (opaque here;
+    empty when the station says nothing); ``lab_field_uT`` is the station's [lab] magnetic_field_uT, None
+    when it has none. (``isinstance(bench, BenchFixtures)`` reads every member, so it opens a real panel.)"""
 
     clock: Any  # bench.run.clock: RealClock or VirtualClock
-    jig: Any  # fixtures.six_position_jig: ManualJig or EmulatedJig
-    attitude_setup: Any
+    jig: Any  # fixtures: ManualJig or EmulatedJig, the jig of the hand-placed positions
+    station_settings: Mapping[str, Any]
+    lab_field_uT: Any  # np.ndarray (µT, fixture frame) or None
 
     @property
     def panel(self) -> Any: ...
@@ -46,8 +50,8 @@ class BenchFixtures(Protocol):
         in ``poses`` (fixtures.attitude_fixture.Pose): by the technician's hands, or by the emulator."""
 
 
-def station_lab_field(setup: Any) -> LabField | None:
-    """The field a station's [lab] gives (``setup.lab_field_fixture_uT``), if it gives one."""
-    if setup is None or setup.lab_field_fixture_uT is None:
+def station_lab_field(field_uT: Any) -> LabField | None:
+    """The field a station's [lab] gives (µT, fixture frame), if it gives one."""
+    if field_uT is None:
         return None
-    return LabField(np.asarray(setup.lab_field_fixture_uT, float), STATION_LAB_FIELD)
+    return LabField(np.asarray(field_uT, float), STATION_LAB_FIELD)

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 import numpy as np
 
 from bench.config.station import Station
@@ -9,7 +12,7 @@ from bench.devices.bench_fixtures import LabField, station_lab_field
 from bench.errors import ConfigError
 from bench.run.clock import RealClock
 from drivers.transports import TransportConfigError
-from fixtures.attitude_fixture import AttitudeCheckSetup, AttitudeFixture, Pose
+from fixtures.attitude_fixture import AttitudeFixture, Pose
 from fixtures.light_panel import LightPanel, LightPanelController, PanelLamp
 from fixtures.six_position_jig import ManualJig
 
@@ -46,12 +49,16 @@ class RealBench:
         return self._panel
 
     @property
-    def attitude_setup(self) -> AttitudeCheckSetup:
-        return self.station.attitude
+    def station_settings(self) -> Mapping[str, Any]:
+        return self.station.settings
+
+    @property
+    def lab_field_uT(self) -> np.ndarray | None:
+        return self.station.lab_field_uT
 
     def lab_field(self) -> LabField | None:
         """Only the station's survey: a real bench has no other way to know the field."""
-        return station_lab_field(self.station.attitude)
+        return station_lab_field(self.station.lab_field_uT)
 
     def attitude_fixture(self, poses: tuple[Pose, ...]) -> AttitudeFixture:
         return AttitudeFixture(self.panel)  # the technician sets the unit in each pose by hand

@@ -40,15 +40,18 @@ def _checked(descriptor: ProcedureDescriptor, options: Any | None) -> Any:
 def emulated_setup(descriptor: ProcedureDescriptor, profile, out_root: Path, *, seed: int | None = None,
                    operator=None, script=None, serial: str | None = None, options: Any | None = None,
                    limit_overrides=(), ask_serial=None, wiring: UnitWiring | None = None, station: str = "emulated",
-                   attitude_setup=None):
-    """(RunSetup, EmulatedBench) for ``descriptor``'s procedure on a fresh emulated bench built from ``profile``.
+                   station_settings=None, lab_field_uT=None):
+    """(RunSetup, EmulatedBench) for ``descriptor``'s procedure on a fresh emulated bench built from ``profile``;
+    ``station_settings`` and ``lab_field_uT`` as an emulated station gives them (``Station.settings``,
+    ``Station.lab_field_uT``).
 
     The bench is returned too so that tests can reach into the emulated world.
     """
     options = _checked(descriptor, options)
     operator = operator or AutoOperator()
     bench = build_emulated_bench(profile, seed=seed, script=script)
-    bench.attitude_setup = attitude_setup
+    bench.station_settings = dict(station_settings or {})
+    bench.lab_field_uT = lab_field_uT
     wiring = wiring or profile.wiring()
     procedure, fixture = descriptor.build(options, wiring, bench)
     serial = serial or profile.serial or (ask_serial(operator) if ask_serial else "UNKNOWN")
@@ -75,7 +78,7 @@ def station_setup(descriptor: ProcedureDescriptor, station: Station, out_root: P
         return emulated_setup(descriptor, station.emulation_profile(), out_root, seed=seed, operator=operator,
                               script=script, serial=serial, options=options, limit_overrides=limits,
                               ask_serial=ask_serial, wiring=station.unit, station=station.name,
-                              attitude_setup=station.attitude)
+                              station_settings=station.settings, lab_field_uT=station.lab_field_uT)
     bench = RealBench(station)
     try:
         procedure, fixture = descriptor.build(options, station.unit, bench)

@@ -8,9 +8,10 @@ import numpy as np
 
 from bench.config.calibration_files import Calibrations, read_calibrations
 from bench.errors import ConfigError
-from fixtures.attitude_fixture import AttitudeCheckSetup, choose_lamp, default_poses
+from fixtures.attitude_fixture import choose_lamp, default_poses
 from procedures.attitude_check.descriptor import AttitudeCheckOptions
 from procedures.attitude_check.procedure import AttitudeCheck
+from procedures.attitude_check.station import station_setup
 from procedures.sun_vector.build import check_faces, faces_and_panel
 
 
@@ -30,7 +31,7 @@ def _lab_field(bench) -> tuple[np.ndarray, str]:
 
 def build(options: AttitudeCheckOptions, wiring, bench) -> tuple[Any, Any]:
     faces, panel = faces_and_panel(wiring, bench, "the attitude check needs")
-    config = bench.attitude_setup or AttitudeCheckSetup()
+    config = station_setup(bench)
     lab_field, source = _lab_field(bench)
     directions = [lamp.direction_fixture for lamp in panel.lamps]
     lamp = config.lamp if config.lamp is not None else choose_lamp(directions, lab_field)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from bench.run.descriptor import ProcedureDescriptor, lazy, option
+from bench.run.descriptor import ProcedureDescriptor, StationSection, lazy, option
 from procedures.sun_vector.descriptor import CALIBRATION_HELP
 
 
@@ -29,4 +29,5 @@ DESCRIPTOR = ProcedureDescriptor(
     report_section=lazy("procedures.attitude_check.report:attitude_check_section"),
     key_results=("attitude.rms_error_deg", "attitude.poses_undetermined", "attitude.field_magnitude_error_pct"),
     default_limits=Path(__file__).resolve().parent / "limits.toml",
+    station_section=StationSection("attitude_check", lazy("procedures.attitude_check.station:read_section")),
 )

@@ -69,10 +69,10 @@ def test_anything_raised_while_reading_one_log_is_that_logs_row(tmp_path, monkey
     shutil.copy(SIX, tmp_path / "bad.mcap")
     real = campaign_module.summarise
 
-    def summarise(path):
+    def summarise(path, lookup=None):
         if str(path).endswith("bad.mcap"):
             raise exc
-        return real(path)
+        return real(path, lookup)
 
     monkeypatch.setattr(campaign_module, "summarise", summarise)
     rows = {os.path.basename(r.file): r for r in campaign(tmp_path, procedures.key_results, workers=1)}

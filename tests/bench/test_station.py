@@ -14,12 +14,13 @@ STATIONS = sorted((DATA_DIR / "stations").glob("*.toml"))
 
 @pytest.mark.parametrize("path", STATIONS, ids=[p.name for p in STATIONS])
 def test_every_example_station_file_loads(path):
-    station = load_station(path)
+    station = load_station(path, procedures.names(), procedures.station_sections())
     assert station.name and station.bus.transport in ("emulated", "linux-i2c", "buspirate", "can")
 
 
 def test_the_buspirate_example_says_what_the_bench_needs():
-    station = load_station(DATA_DIR / "stations" / "buspirate.toml")
+    station = load_station(DATA_DIR / "stations" / "buspirate.toml", procedures.names(),
+                           procedures.station_sections())
     assert station.bus.settings.port == "/dev/ttyUSB0" and station.bus.settings.speed_khz == 400
     assert [f.name for f in station.unit.faces] == ["+X", "-X", "+Y", "-Y", "+Z", "-Z"]
     assert station.panel.port == "/dev/ttyACM0" and len(station.panel.lamp_directions_fixture) == 4
@@ -65,7 +66,7 @@ def test_station_mistakes_name_the_key_and_the_file(tmp_path, text, words):
     path = tmp_path / "station.toml"
     path.write_text(text)
     with pytest.raises(ConfigError) as info:
-        load_station(path, procedures.names())
+        load_station(path, procedures.names(), procedures.station_sections())
     assert words in str(info.value) and str(path) in str(info.value)
 
 
@@ -74,10 +75,11 @@ def test_the_attitude_check_settings_of_a_station(tmp_path):
     path.write_text(GOOD_BUS + "[lab]\nmagnetic_field_uT = [20.0, 0.5, -44.0]\n[attitude_check]\nlamp = 3\n"
                     "[[attitude_check.pose]]\nname = \"upside-down\"\ndescription = \"on its top face\"\n"
                     "body_from_fixture = [[1,0,0],[0,-1,0],[0,0,-1]]\n")
-    station = load_station(path)
-    assert station.attitude.lab_field_fixture_uT.tolist() == [20.0, 0.5, -44.0]
-    assert station.attitude.lamp == 3
-    (pose,) = station.attitude.poses
+    station = load_station(path, procedures.names(), procedures.station_sections())
+    assert station.lab_field_uT.tolist() == [20.0, 0.5, -44.0]
+    setup = station.settings["attitude_check"]
+    assert setup.lamp == 3
+    (pose,) = setup.poses
     assert pose.name == "upside-down" and pose.description == "on its top face"
     assert pose.up_body.tolist() == [0.0, 0.0, -1.0]
 

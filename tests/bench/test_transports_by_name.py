@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+import procedures
 from bench.cli.app import main
 from bench.cli.emulate import station_text
 from bench.config.station import load_station
@@ -204,7 +205,7 @@ def test_each_transport_checks_its_keys_in_one_sentence_naming_the_file(tmp_path
                         "options": {"sleep_after_open": 2.0}}),
 ])
 def test_the_example_stations_read_into_their_transports_settings(name, settings):
-    station = load_station(ROOT / "fixtures" / "stations" / name)
+    station = load_station(ROOT / "fixtures" / "stations" / name, sections=procedures.station_sections())
     assert {k: getattr(station.bus.settings, k) for k in settings} == settings
     assert station.bus.where == next(iter(v for k, v in settings.items() if k in ("profile", "port", "channel")))
 

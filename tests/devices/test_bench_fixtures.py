@@ -7,7 +7,7 @@ from bench.config.station import load_station
 from bench.devices.bench_fixtures import STATION_LAB_FIELD, BenchFixtures, LabField
 from bench.run.real_bench import RealBench
 from fixtures import DEFAULT_PROFILE
-from fixtures.attitude_fixture import AttitudeCheckSetup, AttitudeFixture, EmulatedAttitudeFixture, default_poses
+from fixtures.attitude_fixture import AttitudeFixture, EmulatedAttitudeFixture, default_poses
 from fixtures.emulated_bench import PROFILE_LAB_FIELD, build_emulated_bench
 from fixtures.profile import load_profile
 
@@ -18,7 +18,7 @@ def test_the_emulated_bench_gives_its_world_s_field_unless_the_station_surveyed_
     assert isinstance(bench, BenchFixtures)
     field = bench.lab_field()
     assert field.source == PROFILE_LAB_FIELD and np.allclose(field.field_fixture_uT, profile.magnetometer.lab_field_uT)
-    bench.attitude_setup = AttitudeCheckSetup(lab_field_fixture_uT=np.array([1.0, 2.0, 3.0]))
+    bench.lab_field_uT = np.array([1.0, 2.0, 3.0])
     assert bench.lab_field().source == STATION_LAB_FIELD
     assert bench.lab_field().field_fixture_uT.tolist() == [1.0, 2.0, 3.0]
     poses = default_poses(np.eye(3))
@@ -42,7 +42,7 @@ def test_the_real_bench_knows_the_field_only_from_the_station(real_bench):
     assert real_bench.lab_field() == LabField(real_bench.lab_field().field_fixture_uT, STATION_LAB_FIELD)
     assert real_bench.lab_field().field_fixture_uT.tolist() == [20.0, 0.0, -40.0]
     real_bench.station = type(real_bench.station)(**{**real_bench.station.__dict__,
-                                                     "attitude": AttitudeCheckSetup()})
+                                                     "lab_field_uT": None})
     assert real_bench.lab_field() is None
     fixture = real_bench.attitude_fixture(())
     assert type(fixture) is AttitudeFixture and fixture.panel is real_bench._panel

@@ -17,9 +17,10 @@ from bench.run.records import Outcome
 from bench.run.runner import execute
 from bench.run.session import emulated_setup
 from fixtures import DEFAULT_PROFILE
-from fixtures.attitude_fixture import AttitudeCheckSetup, Pose, default_poses
+from fixtures.attitude_fixture import Pose, default_poses
 from fixtures.profile import load_profile
 from procedures.attitude_check.descriptor import AttitudeCheckOptions
+from procedures.attitude_check.station import AttitudeCheckSetup
 
 PROFILE = load_profile(DEFAULT_PROFILE)
 
@@ -32,11 +33,13 @@ def magnetometer_calibration(path, profile=PROFILE):
     return path
 
 
-def attitude_run(out, profile=PROFILE, calibration=(), operator=None, setup=None, seed=3, calibrate=False):
+def attitude_run(out, profile=PROFILE, calibration=(), operator=None, setup=None, seed=3, calibrate=False,
+                 survey=None):
+    """``setup``: the station's [attitude_check]; ``survey``: its [lab] magnetic_field_uT."""
     options = AttitudeCheckOptions(calibration=tuple(calibration), calibrate_magnetometer=calibrate)
     run_setup, bench = emulated_setup(procedures.get("attitude-check"), profile, out, seed=seed, operator=operator,
-                                      options=options,
-                                      attitude_setup=setup)
+                                      options=options, lab_field_uT=survey,
+                                      station_settings=None if setup is None else {"attitude_check": setup})
     return execute(run_setup), bench
 
 
@@ -127,7 +130,7 @@ def test_a_mis_surveyed_lab_field_shows_as_attitude_error(tmp_path):
     # the survey's north is 30° off: the field is mostly vertical, so its direction moves by about 10°
     survey = Rotation.from_euler("z", 30, degrees=True).apply(true_field)
     result, _ = attitude_run(tmp_path / "runs", calibration=[magnetometer_calibration(tmp_path / "mag.json")],
-                             setup=AttitudeCheckSetup(lab_field_fixture_uT=survey))
+                             survey=survey)
     assert result.outcome is Outcome.FAIL
     assert result.record.data["lab_field_source"] == "station file [lab] magnetic_field_uT"
     assert all(8.0 < p["field_error_deg"] < 12.0 for p in result.record.data["poses"])
@@ -171,7 +174,8 @@ class _RealLikeBench:
 
     def __init__(self, panel):
         self.panel = panel
-        self.attitude_setup = None
+        self.station_settings = {}
+        self.lab_field_uT = None
 
     def lab_field(self):
         return None  # no [lab] in the station, no world to ask
@@ -237,6 +241,6 @@ def test_poses_about_one_axis_cannot_calibrate_the_magnetometer(tmp_path):
 
 def test_a_fit_that_disagrees_with_the_surveyed_field_strength_is_not_written(tmp_path):
     survey = 1.25 * PROFILE.magnetometer.lab_field_uT  # the survey says 25 % more field than there is
-    result, _ = attitude_run(tmp_path, setup=AttitudeCheckSetup(lab_field_fixture_uT=survey), calibrate=True)
+    result, _ = attitude_run(tmp_path, survey=survey, calibrate=True)
     assert any("implies a field of 5" in w and "where the lab's is 63.4 µT" in w for w in result.record.warnings)
     assert not (result.run_dir / "calibration.json").exists()

@@ -27,10 +27,11 @@ import procedures  # noqa: E402
 from bench.run.runner import execute  # noqa: E402
 from bench.run.session import emulated_setup  # noqa: E402
 from fixtures import DEFAULT_PROFILE  # noqa: E402
-from fixtures.attitude_fixture import AttitudeCheckSetup, default_poses  # noqa: E402
+from fixtures.attitude_fixture import default_poses  # noqa: E402
 from fixtures.profile import load_profile  # noqa: E402
 from fixtures.six_position_jig import OperatorScript  # noqa: E402
 from procedures.attitude_check.descriptor import AttitudeCheckOptions  # noqa: E402
+from procedures.attitude_check.station import AttitudeCheckSetup  # noqa: E402
 from procedures.six_position.descriptor import SixPositionOptions  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -62,7 +63,7 @@ def attitude_check(out: Path) -> Path:
     poses = tuple(p for p in default_poses(np.eye(3)) if p.name in ("reference", "turn-z-45"))
     setup, _ = emulated_setup(procedures.get("attitude-check"), profile, out, seed=11,
                               options=AttitudeCheckOptions(calibration=(calibration,)),
-                              attitude_setup=AttitudeCheckSetup(lamp=4, poses=poses))
+                              station_settings={"attitude_check": AttitudeCheckSetup(lamp=4, poses=poses)})
     return execute(setup).run_dir / "run.mcap"
 
 
