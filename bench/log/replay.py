@@ -16,7 +16,13 @@ from typing import Any
 
 import numpy as np
 
-from bench.config.wiring import FaceWiring
+from bench.config.wiring import (
+    DEFAULT_IMU_PART,
+    DEFAULT_LIGHT_PART,
+    DEFAULT_MAGNETOMETER_PART,
+    FaceWiring,
+    UnitWiring,
+)
 from bench.errors import ConfigError
 from bench.log.logfile import LogError, check_file, fast_messages, read_metadata
 from bench.log.replay_bus import ReplayBus, ReplayClock, ReplayDivergence, ReplayOperator
@@ -36,7 +42,7 @@ from bench.run.runner import RunSetup
 from drivers.i2c import DEFAULT_MAX_READ_BYTES
 
 __all__ = ["Recording", "ReplayBus", "ReplayClock", "ReplayDivergence", "ReplayOperator", "compare_with_recording",
-           "faces_from_wiring", "logged_fields", "read_recording", "replay_setup"]
+           "faces_from_wiring", "logged_fields", "read_recording", "replay_setup", "unit_from_wiring"]
 
 TOPICS = ("/bus/transaction", "/operator/prompt", "/fixture/state", "/procedure/event", "/result", "/measurement")
 
@@ -78,8 +84,17 @@ def logged_fields(recording: Recording, name: str, what: str) -> dict[str, Any]:
 
 
 def faces_from_wiring(wiring: dict[str, Any]) -> list[FaceWiring]:
-    """The unit's faces as the run's metadata recorded them."""
-    return [FaceWiring(x["face"], np.asarray(x["normal_body"], float), x["mux_channel"]) for x in wiring["faces"]]
+    """The unit's faces as the run's metadata recorded them (a log older than the parts: the default part)."""
+    return [FaceWiring(x["face"], np.asarray(x["normal_body"], float), x["mux_channel"],
+                       x.get("part", DEFAULT_LIGHT_PART)) for x in wiring["faces"]]
+
+
+def unit_from_wiring(wiring: dict[str, Any]) -> UnitWiring:
+    """The unit's wiring as the run's metadata recorded it, parts included (the defaults where an older log
+    names none: the unit the bench was built for)."""
+    return UnitWiring(wiring["imu_address"], wiring["mux_address"], tuple(faces_from_wiring(wiring)),
+                      wiring.get("imu_part", DEFAULT_IMU_PART), wiring.get("magnetometer_part",
+                                                                           DEFAULT_MAGNETOMETER_PART))
 
 
 def replay_setup(path: str | Path, descriptor: ProcedureDescriptor, out_root: Path,

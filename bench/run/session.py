@@ -21,12 +21,14 @@ from fixtures.emulated_bench import build_emulated_bench
 
 
 def replay_metadata(descriptor: ProcedureDescriptor, options: Any | None, wiring: UnitWiring) -> dict[str, str]:
-    """What a replay needs to build the same procedure again: its options and the unit's wiring, as JSON."""
+    """What a replay needs to build the same procedure again: its options and the unit's wiring (addresses,
+    channels and the part at each place), as JSON."""
     return {
         "options": json.dumps(descriptor.options_json(options)),
         "wiring": json.dumps({"imu_address": wiring.imu_address, "mux_address": wiring.mux_address,
+                              "imu_part": wiring.imu_part, "magnetometer_part": wiring.magnetometer_part,
                               "faces": [{"face": f.name, "normal_body": list(map(float, f.normal_body)),
-                                         "mux_channel": f.mux_channel} for f in wiring.faces]}),
+                                         "mux_channel": f.mux_channel, "part": f.part} for f in wiring.faces]}),
     }
 
 

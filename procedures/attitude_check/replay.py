@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from bench.config.calibration_files import MagnetometerCalibration
-from bench.log.replay import faces_from_wiring, logged_fields
+from bench.log.replay import logged_fields, unit_from_wiring
 from bench.log.values import fail
 from fixtures.attitude_fixture import AttitudeFixture, Pose
 from procedures.attitude_check.descriptor import AttitudeCheckOptions
@@ -45,8 +45,10 @@ def rebuild(recording, options: AttitudeCheckOptions, wiring: dict[str, Any], cl
     if responsivity is not None and responsivity["fields"].get("source") == "calibration file":
         used = responsivity["fields"]["responsivities"]
         check_responsivities(recording.path, used, wiring["faces"])
-    procedure = AttitudeCheck(faces_from_wiring(wiring), lamps, setup["lamp"], poses,
+    unit = unit_from_wiring(wiring)
+    procedure = AttitudeCheck(list(unit.faces), lamps, setup["lamp"], poses,
                               np.asarray(setup["lab_field_fixture_uT"]), setup["lab_field_source"],
-                              wiring["mux_address"], wiring["imu_address"], used, magnetometer,
-                              calibrate_magnetometer=options.calibrate_magnetometer)
+                              unit.mux_address, unit.imu_address, used, magnetometer,
+                              calibrate_magnetometer=options.calibrate_magnetometer, imu_part=unit.imu_part,
+                              magnetometer_part=unit.magnetometer_part)
     return procedure, fixture

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from bench.log.replay import unit_from_wiring
 from procedures.six_position.descriptor import SixPositionOptions
 from procedures.six_position.procedure import SixPositionCalibration
 
@@ -29,5 +30,7 @@ class ReplayJig:
 
 
 def rebuild(recording, options: SixPositionOptions, wiring: dict[str, Any], clock) -> tuple[Any, Any]:
-    procedure = SixPositionCalibration(options.capture_seconds, imu_address=wiring["imu_address"])
+    unit = unit_from_wiring(wiring)
+    procedure = SixPositionCalibration(options.capture_seconds, imu_address=unit.imu_address,
+                                       imu_part=unit.imu_part)
     return procedure, ReplayJig(recording.messages["/fixture/state"])

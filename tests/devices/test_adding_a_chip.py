@@ -78,3 +78,17 @@ def test_a_profile_naming_an_unregistered_part_is_one_sentence(tmp_path, capsys)
     err = capsys.readouterr().err
     assert "magnetometer_part' = 'lis3mdl' is not a known magnetometer part: use one of 'ak8963'" in err
     assert "Traceback" not in err
+
+
+def test_a_run_on_the_second_magnetometer_replays_on_it(tmp_path, lis3mdl, capsys):
+    """The log's wiring names the part, so the replay speaks to the LIS3MDL as the run did (an AK8963 would
+    ask the bus for transactions the log does not hold)."""
+    code, log = run_record(tmp_path, PROFILE)
+    assert code == 0
+    with open(log, "rb") as fh:
+        meta = next(dict(m.metadata) for m in make_reader(fh).iter_metadata() if m.name == "run")
+    assert json.loads(meta["wiring"])["magnetometer_part"] == "lis3mdl"
+    capsys.readouterr()
+    code = main(["run", "record", "--replay", str(log), "--out", str(tmp_path / "again"), "--quiet"])
+    out = capsys.readouterr().out
+    assert code == 0 and "The replay reproduced all" in out, out
