@@ -7,6 +7,10 @@ which the CLI can only call "a bench software bug". Here each value meets the
 type, the keys, the enum and the array length of the topic's JSON schema in
 :mod:`bench.log.schema`, plus the range the code relies on (:mod:`bench.log.specs`),
 and a bad one ends in one sentence naming the log, the message and the field.
+What only one procedure's log holds (its result data, the events it reads
+back, its options) is checked against that procedure's own specs, from the
+descriptor the caller hands in (``descriptor=``, or ``named_procedure`` on a
+lookup the command line passes); without one, the generic parts only.
 
 The checks are compiled once into plain Python closures by
 :mod:`bench.log.checks` (no jsonschema on the hot paths): a message costs a
@@ -94,9 +98,9 @@ _COMPILED: dict[int, tuple[Any, _Procedure]] = {}  # id(descriptor) -> (descript
 
 
 def _procedure(descriptor: Any) -> _Procedure:
-    known = _COMPILED.get(id(descriptor))
-    if known is not None and known[0] is descriptor:
-        return known[1]
+    cached = _COMPILED.get(id(descriptor))
+    if cached is not None and cached[0] is descriptor:
+        return cached[1]
     own = descriptor.log_specs() if descriptor.log_specs is not None else specs.ProcedureSpecs()
     data = own.result_data
     compiled = _Procedure(compile_spec(specs.options_spec(descriptor.options)),

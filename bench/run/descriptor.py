@@ -105,7 +105,7 @@ def lazy(reference: str) -> Callable[..., Any]:
 
 
 class StationSection(NamedTuple):
-    """A procedure's own table of a station file: its name (``[attitude_check]``) and its reader, which takes
+    """A procedure's own table of a station file: its name (``[<table>]``) and its reader, which takes
     the table (``bench.config.tomlconfig.Table``), checks every key (``table.done()``) and returns the
     settings the procedure's builder finds as ``bench.station_settings[table]``."""
 
