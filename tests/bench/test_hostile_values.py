@@ -424,3 +424,18 @@ def test_export_of_a_message_nested_beyond_reason_is_one_sentence(tmp_path, caps
                   change=lambda data: b"[" * 200_000 + b"]" * 200_000)
     code, out, err = run_cli(["log", "export", log, "--topic", "/result", "--format", "jsonl"], capsys)
     assert_one_sentence(code, out, err, "/result message 1")
+
+
+def test_a_hostile_option_is_one_sentence_wherever_the_run_metadata_is_read(tmp_path, capsys):
+    """The six-position's own option, checked from its options dataclass by info, replay and campaign."""
+    folder = tmp_path / "runs" / "a"
+    folder.mkdir(parents=True)
+    log = rewrite(SIX, folder / "run.mcap", metadata="run",
+                  change_metadata=lambda meta: {**meta, "options": '{"capture_seconds": -1}'})
+    words = "the run metadata options has capture_seconds -1 (expected a finite number 0.001..3600)"
+    for argv in (["log", "info", log], ["run", "six-position", "--replay", log, "--out", tmp_path / "out"]):
+        code, out, err = run_cli(argv, capsys)
+        assert_one_sentence(code, out, err, str(log), words)
+    code, out, err = run_cli(["log", "campaign", tmp_path / "runs", "--json"], capsys)
+    (row,) = json.loads(out)["runs"]
+    assert code == 0 and row["outcome"] == "UNREADABLE" and words in row["note"]
