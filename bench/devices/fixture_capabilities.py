@@ -1,6 +1,6 @@
 """What procedures use of each kind of test fixture, as structural protocols beside the devices' own.
 
-Each fixture exists three times, side by side: on a real station (``fixtures.six_position_jig.ManualJig``,
+Each fixture exists three times, side by side: on a real station (``fixtures.jig.ManualJig``,
 ``fixtures.light_panel.LightPanel`` on its serial controller, ``fixtures.attitude_fixture.AttitudeFixture``),
 emulated (``EmulatedJig``, the panel on ``EmulatedPanelController``, ``EmulatedAttitudeFixture``) and in a
 replay (the procedures' ``replay`` modules rebuild them from the log). A procedure is written against these
@@ -30,7 +30,8 @@ class Placing(Protocol):
 
 @runtime_checkable
 class Jig(Placing, Protocol):
-    """The six-position jig (seed Table 1): place the unit in a position, and hold it still while capturing."""
+    """A jig that sets the unit in known orientations (the six of seed Table 1): place it, and hold it still
+    while capturing."""
 
     def capture_started(self, position: Any) -> None: ...  # an emulated technician may bump it now
 

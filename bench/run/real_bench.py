@@ -13,8 +13,8 @@ from bench.errors import ConfigError
 from bench.run.clock import RealClock
 from drivers.transports import TransportConfigError
 from fixtures.attitude_fixture import AttitudeFixture, Pose
+from fixtures.jig import ManualJig
 from fixtures.light_panel import LightPanel, LightPanelController, PanelLamp
-from fixtures.six_position_jig import ManualJig
 
 
 def open_transport(station: Station):

@@ -6,7 +6,7 @@ from typing import Any
 
 from bench.analysis.six_position import POSITIONS
 from bench.errors import ConfigError
-from fixtures.six_position_jig import OperatorScript
+from fixtures.jig import OperatorScript
 from procedures.six_position.descriptor import MAX_CAPTURE_S, MIN_CAPTURE_S, MISTAKE_KINDS, SixPositionOptions
 from procedures.six_position.procedure import SixPositionCalibration
 

@@ -10,7 +10,7 @@ from bench.cli.app import main
 from bench.log.campaign import campaign, campaign_document
 from bench.log.reanalysis import reanalyze
 from fixtures import PROFILES_DIR
-from fixtures.six_position_jig import OperatorScript
+from fixtures.jig import OperatorScript
 from tests.conftest import DATA, emulated_run, emulated_sun_run
 
 

@@ -10,7 +10,7 @@ import procedures
 from bench.log.replay import compare_with_recording, replay_setup
 from bench.run.records import Outcome
 from bench.run.runner import execute
-from fixtures.six_position_jig import OperatorScript
+from fixtures.jig import OperatorScript
 from tests.conftest import DATA, emulated_run, emulated_sun_run
 
 LOGS = DATA / "logs"

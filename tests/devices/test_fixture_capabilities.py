@@ -11,10 +11,10 @@ from bench.log.replay import replay_setup
 from fixtures import DEFAULT_PROFILE
 from fixtures.attitude_fixture import AttitudeFixture, default_poses
 from fixtures.emulated_bench import build_emulated_bench
+from fixtures.jig import ManualJig
 from fixtures.light_panel import LightPanel as RealLightPanel
 from fixtures.light_panel import LightPanelController, PanelLamp
 from fixtures.profile import load_profile
-from fixtures.six_position_jig import ManualJig
 from tests.conftest import DATA
 
 KIND = {"six-position": Jig, "record": Jig, "sun-vector": LightPanel, "attitude-check": PosingPanel}

@@ -102,7 +102,7 @@ def test_a_host_too_slow_for_the_fifo_is_named_as_overflows_not_motion(tmp_path)
 
 
 def test_a_violent_knock_is_motion_not_a_link_fault(tmp_path):
-    from fixtures.six_position_jig import OperatorScript
+    from fixtures.jig import OperatorScript
     from tests.conftest import emulated_run
 
     result, bench = emulated_run(tmp_path, script=OperatorScript(bump_during_capture={"+Z up"}))

@@ -9,8 +9,8 @@ from mcap.reader import make_reader
 from bench.run.operator import ScriptedOperator
 from bench.run.records import Outcome
 from fixtures import PROFILES_DIR
+from fixtures.jig import OperatorScript
 from fixtures.profile import load_profile
-from fixtures.six_position_jig import OperatorScript
 from tests.conftest import emulated_run
 
 

@@ -28,8 +28,8 @@ from bench.run.runner import execute  # noqa: E402
 from bench.run.session import emulated_setup  # noqa: E402
 from fixtures import DEFAULT_PROFILE  # noqa: E402
 from fixtures.attitude_fixture import default_poses  # noqa: E402
+from fixtures.jig import OperatorScript  # noqa: E402
 from fixtures.profile import load_profile  # noqa: E402
-from fixtures.six_position_jig import OperatorScript  # noqa: E402
 from procedures.attitude_check.descriptor import AttitudeCheckOptions  # noqa: E402
 from procedures.attitude_check.station import AttitudeCheckSetup  # noqa: E402
 from procedures.six_position.descriptor import SixPositionOptions  # noqa: E402
