@@ -156,6 +156,26 @@ class ProcedureDescriptor:
         return self.report_section(result) if self.report_section is not None else None
 
 
+# Where a procedure folder keeps each entry (module: attribute), for ProcedureDescriptor.in_folder.
+FOLDER_ENTRIES = {"build": "build:build", "check": "build:check", "rebuild": "replay:rebuild",
+                  "log_specs": "log_specs:log_specs", "reanalyse": "analysis:reanalyse",
+                  "report_section": "report:section"}
+
+
+def in_folder(package: str, entries: tuple[str, ...], **fields: Any) -> ProcedureDescriptor:
+    """The descriptor of the procedure whose folder is ``package``, its entries where the folder keeps them.
+
+    ``entries`` names which of :data:`FOLDER_ENTRIES` the folder has (each imported only when called, see
+    :func:`lazy`); its default limits are the folder's ``limits.toml``. The other fields are given as they are.
+    """
+    unknown = sorted(set(entries) - set(FOLDER_ENTRIES))
+    if unknown:
+        raise ValueError(f"{package}: no folder convention for the entries {', '.join(unknown)}")
+    where = Path(importlib.import_module(package).__file__).resolve().parent
+    found = {entry: lazy(f"{package}.{FOLDER_ENTRIES[entry]}") for entry in entries}
+    return ProcedureDescriptor(default_limits=where / "limits.toml", **found, **fields)
+
+
 def unknown_procedure(name: str, known: list[str]) -> ConfigError:
     """The sentence for a procedure name no descriptor has."""
     return ConfigError(f"unknown procedure '{name}': choose one of {', '.join(known)} (see 'bench procedures')")

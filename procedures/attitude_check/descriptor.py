@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from bench.run.descriptor import ProcedureDescriptor, StationSection, lazy, option
+from bench.run.descriptor import StationSection, in_folder, lazy, option
 from procedures.sun_vector.descriptor import CALIBRATION_HELP
 
 
@@ -17,17 +17,12 @@ class AttitudeCheckOptions:
                                           "it to calibration.json for the next run")
 
 
-DESCRIPTOR = ProcedureDescriptor(
+DESCRIPTOR = in_folder(
+    __package__, ("build", "rebuild", "log_specs", "reanalyse", "report_section"),
     name="attitude-check",
     summary="Attitude check: QUEST on the face sensors' sun vector and the AK8963's field against the fixture's "
             "known poses",
     options=AttitudeCheckOptions,
-    build=lazy("procedures.attitude_check.build:build"),
-    rebuild=lazy("procedures.attitude_check.replay:rebuild"),
-    log_specs=lazy("procedures.attitude_check.log_specs:log_specs"),
-    reanalyse=lazy("procedures.attitude_check.analysis:reanalyse"),
-    report_section=lazy("procedures.attitude_check.report:attitude_check_section"),
     key_results=("attitude.rms_error_deg", "attitude.poses_undetermined", "attitude.field_magnitude_error_pct"),
-    default_limits=Path(__file__).resolve().parent / "limits.toml",
     station_section=StationSection("attitude_check", lazy("procedures.attitude_check.station:read_section")),
 )

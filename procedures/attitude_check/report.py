@@ -12,7 +12,7 @@ from bench.reports.text import format_value
 from bench.text_safety import plot_label
 
 
-def attitude_check_section(result: dict[str, Any]) -> ReportSection | None:
+def section(result: dict[str, Any]) -> ReportSection | None:
     data = result.get("data") or {}
     poses = data.get("poses") or []
     if not poses:

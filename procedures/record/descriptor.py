@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
-from bench.run.descriptor import ProcedureDescriptor, lazy, option
+from bench.run.descriptor import in_folder, option
 
 MAX_DURATION_S = 24 * 3600.0
 MIN_RATE_HZ, MAX_RATE_HZ = 4.0, 1000.0  # the MPU-9250's output rate: 1 kHz / (1 + divider), divider 0..255
@@ -19,14 +18,11 @@ class RecordOptions:
                             bounds=(MIN_RATE_HZ, MAX_RATE_HZ))
 
 
-DESCRIPTOR = ProcedureDescriptor(
+DESCRIPTOR = in_folder(
+    __package__, ("build", "check", "rebuild"),
     name="record",
     summary="Streaming capture of IMU (FIFO), magnetometer and light sensors into an MCAP log (also 'bench record')",
     options=RecordOptions,
-    build=lazy("procedures.record.build:build"),
-    check=lazy("procedures.record.build:check"),
-    rebuild=lazy("procedures.record.replay:rebuild"),
     key_results=("record.imu_dropped_samples", "record.imu_rate_error_pct"),
-    default_limits=Path(__file__).resolve().parent / "limits.toml",
     alias="record",
 )

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
-from bench.run.descriptor import ProcedureDescriptor, lazy, option
+from bench.run.descriptor import in_folder, option
 
 MIN_CAPTURE_S = 0.01  # ten samples at the IMU's 1 kHz, at the least
 MAX_CAPTURE_S = 600.0
@@ -22,18 +21,12 @@ class SixPositionOptions:
         emulation_only=True)
 
 
-DESCRIPTOR = ProcedureDescriptor(
+DESCRIPTOR = in_folder(
+    __package__, ("build", "check", "rebuild", "log_specs", "reanalyse", "report_section"),
     name="six-position",
     summary="Six-position accelerometer calibration of the MPU-9250 (seed Table 1, 12 parameters by least squares)",
     options=SixPositionOptions,
-    build=lazy("procedures.six_position.build:build"),
-    check=lazy("procedures.six_position.build:check"),
-    rebuild=lazy("procedures.six_position.replay:rebuild"),
-    log_specs=lazy("procedures.six_position.log_specs:log_specs"),
-    reanalyse=lazy("procedures.six_position.analysis:reanalyse"),
-    report_section=lazy("procedures.six_position.report:six_position_section"),
     key_results=("accel.zero_g_offset.x", "accel.zero_g_offset.y", "accel.zero_g_offset.z",
                  "accel.sensitivity_error.x", "accel.sensitivity_error.y", "accel.sensitivity_error.z",
                  "accel.max_position_residual"),
-    default_limits=Path(__file__).resolve().parent / "limits.toml",
 )

@@ -16,7 +16,7 @@ def _vector(v) -> str:
     return "[" + ", ".join(f"{x:+.4f}" for x in v) + "]"
 
 
-def six_position_section(result: dict[str, Any]) -> ReportSection | None:
+def section(result: dict[str, Any]) -> ReportSection | None:
     data = result.get("data") or {}
     positions = data.get("positions") or []
     if not positions:

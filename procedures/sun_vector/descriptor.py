@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from bench.run.descriptor import ProcedureDescriptor, lazy, option
+from bench.run.descriptor import in_folder, option
 
 CALIBRATION_HELP = ("use the face responsivities (\"faces\") and the magnetometer's hard iron (\"magnetometer\") of "
                     "this calibration.json; may be repeated")
@@ -18,16 +18,11 @@ class SunVectorOptions:
     calibration: tuple[Path, ...] = option((), "--calibration", CALIBRATION_HELP, parse=Path)
 
 
-DESCRIPTOR = ProcedureDescriptor(
+DESCRIPTOR = in_folder(
+    __package__, ("build", "rebuild", "log_specs", "reanalyse", "report_section"),
     name="sun-vector",
     summary="Light-panel sun-vector test with the TCS34725 face sensors (dark frame, each lamp alone, least-squares "
             "sun vector)",
     options=SunVectorOptions,
-    build=lazy("procedures.sun_vector.build:build"),
-    rebuild=lazy("procedures.sun_vector.replay:rebuild"),
-    log_specs=lazy("procedures.sun_vector.log_specs:log_specs"),
-    reanalyse=lazy("procedures.sun_vector.analysis:reanalyse"),
-    report_section=lazy("procedures.sun_vector.report:sun_vector_section"),
     key_results=("light.rms_error_deg", "light.lamps_undetermined"),
-    default_limits=Path(__file__).resolve().parent / "limits.toml",
 )

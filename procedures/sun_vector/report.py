@@ -18,7 +18,7 @@ def azimuth_elevation_deg(v) -> tuple[float, float]:
     return float(np.degrees(np.arctan2(y, x))), float(np.degrees(np.arcsin(np.clip(z, -1, 1))))
 
 
-def sun_vector_section(result: dict[str, Any]) -> ReportSection | None:
+def section(result: dict[str, Any]) -> ReportSection | None:
     data = result.get("data") or {}
     lamps = data.get("lamps") or []
     if not lamps:
