@@ -16,9 +16,27 @@ from drivers import registers
 from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper, confirm_identity
 from drivers.i2c import I2CBus, read_registers
 
-ST1_RESERVED = regs.MAP.ST1.unnamed_bits  # ST1 bits 7..2 read 0 (register map)
-ST2_RESERVED = regs.MAP.ST2.unnamed_bits  # ST2 bits 7..5 and 2..0 read 0
-POLL_BYTES = regs.MAP.ST2.address - regs.MAP.ST1.address + 1  # ST1, HXL..HZH, ST2
+# -- every register, field and value used below, bound when the module is imported: a misspelt
+# name fails the import, not the rare path (a garbled status byte) that uses it -----------------
+_WIA = regs.MAP.WIA
+_ST1 = regs.MAP.ST1
+_ST2 = regs.MAP.ST2
+_CNTL1 = regs.MAP.CNTL1
+_ASA = (regs.MAP.ASAX, regs.MAP.ASAY, regs.MAP.ASAZ)  # the fuse ROM's sensitivity adjustment, x, y, z
+_H = regs.MAP.H  # HX, HY, HZ, little-endian int16 on the chip's own axes
+
+_DRDY = _ST1.DRDY
+_DOR = _ST1.DOR
+_BITM = _ST2.BITM
+_HOFL = _ST2.HOFL
+_MODE = _CNTL1.MODE
+_OUTPUT_16_BIT = _CNTL1.BIT
+
+_POWER_DOWN = _CNTL1.compose(MODE=regs.MODE_POWER_DOWN)
+
+ST1_RESERVED = _ST1.unnamed_bits  # ST1 bits 7..2 read 0 (register map)
+ST2_RESERVED = _ST2.unnamed_bits  # ST2 bits 7..5 and 2..0 read 0
+POLL_BYTES = _ST2.address - _ST1.address + 1  # ST1, HXL..HZH, ST2
 
 
 @dataclass(frozen=True)
@@ -42,7 +60,7 @@ class AK8963:
         """Read WIA; an unexpected value is read again before the chip is blamed (see confirm_identity)."""
 
         def wia() -> int:
-            return registers.read(self.bus, self.address, regs.MAP.WIA)
+            return registers.read(self.bus, self.address, _WIA)
 
         value = confirm_identity(self.bus, wia, wia(), (regs.WIA_VALUE,),
                                  f"the magnetometer at 0x{self.address:02x} (WIA)", self.address)
@@ -53,18 +71,16 @@ class AK8963:
         return ChipIdentity("AK8963", value, self.address)
 
     def _mode(self, mode: int, bits: int = 16) -> None:
-        cntl1 = regs.MAP.CNTL1
-        registers.write(self.bus, self.address, cntl1, cntl1.compose(MODE=regs.MODE_POWER_DOWN))
+        registers.write(self.bus, self.address, _CNTL1, _POWER_DOWN)
         self.clock.sleep(regs.MODE_SWITCH_WAIT_S)
         if mode != regs.MODE_POWER_DOWN:
-            registers.write(self.bus, self.address, cntl1, cntl1.compose(MODE=mode, BIT=int(bits == 16)))
+            registers.write(self.bus, self.address, _CNTL1, _MODE.encode(mode) | _OUTPUT_16_BIT.encode(int(bits == 16)))
             self.clock.sleep(regs.MODE_SWITCH_WAIT_S)
 
     def read_sensitivity_adjustment(self) -> tuple[int, int, int]:
         """ASAX..ASAZ from the fuse ROM (readable only in fuse-ROM mode)."""
         self._mode(regs.MODE_FUSE_ROM)
-        asa = (regs.MAP.ASAX, regs.MAP.ASAY, regs.MAP.ASAZ)
-        self.asa = tuple(read_registers(self.bus, self.address, asa[0].address, len(asa)))
+        self.asa = tuple(read_registers(self.bus, self.address, _ASA[0].address, len(_ASA)))
         self._mode(regs.MODE_POWER_DOWN)
         return self.asa
 
@@ -74,8 +90,7 @@ class AK8963:
         self._mode(mode, bits)
 
     def data_ready(self) -> bool:
-        st1 = regs.MAP.ST1
-        return bool(st1.DRDY.decode(registers.read(self.bus, self.address, st1)))
+        return bool(_DRDY.decode(registers.read(self.bus, self.address, _ST1)))
 
     def read(self) -> MagReading | None:
         """The newest measurement, or None when none is ready.
@@ -83,24 +98,22 @@ class AK8963:
         One 8-byte burst ST1, HXL..HZH, ST2: a single transaction per poll, and
         ending on ST2 releases the data registers whether or not DRDY was set.
         """
-        st1 = regs.MAP.ST1
-        data = read_registers(self.bus, self.address, st1.address, POLL_BYTES)
+        data = read_registers(self.bus, self.address, _ST1.address, POLL_BYTES)
         if data[0] & ST1_RESERVED:  # not the chip's ST1: the link corrupted it, DRDY with it
             return replace(self.decode(data[1:]), garbled=f"ST1 read 0x{data[0]:02x}, with reserved bits set")
-        if not st1.DRDY.decode(data[0]):
+        if not _DRDY.decode(data[0]):
             return None
-        reading = self.decode(data[1:], bool(st1.DOR.decode(data[0])))
+        reading = self.decode(data[1:], bool(_DOR.decode(data[0])))
         st2 = data[-1]
-        if st2 & ST2_RESERVED or bool(regs.MAP.ST2.BITM.decode(st2)) != (self.bits == 16):
+        if st2 & ST2_RESERVED or bool(_BITM.decode(st2)) != (self.bits == 16):
             return replace(reading, garbled=f"ST2 read 0x{st2:02x} ({self.bits}-bit output set up)")
         return reading
 
     def decode(self, data: bytes, data_overrun: bool = False) -> MagReading:
         """HXL..HZH and ST2 (7 bytes) to a reading in the accelerometer frame."""
-        h, st2 = regs.MAP.H, regs.MAP.ST2
-        raw = h.decode(data[:h.length])
-        bits = 16 if st2.BITM.decode(data[h.length]) else 14
+        raw = _H.decode(data[:_H.length])
+        bits = 16 if _BITM.decode(data[_H.length]) else 14
         scale = regs.UT_PER_LSB[bits]
         adjusted = [r * regs.adjustment(a) * scale for r, a in zip(raw, self.asa, strict=True)]
-        return MagReading(np.array(regs.accel_frame(*adjusted)), raw, bool(st2.HOFL.decode(data[h.length])),
+        return MagReading(np.array(regs.accel_frame(*adjusted)), raw, bool(_HOFL.decode(data[_H.length])),
                           data_overrun)

@@ -17,8 +17,47 @@ from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper, confirm_ide
 from drivers.i2c import BusDisconnected, I2CBus, I2CError, I2CNack, I2CTimeout, max_read_bytes, read_registers
 from drivers.registers import Field, Register
 
+# -- every register, field and value used below, bound when the module is imported: a misspelt
+# name fails the import, not the rare path (an overflow, a link fault) that uses it -------------
+_WHO_AM_I = regs.MAP.WHO_AM_I
+_PWR_MGMT_1 = regs.MAP.PWR_MGMT_1
+_PWR_MGMT_2 = regs.MAP.PWR_MGMT_2
+_CONFIG = regs.MAP.CONFIG
+_SMPLRT_DIV = regs.MAP.SMPLRT_DIV
+_GYRO_CONFIG = regs.MAP.GYRO_CONFIG
+_ACCEL_CONFIG = regs.MAP.ACCEL_CONFIG
+_ACCEL_CONFIG2 = regs.MAP.ACCEL_CONFIG2
+_INT_PIN_CFG = regs.MAP.INT_PIN_CFG
+_INT_STATUS = regs.MAP.INT_STATUS
+_FIFO_EN = regs.MAP.FIFO_EN
+_USER_CTRL = regs.MAP.USER_CTRL
+_FIFO_R_W = regs.MAP.FIFO_R_W
+_FIFO_COUNT = regs.MAP.FIFO_COUNT  # the FIFO's byte count, 13 bits in FIFO_COUNTH:L
+_SAMPLE = regs.MAP.SAMPLE  # the 14-byte burst from ACCEL_XOUT_H, also the FIFO's frame
+
+_DLPF_CFG = _CONFIG.DLPF_CFG
+_GYRO_FS_SEL = _GYRO_CONFIG.GYRO_FS_SEL
+_GYRO_FCHOICE_B = _GYRO_CONFIG.FCHOICE_B
+_ACCEL_FS_SEL = _ACCEL_CONFIG.ACCEL_FS_SEL
+_ACCEL_FCHOICE_B = _ACCEL_CONFIG2.ACCEL_FCHOICE_B
+_A_DLPF_CFG = _ACCEL_CONFIG2.A_DLPF_CFG
+_I2C_MST_EN = _USER_CTRL.I2C_MST_EN
+_FIFO_OFLOW_INT = _INT_STATUS.FIFO_OFLOW_INT
+
+_HARDWARE_RESET = _PWR_MGMT_1.compose(H_RESET=1)
+_WAKE_ON_PLL = _PWR_MGMT_1.compose(CLKSEL=1)
+_ALL_SENSORS_ON = _PWR_MGMT_2.compose()
+_BYPASS_ON = _INT_PIN_CFG.compose(LATCH_INT_EN=1, BYPASS_EN=1)
+_FIFO_QUEUES_NOTHING = _FIFO_EN.compose()
+_FIFO_RESET = _USER_CTRL.compose(FIFO_RST=1)
+_FIFO_ENABLE = _USER_CTRL.compose(FIFO_EN=1)
+_FIFO_ENABLE_AND_RESET = _USER_CTRL.compose(FIFO_EN=1, FIFO_RST=1)
+_USER_CTRL_ALL_OFF = _USER_CTRL.compose()
+_HELD_CONFIG = (_CONFIG, _SMPLRT_DIV, _GYRO_CONFIG, _ACCEL_CONFIG, _ACCEL_CONFIG2, _PWR_MGMT_1)  # read back
+_POP_FIFO = bytes([_FIFO_R_W.address])  # the write that points a burst read at FIFO_R_W
+
 RESET_SETTLE_S = 0.1  # H_RESET needs 100 ms before the chip answers normally
-INT_STATUS_RESERVED = regs.MAP.INT_STATUS.unnamed_bits  # bits 7, 5, 2, 1 of INT_STATUS read 0
+INT_STATUS_RESERVED = _INT_STATUS.unnamed_bits  # bits 7, 5, 2, 1 of INT_STATUS read 0
 
 
 @dataclass(frozen=True)
@@ -75,7 +114,7 @@ class FifoRead:
 
 
 def _decode_frames(data: bytes) -> ImuCounts:
-    accel, temperature, gyro = regs.MAP.SAMPLE.decode(data)
+    accel, temperature, gyro = _SAMPLE.decode(data)
     return ImuCounts(accel=accel, temperature=temperature[:, 0], gyro=gyro)
 
 
@@ -99,7 +138,7 @@ class MPU9250:
         (a :class:`~drivers.i2c.LinkFaultError`). Only a consistent wrong value is a wrong chip.
         """
         def who_am_i() -> int:
-            return registers.read(self.bus, self.address, regs.MAP.WHO_AM_I)
+            return registers.read(self.bus, self.address, _WHO_AM_I)
 
         value = confirm_identity(self.bus, who_am_i, who_am_i(), (regs.WHO_AM_I_MPU9250, regs.WHO_AM_I_MPU9255),
                                  f"the device at 0x{self.address:02x} (WHO_AM_I)", self.address)
@@ -120,41 +159,35 @@ class MPU9250:
 
     def reset(self) -> None:
         """Hardware reset, then wake with the PLL clock (the datasheet's start-up sequence)."""
-        pwr = regs.MAP.PWR_MGMT_1
-        registers.write(self.bus, self.address, pwr, pwr.compose(H_RESET=1))
+        registers.write(self.bus, self.address, _PWR_MGMT_1, _HARDWARE_RESET)
         self.clock.sleep(RESET_SETTLE_S)
-        registers.write(self.bus, self.address, pwr, pwr.compose(CLKSEL=1))
-        registers.write(self.bus, self.address, regs.MAP.PWR_MGMT_2, regs.MAP.PWR_MGMT_2.compose())  # all sensors on
+        registers.write(self.bus, self.address, _PWR_MGMT_1, _WAKE_ON_PLL)
+        registers.write(self.bus, self.address, _PWR_MGMT_2, _ALL_SENSORS_ON)
 
     def configure(self, config: ImuConfig) -> None:
-        m = regs.MAP
+        """Filters, sample rate and ranges; each register written whole, its other bits zero."""
         w = self._write
-        w(m.CONFIG, m.CONFIG.compose(DLPF_CFG=config.dlpf_cfg))
-        w(m.SMPLRT_DIV, config.sample_rate_divider)
-        w(m.GYRO_CONFIG, m.GYRO_CONFIG.compose(
-            GYRO_FS_SEL=regs.GYRO_RANGE_DPS_TO_FS_SEL[config.gyro_range_dps], FCHOICE_B=0))
-        w(m.ACCEL_CONFIG, m.ACCEL_CONFIG.compose(
-            ACCEL_FS_SEL=regs.ACCEL_RANGE_G_TO_FS_SEL[config.accel_range_g]))
-        w(m.ACCEL_CONFIG2, m.ACCEL_CONFIG2.compose(ACCEL_FCHOICE_B=0, A_DLPF_CFG=config.accel_dlpf_cfg))
+        w(_CONFIG, _DLPF_CFG.encode(config.dlpf_cfg))
+        w(_SMPLRT_DIV, config.sample_rate_divider)
+        w(_GYRO_CONFIG, _GYRO_FS_SEL.encode(regs.GYRO_RANGE_DPS_TO_FS_SEL[config.gyro_range_dps])
+          | _GYRO_FCHOICE_B.encode(0))
+        w(_ACCEL_CONFIG, _ACCEL_FS_SEL.encode(regs.ACCEL_RANGE_G_TO_FS_SEL[config.accel_range_g]))
+        w(_ACCEL_CONFIG2, _ACCEL_FCHOICE_B.encode(0) | _A_DLPF_CFG.encode(config.accel_dlpf_cfg))
         self.config = config
 
     def enable_bypass(self) -> None:
         """Put the AK8963 on the host bus: I2C master off (USER_CTRL's other bits kept), then BYPASS_EN on."""
-        m = regs.MAP
-        self._update(m.USER_CTRL.I2C_MST_EN, 0)
-        self._write(m.INT_PIN_CFG, m.INT_PIN_CFG.compose(LATCH_INT_EN=1, BYPASS_EN=1))
+        self._update(_I2C_MST_EN, 0)
+        self._write(_INT_PIN_CFG, _BYPASS_ON)
 
     def read_back_config(self) -> dict[str, int]:
         """The configuration registers as the chip holds them (for the log and for checks)."""
-        m = regs.MAP
-        held = (m.CONFIG, m.SMPLRT_DIV, m.GYRO_CONFIG, m.ACCEL_CONFIG, m.ACCEL_CONFIG2, m.PWR_MGMT_1)
-        return {r.name: registers.read(self.bus, self.address, r) for r in held}
+        return {r.name: registers.read(self.bus, self.address, r) for r in _HELD_CONFIG}
 
     # -- polled samples --------------------------------------------------------
     def read_counts(self) -> ImuCounts:
         """One 14-byte burst from ACCEL_XOUT_H: accel, temperature and gyro of the same sample."""
-        sample = regs.MAP.SAMPLE
-        return _decode_frames(read_registers(self.bus, self.address, sample.address, sample.length))
+        return _decode_frames(read_registers(self.bus, self.address, _SAMPLE.address, _SAMPLE.length))
 
     def accel_g(self, counts: ImuCounts) -> np.ndarray:
         return counts.accel / self.config.accel_lsb_per_g
@@ -169,20 +202,18 @@ class MPU9250:
     # -- FIFO streaming ----------------------------------------------------------
     def start_fifo(self) -> None:
         """Empty the FIFO and start queueing every sample (accel, temperature, gyro)."""
-        m = regs.MAP
-        self._write(m.FIFO_EN, m.FIFO_EN.compose())
-        self._write(m.USER_CTRL, m.USER_CTRL.compose(FIFO_RST=1))
-        registers.read(self.bus, self.address, m.INT_STATUS)  # clear a stale overflow flag
-        self._write(m.USER_CTRL, m.USER_CTRL.compose(FIFO_EN=1))
-        self._write(m.FIFO_EN, regs.FIFO_EN_ALL_SENSORS)
+        self._write(_FIFO_EN, _FIFO_QUEUES_NOTHING)
+        self._write(_USER_CTRL, _FIFO_RESET)
+        registers.read(self.bus, self.address, _INT_STATUS)  # clear a stale overflow flag
+        self._write(_USER_CTRL, _FIFO_ENABLE)
+        self._write(_FIFO_EN, regs.FIFO_EN_ALL_SENSORS)
 
     def stop_fifo(self) -> None:
-        m = regs.MAP
-        self._write(m.FIFO_EN, m.FIFO_EN.compose())
-        self._write(m.USER_CTRL, m.USER_CTRL.compose())
+        self._write(_FIFO_EN, _FIFO_QUEUES_NOTHING)
+        self._write(_USER_CTRL, _USER_CTRL_ALL_OFF)
 
     def fifo_count_bytes(self) -> int:
-        (count,) = registers.read_value(self.bus, self.address, regs.MAP.FIFO_COUNT)
+        (count,) = registers.read_value(self.bus, self.address, _FIFO_COUNT)
         return count
 
     def read_fifo(self) -> FifoRead:
@@ -215,7 +246,7 @@ class MPU9250:
         try:
             while remaining:
                 n = min(remaining, chunk)
-                data = pop(self.address, bytes([regs.MAP.FIFO_R_W.address]), n)
+                data = pop(self.address, _POP_FIFO, n)
                 if len(data) != n:
                     raise I2CTimeout(f"the FIFO read from 0x{self.address:02x} returned {len(data)} of {n} bytes",
                                      self.address)
@@ -247,12 +278,11 @@ class MPU9250:
     def _overflow_status(self) -> str:
         """"overflow", "clear", or "garbled" when INT_STATUS has reserved bits set (it is clear-on-read,
         so it cannot be read again: the FIFO is restarted as after a link fault)."""
-        status = regs.MAP.INT_STATUS
-        value = registers.read(self.bus, self.address, status)
+        value = registers.read(self.bus, self.address, _INT_STATUS)
         self._last_status = value
         if value & INT_STATUS_RESERVED:
             return "garbled"
-        return "overflow" if status.FIFO_OFLOW_INT.decode(value) else "clear"
+        return "overflow" if _FIFO_OFLOW_INT.decode(value) else "clear"
 
     def _overflow_cause(self) -> tuple[str, str]:
         if self._last_status & INT_STATUS_RESERVED:
@@ -260,7 +290,7 @@ class MPU9250:
         return "overflow", "the FIFO overflowed"
 
     def _restart_fifo(self, cause: str = "overflow", detail: str = "the FIFO overflowed") -> FifoRead:
-        self._write(regs.MAP.USER_CTRL, regs.MAP.USER_CTRL.compose(FIFO_EN=1, FIFO_RST=1))
+        self._write(_USER_CTRL, _FIFO_ENABLE_AND_RESET)
         return FifoRead(_decode_frames(b""), overflowed=True, cause=cause, detail=detail)
 
     def _write(self, register: Register, value: int) -> None:

@@ -15,6 +15,9 @@ from drivers.registers import BYTE_MASK
 DEFAULT_ADDRESS = regs.DEFAULT_ADDRESS
 CHANNELS = regs.CHANNELS
 
+# the control value used below, bound when the module is imported: a misspelt name fails the import
+_NO_CHANNEL = regs.MAP.CONTROL.compose()  # every channel disconnected
+
 
 class TCA9548A:
     def __init__(self, bus: I2CBus, address: int = DEFAULT_ADDRESS):
@@ -35,8 +38,7 @@ class TCA9548A:
 
     def select(self, channel: int | None) -> None:
         """Connect one channel (or none with None); skipped when it is already the one connected."""
-        control = regs.MAP.CONTROL
-        value = control.compose() if channel is None else regs.channel_bit(channel).encode(1)
+        value = _NO_CHANNEL if channel is None else regs.channel_bit(channel).encode(1)
         if self.selected != value:
             self.write_control(value)
 

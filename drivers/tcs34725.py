@@ -14,6 +14,21 @@ from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper, confirm_ide
 from drivers.i2c import I2CBus, I2CTimeout
 from drivers.registers import BYTE_MASK, Register
 
+# -- every register, field and value used below, bound when the module is imported: a misspelt
+# name fails the import, not the rare path (a reading that never becomes valid) that uses it -----
+_ID = regs.MAP.ID
+_ENABLE = regs.MAP.ENABLE
+_ATIME = regs.MAP.ATIME
+_CONTROL = regs.MAP.CONTROL
+_STATUS = regs.MAP.STATUS  # the register just before CDATAL
+_RGBC = regs.MAP.RGBC  # clear, red, green, blue, little-endian uint16 from CDATAL
+
+_AGAIN = _CONTROL.AGAIN
+_AVALID = _STATUS.AVALID
+
+_POWER_ON = _ENABLE.compose(PON=1)  # the oscillator on, no integration
+_POWER_ON_AND_INTEGRATE = _ENABLE.compose(PON=1, AEN=1)
+
 # Gain/integration settings from least to most sensitive: (ATIME, gain).
 # 24 ms x1, 154 ms x1, 154 ms x4, 154 ms x16, 614 ms x60 (10, 64, 64, 64 and 256 cycles of 2.4 ms).
 RANGE_LADDER: tuple[tuple[int, int], ...] = (
@@ -79,7 +94,7 @@ class TCS34725:
         self.clock = clock
         self.address = address
         self.where = where or f"address 0x{address:02x}"
-        self.atime = regs.MAP.ATIME.reset
+        self.atime = _ATIME.reset
         self.gain = 1
         self._ready_at = 0.0
 
@@ -94,7 +109,7 @@ class TCS34725:
         """Read ID; an unexpected value is read again before the sensor is blamed (see confirm_identity)."""
 
         def chip_id() -> int:
-            return self._read(regs.MAP.ID.address, 1)[0]
+            return self._read(_ID.address, 1)[0]
 
         value = confirm_identity(self.bus, chip_id, chip_id(), regs.KNOWN_IDS, f"the light sensor on {self.where}",
                                  self.address)
@@ -107,25 +122,23 @@ class TCS34725:
 
     def power_on(self) -> None:
         """PON, the datasheet's 2.4 ms wait, then AEN: the first result comes one integration later."""
-        enable = regs.MAP.ENABLE
-        self._write(enable, enable.compose(PON=1))
+        self._write(_ENABLE, _POWER_ON)
         self.clock.sleep(regs.POWER_ON_WAIT_S)
-        self._write(enable, enable.compose(PON=1, AEN=1))
+        self._write(_ENABLE, _POWER_ON_AND_INTEGRATE)
 
     def configure(self, atime: int, gain: int) -> None:
         if gain not in regs.GAINS:
             raise ValueError(f"gain must be one of {regs.GAINS}, not {gain}")
         if not 0 <= atime <= 255:
             raise ValueError("ATIME takes 0..255")
-        self._write(regs.MAP.ATIME, atime)
-        self._write(regs.MAP.CONTROL, regs.MAP.CONTROL.compose(AGAIN=regs.GAINS.index(gain)))
+        self._write(_ATIME, atime)
+        self._write(_CONTROL, _AGAIN.encode(regs.GAINS.index(gain)))
         self.atime, self.gain = atime, gain
 
     def start(self) -> None:
         """Restart the integration (AEN off, then on): the next result integrates only light from now on."""
-        enable = regs.MAP.ENABLE
-        self._write(enable, enable.compose(PON=1))
-        self._write(enable, enable.compose(PON=1, AEN=1))
+        self._write(_ENABLE, _POWER_ON)
+        self._write(_ENABLE, _POWER_ON_AND_INTEGRATE)
         self._ready_at = self.clock.now() + regs.POWER_ON_WAIT_S + regs.integration_ms(self.atime) / 1000.0
 
     @property
@@ -138,15 +151,13 @@ class TCS34725:
         integration_s = regs.integration_ms(self.atime) / 1000.0
         self.clock.sleep(self._ready_at - self.clock.now())
         waited, step = 0.0, max(integration_s / 10.0, 0.0024)
-        status = regs.MAP.STATUS
-        while not status.AVALID.decode(self._read(status.address, 1)[0]):
+        while not _AVALID.decode(self._read(_STATUS.address, 1)[0]):
             if waited > AVALID_TIMEOUT_FACTOR * integration_s + 0.01:
                 raise I2CTimeout(f"the light sensor on {self.where} never reported a valid reading (AVALID)",
                                  self.address)
             self.clock.sleep(step)
             waited += step
-        rgbc = regs.MAP.RGBC
-        c, r, g, b = rgbc.decode(self._read(rgbc.address, rgbc.length))
+        c, r, g, b = _RGBC.decode(self._read(_RGBC.address, _RGBC.length))
         return RgbcReading(c, r, g, b, self.atime, self.gain)
 
     def read_continuous(self) -> RgbcReading | None:
@@ -156,12 +167,11 @@ class TCS34725:
         expected one integration time later. Cheaper than :meth:`measure` for
         streaming, since the integration is not restarted.
         """
-        status, rgbc = regs.MAP.STATUS, regs.MAP.RGBC  # STATUS is the register just before CDATAL
-        data = self._read(status.address, 1 + rgbc.length)
+        data = self._read(_STATUS.address, 1 + _RGBC.length)
         self._ready_at += regs.integration_ms(self.atime) / 1000.0
-        if not status.AVALID.decode(data[0]):
+        if not _AVALID.decode(data[0]):
             return None
-        c, r, g, b = rgbc.decode(data[1:])
+        c, r, g, b = _RGBC.decode(data[1:])
         return RgbcReading(c, r, g, b, self.atime, self.gain)
 
     def measure(self) -> RgbcReading:
