@@ -23,8 +23,26 @@ from drivers.emulated.register_device import RegisterDevice
 from drivers.registers import Field
 
 OVERFLOW_UT = 4912.0
-M = regs.MAP
-_ASA = (M.ASAX.address, M.ASAY.address, M.ASAZ.address)  # the fuse ROM's sensitivity adjustment, x, y, z
+
+# -- every register, field and value used below, bound when the module is imported: a misspelt
+# name fails the import, not the rare path (a soft reset, a self-test) that uses it -------------
+_WIA_ADDRESS = regs.MAP.WIA.address
+_ST1_ADDRESS = regs.MAP.ST1.address
+_ST2_ADDRESS = regs.MAP.ST2.address
+_CNTL1_ADDRESS = regs.MAP.CNTL1.address
+_ASA = (regs.MAP.ASAX.address, regs.MAP.ASAY.address, regs.MAP.ASAZ.address)  # the fuse ROM's adjustment, x, y, z
+_H = regs.MAP.H  # HX, HY, HZ, little-endian int16 on the chip's own axes
+_H_ADDRESSES = _H.addresses
+
+_DRDY = regs.MAP.ST1.DRDY
+_DOR = regs.MAP.ST1.DOR
+_BITM = regs.MAP.ST2.BITM
+_HOFL = regs.MAP.ST2.HOFL
+_MODE = regs.MAP.CNTL1.MODE
+_OUTPUT_16_BIT = regs.MAP.CNTL1.BIT
+_SRST = regs.MAP.CNTL2.SRST
+
+_ST1_CLEAR = regs.MAP.ST1.compose()  # DRDY and DOR down
 
 
 class FieldTruth(Protocol):
@@ -39,18 +57,18 @@ class EmulatedAK8963(RegisterDevice):
         self._next_at: float | None = None  # when the next measurement completes
         self._reading = False  # the host has read data registers but not yet ST2
         self._held: tuple[tuple[int, ...], int] | None = None  # (H, ST2) measured while the host was reading
-        super().__init__(M)
-        self.registers[M.WIA.address] = model.wia
+        super().__init__(regs.MAP)
+        self.registers[_WIA_ADDRESS] = model.wia
 
     def _mode(self) -> int:
-        return M.CNTL1.MODE.get(self.registers)
+        return _MODE.get(self.registers)
 
     def _bits(self) -> int:
-        return 16 if M.CNTL1.BIT.get(self.registers) else 14
+        return 16 if _OUTPUT_16_BIT.get(self.registers) else 14
 
     def write_byte(self, address: int, value: int) -> None:
         super().write_byte(address, value)
-        if address == M.CNTL1.address:
+        if address == _CNTL1_ADDRESS:
             mode = self._mode()
             now = self._now
             if mode in regs.CONTINUOUS_RATE_HZ:
@@ -61,9 +79,9 @@ class EmulatedAK8963(RegisterDevice):
                 self._next_at = None
 
     def on_self_clearing(self, field: Field) -> None:
-        if field == M.CNTL2.SRST:
+        if field == _SRST:
             self.reset_registers()
-            self.registers[M.WIA.address] = self.model.wia
+            self.registers[_WIA_ADDRESS] = self.model.wia
             self._next_at, self._reading, self._held = None, False, None
 
     def transaction(self, write: bytes, read_length: int, now: float) -> bytes:
@@ -81,7 +99,7 @@ class EmulatedAK8963(RegisterDevice):
                     self._next_at = now
             else:  # single and self-test measurements fall back to power-down
                 self._next_at = None
-                M.CNTL1.MODE.set(self.registers, regs.MODE_POWER_DOWN)
+                _MODE.set(self.registers, regs.MODE_POWER_DOWN)
 
     def _measure(self, t: float, self_test: bool) -> None:
         bits = self._bits()
@@ -96,28 +114,27 @@ class EmulatedAK8963(RegisterDevice):
         adj = np.array([regs.adjustment(a) for a in self.model.asa])
         overflow = bool(np.any(np.abs(h) > OVERFLOW_UT))
         raw = np.clip(np.round(h / scale / adj), -regs.MAX_COUNTS[bits], regs.MAX_COUNTS[bits]).astype(int)
-        st2 = M.ST2.compose(BITM=int(bits == 16), HOFL=int(overflow))
+        st2 = _BITM.encode(int(bits == 16)) | _HOFL.encode(int(overflow))
         if self._reading:
             self._held = (tuple(raw), st2)
             return
         self._latch(tuple(raw), st2)
 
     def _latch(self, raw: tuple[int, ...], st2: int) -> None:
-        st1 = M.ST1
-        drdy = st1.DRDY.get(self.registers)
-        M.H.set(self.registers, raw)
-        self.registers[M.ST2.address] = st2
-        self.registers[st1.address] = st1.compose(DRDY=1, DOR=int(bool(drdy)))
+        drdy = _DRDY.get(self.registers)
+        _H.set(self.registers, raw)
+        self.registers[_ST2_ADDRESS] = st2
+        self.registers[_ST1_ADDRESS] = _DRDY.encode(1) | _DOR.encode(int(bool(drdy)))
 
     def read_byte(self, address: int) -> int:
         if address in _ASA:  # only in fuse-ROM mode
             return self.model.asa[_ASA.index(address)] if self._mode() == regs.MODE_FUSE_ROM else 0
         value = self.registers[address]
-        if address in M.H.addresses:
+        if address in _H_ADDRESSES:
             self._reading = True
-        elif address == M.ST2.address:
+        elif address == _ST2_ADDRESS:
             self._reading = False
-            self.registers[M.ST1.address] = M.ST1.compose()  # DRDY and DOR cleared by reading ST2
+            self.registers[_ST1_ADDRESS] = _ST1_CLEAR  # DRDY and DOR cleared by reading ST2
             if self._held is not None:
                 held, self._held = self._held, None
                 self._latch(*held)

@@ -23,27 +23,59 @@ from drivers import mpu9250_registers as regs
 from drivers.emulated.register_device import RegisterDevice
 from drivers.registers import Field
 
-M = regs.MAP
+# -- every register, field and value used below, bound when the module is imported: a misspelt
+# name fails the import, not the rare path (a FIFO overflow, a reset) that uses it --------------
+_CONFIG = regs.MAP.CONFIG
+_SMPLRT_DIV = regs.MAP.SMPLRT_DIV
+_GYRO_CONFIG = regs.MAP.GYRO_CONFIG
+_ACCEL_CONFIG = regs.MAP.ACCEL_CONFIG
+_ACCEL_CONFIG2 = regs.MAP.ACCEL_CONFIG2
+_FIFO_EN = regs.MAP.FIFO_EN
+_INT_STATUS = regs.MAP.INT_STATUS
+_WHO_AM_I = regs.MAP.WHO_AM_I
+_FIFO_R_W_ADDRESS = regs.MAP.FIFO_R_W.address
+_FIFO_COUNT = regs.MAP.FIFO_COUNT  # the FIFO's byte count as the chip reports it, FIFO_COUNTH then L
+_SAMPLE = regs.MAP.SAMPLE  # the data registers' frame: accel, temperature, gyro
+_ACCEL, _TEMP, _GYRO = regs.MAP.ACCEL, regs.MAP.TEMP, regs.MAP.GYRO
+
+_DLPF_CFG = _CONFIG.DLPF_CFG
+_FIFO_MODE = _CONFIG.FIFO_MODE
+_GYRO_FCHOICE_B = _GYRO_CONFIG.FCHOICE_B
+_GYRO_FS_SEL = _GYRO_CONFIG.GYRO_FS_SEL
+_ACCEL_FS_SEL = _ACCEL_CONFIG.ACCEL_FS_SEL
+_A_DLPF_CFG = _ACCEL_CONFIG2.A_DLPF_CFG
+_ACCEL_FCHOICE_B = _ACCEL_CONFIG2.ACCEL_FCHOICE_B
+_BYPASS_EN = regs.MAP.INT_PIN_CFG.BYPASS_EN
+_I2C_MST_EN = regs.MAP.USER_CTRL.I2C_MST_EN
+_FIFO_ON = regs.MAP.USER_CTRL.FIFO_EN  # USER_CTRL's FIFO enable (FIFO_EN, the register, says what it queues)
+_FIFO_RST = regs.MAP.USER_CTRL.FIFO_RST
+_SLEEP = regs.MAP.PWR_MGMT_1.SLEEP
+_H_RESET = regs.MAP.PWR_MGMT_1.H_RESET
+_RAW_DATA_RDY_INT = _INT_STATUS.RAW_DATA_RDY_INT
+_FIFO_OFLOW_INT = _INT_STATUS.FIFO_OFLOW_INT
+_QUEUE_ACCEL = _FIFO_EN.ACCEL
+_QUEUE_TEMP = _FIFO_EN.TEMP_OUT
+_QUEUE_GYRO = (_FIFO_EN.GYRO_XOUT, _FIFO_EN.GYRO_YOUT, _FIFO_EN.GYRO_ZOUT)  # x, y, z
+
 _ACCEL_FS = {v: k for k, v in regs.ACCEL_RANGE_G_TO_FS_SEL.items()}
 _GYRO_FS = {v: k for k, v in regs.GYRO_RANGE_DPS_TO_FS_SEL.items()}
 _MAX_FIFO_FRAMES = regs.FIFO_DEPTH_BYTES // 2 + 1  # more samples than the FIFO could ever hold
-_TIMING = frozenset(r.address for r in (M.SMPLRT_DIV, M.CONFIG, M.GYRO_CONFIG))  # they set the sample clock
-_SCALES = slice(M.CONFIG.address, M.ACCEL_CONFIG2.address + 1)  # CONFIG, GYRO_CONFIG, ACCEL_CONFIG, ACCEL_CONFIG2
-_FIFO_R_W = M.FIFO_R_W.address
-_FIFO_COUNT = M.FIFO_COUNT
+_TIMING = frozenset(r.address for r in (_SMPLRT_DIV, _CONFIG, _GYRO_CONFIG))  # they set the sample clock
+_SCALES = slice(_CONFIG.address, _ACCEL_CONFIG2.address + 1)  # CONFIG, GYRO_CONFIG, ACCEL_CONFIG, ACCEL_CONFIG2
+_INT_STATUS_ADDRESS = _INT_STATUS.address
+_FIFO_EN_ADDRESS = _FIFO_EN.address
+_SAMPLE_BYTES = slice(_SAMPLE.address, _SAMPLE.address + _SAMPLE.length)
 
 
 @functools.cache
 def _fifo_columns(fifo_en_value: int) -> tuple[int, ...]:
     """The frame's columns FIFO_EN queues, in register order (the FIFO takes them per sample, at 1 kHz)."""
-    fifo_en, sample = M.FIFO_EN, M.SAMPLE
     columns = []
-    if fifo_en.ACCEL.decode(fifo_en_value):
-        columns += list(sample.columns(M.ACCEL))
-    if fifo_en.TEMP_OUT.decode(fifo_en_value):
-        columns += list(sample.columns(M.TEMP))
-    for column, enabled in zip(sample.columns(M.GYRO), (fifo_en.GYRO_XOUT, fifo_en.GYRO_YOUT, fifo_en.GYRO_ZOUT),
-                               strict=True):
+    if _QUEUE_ACCEL.decode(fifo_en_value):
+        columns += list(_SAMPLE.columns(_ACCEL))
+    if _QUEUE_TEMP.decode(fifo_en_value):
+        columns += list(_SAMPLE.columns(_TEMP))
+    for column, enabled in zip(_SAMPLE.columns(_GYRO), _QUEUE_GYRO, strict=True):
         if enabled.decode(fifo_en_value):
             columns.append(column)
     return tuple(columns)
@@ -65,32 +97,32 @@ class EmulatedMPU9250(RegisterDevice):
         self._tick_origin_s = 0.0
         self._tick_period_s = 1e-3
         self._scales_cache: tuple | None = None
-        super().__init__(M)
-        self.registers[M.WHO_AM_I.address] = profile.who_am_i
+        super().__init__(regs.MAP)
+        self.registers[_WHO_AM_I.address] = profile.who_am_i
 
     # -- configuration as the registers say it -------------------------------------
     @property
     def sample_rate_hz(self) -> float:
         r = self.registers
-        return regs.sample_rate_hz(M.CONFIG.DLPF_CFG.get(r), M.GYRO_CONFIG.FCHOICE_B.get(r), r[M.SMPLRT_DIV.address])
+        return regs.sample_rate_hz(_DLPF_CFG.get(r), _GYRO_FCHOICE_B.get(r), r[_SMPLRT_DIV.address])
 
     @property
     def bypass_enabled(self) -> bool:
         """The AK8963 is on the host bus: INT_PIN_CFG.BYPASS_EN set and the I2C master off."""
-        return bool(M.INT_PIN_CFG.BYPASS_EN.get(self.registers)) and not M.USER_CTRL.I2C_MST_EN.get(self.registers)
+        return bool(_BYPASS_EN.get(self.registers)) and not _I2C_MST_EN.get(self.registers)
 
     @property
     def sleeping(self) -> bool:
-        return bool(M.PWR_MGMT_1.SLEEP.get(self.registers))
+        return bool(_SLEEP.get(self.registers))
 
     # -- register side effects -----------------------------------------------------
     def on_self_clearing(self, field: Field) -> None:
-        if field == M.PWR_MGMT_1.H_RESET:
+        if field == _H_RESET:
             self.reset_registers()
-            self.registers[M.WHO_AM_I.address] = self.profile.who_am_i
+            self.registers[_WHO_AM_I.address] = self.profile.who_am_i
             self.fifo.clear()
             self._last_tick = None
-        elif field == M.USER_CTRL.FIFO_RST:
+        elif field == _FIFO_RST:
             self.fifo.clear()
 
     def write_byte(self, address: int, value: int) -> None:
@@ -98,28 +130,28 @@ class EmulatedMPU9250(RegisterDevice):
         super().write_byte(address, value)
         if address in _TIMING and self.sample_rate_hz != before:
             self._last_tick = None  # the sample clock restarts at the new rate
-        if address == _FIFO_R_W:
+        if address == _FIFO_R_W_ADDRESS:
             self._push_fifo(bytes([value]))
 
     def next_pointer(self, address: int) -> int:
-        if address == _FIFO_R_W:
+        if address == _FIFO_R_W_ADDRESS:
             return address  # burst reads of FIFO_R_W keep popping the FIFO
         return super().next_pointer(address)
 
     def read_block(self, length: int) -> bytes:
-        if self.pointer != _FIFO_R_W:
+        if self.pointer != _FIFO_R_W_ADDRESS:
             return super().read_block(length)
         data = bytes(self.fifo[:length])  # burst from FIFO_R_W pops the FIFO; an empty FIFO reads all ones
         del self.fifo[:length]
         return data + bytes([regs.FIFO_EMPTY_READ]) * (length - len(data))
 
     def read_byte(self, address: int) -> int:
-        if address == _FIFO_R_W:
+        if address == _FIFO_R_W_ADDRESS:
             return self.fifo.pop(0) if self.fifo else regs.FIFO_EMPTY_READ
         if address in _FIFO_COUNT.addresses:  # the count as the chip reports it: FIFO_COUNTH, then L
             return _FIFO_COUNT.encode((len(self.fifo),))[address - _FIFO_COUNT.address]
         value = self.registers[address]
-        if address == M.INT_STATUS.address:
+        if address == _INT_STATUS_ADDRESS:
             self.registers[address] = 0  # clear on read
         return value
 
@@ -146,45 +178,44 @@ class EmulatedMPU9250(RegisterDevice):
         self._last_tick = newest
 
     def _fifo_enabled(self) -> bool:
-        return bool(M.USER_CTRL.FIFO_EN.get(self.registers)) and self.registers[M.FIFO_EN.address] != 0
+        return bool(_FIFO_ON.get(self.registers)) and self.registers[_FIFO_EN_ADDRESS] != 0
 
     def _produce(self, times: np.ndarray) -> None:
         """Generate samples at ``times``; latch the newest, queue all of them in the FIFO if enabled."""
         frames = self._sample_frames(times)
-        self.registers[M.SAMPLE.address:M.SAMPLE.address + M.SAMPLE.length] = frames[-1].tobytes()
-        M.INT_STATUS.RAW_DATA_RDY_INT.set(self.registers, 1)
+        self.registers[_SAMPLE_BYTES] = frames[-1].tobytes()
+        _RAW_DATA_RDY_INT.set(self.registers, 1)
         if self._fifo_enabled():
             self._push_fifo(self._fifo_bytes(frames))
 
     def _fifo_bytes(self, frames: np.ndarray) -> bytes:
         """The enabled parts of each frame, in register order (accel, temperature, gyro x, y, z)."""
-        columns = _fifo_columns(self.registers[M.FIFO_EN.address])
+        columns = _fifo_columns(self.registers[_FIFO_EN_ADDRESS])
         return frames[:, list(columns)].tobytes() if columns else b""
 
     def _push_fifo(self, data: bytes) -> None:
         self.fifo += data
         excess = len(self.fifo) - regs.FIFO_DEPTH_BYTES
         if excess > 0:
-            if M.CONFIG.FIFO_MODE.get(self.registers):
+            if _FIFO_MODE.get(self.registers):
                 del self.fifo[regs.FIFO_DEPTH_BYTES:]  # FIFO_MODE = 1: new data is dropped
             else:
                 del self.fifo[:excess]  # FIFO_MODE = 0: the oldest bytes are overwritten
             self._overflow()
 
     def _overflow(self) -> None:
-        M.INT_STATUS.FIFO_OFLOW_INT.set(self.registers, 1)
+        _FIFO_OFLOW_INT.set(self.registers, 1)
 
     def _scales(self) -> tuple[float, float, float, float]:
         """(accel LSB/g, gyro LSB/(°/s), accel bandwidth Hz, gyro bandwidth Hz) as configured."""
         r = self.registers
         key = bytes(r[_SCALES])
         if self._scales_cache is None or self._scales_cache[0] != key:
-            accel_range = _ACCEL_FS[M.ACCEL_CONFIG.ACCEL_FS_SEL.get(r)]
-            gyro_range = _GYRO_FS[M.GYRO_CONFIG.GYRO_FS_SEL.get(r)]
-            accel2 = M.ACCEL_CONFIG2
+            accel_range = _ACCEL_FS[_ACCEL_FS_SEL.get(r)]
+            gyro_range = _GYRO_FS[_GYRO_FS_SEL.get(r)]
             scales = (regs.ACCEL_SENSITIVITY_LSB_PER_G[accel_range], regs.GYRO_SENSITIVITY_LSB_PER_DPS[gyro_range],
-                      regs.accel_bandwidth_hz(accel2.A_DLPF_CFG.get(r), accel2.ACCEL_FCHOICE_B.get(r)),
-                      regs.gyro_bandwidth_hz(M.CONFIG.DLPF_CFG.get(r), M.GYRO_CONFIG.FCHOICE_B.get(r)))
+                      regs.accel_bandwidth_hz(_A_DLPF_CFG.get(r), _ACCEL_FCHOICE_B.get(r)),
+                      regs.gyro_bandwidth_hz(_DLPF_CFG.get(r), _GYRO_FCHOICE_B.get(r)))
             self._scales_cache = (key, scales)
         return self._scales_cache[1]
 
@@ -195,7 +226,7 @@ class EmulatedMPU9250(RegisterDevice):
         accel = self._counts(self.profile.accel, force_g, accel_lsb_per_g, accel_bw_hz)
         gyro = self._counts(self.profile.gyro, rate_dps, gyro_lsb_per_dps, gyro_bw_hz)
         temp = np.round((temp_c - regs.TEMPERATURE_OFFSET_C) * regs.TEMPERATURE_LSB_PER_C)
-        return M.SAMPLE.pack(accel, np.clip(temp, -32768, 32767), gyro)
+        return _SAMPLE.pack(accel, np.clip(temp, -32768, 32767), gyro)
 
     def _counts(self, model, truth: np.ndarray, lsb_per_unit: float, bandwidth_hz: float) -> np.ndarray:
         ideal = lsb_per_unit * (truth @ model.gain.T + model.offset)

@@ -26,7 +26,20 @@ import numpy as np
 from drivers import tcs34725_registers as regs
 from drivers.emulated.register_device import RegisterDevice
 
-M = regs.MAP
+# -- every register, field and value used below, bound when the module is imported: a misspelt
+# name fails the import, not the rare path (a wait time, an integration stopped) that uses it ---
+_ID_ADDRESS = regs.MAP.ID.address
+_ENABLE_ADDRESS = regs.MAP.ENABLE.address
+_ATIME_ADDRESS = regs.MAP.ATIME.address
+_WTIME_ADDRESS = regs.MAP.WTIME.address
+_RGBC = regs.MAP.RGBC  # clear, red, green, blue, little-endian uint16 from CDATAL
+
+_PON = regs.MAP.ENABLE.PON
+_AEN = regs.MAP.ENABLE.AEN
+_WEN = regs.MAP.ENABLE.WEN
+_WLONG = regs.MAP.CONFIG.WLONG
+_AGAIN = regs.MAP.CONTROL.AGAIN
+_AVALID = regs.MAP.STATUS.AVALID
 
 SPECTRUM_FRACTIONS = np.array([1.0, 0.36, 0.34, 0.26])  # clear, red, green, blue
 G2_PER_CLEAR = 0.136 * 0.36 + 0.34 - 0.444 * 0.26  # DN40's G″ for one clear count of this spectrum
@@ -48,8 +61,8 @@ class EmulatedTCS34725(RegisterDevice):
         self.chip_id = chip_id
         self._cycle_start: float | None = None  # when the current run of cycles began (AEN set)
         self._cycles_done = 0
-        super().__init__(M)
-        self.registers[M.ID.address] = chip_id
+        super().__init__(regs.MAP)
+        self.registers[_ID_ADDRESS] = chip_id
 
     def transaction(self, write: bytes, read_length: int, now: float) -> bytes:
         self.update(now)
@@ -66,30 +79,29 @@ class EmulatedTCS34725(RegisterDevice):
         return out
 
     def _running(self, enable_value: int) -> bool:
-        return bool(M.ENABLE.PON.decode(enable_value) and M.ENABLE.AEN.decode(enable_value))
+        return bool(_PON.decode(enable_value) and _AEN.decode(enable_value))
 
     def write_byte(self, address: int, value: int, now: float = 0.0) -> None:
-        enable = M.ENABLE
-        was_running = self._running(self.registers[enable.address])
+        was_running = self._running(self.registers[_ENABLE_ADDRESS])
         super().write_byte(address, value)
-        if address == enable.address:
+        if address == _ENABLE_ADDRESS:
             running = self._running(value)
             if running and not was_running:
                 self._cycle_start, self._cycles_done = now, 0
             elif not running:
                 self._cycle_start = None
-                M.STATUS.AVALID.set(self.registers, 0)  # AVALID cleared with AEN
+                _AVALID.set(self.registers, 0)  # AVALID cleared with AEN
 
     def _wait_s(self) -> float:
-        if not M.ENABLE.WEN.get(self.registers):
+        if not _WEN.get(self.registers):
             return 0.0
-        long = M.CONFIG.WLONG.get(self.registers)
-        return (256 - self.registers[M.WTIME.address]) * regs.CYCLE_MS / 1000.0 * (12 if long else 1)
+        long = _WLONG.get(self.registers)
+        return (256 - self.registers[_WTIME_ADDRESS]) * regs.CYCLE_MS / 1000.0 * (12 if long else 1)
 
     def update(self, now: float) -> None:
         if self._cycle_start is None:
             return
-        atime = self.registers[M.ATIME.address]
+        atime = self.registers[_ATIME_ADDRESS]
         integration_s = regs.integration_ms(atime) / 1000.0
         first_end = self._cycle_start + regs.POWER_ON_WAIT_S + integration_s
         if now < first_end:
@@ -103,12 +115,12 @@ class EmulatedTCS34725(RegisterDevice):
         self._cycles_done = done
 
     def _latch(self, t0: float, t1: float, atime: int) -> None:
-        gain = regs.GAINS[M.CONTROL.AGAIN.get(self.registers)]
+        gain = regs.GAINS[_AGAIN.get(self.registers)]
         lux = self.light.face_illuminance_lux(self.normal_body, t0, t1)
         signal = self.responsivity * lux * regs.counts_per_lux(atime, gain) / G2_PER_CLEAR
         counts = signal * SPECTRUM_FRACTIONS + self.dark_counts
         if self.noise_counts > 0:
             counts = counts + self.rng.normal(0.0, self.noise_counts, 4)
         counts = np.clip(np.round(counts), 0, regs.full_scale_counts(atime)).astype(int)
-        M.RGBC.set(self.registers, counts)
-        M.STATUS.AVALID.set(self.registers, 1)
+        _RGBC.set(self.registers, counts)
+        _AVALID.set(self.registers, 1)
