@@ -74,7 +74,8 @@ class AK8963:
         registers.write(self.bus, self.address, _CNTL1, _POWER_DOWN)
         self.clock.sleep(regs.MODE_SWITCH_WAIT_S)
         if mode != regs.MODE_POWER_DOWN:
-            registers.write(self.bus, self.address, _CNTL1, _MODE.encode(mode) | _OUTPUT_16_BIT.encode(int(bits == 16)))
+            value = _MODE.encode(mode) | _OUTPUT_16_BIT.encode(int(bits == 16))
+            registers.write(self.bus, self.address, _CNTL1, value)
             self.clock.sleep(regs.MODE_SWITCH_WAIT_S)
 
     def read_sensitivity_adjustment(self) -> tuple[int, int, int]:

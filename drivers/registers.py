@@ -8,7 +8,10 @@ in one burst; :mod:`drivers.register_values`). Everything is reached by attribut
 names are Python names, not strings: a name the map does not hold raises an
 ``AttributeError`` naming the chip and the nearest names, and a map whose own
 description is inconsistent (a word on an unmapped address, a self-clearing
-field that does not exist) fails when its module is imported.
+field that does not exist) fails when its module is imported. The drivers and twins
+bind what they use at the top of their modules (``_USER_CTRL = regs.MAP.USER_CTRL``,
+``_FIFO_RESET = _USER_CTRL.compose(FIFO_RST=1)``), so a misspelt name there fails the
+import too, not the rare path that uses it.
 
 One place decodes: the driver reads bytes off the bus and hands them to the
 map; the twin keeps its registers in a bytearray indexed by address and reads

@@ -7,8 +7,10 @@ auto-increment. Chips override the hooks for registers with side effects
 
 Every address is acknowledged: a write to an unmapped or read-only one is
 ignored and an unmapped one reads 0x00. The register file ``registers`` is a
-bytearray indexed by address, so the map's fields read and change it directly
-(``regs.MAP.CNTL1.MODE.get(self.registers)``, ``...set(self.registers, 0)``).
+bytearray indexed by address, so the map's fields read and change it directly: a
+chip binds the field at the top of its module (``_MODE = regs.MAP.CNTL1.MODE``, so a
+misspelt name fails the import) and calls ``_MODE.get(self.registers)``,
+``_MODE.set(self.registers, 0)``.
 """
 
 from __future__ import annotations
