@@ -33,7 +33,6 @@ _ACCEL_CONFIG2 = regs.MAP.ACCEL_CONFIG2
 _FIFO_EN = regs.MAP.FIFO_EN
 _INT_STATUS = regs.MAP.INT_STATUS
 _WHO_AM_I = regs.MAP.WHO_AM_I
-_FIFO_R_W_ADDRESS = regs.MAP.FIFO_R_W.address
 _FIFO_COUNT = regs.MAP.FIFO_COUNT  # the FIFO's byte count as the chip reports it, FIFO_COUNTH then L
 _SAMPLE = regs.MAP.SAMPLE  # the data registers' frame: accel, temperature, gyro
 _ACCEL, _TEMP, _GYRO = regs.MAP.ACCEL, regs.MAP.TEMP, regs.MAP.GYRO
@@ -62,9 +61,12 @@ _GYRO_FS = {v: k for k, v in regs.GYRO_RANGE_DPS_TO_FS_SEL.items()}
 _MAX_FIFO_FRAMES = regs.FIFO_DEPTH_BYTES // 2 + 1  # more samples than the FIFO could ever hold
 _TIMING = frozenset(r.address for r in (_SMPLRT_DIV, _CONFIG, _GYRO_CONFIG))  # they set the sample clock
 _SCALES = slice(_CONFIG.address, _ACCEL_CONFIG2.address + 1)  # CONFIG, GYRO_CONFIG, ACCEL_CONFIG, ACCEL_CONFIG2
+_SAMPLE_BYTES = slice(_SAMPLE.address, _SAMPLE.address + _SAMPLE.length)  # where the newest sample is latched
+
+# the addresses the per-byte paths compare against
+_FIFO_R_W_ADDRESS = regs.MAP.FIFO_R_W.address
 _INT_STATUS_ADDRESS = _INT_STATUS.address
 _FIFO_EN_ADDRESS = _FIFO_EN.address
-_SAMPLE_BYTES = slice(_SAMPLE.address, _SAMPLE.address + _SAMPLE.length)
 
 
 @functools.cache
