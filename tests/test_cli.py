@@ -2,8 +2,11 @@
 
 import json
 import os
+import select
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -150,27 +153,25 @@ def test_the_installed_console_script_runs_from_any_folder(tmp_path):
 
 
 def test_ctrl_c_at_a_prompt_ends_as_aborted_with_the_log_finished(tmp_path):
-    import signal
-    import time
-
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1]), "COLUMNS": "200"}
     proc = subprocess.Popen(BENCH + ["run", "six-position", "--emulate", "--capture-seconds", "1", "--out", "runs"],
                             cwd=tmp_path, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env=env)
     proc.stdin.write("\n")  # first position placed
     proc.stdin.flush()
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:  # wait until the second prompt is up
-        if (tmp_path / "runs").exists() and any((tmp_path / "runs").iterdir()):
-            run_dir = next((tmp_path / "runs").iterdir())
-            if (run_dir / "run.mcap").stat().st_size > 50_000:
-                break
-        time.sleep(0.05)
-    time.sleep(0.5)
+    seen, deadline = b"", time.monotonic() + 120
+    while b"Position 2 of 6" not in seen:  # the second prompt is up: the bench waits for the technician
+        ready, _, _ = select.select([proc.stdout], [], [], max(0.0, deadline - time.monotonic()))
+        chunk = os.read(proc.stdout.fileno(), 65536) if ready else b""
+        if not chunk:
+            proc.kill()
+            pytest.fail(f"the second prompt never came (stdout so far: {seen[-300:]!r})")
+        seen += chunk
+    (run_dir,) = (tmp_path / "runs").iterdir()
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 4, err
-    assert "Traceback" not in out + err
+    assert "Traceback" not in seen.decode(errors="replace") + out + err
     result = json.loads((run_dir / "result.json").read_text())
     assert result["outcome"] == "ABORTED" and result["aborted"] == "Ctrl-C pressed"
     from mcap.reader import make_reader
