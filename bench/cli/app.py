@@ -174,9 +174,7 @@ def cmd_run(args, console: Console) -> int:
     try:
         result = execute(setup)
     finally:
-        close = getattr(bench, "close", None)
-        if close is not None:
-            close()
+        bench.close()
     return _report_run(console, result)
 
 

@@ -98,9 +98,7 @@ def check_station(station: Station) -> list[CheckRow]:
             where = station.panel.port if station.panel else "emulated"
             _probe(rows, "light panel", where, panel_answer)
     finally:
-        close = getattr(bench, "close", None)
-        if close is not None:
-            close()
+        bench.close()
     return rows
 
 

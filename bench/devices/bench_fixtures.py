@@ -49,6 +49,9 @@ class BenchFixtures(Protocol):
         """The light panel as the fixture (fixtures.attitude_fixture.AttitudeFixture) the unit is set down on
         in ``poses`` (fixtures.attitude_fixture.Pose): by the technician's hands, or by the emulator."""
 
+    def close(self) -> None:
+        """Release what the bench opened (a real station's transport and panel port), whatever happened."""
+
 
 def station_lab_field(field_uT: Any) -> LabField | None:
     """The field a station's [lab] gives (µT, fixture frame), if it gives one."""
