@@ -18,19 +18,13 @@ from drivers.i2c import I2CBus, read_registers
 
 # -- every register, field and value used below, bound when the module is imported: a misspelt
 # name fails the import, not the rare path (a garbled status byte) that uses it -----------------
-_WIA = regs.MAP.WIA
-_ST1 = regs.MAP.ST1
-_ST2 = regs.MAP.ST2
-_CNTL1 = regs.MAP.CNTL1
+_WIA, _ST1, _ST2, _CNTL1 = regs.MAP.WIA, regs.MAP.ST1, regs.MAP.ST2, regs.MAP.CNTL1
 _ASA = (regs.MAP.ASAX, regs.MAP.ASAY, regs.MAP.ASAZ)  # the fuse ROM's sensitivity adjustment, x, y, z
 _H = regs.MAP.H  # HX, HY, HZ, little-endian int16 on the chip's own axes
 
-_DRDY = _ST1.DRDY
-_DOR = _ST1.DOR
-_BITM = _ST2.BITM
-_HOFL = _ST2.HOFL
-_MODE = _CNTL1.MODE
-_OUTPUT_16_BIT = _CNTL1.BIT
+_DRDY, _DOR = _ST1.DRDY, _ST1.DOR
+_BITM, _HOFL = _ST2.BITM, _ST2.HOFL
+_MODE, _OUTPUT_16_BIT = _CNTL1.MODE, _CNTL1.BIT
 
 _POWER_DOWN = _CNTL1.compose(MODE=regs.MODE_POWER_DOWN)
 

@@ -26,23 +26,19 @@ OVERFLOW_UT = 4912.0
 
 # -- every register, field and value used below, bound when the module is imported: a misspelt
 # name fails the import, not the rare path (a soft reset, a self-test) that uses it -------------
-_WIA_ADDRESS = regs.MAP.WIA.address
-_ST1_ADDRESS = regs.MAP.ST1.address
-_ST2_ADDRESS = regs.MAP.ST2.address
-_CNTL1_ADDRESS = regs.MAP.CNTL1.address
+_ST1, _ST2, _CNTL1 = regs.MAP.ST1, regs.MAP.ST2, regs.MAP.CNTL1
+_WIA_ADDRESS, _ST1_ADDRESS = regs.MAP.WIA.address, _ST1.address
+_ST2_ADDRESS, _CNTL1_ADDRESS = _ST2.address, _CNTL1.address
 _ASA = (regs.MAP.ASAX.address, regs.MAP.ASAY.address, regs.MAP.ASAZ.address)  # the fuse ROM's adjustment, x, y, z
 _H = regs.MAP.H  # HX, HY, HZ, little-endian int16 on the chip's own axes
 _H_ADDRESSES = _H.addresses
 
-_DRDY = regs.MAP.ST1.DRDY
-_DOR = regs.MAP.ST1.DOR
-_BITM = regs.MAP.ST2.BITM
-_HOFL = regs.MAP.ST2.HOFL
-_MODE = regs.MAP.CNTL1.MODE
-_OUTPUT_16_BIT = regs.MAP.CNTL1.BIT
+_DRDY, _DOR = _ST1.DRDY, _ST1.DOR
+_BITM, _HOFL = _ST2.BITM, _ST2.HOFL
+_MODE, _OUTPUT_16_BIT = _CNTL1.MODE, _CNTL1.BIT
 _SRST = regs.MAP.CNTL2.SRST
 
-_ST1_CLEAR = regs.MAP.ST1.compose()  # DRDY and DOR down
+_ST1_CLEAR = _ST1.compose()  # DRDY and DOR down
 
 
 class FieldTruth(Protocol):

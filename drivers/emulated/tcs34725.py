@@ -28,18 +28,13 @@ from drivers.emulated.register_device import RegisterDevice
 
 # -- every register, field and value used below, bound when the module is imported: a misspelt
 # name fails the import, not the rare path (a wait time, an integration stopped) that uses it ---
-_ID_ADDRESS = regs.MAP.ID.address
-_ENABLE_ADDRESS = regs.MAP.ENABLE.address
-_ATIME_ADDRESS = regs.MAP.ATIME.address
-_WTIME_ADDRESS = regs.MAP.WTIME.address
+_ENABLE = regs.MAP.ENABLE
+_ID_ADDRESS, _ENABLE_ADDRESS = regs.MAP.ID.address, _ENABLE.address
+_ATIME_ADDRESS, _WTIME_ADDRESS = regs.MAP.ATIME.address, regs.MAP.WTIME.address
 _RGBC = regs.MAP.RGBC  # clear, red, green, blue, little-endian uint16 from CDATAL
 
-_PON = regs.MAP.ENABLE.PON
-_AEN = regs.MAP.ENABLE.AEN
-_WEN = regs.MAP.ENABLE.WEN
-_WLONG = regs.MAP.CONFIG.WLONG
-_AGAIN = regs.MAP.CONTROL.AGAIN
-_AVALID = regs.MAP.STATUS.AVALID
+_PON, _AEN, _WEN = _ENABLE.PON, _ENABLE.AEN, _ENABLE.WEN
+_WLONG, _AGAIN, _AVALID = regs.MAP.CONFIG.WLONG, regs.MAP.CONTROL.AGAIN, regs.MAP.STATUS.AVALID
 
 SPECTRUM_FRACTIONS = np.array([1.0, 0.36, 0.34, 0.26])  # clear, red, green, blue
 G2_PER_CLEAR = 0.136 * 0.36 + 0.34 - 0.444 * 0.26  # DN40's G″ for one clear count of this spectrum
