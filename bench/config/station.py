@@ -108,12 +108,9 @@ def _unit(root: Table) -> UnitWiring | None:
     if not root.has("unit"):
         return None
     t = root.table("unit")
-    faces = []
-    for f in t.tables("face"):
-        faces.append(FaceWiring(f.string("face", required=True), read_unit_vector(f, "normal_body"),
-                                f.integer("mux_channel", required=True, low=0, high=7),
-                                _part(f, "part", LightSensor, DEFAULT_LIGHT_PART)))
-        f.done()
+    faces = t.each("face", lambda f: FaceWiring(f.string("face", required=True), read_unit_vector(f, "normal_body"),
+                                                f.integer("mux_channel", required=True, low=0, high=7),
+                                                _part(f, "part", LightSensor, DEFAULT_LIGHT_PART)))
     if len({f.mux_channel for f in faces}) != len(faces):
         raise ConfigError(f"{t.source}: two [[unit.face]] entries share a mux_channel; each needs its own")
     wiring = UnitWiring(t.integer("imu_address", 0x68, low=0x08, high=0x77),
@@ -128,10 +125,7 @@ def _panel(root: Table) -> PanelConfig | None:
     if not root.has("light_panel"):
         return None
     t = root.table("light_panel")
-    lamps = []
-    for lamp in t.tables("lamp"):
-        lamps.append(read_unit_vector(lamp, "direction_fixture"))
-        lamp.done()
+    lamps = t.each("lamp", lambda lamp: read_unit_vector(lamp, "direction_fixture"))
     panel = PanelConfig(t.string("port", required=True), read_rotation(t, "body_from_fixture"), tuple(lamps))
     t.done()
     return panel

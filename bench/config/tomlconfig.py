@@ -11,14 +11,16 @@ from __future__ import annotations
 import math
 import stat
 import tomllib
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
 from bench.errors import ConfigError
 
 IDENTITY_3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+T = TypeVar("T")
 MAX_CONFIG_BYTES = 1024 * 1024  # 1 MiB: a profile, station, limit or calibration file is a few kilobytes
 
 
@@ -69,6 +71,20 @@ def load_toml(path: str | Path, what: str) -> dict[str, Any]:
                           "configuration needs more than a few levels") from None
 
 
+def _is_number(value: Any) -> bool:
+    """A finite TOML number (a bool is not one, though Python counts it as an int)."""
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+
+
+def _is_list(value: Any, length: int) -> bool:
+    return isinstance(value, list) and len(value) == length
+
+
+def _is_numbers(value: Any, length: int) -> bool:
+    """A list of ``length`` finite numbers (a vector, a matrix's row)."""
+    return _is_list(value, length) and all(_is_number(v) for v in value)
+
+
 class Table:
     """One TOML table being read. Call :meth:`done` when finished to reject unknown keys."""
 
@@ -97,6 +113,13 @@ class Table:
             return None
         return self.data[name]
 
+    def _checked(self, name: str, required: bool, ok: Callable[[Any], bool], what: str) -> Any:
+        """The key's value if present (None if absent), refused unless ``ok(value)``: "must be {what}"."""
+        value = self._take(name, required)
+        if value is not None and not ok(value):
+            raise self._fail(name, f"must be {what}, not {value!r}")
+        return value
+
     def table(self, name: str, required: bool = False) -> Table:
         value = self._take(name, required)
         if value is None:
@@ -104,6 +127,14 @@ class Table:
         if not isinstance(value, dict):
             raise self._fail(name, f"must be a table, not {type(value).__name__}")
         return Table(value, self.source, self.key(name))
+
+    def each(self, name: str, read: Callable[[Table], T]) -> list[T]:
+        """An array of tables (``[[name]]``), each read by ``read`` and then checked for unknown keys."""
+        items = []
+        for t in self.tables(name):
+            items.append(read(t))
+            t.done()
+        return items
 
     def tables(self, name: str) -> list[Table]:
         """An array of tables (``[[name]]``)."""
@@ -122,28 +153,18 @@ class Table:
         return dict(value)
 
     def boolean(self, name: str, default: bool | None = None, required: bool = False) -> bool | None:
-        value = self._take(name, required)
-        if value is None:
-            return default
-        if not isinstance(value, bool):
-            raise self._fail(name, f"must be true or false, not {value!r}")
-        return value
+        value = self._checked(name, required, lambda v: isinstance(v, bool), "true or false")
+        return default if value is None else value
 
     def string(self, name: str, default: str | None = None, required: bool = False) -> str | None:
-        value = self._take(name, required)
-        if value is None:
-            return default
-        if not isinstance(value, str):
-            raise self._fail(name, f"must be a string, not {value!r}")
-        return value
+        value = self._checked(name, required, lambda v: isinstance(v, str), "a string")
+        return default if value is None else value
 
     def number(self, name: str, default: float | None = None, required: bool = False,
                low: float | None = None, high: float | None = None) -> float | None:
-        value = self._take(name, required)
+        value = self._checked(name, required, _is_number, "a finite number")
         if value is None:
             return default
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise self._fail(name, f"must be a finite number, not {value!r}")
         if low is not None and value < low:
             raise self._fail(name, f"must be at least {low}, not {value!r}")
         if high is not None and value > high:
@@ -152,37 +173,23 @@ class Table:
 
     def integer(self, name: str, default: int | None = None, required: bool = False,
                 low: int | None = None, high: int | None = None) -> int | None:
-        value = self._take(name, required)
+        value = self._checked(name, required, lambda v: isinstance(v, int) and not isinstance(v, bool),
+                              "a whole number")
         if value is None:
             return default
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise self._fail(name, f"must be a whole number, not {value!r}")
         if (low is not None and value < low) or (high is not None and value > high):
             raise self._fail(name, f"must be within {low}..{high}, not {value!r}")
         return value
 
     def vector(self, name: str, length: int, default: list[float] | None = None) -> list[float] | None:
-        value = self._take(name, False)
-        if value is None:
-            return default
-        if (not isinstance(value, list) or len(value) != length
-                or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
-                       for v in value)):
-            raise self._fail(name, f"must be a list of {length} numbers, not {value!r}")
-        return [float(v) for v in value]
+        value = self._checked(name, False, lambda v: _is_numbers(v, length), f"a list of {length} numbers")
+        return default if value is None else [float(v) for v in value]
 
     def matrix(self, name: str, rows: int, cols: int,
                default: list[list[float]] | None = None) -> list[list[float]] | None:
-        value = self._take(name, False)
-        if value is None:
-            return default
-        ok = isinstance(value, list) and len(value) == rows and all(
-            isinstance(r, list) and len(r) == cols
-            and all(not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v) for v in r)
-            for r in value)
-        if not ok:
-            raise self._fail(name, f"must be a {rows}x{cols} list of lists of numbers, not {value!r}")
-        return [[float(v) for v in r] for r in value]
+        value = self._checked(name, False, lambda m: _is_list(m, rows) and all(_is_numbers(r, cols) for r in m),
+                              f"a {rows}x{cols} list of lists of numbers")
+        return default if value is None else [[float(v) for v in r] for r in value]
 
     def done(self) -> None:
         unknown = sorted(set(self.data) - self._used)
