@@ -2,16 +2,15 @@
 
 import json
 import os
-import select
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
 from bench.cli.app import main
+from tests.stdout_wait import read_until
 
 BENCH = [sys.executable, "-m", "bench"]
 
@@ -159,19 +158,12 @@ def test_ctrl_c_at_a_prompt_ends_as_aborted_with_the_log_finished(tmp_path):
                             text=True, env=env)
     proc.stdin.write("\n")  # first position placed
     proc.stdin.flush()
-    seen, deadline = b"", time.monotonic() + 120
-    while b"Position 2 of 6" not in seen:  # the second prompt is up: the bench waits for the technician
-        ready, _, _ = select.select([proc.stdout], [], [], max(0.0, deadline - time.monotonic()))
-        chunk = os.read(proc.stdout.fileno(), 65536) if ready else b""
-        if not chunk:
-            proc.kill()
-            pytest.fail(f"the second prompt never came (stdout so far: {seen[-300:]!r})")
-        seen += chunk
+    seen = read_until(proc, "Position 2 of 6", 120)  # the second prompt is up: the bench waits for the technician
     (run_dir,) = (tmp_path / "runs").iterdir()
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 4, err
-    assert "Traceback" not in seen.decode(errors="replace") + out + err
+    assert "Traceback" not in seen + out + err
     result = json.loads((run_dir / "result.json").read_text())
     assert result["outcome"] == "ABORTED" and result["aborted"] == "Ctrl-C pressed"
     from mcap.reader import make_reader

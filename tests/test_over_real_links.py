@@ -50,14 +50,25 @@ def place_the_unit_six_times(bench, emulator):
         bench.answer()
 
 
+def six_position(tmp_path, emulator, serial, *more):
+    """A six-position run on the emulator's station, its serial number ``serial``, with ``more`` arguments."""
+    return Bench(tmp_path, ["run", "six-position", "--station", str(emulator.station), "--serial", serial, *more,
+                            "--out", "runs"])
+
+
+def assert_named_without_traceback(bench, words):
+    """The bench's output names the problem in ``words``, as a sentence and not a traceback."""
+    text = "\n".join(bench.out.seen)
+    assert words in text and "Traceback" not in text
+
+
 def run_dirs(path):
     return sorted(p for p in path.iterdir() if p.is_dir())
 
 
 def test_six_position_over_each_bridge_driven_in_two_processes(tmp_path, bridged):
     emulator = bridged
-    bench = Bench(tmp_path, ["run", "six-position", "--station", str(emulator.station), "--serial", "PTY-1",
-                             "--capture-seconds", "1", "--out", "runs"])
+    bench = six_position(tmp_path, emulator, "PTY-1", "--capture-seconds", "1")
     place_the_unit_six_times(bench, emulator)
     assert bench.finish(300) == 0, "\n".join(bench.out.seen[-20:])
     (run_dir,) = run_dirs(tmp_path / "runs")
@@ -80,8 +91,7 @@ def test_sun_vector_over_each_bridge_and_the_panel_pty(tmp_path, bridged):
 
 
 def test_a_unit_that_stops_answering_over_the_pty_is_an_error_with_the_log_kept(tmp_path, emulator):
-    bench = Bench(tmp_path, ["run", "six-position", "--station", str(emulator.station), "--serial", "PTY-3",
-                             "--capture-seconds", "1", "--out", "runs"])
+    bench = six_position(tmp_path, emulator, "PTY-3", "--capture-seconds", "1")
     bench.out.wait_for("Position 1 of 6: +Z up.")
     emulator.command("pose +Z up")
     bench.answer()
@@ -89,22 +99,19 @@ def test_a_unit_that_stops_answering_over_the_pty_is_an_error_with_the_log_kept(
     emulator.command("stop")
     bench.answer()
     assert bench.finish() == 3
-    text = "\n".join(bench.out.seen)
-    assert "I2C communication failed at address 0x68" in text and "Traceback" not in text
+    assert_named_without_traceback(bench, "I2C communication failed at address 0x68")
     (run_dir,) = run_dirs(tmp_path / "runs")
     result = json.loads((run_dir / "result.json").read_text())
     assert result["outcome"] == "ERROR" and result["steps"][1]["outcome"] == "PASS"
 
 
 def test_an_unplugged_bus_pirate_is_an_error_naming_it(tmp_path, emulator):
-    bench = Bench(tmp_path, ["run", "six-position", "--station", str(emulator.station), "--serial", "PTY-4",
-                             "--capture-seconds", "1", "--out", "runs"])
+    bench = six_position(tmp_path, emulator, "PTY-4", "--capture-seconds", "1")
     bench.out.wait_for("Position 1 of 6: +Z up.")
     emulator.command("disconnect buspirate")
     bench.answer()
     assert bench.finish() == 3
-    text = "\n".join(bench.out.seen)
-    assert "disconnected" in text and "Traceback" not in text
+    assert_named_without_traceback(bench, "disconnected")
 
 
 def test_a_port_in_use_is_reported_busy(tmp_path, emulator):
@@ -112,8 +119,7 @@ def test_a_port_in_use_is_reported_busy(tmp_path, emulator):
 
     holder = serial.serial_for_url(emulator.paths["buspirate"], exclusive=True)
     try:
-        bench = Bench(tmp_path, ["run", "six-position", "--station", str(emulator.station), "--serial", "X",
-                                 "--out", "runs"])
+        bench = six_position(tmp_path, emulator, "X")
         assert bench.finish() == 3
         assert "is busy" in "\n".join(bench.out.seen)
     finally:
@@ -152,13 +158,11 @@ def test_record_over_the_bus_pirate_accounts_for_every_sample(tmp_path, emulator
 def test_a_wrong_chip_over_the_pty_is_an_error_naming_it(tmp_path):
     emu = Emulator(tmp_path, four_lamp_profile(tmp_path), ["--who-am-i", "0x70"], serve=("buspirate",))
     try:
-        bench = Bench(tmp_path, ["run", "six-position", "--station", str(emu.station), "--serial", "W",
-                                 "--out", "runs"])
+        bench = six_position(tmp_path, emu, "W")
         assert bench.finish() == 3
     finally:
         emu.stop()
-    text = "\n".join(bench.out.seen)
-    assert "answered WHO_AM_I = 0x70 (an MPU-6500)" in text and "Traceback" not in text
+    assert_named_without_traceback(bench, "answered WHO_AM_I = 0x70 (an MPU-6500)")
 
 
 def test_lost_serial_bytes_are_survived_by_resynchronising(tmp_path):

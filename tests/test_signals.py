@@ -19,6 +19,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.stdout_wait import read_until
+
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "COLUMNS": "200", "PYTHONPATH": str(ROOT)}
 RUN = ["run", "six-position", "--emulate", "--auto", "--seed", "1", "--quiet", "--out", "runs"]
@@ -105,20 +107,17 @@ def test_ctrl_c_while_the_command_loads_is_one_sentence_and_exit_4(tmp_path):
     assert run_folder(tmp_path) is None  # nothing half made
 
 
-def test_sigterm_during_a_run_aborts_it_naming_the_signal_with_a_finished_log(tmp_path):
-    proc = start(RUN, tmp_path)
-    wait_for(file_in_run(tmp_path, "run.mcap", 20_000), proc, "a run log with samples")
-    proc.send_signal(signal.SIGTERM)
+@pytest.mark.parametrize("args, log_bytes, under_way, sig", [
+    (RUN, 20_000, "a run log with samples", signal.SIGTERM),
+    (RECORD, 200_000, "a recording under way", signal.SIGHUP),
+], ids=["sigterm-during-a-run", "sighup-during-a-recording"])
+def test_a_signal_while_logging_aborts_naming_the_signal_with_a_finished_log(tmp_path, args, log_bytes, under_way,
+                                                                             sig):
+    proc = start(args, tmp_path)
+    wait_for(file_in_run(tmp_path, "run.mcap", log_bytes), proc, under_way)
+    proc.send_signal(sig)
     code, out, err = finish(proc)
-    assert_aborted_with_finished_log(tmp_path, code, out, err, "SIGTERM")
-
-
-def test_sighup_during_a_recording_aborts_it_naming_the_signal_with_a_finished_log(tmp_path):
-    proc = start(RECORD, tmp_path)
-    wait_for(file_in_run(tmp_path, "run.mcap", 200_000), proc, "a recording under way")
-    proc.send_signal(signal.SIGHUP)
-    code, out, err = finish(proc)
-    assert_aborted_with_finished_log(tmp_path, code, out, err, "SIGHUP")
+    assert_aborted_with_finished_log(tmp_path, code, out, err, sig.name)
 
 
 def test_ctrl_c_twice_while_the_reports_are_written_keeps_the_verdict_and_every_report(tmp_path):
@@ -208,27 +207,12 @@ def test_a_ctrl_c_handled_while_modules_load_does_not_become_exit_130_under_pyth
     assert proc.returncode == 4, proc.stderr
 
 
-def read_until(proc: subprocess.Popen, words: str) -> str:
-    """stdout (raw bytes, no buffering on our side) until ``words`` appear; fail after TIMEOUT_S."""
-    import select
-
-    seen, deadline = b"", time.monotonic() + TIMEOUT_S
-    while words.encode() not in seen:
-        ready, _, _ = select.select([proc.stdout], [], [], max(0.0, deadline - time.monotonic()))
-        chunk = os.read(proc.stdout.fileno(), 65536) if ready else b""
-        if not chunk:
-            proc.kill()
-            pytest.fail(f"'{words}' never came on stdout (got {seen[-300:]!r})")
-        seen += chunk
-    return seen.decode(errors="replace")
-
-
 def test_sighup_while_the_technician_is_asked_aborts_naming_it(tmp_path):
     # the question reaches a pipe before the bench waits (an SSH session's output is not a terminal either)
     proc = subprocess.Popen([sys.executable, "-m", "bench", "run", "six-position", "--emulate", "--out", "runs"],
                             cwd=tmp_path, env=ENV, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE)
-    read_until(proc, "[abort to stop]")
+    read_until(proc, "[abort to stop]", TIMEOUT_S)
     proc.send_signal(signal.SIGHUP)
     out, err = proc.communicate(timeout=TIMEOUT_S)
     assert_aborted_with_finished_log(tmp_path, proc.returncode, out.decode(), err.decode(), "SIGHUP")
