@@ -14,7 +14,6 @@ from collections.abc import Callable, Iterator, Mapping
 from importlib.metadata import entry_points
 from typing import Any
 
-from bench.errors import ConfigError
 from bench.run.descriptor import ProcedureDescriptor, unknown_procedure
 
 ENTRY_POINT_GROUP = "adcs_bench.procedures"
@@ -22,22 +21,35 @@ BUILT_IN = ("six_position", "sun_vector", "attitude_check", "record")  # subpack
 
 _registered: dict[str, ProcedureDescriptor] = {}
 _discovered: list[bool] = []  # set once the built-in and installed descriptors are in
+_problems: list[str] = []  # installed plugins left out, each in one sentence (the CLI shows them as warnings)
 
 
 def _discover() -> None:
-    """The built-in descriptors, then the installed ones (a broken plugin is an error naming it)."""
+    """The built-in descriptors, then the installed ones. A broken plugin is left out with a sentence naming
+    it (:func:`problems`): one bad package must not stop the bench, nor `bench log` reading old logs."""
     for package in BUILT_IN:
         _add(importlib.import_module(f"{__name__}.{package}").DESCRIPTOR)
     for point in entry_points(group=ENTRY_POINT_GROUP):
+        where = f"the procedure plugin {point.name!r} ({point.value})"
         try:
             descriptor = point.load()
         except Exception as exc:  # a plugin's own bug: name it, in one sentence
-            raise ConfigError(f"the procedure plugin {point.name!r} ({point.value}) cannot be loaded: "
-                              f"{type(exc).__name__}: {exc}") from None
+            _problems.append(f"{where} cannot be loaded ({type(exc).__name__}: {exc}) and was left out: fix or "
+                             "uninstall it")
+            continue
         if not isinstance(descriptor, ProcedureDescriptor):
-            raise ConfigError(f"the procedure plugin {point.name!r} ({point.value}) is not a ProcedureDescriptor")
-        if descriptor.name not in _registered:
+            _problems.append(f"{where} is not a ProcedureDescriptor and was left out: fix or uninstall it")
+        elif descriptor.name in _registered:
+            _problems.append(f"{where} names {descriptor.name!r}, which another procedure already has, and was "
+                             "left out: rename it")
+        else:
             _add(descriptor)
+
+
+def problems() -> list[str]:
+    """The installed plugins that were left out, and why (empty when all loaded)."""
+    _all()
+    return list(_problems)
 
 
 def _add(descriptor: ProcedureDescriptor) -> None:

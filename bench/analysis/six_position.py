@@ -1,4 +1,4 @@
-"""The seed's six-position accelerometer calibration.
+"""The seed's accelerometer calibration from six static positions (its Table 1).
 
 The model (seed, "Example: Calibrating the accelerometer") maps raw counts to
 calibrated acceleration in g with 12 parameters ACC10..ACC33:

@@ -1,4 +1,4 @@
-"""Coarse sun sensing from light sensors on the faces of the satellite (the seed's sun-vector model).
+"""Coarse sun sensing from light sensors on the faces of the satellite (the seed's model of the sun vector).
 
 A face with unit normal n_i (body frame) under a distant lamp of direction u
 (unit, body frame) reads, after the dark frame is subtracted and its

@@ -18,6 +18,7 @@ from bench import __version__
 from bench.cli.procedure_options import (
     BenchParser,
     add_options,
+    changed_flags,
     emulation_only_flags,
     emulation_only_names,
     options_from_args,
@@ -157,7 +158,8 @@ def _ask_serial(operator) -> str:
 
 def cmd_procedures(console: Console) -> int:
     for d in procedures.all():
-        console.print(f"{d.name:<16} {d.summary}", markup=False, highlight=False)
+        also = f" (also 'bench {d.alias}')" if d.alias else ""
+        console.print(f"{d.name:<16} {d.summary}{also}", markup=False, highlight=False)
     return 0
 
 
@@ -250,6 +252,12 @@ def cmd_replay(args, console: Console, descriptor) -> int:
     with signals_live():
         if args.emulate or args.station or args.profile:
             raise ConfigError("--replay takes the run from its log: leave out --emulate, --station and --profile")
+        given = changed_flags(descriptor, options_from_args(descriptor, args))
+        given += [flag for flag, value in (("--seed", args.seed), ("--serial", args.serial)) if value is not None]
+        given += ["--auto"] if args.auto else []
+        if given:
+            raise ConfigError(f"--replay runs the procedure with the options its log recorded: leave out "
+                              f"{', '.join(given)}")
         setup, recording = replay_setup(args.replay, descriptor, args.out, None if args.quiet else console)
     result = execute(setup)
     code = _report_run(console, result)
@@ -346,6 +354,8 @@ def main(argv: list[str] | None = None) -> int:
     args = None
     try:
         parser = _build_parser()
+        for problem in procedures.problems():  # a broken plugin is left out, said once, and the rest works
+            _tell(err, f"warning: {problem}")
         args = parser.parse_args(argv)
         _check_common(args)
         return _dispatch(args, parser, console)

@@ -80,6 +80,13 @@ def options_from_args(descriptor: ProcedureDescriptor, args: argparse.Namespace)
     return descriptor.options(**values)
 
 
+def changed_flags(descriptor: ProcedureDescriptor, options: Any) -> list[str]:
+    """The flags whose values in ``options`` differ from the procedure's defaults (what the user gave)."""
+    defaults = descriptor.default_options()
+    return [f.metadata["flag"] for f in option_fields(descriptor.options)
+            if getattr(options, f.name) != getattr(defaults, f.name)]
+
+
 def emulation_only_flags(descriptor: ProcedureDescriptor, options: Any) -> list[str]:
     """The emulation-only flags ``options`` sets (refused on a real station)."""
     return [f.metadata["flag"] for f in option_fields(descriptor.options)

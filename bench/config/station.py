@@ -186,6 +186,8 @@ def load_station(path: str | Path, procedures: Collection[str] | None = None,
     station = Station(str(path), name, operator, bus, unit or UnitWiring(), panel, limits, lab_field_uT, settings)
     if bus.emulated and unit is None:
         station = replace(station, unit=station.emulation_profile().wiring())
+    elif bus.emulated and not unit.faces:  # [unit] names addresses or parts; the faces stay the profile's
+        station = replace(station, unit=replace(unit, faces=station.emulation_profile().wiring().faces))
     if not bus.emulated and panel is not None and panel.port == "emulated":
         raise ConfigError(f"{path}: key 'light_panel.port' can be \"emulated\" only with bus.transport = "
                           "\"emulated\"")

@@ -8,6 +8,7 @@ rotations every file holds are read here too, checked once.
 
 from __future__ import annotations
 
+import difflib
 import math
 import stat
 import tomllib
@@ -109,7 +110,9 @@ class Table:
         self._used.add(name)
         if name not in self.data:
             if required:
-                raise self._fail(name, "is required but missing")
+                near = difflib.get_close_matches(name, [k for k in self.data if isinstance(k, str)], n=1, cutoff=0.7)
+                hint = f" (is '{self.key(near[0])}' a misspelling of it?)" if near else ""
+                raise self._fail(name, f"is required but missing{hint}")
             return None
         return self.data[name]
 

@@ -122,8 +122,12 @@ def reanalyze(path: str | Path, lookup: Callable[[str], ProcedureDescriptor | No
     result = messages["/result"][-1]
     procedure = result["procedure"]
     descriptor = lookup(procedure)
-    if descriptor is None or descriptor.reanalyse is None:
-        raise LogError(f"{path} is a {procedure!r} run, which has no analysis to re-run")
+    if descriptor is None:
+        raise LogError(f"{path} is a {procedure!r} run, a procedure this bench does not have: install the "
+                       "package that provides it to re-analyse the log")
+    if descriptor.reanalyse is None:
+        raise LogError(f"{path} is a {procedure!r} run, which has no analysis to re-run (it records; "
+                       "'bench log export' and 'bench log plot' show what it recorded)")
     try:
         values = descriptor.reanalyse(messages, path)
     except (KeyError, IndexError, ValueError, TypeError, ArithmeticError) as exc:

@@ -21,7 +21,7 @@ class RecordOptions:
 DESCRIPTOR = in_folder(
     __package__, ("build", "check", "rebuild"),
     name="record",
-    summary="Streaming capture of IMU (FIFO), magnetometer and light sensors into an MCAP log (also 'bench record')",
+    summary="Streaming capture of IMU (FIFO), magnetometer and light sensors into an MCAP log",
     options=RecordOptions,
     key_results=("record.imu_dropped_samples", "record.imu_rate_error_pct"),
     alias="record",

@@ -66,3 +66,33 @@ NAMES = ("six-position", "sun-vector", "attitude-check", "\"record\"", "import p
 def test_the_framework_names_no_procedure(module):
     text = (FRAMEWORK / module).read_text()
     assert not [n for n in NAMES if n in text]
+
+
+class _Point:
+    """An installed entry point as importlib.metadata gives it."""
+
+    def __init__(self, name, load):
+        self.name, self.value, self.load = name, f"{name}_pkg:DESCRIPTOR", load
+
+
+def _broken():
+    raise RuntimeError("boom")
+
+
+def test_a_broken_or_clashing_plugin_is_left_out_with_a_warning_and_the_bench_still_works(monkeypatch, capsys):
+    import procedures
+    from bench.cli.app import main
+
+    clash = procedures.get("six-position")
+    points = [_Point("broken", _broken), _Point("clash", lambda: clash), _Point("odd", lambda: object())]
+    monkeypatch.setattr(procedures, "entry_points", lambda group: points)
+    monkeypatch.setattr(procedures, "_registered", {})
+    monkeypatch.setattr(procedures, "_discovered", [])
+    monkeypatch.setattr(procedures, "_problems", [])
+    assert main(["procedures"]) == 0
+    out, err = capsys.readouterr()
+    assert "six-position" in out and "record" in out  # the built-in procedures are all there
+    assert "warning: the procedure plugin 'broken' (broken_pkg:DESCRIPTOR) cannot be loaded (RuntimeError: boom)" in err
+    assert "'clash'" in err and "which another procedure already has" in err
+    assert "'odd'" in err and "is not a ProcedureDescriptor" in err
+    assert "Traceback" not in err

@@ -88,3 +88,16 @@ def test_the_replayed_log_is_itself_a_complete_log(tmp_path):
     run = json.loads((result.run_dir / "result.json").read_text())
     assert run["station"]["name"].startswith("replay of")
     assert Path(result.run_dir).parent == tmp_path
+
+
+@pytest.mark.parametrize("extra, named", [(["--capture-seconds", "3"], "--capture-seconds"),
+                                          (["--seed", "3"], "--seed"), (["--auto"], "--auto"),
+                                          (["--serial", "X", "--seed", "2"], "--seed, --serial")])
+def test_options_given_with_a_replay_are_refused_not_ignored(tmp_path, capsys, extra, named):
+    from bench.cli.app import main
+
+    log = LOGS / "six_position_emulated_crc.mcap"
+    assert main(["run", "six-position", "--replay", str(log), "--out", str(tmp_path / "out"), *extra]) == 2
+    err = capsys.readouterr().err
+    assert "runs the procedure with the options its log recorded" in err and f"leave out {named}" in err
+    assert not (tmp_path / "out").exists()  # refused before anything was written

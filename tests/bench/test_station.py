@@ -37,6 +37,8 @@ GOOD_BUS = '[station]\nname = "s"\n[bus]\ntransport = "buspirate"\nport = "/dev/
 
 @pytest.mark.parametrize("text, words", [
     ('[bus]\ntransport = "emulated"\n', "key 'station' is required but missing"),
+    ('[station]\nname = "s"\n[bus]\ntransprot = "emulated"\n',
+     "key 'bus.transport' is required but missing (is 'bus.transprot' a misspelling of it?)"),
     ('[station]\nname = "s"\n', "key 'bus' is required but missing"),
     ('[station]\nname = "s"\n[bus]\ntransport = "usb"\n', "key 'bus.transport' must be one of"),
     ('[station]\nname = "s"\n[bus]\ntransport = "buspirate"\n', "key 'bus.port' is required but missing"),
@@ -159,3 +161,10 @@ def test_a_bus_option_the_can_interface_refuses_is_a_configuration_error(tmp_pat
                        'channel = "/dev/null"\n[bus.options]\nsleep_after_open = "x"\n')
     with pytest.raises(ConfigError, match=r"\[bus.options\] are not what python-can's 'slcan' interface takes"):
         open_transport(load_station(station))
+
+
+def test_an_emulated_station_naming_only_parts_keeps_the_profiles_faces(tmp_path):
+    path = tmp_path / "station.toml"
+    path.write_text((DATA_DIR / "stations" / "emulated.toml").read_text() + '\n[unit]\nimu_part = "mpu9250"\n')
+    unit = load_station(path).unit
+    assert unit.imu_part == "mpu9250" and [f.name for f in unit.faces] == ["+X", "-X", "+Y", "-Y", "+Z", "-Z"]
