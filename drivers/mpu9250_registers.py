@@ -17,7 +17,6 @@ KNOWN_WHO_AM_I = {0x70: "MPU-6500", 0x71: "MPU-9250", 0x73: "MPU-9255", 0x68: "M
 
 DATA_START = 0x3B  # ACCEL_XOUT_H; 14 bytes: accel x,y,z, temperature, gyro x,y,z (big-endian int16)
 FIFO_DEPTH_BYTES = 512
-FIFO_EMPTY_READ = 0xFF  # the byte FIFO_R_W reads while the FIFO is empty
 
 ACCEL_RANGE_G_TO_FS_SEL = {2: 0, 4: 1, 8: 2, 16: 3}
 ACCEL_SENSITIVITY_LSB_PER_G = {2: 16384.0, 4: 8192.0, 8: 4096.0, 16: 2048.0}

@@ -30,6 +30,7 @@ _ST1, _ST2, _CNTL1 = regs.MAP.ST1, regs.MAP.ST2, regs.MAP.CNTL1
 _WIA_ADDRESS, _ST1_ADDRESS = regs.MAP.WIA.address, _ST1.address
 _ST2_ADDRESS, _CNTL1_ADDRESS = _ST2.address, _CNTL1.address
 _ASA = (regs.MAP.ASAX.address, regs.MAP.ASAY.address, regs.MAP.ASAZ.address)  # the fuse ROM's adjustment, x, y, z
+_DATA_AREA_LAST = regs.MAP.ASTC.address  # a read past it wraps to WIA (datasheet §7.2: 00H..0CH, then 00H)
 _H = regs.MAP.H  # HX, HY, HZ, little-endian int16 on the chip's own axes
 _H_ADDRESSES = _H.addresses
 
@@ -80,6 +81,15 @@ class EmulatedAK8963(RegisterDevice):
             self.registers[_WIA_ADDRESS] = self.model.wia
             self._next_at, self._reading, self._held = None, False, None
 
+    def next_pointer(self, address: int) -> int:
+        """The datasheet's auto-increment (§7.2): the data area 00H..0CH and the fuse ROM 10H..12H each wrap
+        to their first address."""
+        if address == _DATA_AREA_LAST:
+            return _WIA_ADDRESS
+        if address == _ASA[-1]:
+            return _ASA[0]
+        return super().next_pointer(address)
+
     def transaction(self, write: bytes, read_length: int, now: float) -> bytes:
         self._now = now
         return super().transaction(write, read_length, now)
@@ -126,8 +136,9 @@ class EmulatedAK8963(RegisterDevice):
         if address in _ASA:  # only in fuse-ROM mode
             return self.model.asa[_ASA.index(address)] if self._mode() == regs.MODE_FUSE_ROM else 0
         value = self.registers[address]
-        if address in _H_ADDRESSES:
-            self._reading = True
+        if address in _H_ADDRESSES:  # reading any data register clears DRDY and DOR; the data stays held
+            self._reading = True  # until ST2 is read
+            self.registers[_ST1_ADDRESS] = _ST1_CLEAR
         elif address == _ST2_ADDRESS:
             self._reading = False
             self.registers[_ST1_ADDRESS] = _ST1_CLEAR  # DRDY and DOR cleared by reading ST2

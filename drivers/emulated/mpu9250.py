@@ -85,6 +85,7 @@ class EmulatedMPU9250(RegisterDevice):
         self.profile = profile
         self.rng = rng
         self.fifo = bytearray()
+        self._last_fifo_byte = 0  # what FIFO_R_W reads while the FIFO is empty: the last byte popped
         self._last_tick = None  # index of the newest sample produced, on the current sample clock
         self._tick_origin_s = 0.0
         self._tick_period_s = 1e-3
@@ -133,13 +134,17 @@ class EmulatedMPU9250(RegisterDevice):
     def read_block(self, length: int) -> bytes:
         if self.pointer != _FIFO_R_W_ADDRESS:
             return super().read_block(length)
-        data = bytes(self.fifo[:length])  # burst from FIFO_R_W pops the FIFO; an empty FIFO reads all ones
+        data = bytes(self.fifo[:length])  # a burst from FIFO_R_W pops the FIFO
         del self.fifo[:length]
-        return data + bytes([regs.FIFO_EMPTY_READ]) * (length - len(data))
+        if data:
+            self._last_fifo_byte = data[-1]
+        return data + bytes([self._last_fifo_byte]) * (length - len(data))  # empty: the last byte again
 
     def read_byte(self, address: int) -> int:
         if address == _FIFO_R_W_ADDRESS:
-            return self.fifo.pop(0) if self.fifo else regs.FIFO_EMPTY_READ
+            if self.fifo:
+                self._last_fifo_byte = self.fifo.pop(0)
+            return self._last_fifo_byte  # register 116: an empty FIFO reads the last byte read from it
         if address in _FIFO_COUNT.addresses:  # the count as the chip reports it: FIFO_COUNTH, then L
             return _FIFO_COUNT.encode((len(self.fifo),))[address - _FIFO_COUNT.address]
         value = self.registers[address]

@@ -129,3 +129,34 @@ def test_single_measurement_mode_falls_back_to_power_down():
     clock.sleep(0.008)
     assert read_register(bus, 0x0C, 0x02) & 0x01
     assert read_register(bus, 0x0C, 0x0A) & 0x0F == regs.MODE_POWER_DOWN
+
+
+def _continuous(mag=None):
+    clock, bus, imu = make(mag)
+    imu.enable_bypass()
+    write_register(bus, 0x0C, 0x0A, 0x16)  # continuous mode 2 (100 Hz), 16-bit
+    clock.sleep(0.011)
+    return clock, bus
+
+
+def test_reading_any_data_register_clears_drdy_and_the_data_stays_held_until_st2():
+    # AK8963 datasheet §8.3.2/§8.3.4: DRDY and DOR turn to 0 when ST2 or any measurement data register
+    # (HXL..HZH) is read; the data are protected from being overwritten until ST2 is read.
+    clock, bus = _continuous()
+    assert read_register(bus, 0x0C, 0x02) & 0x01  # ST1.DRDY: a measurement is ready
+    first = read_registers(bus, 0x0C, 0x03, 6)  # HXL..HZH, without ST2
+    assert read_register(bus, 0x0C, 0x02) & 0x03 == 0  # DRDY and DOR cleared by the data read
+    clock.sleep(0.02)  # two more measurements: held back, the host has not read ST2
+    assert read_registers(bus, 0x0C, 0x03, 6) == first
+    read_register(bus, 0x0C, 0x09)  # ST2 ends the read: the held measurement is latched
+    assert read_register(bus, 0x0C, 0x02) & 0x01
+
+
+def test_a_multi_byte_read_wraps_within_the_data_area_and_within_the_fuse_rom():
+    # AK8963 datasheet §7.2: the register address is incremented by one after each byte; in the data
+    # area it goes 0CH -> 00H, in the fuse ROM 12H -> 10H.
+    clock, bus = _continuous()
+    assert read_registers(bus, 0x0C, 0x0C, 2)[1] == 0x48  # ASTC, then WIA again (not TS1 at 0DH)
+    write_register(bus, 0x0C, 0x0A, 0x0F)  # fuse ROM access mode
+    asa = read_registers(bus, 0x0C, 0x10, 3)
+    assert read_registers(bus, 0x0C, 0x10, 6) == asa + asa  # ASAX..ASAZ, then ASAX again

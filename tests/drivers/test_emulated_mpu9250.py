@@ -157,3 +157,21 @@ def test_each_transaction_costs_its_bit_time():
     read_registers(bus, A, 0x3B, 14)
     # address + register, then address + 14 bytes: 17 bytes of 9 bits and start/stop, at 400 kHz
     assert clock.now() - t0 == pytest.approx((17 * 9 + 2) / 400e3)
+
+
+def test_an_empty_fifo_reads_the_last_byte_read_from_it_until_new_data_arrives():
+    # MPU-9250 register map, register 116 (FIFO_R_W): "If the FIFO buffer is empty, reading this register
+    # will return the last byte that was read from the FIFO until new data is available."
+    clock, bus, _ = make()
+    write_register(bus, A, 0x19, 9)  # 100 Hz
+    write_register(bus, A, 0x1A, 0x03)
+    write_register(bus, A, 0x6A, 0x40)  # FIFO_EN
+    write_register(bus, A, 0x23, 0x08)  # accelerometer only: 6-byte frames
+    clock.sleep(0.015)  # one frame
+    assert fifo_count(bus) == 6
+    frame = read_registers(bus, A, 0x74, 6)
+    assert frame[4:6] == (16384).to_bytes(2, "big")  # accel Z, +Z up: the last byte popped is 0x00
+    tail = read_registers(bus, A, 0x74, 4)  # the FIFO is empty now
+    assert tail == bytes([frame[-1]]) * 4
+    write_register(bus, A, 0x74, 0x5A)  # a byte written into the FIFO is new data
+    assert read_registers(bus, A, 0x74, 3) == bytes([0x5A] * 3)
