@@ -9,12 +9,11 @@ technician needs (exit 2).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 from collections.abc import Iterable
 from typing import Any
 
 from bench.errors import ConfigError
-from bench.run.descriptor import ProcedureDescriptor, option_fields, unknown_procedure
+from bench.run.descriptor import ProcedureDescriptor, option_default, option_fields, unknown_procedure
 
 
 class BenchParser(argparse.ArgumentParser):
@@ -58,7 +57,7 @@ def add_options(parser: argparse.ArgumentParser, descriptor: ProcedureDescriptor
     """One flag per field of the descriptor's options dataclass, its value stored under the field's name."""
     for f in option_fields(descriptor.options):
         meta = f.metadata
-        default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+        default = option_default(f)
         kwargs: dict[str, Any] = {"dest": f.name, "help": meta["help"]}
         if isinstance(default, bool):
             kwargs["action"] = "store_true"

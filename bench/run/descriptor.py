@@ -52,7 +52,8 @@ def option_fields(options_type: type) -> tuple[dataclasses.Field, ...]:
     return tuple(f for f in dataclasses.fields(options_type) if "flag" in f.metadata)
 
 
-def _default(f: dataclasses.Field) -> Any:
+def option_default(f: dataclasses.Field) -> Any:
+    """An option field's default value (a fresh one for a repeatable option)."""
     return f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
 
 
@@ -77,7 +78,7 @@ def options_from_json(options_type: type, data: dict[str, Any]) -> Any:
     for f in dataclasses.fields(options_type):
         if data.get(f.name) is None:
             continue
-        value, parse, default = data[f.name], f.metadata.get("parse"), _default(f)
+        value, parse, default = data[f.name], f.metadata.get("parse"), option_default(f)
         if isinstance(default, tuple):
             value = tuple(parse(v) if parse else v for v in value)
         elif parse is not None and not isinstance(default, bool):
