@@ -25,6 +25,7 @@ from bench.log.values import fields_validator, parse_json
 
 CAPTURE_PHASE = b'"phase":"capture"'  # in every message of a capture (the reader skips the others undecoded)
 BATCH_MESSAGES = 4096
+_CAPTURE_END = b',"phase":"capture"}'  # how the bench's capture messages end: found without a search
 
 _CAPTURE_KEYS = (b'"sample_time":', b'"accel_counts":[', b'"position":"')
 _capture_fields = fields_validator("/imu/sample", ("sample_time", "accel_counts", "position"))
@@ -60,32 +61,34 @@ def capture_sample(data: bytes, path: Path | str = "the log", number: int = 0) -
 def parse_batch(payloads: list[bytes]) -> tuple[np.ndarray, np.ndarray, list[str], np.ndarray] | None:
     """(sample times (n,) s, accel counts (n, 3), the positions named, each sample's index among them) of
     messages all in the bench's own layout with every value in range, the same values :func:`capture_sample`
-    reads; None when any is not."""
+    reads (the same ``float`` and ``int`` of the same bytes); None when any is not."""
     joined = b"\n".join(payloads)
     if joined.count(b"\n") != len(payloads) - 1:
         return None  # a message holds a newline: not one message a line
     found = _LAYOUT.findall(joined)
     if len(found) != len(payloads):
         return None
+    times_text, *accel_text, names = zip(*found, strict=True)
     try:
-        columns = np.array(found, dtype=bytes)
-        times = columns[:, 0].astype(np.float64)
-        accel = columns[:, 1:4].astype(np.int64)
-        names, which = np.unique(columns[:, 4], return_inverse=True)
-        positions = [name.decode() for name in names.tolist()]
+        times = np.array(list(map(float, times_text)), dtype=np.float64)
+        accel = np.array([list(map(int, column)) for column in accel_text], dtype=np.int64).T
+        codes = {name: code for code, name in enumerate(dict.fromkeys(names))}
+        positions = [name.decode() for name in codes]
     except (ValueError, UnicodeDecodeError):
         return None
     if not (np.all((times >= EPOCH_LOW_S) & (times <= EPOCH_HIGH_S)) and np.all(accel >= -32768)
             and np.all(accel <= 32767) and all(len(p) <= MAX_NAME for p in positions)):
         return None
+    which = np.fromiter(map(codes.__getitem__, names), dtype=np.intp, count=len(names))
     return times, accel.astype(np.int16), positions, which
 
 
 class CaptureSamples:
-    """The /imu/sample messages of phase "capture", as the three columns the fit reads."""
+    """The /imu/sample messages of phase "capture", as the three columns the fit reads, and each message's
+    publish time (the sensor's sample time, by which they are put in order)."""
 
     def __init__(self) -> None:
-        self._log_ns = array("q")
+        self._publish_ns = array("q")
         self._times = array("d")  # sample_time, s since the epoch
         self._accel = array("h")  # accel_counts, three per sample
         self._position = array("H")  # index into _names
@@ -94,19 +97,19 @@ class CaptureSamples:
     def __len__(self) -> int:
         return len(self._times)
 
-    def add(self, log_time_ns: int, sample: dict[str, Any]) -> None:
+    def add(self, publish_time_ns: int, sample: dict[str, Any]) -> None:
         """One checked sample (as :func:`capture_sample` gives it); a sample of another phase is left out."""
         if sample.get("phase") != "capture":
             return
-        self._log_ns.append(log_time_ns)
+        self._publish_ns.append(publish_time_ns)
         self._times.append(sample["sample_time"])
         self._accel.extend(int(v) for v in sample["accel_counts"])  # checked: three integers within int16
         self._position.append(self._code(sample["position"]))
 
-    def add_columns(self, log_times_ns: list[int], times: np.ndarray, accel: np.ndarray, positions: list[str],
+    def add_columns(self, publish_times_ns: list[int], times: np.ndarray, accel: np.ndarray, positions: list[str],
                     which: np.ndarray) -> None:
         """Checked samples in bulk, as :func:`parse_batch` gives them."""
-        self._log_ns.extend(log_times_ns)
+        self._publish_ns.extend(publish_times_ns)
         self._times.frombytes(times.astype(np.float64).tobytes())
         self._accel.frombytes(accel.astype(np.int16).tobytes())
         codes = np.array([self._code(p) for p in positions], dtype=np.uint16)
@@ -115,14 +118,15 @@ class CaptureSamples:
     def _code(self, position: str) -> int:
         return self._names.setdefault(position, len(self._names))
 
-    def in_log_time_order(self) -> CaptureSamples:
-        """The same samples sorted by log time, ties in file order (as every other topic is)."""
-        order = np.argsort(np.frombuffer(self._log_ns, dtype=np.int64), kind="stable")
+    def in_sample_order(self) -> CaptureSamples:
+        """The same samples sorted by publish time, ties in file order. The publish time is the sample's time in
+        every log (before issue 13 the log time was too; since, it is when the bench received the sample)."""
+        order = np.argsort(np.frombuffer(self._publish_ns, dtype=np.int64), kind="stable")
         if np.all(order[1:] > order[:-1]):
             return self
         out = CaptureSamples()
         out._names = self._names
-        out._log_ns = array("q", np.frombuffer(self._log_ns, dtype=np.int64)[order].tobytes())
+        out._publish_ns = array("q", np.frombuffer(self._publish_ns, dtype=np.int64)[order].tobytes())
         out._times = array("d", np.frombuffer(self._times, dtype=np.float64)[order].tobytes())
         out._accel = array("h", np.frombuffer(self._accel, dtype=np.int16).reshape(-1, 3)[order].tobytes())
         out._position = array("H", np.frombuffer(self._position, dtype=np.uint16)[order].tobytes())
@@ -143,25 +147,45 @@ class CaptureReader:
     def __init__(self, path: Path | str):
         self.path = path
         self.samples = CaptureSamples()
-        self._log_ns: list[int] = []
+        self._publish_ns: list[int] = []
         self._payloads: list[bytes] = []
         self._numbers: list[int] = []  # each message's number among the topic's, for the error sentence
 
-    def add(self, log_time_ns: int, data: bytes, number: int) -> None:
-        self._log_ns.append(log_time_ns)
+    def add(self, publish_time_ns: int, data: bytes, number: int) -> None:
+        self._publish_ns.append(publish_time_ns)
         self._payloads.append(data)
         self._numbers.append(number)
         if len(self._payloads) >= BATCH_MESSAGES:
             self.finish()
 
-    def finish(self) -> None:
-        """Parse what is gathered: in bulk when all of it is in the bench's layout, else message by message."""
-        if not self._payloads:
-            return
-        parsed = parse_batch(self._payloads)
-        if parsed is not None:
-            self.samples.add_columns(self._log_ns, *parsed)
+    def add_many(self, publish_times_ns: list[int], payloads: list[bytes], first_number: int) -> None:
+        """Consecutive /imu/sample messages, numbered from ``first_number``: those of a capture are kept (the
+        others go undecoded), parsed once a batch is full."""
+        keep = [i for i, data in enumerate(payloads) if data.endswith(_CAPTURE_END) or CAPTURE_PHASE in data]
+        if len(keep) == len(payloads):
+            self._publish_ns += publish_times_ns
+            self._payloads += payloads
+            self._numbers += range(first_number, first_number + len(payloads))
         else:
-            for log_ns, data, number in zip(self._log_ns, self._payloads, self._numbers, strict=True):
-                self.samples.add(log_ns, capture_sample(data, self.path, number))
-        self._log_ns, self._payloads, self._numbers = [], [], []
+            self._publish_ns += [publish_times_ns[i] for i in keep]
+            self._payloads += [payloads[i] for i in keep]
+            self._numbers += [first_number + i for i in keep]
+        while len(self._payloads) >= BATCH_MESSAGES:
+            self._parse(BATCH_MESSAGES)
+
+    def finish(self) -> None:
+        """Parse what is gathered."""
+        self._parse(len(self._payloads))
+
+    def _parse(self, n: int) -> None:
+        """The first ``n`` gathered: in bulk when all are in the bench's layout, else message by message."""
+        if not n:
+            return
+        publish_ns, payloads, numbers = self._publish_ns[:n], self._payloads[:n], self._numbers[:n]
+        del self._publish_ns[:n], self._payloads[:n], self._numbers[:n]
+        parsed = parse_batch(payloads)
+        if parsed is not None:
+            self.samples.add_columns(publish_ns, *parsed)
+            return
+        for t_ns, data, number in zip(publish_ns, payloads, numbers, strict=True):
+            self.samples.add(t_ns, capture_sample(data, self.path, number))

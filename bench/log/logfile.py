@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from bench.errors import LogError
-from bench.log.mcap_reader import DamagedLog, McapFile, Summary
+from bench.log.mcap_reader import ChunkBatch, DamagedLog, McapFile, Summary
 from bench.log.mcap_records import MAGIC, Op, RecordError
 from bench.log.recover import Recovery
 from bench.log.recover import recover as recover_file
@@ -243,6 +243,16 @@ def open_messages(path: Path, topics: set[str] | None) -> tuple[McapFile, Summar
 
 def iter_topic(path: str | Path, topic: str) -> Iterator[tuple[int, dict[str, Any]]]:
     """(log time ns, decoded message) of one topic, in log-time order."""
+    for log_time, _, message in iter_topic_times(path, topic):
+        yield log_time, message
+
+
+def iter_topic_times(path: str | Path, topic: str, sample_order: bool = False
+                     ) -> Iterator[tuple[int, int, dict[str, Any]]]:
+    """(log time ns, publish time ns, decoded message) of one topic, in log-time order (streamed) or, with
+    ``sample_order``, in publish-time order (ties in log-time order; the topic is held to sort it). The
+    publish time is the sample's time in every log; the log time is when the bench received it in a log
+    written since issue 13, and the sample's time too in one written before."""
     path = Path(path)
     mcap, summary, ids = open_messages(path, {topic})
     with mcap:
@@ -250,8 +260,9 @@ def iter_topic(path: str | Path, topic: str) -> Iterator[tuple[int, dict[str, An
             known = ", ".join(sorted({c.topic for c in summary.channels.values()}))
             raise LogError(f"{path} has no topic {topic!r}: it has {known}")
         try:
-            for n, message in enumerate(mcap.messages(summary, ids), start=1):
-                yield message.log_time, parse_json(message.data, f"{path}: {topic} message {n}")
+            rows = ((m.log_time, m.publish_time, parse_json(m.data, f"{path}: {topic} message {n}"))
+                    for n, m in enumerate(mcap.messages(summary, ids), start=1))
+            yield from sorted(rows, key=lambda row: row[1]) if sample_order else rows
         except READ_ERRORS as exc:
             raise damaged(path, exc) from None
 
@@ -263,16 +274,27 @@ def last_message(path: str | Path, topic: str) -> dict[str, Any] | None:
     return found
 
 
-def fast_messages(path: str | Path, topics: set[str]) -> Iterator[tuple[str, int, bytes]]:
-    """(topic, log time ns, data) of the given topics, chunk by chunk in file order, undecoded."""
+def message_batches(path: str | Path, topics: set[str], columns: set[str] = frozenset()
+                    ) -> Iterator[tuple[dict[int, str], ChunkBatch]]:
+    """(channel id -> topic, one chunk's messages of ``topics``) chunk by chunk in file order, undecoded; the
+    messages of the ``columns`` topics as columns (see :meth:`McapFile.chunk_batches`)."""
     path = Path(path)
     mcap, summary, ids = open_messages(path, topics)
+    bulk = [cid for cid, topic in ids.items() if topic in columns]
     with mcap:
         try:
-            for channel, log_time, data in mcap.message_data(summary, ids):
-                yield ids[channel], log_time, data
+            for batch in mcap.chunk_batches(summary, ids, bulk):
+                yield ids, batch
         except READ_ERRORS as exc:
             raise damaged(path, exc) from None
+
+
+def fast_messages(path: str | Path, topics: set[str]) -> Iterator[tuple[str, int, bytes]]:
+    """(topic, publish time ns, data) of the given topics, chunk by chunk in file order, undecoded (the publish
+    time: the sample's time in every log, see :func:`iter_topic_times`)."""
+    for ids, batch in message_batches(path, topics):
+        for channel, _, _, publish_time, data in batch.messages:
+            yield ids[channel], publish_time, data
 
 
 def read_metadata(path: str | Path) -> dict[str, dict[str, str]]:

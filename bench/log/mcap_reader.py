@@ -46,6 +46,7 @@ from bench.log.mcap_records import (
     parse,
     split_records,
 )
+from bench.log.mcap_walk import ChunkBatch, indexed_offsets, indexed_walk, walk_chunk
 from bench.log.schema import METADATA_CRC_KEY, metadata_crc_ok
 
 DATA_END_BYTES = RECORD_PREFIX_BYTES + 4
@@ -56,6 +57,7 @@ _SIZES = struct.Struct("<QQ")
 _U16 = struct.Struct("<H")
 CRC_BLOCK_BYTES = 1 << 20
 MAX_SUMMARY_BYTES = 256 * 1024 * 1024
+MAX_INDEX_SLACK_BYTES = 1 << 16  # message indexes: 16 bytes per message of 31 or more, and 15 per channel
 
 
 class DamagedLog(Exception):
@@ -261,45 +263,38 @@ class McapFile:
             yield heapq.heappop(heap)[2]
 
     def _chunk_messages(self, summary: Summary, index: ChunkIndex, wanted: set[int]) -> Iterator[Message]:
-        """The chunk's messages of the ``wanted`` channels, every bound checked (see :meth:`_chunk_spans`)."""
-        data = self.chunk_records(index)
-        for channel, sequence, log_time, publish_time, start, stop in self._chunk_spans(index, data, wanted):
-            yield Message(channel, sequence, log_time, publish_time, data[start:stop])
+        """The chunk's messages of the ``wanted`` channels, every bound checked (see :mod:`bench.log.mcap_walk`)."""
+        for channel, sequence, log_time, publish_time, data in self._walk(index, wanted, set()).messages:
+            yield Message(channel, sequence, log_time, publish_time, data)
 
-    def message_data(self, summary: Summary, channel_ids: Iterable[int]) -> Iterator[tuple[int, int, bytes]]:
-        """(channel id, log time ns, data) of these channels' messages in file order, chunk by chunk: the same
-        checks as :meth:`messages` without a Message object for each (the hot path of re-analysis)."""
+    def chunk_batches(self, summary: Summary, channel_ids: Iterable[int], columns: Iterable[int] = ()
+                      ) -> Iterator[ChunkBatch]:
+        """The messages of these channels chunk by chunk in file order, with the same checks as :meth:`messages`
+        and no object for each message of the ``columns`` channels (the bulk of a log: the hot path of
+        re-analysis and replay)."""
         wanted = set(channel_ids) & set(summary.channels)
+        bulk = set(columns) & wanted
         for index in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
-            data = self.chunk_records(index)
-            for channel, _, log_time, _, start, stop in self._chunk_spans(index, data, wanted):
-                yield channel, log_time, data[start:stop]
+            yield self._walk(index, wanted, bulk)
 
-    @staticmethod
-    def _chunk_spans(index: ChunkIndex, data: bytes, wanted: set[int]) -> Iterator[tuple[int, int, int, int, int, int]]:
-        """Walks a chunk's records with struct calls only (messages are most of a log), every bound checked:
-        (channel, sequence, log time, publish time, data start, data stop) of each message of ``wanted``."""
-        at, first, last = index.chunk_start_offset, index.message_start_time, index.message_end_time
-        pos, end = 0, len(data)
-        while pos < end:
-            if end - pos < RECORD_PREFIX_BYTES:
-                raise _damaged("a chunk ends in the middle of a record header", at)
-            opcode, length = _PREFIX.unpack_from(data, pos)
-            body = pos + RECORD_PREFIX_BYTES
-            if length > end - body:
-                raise _damaged("a record in a chunk runs past the chunk's end", at)
-            if opcode == Op.MESSAGE:
-                if length < _MESSAGE_HEAD.size:
-                    raise _damaged("a message record is shorter than its fields", at)
-                # the chunk's CRC has vouched for these bytes: only what is handed over is checked further
-                if data[body] | data[body + 1] << 8 in wanted:
-                    channel, sequence, log_time, publish_time = _MESSAGE_HEAD.unpack_from(data, body)
-                    if not first <= log_time <= last:
-                        raise _damaged("a message's time lies outside its chunk's time span", at)
-                    yield channel, sequence, log_time, publish_time, body + _MESSAGE_HEAD.size, body + length
-            elif opcode not in (Op.SCHEMA, Op.CHANNEL):
-                raise _damaged(f"a chunk holds a {OPCODE_NAMES.get(opcode, hex(opcode))} record", at)
-            pos = body + length
+    def _walk(self, index: ChunkIndex, wanted: set[int], columns: set[int]) -> ChunkBatch:
+        """One chunk's messages: by its message indexes when they prove to be its records, else record by record."""
+        data = self.chunk_records(index)
+        offsets = self._indexed_offsets(index)
+        batch = None if offsets is None else indexed_walk(index, data, offsets, wanted, columns)
+        try:
+            return batch if batch is not None else walk_chunk(index, data, wanted, columns)
+        except RecordError as exc:
+            raise _damaged(str(exc), exc.offset) from None
+
+    def _indexed_offsets(self, index: ChunkIndex):
+        """The record offsets the chunk's message indexes list (None: none there, or not well-formed); these
+        bytes carry no CRC of their own, so nothing here is trusted, and nothing here raises."""
+        start, size = index.chunk_start_offset + index.chunk_length, index.message_index_length
+        if not index.message_index_offsets or size > index.uncompressed_size + MAX_INDEX_SLACK_BYTES \
+                or start + size > self.size:
+            return None
+        return indexed_offsets(index, self.read_at(start, size), start)
 
 def _fill(summary: Summary, records) -> None:
     for offset, opcode, body in records:

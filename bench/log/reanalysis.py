@@ -16,8 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from bench.errors import ConfigError
-from bench.log.capture_samples import CAPTURE_PHASE, CaptureReader
-from bench.log.logfile import READ_ERRORS, LogError, fast_messages
+from bench.log.capture_samples import CaptureReader
+from bench.log.logfile import READ_ERRORS, LogError, message_batches
 from bench.log.values import (
     Lookup,
     check_readable,
@@ -62,26 +62,28 @@ class Reanalysis:
 def _read(path: Path, lookup: Lookup) -> dict[str, Any]:
     """The messages re-analysis uses, each value checked ("message N" counts a topic's messages in file order):
     the events' fields once the /result has said whose they are, before anything reads them. Each topic is a
-    list of messages in log-time order, except "/imu/sample": the captures' samples as
-    :class:`bench.log.capture_samples.CaptureSamples` (the bulk of a log, kept as columns)."""
+    list of messages in sample order (by publish time, the sample's time in every log; ties in file order),
+    except "/imu/sample": the captures' samples as :class:`bench.log.capture_samples.CaptureSamples` (the
+    bulk of a log, kept as columns and never decoded one by one)."""
     check_readable(path)
-    messages: dict[str, list] = defaultdict(list)  # (log time, message), sorted below: a stable order
+    messages: dict[str, list] = defaultdict(list)  # (publish time, message), sorted below: a stable order
     counts: dict[str, int] = defaultdict(int)
     events: list[tuple[dict[str, Any], str]] = []
     captures = CaptureReader(path)  # the samples of the captures, as columns: most of a log, kept small
     try:
-        for topic, log_time, data in fast_messages(path, set(TOPICS)):
-            counts[topic] += 1
-            if topic == "/imu/sample":
-                if CAPTURE_PHASE in data:  # only the captures go into the fit: leave the rest undecoded
-                    captures.add(log_time, data, counts[topic])
-            else:
+        for topics, batch in message_batches(path, set(TOPICS), columns={"/imu/sample"}):
+            for channel, _, _, publish_time, data in batch.messages:
+                topic = topics[channel]
+                counts[topic] += 1
                 where = f"{path}: {topic} message {counts[topic]}"
                 message = parse_json(data, where)
-                messages[topic].append((log_time, validate_message(topic, message, where,
-                                                                   descriptor=named_procedure(lookup, message))))
+                messages[topic].append((publish_time, validate_message(topic, message, where,
+                                                                       descriptor=named_procedure(lookup, message))))
                 if topic == "/procedure/event":
                     events.append((message, where))
+            for channel, (_, publish_times, payloads) in batch.columns.items():
+                captures.add_many(publish_times, payloads, counts[topics[channel]] + 1)
+                counts[topics[channel]] += len(payloads)
         captures.finish()
     except READ_ERRORS as exc:
         raise LogError(f"{path} cannot be read to the end ({str(exc) or type(exc).__name__}): "
@@ -93,10 +95,8 @@ def _read(path: Path, lookup: Lookup) -> dict[str, Any]:
         validate_event(event, where, descriptor)
     ordered: dict[str, Any] = {topic: [m for _, m in sorted(items, key=lambda item: item[0])]
                                for topic, items in messages.items()}
-    ordered["/imu/sample"] = captures.samples.in_log_time_order()
+    ordered["/imu/sample"] = captures.samples.in_sample_order()
     return ordered
-
-
 
 
 def reanalyze(path: str | Path, lookup: Callable[[str], ProcedureDescriptor | None]) -> Reanalysis:

@@ -71,7 +71,7 @@ def test_samples_are_put_in_log_time_order_ties_in_file_order():
         samples.add(log_ns, {"sample_time": t, "accel_counts": [int(t) % 7, 0, -1], "position": position,
                              "phase": "capture"})
     samples.add(5, {"sample_time": 1.8e9, "accel_counts": [0, 0, 0], "position": "a", "phase": "settle"})
-    ordered = samples.in_log_time_order()
+    ordered = samples.in_sample_order()
     times, accel = ordered.at("a")
     assert times.tolist() == [1.8e9 + 2, 1.8e9 + 3, 1.8e9 + 4] and accel[:, 2].tolist() == [-1, -1, -1]
     assert ordered.at("b")[0].tolist() == [1.8e9 + 1] and len(ordered.at("c")[0]) == 0 and len(ordered) == 4
