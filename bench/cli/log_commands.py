@@ -14,7 +14,7 @@ from rich.table import Table
 
 import procedures
 from bench.errors import EXIT_ERROR, ConfigError
-from bench.log.logfile import LogError, iter_topic, last_message, recover, summarise, verify
+from bench.log.logfile import LogError, iter_topic_times, last_message, recover, summarise, verify
 from bench.log.specs import MAX_NUMBER
 from bench.log.values import fail, named_procedure, validate_measurements, validate_result_document
 from bench.reports.text import format_limits, format_value
@@ -187,7 +187,8 @@ def cmd_export(args, console: Console) -> int:
     """To -o (written atomically, never over the log; a link the user gives is followed) or to stdout."""
     if args.format not in ("csv", "jsonl"):
         raise ConfigError(f"--format is csv or jsonl, not {terminal_safe(repr(args.format))}")
-    rows = iter_topic(args.file, args.topic)
+    # each message's sample time beside the time the bench received it (issue 13's MCAP time contract)
+    rows = ((t, {"publish_time_ns": p, **m}) for t, p, m in iter_topic_times(args.file, args.topic))
     if not args.output:
         _write_rows(_TerminalSafeWriter(sys.stdout) if sys.stdout.isatty() else sys.stdout, rows, args.format)
         return 0
@@ -241,7 +242,7 @@ def cmd_plot(args, console: Console) -> int:
     refuse_overwriting_inputs(out, [args.file])
     image_format = _image_format(out)
     times, values = [], []
-    for number, (t, message) in enumerate(iter_topic(args.file, args.topic), start=1):
+    for number, (_, t, message) in enumerate(iter_topic_times(args.file, args.topic, sample_order=True), start=1):
         value = _field(message, args.field)
         if value is None:
             continue
