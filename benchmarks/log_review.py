@@ -6,9 +6,12 @@ Baselines measured in the same run: the ``mcap`` package's own reader on the sam
 metadata for info, its message iterator for export). It checks no summary CRC, no data-section CRC and no
 bounds, so the difference is what the bench's checks cost. For re-analysis against the log's size, the
 baseline is the way it read captures before issue 12, kept here: every capture sample decoded to a dict and
-held until the end. Each is run in a fresh process, whose peak resident memory is printed.
+held until the end. Each is run in a fresh process, whose peak resident memory is printed. ``--compare`` runs
+the same re-analyses with another checkout's code too (its own copy of this script), so that a change is
+measured against what it changes in the same run.
 
     python benchmarks/log_review.py [--large-minutes 10] [--campaign-runs 200] [--captures 2,20,60]
+                                    [--compare CHECKOUT]
 """
 
 from __future__ import annotations
@@ -118,13 +121,15 @@ def child(kind: str, path: Path) -> None:
                       "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 
 
-def in_child(kind: str, path: Path) -> dict:
-    out = subprocess.run([sys.executable, __file__, "--child", kind, str(path)], capture_output=True, text=True,
+def in_child(kind: str, path: Path, checkout: Path | None = None) -> dict:
+    """One re-analysis in a fresh process: this checkout's code, or another's (its own copy of this script)."""
+    script = __file__ if checkout is None else str(checkout / "benchmarks" / "log_review.py")
+    out = subprocess.run([sys.executable, script, "--child", kind, str(path)], capture_output=True, text=True,
                          check=True)
     return json.loads(out.stdout.splitlines()[-1])
 
 
-def reanalysis_by_size(tmp: Path, captures_s: list[float]) -> None:
+def reanalysis_by_size(tmp: Path, captures_s: list[float], compare: Path | None = None) -> None:
     print("re-analysis against the log's size (each in a fresh process, timed after a first run; heap: the peak "
           "of Python's allocations during the run, numpy's included; RSS: the process's peak):")
     for seconds in captures_s:
@@ -136,19 +141,27 @@ def reanalysis_by_size(tmp: Path, captures_s: list[float]) -> None:
         size_mb = path.stat().st_size / 1e6
         new, old = in_child("new", path), in_child("old", path)
         same = all(new["values"][k] == v for k, v in old["values"].items())
-        print(f"  {seconds:g} s captures, {size_mb:.1f} MB log, {duration:.0f} s of run: {duration / new['wall']:.0f}x "
-              f"real time ({duration / new['cpu']:.0f}x by CPU time), heap {new['heap_mb']:.0f} MB "
-              f"({new['heap_mb'] / size_mb:.1f}x the log), RSS "
-              f"{new['peak_mb']:.0f} MB; baseline, captures as dicts: {duration / old['wall']:.0f}x "
-              f"({duration / old['cpu']:.0f}x by CPU), heap "
-              f"{old['heap_mb']:.0f} MB ({old['heap_mb'] / size_mb:.1f}x), RSS {old['peak_mb']:.0f} MB; "
-              f"same values: {same}")
+        print(f"  {seconds:g} s captures, {size_mb:.1f} MB log, {duration:.0f} s of run: "
+              f"{_figures(new, duration, size_mb)}; baseline, captures as dicts: "
+              f"{_figures(old, duration, size_mb)}; same values: {same}")
+        if compare is not None:
+            before = in_child("new", path, compare)
+            same = all(before["values"][k] == v for k, v in new["values"].items())
+            print(f"    the same log through {compare}: {_figures(before, duration, size_mb)}; same values: {same}")
+
+
+def _figures(run: dict, duration_s: float, size_mb: float) -> str:
+    return (f"{duration_s / run['wall']:.0f}x real time ({duration_s / run['cpu']:.0f}x by CPU time), heap "
+            f"{run['heap_mb']:.0f} MB ({run['heap_mb'] / size_mb:.1f}x the log), RSS {run['peak_mb']:.0f} MB")
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--large-minutes", type=float, default=10.0, help="1 kHz samples in the large log")
     parser.add_argument("--campaign-runs", type=int, default=200)
     parser.add_argument("--captures", default="2,20,60", help="capture lengths (s) of the runs re-analysed by size")
+    parser.add_argument("--compare", type=Path, metavar="CHECKOUT",
+                        help="re-analyse the logs by size with another checkout's code too (e.g. main before a change)")
     parser.add_argument("--child", nargs=2, metavar=("KIND", "PATH"), help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -195,7 +208,7 @@ def main() -> None:
         rows = campaign(folder, procedures.key_results)
         dt = time.perf_counter() - t0
         print(f"bench log campaign: {len(rows)} runs in {dt:.2f} s, {len(rows) / dt:,.0f} runs/s (all cores)")
-        reanalysis_by_size(tmp, [float(c) for c in args.captures.split(",")])
+        reanalysis_by_size(tmp, [float(c) for c in args.captures.split(",")], args.compare)
 
 
 if __name__ == "__main__":

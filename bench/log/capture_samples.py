@@ -32,10 +32,13 @@ _capture_fields = fields_validator("/imu/sample", ("sample_time", "accel_counts"
 
 # The layout ImuStream writes, field for field: no quote between the keys, so the position found is the
 # message's first "position" (as capture_sample reads it), and one message a line (none holds a raw newline).
+# Every repeat is possessive (*+): none can give back a character the next part would take, so it is the same
+# pattern, spared the bookkeeping of backtracking.
 _LAYOUT = re.compile(
-    rb'^\{"sample_time":([0-9][0-9.eE+-]{0,30}),"source":"fifo","accel_counts":\[(-?[0-9]{1,6}),(-?[0-9]{1,6}),'
-    rb'(-?[0-9]{1,6})\],"gyro_counts":\[[-0-9,]{0,30}\],"temperature_counts":-?[0-9]{1,6},"accel_g":\[[^]"\n]*\],'
-    rb'"gyro_dps":\[[^]"\n]*\],"temperature_c":[^,"\n]*,"position":"([^"\n]*)","phase":"capture"\}$', re.MULTILINE)
+    rb'^\{"sample_time":([0-9][0-9.eE+-]{0,30}+),"source":"fifo","accel_counts":\[(-?[0-9]{1,6}+,-?[0-9]{1,6}+,'
+    rb'-?[0-9]{1,6}+)\],"gyro_counts":\[[-0-9,]{0,30}+\],"temperature_counts":-?[0-9]{1,6}+,"accel_g":\[[^]"\n]*+\],'
+    rb'"gyro_dps":\[[^]"\n]*+\],"temperature_c":[^,"\n]*+,"position":"([^"\n]*+)","phase":"capture"\}$',
+    re.MULTILINE)
 
 
 def capture_sample(data: bytes, path: Path | str = "the log", number: int = 0) -> dict[str, Any]:
@@ -62,16 +65,18 @@ def parse_batch(payloads: list[bytes]) -> tuple[np.ndarray, np.ndarray, list[str
     """(sample times (n,) s, accel counts (n, 3), the positions named, each sample's index among them) of
     messages all in the bench's own layout with every value in range, the same values :func:`capture_sample`
     reads (the same ``float`` and ``int`` of the same bytes); None when any is not."""
+    # a message holding a newline breaks the one message a line (one find of a byte is faster than a count)
+    if not payloads or b"".join(payloads).find(b"\n") != -1:
+        return None
     joined = b"\n".join(payloads)
-    if joined.count(b"\n") != len(payloads) - 1:
-        return None  # a message holds a newline: not one message a line
     found = _LAYOUT.findall(joined)
     if len(found) != len(payloads):
         return None
-    times_text, *accel_text, names = zip(*found, strict=True)
+    times_text, accel_text, names = zip(*found, strict=True)
     try:
-        times = np.array(list(map(float, times_text)), dtype=np.float64)
-        accel = np.array([list(map(int, column)) for column in accel_text], dtype=np.int64).T
+        times = np.fromiter(map(float, times_text), dtype=np.float64, count=len(found))
+        # the layout lets through only three -?[0-9]{1,6} each, which numpy reads as int() does
+        accel = np.fromstring(b",".join(accel_text), dtype=np.int64, sep=",").reshape(len(found), 3)
         codes = {name: code for code, name in enumerate(dict.fromkeys(names))}
         positions = [name.decode() for name in codes]
     except (ValueError, UnicodeDecodeError):
