@@ -8,7 +8,10 @@ the messages are parsed a batch at a time by one regular expression that
 accepts only the layout the bench writes (anything else, or any value out of
 range, sends the batch to the per-message reader, which decodes what is not
 plain JSON in full and names what is wrong), and kept in typed arrays: about
-40 bytes a sample, and no Python object per sample.
+40 bytes a sample, and no Python object per sample. Each sample keeps its
+message's publish time, the sensor's sample time in every log, by which the
+samples are put in order (a log written since issue 13 has the time the bench
+received the sample as its log time).
 """
 
 from __future__ import annotations
@@ -166,12 +169,16 @@ class CaptureReader:
     def add_many(self, publish_times_ns: list[int], payloads: list[bytes], first_number: int) -> None:
         """Consecutive /imu/sample messages, numbered from ``first_number``: those of a capture are kept (the
         others go undecoded), parsed once a batch is full."""
-        keep = [i for i, data in enumerate(payloads) if data.endswith(_CAPTURE_END) or CAPTURE_PHASE in data]
-        if len(keep) == len(payloads):
+        capture = [data.endswith(_CAPTURE_END) for data in payloads]
+        if all(capture):
             self._publish_ns += publish_times_ns
             self._payloads += payloads
             self._numbers += range(first_number, first_number + len(payloads))
         else:
+            others = [data for data, c in zip(payloads, capture, strict=True) if not c]
+            if CAPTURE_PHASE in b"\n".join(others):  # one search over all the others; only then each
+                capture = [c or CAPTURE_PHASE in data for c, data in zip(capture, payloads, strict=True)]
+            keep = [i for i, c in enumerate(capture) if c]
             self._publish_ns += [publish_times_ns[i] for i in keep]
             self._payloads += [payloads[i] for i in keep]
             self._numbers += [first_number + i for i in keep]
