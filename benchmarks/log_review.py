@@ -7,8 +7,8 @@ metadata for info, its message iterator for export). It checks no summary CRC, n
 bounds, so the difference is what the bench's checks cost. For re-analysis against the log's size, the
 baseline is the way it read captures before issue 12, kept here: every capture sample decoded to a dict and
 held until the end. Each is run in a fresh process, whose peak resident memory is printed. ``--compare`` runs
-the same re-analyses with another checkout's code too (its own copy of this script), so that a change is
-measured against what it changes in the same run.
+the same re-analyses with another checkout's code too, timed by this script, so that a change is measured
+against what it changes in the same run.
 
     python benchmarks/log_review.py [--large-minutes 10] [--campaign-runs 200] [--captures 2,20,60]
                                     [--compare CHECKOUT]
@@ -30,7 +30,9 @@ from pathlib import Path
 import numpy as np
 from mcap.reader import make_reader
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+# the code measured: this checkout's, or with --code (a child of --compare) another checkout's, timed by this script
+CODE = Path(sys.argv[sys.argv.index("--code") + 1]) if "--code" in sys.argv else Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(CODE))
 
 import procedures  # noqa: E402
 from bench.analysis.six_position import POSITIONS  # noqa: E402
@@ -103,16 +105,24 @@ def old_reanalyse(path: Path) -> dict[str, float]:
     return solve(captures, ACCEL_SENSITIVITY_LSB_PER_G[result["data"]["imu"]["accel_range_g"]]).values
 
 
+REPEATS = 3
+
+
 def child(kind: str, path: Path) -> None:
-    """One re-analysis in this fresh process, after a first one that imports what it needs: its wall time, the
-    peak of the Python heap while it runs (tracemalloc, a third run: it slows the run) and the process's peak
+    """Re-analysis in this fresh process, after a first run that imports what it needs: its wall and CPU time
+    (the best of REPEATS runs: on a shared machine one run's time is mostly the neighbours' load), the
+    peak of the Python heap while it runs (tracemalloc, one more run: it slows the run) and the process's peak
     resident memory, as JSON."""
     run = (lambda: {r.name: r.recomputed for r in reanalyze(path, procedures.find).rows}) if kind == "new" \
         else (lambda: old_reanalyse(path))
-    run()
-    t0, cpu0 = time.perf_counter(), time.process_time()
     values = run()
-    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
+    walls, cpus = [], []
+    for _ in range(REPEATS):
+        t0, cpu0 = time.perf_counter(), time.process_time()
+        run()
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - cpu0)
+    wall, cpu = min(walls), min(cpus)
     tracemalloc.start()
     run()
     heap_mb = tracemalloc.get_traced_memory()[1] / 1e6
@@ -122,10 +132,10 @@ def child(kind: str, path: Path) -> None:
 
 
 def in_child(kind: str, path: Path, checkout: Path | None = None) -> dict:
-    """One re-analysis in a fresh process: this checkout's code, or another's (its own copy of this script)."""
-    script = __file__ if checkout is None else str(checkout / "benchmarks" / "log_review.py")
-    out = subprocess.run([sys.executable, script, "--child", kind, str(path)], capture_output=True, text=True,
-                         check=True)
+    """One re-analysis in a fresh process: this checkout's code, or another's timed the same way."""
+    code = [] if checkout is None else ["--code", str(checkout)]
+    out = subprocess.run([sys.executable, __file__, "--child", kind, str(path), *code], capture_output=True,
+                         text=True, check=True)
     return json.loads(out.stdout.splitlines()[-1])
 
 
@@ -163,6 +173,7 @@ def main() -> None:
     parser.add_argument("--compare", type=Path, metavar="CHECKOUT",
                         help="re-analyse the logs by size with another checkout's code too (e.g. main before a change)")
     parser.add_argument("--child", nargs=2, metavar=("KIND", "PATH"), help=argparse.SUPPRESS)
+    parser.add_argument("--code", type=Path, help=argparse.SUPPRESS)  # read before the imports, above
     args = parser.parse_args()
     if args.child:
         child(args.child[0], Path(args.child[1]))
