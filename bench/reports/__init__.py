@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -12,7 +13,7 @@ from bench.reports.html import html_report
 from bench.reports.junit import junit_xml
 from bench.reports.markdown import markdown_report
 from bench.reports.section import ReportSection
-from bench.safe_files import check_output, write_text_atomic
+from bench.safe_files import check_output, write_bytes_atomic, write_text_atomic
 from bench.text_safety import terminal_safe
 
 Sectioner = Callable[[dict[str, Any]], ReportSection | None]  # the procedure's own part of the report, if any
@@ -20,13 +21,25 @@ Sectioner = Callable[[dict[str, Any]], ReportSection | None]  # the procedure's 
 REPORT_NAMES = ("result.json", "calibration.json", "calibration.h", "report.md", "report.html", "junit.xml")
 
 
-def readable_reports(result: dict[str, Any], section: Sectioner | None = None) -> dict[str, str]:
-    """Everything but result.json, by file name: the calibration files (when there is a calibration) and
-    the Markdown, HTML and JUnit reports, with the procedure's ``section`` (its descriptor's) in them."""
-    files = calibration_files(result["calibration"], result) if result.get("calibration") is not None else {}
+def figure_file_name(number: int, title: str) -> str:
+    """The PNG of a report's ``number``-th figure, beside report.md: plot_1_sky_plot.png."""
+    slug = re.sub(r"[^a-z0-9]+", "_", title.lower()).strip("_")[:40].rstrip("_")
+    return f"plot_{number}_{slug or 'figure'}.png"
+
+
+def readable_reports(result: dict[str, Any], section: Sectioner | None = None) -> dict[str, str | bytes]:
+    """Everything but result.json, by file name: the calibration files (when there is a calibration), the
+    Markdown, HTML and JUnit reports with the procedure's ``section`` (its descriptor's) in them, and the
+    section's figures as PNG files beside report.md, which links them (report.html has them inline)."""
+    files: dict[str, str | bytes] = {}
+    if result.get("calibration") is not None:
+        files.update(calibration_files(result["calibration"], result))
     section = section(result) if section is not None else None
-    files.update({"report.md": markdown_report(result, section), "report.html": html_report(result, section),
-                  "junit.xml": junit_xml(result)})
+    figures = [] if section is None else [(figure_file_name(i, f.title), f) for i, f in
+                                          enumerate(section.figures, start=1)]
+    files.update({"report.md": markdown_report(result, section, [name for name, _ in figures]),
+                  "report.html": html_report(result, section), "junit.xml": junit_xml(result)})
+    files.update({name: figure.png for name, figure in figures})
     return files
 
 
@@ -41,9 +54,11 @@ def write_reports(run_dir: Path, result: dict[str, Any], *, log: Path | None = N
     run_dir = Path(run_dir)
     log = Path(log) if log is not None else run_dir / "run.mcap"
     options = {"inputs": [log], "then": f"remake the reports with 'bench log report {terminal_safe(log)}'"}
-    for name in REPORT_NAMES:
+    files = readable_reports(result, section)
+    for name in dict.fromkeys([*REPORT_NAMES, *files]):
         check_output(run_dir / name, inputs=[log], label=f"the report file {terminal_safe(run_dir / name)}")
     written = [write_text_atomic(run_dir / "result.json", json.dumps(result, indent=2) + "\n", **options)]
-    for name, text in readable_reports(result, section).items():
-        written.append(write_text_atomic(run_dir / name, text, **options))
+    for name, content in files.items():
+        write = write_bytes_atomic if isinstance(content, bytes) else write_text_atomic
+        written.append(write(run_dir / name, content, **options))
     return written

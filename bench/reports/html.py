@@ -5,7 +5,14 @@ from __future__ import annotations
 import base64
 from typing import Any
 
-from bench.reports.markdown import measurement_table, run_facts
+from bench.reports.content import (
+    NO_MEASUREMENT,
+    measurement_table,
+    report_warnings,
+    run_facts,
+    steps_done_sentence,
+    steps_table,
+)
 from bench.reports.section import ReportSection, ReportTable
 from bench.reports.text import outcome_sentence
 from bench.text_safety import html_safe
@@ -40,12 +47,14 @@ def html_report(result: dict[str, Any], section: ReportSection | None) -> str:
              f"<p class='banner {html_safe(result['outcome'])}'>{html_safe(outcome_sentence(result))}</p>",
              "<table>" + "".join(f"<tr><th>{html_safe(k)}</th><td>{html_safe(v)}</td></tr>"
                                  for k, v in run_facts(result)) + "</table>"]
-    for w in result.get("warnings", []):
+    for w in report_warnings(result):
         parts.append(f"<p><b>Warning:</b> {html_safe(w)}</p>")
-    steps = ReportTable("Steps", ["step", "outcome", "note"],
-                        [[s["title"], s["outcome"], s["message"]] for s in result["steps"]])
-    parts.append(_table(steps, "outcome"))
-    parts.append(_table(measurement_table(result), "outcome"))
+    parts.append(_table(steps_table(result), "outcome"))
+    done = steps_done_sentence(result)
+    if done is not None:
+        parts.append(f"<p>{html_safe(done)}</p>")
+    parts.append(_table(measurement_table(result), "outcome") if result["measurements"]
+                 else f"<h3>Measurements</h3><p>{html_safe(NO_MEASUREMENT)}</p>")
     if section is not None:
         parts.append(f"<h2>{html_safe(section.title)}</h2>")
         parts += [f"<p>{html_safe(p)}</p>" for p in section.paragraphs]

@@ -1,12 +1,26 @@
-"""report.md: the run as a page of Markdown, for a pull request or a ticket."""
+"""report.md: the run as a page of Markdown, for a pull request or a ticket.
+
+Its plots are PNG files beside it (written by :func:`bench.reports.write_reports`), linked by name, so the
+page shows them wherever the run folder is opened (a Markdown viewer, a forge, a ticket's attachments).
+"""
 
 from __future__ import annotations
 
 from typing import Any
 
+from bench.reports.content import (
+    NO_MEASUREMENT,
+    measurement_table,
+    report_warnings,
+    run_facts,
+    steps_done_sentence,
+    steps_table,
+)
 from bench.reports.section import ReportSection, ReportTable
-from bench.reports.text import format_limits, format_value, outcome_sentence
+from bench.reports.text import outcome_sentence
 from bench.text_safety import markdown_inline as md
+
+__all__ = ["markdown_report", "measurement_table", "run_facts"]
 
 
 def _row(cells) -> str:
@@ -14,42 +28,40 @@ def _row(cells) -> str:
     return "| " + " | ".join(md(c) for c in cells) + " |"
 
 
-def _table(table: ReportTable) -> list[str]:
-    lines = [f"### {md(table.title)}", "", _row(table.headers), "|" + "---|" * len(table.headers)]
+def _table(table: ReportTable, level: str = "###") -> list[str]:
+    lines = [f"{level} {md(table.title)}", "", _row(table.headers), "|" + "---|" * len(table.headers)]
     lines += [_row(row) for row in table.rows]
     return lines + [""]
 
 
-def measurement_table(result: dict[str, Any]) -> ReportTable:
-    return ReportTable("Measurements", ["measurement", "value", "unit", "limits", "outcome"],
-                       [[m["name"], format_value(m["value"]), m["unit"], format_limits(m), m["outcome"]]
-                        for m in result["measurements"]])
+def _figures(section: ReportSection, files: list[str]) -> list[str]:
+    """Each figure as an image link to its PNG (``files``, in the section's order) with its caption."""
+    lines = []
+    for figure, name in zip(section.figures, files, strict=False):
+        lines += [f"![{md(figure.title)}]({name})", "", f"*{md(figure.title)}.* {md(figure.caption)}".rstrip(), ""]
+    return lines
 
 
-def run_facts(result: dict[str, Any]) -> list[tuple[str, str]]:
-    return [("Procedure", f"{result['title']} ({result['procedure']})"), ("Unit serial", result["dut"]["serial"]),
-            ("Station", result["station"]["name"]), ("Software", f"adcs-bench {result['software']['version']}"),
-            ("Started", str(result["started"])), ("Duration", f"{format_value(result['duration_s'])} s"),
-            ("Log", f"{(result.get('log') or {}).get('file', 'run.mcap')} "
-                    f"(sha256 {(result.get('log') or {}).get('sha256', 'n/a')})")]
-
-
-def markdown_report(result: dict[str, Any], section: ReportSection | None) -> str:
+def markdown_report(result: dict[str, Any], section: ReportSection | None,
+                    figure_files: list[str] | None = None) -> str:
+    """The page; ``figure_files`` are the PNG names of the section's figures (none: no plot is linked)."""
     lines = [f"# {md(result['title'] or result['procedure'])}: {md(result['outcome'])}", "",
              md(outcome_sentence(result)), ""]
     lines += [f"- **{md(k)}**: {md(v)}" for k, v in run_facts(result)]
     lines.append("")
-    for w in result.get("warnings", []):
+    for w in report_warnings(result):
         lines.append(f"> Warning: {md(w)}")
-    lines += ["", "## Steps", "", "| step | outcome | note |", "|---|---|---|"]
-    lines += [_row([s["title"], s["outcome"], s["message"]]) for s in result["steps"]]
-    lines += ["", "## Results", ""]
-    lines += _table(measurement_table(result))
+    lines.append("")
+    lines += _table(steps_table(result), "##")
+    done = steps_done_sentence(result)
+    if done is not None:
+        lines += [md(done), ""]
+    lines += ["## Results", ""]
+    lines += _table(measurement_table(result)) if result["measurements"] else [NO_MEASUREMENT, ""]
     if section is not None:
         lines += [f"## {md(section.title)}", ""]
         lines += [md(p) + "\n" for p in section.paragraphs]
         for table in section.tables:
             lines += _table(table)
-        if section.figures:
-            lines += ["Plots: see report.html.", ""]
+        lines += _figures(section, figure_files or [])
     return "\n".join(lines)

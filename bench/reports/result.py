@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import socket
 from typing import Any
 
 from bench.run.clock import iso_time
@@ -18,6 +19,7 @@ def build_result(record: RunRecord, outcome: Outcome) -> dict[str, Any]:
         "outcome": outcome.value,
         "dut": {"serial": record.serial},
         "station": {"name": record.station},
+        "host": _hostname(),  # the computer that ran the bench (junit.xml's hostname)
         "software": {"name": "adcs-bench", "version": record.software_version},
         "started": iso_time(record.started),
         "ended": iso_time(record.ended),
@@ -30,3 +32,11 @@ def build_result(record: RunRecord, outcome: Outcome) -> dict[str, Any]:
         "data": record.data,
         "calibration": record.calibration,
     }
+
+
+def _hostname() -> str:
+    """This computer's name, or 'localhost' when it has none (as JUnit readers expect)."""
+    try:
+        return socket.gethostname() or "localhost"
+    except OSError:
+        return "localhost"

@@ -27,25 +27,51 @@ class Outcome(StrEnum):
         return self.value
 
 
+# The resolution a measurement is reported to, in its unit, when its declaration names none: the least
+# digit that means something for values of that unit on this bench (a mean of many readings is finer than
+# one reading, so a count of events is whole but a mean of counts is not). Reports round to it, so a
+# value like 1.272e-14 where 0 is meant shows as 0.
+UNIT_RESOLUTION = {"count": 1.0, "counts": 0.001, "mg": 0.001, "%": 0.001, "deg": 0.001}
+DEFAULT_RESOLUTION = 0.0001  # a unit not in the table: four decimals
+
+
+def default_resolution(unit: str) -> float:
+    return UNIT_RESOLUTION.get(unit, DEFAULT_RESOLUTION)
+
+
+def usable_resolution(value: Any) -> float | None:
+    """A logged resolution if it is a positive finite number (a log from before resolutions, or a damaged
+    one, gives None: the unit's default then applies)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        return None
+    return float(value)
+
+
 @dataclass(frozen=True)
 class MeasurementSpec:
-    """A measurement as a step declares it. Limits are inclusive; None means unbounded."""
+    """A measurement as a step declares it. Limits are inclusive; None means unbounded.
+
+    ``resolution`` (in ``unit``) is the step a report rounds the value to; None takes the unit's
+    (:data:`UNIT_RESOLUTION`). It changes how a value is shown, never how it is judged.
+    """
 
     name: str
     unit: str
     description: str
     low: float | None = None
     high: float | None = None
+    resolution: float | None = None
 
     def with_limits(self, low: float | None, high: float | None) -> MeasurementSpec:
-        return MeasurementSpec(self.name, self.unit, self.description, low, high)
+        return MeasurementSpec(self.name, self.unit, self.description, low, high, self.resolution)
 
     def judge(self, value: float, step: str) -> Measurement:
         value = float(value)
         ok = math.isfinite(value) and (self.low is None or value >= self.low) and (
             self.high is None or value <= self.high)
         return Measurement(self.name, value, self.unit, self.low, self.high,
-                           Outcome.PASS if ok else Outcome.FAIL, self.description, step)
+                           Outcome.PASS if ok else Outcome.FAIL, self.description, step,
+                           self.resolution if self.resolution is not None else default_resolution(self.unit))
 
 
 @dataclass(frozen=True)
@@ -58,17 +84,20 @@ class Measurement:
     outcome: Outcome
     description: str = ""
     step: str = ""
+    resolution: float | None = None  # what a report rounds to (unit); None: the unit's default
 
     def as_dict(self) -> dict[str, Any]:
         return {"name": self.name, "value": _finite_or_none(self.value), "unit": self.unit,
                 "low": self.low, "high": self.high, "outcome": self.outcome.value,
-                "description": self.description, "step": self.step}
+                "description": self.description, "step": self.step,
+                "resolution": self.resolution if self.resolution is not None else default_resolution(self.unit)}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Measurement:
         value = d.get("value")
         return cls(d["name"], float("nan") if value is None else float(value), d["unit"], d.get("low"),
-                   d.get("high"), Outcome(d["outcome"]), d.get("description", ""), d.get("step", ""))
+                   d.get("high"), Outcome(d["outcome"]), d.get("description", ""), d.get("step", ""),
+                   usable_resolution(d.get("resolution")))
 
 
 def _finite_or_none(x: float) -> float | None:
@@ -135,7 +164,8 @@ def same_value(a: float | None, b: float | None, rel: float = 1e-9) -> bool:
 def judge_logged(m: dict[str, Any]) -> Measurement:
     """A logged measurement (its /measurement message) judged again against its logged limits."""
     value = m.get("value")
-    spec = MeasurementSpec(m.get("name", ""), m.get("unit", ""), m.get("description", ""), m.get("low"), m.get("high"))
+    spec = MeasurementSpec(m.get("name", ""), m.get("unit", ""), m.get("description", ""), m.get("low"), m.get("high"),
+                           usable_resolution(m.get("resolution")))
     return spec.judge(float("nan") if value is None else value, m.get("step", ""))
 
 

@@ -1,0 +1,75 @@
+"""What report.md and report.html both say about a run, as plain tables and sentences.
+
+The run's reason to stop (its error or abort) is said once, in the outcome sentence at the top: the step
+that ended the run points to it instead of repeating it, and a warning that only restates it is left out.
+A run that ended early still shows the measurements it took and which steps were done.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from bench.reports.section import ReportTable
+from bench.reports.text import format_limits, format_measurement, format_value
+
+ENDED_HERE = "the run ended here (see the reason above)"
+NO_MEASUREMENT = "No measurement was taken."
+
+
+def _stop_reason(result: dict[str, Any]) -> str | None:
+    return result.get("aborted") or result.get("error")
+
+
+def _restates(text: str, reason: str | None) -> bool:
+    """``text`` says nothing but ``reason`` (e.g. "aborted: <reason>" or the reason itself)."""
+    if not reason or not text:
+        return False
+    return text.strip().rstrip(".").endswith(reason.strip().rstrip("."))
+
+
+def measurement_table(result: dict[str, Any]) -> ReportTable:
+    """Every measurement the run took, each to its resolution."""
+    return ReportTable("Measurements", ["measurement", "value", "unit", "limits", "outcome"],
+                       [[m["name"], format_measurement(m), m["unit"], format_limits(m), m["outcome"]]
+                        for m in result["measurements"]])
+
+
+def steps_table(result: dict[str, Any]) -> ReportTable:
+    reason = _stop_reason(result)
+    rows = []
+    for s in result["steps"]:
+        note = s["message"]
+        if s["outcome"] in ("ERROR", "ABORTED") and _restates(note, reason):
+            note = ENDED_HERE
+        rows.append([s["title"], s["outcome"], note])
+    return ReportTable("Steps", ["step", "outcome", "note"], rows)
+
+
+def steps_done_sentence(result: dict[str, Any]) -> str | None:
+    """For a run that ended early: how many steps were done and which measurements were taken."""
+    if result["outcome"] not in ("ERROR", "ABORTED"):
+        return None
+    steps = result["steps"]
+    done = [s for s in steps if s["outcome"] in ("PASS", "FAIL")]
+    taken = len(result["measurements"])
+    sentence = f"{len(done)} of {len(steps)} steps were done before the run ended"
+    ended = next((s for s in steps if s["outcome"] in ("ERROR", "ABORTED")), None)
+    if ended is not None:
+        sentence += f" in '{ended['title']}'"
+    if taken:
+        return sentence + f"; the {taken} measurement{'s' if taken != 1 else ''} taken until then are below."
+    return sentence + "; no measurement had been taken yet."
+
+
+def report_warnings(result: dict[str, Any]) -> list[str]:
+    """The run's warnings, without those that only restate why it stopped (said once, at the top)."""
+    reason = _stop_reason(result)
+    return [w for w in result.get("warnings", []) if not _restates(w, reason)]
+
+
+def run_facts(result: dict[str, Any]) -> list[tuple[str, str]]:
+    return [("Procedure", f"{result['title']} ({result['procedure']})"), ("Unit serial", result["dut"]["serial"]),
+            ("Station", result["station"]["name"]), ("Software", f"adcs-bench {result['software']['version']}"),
+            ("Started", str(result["started"])), ("Duration", f"{format_value(result['duration_s'])} s"),
+            ("Log", f"{(result.get('log') or {}).get('file', 'run.mcap')} "
+                    f"(sha256 {(result.get('log') or {}).get('sha256', 'n/a')})")]
