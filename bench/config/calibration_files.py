@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,6 +19,11 @@ from bench.analysis.magnetometer import MagnetometerCalibration
 from bench.config.tomlconfig import read_config_file
 from bench.errors import ConfigError
 from bench.text_safety import c_comment_text, c_string_literal
+
+# controls (C0 are escaped by json already; DEL and C1 are not), format characters such as bidi overrides,
+# line and paragraph separators, and surrogates: what must not reach a reader's terminal or editor raw
+_UNREADABLE = re.compile("[\u007f-\u009f\u00ad\u061c\u180e\u200b-\u200f\u2028-\u202e\u2060-\u206f"
+                         "\ufeff\ufff9-\ufffb\ud800-\udfff]")
 
 
 def _load(path: Path) -> dict:
@@ -139,6 +145,23 @@ def calibration_document(calibration: dict[str, Any], result: dict[str, Any]) ->
     }
 
 
+def _escape(match: re.Match) -> str:
+    return "".join(f"\\u{unit:04x}" for unit in _utf16_units(match.group(0)))
+
+
+def _utf16_units(char: str) -> list[int]:
+    data = char.encode("utf-16-be", "surrogatepass")
+    return [int.from_bytes(data[i:i + 2], "big") for i in range(0, len(data), 2)]
+
+
+def readable_json(doc: dict[str, Any]) -> str:
+    """``doc`` as UTF-8 JSON a person can read (µT, g⁻¹ as they are, not \\u escapes), except the characters
+    that are invisible or control a terminal (a serial from a scanner or a log may hold them) and lone
+    surrogates, which stay escaped. Readers take both forms alike, so older, all-escaped files still load."""
+    text = json.dumps(doc, indent=2, ensure_ascii=False)
+    return _UNREADABLE.sub(_escape, text) + "\n"
+
+
 def _c_float(x: float) -> str:
     """A float literal; anything but a finite number (a damaged or hostile log) cannot become C source."""
     if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
@@ -193,7 +216,7 @@ def calibration_files(calibration: dict[str, Any], result: dict[str, Any]) -> di
     """The calibration files' names and contents, all made before any is written (so a header that cannot
     be made leaves no calibration.json without it)."""
     doc = calibration_document(calibration, result)
-    files = {"calibration.json": json.dumps(doc, indent=2) + "\n"}
+    files = {"calibration.json": readable_json(doc)}
     if "accel" in doc:
         files["calibration.h"] = calibration_header(doc)
     return files

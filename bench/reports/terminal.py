@@ -13,7 +13,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from bench.reports.text import format_limits, format_value, outcome_sentence
+from bench.reports.text import format_limits, format_measurement, outcome_sentence
 from bench.text_safety import safe_text
 
 _COLOURS = {"PASS": "green", "FAIL": "red", "ERROR": "red", "ABORTED": "yellow"}
@@ -25,7 +25,7 @@ def print_summary(console: Console, result: dict[str, Any], run_dir: Path) -> No
                             ("limits", "left"), ("outcome", "left")):
         table.add_column(column, justify=justify)
     for m in result["measurements"]:
-        table.add_row(safe_text(m["name"]), safe_text(format_value(m["value"])), safe_text(m["unit"]),
+        table.add_row(safe_text(m["name"]), safe_text(format_measurement(m)), safe_text(m["unit"]),
                       safe_text(format_limits(m)), safe_text(m["outcome"], _COLOURS.get(m["outcome"], "")))
     if result["measurements"]:
         console.print(table)
