@@ -200,34 +200,15 @@ def cmd_export(args, console: Console) -> int:
 def cmd_campaign(args, console: Console) -> int:
     # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.log.campaign import campaign, campaign_document
+    from bench.log.campaign_view import print_campaign
 
     rows = campaign(args.folder, procedures.key_results, procedures.find)
     doc = campaign_document(rows, procedures.key_results)
     if args.json:
         print(json.dumps(doc, indent=2))
         return 0
-    table = _table(f"Campaign: {args.folder}", ("serial", "procedure", "date", "outcome"), no_wrap=True)
-    table.add_column("key results")
-    for r in rows:
-        results = "  ".join(f"{short_label(k)} {format_value(v)}" for k, v in r.results.items()) or r.note
-        _add_row(table, r.serial, r.procedure, r.date, r.outcome, results)
-    console.print(table)
-    rate = doc["pass_rate"]
-    print_safe(console, f"{doc['count']} runs, {doc['passed']} of {doc['judged']} judged runs passed"
-                        + ("" if rate is None else f" ({100 * rate:.0f} %)"))
-    for procedure, keys in doc["spread"].items():
-        spread = _table(f"Spread across units: {procedure}", ("result", "n", "mean", "std", "min", "max"))
-        for key, s in keys.items():
-            _add_row(spread, key, str(s["n"]), *(format_value(s[k]) for k in ("mean", "std", "min", "max")))
-        console.print(spread)
+    print_campaign(console, args.folder, rows, doc)
     return 0
-
-
-def short_label(name: str) -> str:
-    """accel.zero_g_offset.x -> offset.x, light.rms_error_deg -> rms_error_deg: enough to tell them apart."""
-    parts = name.split(".")
-    return ".".join(p.replace("zero_g_", "").replace("sensitivity_error", "sens").replace("max_position_", "max_")
-                    for p in parts[1:])
 
 
 def cmd_plot(args, console: Console) -> int:
