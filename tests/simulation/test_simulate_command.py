@@ -9,6 +9,8 @@ from mcap.reader import make_reader
 import procedures
 from bench.analysis import rotations
 from bench.cli.app import main
+from bench.simulation import outputs
+from bench.simulation.attitude_study import StudyOptions, run
 
 
 @pytest.fixture(scope="module")
@@ -125,3 +127,47 @@ def test_a_campaign_over_a_folder_leaves_simulations_out(study_folder):
     from bench.log.campaign import campaign
 
     assert campaign(study_folder.parent, procedures.key_results) == []  # a simulation is no unit's run
+
+
+@pytest.fixture(scope="module")
+def star_tracker_study():
+    return run(StudyOptions(duration_s=200, seed=2))  # 2,001 filter steps, a star-tracker fix each second
+
+
+def test_with_the_star_tracker_the_bounds_are_an_envelope_and_the_error_stays_on_top(star_tracker_study):
+    import matplotlib.pyplot as plt  # deferred as in the report: only the figure tests need it
+
+    result = star_tracker_study
+    assert outputs.update_period_s(result) == 1.0
+    for name, args, kwargs in outputs.figure_specs(result):
+        fig = outputs.three_axes_figure(*args, **kwargs)
+        start = kwargs.get("from_index", 0)
+        t, error, sigma = args[0][start:], args[1][start:], args[2]
+        for i, ax in enumerate(fig.axes):
+            blue = [line for line in ax.get_lines() if line.get_label() == "EKF error"]
+            red = [line for line in ax.get_lines() if line.get_color() == "tab:red"]
+            (error_line,) = blue
+            assert np.array_equal(error_line.get_ydata(), error[:, i], equal_nan=True)  # drawn whole
+            assert error_line.get_zorder() > max(artist.get_zorder() for artist in [*red, *ax.collections])
+            upper = max(red, key=lambda line: np.nanmax(line.get_ydata()))
+            te, ye = upper.get_xdata(), upper.get_ydata()
+            assert len(te) <= 200  # one point per second at most, not a sawtooth of 2,001
+            bound = 3 * sigma[kwargs.get("from_index", 0):, i]
+            spans = np.searchsorted(te, t)  # each sample lies under the envelope of its span or the next
+            lower_span = np.clip(spans - 1, 0, len(te) - 1)
+            covered = np.maximum(ye[np.clip(spans, 0, len(te) - 1)], ye[lower_span])
+            assert np.all((covered >= bound - 1e-12) | ~np.isfinite(bound)), name
+        plt.close(fig)
+
+
+def test_the_report_gives_runs_options_and_the_nees_band_line(tmp_path, capsys):
+    assert main(["simulate", "attitude", "--duration", "30", "--runs", "3", "--seed", "4", "--rate-deg-s", "1,2,3",
+                 "--out", str(tmp_path)]) == 0
+    terminal = capsys.readouterr().out
+    (folder,) = tmp_path.iterdir()
+    page = (folder / "report.md").read_text()
+    assert "seed 4, 3 runs" in page.splitlines()[0]
+    assert "| Monte Carlo runs (--runs) | 3 " in page and "| initial body rate (--rate-deg-s) | 1 / 2 / 3 °/s |" in page
+    (band,) = [line for line in page.splitlines() if "steps with the runs' mean NEES inside" in line]
+    label, value = band.strip("| ").split(" | ")
+    assert label.split(" inside ")[1] in terminal and value in terminal  # the line the terminal printed
