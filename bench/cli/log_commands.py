@@ -17,6 +17,7 @@ from bench.errors import EXIT_ERROR, ConfigError
 from bench.log.logfile import LogError, iter_topic, last_message, recover, summarise, verify
 from bench.log.specs import MAX_NUMBER
 from bench.log.values import fail, named_procedure, validate_measurements, validate_result_document
+from bench.reports.limit_lines import draw_limits
 from bench.reports.text import format_limits, format_value
 from bench.run.rundir import sanitise
 from bench.safe_files import OutputError, atomic_output, refuse_overwriting_inputs
@@ -238,16 +239,9 @@ def cmd_plot(args, console: Console) -> int:
         ax.plot([t - t0 for t, v in zip(times, data, strict=True) if len(v) > i],
                 [v[i] for v in data if len(v) > i], ".-" if len(values) < 200 else "-", linewidth=0.8,
                 markersize=3, label=plot_label(f"{args.field}[{i}]" if width > 1 else args.field))
-    leaf = args.field.split(".")[-1].split("[")[0]
-    drawn = set()
-    for m in validate_measurements(summarise(args.file, procedures.find).measurements,
-                                   f"{args.file}: the result metadata"):
-        if leaf and leaf in m["name"]:
-            for bound in ("low", "high"):
-                if m[bound] is not None and (bound, m[bound]) not in drawn:
-                    drawn.add((bound, m[bound]))
-                    ax.axhline(m[bound], color="tab:red", linestyle="--", linewidth=0.8,
-                               label=plot_label(f"{bound} limit {m[bound]:g} {m['unit']}"))
+    draw_limits(ax, validate_measurements(summarise(args.file, procedures.find).measurements,
+                                          f"{args.file}: the result metadata"),
+                args.field.split(".")[-1].split("[")[0], [x for v in data for x in v])
     ax.set_xlabel("time since the first message (s)")
     ax.set_ylabel(plot_label(args.field))
     ax.set_title(plot_label(f"{args.topic} {args.field}"))

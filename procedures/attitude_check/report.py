@@ -8,8 +8,10 @@ from typing import Any
 import numpy as np
 
 from bench.reports.section import ReportFigure, ReportSection, ReportTable
-from bench.reports.text import format_value
+from bench.reports.text import format_resolved
 from bench.text_safety import plot_label
+
+DEG, PCT = 0.001, 0.01  # resolutions of the table's angles (°) and field-magnitude errors (%)
 
 
 def section(result: dict[str, Any]) -> ReportSection | None:
@@ -34,10 +36,10 @@ def section(result: dict[str, Any]) -> ReportSection | None:
     table = ReportTable("Attitude per pose", ["pose", "error (°)", "3σ from weights (°)", "sun vector off (°)",
                                               "field off (°)", "|B| error (%)", "faces lit", "tilt (°)", "note"], [])
     for p in poses:
-        table.rows.append([p["name"], format_value(p["error_deg"]), format_value(p["three_sigma_deg"]),
-                           format_value(p["sun_error_deg"]), format_value(p["field_error_deg"]),
-                           format_value(p["field_magnitude_error_pct"]), " ".join(p["faces_used"]),
-                           format_value(p["tilt_deg"]), p["reason"]])
+        table.rows.append([p["name"], format_resolved(p["error_deg"], DEG), format_resolved(p["three_sigma_deg"], DEG),
+                           format_resolved(p["sun_error_deg"], DEG), format_resolved(p["field_error_deg"], DEG),
+                           format_resolved(p["field_magnitude_error_pct"], PCT), " ".join(p["faces_used"]),
+                           format_resolved(p["tilt_deg"], DEG), p["reason"]])
     figures = [ReportFigure("Attitude error per pose", _plot(poses, result),
                             "QUEST attitude against the fixture's, with the error's two sources")]
     return ReportSection("Attitude check", paragraphs, [table], figures)

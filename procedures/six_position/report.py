@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from bench.reports.section import ReportFigure, ReportSection, ReportTable
-from bench.reports.text import format_value
+from bench.reports.text import format_resolved
 from bench.text_safety import plot_label
 
 
@@ -26,7 +26,7 @@ def section(result: dict[str, Any]) -> ReportSection | None:
         rows.append([
             p["key"], p["seed_label"], _vector(p["expected_g"]), _vector(p["raw_g"]),
             _vector(p["calibrated_g"]) if p.get("calibrated_g") else "n/a",
-            format_value(p.get("residual_mg")), str(p["samples"]), format_value(p["temperature_c"]),
+            format_resolved(p.get("residual_mg"), 0.001), str(p["samples"]), format_resolved(p["temperature_c"], 0.01),
             str(p.get("attempts", 1)), str(p.get("captures_discarded", 0)),
         ])
     tables = [ReportTable("Positions", ["position", "seed Table 1", "expected (g)", "raw / S (g)",

@@ -7,8 +7,9 @@ from typing import Any
 
 import numpy as np
 
+from bench.reports.limit_lines import draw_limits
 from bench.reports.section import ReportFigure, ReportSection, ReportTable
-from bench.reports.text import format_value
+from bench.reports.text import format_resolved
 from bench.text_safety import plot_label
 
 
@@ -31,7 +32,7 @@ def section(result: dict[str, Any]) -> ReportSection | None:
         truth = "{:.1f} / {:.1f}".format(*azimuth_elevation_deg(lamp["truth_body"]))
         est = ("{:.1f} / {:.1f}".format(*azimuth_elevation_deg(lamp["estimate_body"]))
                if lamp["estimate_body"] else "undetermined")
-        estimates.rows.append([str(lamp["index"]), truth, est, format_value(lamp["error_deg"]),
+        estimates.rows.append([str(lamp["index"]), truth, est, format_resolved(lamp["error_deg"], DEG_RESOLUTION),
                                " ".join(lamp["faces_used"]), lamp.get("reason", "")])
     counts = ReportTable("Clear counts per face (mean reading; gain and integration as auto-ranged)",
                          ["lamp", *faces], [])
@@ -44,8 +45,8 @@ def section(result: dict[str, Any]) -> ReportSection | None:
                        + (" SAT" if f["saturated"] else ""))
         counts.rows.append(row)
     dark = ReportTable("Faces", ["face", "identified", "dark counts (154 ms, x1)", "responsivity used", "problem"],
-                       [[f["face"], "yes" if f["identified"] else "no", format_value(f["dark_counts"]),
-                         format_value(f["responsivity_used"]), f["problem"]] for f in data.get("faces", [])])
+                       [[f["face"], "yes" if f["identified"] else "no", format_resolved(f["dark_counts"], 0.001),
+                         format_resolved(f["responsivity_used"], 0.0001), f["problem"]] for f in data.get("faces", [])])
     tables = [estimates, counts, dark]
     cal = data.get("face_calibration")
     if cal:
@@ -54,11 +55,50 @@ def section(result: dict[str, Any]) -> ReportSection | None:
                                   [[k, f"{v['responsivity']:.4f}", f"{v['dark_offset_counts']:.1f}"]
                                    for k, v in cal.items()]))
     paragraphs = [f"Face responsivities: {data.get('responsivity_source', 'nominal')}. RMS error "
-                  f"{format_value(data.get('rms_error_deg'))}°, largest {format_value(data.get('max_error_deg'))}°."]
-    return ReportSection("Sun-vector test", paragraphs, tables,
-                         [ReportFigure("Sky plot", _sky_plot(lamps),
-                                       "Azimuth and elevation in the body frame of each lamp's true direction "
-                                       "(circles) and of the estimate (crosses), joined by a line.")])
+                  f"{format_resolved(data.get('rms_error_deg'), DEG_RESOLUTION)}°, largest "
+                  f"{format_resolved(data.get('max_error_deg'), DEG_RESOLUTION)}°."]
+    figures = [ReportFigure("Sky plot", _sky_plot(lamps),
+                            "Azimuth and elevation in the body frame of each lamp's true direction "
+                            "(circles) and of the estimate (crosses), joined by a line.")]
+    if any(lamp["error_deg"] is not None for lamp in lamps):
+        figures.append(ReportFigure("Sun-vector error per lamp", error_plot_png(lamps, result),
+                                    "Each determined lamp's error against its own limit (dashed); the RMS over "
+                                    "the lamps (dotted) is what the RMS limit holds, not any one lamp."))
+    return ReportSection("Sun-vector test", paragraphs, tables, figures)
+
+
+DEG_RESOLUTION = 0.001  # degrees: the tables' angles, as the light.*_deg measurements are reported
+
+
+def error_plot(lamps, result):
+    """The figure: a bar per lamp, the per-lamp limit as a dashed line, the RMS with its limit as a dotted
+    line (:func:`bench.reports.limit_lines.draw_limits`)."""
+    import matplotlib  # deferred: matplotlib costs ~0.5 s and only a report with a figure needs it
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # deferred, as above; after use("Agg")
+
+    errors = [np.nan if lamp["error_deg"] is None else lamp["error_deg"] for lamp in lamps]
+    fig, ax = plt.subplots(figsize=(8, 3.4), layout="constrained")
+    x = np.arange(len(lamps))
+    ax.bar(x, errors, width=0.6, color="tab:blue", label="lamp error")
+    draw_limits(ax, result.get("measurements", []), "error_deg", errors)
+    ax.set_xticks(x, [plot_label(lamp["index"]) for lamp in lamps])
+    ax.set_xlabel("lamp")
+    ax.set_ylabel("angle between estimate and truth (°)")
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def error_plot_png(lamps, result) -> bytes:
+    import matplotlib.pyplot as plt  # deferred: error_plot has chosen the Agg backend
+
+    fig = error_plot(lamps, result)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    return buf.getvalue()
 
 
 def _sky_plot(lamps) -> bytes:

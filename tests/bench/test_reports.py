@@ -1,5 +1,6 @@
 """The run reports (report.md, report.html, junit.xml) of runs that ended early, and values to resolution."""
 
+import math
 import re
 import xml.etree.ElementTree as ET
 
@@ -17,6 +18,7 @@ from bench.run.runner import execute
 from bench.run.session import emulated_setup
 from fixtures import PROFILES_DIR
 from fixtures.profile import load_profile
+from procedures.sun_vector import report as sun_report
 from tests.conftest import DATA
 
 
@@ -121,3 +123,42 @@ def test_report_md_links_the_plots_written_beside_it(tmp_path):
 
 def _logged_result(name: str) -> dict:
     return last_message(DATA / "logs" / name, "/result")
+
+
+def test_the_sun_vector_error_plot_draws_the_rms_limit_as_an_rms_not_a_lamp_limit():
+    import matplotlib.pyplot as plt  # deferred: only the figure tests need pyplot (error_plot chose Agg)
+
+    result = _logged_result("sun_vector_emulated.mcap")
+    section = procedures.get("sun-vector").section(result)
+    assert [f.title for f in section.figures] == ["Sky plot", "Sun-vector error per lamp"]
+    lamps = result["data"]["lamps"]
+    fig = sun_report.error_plot(lamps, result)
+    (ax,) = fig.axes
+    lines = {line.get_label(): line for line in ax.get_lines()}
+    rms_limit = next(m["high"] for m in result["measurements"] if m["name"] == "light.rms_error_deg")
+    lamp_limit = next(m["high"] for m in result["measurements"] if m["name"].startswith("light.lamp_error_deg."))
+    heights = {label: line.get_ydata()[0] for label, line in lines.items()}
+    assert rms_limit not in heights.values()  # no line at 2° across the lamps
+    (rms_label,) = [label for label in lines if label.startswith("RMS of these values")]
+    errors = [lamp["error_deg"] for lamp in lamps if lamp["error_deg"] is not None]
+    assert heights[rms_label] == pytest.approx(math.sqrt(sum(e * e for e in errors) / len(errors)))
+    assert heights[rms_label] == pytest.approx(result["data"]["rms_error_deg"])
+    assert f"RMS limit ≤ {rms_limit:g}" in rms_label and lines[rms_label].get_linestyle() == ":"
+    assert heights[f"high limit {lamp_limit:g} deg (each value)"] == lamp_limit
+    plt.close(fig)
+
+
+def test_section_tables_round_to_their_resolution():
+    for log in ("attitude_check_emulated.mcap", "sun_vector_emulated.mcap", "six_position_emulated.mcap"):
+        result = _logged_result(log)
+        section = procedures.get(result["procedure"]).section(result)
+        cells = [cell for table in section.tables for row in table.rows for cell in row]
+        # no floating-point dust such as 1.272e-14 for 0 (an offset's standard error, 5.8e-05 g, is a value)
+        assert not [c for c in cells if re.search(r"\de-(1\d|[2-9]\d)", c)], log
+
+
+def test_an_angle_computed_as_floating_point_dust_shows_as_zero():
+    result = _logged_result("attitude_check_emulated.mcap")
+    result["data"]["poses"][0]["sun_error_deg"] = 1.272e-14  # what the issue saw where the geometry gives 0
+    (table,) = procedures.get("attitude-check").section(result).tables
+    assert table.rows[0][table.headers.index("sun vector off (°)")] == "0"
