@@ -201,7 +201,7 @@ def cmd_export(args, console: Console) -> int:
 def cmd_campaign(args, console: Console) -> int:
     # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.log.campaign import campaign, campaign_document
-    from bench.log.campaign_view import print_campaign
+    from bench.reports.campaign_view import print_campaign
 
     rows = campaign(args.folder, procedures.key_results, procedures.find)
     doc = campaign_document(rows, procedures.key_results)

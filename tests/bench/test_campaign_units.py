@@ -10,7 +10,7 @@ from rich.cells import cell_len
 import procedures
 from bench.cli.app import main
 from bench.log.campaign import campaign
-from bench.log.campaign_view import fold
+from bench.reports.campaign_view import fold
 from bench.run.operator import ScriptedOperator
 from bench.run.runner import execute
 from bench.run.session import emulated_setup

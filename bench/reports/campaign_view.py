@@ -3,6 +3,9 @@
 Each log is a line (serial, procedure, date, outcome, which of its unit's runs) with its key results folded
 beneath it, whole "name value unit" items to a line, so the campaign stays readable at 80 columns as at
 200. Every text comes from a log and is shown as plain, terminal-safe text.
+
+It prints what :mod:`bench.log.campaign` found (its rows and :func:`~bench.log.campaign.campaign_document`),
+which sits above the reports and hands them in: the rows are taken as they are, by their fields.
 """
 
 from __future__ import annotations
@@ -13,10 +16,10 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
-from bench.log.campaign import CampaignRow
 from bench.reports.text import format_resolved
 from bench.text_safety import safe_text
 
+CampaignRow = Any  # a bench.log.campaign.CampaignRow (that module is above this one: it is handed in)
 INDENT = 4  # columns the key results and notes of a log are indented by
 _COLOURS = {"PASS": "green", "FAIL": "red", "ERROR": "red", "ABORTED": "yellow", "UNREADABLE": "red",
             "UNFINISHED": "yellow"}
