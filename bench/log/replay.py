@@ -39,7 +39,7 @@ from bench.log.values import (
 )
 from bench.run.descriptor import ProcedureDescriptor
 from bench.run.records import same_value
-from bench.run.runner import RunSetup
+from bench.run.runner import RunSetup, sha256_of
 from drivers.i2c import DEFAULT_MAX_READ_BYTES
 
 __all__ = ["Recording", "ReplayBus", "ReplayClock", "ReplayDivergence", "ReplayOperator", "compare_with_recording",
@@ -122,7 +122,8 @@ def replay_setup(path: str | Path, descriptor: ProcedureDescriptor, out_root: Pa
                      serial=run.get("serial", "UNKNOWN"), station=f"replay of {run.get('station', '?')}", clock=clock,
                      operator=operator, bus=bus, bus_name=f"replay:{path}", fixture=fixture,
                      emulated=run.get("emulated") == "true",
-                     metadata={"replay_of": str(path), "wiring": run["wiring"], "options": run["options"]})
+                     metadata={"replay_of": str(path), "replay_of_sha256": sha256_of(Path(path)),  # which log, if moved
+                               "wiring": run["wiring"], "options": run["options"]})
     return setup, rec
 
 

@@ -1,5 +1,6 @@
 """bench log campaign counts units, not logs: replays and re-runs are recognised, one result per unit."""
 
+import hashlib
 import json
 import re
 import shutil
@@ -10,6 +11,7 @@ from rich.cells import cell_len
 import procedures
 from bench.cli.app import main
 from bench.log.campaign import campaign
+from bench.log.logfile import read_metadata
 from bench.reports.campaign_view import fold
 from bench.run.operator import ScriptedOperator
 from bench.run.runner import execute
@@ -109,3 +111,13 @@ def test_the_campaign_is_readable_at_80_columns(folder, capsys, monkeypatch):
 def test_fold_keeps_items_whole():
     assert fold(["aaaa 1", "bb 2", "c 3"], 12) == ["aaaa 1", "bb 2   c 3"]
     assert fold(["x" * 30, "y"], 10) == ["x" * 30, "y"]
+
+
+def test_a_replays_log_names_the_log_it_replays_by_path_and_content(folder, capsys):
+    doc = _doc(folder, capsys)
+    (replay,) = [r for r in doc["runs"] if r["replay_of"]]
+    run = read_metadata(replay["file"])["run"]
+    recorded = folder / "recorded" / "run.mcap"
+    assert run["replay_of"] == str(recorded)
+    assert run["replay_of_sha256"] == hashlib.sha256(recorded.read_bytes()).hexdigest()
+    assert run["start_time"] == replay["start_time"] == read_metadata(recorded)["run"]["start_time"]
