@@ -14,6 +14,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from rich.console import Console
+from rich.table import Table
 
 import procedures
 from bench import __version__
@@ -30,7 +31,7 @@ from bench.run.operator import AutoOperator, ConsoleOperator, Prompt
 from bench.run.records import Outcome
 from bench.safe_files import output_error
 from bench.signals import cause_of, signals_live
-from bench.text_safety import decodable, terminal_safe
+from bench.text_safety import decodable, safe_text, terminal_safe
 from drivers.chip import DeviceIdentityError
 from drivers.i2c import I2CError
 
@@ -159,9 +160,14 @@ def _ask_serial(operator) -> str:
 
 
 def cmd_procedures(console: Console) -> int:
+    """One line per procedure; a summary longer than the terminal wraps under itself, not to column 0."""
+    grid = Table.grid(padding=(0, 2))
+    grid.add_column(no_wrap=True)
+    grid.add_column(overflow="fold")
     for d in procedures.all():
         also = f" (also 'bench {d.alias}')" if d.alias else ""
-        console.print(f"{d.name:<16} {d.summary}{also}", markup=False, highlight=False)
+        grid.add_row(safe_text(d.name), safe_text(f"{d.summary}{also}"))
+    console.print(grid)
     return 0
 
 

@@ -5,8 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from rich.console import Console
-from rich.table import Table
+from rich.text import Text
 
+from bench.cli.tables import print_table
 from bench.config.station import Station
 from bench.config.wiring import UnitWiring
 from bench.devices.parts import PARTS, REACHED_THROUGH_MASTER, Part, reach_magnetometer
@@ -105,14 +106,10 @@ def check_station(station: Station) -> list[CheckRow]:
 
 
 def print_check(console: Console, rows: list[CheckRow]) -> None:
-    table = Table(title="Station check", title_justify="left")
-    for column in ("device", "where", "answer", "status"):
-        table.add_column(column)
-    for r in rows:
-        # station files and devices are outside text: shown as written, never read as markup or escapes
-        table.add_row(safe_text(r.device), safe_text(r.where), safe_text(r.answer),
-                      "[green]ok[/green]" if r.ok else "[red]NOT OK[/red]")
-    console.print(table)
+    # station files and devices are outside text: shown as written, never read as markup or escapes
+    print_table(console, "Station check", ("device", "where", "answer", "status"),
+                [(r.device, r.where, r.answer, Text("ok", "green") if r.ok else Text("NOT OK", "red")) for r in rows],
+                whole_words=False)
     bad = [r for r in rows if not r.ok]
     console.print(safe_text(f"{len(rows) - len(bad)} of {len(rows)} answered as expected."
                             + (f" Not answering: {', '.join(r.device for r in bad)}." if bad else ""),

@@ -13,6 +13,7 @@ from rich.console import Console
 from rich.table import Table
 
 import procedures
+from bench.cli.tables import print_table
 from bench.errors import EXIT_ERROR, ConfigError
 from bench.log.logfile import LogError, iter_topic, last_message, recover, summarise, verify
 from bench.log.specs import MAX_NUMBER
@@ -59,10 +60,9 @@ def cmd_info(args, console: Console) -> int:
         print_safe(console, summary.note, "bold yellow")
     console.print(_topic_table(summary))
     if summary.measurements:
-        table = _table("Measurements", ("measurement", "value", "unit", "limits", "outcome"))
-        for m in summary.measurements:
-            _add_row(table, m["name"], format_value(m["value"]), m["unit"], format_limits(m), m["outcome"])
-        console.print(table)
+        print_table(console, "Measurements", ("measurement", "value", "unit", "limits", "outcome"),
+                    [(m["name"], format_value(m["value"]), m["unit"], format_limits(m), m["outcome"])
+                     for m in summary.measurements])
     return 0
 
 
@@ -329,15 +329,18 @@ def cmd_reanalyze(args, console: Console) -> int:
 
     _refuse_simulation(Path(args.file), "re-analyse")
     r = reanalyze(args.file, procedures.find)
-    table = _table(f"Re-analysis of {args.file} ({r.procedure})", ("measurement", "unit", "logged", "recomputed",
-                                                                   "logged outcome", "recomputed outcome", ""))
-    for row in r.rows:
-        mark = "identical" if row.identical else "DIFFERS"
-        _add_row(table, row.name, row.unit, format_value(row.logged), format_value(row.recomputed),
-                 row.logged_outcome, row.recomputed_outcome, mark)
-    console.print(table)
+    rows = [(row.name, row.unit, format_value(row.logged), format_value(row.recomputed),
+             _outcomes(row.logged_outcome, row.recomputed_outcome), "identical" if row.identical else "DIFFERS")
+            for row in r.rows]
+    print_table(console, f"Re-analysis of {args.file} ({r.procedure})",
+                ("measurement", "unit", "logged", "recomputed", "outcome", ""), rows)
     same = sum(row.identical for row in r.rows)
     print_safe(console, f"{same} of {len(r.rows)} measurements identical; outcome logged {r.logged_outcome}, "
                         f"recomputed {r.recomputed_outcome}" + (" — THE OUTCOME CHANGED" if r.outcome_changed else ""),
                "bold red" if r.outcome_changed else "bold green")
     return 1 if r.outcome_changed else 0
+
+
+def _outcomes(logged: str, recomputed: str) -> str:
+    """One outcome when re-analysis agrees, ``logged → recomputed`` when it does not."""
+    return logged if logged == recomputed else f"{logged} → {recomputed}"
