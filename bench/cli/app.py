@@ -17,15 +17,14 @@ from rich.console import Console
 from rich.table import Table
 
 import procedures
-from bench import __version__
+from bench.cli.parsers import build_parser
 from bench.cli.procedure_options import (
-    BenchParser,
-    add_options,
     changed_flags,
     emulation_only_flags,
     emulation_only_names,
     options_from_args,
 )
+from bench.cli.replay_name import with_logged_procedure
 from bench.errors import EXIT_ABORTED, EXIT_ERROR, EXIT_USAGE, BenchError, ConfigError
 from bench.run.operator import AutoOperator, ConsoleOperator, Prompt
 from bench.run.records import Outcome
@@ -39,114 +38,7 @@ EXIT_BY_OUTCOME = {Outcome.PASS: 0, Outcome.FAIL: 1, Outcome.ERROR: EXIT_ERROR, 
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    descriptors = procedures.all()
-    parser = BenchParser(prog="bench", description="adcs-bench: attitude sensor test bench")
-    parser.descriptors = descriptors
-    parser.add_argument("--version", action="version", version=f"adcs-bench {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    sub.add_parser("procedures", help="list the procedures this bench can run")
-    _add_run(sub, descriptors)
-    _add_emulate(sub)
-    _add_log(sub)
-    _add_simulate(sub)
-    check = sub.add_parser("check", help="probe every device a station file names and say what answered")
-    check.add_argument("--station", type=Path, required=True, help="station file (TOML)")
-    return parser
-
-
-def _add_run(sub, descriptors) -> None:
-    """``bench run <procedure>``, one subcommand per descriptor with its own flags; and the aliases."""
-    run = sub.add_parser("run", help="run a procedure on a unit under test")
-    names = run.add_subparsers(dest="procedure", metavar="PROCEDURE", required=True,
-                               help="procedure name (see 'bench procedures')")
-    for d in descriptors:
-        p = names.add_parser(d.name, help=d.summary, description=d.summary)
-        _add_run_options(p)
-        add_options(p, d)
-        p.set_defaults(runs_procedure=True)
-    for d in descriptors:
-        if d.alias is not None:
-            p = sub.add_parser(d.alias, help=d.summary, description=f"the same as 'bench run {d.name}'")
-            add_options(p, d)
-            _add_run_options(p)
-            p.set_defaults(runs_procedure=True, procedure=d.name)
-
-
-def _add_emulate(sub) -> None:
-    emulate = sub.add_parser("emulate", help="serve the emulated unit and fixtures on pseudo-terminals")
-    emulate.add_argument("--profile", type=Path, help="emulation profile TOML (default: the default unit)")
-    emulate.add_argument("--serve", action="append", default=[], metavar="ENDPOINT",
-                         help="buspirate, slcan or light-panel; may be repeated")
-    emulate.add_argument("--seed", type=int, help="seed for the emulator's noise")
-    emulate.add_argument("--station-out", type=Path, help="write a station file for these endpoints here")
-    emulate.add_argument("--nack-rate", type=float, default=0.0, help="fault: NACK this fraction of transactions")
-    emulate.add_argument("--drop-rate", type=float, default=0.0, help="fault: drop this fraction of reply bytes")
-    emulate.add_argument("--corrupt-rate", type=float, default=0.0,
-                         help="fault: corrupt this fraction of reply bytes")
-    emulate.add_argument("--stop-after", type=float, metavar="S", help="fault: the unit stops answering after S s")
-    emulate.add_argument("--who-am-i", type=lambda text: int(text, 0), metavar="0xNN",
-                         help="fault: the MPU-9250 answers WHO_AM_I with this value")
-
-
-def _add_log(sub) -> None:
-    log = sub.add_parser("log", help="review, verify, recover, report or export a run log (MCAP)")
-    logs = log.add_subparsers(dest="log_command", metavar="LOG_COMMAND")
-    p = logs.add_parser("info", help="what the log holds, from its summary")
-    p.add_argument("file", type=Path)
-    p.add_argument("--json", action="store_true")
-    p = logs.add_parser("verify", help="CRCs, finished, result consistent with the measurements")
-    p.add_argument("file", type=Path)
-    p = logs.add_parser("recover", help="write a finished MCAP with every complete record of a damaged one")
-    p.add_argument("file", type=Path)
-    p.add_argument("-o", "--output", type=Path, required=True)
-    p = logs.add_parser("report", help="regenerate the run's reports from the log alone")
-    p.add_argument("file", type=Path)
-    p.add_argument("-o", "--output", type=Path, help="folder (default: the log's)")
-    p = logs.add_parser("export", help="one topic as CSV or JSON lines")
-    p.add_argument("file", type=Path)
-    p.add_argument("--topic", required=True)
-    p.add_argument("--format", default="csv")
-    p.add_argument("-o", "--output", type=Path)
-    p = logs.add_parser("plot", help="a time series of one field, with its measurement limits")
-    p.add_argument("file", type=Path)
-    p.add_argument("--topic", required=True)
-    p.add_argument("--field", required=True, help="e.g. accel_g, accel_g.2, error_deg")
-    p.add_argument("-o", "--output", type=Path, help="PNG file (default: next to the log)")
-    p = logs.add_parser("reanalyze", help="re-run the analysis on the logged samples; exit 1 if the outcome changes")
-    p.add_argument("file", type=Path)
-    p = logs.add_parser("campaign", help="one row per run under a folder, pass rate, spread of key results")
-    p.add_argument("folder", type=Path)
-    p.add_argument("--json", action="store_true")
-
-
-def _add_simulate(sub) -> None:
-    simulate = sub.add_parser("simulate", help="simulation studies of the attitude algorithms (seed section 4)")
-    simulate.add_argument("study", help="the study to run: attitude")
-    simulate.add_argument("--duration", type=float, default=600.0, metavar="S", help="simulated time (s), default 600")
-    simulate.add_argument("--sensors", default="tabletsat",
-                          help="sensor set: tabletsat (seed Table 5.1) or tabletsat-no-star-tracker")
-    simulate.add_argument("--seed", type=int, default=0, help="seed for the truth and the sensor noise")
-    simulate.add_argument("--rate-deg-s", default="1.5,-2,3", metavar="X,Y,Z",
-                          help="initial body rate (°/s), default 1.5,-2,3")
-    simulate.add_argument("--runs", type=int, default=1,
-                          help="Monte Carlo runs (statistics over all; log and plots show the first)")
-    simulate.add_argument("--out", type=Path, default=Path("runs"), help="folder for result folders (default ./runs)")
-
-
-def _add_run_options(parser: argparse.ArgumentParser) -> None:
-    """The options every procedure's run takes."""
-    parser.add_argument("--emulate", action="store_true", help="run on the emulated bench (no hardware)")
-    parser.add_argument("--station", type=Path, help="station file (TOML) describing the bench's hardware")
-    parser.add_argument("--profile", type=Path, help="emulation profile TOML (default: the in-spec default unit)")
-    parser.add_argument("--seed", type=int, help="seed for the emulator's noise, for reproducible runs")
-    parser.add_argument("--auto", action="store_true", help="emulation only: confirm every prompt automatically")
-    parser.add_argument("--serial", help="unit serial number (default: the profile's; else asked for)")
-    parser.add_argument("--out", type=Path, default=Path("runs"), help="folder for run folders (default ./runs)")
-    parser.add_argument("--limits", type=Path, action="append", default=[],
-                        help="limit override file (TOML, same format as the defaults); may be repeated")
-    parser.add_argument("--quiet", action="store_true", help="print only the summary")
-    parser.add_argument("--replay", type=Path, metavar="FILE",
-                        help="run again, drivers included, on the bus transactions recorded in this run.mcap")
+    return build_parser(procedures.all())
 
 
 def _ask_serial(operator) -> str:
@@ -159,10 +51,13 @@ def _ask_serial(operator) -> str:
     raise ConfigError("no serial number was given: pass --serial or type it when asked")
 
 
+NAME_COLUMN = 16  # characters of `bench procedures`' name column, as the listing has always aligned it
+
+
 def cmd_procedures(console: Console) -> int:
     """One line per procedure; a summary longer than the terminal wraps under itself, not to column 0."""
-    grid = Table.grid(padding=(0, 2))
-    grid.add_column(no_wrap=True)
+    grid = Table.grid(padding=(0, 1, 0, 0))
+    grid.add_column(no_wrap=True, min_width=NAME_COLUMN)
     grid.add_column(overflow="fold")
     for d in procedures.all():
         also = f" (also 'bench {d.alias}')" if d.alias else ""
@@ -177,6 +72,7 @@ def cmd_run(args, console: Console) -> int:
     from bench.run.runner import execute
 
     descriptor = procedures.get(args.procedure)
+    args.replay = args.replay or getattr(args, "replay_log", None)  # `bench run --replay LOG NAME`, or NAME first
     if args.replay is not None:
         return cmd_replay(args, console, descriptor)
     with signals_live():
@@ -323,6 +219,8 @@ def _dispatch(args, parser: argparse.ArgumentParser, console: Console) -> int:
             return cmd_procedures(console)
         if args.command == "emulate":
             return cmd_emulate(args)
+        if args.command == "run":  # `bench run` with neither a procedure nor --replay
+            parser.refuse("bench run", "the following arguments are required: PROCEDURE")
         if args.command == "check":
             return cmd_check(args, console)
         if args.command == "simulate":
@@ -335,8 +233,9 @@ def _dispatch(args, parser: argparse.ArgumentParser, console: Console) -> int:
             from bench.cli import log_commands
 
             handler = getattr(log_commands, f"cmd_{args.log_command}", None) if args.log_command else None
-            if handler is None:
-                parser.parse_args(["log", "--help"])
+            if handler is None:  # `bench log` alone: its usage, as `bench` alone gives the top one
+                parser.log_parser.print_help()
+                return EXIT_USAGE
             return handler(args, console)
         parser.print_help()
         return EXIT_USAGE
@@ -366,7 +265,8 @@ def main(argv: list[str] | None = None) -> int:
         parser = _build_parser()
         for problem in procedures.problems():  # a broken plugin is left out, said once, and the rest works
             _tell(err, f"warning: {problem}")
-        args = parser.parse_args(argv)
+        args = parser.parse_args(with_logged_procedure(sys.argv[1:] if argv is None else list(argv),
+                                                       procedures.names()))
         _check_common(args)
         return _dispatch(args, parser, console)
     except BenchError as exc:

@@ -38,14 +38,14 @@ class BenchParser(argparse.ArgumentParser):
                 raise foreign
             procedure = getattr(parsed, "procedure", None)
             command = f"{self.prog} run {procedure}" if procedure else self.prog
-            self._refuse(command, f"unrecognized arguments: {' '.join(extras)}")
+            self.refuse(command, f"unrecognized arguments: {' '.join(extras)}")
         return parsed
 
     def error(self, message: str):  # type: ignore[override]
         """One sentence on stderr and exit 2, instead of argparse's usage block and its own line."""
-        self._refuse(self.prog, message)
+        self.refuse(self.prog, message)
 
-    def _refuse(self, command: str, message: str):
+    def refuse(self, command: str, message: str):
         self.exit(EXIT_USAGE, terminal_safe(f"error: {command}: {message}: see '{command} --help'") + "\n")
 
 
@@ -74,9 +74,9 @@ def add_options(parser: argparse.ArgumentParser, descriptor: ProcedureDescriptor
         if isinstance(default, bool):
             kwargs["action"] = "store_true"
         elif isinstance(default, tuple):
-            kwargs.update(action="append", type=meta["parse"], default=None, metavar=meta["metavar"])
+            kwargs.update(action="append", type=meta["parse"], default=None, metavar=meta["metavar"] or "VALUE")
         else:
-            kwargs.update(type=meta["parse"], default=default, metavar=meta["metavar"])
+            kwargs.update(type=meta["parse"], default=default, metavar=meta["metavar"] or "VALUE")
             kwargs["help"] += f" (default {default:g})" if isinstance(default, float) else ""
         parser.add_argument(meta["flag"], **kwargs)
 

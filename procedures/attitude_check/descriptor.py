@@ -11,7 +11,8 @@ from procedures.sun_vector.descriptor import CALIBRATION_HELP
 
 @dataclass(frozen=True)
 class AttitudeCheckOptions:
-    calibration: tuple[Path, ...] = option((), "--calibration", CALIBRATION_HELP, parse=Path)
+    calibration: tuple[Path, ...] = option((), "--calibration", CALIBRATION_HELP, parse=Path,
+                                            metavar="FILE")
     calibrate_magnetometer: bool = option(False, "--calibrate-magnetometer",
                                           "fit the AK8963's hard iron to the poses' fields (a sphere fit) and write "
                                           "it to calibration.json for the next run")

@@ -12,7 +12,7 @@ MIN_RATE_HZ, MAX_RATE_HZ = 4.0, 1000.0  # the MPU-9250's output rate: 1 kHz / (1
 
 @dataclass(frozen=True)
 class RecordOptions:
-    duration_s: float = option(10.0, "--duration", "how long to record (s)", metavar="S", parse=float,
+    duration_s: float = option(10.0, "--duration", "how long to record (s)", metavar="SECONDS", parse=float,
                                  bounds=(0.001, 86_400.0))
     rate_hz: float = option(1000.0, "--rate", "IMU output rate (4..1000 Hz); 1000, the default, takes the highest "
                             "the link carries, up to 1000; any other rate the link cannot carry is refused",

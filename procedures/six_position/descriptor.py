@@ -14,6 +14,7 @@ MISTAKE_KINDS = ("wrong-face", "bump")
 @dataclass(frozen=True)
 class SixPositionOptions:
     capture_seconds: float = option(2.0, "--capture-seconds", "capture time per position (s)", parse=float,
+                                     metavar="SECONDS",
                                      bounds=(0.001, 3600.0))
     emulate_mistake: tuple[str, ...] = option(
         (), "--emulate-mistake", "emulation only: the emulated technician makes a mistake at position N (KIND: "

@@ -15,7 +15,8 @@ CALIBRATION_HELP = ("use the face responsivities (\"faces\") and the magnetomete
 class SunVectorOptions:
     calibrate_faces: bool = option(False, "--calibrate-faces",
                                    "fit each face's responsivity and write it to calibration.json")
-    calibration: tuple[Path, ...] = option((), "--calibration", CALIBRATION_HELP, parse=Path)
+    calibration: tuple[Path, ...] = option((), "--calibration", CALIBRATION_HELP, parse=Path,
+                                            metavar="FILE")
 
 
 DESCRIPTOR = in_folder(

@@ -67,7 +67,7 @@ def test_procedures_wrap_under_their_summary_not_to_column_0(monkeypatch, capsys
     assert code == 0
     _assert_fits(out, width)
     names = ("six-position", "sun-vector", "attitude-check", "record")
-    indent = max(len(n) for n in names) + 2
+    indent = 17  # the name column (16) and a space
     for line in out.splitlines():
         if not line.startswith(names):
             assert line.startswith(" " * indent), line  # a continuation, under the summary column
