@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import json
 import sys
 import time
@@ -13,6 +12,7 @@ from rich.console import Console
 from rich.table import Table
 
 import procedures
+from bench.cli.csv_export import write_rows
 from bench.cli.tables import print_table
 from bench.errors import EXIT_ERROR, ConfigError
 from bench.log.logfile import LogError, iter_topic, last_message, recover, summarise, verify
@@ -143,17 +143,6 @@ def cmd_report(args, console: Console) -> int:
     return 0
 
 
-def _flatten(message: Any, prefix: str = "") -> dict[str, Any]:
-    if isinstance(message, dict):
-        out = {}
-        for k, v in message.items():
-            out.update(_flatten(v, f"{prefix}{k}."))
-        return out
-    if isinstance(message, list) and all(not isinstance(v, (dict, list)) for v in message):
-        return {f"{prefix}{i}": v for i, v in enumerate(message)} if message else {prefix[:-1]: ""}
-    return {prefix[:-1]: json.dumps(message) if isinstance(message, list) else message}
-
-
 class _TerminalSafeWriter:
     """Standard output when it is a terminal: the exported data is shown with its control characters
     escaped, so a logged string cannot drive the terminal (a pipe or a file gets the data as it is)."""
@@ -165,34 +154,16 @@ class _TerminalSafeWriter:
         return self.stream.write(terminal_safe(text.replace("\r\n", "\n"), multiline=True))
 
 
-def _write_rows(out, rows, fmt: str) -> int:
-    count = 0
-    if fmt == "jsonl":
-        for t, m in rows:
-            out.write(json.dumps({"log_time_ns": t, **m}) + "\n")
-            count += 1
-        return count
-    writer = None
-    for t, m in rows:
-        flat = {"log_time_ns": t, **_flatten(m)}
-        if writer is None:
-            writer = csv.DictWriter(out, fieldnames=list(flat), extrasaction="ignore")
-            writer.writeheader()
-        writer.writerow(flat)
-        count += 1
-    return count
-
-
 def cmd_export(args, console: Console) -> int:
     """To -o (written atomically, never over the log; a link the user gives is followed) or to stdout."""
     if args.format not in ("csv", "jsonl"):
         raise ConfigError(f"--format is csv or jsonl, not {terminal_safe(repr(args.format))}")
     rows = iter_topic(args.file, args.topic)
     if not args.output:
-        _write_rows(_TerminalSafeWriter(sys.stdout) if sys.stdout.isatty() else sys.stdout, rows, args.format)
+        write_rows(_TerminalSafeWriter(sys.stdout) if sys.stdout.isatty() else sys.stdout, rows, args.format)
         return 0
     with atomic_output(args.output, inputs=[args.file], text=True, newline="", follow_symlink=True) as out:
-        count = _write_rows(out, rows, args.format)
+        count = write_rows(out, rows, args.format)
     print_safe(console, f"exported {count} messages of {args.topic} to {args.output}")
     return 0
 
@@ -240,15 +211,17 @@ def cmd_plot(args, console: Console) -> int:
     out = Path(args.output) if args.output else Path(args.file).with_name(plot_file_name(args.topic, args.field))
     refuse_overwriting_inputs(out, [args.file])
     image_format = _image_format(out)
-    times, values = [], []
+    times, values, fields, number = [], [], set(), 0
     for number, (t, message) in enumerate(iter_topic(args.file, args.topic), start=1):
         value = _field(message, args.field)
         if value is None:
+            if not values:  # the names are needed only for the sentence that no message has the field
+                fields |= numeric_fields(message)
             continue
         times.append(t / 1e9)
         values.append(_plottable(value, f"{args.file}: {args.topic} message {number}", args.field))
     if not values:
-        raise LogError(f"{args.file}: no {args.topic} message has a numeric field {args.field!r}")
+        raise LogError(_no_such_field(args.file, args.topic, args.field, fields, number))
     t0 = times[0]
     fig, ax = plt.subplots(figsize=(9, 4), layout="constrained")
     data = [v if isinstance(v, list) else [v] for v in values]
@@ -313,6 +286,31 @@ def _field(message: dict, path: str):
     if isinstance(value, list) and value and all(isinstance(v, (int, float)) for v in value):
         return value
     return None
+
+
+def numeric_fields(message: Any, prefix: str = "") -> set[str]:
+    """The names ``--field`` can plot in one decoded message: numbers and lists of numbers, dotted through
+    objects (``fields.tilt_deg``)."""
+    if isinstance(message, dict):
+        return set().union(*(numeric_fields(v, f"{prefix}{k}.") for k, v in message.items()))
+    name = prefix[:-1]
+    if isinstance(message, bool) or not name:
+        return set()
+    if isinstance(message, (int, float)):
+        return {name}
+    if isinstance(message, list) and message and all(isinstance(v, (int, float)) for v in message):
+        return {name}
+    return set()
+
+
+def _no_such_field(path, topic: str, field: str, fields: set[str], messages: int) -> str:
+    """The sentence for a --field no message has, naming the fields the topic does have."""
+    if not messages:
+        return f"{path}: {topic} holds no messages, so there is nothing to plot"
+    if not fields:
+        return f"{path}: {topic} has no message with a numeric field, so there is nothing to plot"
+    return (f"{path}: no {topic} message has a numeric field {field!r}; its fields are {', '.join(sorted(fields))} "
+            "(a list's element as name.N, such as accel_g.2)")
 
 
 def _plottable(value, where: str, field: str) -> float | list[float]:
