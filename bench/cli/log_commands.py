@@ -326,6 +326,7 @@ def cmd_reanalyze(args, console: Console) -> int:
     from bench.log.reanalysis import reanalyze
 
     _refuse_simulation(Path(args.file), "re-analyse")
+    _refuse_unfinished_analysis(Path(args.file))
     r = reanalyze(args.file, procedures.find)
     rows = [(row.name, row.unit, format_value(row.logged), format_value(row.recomputed),
              _outcomes(row.logged_outcome, row.recomputed_outcome), "identical" if row.identical else "DIFFERS")
@@ -337,6 +338,20 @@ def cmd_reanalyze(args, console: Console) -> int:
                         f"recomputed {r.recomputed_outcome}" + (" — THE OUTCOME CHANGED" if r.outcome_changed else ""),
                "bold red" if r.outcome_changed else "bold green")
     return 1 if r.outcome_changed else 0
+
+
+def _refuse_unfinished_analysis(path: Path) -> None:
+    """An ABORTED or ERROR run that stopped before it measured anything: one sentence saying so and why."""
+    result = last_message(path, "/result")
+    if not isinstance(result, dict) or result.get("outcome") not in ("ABORTED", "ERROR"):
+        return  # a finished run, or no result at all (re-analysis says that in its own words)
+    if result.get("measurements"):
+        return  # stopped after measuring: re-analysis compares what was measured
+    why = result.get("aborted") if result.get("outcome") == "ABORTED" else result.get("error")
+    because = f" ({terminal_safe(why)})" if isinstance(why, str) and why else ""
+    raise LogError(f"{terminal_safe(path)}: this {terminal_safe(result.get('procedure', '?'))} run ended "
+                   f"{result['outcome']}{because} before its analysis, so it has no measurements and there is "
+                   "nothing to re-analyse; 'bench log info' and 'bench log report' show what it recorded")
 
 
 def _outcomes(logged: str, recomputed: str) -> str:

@@ -37,7 +37,8 @@ def _parse_limits(data: dict, path: str, specs: dict[str, MeasurementSpec]
     for name in list(root.data):
         matches = _matching(name, specs)
         if not matches:
-            raise ConfigError(f"{path}: limit '{name}' names no measurement of this procedure "
+            raise ConfigError(_unquoted_heading(path, name, root.data[name], specs) or
+                              f"{path}: limit '{name}' names no measurement of this procedure "
                               f"(known: {', '.join(sorted(specs))})")
         t = root.table(name)
         unit = t.string("unit", required=True)
@@ -53,6 +54,27 @@ def _parse_limits(data: dict, path: str, specs: dict[str, MeasurementSpec]
             (wildcard if name.endswith(".*") else exact)[m] = (low, high)
     root.done()
     return {**wildcard, **exact}
+
+
+def _leaf_tables(name: str, value: object) -> list[str]:
+    """The dotted names of the innermost tables under ``name``: what an unquoted heading was meant to say."""
+    if not isinstance(value, dict):
+        return []
+    if not value or not all(isinstance(v, dict) for v in value.values()):
+        return [name]
+    return [leaf for key, v in value.items() for leaf in _leaf_tables(f"{name}.{key}", v)]
+
+
+def _unquoted_heading(path: str, name: str, value: object, specs: dict[str, MeasurementSpec]) -> str | None:
+    """The sentence for ``[accel.zero_g_offset.x]`` written without quotes, which TOML reads as three nested
+    tables (``accel`` > ``zero_g_offset`` > ``x``): the measurement name must be quoted, shown corrected."""
+    meant = [leaf for leaf in _leaf_tables(name, value) if leaf != name and _matching(leaf, specs)]
+    if not meant:
+        return None
+    corrected = ", ".join(f'["{leaf}"]' for leaf in meant)
+    unquoted = ", ".join(f"[{leaf}]" for leaf in meant)
+    return (f"{path}: the heading {unquoted} is read by TOML as nested tables, not as a measurement name: quote "
+            f"the name, as {corrected}")
 
 
 def _matching(name: str, specs: dict[str, MeasurementSpec]) -> list[str]:

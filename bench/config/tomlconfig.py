@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 import stat
 import tomllib
 from collections.abc import Callable
@@ -66,10 +67,28 @@ def load_toml(path: str | Path, what: str) -> dict[str, Any]:
     except UnicodeDecodeError:
         raise ConfigError(f"the {what} file {path} is not UTF-8 text: save it as UTF-8 TOML") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"the {what} file {path} is not valid TOML ({exc}): fix the syntax") from None
+        raise ConfigError(f"the {what} file {path} is not valid TOML ({exc}): "
+                          f"{_unquoted_heading_fix(data, exc) or 'fix the syntax'}") from None
     except RecursionError:  # tomllib recurses into nested arrays and tables
         raise ConfigError(f"the {what} file {path} nests arrays or tables too deeply to read: no bench "
                           "configuration needs more than a few levels") from None
+
+
+_ERROR_LINE = re.compile(r"at line (\d+)")
+_BARE_HEADING = re.compile(r"^\[\s*([^\[\]\"']+?)\s*\]\s*(#.*)?$")
+
+
+def _unquoted_heading_fix(data: bytes, exc: tomllib.TOMLDecodeError) -> str | None:
+    """For a heading such as ``[light.lamp_error_deg.*]`` that TOML cannot read unquoted: the quoted form."""
+    found = _ERROR_LINE.search(str(exc))
+    lines = data.decode("utf-8", "replace").splitlines()
+    if found is None or not 1 <= int(found.group(1)) <= len(lines):
+        return None
+    heading = _BARE_HEADING.match(lines[int(found.group(1)) - 1].strip())
+    if heading is None:
+        return None
+    return (f"a name with characters other than letters, digits, '-' and '_' must be quoted, as "
+            f"[\"{heading.group(1)}\"]")
 
 
 def _is_number(value: Any) -> bool:
