@@ -2,8 +2,8 @@
 
 Importing rich, numpy and mcap takes about 0.3 s; a Ctrl-C (or SIGTERM,
 SIGHUP) then must end the command in one sentence with exit code 4, not a
-traceback and 130. So this module imports only the standard library and
-:mod:`bench.signals`, blocks the stop signals, and imports the command line
+traceback and 130. So this module imports only the standard library,
+:mod:`bench.signals` and :mod:`bench.own_packages`, blocks the stop signals, and imports the command line
 afterwards (the deferred import below is deliberate). Threads started by the
 libraries inherit the blocked mask, so a signal is always taken by the main
 thread where the command can handle it.
@@ -18,8 +18,10 @@ from __future__ import annotations
 import sys
 
 from bench import signals
+from bench.own_packages import foreign_package
 
 EXIT_ABORTED = 4  # bench.errors.EXIT_ABORTED; not imported from there so that nothing else loads first
+EXIT_USAGE = 2  # bench.errors.EXIT_USAGE, likewise
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -37,6 +39,10 @@ def main(argv: list[str] | None = None) -> int:
 
 def _run(argv: list[str] | None) -> int:
     try:
+        problem = foreign_package()  # another distribution's `fixtures` first on the path: say so, not ImportError
+        if problem is not None:
+            _say(f"error: {problem}")
+            return EXIT_USAGE
         from bench.cli.app import main as cli_main  # deferred: see the module docstring
 
         return cli_main(argv)

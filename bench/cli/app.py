@@ -102,11 +102,11 @@ def _report_run(console: Console, result) -> int:
 def _where(args, descriptor, options):
     """The station file (None: the emulated bench), after checking that the options agree with where the run is."""
     # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
-    from bench.config.station import load_station
+    from bench.config.station import load_station, station_file
 
     station = None
     if args.station:
-        station = load_station(args.station, procedures.names(), procedures.station_sections())
+        station = load_station(station_file(args.station), procedures.names(), procedures.station_sections())
     emulated = args.emulate or (station is not None and station.emulated)
     if not emulated and (args.auto or args.profile or emulation_only_flags(descriptor, options)):
         named = ["--auto", "--profile", *emulation_only_names(descriptor)]
@@ -124,6 +124,7 @@ def _where(args, descriptor, options):
 def _prepare_run(args, console: Console, descriptor):
     """(RunSetup, bench) from the command line, after checking it."""
     # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
+    from bench.config.station import profile_file
     from bench.run.session import emulated_setup, station_limits, station_setup
     from fixtures import DEFAULT_PROFILE
     from fixtures.profile import load_profile
@@ -135,16 +136,16 @@ def _prepare_run(args, console: Console, descriptor):
     serial = None if args.serial is None else decodable(args.serial)
     common = dict(operator=operator, serial=serial, options=options, limit_overrides=args.limits,
                   ask_serial=_ask_serial, seed=args.seed)
+    profile = load_profile(profile_file(args.profile) if args.profile else DEFAULT_PROFILE)
     if station is not None and args.profile is None:
         setup, bench = station_setup(descriptor, station, args.out, **common)
     elif station is not None:  # an emulated station with another profile: the station's name and limits stay
         common["limit_overrides"] = station_limits(station, descriptor.name) + list(args.limits)
-        setup, bench = emulated_setup(descriptor, load_profile(args.profile), args.out, station=station.name,
+        setup, bench = emulated_setup(descriptor, profile, args.out, station=station.name,
                                       station_settings=station.settings, lab_field_uT=station.lab_field_uT,
                                       **common)
     else:
-        setup, bench = emulated_setup(descriptor, load_profile(args.profile or DEFAULT_PROFILE), args.out,
-                                      **common)
+        setup, bench = emulated_setup(descriptor, profile, args.out, **common)
     return setup, bench
 
 
@@ -182,6 +183,7 @@ def cmd_replay(args, console: Console, descriptor) -> int:
 def cmd_emulate(args) -> int:
     # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.cli.emulate import check_output_folder, run_emulator
+    from bench.config.station import profile_file
     from fixtures import DEFAULT_PROFILE
     from fixtures.profile import load_profile
 
@@ -192,7 +194,7 @@ def cmd_emulate(args) -> int:
         raise ConfigError(f"--stop-after is a time from 0 s to a year, not {args.stop_after:g}")
     if args.station_out is not None:
         check_output_folder(args.station_out, "--station-out")
-    profile = load_profile(args.profile or DEFAULT_PROFILE)
+    profile = load_profile(profile_file(args.profile) if args.profile else DEFAULT_PROFILE)
     if args.who_am_i is not None:
         if not 0 <= args.who_am_i <= 255:
             raise ConfigError(f"--who-am-i takes a byte 0x00..0xff, not {args.who_am_i}")
@@ -204,9 +206,9 @@ def cmd_emulate(args) -> int:
 def cmd_check(args, console: Console) -> int:
     # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.cli.check import check_station, print_check
-    from bench.config.station import load_station
+    from bench.config.station import load_station, station_file
 
-    rows = check_station(load_station(args.station, procedures.names(), procedures.station_sections()))
+    rows = check_station(load_station(station_file(args.station), procedures.names(), procedures.station_sections()))
     print_check(console, rows)
     return 0 if all(r.ok for r in rows) else EXIT_ERROR
 

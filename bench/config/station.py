@@ -33,7 +33,7 @@ from bench.devices.capabilities import Imu, LightSensor, Magnetometer
 from bench.devices.parts import part_for
 from bench.errors import ConfigError
 from drivers.transports import TransportConfigError, TransportSettings, read_transport
-from fixtures import PROFILES_DIR
+from fixtures import DATA_DIR, PROFILES_DIR
 from fixtures.profile import Profile, load_profile
 
 
@@ -80,6 +80,36 @@ class Station:
 
     def emulation_profile(self) -> Profile:
         return load_profile(resolve_profile(self.bus.settings.profile, Path(self.path).parent))
+
+
+STATIONS_DIR = DATA_DIR / "stations"  # the example station files, installed with the package
+
+
+def _packaged(value: str | Path, folder: Path, what: str) -> Path:
+    """A file the user names: a path that exists, else a packaged file of ``folder`` by its name (``uneven_faces``,
+    ``uneven_faces.toml``) or by its path in a checkout (``fixtures/profiles/uneven_faces.toml``, as the README
+    writes it), so the same command works from a checkout and from an installed package."""
+    path = Path(value)
+    if path.exists():
+        return path
+    in_checkout = path.parent.parts[-2:] == folder.parts[-2:]
+    if path.parent == Path(".") or in_checkout:
+        for candidate in (folder / path.name, folder / f"{path.name}.toml"):
+            if candidate.is_file():
+                return candidate
+    names = ", ".join(sorted(p.stem for p in folder.glob("*.toml")))
+    raise ConfigError(f"the {what} file {path} does not exist, nor is it the name of a packaged {what} ({names}): "
+                      "check the path")
+
+
+def station_file(value: str | Path) -> Path:
+    """``--station``: a station file's path, or the name of one of the packaged examples (``emulated``)."""
+    return _packaged(value, STATIONS_DIR, "station")
+
+
+def profile_file(value: str | Path) -> Path:
+    """``--profile``: an emulation profile's path, or the name of a packaged profile (``uneven_faces``)."""
+    return _packaged(value, PROFILES_DIR, "emulation profile")
 
 
 def resolve_profile(name: str, base: Path) -> Path:
