@@ -118,6 +118,10 @@ def _log_command(logs, name: str, summary: str, detail: str = "") -> argparse.Ar
     return logs.add_parser(name, help=summary, description=summary + (f"; {detail}" if detail else ""))
 
 
+def _log_file(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", type=Path, metavar="LOG", help="a run's log: the run.mcap in its run folder")
+
+
 def _add_log(sub) -> argparse.ArgumentParser:
     log = sub.add_parser("log", help="review, verify, recover, report or export a run log (MCAP)",
                          description="review, verify, recover, report or export a run log (MCAP); 'bench log "
@@ -125,26 +129,26 @@ def _add_log(sub) -> argparse.ArgumentParser:
     logs = log.add_subparsers(dest="log_command", metavar="COMMAND")
     p = _log_command(logs, "info", "what the log holds, from its summary",
                      "the run, its topics with their message counts and rates, and its measurements")
-    p.add_argument("file", type=Path, metavar="LOG")
+    _log_file(p)
     p.add_argument("--json", action="store_true", help="the same as one JSON document")
     p = _log_command(logs, "verify", "CRCs, finished, result consistent with the measurements",
                      "exit 3 and one line per problem if not")
-    p.add_argument("file", type=Path, metavar="LOG")
+    _log_file(p)
     p = _log_command(logs, "recover", "write a finished MCAP with every complete record of a damaged one")
-    p.add_argument("file", type=Path, metavar="LOG")
+    _log_file(p)
     p.add_argument(*OUTPUT_FLAGS, dest="output", type=Path, required=True, metavar="FILE",
                    help="the recovered log (never the damaged one)")
     p = _log_command(logs, "report", "regenerate the run's reports from the log alone")
-    p.add_argument("file", type=Path, metavar="LOG")
+    _log_file(p)
     p.add_argument(*OUTPUT_FLAGS, dest="output", type=Path, metavar="FOLDER", help="folder (default: the log's)")
     _add_export(logs)
     _add_plot(logs)
     p = _log_command(logs, "reanalyze", "re-run the analysis on the logged samples; exit 1 if the outcome changes",
                      "each measurement logged and recomputed, side by side")
-    p.add_argument("file", type=Path, metavar="LOG")
+    _log_file(p)
     p = _log_command(logs, "campaign", "one row per run under a folder, pass rate, spread of key results",
                      "every run.mcap under the folder, searched recursively")
-    p.add_argument("folder", type=Path, metavar="FOLDER")
+    p.add_argument("folder", type=Path, metavar="FOLDER", help="the folder of run folders (such as ./runs)")
     p.add_argument("--json", action="store_true", help="the same as one JSON document")
     return log
 
@@ -157,7 +161,7 @@ def _add_export(logs) -> None:
     p = _log_command(logs, "export", "one topic as CSV or JSON lines",
                      "to standard output, or to a file with -o; a CSV has a column for every field any message "
                      "of the topic has")
-    p.add_argument("file", type=Path, metavar="LOG")
+    _log_file(p)
     p.add_argument("--topic", required=True, metavar="TOPIC", help=_topic_help("the topic to export"))
     p.add_argument("--format", default="csv", metavar="{" + ",".join(EXPORT_FORMATS) + "}",
                    help="csv (the default) or jsonl, one JSON object a line")
@@ -167,7 +171,7 @@ def _add_export(logs) -> None:
 def _add_plot(logs) -> None:
     p = _log_command(logs, "plot", "a time series of one field, with its measurement limits",
                      "a PNG (or any format matplotlib writes, by the file's extension)")
-    p.add_argument("file", type=Path, metavar="LOG")
+    _log_file(p)
     p.add_argument("--topic", required=True, metavar="TOPIC", help=_topic_help("the topic to plot"))
     p.add_argument("--field", required=True, metavar="FIELD", help="e.g. accel_g, accel_g.2, error_deg")
     p.add_argument(*OUTPUT_FLAGS, dest="output", type=Path, metavar="FILE",
