@@ -102,7 +102,7 @@ def _report_run(console: Console, result) -> int:
 def _where(args, descriptor, options):
     """The station file (None: the emulated bench), after checking that the options agree with where the run is."""
     # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
-    from bench.config.station import load_station, station_file
+    from bench.config.station import load_station, packaged_names, station_file
 
     station = None
     if args.station:
@@ -117,7 +117,7 @@ def _where(args, descriptor, options):
                           f"{station.bus.transport}) contradict each other: give one of them")
     if station is None and not args.emulate:
         raise ConfigError("say where to run: --emulate for the emulated bench, or --station FILE for a station "
-                          "(examples in fixtures/stations/)")
+                          f"(or a packaged one by name: {', '.join(packaged_names())})")
     return station
 
 

@@ -97,9 +97,13 @@ def _packaged(value: str | Path, folder: Path, what: str) -> Path:
         for candidate in (folder / path.name, folder / f"{path.name}.toml"):
             if candidate.is_file():
                 return candidate
-    names = ", ".join(sorted(p.stem for p in folder.glob("*.toml")))
-    raise ConfigError(f"the {what} file {path} does not exist, nor is it the name of a packaged {what} ({names}): "
-                      "check the path")
+    raise ConfigError(f"the {what} file {path} does not exist, nor is it the name of a packaged {what} "
+                      f"({', '.join(packaged_names(folder))}): check the path")
+
+
+def packaged_names(folder: Path = STATIONS_DIR) -> list[str]:
+    """The names the packaged files of ``folder`` go by (the station files by default)."""
+    return sorted(p.stem for p in folder.glob("*.toml"))
 
 
 def station_file(value: str | Path) -> Path:
