@@ -3,17 +3,18 @@
 A CSV's header cannot grow once written, and the messages of one topic do not
 all carry the same fields (an event's ``fields`` differ by event; a sun
 estimate's ``faces_used`` lists as many faces as were lit). So the messages are
-flattened first and the header is the union of every message's fields, in the
+read twice: once for the header, the union of every message's fields in the
 order they first appear, a list's indexed columns kept together
 (``faces_used.0``, ``faces_used.1``, ...): no field of any message is dropped,
-and a list stays whole, one column per index any message has.
+and a list stays whole, one column per index any message has; then for the rows
+(a ten-minute log at 1 kHz is too big to hold in memory flattened).
 """
 
 from __future__ import annotations
 
 import csv
 import json
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 TIME_COLUMN = "log_time_ns"
@@ -65,19 +66,30 @@ def union_header(rows: Iterable[dict[str, Any]], empty_lists: set[str]) -> list[
     return [k for k in header if not (k in empty_lists and k in listed)]
 
 
-def write_rows(out, rows: Iterable[tuple[int, dict[str, Any]]], fmt: str) -> int:
-    """Write (log time ns, message) rows as ``fmt`` ("csv" or "jsonl"); the number of messages written."""
+def write_rows(out, rows: Callable[[], Iterable[tuple[int, dict[str, Any]]]], fmt: str) -> int:
+    """Write the (log time ns, message) rows ``rows()`` gives as ``fmt`` ("csv" or "jsonl"); the number of
+    messages written. A CSV reads the rows twice (``rows`` is called once more): the header first, from every
+    message, then the rows, so a long log is never held in memory."""
     count = 0
     if fmt == "jsonl":
-        for t, m in rows:
+        for t, m in rows():
             out.write(json.dumps({TIME_COLUMN: t, **m}) + "\n")
             count += 1
         return count
     empty_lists: set[str] = set()
-    flat = [{TIME_COLUMN: t, **flatten(m, empty_lists=empty_lists)} for t, m in rows]
-    if not flat:
-        return 0
-    writer = csv.DictWriter(out, fieldnames=union_header(flat, empty_lists), extrasaction="ignore")
+    messages = [0]
+
+    def flattened():
+        for t, m in rows():
+            messages[0] += 1
+            yield {TIME_COLUMN: t, **flatten(m, empty_lists=empty_lists)}
+
+    header = union_header(flattened(), empty_lists)
+    if not messages[0]:
+        return 0  # no message: no header either
+    writer = csv.DictWriter(out, fieldnames=header, extrasaction="ignore")
     writer.writeheader()
-    writer.writerows(flat)
-    return len(flat)
+    for t, m in rows():
+        writer.writerow({TIME_COLUMN: t, **flatten(m)})
+        count += 1
+    return count

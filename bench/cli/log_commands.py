@@ -158,7 +158,10 @@ def cmd_export(args, console: Console) -> int:
     """To -o (written atomically, never over the log; a link the user gives is followed) or to stdout."""
     if args.format not in ("csv", "jsonl"):
         raise ConfigError(f"--format is csv or jsonl, not {terminal_safe(repr(args.format))}")
-    rows = iter_topic(args.file, args.topic)
+
+    def rows():  # a CSV reads the topic twice: its header from every message, then the rows
+        return iter_topic(args.file, args.topic)
+
     if not args.output:
         write_rows(_TerminalSafeWriter(sys.stdout) if sys.stdout.isatty() else sys.stdout, rows, args.format)
         return 0

@@ -20,7 +20,7 @@ SUN = LOGS / "sun_vector_emulated.mcap"
 
 def _csv(rows) -> list[dict[str, str]]:
     out = io.StringIO()
-    write_rows(out, rows, "csv")
+    write_rows(out, lambda: iter(rows), "csv")
     return list(csv.DictReader(io.StringIO(out.getvalue())))
 
 
@@ -72,7 +72,7 @@ def test_a_list_of_objects_stays_whole_in_one_json_column():
 
 def test_jsonl_is_unchanged_one_object_a_line():
     out = io.StringIO()
-    assert write_rows(out, [(5, {"a": [1, 2]})], "jsonl") == 1
+    assert write_rows(out, lambda: [(5, {"a": [1, 2]})], "jsonl") == 1
     assert json.loads(out.getvalue()) == {"log_time_ns": 5, "a": [1, 2]}
 
 
