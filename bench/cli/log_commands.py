@@ -10,6 +10,7 @@ from typing import Any
 
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
 import procedures
 from bench.cli.csv_export import write_rows
@@ -332,8 +333,8 @@ def cmd_reanalyze(args, console: Console) -> int:
     _refuse_unfinished_analysis(Path(args.file))
     r = reanalyze(args.file, procedures.find)
     rows = [(row.name, row.unit, format_value(row.logged), format_value(row.recomputed),
-             _outcomes(row.logged_outcome, row.recomputed_outcome), "identical" if row.identical else "DIFFERS")
-            for row in r.rows]
+             _outcomes(row.logged_outcome, row.recomputed_outcome),
+             "identical" if row.identical else Text("DIFFERS", "bold red")) for row in r.rows]
     print_table(console, f"Re-analysis of {args.file} ({r.procedure})",
                 ("measurement", "unit", "logged", "recomputed", "outcome", ""), rows)
     same = sum(row.identical for row in r.rows)

@@ -83,3 +83,21 @@ def test_station_check_cuts_no_answer(monkeypatch, capsys, width):
     cells = "".join(line.split("│")[3].strip() for line in out.splitlines() if line.count("│") == 5)
     assert "ADCS-BENCH,LIGHT-PANEL,EMU-PANEL-0001,1.0,13lamps" in cells.replace(" ", "")
     assert "TCS34725 face -Z" in out
+
+
+@pytest.mark.parametrize("width", WIDTHS)
+def test_a_changed_outcome_reads_whole_in_either_layout(monkeypatch, capsys, width):
+    from bench.analysis import six_position  # the module whose "today's code" the test changes
+
+    real = six_position.sensor_figures
+
+    def drifted(cal, lsb):  # offsets read 100 mg higher, beyond their ±60 mg limits
+        f = real(cal, lsb)
+        return six_position.SensorFigures(f.zero_g_offset_mg + 100.0, f.sensitivity_error_pct, f.cross_axis_pct)
+
+    monkeypatch.setattr(six_position, "sensor_figures", drifted)
+    code, out = _output(monkeypatch, capsys, width, ["log", "reanalyze", str(LOGS / "six_position_emulated.mcap")])
+    assert code == 1
+    *listing, verdict = out.rstrip("\n").splitlines()  # the verdict is a sentence: the terminal wraps it
+    _assert_fits("\n".join(listing), width)
+    assert "THE OUTCOME CHANGED" in verdict and out.count("PASS → FAIL") >= 1 and out.count("DIFFERS") == 3
