@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import os
 import signal
+import threading
 
 import pytest
 
@@ -11,6 +11,16 @@ from bench.run.operator import ScriptedOperator
 from bench.run.records import Outcome
 from bench.signals import STOP_SIGNALS, Stopped, cause_of, install_policy, signals_blocked, signals_live, take_pending
 from tests.conftest import emulated_run
+
+
+def _to_main_thread(signum: int) -> None:
+    """Send the signal to the main thread only, as the bench's process gets it.
+
+    The bench blocks the stop signals before it starts any thread, so only its main thread ever takes one.
+    pytest's process may hold threads that other tests left running with the signals unblocked; a signal to
+    the whole process could be taken by one of them and reach the handler late, after the test.
+    """
+    signal.pthread_kill(threading.main_thread().ident, signum)
 
 
 @pytest.fixture
@@ -29,7 +39,7 @@ def policy():
 def test_sigterm_and_sighup_are_raised_as_a_named_keyboard_interrupt(policy):
     for signum, words in ((signal.SIGTERM, "SIGTERM"), (signal.SIGHUP, "SIGHUP")):
         with pytest.raises(Stopped) as info:
-            os.kill(os.getpid(), signum)
+            _to_main_thread(signum)
             signal.sigtimedwait([], 0)  # any call lets the handler run
         assert isinstance(info.value, KeyboardInterrupt) and words in cause_of(info.value)
     assert cause_of(KeyboardInterrupt()) == "Ctrl-C pressed"
@@ -39,7 +49,7 @@ def test_a_signal_in_a_blocked_region_waits_for_its_end(policy):
     reached_the_end = False
     with pytest.raises(Stopped):
         with signals_blocked():
-            os.kill(os.getpid(), signal.SIGTERM)
+            _to_main_thread(signal.SIGTERM)
             for _ in range(1000):  # plenty of chances for a handler to run, were the signal not held
                 pass
             reached_the_end = True
@@ -48,8 +58,8 @@ def test_a_signal_in_a_blocked_region_waits_for_its_end(policy):
 
 def test_a_held_signal_can_be_collected_instead_of_raised(policy):
     with signals_blocked():
-        os.kill(os.getpid(), signal.SIGHUP)
-        os.kill(os.getpid(), signal.SIGINT)
+        _to_main_thread(signal.SIGHUP)
+        _to_main_thread(signal.SIGINT)
         assert "SIGHUP" in take_pending()
         assert take_pending() is None
     # nothing left to raise once the region ends
@@ -57,7 +67,7 @@ def test_a_held_signal_can_be_collected_instead_of_raised(policy):
 
 def test_a_live_region_raises_a_signal_held_before_it(policy):
     with signals_blocked():
-        os.kill(os.getpid(), signal.SIGINT)
+        _to_main_thread(signal.SIGINT)
         with pytest.raises(KeyboardInterrupt):
             with signals_live():
                 pytest.fail("the held Ctrl-C should have been raised on entering")
@@ -66,7 +76,7 @@ def test_a_live_region_raises_a_signal_held_before_it(policy):
 
 def test_sigterm_during_a_step_aborts_the_run_naming_it(tmp_path, policy):
     def answer(prompt):
-        os.kill(os.getpid(), signal.SIGTERM)  # a CI timeout while the bench waits for the technician
+        _to_main_thread(signal.SIGTERM)  # a CI timeout while the bench waits for the technician
         signal.sigtimedwait([], 0)
         return ""
 
