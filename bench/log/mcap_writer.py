@@ -102,16 +102,19 @@ class McapWriter:
         self._chunk.add_record(record)
         return channel_id
 
-    def add_messages(self, channel_id: int, first_sequence: int, times_ns: list[int], payloads: list[bytes]) -> None:
-        """Messages on one channel, numbered from ``first_sequence``, at ``times_ns`` (log and publish time)."""
+    def add_messages(self, channel_id: int, first_sequence: int, times_ns: list[int], payloads: list[bytes],
+                     publish_times_ns: list[int] | None = None) -> None:
+        """Messages on one channel, numbered from ``first_sequence``, logged at ``times_ns`` and published at
+        ``publish_times_ns`` (default: the log times); the indexes and the chunks' spans are in log time."""
         if not payloads:
             return
         chunk = self._chunk
         index = chunk.index.setdefault(channel_id, [])
         parts, size, head = chunk.parts, chunk.size, _MESSAGE_HEAD.pack
-        for seq, (t, data) in enumerate(zip(times_ns, payloads, strict=True), start=first_sequence):
+        published = times_ns if publish_times_ns is None else publish_times_ns
+        for seq, (t, p, data) in enumerate(zip(times_ns, published, payloads, strict=True), start=first_sequence):
             index += (t, size)
-            record = head(Op.MESSAGE, _MESSAGE_FIXED + len(data), channel_id, seq, t, t)
+            record = head(Op.MESSAGE, _MESSAGE_FIXED + len(data), channel_id, seq, t, p)
             parts += (record, data)
             size += len(record) + len(data)
         low, high = min(times_ns), max(times_ns)

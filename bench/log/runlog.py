@@ -1,10 +1,18 @@
 """The MCAP run log: everything a run observed, written as it happens.
 
-Chunked and zstd-compressed (the TypeScript reader needs chunks). No chunk
-spans a second or more of log time (the chunk is finished before a message
-that would stretch it that far), and the file is flushed at least once a second
-of wall time too, so that a crash loses at most the last second. Message
-times come from the run's clock.
+Times (the MCAP time contract): each message's ``publish_time`` is the time it is of (a sensor's sample
+time, an event's moment), and its ``log_time`` the run clock's time when the bench wrote it, never earlier
+than the message before it: ``log_time`` never goes backwards in a file, whatever order the samples come in
+(a FIFO read hands over samples taken before the transaction that read them). Readers that want a sample's
+time take ``publish_time``, which logs written before this contract also hold.
+
+Chunked by size (about :data:`CHUNK_BYTES` uncompressed, zstd-compressed; the TypeScript reader needs
+chunks), and for crash safety the open chunk is finished and the file flushed at least once a second of
+wall time (:data:`FLUSH_INTERVAL_S`), so that a crash loses at most the last second of a live run.
+
+Only the channels given are registered: the framework's and those the procedure declares
+(:func:`bench.log.specs.run_channels`), with the Foxglove twins (:mod:`bench.log.foxglove`) of the topics
+that have one.
 """
 
 from __future__ import annotations
@@ -17,13 +25,14 @@ from typing import Any
 
 import numpy as np
 
+from bench.log.foxglove import Twin
 from bench.log.mcap_writer import McapWriter
 from bench.log.schema import ALL_TOPICS, RESULT_METADATA, RUN_METADATA, Topic, with_metadata_crc
 from bench.safe_files import OutputError, output_error
 from bench.signals import signals_blocked
 
-FLUSH_INTERVAL_S = 1.0
-SPAN_NS = int(FLUSH_INTERVAL_S * 1e9)  # no chunk spans this much log time
+FLUSH_INTERVAL_S = 1.0  # wall time between flushes at most (a crash loses no more than this)
+CHUNK_BYTES = 1024 * 1024  # uncompressed bytes of a chunk before it is finished
 QUEUE_MESSAGES = 512  # messages waiting before they go into the open chunk (a few ms of a recording)
 PROFILE = ""  # no ROS profile: plain JSON channels
 
@@ -65,30 +74,34 @@ def _guarded(method):
 class RunLog:
     """The run's MCAP log. Messages wait in a short queue (:meth:`write` and :meth:`write_encoded` only append
     to it) and go into the open chunk in batches, with the signals blocked once per batch rather than once per
-    message; the queue is emptied whenever a message would make the open chunk span a second of log time,
-    whenever a second of wall time has passed, and at every flush and at the close, so the file on disk
-    holds what it did when each message went straight into the chunk."""
+    message; the queue is emptied when it holds :data:`QUEUE_MESSAGES`, whenever a second of wall time has
+    passed (then the chunk is finished and the file flushed), at every flush and at the close."""
 
     failure: OutputError | None = None  # why the log stopped writing (the disk), if it did
 
     @_guarded
-    def __init__(self, path: str | Path, clock, metadata: dict[str, str], topics=ALL_TOPICS):
+    def __init__(self, path: str | Path, clock, metadata: dict[str, str], topics=ALL_TOPICS,
+                 twins: tuple[Twin, ...] = ()):
         self.path = Path(path)
         self.clock = clock
         self._file = self.path.open("wb")
         # every CRC on: each chunk's, the summary's and the data section's (``bench log verify`` checks each byte)
-        self._writer = McapWriter(self._file, chunk_size=512 * 1024)
+        self._writer = McapWriter(self._file, chunk_size=CHUNK_BYTES)
         self._writer.start(profile=PROFILE, library="adcs-bench")
         self._channels: dict[str, int] = {}
         self._sequence: dict[int, int] = {}
+        self._twins: dict[str, list[Twin]] = {}
         for topic in topics:
             self._register(topic)
+        for twin in twins:
+            if twin.source in self._channels:  # a twin of a topic this run cannot write has nothing to follow
+                self._twins.setdefault(twin.source, []).append(twin)
+                if twin.topic.name not in self._channels:
+                    self._register(twin.topic)
         self._writer.add_metadata(RUN_METADATA, with_metadata_crc({k: str(v) for k, v in metadata.items()}))
-        self._chunk_first_ns: int | None = None  # earliest and latest log time in the open chunk
-        self._chunk_last_ns: int | None = None
-        self._queue: list[tuple[int, list[int], list[bytes]]] = []  # (channel, log times ns, payloads)
+        self._queue: list[tuple[int, list[int], list[int], list[bytes]]] = []  # (channel, log ns, publish ns, data)
         self._queued = 0
-        self._first_ns = self._last_ns = None  # earliest and latest log time in the open chunk and the queue
+        self._log_ns = 0  # the last log time written: the next is never earlier
         self._last_flush_wall = time.monotonic()
         self.closed = False
         self.message_count = 0
@@ -100,72 +113,73 @@ class RunLog:
         self._channels[topic.name] = channel
         self._sequence[channel] = 0
 
+    @property
+    def topics(self) -> tuple[str, ...]:
+        """The topics this log has channels for, in the order they were registered."""
+        return tuple(self._channels)
+
+    def _channel(self, topic: Topic) -> int:
+        channel = self._channels.get(topic.name)
+        if channel is None:
+            raise ValueError(f"{topic.name} is not one of this run's topics: the procedure's log_specs must "
+                             f"declare it")
+        return channel
+
+    def _received_ns(self) -> int:
+        """The log time of what is written now: the clock's, held back from going below the last one."""
+        self._log_ns = max(self._log_ns, int(round(self.clock.now() * 1e9)))
+        return self._log_ns
+
     def write(self, topic: Topic, message: dict[str, Any], at: float | None = None) -> None:
-        """Log ``message`` on ``topic`` at time ``at`` (seconds; default: the clock's now)."""
+        """Log ``message`` on ``topic``, of time ``at`` (seconds; default: the clock's now), and its twins."""
         if self.closed:
             return
-        t_ns = int(round((self.clock.now() if at is None else at) * 1e9))
+        channel = self._channel(topic)
+        log_ns = self._received_ns()
+        t_ns = log_ns if at is None else int(round(at * 1e9))
         data = json.dumps(message, separators=(",", ":"), default=_plain).encode()
-        self._enqueue(self._channels[topic.name], [t_ns], [data], t_ns, t_ns)
+        self._enqueue(channel, [log_ns], [t_ns], [data])
+        for twin in self._twins.get(topic.name, ()):
+            made = [json.dumps(m, separators=(",", ":"), default=_plain).encode() for m in twin.make(message)]
+            if made:
+                self._enqueue(self._channels[twin.topic.name], [log_ns] * len(made), [t_ns] * len(made), made)
 
     def write_encoded(self, topic: Topic, times_s: list[float], payloads: list[bytes]) -> None:
-        """Log many messages already encoded as JSON (the hot path for sensor samples and bus transactions)."""
+        """Log many messages already encoded as JSON, of ``times_s`` (the hot path for sensor samples and bus
+        transactions; such topics have no twins)."""
         if self.closed or not payloads:
             return
         if len(times_s) != len(payloads):
             raise ValueError(f"{len(times_s)} times for {len(payloads)} messages")
-        times_ns = [int(round(t * 1e9)) for t in times_s]
-        self._enqueue(self._channels[topic.name], times_ns, payloads, min(times_ns), max(times_ns))
+        channel = self._channel(topic)
+        self._enqueue(channel, [self._received_ns()] * len(payloads), [int(round(t * 1e9)) for t in times_s],
+                      payloads)
 
-    def _enqueue(self, channel: int, times_ns: list[int], payloads: list[bytes], low: int, high: int) -> None:
-        self._queue.append((channel, times_ns, payloads))
+    def _enqueue(self, channel: int, log_ns: list[int], publish_ns: list[int], payloads: list[bytes]) -> None:
+        self._queue.append((channel, log_ns, publish_ns, payloads))
         self._queued += len(payloads)
         self.message_count += len(payloads)
-        first, last = self._first_ns, self._last_ns
-        self._first_ns = low if first is None or low < first else first
-        self._last_ns = high if last is None or high > last else last
-        if self._last_ns - self._first_ns >= SPAN_NS or self._queued >= QUEUE_MESSAGES:
+        if self._queued >= QUEUE_MESSAGES:
             self._drain()
         if time.monotonic() - self._last_flush_wall >= FLUSH_INTERVAL_S:
             self.flush()
 
     @_guarded
     def _drain(self) -> None:
-        """Move the queue into the open chunk, finishing the chunk before any message that would make it span a
-        second or more (the same decisions, message by message, as when each went straight in)."""
+        """Move the queue into the open chunk (the writer finishes a chunk once it holds CHUNK_BYTES)."""
         queue, self._queue, self._queued = self._queue, [], 0
-        for channel, times_ns, payloads in queue:
-            low, high = min(times_ns), max(times_ns)
-            first, last = self._chunk_first_ns, self._chunk_last_ns
-            if first is None or max(last, high) - min(first, low) < SPAN_NS:  # the whole batch fits
-                self._add(channel, times_ns, payloads, low, high)
-                continue
-            for t_ns, data in zip(times_ns, payloads, strict=True):
-                self._add(channel, [t_ns], [data], t_ns, t_ns)
-        self._first_ns, self._last_ns = self._chunk_first_ns, self._chunk_last_ns
-
-    def _add(self, channel: int, times_ns: list[int], payloads: list[bytes], low: int, high: int) -> None:
-        first, last = self._chunk_first_ns, self._chunk_last_ns
-        if first is not None and max(last, high) - min(first, low) >= SPAN_NS:
-            self._finish_chunk()
-            first = last = None
-        seq = self._sequence[channel]
-        self._writer.add_messages(channel, seq, times_ns, payloads)
-        self._sequence[channel] = seq + len(payloads)
-        self._chunk_first_ns = low if first is None else min(first, low)
-        self._chunk_last_ns = high if last is None else max(last, high)
-
-    def _finish_chunk(self) -> None:
-        self._writer.flush()
-        self._chunk_first_ns = self._chunk_last_ns = None
-        self._last_flush_wall = time.monotonic()
+        for channel, log_ns, publish_ns, payloads in queue:
+            seq = self._sequence[channel]
+            self._writer.add_messages(channel, seq, log_ns, payloads, publish_ns)
+            self._sequence[channel] = seq + len(payloads)
 
     @_guarded
     def flush(self) -> None:
+        """Everything written so far into the file: the queue, and the open chunk finished."""
         if not self.closed:
             self._drain()
-            self._finish_chunk()
-            self._first_ns = self._last_ns = None
+            self._writer.flush()
+            self._last_flush_wall = time.monotonic()
 
     @_guarded
     def close(self, result_metadata: dict[str, str] | None = None) -> None:

@@ -119,6 +119,9 @@ ATTITUDE_ESTIMATE = Topic("/attitude/estimate", "adcs_bench.AttitudeEstimate", _
 
 ALL_TOPICS = (BUS_TRANSACTION, IMU_SAMPLE, FIXTURE_STATE, PROCEDURE_EVENT, OPERATOR_PROMPT, MEASUREMENT,
               RESULT, LIGHT_READING, SUN_ESTIMATE, MAG_SAMPLE, ATTITUDE_ESTIMATE)
+# What every run writes, whatever its procedure (the bus, the steps' events, the prompts, the verdict); a
+# procedure's log_specs declares which of the others it writes, and a run registers only those.
+FRAMEWORK_TOPICS = (BUS_TRANSACTION, PROCEDURE_EVENT, OPERATOR_PROMPT, MEASUREMENT, RESULT)
 
 # ----------------------------------------------------------------- the attitude simulation's own log
 # (`bench simulate attitude`): times are the simulation's start plus simulated seconds; "t_s" is the

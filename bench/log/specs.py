@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 
 from bench.config.wiring import MAGNETOMETER_PATHS
-from bench.log.schema import ALL_TOPICS, SIMULATION_TOPICS
+from bench.log.foxglove import FRAMEWORK_TWINS, Twin
+from bench.log.schema import ALL_TOPICS, FRAMEWORK_TOPICS, SIMULATION_TOPICS, Topic
 from drivers.tcs34725_registers import GAINS
 
 MAX_TEXT = 10_000  # characters of any text (event messages and error sentences are far shorter)
@@ -174,12 +175,26 @@ class ProcedureSpecs:
     ``result_data`` is the schema of its result document's ``data``; ``result_main`` the list in that data a
     report section is made from (until it has an entry, a run stopped early, the data's other required fields
     are not there yet either, and only their types are checked); ``events`` the fields of the
-    /procedure/event events it reads back, by event name.
+    /procedure/event events it reads back, by event name. ``topics`` are the topics it writes beyond the
+    framework's (:data:`bench.log.schema.FRAMEWORK_TOPICS`): its log registers those alone (None: every
+    topic, for a procedure that declares none); ``foxglove`` the Foxglove twins of its topics
+    (:mod:`bench.log.foxglove`).
     """
 
     result_data: dict[str, Any] | None = None
     result_main: str = ""
     events: Mapping[str, dict[str, Any]] = field(default_factory=dict)
+    topics: tuple[Topic, ...] | None = None
+    foxglove: tuple[Twin, ...] = ()
+
+
+def run_channels(descriptor) -> dict[str, Any]:
+    """The ``topics`` and ``twins`` of a :class:`bench.log.runlog.RunLog` for a run of ``descriptor``'s
+    procedure: the framework's topics and the procedure's declared ones, the framework's twins and its own."""
+    own = descriptor.log_specs() if descriptor.log_specs is not None else ProcedureSpecs()
+    declared = {t.name for t in (ALL_TOPICS if own.topics is None else (*FRAMEWORK_TOPICS, *own.topics))}
+    return {"topics": tuple(t for t in ALL_TOPICS if t.name in declared),
+            "twins": (*FRAMEWORK_TWINS, *own.foxglove)}
 
 
 def _word(parse) -> dict[str, Any]:

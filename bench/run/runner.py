@@ -34,6 +34,7 @@ from bench.config.limits import apply_limits
 from bench.errors import BenchError, OperatorAbort
 from bench.log.runlog import RunLog
 from bench.log.schema import RESULT
+from bench.log.specs import run_channels
 from bench.reports import write_reports
 from bench.reports.result import build_result
 from bench.run.clock import iso_time
@@ -127,7 +128,7 @@ def _execute(setup: RunSetup) -> RunResult:
         "emulated": str(setup.emulated).lower(), "python": platform.python_version(),
         "max_read_bytes": str(max_read_bytes(setup.bus)), **setup.metadata,
     }
-    log = RunLog(run_dir / "run.mcap", clock, metadata)
+    log = RunLog(run_dir / "run.mcap", clock, metadata, **run_channels(setup.descriptor))
     record = RunRecord(procedure.name, setup.serial, setup.station, __version__, started, procedure.title)
     record.steps = [StepRecord(s.name, s.title) for s in steps]
     recording = RecordingBus(setup.bus, log, clock, setup.bus_name)

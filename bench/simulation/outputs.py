@@ -46,7 +46,8 @@ def write_log(result: StudyResult, path: Path, started: float, stats: dict[str, 
     """Every truth sample, sensor sample, QUEST solution and filter state of run 0, as JSON on MCAP."""
     metadata = {"kind": "simulation", "study": "attitude", "options": json.dumps(asdict(result.options)),
                 "sensors": json.dumps(asdict(result.suite)), "started": f"{started:.6f}"}
-    log = RunLog(path, _FixedClock(started), metadata, topics=topics.SIMULATION_TOPICS)
+    clock = _FixedClock(started)  # set to each step's simulated time: the time its messages are logged at
+    log = RunLog(path, clock, metadata, topics=topics.SIMULATION_TOPICS)
     try:
         m = result.measurements
         t = result.t_s
@@ -60,7 +61,7 @@ def write_log(result: StudyResult, path: Path, started: float, stats: dict[str, 
         star_at = {int(k): i for i, k in enumerate(m.star_tracker_index)} if m.star_tracker is not None else {}
         quest_err = result.quest_error_rad()[0]
         for k, tk in enumerate(t):
-            at = started + float(tk)
+            at = clock.t = started + float(tk)
             log.write(topics.SIM_TRUTH, {"t_s": float(tk), "quaternion": _list(result.q_true[k]),
                                          "rate_rad_s": _list(result.rate_true_rad_s[k]),
                                          "gyro_bias_rad_s": _list(result.bias_true_rad_s[0, k])}, at)

@@ -1,9 +1,12 @@
 """What an attitude-check log holds for its replay, re-analysis and report: the result's data, the setup it
-logged (lamp, poses, lab field) and the light events it shares with the sun-vector test."""
+logged (lamp, poses, lab field) and the light events it shares with the sun-vector test; the topics it writes
+and the Foxglove twin of each pose's attitude on the fixture, true and estimated."""
 
 from __future__ import annotations
 
+from bench.log import foxglove
 from bench.log import specs as s
+from bench.log.schema import ATTITUDE_ESTIMATE, FIXTURE_STATE, IMU_SAMPLE, LIGHT_READING, MAG_SAMPLE
 from procedures.sun_vector.log_specs import LIGHT_EVENTS, LIGHT_SETTINGS, RESULT_FACE
 
 POSE_RESULT = s.obj({"name": s.NAME, "body_from_fixture": s.ROTATION, "error_deg": s.result_number(0, 360),
@@ -32,8 +35,14 @@ ATTITUDE_SETUP = s.obj({"lamp": s.integer(0, s.MAX_LAMPS - 1), "lamp_direction_f
                         "poses": s.listing(POSE_SETUP, 1000, 1), "magnetometer_calibration": s.MAG_CALIBRATION},
                        ["lamp", "lab_field_fixture_uT", "lab_field_source", "poses"])
 
+# the fixture's pose of the unit ("unit") and QUEST's ("unit_estimate"; none where it found none)
+POSE_TRANSFORMS = foxglove.transforms(ATTITUDE_ESTIMATE.name, "/foxglove/unit_pose", parent="fixture",
+                                      children={"unit": "truth_quaternion", "unit_estimate": "estimate_quaternion"})
+
 SPECS = s.ProcedureSpecs(result_data=RESULT_DATA, result_main="poses",
-                         events={**LIGHT_EVENTS, "attitude_setup": ATTITUDE_SETUP})
+                         events={**LIGHT_EVENTS, "attitude_setup": ATTITUDE_SETUP},
+                         topics=(IMU_SAMPLE, FIXTURE_STATE, LIGHT_READING, MAG_SAMPLE, ATTITUDE_ESTIMATE),
+                         foxglove=(POSE_TRANSFORMS,))
 
 
 def log_specs() -> s.ProcedureSpecs:

@@ -21,7 +21,7 @@ class RecordOptions:
 
 
 DESCRIPTOR = in_folder(
-    __package__, ("build", "check", "rebuild"),
+    __package__, ("build", "check", "rebuild", "log_specs"),
     name="record",
     summary="Streaming capture of IMU (FIFO), magnetometer and light sensors into an MCAP log",
     options=RecordOptions,

@@ -1,8 +1,11 @@
-"""What a six-position log holds for its re-analysis and report: the result's data and the capture_done event."""
+"""What a six-position log holds for its re-analysis and report (the result's data and the capture_done event),
+the topics it writes and their Foxglove twin: the unit's attitude on the jig, where the jig knows it."""
 
 from __future__ import annotations
 
 from bench.analysis.six_position import POSITIONS
+from bench.log import foxglove
+from bench.log.schema import FIXTURE_STATE, IMU_SAMPLE
 from bench.log.specs import (
     MATRIX3,
     MAX_NAME,
@@ -33,7 +36,11 @@ RESULT_DATA = obj({
 SPECS = ProcedureSpecs(
     result_data=RESULT_DATA, result_main="positions",
     events={"capture_done": obj({"position": text(MAX_NAME, enum=POSITION_KEYS), "samples": integer(1, 10 ** 9)},
-                                ["position", "samples"])})
+                                ["position", "samples"])},
+    topics=(IMU_SAMPLE, FIXTURE_STATE),
+    # the jig's pose of the unit at each position (the emulated jig knows it; a real one logs null: none drawn)
+    foxglove=(foxglove.transforms(FIXTURE_STATE.name, "/foxglove/unit_pose", parent="lab",
+                                  children={"unit": "body_from_lab_quaternion"}),))
 
 
 def log_specs() -> ProcedureSpecs:

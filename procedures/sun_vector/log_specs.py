@@ -1,8 +1,11 @@
 """What a sun-vector log holds for its replay, re-analysis and report: the result's data, the light panel's
-identity and the responsivities used (the attitude check, which runs the same light steps, shares them)."""
+identity and the responsivities used (the attitude check, which runs the same light steps, shares them); the
+topics it writes, and the Foxglove arrows of each lamp's true and estimated sun direction in the unit's frame."""
 
 from __future__ import annotations
 
+from bench.log import foxglove
+from bench.log.schema import FIXTURE_STATE, LIGHT_READING, SUN_ESTIMATE
 from bench.log.specs import (
     BOOL,
     MAX_FACES,
@@ -60,7 +63,14 @@ LIGHT_EVENTS = {
                          "angular_exponents": mapping(number(-5, 5))}, ["responsivities"]),
 }
 
-SPECS = ProcedureSpecs(result_data=RESULT_DATA, result_main="lamps", events=LIGHT_EVENTS)
+TRUTH_COLOR = (1.0, 0.8, 0.0, 1.0)  # the lamp's direction: yellow
+ESTIMATE_COLOR = (0.2, 0.5, 1.0, 1.0)  # the estimated sun vector: blue, a little shorter so both show
+SUN_ARROWS = foxglove.arrows(SUN_ESTIMATE.name, "/foxglove/sun_vectors", frame="unit", entity="sun",
+                             drawn=(foxglove.Arrow("truth_body", TRUTH_COLOR, 1.0),
+                                    foxglove.Arrow("estimate_body", ESTIMATE_COLOR, 0.9)))
+
+SPECS = ProcedureSpecs(result_data=RESULT_DATA, result_main="lamps", events=LIGHT_EVENTS,
+                       topics=(FIXTURE_STATE, LIGHT_READING, SUN_ESTIMATE), foxglove=(SUN_ARROWS,))
 
 
 def log_specs() -> ProcedureSpecs:
