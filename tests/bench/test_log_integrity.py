@@ -43,6 +43,8 @@ def small_log(path: Path) -> Path:
                  topics=(IMU_SAMPLE, PROCEDURE_EVENT, MEASUREMENT, RESULT))
     for i in range(40):
         clock.sleep(0.05)
+        if i == 20:
+            log.flush()  # the chunk finished here: the log has two
         log.write(IMU_SAMPLE, {"sample_time": clock.now(), "accel_counts": [i, 2, 16384], "gyro_counts": [0, 0, 0],
                                "temperature_counts": 0, "accel_g": [0, 0, 1], "gyro_dps": [0, 0, 0],
                                "temperature_c": 21.0})

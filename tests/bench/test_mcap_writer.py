@@ -16,7 +16,8 @@ from bench.run.recording_bus import RecordingBus
 
 
 def _write(path, clock) -> list[tuple[str, int, bytes]]:
-    """Three topics interleaved over 3.5 s of log time, batches reaching back before the clock; what went in."""
+    """Three topics interleaved over 3.5 s, batches reaching back before the clock; what went in (with the
+    times the messages are of: their publish times)."""
     log = RunLog(path, clock, {"procedure": "record", "serial": "S"})
     sent = []
     for i in range(350):
@@ -32,22 +33,28 @@ def _write(path, clock) -> list[tuple[str, int, bytes]]:
     return sent
 
 
-def test_an_independent_reader_reads_every_message_with_every_crc_checked(tmp_path):
+def test_an_independent_reader_reads_every_message_with_every_crc_checked(tmp_path, monkeypatch):
+    from bench.log import runlog
+
+    monkeypatch.setattr(runlog, "CHUNK_BYTES", 64 * 1024)  # chunks of 64 KiB: the 3.5 s take several
     path = tmp_path / "run.mcap"
     sent = _write(path, VirtualClock(1.8e9))
     with path.open("rb") as fh:
         reader = make_reader(fh, validate_crcs=True)
-        got = [(c.topic, m.log_time, m.data) for _, c, m in reader.iter_messages(log_time_order=False)]
+        read = list(reader.iter_messages(log_time_order=False))
+        got = [(c.topic, m.publish_time, m.data) for _, c, m in read]
+        log_times = [m.log_time for _, _, m in read]
         summary = reader.get_summary()
     with path.open("rb") as fh:
         sequences = [m.sequence for _, _, m in make_reader(fh).iter_messages(topics=["/imu/sample"],
                                                                             log_time_order=False)]
     assert got == sent
+    assert log_times == sorted(log_times)  # when the bench wrote them: never backwards in the file
     assert sequences == list(range(3500))
     stats = summary.statistics
     assert stats.message_count == len(sent) and stats.metadata_count == 2
     assert stats.chunk_count == len(summary.chunk_indexes) >= 4
-    assert all(c.message_end_time - c.message_start_time < 1_000_000_000 for c in summary.chunk_indexes)
+    assert all(c.uncompressed_size < 64 * 1024 + 4096 for c in summary.chunk_indexes)  # cut by size
     with McapFile(path) as mcap:
         assert mcap.data_section_crc_ok(mcap.summary()) is True
     assert verify(path) == ["the log holds no /result message: the run did not end normally"]  # only that

@@ -33,47 +33,61 @@ def test_messages_schemas_and_metadata_round_trip(tmp_path):
     assert set(meta["run"]) == {"procedure", "serial", "crc32"} and len(meta["run"]["crc32"]) == 8
 
 
-def test_a_killed_writer_leaves_all_but_the_last_second(tmp_path):
+def test_a_killed_writer_leaves_all_but_the_last_second_of_wall_time(tmp_path):
+    """Chunks are finished by size, and the open one at least once a second of wall time: a writer killed
+    after 2.5 s of a live run (the real clock) leaves everything it wrote up to a second before the kill."""
     path = tmp_path / "run.mcap"
     script = textwrap.dedent(f"""
-        import os
-        from bench.run.clock import VirtualClock
+        import os, time
+        from bench.run.clock import RealClock
         from bench.log.schema import IMU_SAMPLE
         from bench.log.runlog import RunLog
-        clock = VirtualClock(0.0)
+        clock = RealClock()
         log = RunLog({str(path)!r}, clock, {{}})
-        for i in range(10_000):  # 10 s of data at 1 kHz
-            clock.sleep(0.001)
-            log.write(IMU_SAMPLE, {{"sample_time": clock.now(), "i": i}})
+        start, i = time.time(), 0
+        while time.time() - start < 2.5:  # a live recording at about 1 kHz: far from a chunk's size
+            time.sleep(0.001)
+            log.write(IMU_SAMPLE, {{"sample_time": time.time(), "i": i}})
+            i += 1
+        print(time.time(), flush=True)
         os.kill(os.getpid(), 9)
     """)
-    proc = subprocess.run([sys.executable, "-c", script], capture_output=True)
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert proc.returncode == -9
+    killed_at = float(proc.stdout.split()[-1])
     saved = []
     with open(path, "rb") as fh:
         try:
             for record in NonSeekingReader(fh).iter_messages(log_time_order=False):
-                saved.append(json.loads(record[2].data)["i"])
+                saved.append(json.loads(record[2].data))
         except Exception:
             pass  # the file has no footer: the reader stops where the damage begins
-    assert saved == list(range(len(saved)))
-    assert len(saved) >= 9_000
+    assert [m["i"] for m in saved] == list(range(len(saved)))
+    assert saved and saved[-1]["sample_time"] >= killed_at - 1.0
 
 
-def test_no_chunk_spans_a_second_of_log_time(tmp_path):
+def test_chunks_are_cut_by_size_not_by_log_time(tmp_path, monkeypatch):
+    """20 s of emulated samples: the chunks are about CHUNK_BYTES each (uncompressed), not one per second of
+    log time (the wall-time flush is put out of reach so that a slow machine cannot cut a chunk short)."""
+    from bench.log import runlog
+    from bench.log.runlog import CHUNK_BYTES
+
+    monkeypatch.setattr(runlog, "FLUSH_INTERVAL_S", 1e9)
     clock = VirtualClock(1000.0)
     log = RunLog(tmp_path / "run.mcap", clock, {})
-    for i in range(5000):  # 5 s of samples, each batch with times reaching back before the clock
+    payload = b'{"sample_time":1000.0,"pad":"' + b"x" * 200 + b'"}'
+    for i in range(20_000):  # 20 s of samples at 1 kHz, about 5 MB
         clock.sleep(0.001)
         if i % 20 == 0:
-            log.write_encoded(IMU_SAMPLE, [clock.now() - 0.02 + k * 0.001 for k in range(20)], [b"{}"] * 20)
+            log.write_encoded(IMU_SAMPLE, [clock.now() - 0.02 + k * 0.001 for k in range(20)], [payload] * 20)
         log.write(PROCEDURE_EVENT, {"time": clock.now()})
     log.close()
-    from mcap.reader import make_reader
     with open(tmp_path / "run.mcap", "rb") as fh:
         chunks = make_reader(fh).get_summary().chunk_indexes
-    assert len(chunks) >= 5
-    assert all(c.message_end_time - c.message_start_time < 1_000_000_000 for c in chunks)
+    sizes = [c.uncompressed_size for c in chunks]
+    assert len(chunks) == -(-sum(sizes) // CHUNK_BYTES) < 20, sizes  # 20 s of log time, about 7 MiB
+    assert all(size >= CHUNK_BYTES for size in sizes[:-1])
+    assert all(size < CHUNK_BYTES + 64 * 1024 for size in sizes)  # finished once past the size
 
 
 def test_numpy_values_in_a_message_are_logged_as_plain_json(tmp_path):
