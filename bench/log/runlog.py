@@ -125,9 +125,9 @@ class RunLog:
                              f"declare it")
         return channel
 
-    def _received_ns(self) -> int:
+    def _received_ns(self, now_ns: int | None = None) -> int:
         """The log time of what is written now: the clock's, held back from going below the last one."""
-        self._log_ns = max(self._log_ns, int(round(self.clock.now() * 1e9)))
+        self._log_ns = max(self._log_ns, int(round(self.clock.now() * 1e9)) if now_ns is None else now_ns)
         return self._log_ns
 
     def write(self, topic: Topic, message: dict[str, Any], at: float | None = None) -> None:
@@ -135,8 +135,9 @@ class RunLog:
         if self.closed:
             return
         channel = self._channel(topic)
-        log_ns = self._received_ns()
-        t_ns = log_ns if at is None else int(round(at * 1e9))
+        now_ns = int(round(self.clock.now() * 1e9))
+        log_ns = self._received_ns(now_ns)
+        t_ns = now_ns if at is None else int(round(at * 1e9))
         data = json.dumps(message, separators=(",", ":"), default=_plain).encode()
         self._enqueue(channel, [log_ns], [t_ns], [data])
         for twin in self._twins.get(topic.name, ()):

@@ -100,3 +100,32 @@ def test_numpy_values_in_a_message_are_logged_as_plain_json(tmp_path):
     with open(tmp_path / "run.mcap", "rb") as fh:
         (message,) = [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages()]
     assert message["fields"] == {"still": False, "n": 3, "v": [0.0, 1.0, 2.0]}
+
+
+def test_a_topic_the_procedure_did_not_declare_is_refused_by_name(tmp_path):
+    """Only the declared topics are channels; writing another is a mistake in the procedure, named."""
+    import pytest
+
+    log = RunLog(tmp_path / "run.mcap", VirtualClock(0.0), {}, topics=(PROCEDURE_EVENT,))
+    with pytest.raises(ValueError, match="/imu/sample is not one of this run's topics"):
+        log.write(IMU_SAMPLE, {"sample_time": 0.0})
+    with pytest.raises(ValueError, match="/imu/sample is not one of this run's topics"):
+        log.write_encoded(IMU_SAMPLE, [0.0], [b"{}"])
+    log.close()
+    with open(tmp_path / "run.mcap", "rb") as fh:
+        assert [c.topic for c in make_reader(fh).get_summary().channels.values()] == ["/procedure/event"]
+
+
+def test_log_time_is_when_written_and_publish_time_what_the_message_is_of(tmp_path):
+    clock = VirtualClock(50.0)
+    log = RunLog(tmp_path / "run.mcap", clock, {})
+    clock.sleep(0.1)
+    log.write_encoded(IMU_SAMPLE, [49.95, 50.05], [b"{}", b"{}"])  # read at 50.1, taken before it
+    log.write(PROCEDURE_EVENT, {"time": 50.1}, at=49.0)
+    clock._now = 49.5  # a clock stepped back (a real one set by NTP): the log time holds
+    log.write(PROCEDURE_EVENT, {"time": 49.5})
+    log.close()
+    with open(tmp_path / "run.mcap", "rb") as fh:
+        got = [(m.log_time, m.publish_time) for _, _, m in make_reader(fh).iter_messages(log_time_order=False)]
+    assert got == [(50_100_000_000, 49_950_000_000), (50_100_000_000, 50_050_000_000),
+                   (50_100_000_000, 49_000_000_000), (50_100_000_000, 49_500_000_000)]

@@ -60,6 +60,20 @@ def test_the_log_holds_truth_measurements_and_estimates_that_agree_with_each_oth
         assert np.degrees(np.arccos(np.clip(np.dot(predicted, v["sun_body"]), -1, 1))) < 0.6  # 0.1° σ per axis
 
 
+def test_the_simulation_log_is_chunked_by_size_not_by_simulated_time(study_folder):
+    """60 s of simulated time in a few hundred KB: one chunk or a few (a wall-time flush a second), no longer
+    one a simulated second; its log times are the simulated times and never go back."""
+    path = study_folder / "simulation.mcap"
+    with path.open("rb") as fh:
+        reader = make_reader(fh)
+        summary = reader.get_summary()
+        log_times = [m.log_time for _, _, m in reader.iter_messages(log_time_order=False)]
+    chunks = summary.chunk_indexes
+    assert 1 <= len(chunks) <= 3 and path.stat().st_size < 1024 * 1024
+    assert max(c.message_end_time - c.message_start_time for c in chunks) > 20 * 10 ** 9
+    assert log_times == sorted(log_times)
+
+
 def test_log_info_and_verify_know_a_simulation(study_folder, capsys):
     log = str(study_folder / "simulation.mcap")
     assert main(["log", "verify", log]) == 0
