@@ -10,7 +10,7 @@ declaration into messages.
 
 The schemas are the parts of Foxglove's published JSON schemas (https://docs.foxglove.dev/docs/sdk/schemas,
 the ``jsonschema`` definitions of foxglove/schemas) that the bench writes; field names, types and the
-log-level numbers are theirs. Conventions (docs/foxglove.md):
+log-level numbers are theirs. Conventions (docs/foxglove/README.md):
 
 - Times: ``timestamp`` {sec, nsec} is the source message's time (its publish time), never the log time.
 - Rotations: the bench's quaternions are scalar first and map reference vectors into the body frame
