@@ -4,7 +4,12 @@ Every channel carries JSON (message encoding ``json``) described by a JSON
 schema (schema encoding ``jsonschema``), so Foxglove can plot any field and an
 independent reader needs nothing but this table. Binary fields are base64
 strings marked ``"contentEncoding": "base64"``. Times inside messages are
-seconds since the Unix epoch; MCAP log times are the same instants in ns.
+seconds since the Unix epoch; a message's MCAP publish time is the instant it is
+of in ns (a sample's time), its log time when the bench received it (monotonic
+per file; logs written before this contract have log time = publish time).
+Beside these topics a run writes Foxglove twins in Foxglove's own schemas
+(:mod:`bench.log.foxglove`), and registers only the topics its procedure can
+write (:data:`FRAMEWORK_TOPICS` and those its ``log_specs`` declares).
 """
 
 from __future__ import annotations
