@@ -66,6 +66,7 @@ class RunContext:
 
     def ask(self, prompt: Prompt) -> str:
         """Ask the technician, logging the question and the answer (or that none came)."""
+        self.log.flush()  # the wait may be long and writes nothing: what came before it goes to the disk now
         try:
             answer = self.operator.ask(prompt)
         except BaseException:
