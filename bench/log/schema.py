@@ -4,7 +4,12 @@ Every channel carries JSON (message encoding ``json``) described by a JSON
 schema (schema encoding ``jsonschema``), so Foxglove can plot any field and an
 independent reader needs nothing but this table. Binary fields are base64
 strings marked ``"contentEncoding": "base64"``. Times inside messages are
-seconds since the Unix epoch; MCAP log times are the same instants in ns.
+seconds since the Unix epoch; a message's MCAP publish time is the instant it is
+of in ns (a sample's time), its log time when the bench received it (monotonic
+per file; logs written before this contract have log time = publish time).
+Beside these topics a run writes Foxglove twins in Foxglove's own schemas
+(:mod:`bench.log.foxglove`), and registers only the topics its procedure can
+write (:data:`FRAMEWORK_TOPICS` and those its ``log_specs`` declares).
 """
 
 from __future__ import annotations
@@ -119,6 +124,9 @@ ATTITUDE_ESTIMATE = Topic("/attitude/estimate", "adcs_bench.AttitudeEstimate", _
 
 ALL_TOPICS = (BUS_TRANSACTION, IMU_SAMPLE, FIXTURE_STATE, PROCEDURE_EVENT, OPERATOR_PROMPT, MEASUREMENT,
               RESULT, LIGHT_READING, SUN_ESTIMATE, MAG_SAMPLE, ATTITUDE_ESTIMATE)
+# What every run writes, whatever its procedure (the bus, the steps' events, the prompts, the verdict); a
+# procedure's log_specs declares which of the others it writes, and a run registers only those.
+FRAMEWORK_TOPICS = (BUS_TRANSACTION, PROCEDURE_EVENT, OPERATOR_PROMPT, MEASUREMENT, RESULT)
 
 # ----------------------------------------------------------------- the attitude simulation's own log
 # (`bench simulate attitude`): times are the simulation's start plus simulated seconds; "t_s" is the
