@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import json
 import sys
 import time
@@ -11,12 +10,16 @@ from typing import Any
 
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
 import procedures
+from bench.cli.csv_export import write_rows
+from bench.cli.tables import print_table
 from bench.errors import EXIT_ERROR, ConfigError
 from bench.log.logfile import LogError, iter_topic_times, last_message, recover, summarise, verify
 from bench.log.specs import MAX_NUMBER
 from bench.log.values import fail, named_procedure, validate_measurements, validate_result_document
+from bench.reports.limit_lines import draw_limits
 from bench.reports.text import format_limits, format_value
 from bench.run.rundir import sanitise
 from bench.safe_files import OutputError, atomic_output, refuse_overwriting_inputs
@@ -59,10 +62,9 @@ def cmd_info(args, console: Console) -> int:
         print_safe(console, summary.note, "bold yellow")
     console.print(_topic_table(summary))
     if summary.measurements:
-        table = _table("Measurements", ("measurement", "value", "unit", "limits", "outcome"))
-        for m in summary.measurements:
-            _add_row(table, m["name"], format_value(m["value"]), m["unit"], format_limits(m), m["outcome"])
-        console.print(table)
+        print_table(console, "Measurements", ("measurement", "value", "unit", "limits", "outcome"),
+                    [(m["name"], format_value(m["value"]), m["unit"], format_limits(m), m["outcome"])
+                     for m in summary.measurements])
     return 0
 
 
@@ -143,17 +145,6 @@ def cmd_report(args, console: Console) -> int:
     return 0
 
 
-def _flatten(message: Any, prefix: str = "") -> dict[str, Any]:
-    if isinstance(message, dict):
-        out = {}
-        for k, v in message.items():
-            out.update(_flatten(v, f"{prefix}{k}."))
-        return out
-    if isinstance(message, list) and all(not isinstance(v, (dict, list)) for v in message):
-        return {f"{prefix}{i}": v for i, v in enumerate(message)} if message else {prefix[:-1]: ""}
-    return {prefix[:-1]: json.dumps(message) if isinstance(message, list) else message}
-
-
 class _TerminalSafeWriter:
     """Standard output when it is a terminal: the exported data is shown with its control characters
     escaped, so a logged string cannot drive the terminal (a pipe or a file gets the data as it is)."""
@@ -165,35 +156,20 @@ class _TerminalSafeWriter:
         return self.stream.write(terminal_safe(text.replace("\r\n", "\n"), multiline=True))
 
 
-def _write_rows(out, rows, fmt: str) -> int:
-    count = 0
-    if fmt == "jsonl":
-        for t, m in rows:
-            out.write(json.dumps({"log_time_ns": t, **m}) + "\n")
-            count += 1
-        return count
-    writer = None
-    for t, m in rows:
-        flat = {"log_time_ns": t, **_flatten(m)}
-        if writer is None:
-            writer = csv.DictWriter(out, fieldnames=list(flat), extrasaction="ignore")
-            writer.writeheader()
-        writer.writerow(flat)
-        count += 1
-    return count
-
-
 def cmd_export(args, console: Console) -> int:
     """To -o (written atomically, never over the log; a link the user gives is followed) or to stdout."""
     if args.format not in ("csv", "jsonl"):
         raise ConfigError(f"--format is csv or jsonl, not {terminal_safe(repr(args.format))}")
-    # each message's sample time beside the time the bench received it (issue 13's MCAP time contract)
-    rows = ((t, {"publish_time_ns": p, **m}) for t, p, m in iter_topic_times(args.file, args.topic))
+
+    def rows():  # a CSV reads the topic twice: its header from every message, then the rows; each message
+        # gives its sample time beside the time the bench received it (issue 13's MCAP time contract)
+        return ((t, {"publish_time_ns": p, **m}) for t, p, m in iter_topic_times(args.file, args.topic))
+
     if not args.output:
-        _write_rows(_TerminalSafeWriter(sys.stdout) if sys.stdout.isatty() else sys.stdout, rows, args.format)
+        write_rows(_TerminalSafeWriter(sys.stdout) if sys.stdout.isatty() else sys.stdout, rows, args.format)
         return 0
     with atomic_output(args.output, inputs=[args.file], text=True, newline="", follow_symlink=True) as out:
-        count = _write_rows(out, rows, args.format)
+        count = write_rows(out, rows, args.format)
     print_safe(console, f"exported {count} messages of {args.topic} to {args.output}")
     return 0
 
@@ -201,34 +177,15 @@ def cmd_export(args, console: Console) -> int:
 def cmd_campaign(args, console: Console) -> int:
     # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.log.campaign import campaign, campaign_document
+    from bench.reports.campaign_view import print_campaign
 
     rows = campaign(args.folder, procedures.key_results, procedures.find)
     doc = campaign_document(rows, procedures.key_results)
     if args.json:
         print(json.dumps(doc, indent=2))
         return 0
-    table = _table(f"Campaign: {args.folder}", ("serial", "procedure", "date", "outcome"), no_wrap=True)
-    table.add_column("key results")
-    for r in rows:
-        results = "  ".join(f"{short_label(k)} {format_value(v)}" for k, v in r.results.items()) or r.note
-        _add_row(table, r.serial, r.procedure, r.date, r.outcome, results)
-    console.print(table)
-    rate = doc["pass_rate"]
-    print_safe(console, f"{doc['count']} runs, {doc['passed']} of {doc['judged']} judged runs passed"
-                        + ("" if rate is None else f" ({100 * rate:.0f} %)"))
-    for procedure, keys in doc["spread"].items():
-        spread = _table(f"Spread across units: {procedure}", ("result", "n", "mean", "std", "min", "max"))
-        for key, s in keys.items():
-            _add_row(spread, key, str(s["n"]), *(format_value(s[k]) for k in ("mean", "std", "min", "max")))
-        console.print(spread)
+    print_campaign(console, args.folder, rows, doc)
     return 0
-
-
-def short_label(name: str) -> str:
-    """accel.zero_g_offset.x -> offset.x, light.rms_error_deg -> rms_error_deg: enough to tell them apart."""
-    parts = name.split(".")
-    return ".".join(p.replace("zero_g_", "").replace("sensitivity_error", "sens").replace("max_position_", "max_")
-                    for p in parts[1:])
 
 
 def cmd_plot(args, console: Console) -> int:
@@ -241,15 +198,17 @@ def cmd_plot(args, console: Console) -> int:
     out = Path(args.output) if args.output else Path(args.file).with_name(plot_file_name(args.topic, args.field))
     refuse_overwriting_inputs(out, [args.file])
     image_format = _image_format(out)
-    times, values = [], []
+    times, values, fields, number = [], [], set(), 0
     for number, (_, t, message) in enumerate(iter_topic_times(args.file, args.topic, sample_order=True), start=1):
         value = _field(message, args.field)
         if value is None:
+            if not values:  # the names are needed only for the sentence that no message has the field
+                fields |= numeric_fields(message)
             continue
         times.append(t / 1e9)
         values.append(_plottable(value, f"{args.file}: {args.topic} message {number}", args.field))
     if not values:
-        raise LogError(f"{args.file}: no {args.topic} message has a numeric field {args.field!r}")
+        raise LogError(_no_such_field(args.file, args.topic, args.field, fields, number))
     t0 = times[0]
     fig, ax = plt.subplots(figsize=(9, 4), layout="constrained")
     data = [v if isinstance(v, list) else [v] for v in values]
@@ -258,16 +217,9 @@ def cmd_plot(args, console: Console) -> int:
         ax.plot([t - t0 for t, v in zip(times, data, strict=True) if len(v) > i],
                 [v[i] for v in data if len(v) > i], ".-" if len(values) < 200 else "-", linewidth=0.8,
                 markersize=3, label=plot_label(f"{args.field}[{i}]" if width > 1 else args.field))
-    leaf = args.field.split(".")[-1].split("[")[0]
-    drawn = set()
-    for m in validate_measurements(summarise(args.file, procedures.find).measurements,
-                                   f"{args.file}: the result metadata"):
-        if leaf and leaf in m["name"]:
-            for bound in ("low", "high"):
-                if m[bound] is not None and (bound, m[bound]) not in drawn:
-                    drawn.add((bound, m[bound]))
-                    ax.axhline(m[bound], color="tab:red", linestyle="--", linewidth=0.8,
-                               label=plot_label(f"{bound} limit {m[bound]:g} {m['unit']}"))
+    draw_limits(ax, validate_measurements(summarise(args.file, procedures.find).measurements,
+                                          f"{args.file}: the result metadata"),
+                args.field.split(".")[-1].split("[")[0], [x for v in data for x in v])
     ax.set_xlabel("time since the first message (s)")
     ax.set_ylabel(plot_label(args.field))
     ax.set_title(plot_label(f"{args.topic} {args.field}"))
@@ -316,6 +268,31 @@ def _field(message: dict, path: str):
     return None
 
 
+def numeric_fields(message: Any, prefix: str = "") -> set[str]:
+    """The names ``--field`` can plot in one decoded message: numbers and lists of numbers, dotted through
+    objects (``fields.tilt_deg``)."""
+    if isinstance(message, dict):
+        return set().union(*(numeric_fields(v, f"{prefix}{k}.") for k, v in message.items()))
+    name = prefix[:-1]
+    if isinstance(message, bool) or not name:
+        return set()
+    if isinstance(message, (int, float)):
+        return {name}
+    if isinstance(message, list) and message and all(isinstance(v, (int, float)) for v in message):
+        return {name}
+    return set()
+
+
+def _no_such_field(path, topic: str, field: str, fields: set[str], messages: int) -> str:
+    """The sentence for a --field no message has, naming the fields the topic does have."""
+    if not messages:
+        return f"{path}: {topic} holds no messages, so there is nothing to plot"
+    if not fields:
+        return f"{path}: {topic} has no message with a numeric field, so there is nothing to plot"
+    return (f"{path}: no {topic} message has a numeric field {field!r}; its fields are {', '.join(sorted(fields))} "
+            "(a list's element as name.N, such as accel_g.2)")
+
+
 def _plottable(value, where: str, field: str) -> float | list[float]:
     """A plotted value as floats; a number no float holds, or not finite, is named (matplotlib would fail on it)."""
     for i, v in enumerate(value if isinstance(value, list) else [value]):
@@ -329,16 +306,34 @@ def cmd_reanalyze(args, console: Console) -> int:
     from bench.log.reanalysis import reanalyze
 
     _refuse_simulation(Path(args.file), "re-analyse")
+    _refuse_unfinished_analysis(Path(args.file))
     r = reanalyze(args.file, procedures.find)
-    table = _table(f"Re-analysis of {args.file} ({r.procedure})", ("measurement", "unit", "logged", "recomputed",
-                                                                   "logged outcome", "recomputed outcome", ""))
-    for row in r.rows:
-        mark = "identical" if row.identical else "DIFFERS"
-        _add_row(table, row.name, row.unit, format_value(row.logged), format_value(row.recomputed),
-                 row.logged_outcome, row.recomputed_outcome, mark)
-    console.print(table)
+    rows = [(row.name, row.unit, format_value(row.logged), format_value(row.recomputed),
+             _outcomes(row.logged_outcome, row.recomputed_outcome),
+             "identical" if row.identical else Text("DIFFERS", "bold red")) for row in r.rows]
+    print_table(console, f"Re-analysis of {args.file} ({r.procedure})",
+                ("measurement", "unit", "logged", "recomputed", "outcome", ""), rows)
     same = sum(row.identical for row in r.rows)
     print_safe(console, f"{same} of {len(r.rows)} measurements identical; outcome logged {r.logged_outcome}, "
                         f"recomputed {r.recomputed_outcome}" + (" — THE OUTCOME CHANGED" if r.outcome_changed else ""),
                "bold red" if r.outcome_changed else "bold green")
     return 1 if r.outcome_changed else 0
+
+
+def _refuse_unfinished_analysis(path: Path) -> None:
+    """An ABORTED or ERROR run that stopped before it measured anything: one sentence saying so and why."""
+    result = last_message(path, "/result")
+    if not isinstance(result, dict) or result.get("outcome") not in ("ABORTED", "ERROR"):
+        return  # a finished run, or no result at all (re-analysis says that in its own words)
+    if result.get("measurements"):
+        return  # stopped after measuring: re-analysis compares what was measured
+    why = result.get("aborted") if result.get("outcome") == "ABORTED" else result.get("error")
+    because = f" ({terminal_safe(why)})" if isinstance(why, str) and why else ""
+    raise LogError(f"{terminal_safe(path)}: this {terminal_safe(result.get('procedure', '?'))} run ended "
+                   f"{result['outcome']}{because} before its analysis, so it has no measurements and there is "
+                   "nothing to re-analyse; 'bench log info' and 'bench log report' show what it recorded")
+
+
+def _outcomes(logged: str, recomputed: str) -> str:
+    """One outcome when re-analysis agrees, ``logged → recomputed`` when it does not."""
+    return logged if logged == recomputed else f"{logged} → {recomputed}"
