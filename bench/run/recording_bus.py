@@ -10,7 +10,7 @@ transport recovered by sending it again.
 
 from __future__ import annotations
 
-import base64
+import binascii
 import json
 
 from bench.log.schema import BUS_TRANSACTION, PROCEDURE_EVENT
@@ -27,7 +27,20 @@ from drivers.i2c import (
 
 
 def _b64(data: bytes) -> str:
-    return base64.b64encode(data).decode("ascii")
+    return binascii.b2a_base64(data, newline=False).decode("ascii")
+
+
+class _WrittenB64(dict):
+    """The base64 of each distinct ``write`` seen: a driver writes the same few register pointers and values
+    over and over (the FIFO's pointer at every drain), so each is encoded once. At most ``MOST`` kept."""
+
+    MOST = 4096
+
+    def __missing__(self, write: bytes) -> str:
+        if len(self) >= self.MOST:
+            self.clear()
+        text = self[write] = _b64(write)
+        return text
 
 
 class RecordingBus(BusWrapper):
@@ -37,6 +50,7 @@ class RecordingBus(BusWrapper):
         self.clock = clock
         self.name = name
         self._bus_json = json.dumps(name)
+        self._written = _WrittenB64()
         self.transactions = 0
 
     def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
@@ -79,7 +93,9 @@ class RecordingBus(BusWrapper):
         """One /bus/transaction message, encoded by hand (the hot path: one per transaction): the same bytes
         ``json.dumps(message, separators=(",", ":"))`` makes of the message of bench.log.schema."""
         tail = f',"error":{json.dumps(error)}}}' if error else "}"
+        written = self._written[write if type(write) is bytes else bytes(write)]
+        read = _b64(data) if data else ""
         payload = (f'{{"seq":{int(seq)},"time":{float(t)!r},"end":{float(self.clock.now())!r},"bus":{self._bus_json},'
-                   f'"address":{int(address)},"write":"{_b64(bytes(write))}","read_length":{int(read_length)},'
-                   f'"read":"{_b64(data)}","status":"{status}"{tail}')
+                   f'"address":{int(address)},"write":"{written}","read_length":{int(read_length)},'
+                   f'"read":"{read}","status":"{status}"{tail}')
         self.log.write_encoded(BUS_TRANSACTION, [t], [payload.encode()])

@@ -27,6 +27,7 @@ from bench.log.schema import LIGHT_READING, MAG_SAMPLE
 from bench.run.context import RunContext
 from bench.run.procedure import Step
 from bench.run.records import MeasurementSpec
+from drivers import mpu9250_registers as regs
 from drivers.i2c import link_fault, link_name
 from drivers.mpu9250 import ImuConfig
 from drivers.tcs34725 import RANGE_LADDER, dn40
@@ -35,11 +36,21 @@ from procedures.record.analysis import acquisition_values
 
 LIGHT_SETTING = RANGE_LADDER[1]  # 154 ms, gain 1
 STATUS_INTERVAL_S = 1.0
-RECORD_DRAIN_INTERVAL_S = 0.01  # 26 ms of the FIFO's 36 ms left for a stall of the host, the link or the GC
-# (13 ms of 23 with the magnetometer's 8 bytes in each frame, through the I2C master)
+LEGACY_DRAIN_INTERVAL_S = 0.01  # what every recording drained at before the interval was logged (replays of those)
+MIN_DRAIN_INTERVAL_S, MAX_DRAIN_INTERVAL_S = 0.01, 0.02  # the range of the interval chosen for a run with no link
 MAG_PERIOD_S = 0.01  # the AK8963 makes a sample every 10 ms in continuous mode 2
 MAG_EARLY_S = 0.001
 MAG_RETRY_S = 0.001
+
+
+def drain_interval_for(frame_bytes: int, rate_hz: float) -> float:
+    """The drain interval of a run whose link chose none (the emulator's): the time the FIFO takes to fill
+    half its frames, within MIN_DRAIN_INTERVAL_S..MAX_DRAIN_INTERVAL_S. Half the FIFO is left for a stall
+    of the host or the GC: at 1 kHz 18 ms of 36 with the IMU's 14-byte frames, 12 ms of 23 with the
+    magnetometer's 8 bytes in each (through the I2C master). Each drain costs the host its fixed work (the
+    transactions, the driver, the plausibility checks), so fewer drains make a faster emulated run."""
+    half_frames = regs.FIFO_DEPTH_BYTES // frame_bytes // 2
+    return min(MAX_DRAIN_INTERVAL_S, max(MIN_DRAIN_INTERVAL_S, half_frames / rate_hz))
 
 
 class RecordCapture:
@@ -48,7 +59,7 @@ class RecordCapture:
 
     def __init__(self, duration_s: float, rate_hz: float = 1000.0, imu_address: int = 0x68,
                  mux_address: int = 0x70, faces: list[FaceWiring] | None = None,
-                 drain_interval_s: float = RECORD_DRAIN_INTERVAL_S, imu_part: str = DEFAULT_IMU_PART,
+                 drain_interval_s: float | None = None, imu_part: str = DEFAULT_IMU_PART,
                  magnetometer_part: str = DEFAULT_MAGNETOMETER_PART,
                  magnetometer_path: str = DEFAULT_MAGNETOMETER_PATH, rate_requested: bool = False):
         divider = round(1000.0 / rate_hz) - 1
@@ -57,7 +68,7 @@ class RecordCapture:
         self.config = ImuConfig(sample_rate_divider=divider)
         self.rate_requested = rate_requested  # refused, not lowered, when the link cannot carry it
         self.duration_s = duration_s
-        self.drain_interval_s = drain_interval_s  # the FIFO holds 36 ms at 1 kHz: drain well within that
+        self.drain_interval_s = drain_interval_s  # None: chosen at connect (drain_interval_for), logged with it
         self.imu_address = imu_address
         self.mux_address = mux_address
         self.faces = faces or []
@@ -95,10 +106,12 @@ class RecordCapture:
         self.mag = unit.magnetometer.device if unit.magnetometer else None
         self.mag_in_fifo = bool(unit.magnetometer and unit.magnetometer.in_fifo)
         self.sensors = [(face.wiring, face.sensor) for face in unit.faces if face.sensor is not None]
-        ctx.event("configured", f"IMU at {self.config.sample_rate_hz:g} Hz, magnetometer "
-                  f"{'on' if self.mag else 'off'}, {len(self.sensors)} light sensors", show=True)
-        self.stream = ImuStream(unit.imu, ctx.clock, ctx.log, self.drain_interval_s)
+        interval = self.drain_interval_s or drain_interval_for(unit.imu.fifo_frame_bytes, self.config.sample_rate_hz)
+        self.stream = ImuStream(unit.imu, ctx.clock, ctx.log, interval)
         self.drain_interval_s = self.stream.drain_interval_s  # the link's, when it chose one
+        ctx.event("configured", f"IMU at {self.config.sample_rate_hz:g} Hz, magnetometer "
+                  f"{'on' if self.mag else 'off'}, {len(self.sensors)} light sensors", show=True,
+                  drain_interval_s=self.drain_interval_s)  # a replay drains at the same times (replay.py)
 
     def _light(self, ctx: RunContext) -> None:
         """One face's reading per pass at most: the six come due together, and reading them back to back held

@@ -6,8 +6,18 @@ from typing import Any
 
 from bench.log.replay import unit_from_wiring
 from procedures.record.descriptor import RecordOptions
-from procedures.record.procedure import RecordCapture
+from procedures.record.procedure import LEGACY_DRAIN_INTERVAL_S, RecordCapture
 from procedures.six_position.replay import ReplayJig
+
+
+def logged_drain_interval_s(recording) -> float:
+    """The drain interval the run logged with its "configured" event; a recording from before it was logged
+    (or one that ended before it) drained every LEGACY_DRAIN_INTERVAL_S."""
+    configured = next((e for e in recording.messages["/procedure/event"] if e["event"] == "configured"), None)
+    interval = (configured or {}).get("fields", {}).get("drain_interval_s")
+    if isinstance(interval, bool) or not isinstance(interval, (int, float)) or interval <= 0:
+        return LEGACY_DRAIN_INTERVAL_S
+    return float(interval)
 
 
 def rebuild(recording, options: RecordOptions, wiring: dict[str, Any], clock) -> tuple[Any, Any]:
@@ -15,5 +25,6 @@ def rebuild(recording, options: RecordOptions, wiring: dict[str, Any], clock) ->
     procedure = RecordCapture(options.duration_s, options.rate_hz, unit.imu_address, unit.mux_address,
                               list(unit.faces), imu_part=unit.imu_part, magnetometer_part=unit.magnetometer_part,
                               magnetometer_path=unit.magnetometer_path,
-                              rate_requested=options.rate_hz != RecordOptions().rate_hz)
+                              rate_requested=options.rate_hz != RecordOptions().rate_hz,
+                              drain_interval_s=logged_drain_interval_s(recording))
     return procedure, ReplayJig(recording.messages["/fixture/state"])  # as live: the capture runs on the jig
