@@ -25,6 +25,7 @@ from bench.log.mcap_records import MAGIC, Op
 
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, log time, publish time
 _MESSAGE_FIXED = 2 + 4 + 8 + 8
+_MESSAGE_HEAD_BYTES = _MESSAGE_HEAD.size  # a message record's bytes before its payload
 _PREFIX = struct.Struct("<BQ")
 _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
 
@@ -108,12 +109,14 @@ class McapWriter:
             return
         chunk = self._chunk
         index = chunk.index.setdefault(channel_id, [])
-        parts, size, head = chunk.parts, chunk.size, _MESSAGE_HEAD.pack
-        for seq, (t, data) in enumerate(zip(times_ns, payloads, strict=True), start=first_sequence):
+        parts, size, head, opcode = chunk.parts, chunk.size, _MESSAGE_HEAD.pack, Op.MESSAGE
+        seq = first_sequence
+        for t, data in zip(times_ns, payloads, strict=True):  # the hot loop: the opcode and the head's size bound once
+            length = len(data)
             index += (t, size)
-            record = head(Op.MESSAGE, _MESSAGE_FIXED + len(data), channel_id, seq, t, t)
-            parts += (record, data)
-            size += len(record) + len(data)
+            parts += (head(opcode, _MESSAGE_FIXED + length, channel_id, seq, t, t), data)
+            size += _MESSAGE_HEAD_BYTES + length
+            seq += 1
         low, high = min(times_ns), max(times_ns)
         if chunk.messages:
             chunk.start_ns, chunk.end_ns = min(chunk.start_ns, low), max(chunk.end_ns, high)

@@ -23,9 +23,18 @@ class EmulatedTCA9548A:
     def __init__(self):
         self.control = _NO_CHANNEL
         self.channels: dict[int, dict[int, object]] = {n: {} for n in range(regs.CHANNELS)}
+        self._connected_for: tuple[int | None, list] = (None, [])  # (control, the channels it connects)
 
     def attach(self, channel: int, address: int, device) -> None:
         self.channels[channel][address] = device
+
+    def _connected(self) -> list[dict[int, object]]:
+        """The channels' devices that the control register connects, in channel order (worked out once per
+        control value: every transaction on the host bus asks, for the devices behind the switch)."""
+        if self._connected_for[0] != self.control:
+            self._connected_for = (self.control, [self.channels[n] for n, bit in enumerate(_CHANNEL_BITS)
+                                                  if bit.decode(self.control)])
+        return self._connected_for[1]
 
     def reset(self) -> None:
         """RESET pulled low (or power cycled): "resets its registers ... and deselects all channels"."""
@@ -38,8 +47,7 @@ class EmulatedTCA9548A:
 
     def downstream(self, address: int):
         """The device at ``address`` on the connected channels (several at once share the transaction)."""
-        found = [self.channels[n][address] for n, bit in enumerate(_CHANNEL_BITS)
-                 if bit.decode(self.control) and address in self.channels[n]]
+        found = [devices[address] for devices in self._connected() if address in devices]
         if len(found) > 1:
             return _SharedAddress(found)
         return found[0] if found else None

@@ -37,20 +37,24 @@ from procedures.record.analysis import acquisition_values
 LIGHT_SETTING = RANGE_LADDER[1]  # 154 ms, gain 1
 STATUS_INTERVAL_S = 1.0
 LEGACY_DRAIN_INTERVAL_S = 0.01  # what every recording drained at before the interval was logged (replays of those)
-MIN_DRAIN_INTERVAL_S, MAX_DRAIN_INTERVAL_S = 0.01, 0.02  # the range of the interval chosen for a run with no link
 MAG_PERIOD_S = 0.01  # the AK8963 makes a sample every 10 ms in continuous mode 2
 MAG_EARLY_S = 0.001
 MAG_RETRY_S = 0.001
+DRAIN_INTERVALS_S = (2 * MAG_PERIOD_S, MAG_PERIOD_S)  # what a run with no link chooses from, longest first
+MIN_FIFO_ROOM_S = 0.012  # of samples the FIFO must still have room for when a drain is due
 
 
 def drain_interval_for(frame_bytes: int, rate_hz: float) -> float:
-    """The drain interval of a run whose link chose none (the emulator's): the time the FIFO takes to fill
-    half its frames, within MIN_DRAIN_INTERVAL_S..MAX_DRAIN_INTERVAL_S. Half the FIFO is left for a stall
-    of the host or the GC: at 1 kHz 18 ms of 36 with the IMU's 14-byte frames, 12 ms of 23 with the
-    magnetometer's 8 bytes in each (through the I2C master). Each drain costs the host its fixed work (the
-    transactions, the driver, the plausibility checks), so fewer drains make a faster emulated run."""
-    half_frames = regs.FIFO_DEPTH_BYTES // frame_bytes // 2
-    return min(MAX_DRAIN_INTERVAL_S, max(MIN_DRAIN_INTERVAL_S, half_frames / rate_hz))
+    """The drain interval of a run whose link chose none (the emulator's): the longest of DRAIN_INTERVALS_S
+    that leaves the FIFO room for MIN_FIFO_ROOM_S more of samples (for a stall of the host or the GC). At
+    1 kHz: 20 ms with the IMU's 14-byte frames (16 ms of the FIFO's 36 left), 10 ms with the magnetometer's
+    8 bytes in each frame through the I2C master (13 ms of 23). Each drain costs the host its fixed work
+    (the transactions, the driver, the plausibility checks), so fewer drains make a faster emulated run;
+    the intervals are whole magnetometer periods, so the polls keep their phase to the drains (a drain
+    holds the bus for a few ms: at any other interval it pushes polls early, and each early poll is one more
+    transaction)."""
+    fifo_s = regs.FIFO_DEPTH_BYTES // frame_bytes / rate_hz
+    return next((s for s in DRAIN_INTERVALS_S if fifo_s - s >= MIN_FIFO_ROOM_S), DRAIN_INTERVALS_S[-1])
 
 
 class RecordCapture:
