@@ -3,7 +3,9 @@
 Prints, for the capture step of an emulated ``bench record`` at 1 kHz (IMU
 through its FIFO, the AK8963 every 10 ms, the faces of the default profile,
 every bus transaction and sample into the MCAP log): the simulated time, the
-wall time and their ratio (target: at least 100 times real time). Beside it,
+wall time and their ratio (target: at least 100 times real time), with the
+magnetometer polled through the bypass (the default profile's path) and read
+through the IMU's I2C master into the FIFO's frames. Beside them,
 measured in the same run as the baseline: the IMU-only loop (FIFO drains
 through driver, emulator and MCAP log, no magnetometer, no faces, as
 ``six_position_speed.py`` measures it).
@@ -14,6 +16,7 @@ through driver, emulator and MCAP log, no magnetometer, no faces, as
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import tempfile
 import time
@@ -34,10 +37,11 @@ from procedures.imu_stream import ImuStream  # noqa: E402
 from procedures.record.descriptor import RecordOptions  # noqa: E402
 
 
-def record_capture(out: Path, seconds: float) -> tuple[float, float, dict, float]:
-    """(simulated s, wall s, counts, CPU s) of the capture step of one emulated ``bench record``."""
-    setup, _ = emulated_setup(procedures.get("record"), load_profile(DEFAULT_PROFILE), out, seed=1,
-                              options=RecordOptions(duration_s=seconds))
+def record_capture(out: Path, seconds: float, path: str = "bypass") -> tuple[float, float, dict, float]:
+    """(simulated s, wall s, counts, CPU s) of the capture step of one emulated ``bench record``, the magnetometer
+    reached by ``path`` ("bypass" or "i2c-master")."""
+    profile = dataclasses.replace(load_profile(DEFAULT_PROFILE), magnetometer_path=path)
+    setup, _ = emulated_setup(procedures.get("record"), profile, out, seed=1, options=RecordOptions(duration_s=seconds))
     procedure = setup.procedure
     timed = {}
     capture = procedure.capture
@@ -90,15 +94,18 @@ def main() -> None:
                 record_capture(tmp / "profiled", args.seconds)
             pstats.Stats(prof).sort_stats(args.sort).print_stats(45)
             return
-        records = [record_capture(tmp / f"r{i}", args.seconds) for i in range(args.repeats)]
+        records = {path: [record_capture(tmp / f"{path}{i}", args.seconds, path) for i in range(args.repeats)]
+                   for path in ("bypass", "i2c-master")}
         baselines = [imu_only(tmp, args.seconds) for _ in range(args.repeats)]
-    simulated, wall, counts, cpu = min(records, key=lambda r: r[1] / r[0])
+    for path, runs in records.items():
+        simulated, wall, counts, cpu = min(runs, key=lambda r: r[1] / r[0])
+        print(f"bench record --emulate, every sensor, magnetometer through the {path}: simulated {simulated:.1f} s "
+              f"in {wall:.2f} s of wall time, {simulated / wall:.0f}x real time (target >= 100x; "
+              f"{simulated / cpu:.0f}x by CPU time, which a loaded machine inflates less); {counts['imu']} IMU "
+              f"samples, {counts['mag']} magnetometer samples, {counts['light']} light readings, "
+              f"{counts['fifo_overflows']} overflows")
     b_sim, b_wall, b_cpu = min(baselines, key=lambda r: r[1] / r[0])
-    print(f"bench record --emulate, every sensor: simulated {simulated:.1f} s in {wall:.2f} s of wall time, "
-          f"{simulated / wall:.0f}x real time (target >= 100x; {simulated / cpu:.0f}x by CPU time, which a "
-          f"loaded machine inflates less); {counts['imu']} IMU samples, {counts['mag']} magnetometer samples, "
-          f"{counts['light']} light readings, {counts['fifo_overflows']} overflows")
-    print(f"baseline, the IMU-only loop (FIFO into the log, nothing else): simulated {b_sim:.1f} s in "
+    print(f"baseline, the IMU-only loop (FIFO into the log every 10 ms, nothing else): simulated {b_sim:.1f} s in "
           f"{b_wall:.2f} s, {b_sim / b_wall:.0f}x real time ({b_sim / b_cpu:.0f}x by CPU time)")
 
 

@@ -15,6 +15,7 @@ is part-way through reading the data, until it reads ST2.
 from __future__ import annotations
 
 import math
+import struct
 from typing import Protocol
 
 import numpy as np
@@ -41,6 +42,11 @@ _MODE, _OUTPUT_16_BIT = _CNTL1.MODE, _CNTL1.BIT
 _SRST = regs.MAP.CNTL2.SRST
 
 _ST1_CLEAR = _ST1.compose()  # DRDY and DOR down
+_ST1_READY, _ST1_OVERRUN = _ST1.compose(DRDY=1), _ST1.compose(DRDY=1, DOR=1)  # a new measurement; one overrun
+_ST2_16_BIT = (_BITM.encode(0), _BITM.encode(1))  # ST2's BITM for 14-bit and 16-bit output
+_HOFL_SET = _HOFL.encode(1)
+_H_BYTES = slice(_H.addresses.start, _H.addresses.stop)
+_H_PACK = struct.Struct(("<" if _H.byteorder == "little" else ">") + ("h" if _H.signed else "H") * _H.count)
 _SELF_TEST_COUNTS = (-30.0, 40.0, -1600.0)  # at 16 bits: a healthy chip's self-test field, on its axes
 
 
@@ -122,19 +128,21 @@ class EmulatedAK8963(RegisterDevice):
         bits = self._bits()
         scale = regs.UT_PER_LSB[bits]
         if self_test:
-            h = [c * regs.UT_PER_LSB[16] for c in _SELF_TEST_COUNTS]  # a healthy chip's self-test field
+            hx, hy, hz = (c * regs.UT_PER_LSB[16] for c in _SELF_TEST_COUNTS)  # a healthy chip's self-test field
         else:
             m = self.model.soft_iron @ self.world.field_body_uT(t) + self.model.hard_iron_uT
             if self.model.noise_uT > 0:
                 m += self.rng.normal(0.0, self.model.noise_uT, 3)
             mx, my, mz = m.tolist()
-            h = [my, mx, -mz]  # the chip's axes
-        overflow = any(abs(component) > OVERFLOW_UT for component in h)
+            hx, hy, hz = my, mx, -mz  # the chip's axes
+        overflow = abs(hx) > OVERFLOW_UT or abs(hy) > OVERFLOW_UT or abs(hz) > OVERFLOW_UT
         limit = regs.MAX_COUNTS[bits]
-        # round half to even, as the chip's counts are modelled; then clipped to the output's range
-        raw = tuple(max(-limit, min(limit, round(component / scale / adj)))
-                    for component, adj in zip(h, self._adjustment(), strict=True))
-        st2 = _BITM.encode(int(bits == 16)) | _HOFL.encode(int(overflow))
+        ax, ay, az = self._adjustment()
+        # round half to even, as the chip's counts are modelled; then clipped to the output's range (one
+        # measurement every 10 ms: written out per axis, no per-sample generators)
+        raw = (max(-limit, min(limit, round(hx / scale / ax))), max(-limit, min(limit, round(hy / scale / ay))),
+               max(-limit, min(limit, round(hz / scale / az))))
+        st2 = _ST2_16_BIT[bits == 16] | (_HOFL_SET if overflow else 0)
         if self._reading:
             self._held = (raw, st2)
             return
@@ -149,9 +157,9 @@ class EmulatedAK8963(RegisterDevice):
 
     def _latch(self, raw: tuple[int, ...], st2: int) -> None:
         drdy = _DRDY.get(self.registers)
-        _H.set(self.registers, raw)
+        self.registers[_H_BYTES] = _H_PACK.pack(*raw)  # the map's HX, HY, HZ words (raw is within their range)
         self.registers[_ST2_ADDRESS] = st2
-        self.registers[_ST1_ADDRESS] = _DRDY.encode(1) | _DOR.encode(int(bool(drdy)))
+        self.registers[_ST1_ADDRESS] = _ST1_OVERRUN if drdy else _ST1_READY
 
     def read_byte(self, address: int) -> int:
         if address in _ASA:  # only in fuse-ROM mode
