@@ -134,15 +134,16 @@ def in_child(kind: str, seconds: float) -> dict:
 
 def acquisition(out: Path, seconds: float) -> None:
     stream, bench, log = _stream(out / "acq.mcap")
-    t0, wall0 = bench.clock.now(), time.perf_counter()
+    t0, wall0, cpu0 = bench.clock.now(), time.perf_counter(), time.process_time()
     while bench.clock.now() - t0 < seconds:
         stream.read("capture", "+Z up")
-    wall = time.perf_counter() - wall0
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     log.close()
     simulated = bench.clock.now() - t0
     print(f"acquisition at {stream.imu.config.sample_rate_hz:g} Hz: {stream.samples} samples, simulated "
           f"{simulated:.1f} s, wall {wall:.2f} s, {stream.samples / wall:,.0f} samples/s, {simulated / wall:.0f}x "
-          f"real time (target >= 50x), {stream.overflows} overflows")
+          f"real time (target >= 50x; {simulated / cpu:.0f}x by CPU time, which a loaded machine inflates less), "
+          f"{stream.overflows} overflows")
 
 
 def long_captures(long_s: float) -> None:
