@@ -30,16 +30,23 @@ def _b64(data: bytes) -> str:
     return binascii.b2a_base64(data, newline=False).decode("ascii")
 
 
-class _WrittenB64(dict):
-    """The base64 of each distinct ``write`` seen: a driver writes the same few register pointers and values
-    over and over (the FIFO's pointer at every drain), so each is encoded once. At most ``MOST`` kept."""
+class _Requests(dict):
+    """The middle of the transaction message for each distinct request, ``(address, write, read_length)``:
+    ``"bus":…,"address":…,"write":"<base64>","read_length":…,"read":"``. A driver makes the same few requests
+    over and over (the FIFO's count and pop at every drain), so each is formatted once. At most ``MOST`` kept."""
 
     MOST = 4096
 
-    def __missing__(self, write: bytes) -> str:
+    def __init__(self, bus_json: str):
+        super().__init__()
+        self.bus_json = bus_json
+
+    def __missing__(self, request: tuple[int, bytes, int]) -> str:
         if len(self) >= self.MOST:
             self.clear()
-        text = self[write] = _b64(write)
+        address, write, read_length = request
+        text = self[request] = (f'"bus":{self.bus_json},"address":{int(address)},"write":"{_b64(write)}",'
+                                f'"read_length":{int(read_length)},"read":"')
         return text
 
 
@@ -49,8 +56,7 @@ class RecordingBus(BusWrapper):
         self.log = log
         self.clock = clock
         self.name = name
-        self._bus_json = json.dumps(name)
-        self._written = _WrittenB64()
+        self._requests = _Requests(json.dumps(name))
         self.transactions = 0
 
     def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
@@ -93,9 +99,8 @@ class RecordingBus(BusWrapper):
         """One /bus/transaction message, encoded by hand (the hot path: one per transaction): the same bytes
         ``json.dumps(message, separators=(",", ":"))`` makes of the message of bench.log.schema."""
         tail = f',"error":{json.dumps(error)}}}' if error else "}"
-        written = self._written[write if type(write) is bytes else bytes(write)]
+        request = self._requests[address, write if type(write) is bytes else bytes(write), read_length]
         read = _b64(data) if data else ""
-        payload = (f'{{"seq":{int(seq)},"time":{float(t)!r},"end":{float(self.clock.now())!r},"bus":{self._bus_json},'
-                   f'"address":{int(address)},"write":"{written}","read_length":{int(read_length)},'
-                   f'"read":"{read}","status":"{status}"{tail}')
+        payload = (f'{{"seq":{int(seq)},"time":{float(t)!r},"end":{float(self.clock.now())!r},{request}{read}",'
+                   f'"status":"{status}"{tail}')
         self.log.write_encoded(BUS_TRANSACTION, [t], [payload.encode()])
