@@ -290,10 +290,15 @@ class EmulatedMPU9250(RegisterDevice):
                 return frames.tobytes()
             return frames[:, list(columns)].tobytes() if columns else b""
         n = len(frames)
-        sensor = np.ascontiguousarray(frames[:, list(columns)]).view(np.uint8).reshape(n, -1)
-        if external is None:
-            external = np.tile(np.frombuffer(self.master.ext_sens_data(), dtype=np.uint8), (n, 1))
-        return np.hstack([sensor, external[:, list(offsets)]]).tobytes()
+        sensor = frames if columns == _ALL_COLUMNS else frames[:, list(columns)]
+        sensor_bytes = sensor.shape[1] * sensor.itemsize
+        out = np.empty((n, sensor_bytes + len(offsets)), dtype=np.uint8)  # each row one frame as the FIFO takes it
+        out[:, :sensor_bytes] = np.ascontiguousarray(sensor).view(np.uint8).reshape(n, sensor_bytes)
+        if external is None:  # the registers as they stand, the same bytes in every frame
+            out[:, sensor_bytes:] = np.frombuffer(self.master.ext_sens_data(), dtype=np.uint8)[list(offsets)]
+        else:
+            out[:, sensor_bytes:] = external[:, list(offsets)]
+        return out.tobytes()
 
     def _push_fifo(self, data: bytes) -> None:
         self.fifo += data
