@@ -187,7 +187,7 @@ def _report_run(console: Console, result) -> int:
     # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.reports.terminal import print_summary
 
-    print_summary(console, result.result, result.run_dir)
+    print_summary(console, result.result, result.run_dir, result.advice)
     err = Console(stderr=True, highlight=False)
     if result.output_error and result.output_error != result.result.get("error"):
         _tell(err, f"error: {result.output_error}")

@@ -8,6 +8,7 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.errors import EXIT_ABORTED, ConfigError
+from bench.run.progress import StudyProgress
 from bench.run.rundir import make_run_dir
 from bench.signals import Stopped
 from bench.simulation import attitude_study, outputs
@@ -50,9 +51,11 @@ def cmd_simulate(args, console: Console) -> int:
     started = time.time()
     folder = make_run_dir(args.out, started, "simulate-attitude", f"{args.sensors}-seed{args.seed}")
     try:
-        with console.status("simulating…"):
-            result = attitude_study.run(options)
+        with StudyProgress(Console(stderr=True, highlight=False), args.runs, args.duration) as progress:
+            result = attitude_study.run(options, progress.simulated)
+            progress.phase("computing the statistics")
             stats = study_statistics(result)
+            progress.phase("writing the log and the reports")
             outputs.write_all(result, folder, stats)
     except KeyboardInterrupt as exc:
         what = str(exc) if isinstance(exc, Stopped) else "Ctrl-C"

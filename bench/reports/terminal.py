@@ -1,8 +1,13 @@
-"""The summary table a technician sees at the end of a run.
+"""The summary a technician sees at the end of a run: the table, the verdict, its cause and what to do next.
 
 Its texts (serial, names, units, messages) may come from a technician or a
 log, so each is shown as plain, terminal-safe text: no escape sequence reaches
 the terminal and no rich markup in a value is interpreted.
+
+A calibrating run has two verdicts, shown apart: the calibration it wrote
+(where, and how good it is) and the unit as measured, whose outcome is the
+exit code's. A FAIL over many measurements is counted, not listed (the table
+above lists them), so that the cause and the next command stay in view.
 """
 
 from __future__ import annotations
@@ -14,12 +19,14 @@ from rich.console import Console
 from rich.table import Table
 
 from bench.reports.text import format_limits, format_value, outcome_sentence
+from bench.run.advice import Advice
 from bench.text_safety import safe_text
 
 _COLOURS = {"PASS": "green", "FAIL": "red", "ERROR": "red", "ABORTED": "yellow"}
+LISTED_FAILURES = 3  # a FAIL outside more limits than this is counted in the verdict, the table naming them
 
 
-def print_summary(console: Console, result: dict[str, Any], run_dir: Path) -> None:
+def print_summary(console: Console, result: dict[str, Any], run_dir: Path, advice: Advice | None = None) -> None:
     table = Table(title=safe_text(f"{result['title']}: unit {result['dut']['serial']}"), title_justify="left")
     for column, justify in (("measurement", "left"), ("value", "right"), ("unit", "left"),
                             ("limits", "left"), ("outcome", "left")):
@@ -29,6 +36,34 @@ def print_summary(console: Console, result: dict[str, Any], run_dir: Path) -> No
                       safe_text(format_limits(m)), safe_text(m["outcome"], _COLOURS.get(m["outcome"], "")))
     if result["measurements"]:
         console.print(table)
-    colour = _COLOURS.get(result["outcome"], "")
-    console.print(safe_text(outcome_sentence(result), f"bold {colour}".strip()), highlight=False)
+    for line, style in summary_lines(result, advice):  # a command is not wrapped: it must copy whole
+        console.print(safe_text(line, style), highlight=False, soft_wrap=line.startswith("Next: "))
     console.print(safe_text(f"Run folder: {run_dir}"), highlight=False)
+
+
+def verdict_sentence(result: dict[str, Any]) -> str:
+    """The outcome in one sentence; a FAIL outside many limits is counted rather than listed."""
+    failed = [m["name"] for m in result["measurements"] if m["outcome"] != "PASS"]
+    if result["outcome"] == "FAIL" and len(failed) > LISTED_FAILURES:
+        return f"FAIL: {len(failed)} of {len(result['measurements'])} measurements outside their limits."
+    return outcome_sentence(result)
+
+
+def summary_lines(result: dict[str, Any], advice: Advice | None) -> list[tuple[str, str]]:
+    """(text, style) of the lines under the table: the calibration written, the verdict, its cause, the next
+    command."""
+    colour = _COLOURS.get(result["outcome"], "")
+    verdict = verdict_sentence(result)
+    if advice is None:
+        return [(verdict, f"bold {colour}".strip())]
+    lines = []
+    if advice.calibration:
+        written = not advice.calibration.lower().startswith("no ")
+        lines.append((f"Calibration: {advice.calibration}.", "bold green" if written else "bold yellow"))
+        verdict = f"Unit as measured: {verdict}"
+    lines.append((verdict, f"bold {colour}".strip()))
+    if advice.cause:
+        lines.append((f"Cause: {advice.cause}.", ""))
+    if advice.next_command:
+        lines.append((f"Next: {advice.next_command}", "bold"))
+    return lines

@@ -2,7 +2,9 @@
 
 A procedure talks to an :class:`Operator` and never to a terminal, so the same
 procedure runs interactively, with scripted answers in tests, and with
-``--auto`` on the emulator.
+``--auto`` on the emulator. A prompt may carry its grammar
+(:class:`bench.run.answers.Answers`): an answer it cannot read is refused in
+one sentence and the prompt asked again, shortly, never taken as Enter.
 """
 
 from __future__ import annotations
@@ -13,11 +15,16 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol, TextIO
 
 from rich.console import Console
+from rich.text import Text
 
 from bench.errors import OperatorAbort
+from bench.run.answers import ABORT_WORDS, Answers, take
 from bench.text_safety import terminal_safe
 
-ABORT_WORDS = {"abort", "quit", "q", "stop"}
+__all__ = ["ABORT_WORDS", "AutoOperator", "ConsoleOperator", "Operator", "Prompt", "ScriptedOperator"]
+
+MAX_SCRIPTED_REFUSALS = 20  # a test whose answers are all refused fails instead of asking for ever
+CLEAR_LINE = "\r\x1b[K"  # back to column 0 and erase to the end of the line (ECMA-48 EL 0)
 
 
 @dataclass(frozen=True)
@@ -26,6 +33,8 @@ class Prompt:
     text: str
     default: str = ""
     context: dict[str, Any] = field(default_factory=dict)
+    answers: Answers | None = None  # what can be typed besides Enter and abort; None: any text (a serial)
+    reask: str = ""  # the short question asked again after a refused answer ("Position 3 of 6, +Y up")
 
 
 class Operator(Protocol):
@@ -33,10 +42,14 @@ class Operator(Protocol):
         """Show a message (level: info, warning, error, success)."""
 
     def ask(self, prompt: Prompt) -> str:
-        """Ask and return the answer, stripped; raise OperatorAbort if the technician stops the run."""
+        """Ask until an answer the prompt's grammar reads comes, and return it in the bench's words (Enter:
+        the prompt's default); raise OperatorAbort if the technician stops the run."""
 
     def status(self, text: str) -> None:
-        """A transient status line (capture progress, waiting for stillness)."""
+        """A transient status line (progress, waiting for stillness): on the terminal only, never logged."""
+
+    def settle(self) -> None:
+        """End an open status line or prompt, so that what is printed next starts a line of its own."""
 
 
 _STYLES = {"info": "", "warning": "bold yellow", "error": "bold red", "success": "bold green",
@@ -49,11 +62,18 @@ def _shown(text: str) -> str:
 
 
 class ConsoleOperator:
-    """A technician at a terminal: rich output, answers typed (or scanned) on standard input."""
+    """A technician at a terminal: rich output, answers typed (or scanned) on standard input.
+
+    On a terminal the status line is rewritten in place, erased to the end of the line and cut to the
+    terminal's width (a line that wrapped could not be rewritten); the operator remembers a line left open (a
+    status, or a question whose answer never came: Ctrl-C, standard input closed) and ends it before
+    anything else is printed, so an abort is never printed onto it.
+    """
 
     def __init__(self, console: Console | None = None, stdin: TextIO | None = None):
         self.console = console or Console(highlight=False)
         self.stdin = stdin or sys.stdin  # None when the command was started with standard input closed
+        self._open = ""  # "status", "prompt" or "" (the cursor is at the start of a line)
 
     def _read_answer(self) -> str:
         """One line typed by the technician; "" when nobody can answer (no standard input, or it is gone)."""
@@ -65,27 +85,52 @@ class ConsoleOperator:
         except (OSError, ValueError):  # EIO once the terminal is gone, ValueError on a closed stream
             return ""
 
+    def settle(self) -> None:
+        if self._open == "status" and self.console.is_terminal:
+            self.console.file.write(CLEAR_LINE)
+        elif self._open == "prompt":
+            self.console.file.write("\n")
+        self._open = ""
+        self.console.file.flush()
+
     def say(self, text: str, level: str = "info") -> None:
+        self.settle()
         self.console.print(_shown(text), style=_STYLES.get(level, ""), markup=False)
 
+    def _question(self, text: str) -> None:
+        self.console.print(text, end=" ", markup=False)
+        self._open = "prompt"
+
     def ask(self, prompt: Prompt) -> str:
+        self.settle()
         self.console.print(_shown(prompt.text), style=_STYLES["instruction"], markup=False)
-        hint = " [abort to stop]" if prompt.kind != "serial" else ""
-        self.console.print(f"> {hint}", end=" ", markup=False)
-        line = self._read_answer()
-        if line == "":
-            raise OperatorAbort("standard input closed while the bench was waiting for the technician's answer")
-        answer = line.strip()
-        if answer.lower() in ABORT_WORDS:
-            raise OperatorAbort(f"the technician typed '{answer}'")
-        return answer or prompt.default
+        self._question("> [abort to stop]" if prompt.kind != "serial" else ">")
+        while True:
+            line = self._read_answer()
+            if line == "":
+                raise OperatorAbort("standard input closed while the bench was waiting for the technician's "
+                                    "answer")
+            self._open = ""  # the technician's Enter ended the line
+            answer, refusal = take(prompt.answers, prompt.default, line)
+            if answer is not None:
+                return answer
+            self.console.print(_shown(refusal), style=_STYLES["warning"], markup=False)
+            self._question(_shown(f"{prompt.reask or 'Again'} >"))
 
     def status(self, text: str) -> None:
-        """On a terminal the status line is rewritten in place; in a log file each one is a line."""
-        if self.console.is_terminal:
-            self.console.print(f"  {_shown(text)}", style="dim", markup=False, end="\r", soft_wrap=True)
-        else:
+        """On a terminal the status line is rewritten in place; elsewhere (a pipe, a file) each one is a line."""
+        if not self.console.is_terminal:
             self.console.print(f"  {_shown(text)}", style="dim", markup=False, soft_wrap=True)
+            return
+        if self._open == "prompt":
+            self.settle()
+        line = Text(f"  {terminal_safe(text)}", style="dim")
+        line.truncate(max(1, self.console.width - 1), overflow="ellipsis")
+        self.console.file.write("\r")
+        self.console.print(line, end="", soft_wrap=True)
+        self.console.file.write("\x1b[K")
+        self.console.file.flush()
+        self._open = "status"
 
 
 class AutoOperator:
@@ -107,9 +152,15 @@ class AutoOperator:
         if self.console is not None:
             self.console.print(f"  {_shown(text)}", style="dim", markup=False)
 
+    def settle(self) -> None:
+        pass
+
 
 class ScriptedOperator:
-    """Answers from a list, in order, for tests; records everything it was shown."""
+    """Answers from a list, in order, for tests; records everything it was shown.
+
+    A scripted answer the prompt's grammar cannot read is refused as at the terminal (the refusal recorded as
+    a "refused" message) and the next answer taken for the same prompt."""
 
     def __init__(self, answers: list[str] | Callable[[Prompt], str]):
         self._answers = answers
@@ -119,17 +170,22 @@ class ScriptedOperator:
     def say(self, text: str, level: str = "info") -> None:
         self.messages.append((level, text))
 
+    def _next(self, prompt: Prompt) -> str:
+        if callable(self._answers):
+            return self._answers(prompt)
+        return self._answers.pop(0) if self._answers else prompt.default
+
     def ask(self, prompt: Prompt) -> str:
         self.prompts.append(prompt)
-        if callable(self._answers):
-            answer = self._answers(prompt)
-        elif self._answers:
-            answer = self._answers.pop(0)
-        else:
-            answer = prompt.default
-        if answer.strip().lower() in ABORT_WORDS:
-            raise OperatorAbort(f"the technician typed '{answer.strip()}'")
-        return answer.strip() or prompt.default
+        for _ in range(MAX_SCRIPTED_REFUSALS):
+            answer, refusal = take(prompt.answers, prompt.default, self._next(prompt))
+            if answer is not None:
+                return answer
+            self.messages.append(("refused", refusal))
+        raise RuntimeError(f"the script's answers to '{prompt.text}' were refused {MAX_SCRIPTED_REFUSALS} times")
 
     def status(self, text: str) -> None:
         self.messages.append(("status", text))
+
+    def settle(self) -> None:
+        pass

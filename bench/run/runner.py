@@ -36,6 +36,7 @@ from bench.log.runlog import RunLog
 from bench.log.schema import RESULT
 from bench.reports import write_reports
 from bench.reports.result import build_result
+from bench.run.advice import Advice, RunPlace
 from bench.run.clock import iso_time
 from bench.run.context import RunContext
 from bench.run.descriptor import ProcedureDescriptor
@@ -67,6 +68,7 @@ class RunSetup:
     emulated: bool
     metadata: dict[str, str] = field(default_factory=dict)
     limit_overrides: list[Path] = field(default_factory=list)
+    where: str = ""  # how the command line named the bench ("--emulate", "--station FILE"); "" gives no advice
 
 
 @dataclass
@@ -77,6 +79,7 @@ class RunResult:
     result: dict[str, Any]
     output_error: str | None = None  # the run's files could not all be written (the outcome is then ERROR)
     late_signal: str | None = None  # a stop signal that came after the verdict existed (the verdict stands)
+    advice: Advice | None = None  # the cause and the next command, for the terminal (see bench.run.advice)
 
 
 def describe_failure(exc: BaseException, step: str) -> str:
@@ -142,8 +145,31 @@ def _execute(setup: RunSetup) -> RunResult:
     try:
         _run_steps(ctx, steps, record, run_dir)
     finally:
+        _settle(setup.operator)
         _cleanup(procedure, ctx)
-    return _finish(ctx, log, record, run_dir, setup.descriptor)
+    finished = _finish(ctx, log, record, run_dir, setup.descriptor)
+    finished.advice = _advice(procedure, finished, setup.where)
+    return finished
+
+
+def _settle(operator) -> None:
+    """End a status line or an unanswered prompt (Ctrl-C, standard input closed) before the verdict is printed."""
+    settle = getattr(operator, "settle", None)
+    if settle is not None:
+        with suppress(OSError, ValueError):  # the terminal may be gone (SIGHUP): nothing to end
+            settle()
+
+
+def _advice(procedure: Procedure, finished: RunResult, where: str) -> Advice | None:
+    """The procedure's advice for the end of the run; none when it has none to give, or fails to (a bug in
+    advice must not cost a finished run its verdict: the reports are written and the exit code stands)."""
+    advise = getattr(procedure, "advice", None)
+    if advise is None or not where or finished.output_error:
+        return None
+    try:
+        return advise(finished.result, RunPlace(where, finished.run_dir))
+    except Exception:  # see above: the run is finished; only the hint is lost
+        return None
 
 
 def _cleanup(procedure: Procedure, ctx: RunContext) -> None:

@@ -9,6 +9,7 @@ descriptor's options dataclass; None for the defaults).
 from __future__ import annotations
 
 import json
+import shlex
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +18,7 @@ from bench.run.descriptor import ProcedureDescriptor
 from bench.run.operator import AutoOperator
 from bench.run.real_bench import RealBench
 from bench.run.runner import RunSetup
+from fixtures import DEFAULT_PROFILE
 from fixtures.emulated_bench import build_emulated_bench
 
 
@@ -43,10 +45,10 @@ def _checked(descriptor: ProcedureDescriptor, options: Any | None) -> Any:
 def emulated_setup(descriptor: ProcedureDescriptor, profile, out_root: Path, *, seed: int | None = None,
                    operator=None, script=None, serial: str | None = None, options: Any | None = None,
                    limit_overrides=(), ask_serial=None, wiring: UnitWiring | None = None, station: str = "emulated",
-                   station_settings=None, lab_field_uT=None):
+                   station_settings=None, lab_field_uT=None, station_file: str | None = None):
     """(RunSetup, EmulatedBench) for ``descriptor``'s procedure on a fresh emulated bench built from ``profile``;
     ``station_settings`` and ``lab_field_uT`` as an emulated station gives them (``Station.settings``,
-    ``Station.lab_field_uT``).
+    ``Station.lab_field_uT``); ``station_file`` the emulated station's file, for the next command to name.
 
     The bench is returned too so that tests can reach into the emulated world.
     """
@@ -62,8 +64,18 @@ def emulated_setup(descriptor: ProcedureDescriptor, profile, out_root: Path, *, 
                      station=station, clock=bench.clock, operator=operator, bus=bench.bus, bus_name="emulated",
                      fixture=fixture, emulated=True, limit_overrides=list(limit_overrides),
                      metadata={"profile": str(profile.path), "seed": "" if seed is None else str(seed),
-                               **replay_metadata(descriptor, options, wiring)})
+                               **replay_metadata(descriptor, options, wiring)},
+                     where=emulated_where(profile, station_file))
     return setup, bench
+
+
+def emulated_where(profile, station_file: str | None) -> str:
+    """The emulated bench as a command line names it: its station file, or --emulate (with a --profile other
+    than the default)."""
+    if station_file:
+        return f"--station {shlex.quote(str(station_file))}"
+    default = Path(profile.path).resolve() == Path(DEFAULT_PROFILE).resolve() if profile.path else True
+    return "--emulate" if default else f"--emulate --profile {shlex.quote(str(profile.path))}"
 
 
 def station_limits(station: Station, procedure_name: str) -> list:
@@ -81,7 +93,8 @@ def station_setup(descriptor: ProcedureDescriptor, station: Station, out_root: P
         return emulated_setup(descriptor, station.emulation_profile(), out_root, seed=seed, operator=operator,
                               script=script, serial=serial, options=options, limit_overrides=limits,
                               ask_serial=ask_serial, wiring=station.unit, station=station.name,
-                              station_settings=station.settings, lab_field_uT=station.lab_field_uT)
+                              station_settings=station.settings, lab_field_uT=station.lab_field_uT,
+                              station_file=station.path)
     bench = RealBench(station)
     try:
         procedure, fixture = descriptor.build(options, station.unit, bench)
@@ -95,5 +108,6 @@ def station_setup(descriptor: ProcedureDescriptor, station: Station, out_root: P
                      fixture=fixture, emulated=False, limit_overrides=limits,
                      metadata={"station_file": station.path, "transport": station.bus.transport,
                                "operator": station.operator or "",
-                               **replay_metadata(descriptor, options, station.unit)})
+                               **replay_metadata(descriptor, options, station.unit)},
+                     where=f"--station {shlex.quote(str(station.path))}")
     return setup, bench

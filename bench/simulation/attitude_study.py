@@ -7,6 +7,7 @@ same truth is observed with independent noise by that many filters at once (Mont
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -103,7 +104,9 @@ def _vectors(suite, m: sensor_models.Measurements, t_s: np.ndarray):
     return body, reference, np.broadcast_to(sigmas, body.shape[:-1]), mag_ref
 
 
-def run(options: StudyOptions) -> StudyResult:
+def run(options: StudyOptions, progress: Callable[[float], None] | None = None) -> StudyResult:
+    """The study; ``progress`` (if given) is told the simulated time done, in s, about every 1 % of the run, so
+    a terminal can show that a long study is under way (all the runs advance together)."""
     if options.suite not in sensor_models.SUITES:
         raise ValueError(f"unknown sensor set {options.suite!r}; choose one of {', '.join(sensor_models.SUITES)}")
     if options.duration_s < 2 or options.runs < 1:
@@ -130,7 +133,10 @@ def run(options: StudyOptions) -> StudyResult:
     vector_at = {int(k): i for i, k in enumerate(m.vector_index)}
     star_at = {int(k): i for i, k in enumerate(m.star_tracker_index)} if m.star_tracker is not None else {}
     dt = suite.gyro_interval_s
+    every = max(1, K // 100)
     for k in range(K):
+        if progress is not None and k % every == 0:
+            progress(float(t[k]))
         if k > 0:
             ekf.propagate(m.gyro_rad_s[:, k - 1], dt)
             if k in vector_at:  # epoch 0's vectors went into the QUEST start

@@ -38,6 +38,8 @@ from bench.devices.assembly import ImuPlan, MagnetometerPlan, open_imu, open_mag
 from bench.devices.capabilities import Imu, Magnetometer
 from bench.errors import HardwareError
 from bench.log.schema import ATTITUDE_ESTIMATE
+from bench.run.advice import Advice, RunPlace
+from bench.run.answers import Answers, enter_only
 from bench.run.context import LoggingOperator, RunContext
 from bench.run.operator import Prompt
 from bench.run.procedure import Step
@@ -46,6 +48,7 @@ from drivers.i2c import I2CError, link_fault, link_name
 from drivers.mpu9250 import ImuConfig
 from fixtures.attitude_fixture import Pose
 from fixtures.light_panel import PanelLamp
+from procedures.attitude_check.advice import attitude_advice
 from procedures.attitude_check.analysis import field_body, field_magnitude_error_pct, pose_set_values, solve_pose
 from procedures.attitude_check.field_samples import samples_from_fifo, take_sample, too_few
 from procedures.imu_stream import ImuStream, wait_until_still
@@ -105,6 +108,21 @@ class PoseResult:
                 "field_body_uT": vec(self.field_body_uT), "field_error_deg": self.field_error_deg,
                 "field_magnitude_error_pct": self.field_magnitude_error_pct, "reason": self.reason}
 
+
+
+def pose_answers(poses: tuple[Pose, ...], emulated: bool) -> Answers:
+    """Enter; on the emulator also 'pose NAME' (or NAME) for one of the poses, which sets the unit there."""
+    if not emulated:
+        return enter_only("when the unit is in place")
+    names = {p.name.lower(): p.name for p in poses}
+
+    def read(text: str) -> str | None:
+        words = " ".join(text.lower().split())
+        name = names.get(words.removeprefix("pose ").strip()) if words != "pose" else None
+        return None if name is None else f"pose {name}"
+
+    return Answers(read, "nothing and press Enter when the unit is in place, 'pose NAME' to set it in another "
+                         f"pose ({', '.join(p.name for p in poses)}), or abort to stop the run")
 
 class AttitudeCheck:
     name = "attitude-check"
@@ -194,15 +212,23 @@ class AttitudeCheck:
 
     # -- steps 3.. -------------------------------------------------------------------
     def _prompt(self, ctx: RunContext, pose: Pose, number: int, attempt: int) -> Prompt:
+        """The whole instruction at first; after a wrong placement a short one with the attempt count."""
         up = pose.up_body
         axis = int(np.argmax(np.abs(up)))
-        side = ("+" if up[axis] > 0 else "−") + "XYZ"[axis]
-        text = (f"Pose {number} of {len(self.poses)} ({pose.name}): set the unit on the fixture {pose.description}, "
-                f"so that its {side} face points up, and let go. Press Enter when it is in place.")
+        side = ("+" if up[axis] > 0 else "-") + "XYZ"[axis]  # ASCII, as six-position prints its positions
+        tries = self.settings.max_placements
+        reask = f"Pose {number} of {len(self.poses)} ({pose.name}), attempt {attempt} of {tries}"
+        if attempt == 1:
+            text = (f"Pose {number} of {len(self.poses)} ({pose.name}): set the unit on the fixture "
+                    f"{pose.description}, so that its {side} face points up, and let go. Press Enter when it is "
+                    "in place.")
+        else:
+            text = f"{reask}: set it {pose.description}, {side} face up, and press Enter when it is in place."
         if ctx.emulated:
             text += " (Emulator: type 'pose NAME' to set it in another pose instead.)"
         return Prompt("placement", text, default="", context={"pose": pose.name, "number": number,
-                                                                "attempt": attempt})
+                                                                "attempt": attempt},
+                      answers=pose_answers(self.poses, ctx.emulated), reask=reask)
 
     def _place(self, ctx: RunContext, pose: Pose, number: int, result: PoseResult) -> None:
         s = self.settings
@@ -283,6 +309,8 @@ class AttitudeCheck:
         result = PoseResult(pose)
         self.results.append(result)
         self._place(ctx, pose, number, result)
+        ctx.operator.status(f"Pose {number} of {len(self.poses)} ({pose.name}): reading the faces and the "
+                            "magnetometer…")
         sun_fixture = self._sun_fixture(ctx)  # the reference: from the unit's centre to the lamp, fixture frame
         self.light.switch_checked(ctx, self.lamp)
         try:
@@ -323,7 +351,7 @@ class AttitudeCheck:
             ctx.event("pose_undetermined", f"Pose {pose.name}: {result.reason}.", level="warning", pose=pose.name)
         else:
             ctx.event("pose_solved", f"Pose {pose.name}: attitude error {result.error_deg:.2f}° (sun vector "
-                      f"{result.sun_error_deg:.2f}°, field {result.field_error_deg:.2f}° off).", show=False,
+                      f"{result.sun_error_deg:.2f}°, field {result.field_error_deg:.2f}° off).",
                       pose=pose.name, error_deg=result.error_deg)
         ctx.measure(f"attitude.error_deg.{pose.name}", float("nan") if result.error_deg is None else result.error_deg)
 
@@ -384,6 +412,10 @@ class AttitudeCheck:
                   f"{np.round(fit.hard_iron_uT, 2).tolist()} µT (|B| {fit.radius_uT:.2f} µT against the lab's "
                   f"{lab:.2f}, residual {fit.rms_residual_uT:.2f} µT rms); written to calibration.json.",
                   **summary)
+
+    def advice(self, result: dict, place: RunPlace) -> Advice | None:
+        """The cause of a failure and the next command (an uncalibrated magnetometer), or a calibration's verdict."""
+        return attitude_advice(result, place, self.magnetometer_calibration is not None, self.calibrate_magnetometer)
 
     def cleanup(self, ctx: RunContext) -> None:
         if ctx.fixture.lit is not None:

@@ -21,6 +21,7 @@ from bench.config.wiring import DEFAULT_IMU_PART, UnitWiring
 from bench.devices.assembly import ImuPlan, open_unit
 from bench.devices.capabilities import Imu
 from bench.errors import HardwareError
+from bench.run.answers import Answers, one_of, signed_axis
 from bench.run.context import LoggingOperator, RunContext
 from bench.run.operator import Prompt
 from bench.run.procedure import Step
@@ -29,7 +30,41 @@ from drivers.mpu9250 import ImuConfig
 from procedures.imu_stream import ImuAccumulator, ImuBatch, ImuStream, log_lost_samples, spoilt_error, wait_until_still
 from procedures.six_position.analysis import solve
 
-UP_AXIS_WORDS = {"+X": "+X", "-X": "−X", "+Y": "+Y", "-Y": "−Y", "+Z": "+Z", "-Z": "−Z"}
+GO_ON_ANSWERS = one_of(("retry", "skip", "end"), "retry, skip or end (Enter ends the run), or abort")
+
+
+def opposite_axis(axis: str) -> str:
+    """'+Z' -> '-Z': positions are printed in ASCII, as their keys are logged (one spelling everywhere)."""
+    return ("-" if axis.startswith("+") else "+") + axis[1:]
+
+
+def vector_text(values) -> str:
+    """[0, 0, +1]: a zero has no sign, the others theirs."""
+    return "[" + ", ".join("0" if v == 0 else f"{v:+.0f}" for v in values) + "]"
+
+
+def placement_answers(position: Position, emulated: bool) -> Answers:
+    """Enter, or a position however it is written (+Z, -z, z-, −Y, minus y up): on the emulator any of the six
+    (the emulated jig places the unit there); on a real jig only the one asked for, which confirms it."""
+
+    def read(text: str) -> str | None:
+        axis = signed_axis(text)
+        key = None if axis is None else f"{axis} up"
+        return key if key is not None and (emulated or key == position.key) else None
+
+    if emulated:
+        return Answers(read, "nothing and press Enter when the unit is in place, another position to place it "
+                             "there (such as -Y up), or abort to stop the run")
+    return Answers(read, f"nothing and press Enter when the unit is in place (or {position.key}), or abort to "
+                         "stop the run")
+
+
+@dataclass
+class _Tries:
+    """Per position: placements so far, and captures spoilt (by motion, an overflow, the link)."""
+
+    placements: int = 0
+    discarded: int = 0
 
 
 def _offset_specs() -> tuple[MeasurementSpec, ...]:
@@ -97,6 +132,7 @@ class SixPositionCalibration:
         self.imu: Imu | None = None
         self.stream: ImuStream | None = None
         self.captures: list[PositionCapture] = []
+        self.skipped: list[str] = []  # positions the technician chose to go on without
 
     def steps(self) -> list[Step]:
         steps = [Step("connect", "Identify and configure the MPU-9250", self.connect)]
@@ -121,55 +157,103 @@ class SixPositionCalibration:
 
     # -- steps 2..7 ----------------------------------------------------------------
     def _prompt(self, ctx: RunContext, position: Position, number: int, attempt: int) -> Prompt:
-        up = UP_AXIS_WORDS[position.up_axis]
-        down = UP_AXIS_WORDS[("-" if up.startswith("+") else "+") + position.up_axis[1]]
-        expected = ", ".join(f"{v:+.0f}" for v in position.expected_g)
-        text = (f"Position {number} of 6: {position.key}. Set the unit on the jig with its {up} axis pointing "
-                f"straight up, away from the Earth (the {down} face down), and let go. The accelerometer "
-                f"should read [{expected}] g (seed Table 1, row '{position.seed_label}'). "
-                "Press Enter when it is in place.")
+        """The whole instruction for a first placement; after a wrong one, a short one with the attempt count
+        (the warning before it said what was wrong)."""
+        up = position.up_axis
+        tries = self.settings.max_placements
+        reask = f"Position {number} of 6 ({position.key}), attempt {(attempt - 1) % tries + 1} of {tries}"
+        if attempt == 1:
+            text = (f"Position {number} of 6: {position.key}. Set the unit on the jig with its {up} axis pointing "
+                    f"straight up, away from the Earth (the {opposite_axis(up)} face down), and let go. The "
+                    f"accelerometer should read {vector_text(position.expected_g)} g (seed Table 1, row "
+                    f"'{position.seed_label}'). Press Enter when it is in place.")
+        else:
+            text = f"{reask}: set it {position.key} and press Enter when it is in place."
         if ctx.emulated:
             text += " (Emulator: type another position, such as '-X up', to place it there instead.)"
         return Prompt("placement", text, default="", context={"position": position.key, "number": number,
-                                                                "attempt": attempt})
+                                                                "attempt": attempt},
+                      answers=placement_answers(position, ctx.emulated), reask=reask)
 
     def capture_position(self, ctx: RunContext, position: Position, number: int) -> None:
+        """Place and capture; after the configured number of wrong placements the technician chooses to try
+        again, to skip the position (the others are still captured; the calibration then cannot be solved) or
+        to end the run (ERROR, as a jig that cannot be set right is; what was captured stays in the log)."""
+        s = self.settings
+        tries = _Tries()
+        while True:
+            for _ in range(s.max_placements):
+                tries.placements += 1
+                if self._place_and_capture(ctx, position, number, tries):
+                    self._note_done(ctx)
+                    return
+            choice = self._after_wrong_placements(ctx, position, tries.placements)
+            if choice == "skip":
+                self.skipped.append(position.key)
+                ctx.event("position_skipped", f"{position.key} skipped at the technician's choice; the "
+                          "calibration needs all six positions, so it will not be solved.", level="warning",
+                          position=position.key, placements=tries.placements)
+                self._note_done(ctx)
+                return
+            if choice == "end":
+                raise HardwareError(f"the unit was not found {position.key} after {tries.placements} placements "
+                                    f"({self._done_text()}): check the jig and the axis markings on the unit")
+
+    def _after_wrong_placements(self, ctx: RunContext, position: Position, placements: int) -> str:
+        text = (f"The unit was not found {position.key} after {placements} placements ({self._done_text()}). "
+                "Type retry to try this position again, skip to go on without it (the calibration then cannot "
+                "be solved), or end to stop the run here; Enter ends it.")
+        return ctx.ask(Prompt("go_on", text, default="end", context={"position": position.key,
+                                                                     "placements": placements},
+                              answers=GO_ON_ANSWERS, reask=f"{position.key}: retry, skip or end"))
+
+    def _done_text(self) -> str:
+        done = [c.position.key for c in self.captures]
+        return "positions captured: " + (", ".join(done) if done else "none") + (
+            "; skipped: " + ", ".join(self.skipped) if self.skipped else "")
+
+    def _note_done(self, ctx: RunContext) -> None:
+        """Which positions are captured, in the result from the first one on: an ERROR or ABORTED run's report
+        says which are done (their samples are in the log)."""
+        ctx.record.data["positions_done"] = [c.position.key for c in self.captures]
+        if self.skipped:
+            ctx.record.data["positions_skipped"] = list(self.skipped)
+
+    def _place_and_capture(self, ctx: RunContext, position: Position, number: int, tries: _Tries) -> bool:
+        """One placement: True once a capture is made, False when the unit was not in the position asked."""
         s = self.settings
         operator = LoggingOperator(ctx)
-        discarded = 0
-        for attempt in range(1, s.max_placements + 1):
-            placed = ctx.fixture.place(position, self._prompt(ctx, position, number, attempt), operator)
-            ctx.fixture_state(position.key, attempt, placed)
-            mean_g = self._wait_until_still(ctx, position)
-            seen = detect_orientation(mean_g, s.orientation_tolerance_deg)
-            if seen.position is None:
-                ctx.event("orientation_unclear",
-                          f"The unit is {seen.tilt_deg:.0f}° away from the nearest position ({seen.nearest.key}): "
-                          f"set it squarely on the jig with {position.up_axis} up.", level="warning",
-                          asked=position.key, tilt_deg=seen.tilt_deg)
-                continue
-            if seen.position is not position:
-                ctx.event("wrong_orientation",
-                          f"The unit is {seen.position.key}, but {position.key} was asked for: turn it so that "
-                          f"its {position.up_axis} axis points up.", level="warning",
-                          asked=position.key, seen=seen.position.key)
-                continue
-            ctx.event("orientation_ok", f"{position.key} confirmed (tilt {seen.tilt_deg:.1f}°).",
-                      position=position.key, tilt_deg=seen.tilt_deg)
-            causes = {"motion": 0, "overflow": 0, "link": 0}
-            while discarded < s.max_captures:
-                samples, cause = self._capture(ctx, position)
-                if samples is not None:
-                    self.captures.append(PositionCapture(position, samples, attempt, discarded))
-                    return
-                discarded += 1
-                causes[cause] += 1
-                self._wait_until_still(ctx, position)
-            raise spoilt_error(self.stream, causes, f"every capture at {position.key} was spoilt",
-                               f"every capture at {position.key} was spoilt by motion ({discarded} tries): "
-                               "make sure nothing touches or shakes the jig, then run again")
-        raise HardwareError(f"the unit was not found {position.key} after {s.max_placements} placements: "
-                            "check the jig and the axis markings on the unit")
+        attempt = tries.placements
+        placed = ctx.fixture.place(position, self._prompt(ctx, position, number, attempt), operator)
+        ctx.fixture_state(position.key, attempt, placed)
+        mean_g = self._wait_until_still(ctx, position)
+        seen = detect_orientation(mean_g, s.orientation_tolerance_deg)
+        if seen.position is None:
+            ctx.event("orientation_unclear",
+                      f"The unit is {seen.tilt_deg:.0f}° away from the nearest position ({seen.nearest.key}): "
+                      f"set it squarely on the jig with {position.up_axis} up.", level="warning",
+                      asked=position.key, tilt_deg=seen.tilt_deg)
+            return False
+        if seen.position is not position:
+            ctx.event("wrong_orientation",
+                      f"The unit is {seen.position.key}, but {position.key} was asked for: turn it so that "
+                      f"its {position.up_axis} axis points up.", level="warning",
+                      asked=position.key, seen=seen.position.key)
+            return False
+        ctx.event("orientation_ok", f"{position.key} confirmed (tilt {seen.tilt_deg:.1f}°).",
+                  position=position.key, tilt_deg=seen.tilt_deg)
+        causes = {"motion": 0, "overflow": 0, "link": 0}
+        while tries.discarded < s.max_captures:
+            samples, cause = self._capture(ctx, position)
+            if samples is not None:
+                self.captures.append(PositionCapture(position, samples, attempt, tries.discarded))
+                return True
+            tries.discarded += 1
+            causes[cause] += 1
+            self._wait_until_still(ctx, position)
+        raise spoilt_error(self.stream, causes, f"every capture at {position.key} was spoilt",
+                           f"every capture at {position.key} was spoilt by motion ({tries.discarded} tries): "
+                           "make sure nothing touches or shakes the jig, then run again")
 
     def _wait_until_still(self, ctx: RunContext, position: Position) -> np.ndarray:
         """Read until one stillness window is still; return its mean acceleration (g, uncalibrated)."""
@@ -189,7 +273,7 @@ class SixPositionCalibration:
         ctx.fixture.capture_started(position)
         # constant work per drain, however long the capture (re-joining every batch so far on each drain made a
         # long capture quadratic, and one join outlasted the FIFO's margin): appended once, windows judged on views
-        kept, checked = ImuAccumulator(need + 64), 0
+        kept, checked, shown = ImuAccumulator(need + 64), 0, 0
         while len(kept) < need:
             batch = self.stream.read("capture", position.key)
             if batch.link_fault:
@@ -203,6 +287,9 @@ class SixPositionCalibration:
                           "and samples were lost; capturing again.", level="warning", reason="fifo_overflow")
                 return None, "overflow"
             kept.append(batch)
+            if len(kept) * 4 // need > shown:  # a quarter at a time: a few lines where it cannot be rewritten
+                shown = len(kept) * 4 // need
+                ctx.operator.status(f"Capturing at {position.key}: {min(len(kept), need)} of {need} samples")
             while checked + window <= min(len(kept), need):  # judge each full window as it completes
                 part = kept.view(checked, checked + window)
                 check = check_stillness(part.accel_g, part.gyro_dps, s.stillness)
@@ -222,6 +309,10 @@ class SixPositionCalibration:
 
     # -- step 8 ----------------------------------------------------------------------
     def solve(self, ctx: RunContext) -> None:
+        if self.skipped:
+            raise HardwareError(f"the calibration needs all six positions and {', '.join(self.skipped)} "
+                                f"{'was' if len(self.skipped) == 1 else 'were'} skipped ({self._done_text()}, "
+                                "their samples in the log): run again to calibrate the unit")
         lsb_per_g = self.settings.imu.accel_lsb_per_g
         solution = solve([(c.samples.accel_counts, c.position.expected_g) for c in self.captures], lsb_per_g)
         cal, figures, means, residuals = solution.calibration, solution.figures, solution.means, solution.residuals_mg

@@ -20,6 +20,8 @@ from bench.devices.assembly import FacesPlan, open_faces
 from bench.devices.capabilities import LightSensor
 from bench.errors import HardwareError
 from bench.log.schema import LIGHT_READING, SUN_ESTIMATE
+from bench.run.advice import Advice, RunPlace
+from bench.run.answers import enter_only
 from bench.run.context import RunContext
 from bench.run.operator import Prompt
 from bench.run.procedure import Step
@@ -28,6 +30,7 @@ from drivers import tcs34725_registers as tcs_regs
 from drivers.tcs34725 import RANGE_LADDER, RgbcReading, dn40, measure_auto_many, measure_together
 from fixtures.light_panel import PanelLamp
 from procedures.repeat_readings import log_panel_link_faults, repeatable
+from procedures.sun_vector.advice import sun_vector_advice
 from procedures.sun_vector.analysis import (
     REFERENCE_SETTING,
     DarkFrame,
@@ -135,7 +138,9 @@ class SunVectorTest:
     # -- step 1 --------------------------------------------------------------------
     def identify(self, ctx: RunContext) -> None:
         panel = ctx.fixture
-        ctx.ask(Prompt("setup", self.setup_text, context={"fixture": panel.name}))
+        ctx.ask(Prompt("setup", self.setup_text, context={"fixture": panel.name},
+                       answers=enter_only("when the unit is mounted and the cover closed"),
+                       reask="Press Enter when the unit is mounted and the cover closed"))
         log_panel_link_faults(ctx, panel.controller)
         idn = panel.controller.identify()
         count = panel.controller.lamp_count()
@@ -175,7 +180,9 @@ class SunVectorTest:
         ctx.fixture_state("all off", 1, self._lit_state(panel))
         faces = self._usable
         clears: dict[tuple[str, int, int], list[int]] = {}
-        for setting in RANGE_LADDER:  # every face integrates at once
+        for number, setting in enumerate(RANGE_LADDER, start=1):  # every face integrates at once
+            ctx.operator.status(f"Dark frame: every lamp off, setting {number} of {len(RANGE_LADDER)} "
+                                f"({_setting_text(setting)})…")
             taken = self._dark_set(ctx, setting, self.settings.dark_readings)
             sets = repeatable(ctx, [f.spec.name for f in faces], taken,
                               lambda k, setting=setting: self._dark_set(ctx, setting, k),
@@ -276,7 +283,8 @@ class SunVectorTest:
 
     def lamp_sequence(self, ctx: RunContext) -> None:
         panel = ctx.fixture
-        for lamp in self.lamps:
+        for number, lamp in enumerate(self.lamps, start=1):
+            ctx.operator.status(f"Lamp {number} of {len(self.lamps)} (lamp {lamp.index}): reading the faces…")
             self.switch_checked(ctx, lamp.index)
             estimate, details = self.measure_sun(ctx, lamp.index)
             truth = panel.direction_body(lamp.index)
@@ -298,7 +306,7 @@ class SunVectorTest:
                 "signals": {k: v["signal"] for k, v in details.items()}, "reason": estimate.reason})
             if estimate.determined:
                 ctx.event("estimate", f"Lamp {lamp.index}: error {error:.2f}° from faces "
-                          f"{', '.join(entry['faces_used'])}.", show=False, lamp=lamp.index, error_deg=error)
+                          f"{', '.join(entry['faces_used'])}.", lamp=lamp.index, error_deg=error)
             else:
                 ctx.event("undetermined", f"Lamp {lamp.index}: direction undetermined ({estimate.reason}).",
                           level="warning", lamp=lamp.index, reason=estimate.reason)
@@ -332,6 +340,10 @@ class SunVectorTest:
         if self.calibrate_faces:
             data["face_calibration"] = self._calibrate(ctx)
         ctx.record.data.update(data)
+
+    def advice(self, result: dict, place: RunPlace) -> Advice | None:
+        """A face calibration's verdict and the next command, or the face calibration for a unit failing nominal."""
+        return sun_vector_advice(result, place, self.responsivity_source == "nominal", self.calibrate_faces)
 
     def faces_data(self) -> list[dict]:
         """Each face as the result's data records it (read back by re-analysis)."""
