@@ -39,7 +39,6 @@ from bench.devices.capabilities import Imu, Magnetometer
 from bench.errors import HardwareError
 from bench.log.schema import ATTITUDE_ESTIMATE
 from bench.run.advice import Advice, RunPlace
-from bench.run.answers import Answers, enter_only
 from bench.run.context import LoggingOperator, RunContext
 from bench.run.operator import Prompt
 from bench.run.procedure import Step
@@ -51,6 +50,7 @@ from fixtures.light_panel import PanelLamp
 from procedures.attitude_check.advice import attitude_advice
 from procedures.attitude_check.analysis import field_body, field_magnitude_error_pct, pose_set_values, solve_pose
 from procedures.attitude_check.field_samples import samples_from_fifo, take_sample, too_few
+from procedures.attitude_check.prompts import placement_prompt
 from procedures.imu_stream import ImuStream, wait_until_still
 from procedures.sun_vector.procedure import SunVectorTest
 
@@ -110,19 +110,6 @@ class PoseResult:
 
 
 
-def pose_answers(poses: tuple[Pose, ...], emulated: bool) -> Answers:
-    """Enter; on the emulator also 'pose NAME' (or NAME) for one of the poses, which sets the unit there."""
-    if not emulated:
-        return enter_only("when the unit is in place")
-    names = {p.name.lower(): p.name for p in poses}
-
-    def read(text: str) -> str | None:
-        words = " ".join(text.lower().split())
-        name = names.get(words.removeprefix("pose ").strip()) if words != "pose" else None
-        return None if name is None else f"pose {name}"
-
-    return Answers(read, "nothing and press Enter when the unit is in place, 'pose NAME' to set it in another "
-                         f"pose ({', '.join(p.name for p in poses)}), or abort to stop the run")
 
 class AttitudeCheck:
     name = "attitude-check"
@@ -212,23 +199,7 @@ class AttitudeCheck:
 
     # -- steps 3.. -------------------------------------------------------------------
     def _prompt(self, ctx: RunContext, pose: Pose, number: int, attempt: int) -> Prompt:
-        """The whole instruction at first; after a wrong placement a short one with the attempt count."""
-        up = pose.up_body
-        axis = int(np.argmax(np.abs(up)))
-        side = ("+" if up[axis] > 0 else "-") + "XYZ"[axis]  # ASCII, as six-position prints its positions
-        tries = self.settings.max_placements
-        reask = f"Pose {number} of {len(self.poses)} ({pose.name}), attempt {attempt} of {tries}"
-        if attempt == 1:
-            text = (f"Pose {number} of {len(self.poses)} ({pose.name}): set the unit on the fixture "
-                    f"{pose.description}, so that its {side} face points up, and let go. Press Enter when it is "
-                    "in place.")
-        else:
-            text = f"{reask}: set it {pose.description}, {side} face up, and press Enter when it is in place."
-        if ctx.emulated:
-            text += " (Emulator: type 'pose NAME' to set it in another pose instead.)"
-        return Prompt("placement", text, default="", context={"pose": pose.name, "number": number,
-                                                                "attempt": attempt},
-                      answers=pose_answers(self.poses, ctx.emulated), reask=reask)
+        return placement_prompt(pose, number, self.poses, attempt, self.settings.max_placements, ctx.emulated)
 
     def _place(self, ctx: RunContext, pose: Pose, number: int, result: PoseResult) -> None:
         s = self.settings

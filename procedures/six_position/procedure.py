@@ -161,8 +161,10 @@ class SixPositionCalibration:
         (the warning before it said what was wrong)."""
         up = position.up_axis
         tries = self.settings.max_placements
-        reask = f"Position {number} of 6 ({position.key}), attempt {(attempt - 1) % tries + 1} of {tries}"
-        if attempt == 1:
+        round_attempt = (attempt - 1) % tries + 1  # counted afresh after the technician chose to retry
+        reask = f"Position {number} of 6 ({position.key})" + (
+            f", attempt {round_attempt} of {tries}" if round_attempt > 1 else "")
+        if round_attempt == 1:
             text = (f"Position {number} of 6: {position.key}. Set the unit on the jig with its {up} axis pointing "
                     f"straight up, away from the Earth (the {opposite_axis(up)} face down), and let go. The "
                     f"accelerometer should read {vector_text(position.expected_g)} g (seed Table 1, row "

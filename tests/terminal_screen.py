@@ -1,0 +1,116 @@
+"""A bench command on a pseudo-terminal of a given width, and the screen a technician would see.
+
+The command gets the pty as its controlling terminal (so Ctrl-C typed there is the tty driver's SIGINT, echoed
+as ``^C``, as at a real terminal). :func:`screen` replays what it wrote the way a terminal draws it: carriage
+return, erase to the end of the line, automatic wrap at the width, colours ignored.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import pty
+import re
+import select
+import struct
+import sys
+import termios
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CSI = re.compile(r"\x1b\[([0-9;?]*)([A-Za-z])")
+
+
+class Terminal:
+    """``bench ARGS`` on a pty ``columns`` wide; ``closed_stdin`` starts it with standard input closed."""
+
+    def __init__(self, args: list[str], cwd: Path, columns: int = 80, closed_stdin: bool = False):
+        self.columns = columns
+        self.output = b""
+        env = {**os.environ, "PYTHONPATH": str(ROOT), "COLUMNS": str(columns), "LINES": "40", "TERM": "xterm"}
+        env.pop("NO_COLOR", None)
+        pid, fd = pty.fork()
+        if pid == 0:  # the child: the pty is its controlling terminal
+            os.chdir(cwd)
+            if closed_stdin:
+                os.close(0)
+            os.execve(sys.executable, [sys.executable, "-m", "bench", *args], env)
+        self.pid, self.fd = pid, fd
+        fcntl.ioctl(fd, termios.TIOCSWINSZ, struct.pack("HHHH", 40, columns, 0, 0))
+        self.returncode: int | None = None
+
+    def _read(self, timeout_s: float) -> bool:
+        ready, _, _ = select.select([self.fd], [], [], timeout_s)
+        if not ready:
+            return True
+        try:
+            chunk = os.read(self.fd, 65536)
+        except OSError:  # EIO: the child has gone and the pty with it
+            return False
+        self.output += chunk
+        return bool(chunk)
+
+    def wait_for(self, text: str, timeout_s: float = 60.0) -> None:
+        deadline = time.monotonic() + timeout_s
+        while text not in self.text():
+            if time.monotonic() > deadline or not self._read(0.2):
+                if text in self.text():
+                    return
+                raise AssertionError(f"{text!r} never appeared; the screen:\n" + "\n".join(self.screen()))
+
+    def type(self, keys: str) -> None:
+        os.write(self.fd, keys.encode())
+
+    def finish(self, timeout_s: float = 60.0) -> int:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline and self._read(0.2):
+            pass
+        _, status = os.waitpid(self.pid, 0)
+        os.close(self.fd)
+        self.returncode = os.waitstatus_to_exitcode(status)
+        return self.returncode
+
+    def text(self) -> str:
+        return self.output.decode("utf-8", "replace")
+
+    def screen(self) -> list[str]:
+        return screen(self.text(), self.columns)
+
+
+def screen(text: str, columns: int) -> list[str]:
+    """The lines a terminal ``columns`` wide shows after drawing ``text`` (no scrolling limit)."""
+    lines: list[list[str]] = [[]]
+    row = col = 0
+    i = 0
+    while i < len(text):
+        match = CSI.match(text, i)
+        if match:
+            if match.group(2) == "K":  # erase from the cursor to the end of the line
+                del lines[row][col:]
+            i = match.end()
+            continue
+        ch = text[i]
+        i += 1
+        if ch == "\r":
+            col = 0
+        elif ch == "\n":
+            row += 1
+            col = 0
+            if row == len(lines):
+                lines.append([])
+        elif ch == "\b":
+            col = max(0, col - 1)
+        elif ch >= " ":
+            if col == columns:  # automatic wrap
+                row, col = row + 1, 0
+                if row == len(lines):
+                    lines.append([])
+            line = lines[row]
+            line.extend(" " * (col - len(line)))
+            if col < len(line):
+                line[col] = ch
+            else:
+                line.append(ch)
+            col += 1
+    return ["".join(line).rstrip() for line in lines]
