@@ -51,13 +51,15 @@ class Terminal:
         self.output += chunk
         return bool(chunk)
 
-    def wait_for(self, text: str, timeout_s: float = 60.0) -> None:
+    def wait_for(self, text: str, count: int = 1, timeout_s: float = 60.0) -> None:
+        """Read until ``text`` has appeared ``count`` times in all the output so far."""
         deadline = time.monotonic() + timeout_s
-        while text not in self.text():
+        while self.text().count(text) < count:
             if time.monotonic() > deadline or not self._read(0.2):
-                if text in self.text():
+                if self.text().count(text) >= count:
                     return
-                raise AssertionError(f"{text!r} never appeared; the screen:\n" + "\n".join(self.screen()))
+                raise AssertionError(f"{text!r} did not appear {count} times; the screen:\n"
+                                     + "\n".join(self.screen()))
 
     def type(self, keys: str) -> None:
         os.write(self.fd, keys.encode())

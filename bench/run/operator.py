@@ -61,6 +61,15 @@ def _shown(text: str) -> str:
     return terminal_safe(text, multiline=True)
 
 
+def emit(console: Console, *objects: Any, **options: Any) -> None:
+    """Print through a capture, then write it whole: a stop signal (Ctrl-C) taken half-way through a print must
+    not leave rich a buffer that it prints again, before the verdict, the next time it prints."""
+    with console.capture() as captured:
+        console.print(*objects, **options)
+    console.file.write(captured.get())
+    console.file.flush()
+
+
 class ConsoleOperator:
     """A technician at a terminal: rich output, answers typed (or scanned) on standard input.
 
@@ -93,17 +102,20 @@ class ConsoleOperator:
         self._open = ""
         self.console.file.flush()
 
+    def _emit(self, *objects: Any, **options: Any) -> None:
+        emit(self.console, *objects, **options)
+
     def say(self, text: str, level: str = "info") -> None:
         self.settle()
-        self.console.print(_shown(text), style=_STYLES.get(level, ""), markup=False)
+        self._emit(_shown(text), style=_STYLES.get(level, ""), markup=False)
 
     def _question(self, text: str) -> None:
-        self.console.print(text, end=" ", markup=False)
-        self._open = "prompt"
+        self._open = "prompt"  # before it is shown: a Ctrl-C while it is printed still ends its line
+        self._emit(text, end=" ", markup=False)
 
     def ask(self, prompt: Prompt) -> str:
         self.settle()
-        self.console.print(_shown(prompt.text), style=_STYLES["instruction"], markup=False)
+        self._emit(_shown(prompt.text), style=_STYLES["instruction"], markup=False)
         self._question("> [abort to stop]" if prompt.kind != "serial" else ">")
         while True:
             line = self._read_answer()
@@ -114,23 +126,23 @@ class ConsoleOperator:
             answer, refusal = take(prompt.answers, prompt.default, line)
             if answer is not None:
                 return answer
-            self.console.print(_shown(refusal), style=_STYLES["warning"], markup=False)
+            self._emit(_shown(refusal), style=_STYLES["warning"], markup=False)
             self._question(_shown(f"{prompt.reask or 'Again'} >"))
 
     def status(self, text: str) -> None:
         """On a terminal the status line is rewritten in place; elsewhere (a pipe, a file) each one is a line."""
         if not self.console.is_terminal:
-            self.console.print(f"  {_shown(text)}", style="dim", markup=False, soft_wrap=True)
+            self._emit(f"  {_shown(text)}", style="dim", markup=False, soft_wrap=True)
             return
         if self._open == "prompt":
             self.settle()
         line = Text(f"  {terminal_safe(text)}", style="dim")
         line.truncate(max(1, self.console.width - 1), overflow="ellipsis")
+        self._open = "status"
         self.console.file.write("\r")
-        self.console.print(line, end="", soft_wrap=True)
+        self._emit(line, end="", soft_wrap=True)
         self.console.file.write("\x1b[K")
         self.console.file.flush()
-        self._open = "status"
 
 
 class AutoOperator:
@@ -141,16 +153,16 @@ class AutoOperator:
 
     def say(self, text: str, level: str = "info") -> None:
         if self.console is not None:
-            self.console.print(_shown(text), style=_STYLES.get(level, ""), markup=False)
+            emit(self.console, _shown(text), style=_STYLES.get(level, ""), markup=False)
 
     def ask(self, prompt: Prompt) -> str:
         if self.console is not None:
-            self.console.print(_shown(f"{prompt.text}\n> (auto) {prompt.default}"), style="dim", markup=False)
+            emit(self.console, _shown(f"{prompt.text}\n> (auto) {prompt.default}"), style="dim", markup=False)
         return prompt.default
 
     def status(self, text: str) -> None:
         if self.console is not None:
-            self.console.print(f"  {_shown(text)}", style="dim", markup=False)
+            emit(self.console, f"  {_shown(text)}", style="dim", markup=False)
 
     def settle(self) -> None:
         pass
