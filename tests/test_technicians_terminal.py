@@ -61,3 +61,15 @@ def test_simulate_attitude_at_a_terminal_draws_a_progress_bar_that_goes_away(tmp
     assert term.finish() == 0
     assert "simulating 1 run of 20 s" in term.text()  # it was shown
     assert not any("simulating 1 run" in line for line in term.screen())  # and erased when done
+
+
+def test_ctrl_c_during_a_capture_erases_the_status_line_and_prints_the_abort_on_a_line_of_its_own(tmp_path):
+    term = Terminal(["run", "six-position", "--emulate", "--out", "runs", "--capture-seconds", "60"], tmp_path)
+    term.wait_for("[abort to stop]")
+    term.type("\r")
+    term.wait_for("Capturing at +Z up:")  # the status line is up
+    term.type("\x03")
+    assert term.finish() == 4
+    lines = term.screen()
+    assert "ABORTED: Ctrl-C pressed." in lines, "\n".join(lines)
+    assert not any("^C" in line or "Capturing at" in line for line in lines)  # the status line, ^C and all, gone
