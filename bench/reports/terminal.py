@@ -37,7 +37,7 @@ def print_summary(console: Console, result: dict[str, Any], run_dir: Path, advic
     if result["measurements"]:
         console.print(table)
     for line, style in summary_lines(result, advice):  # a command is not wrapped: it must copy whole
-        console.print(safe_text(line, style), highlight=False, soft_wrap=line.startswith("Next: "))
+        console.print(safe_text(line, style), highlight=False, soft_wrap=line.startswith(("Next: ", "Then: ")))
     console.print(safe_text(f"Run folder: {run_dir}"), highlight=False)
 
 
@@ -66,4 +66,6 @@ def summary_lines(result: dict[str, Any], advice: Advice | None) -> list[tuple[s
         lines.append((f"Cause: {advice.cause}.", ""))
     if advice.next_command:
         lines.append((f"Next: {advice.next_command}", "bold"))
+    if advice.then_command:
+        lines.append((f"Then: {advice.then_command}", "bold"))
     return lines

@@ -19,6 +19,7 @@ from typing import Any, Protocol
 class Advice:
     cause: str = ""  # one sentence: why the unit failed, when the procedure can tell
     next_command: str = ""  # what to run next, a whole command ("bench run ... --calibration FILE")
+    then_command: str = ""  # and after it, when the next run writes what this one needs (its calibration.json)
     calibration: str = ""  # a calibrating run's own verdict: what it wrote, where, and how good it is
 
 
@@ -31,6 +32,10 @@ class RunPlace:
 
     def command(self, procedure: str, *options: str) -> str:
         return " ".join(("bench run", procedure, self.where, *options))
+
+    def later_file(self, name: str) -> str:
+        """A file the next run will write, in its own folder beside this run's (named when it exists)."""
+        return f"{self.run_dir.parent}/<its run>/{name}"
 
 
 class Advising(Protocol):

@@ -40,8 +40,8 @@ def attitude_advice(result: dict[str, Any], place: RunPlace, calibrated: bool, c
     if failed and not calibrated:
         return Advice(cause="no magnetometer calibration for this unit: its field was used as measured, hard iron "
                             "and all",
-                      next_command=place.command(PROCEDURE, "--calibrate-magnetometer")
-                      + "  (then --calibration with the calibration.json it writes)")
+                      next_command=place.command(PROCEDURE, "--calibrate-magnetometer"),
+                      then_command=place.command(PROCEDURE, "--calibration", place.later_file("calibration.json")))
     return None
 
 

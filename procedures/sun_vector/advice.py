@@ -38,6 +38,6 @@ def sun_vector_advice(result: dict[str, Any], place: RunPlace, nominal: bool, ca
     if failed and nominal:
         return Advice(cause="the faces were judged with their nominal responsivities (no face calibration for this "
                             "unit)",
-                      next_command=place.command(PROCEDURE, "--calibrate-faces")
-                      + "  (then --calibration with the calibration.json it writes)")
+                      next_command=place.command(PROCEDURE, "--calibrate-faces"),
+                      then_command=place.command(PROCEDURE, "--calibration", place.later_file("calibration.json")))
     return None

@@ -21,7 +21,7 @@ from bench.run.operator import ScriptedOperator
 from bench.run.records import Outcome
 from bench.run.runner import execute
 from bench.run.session import emulated_setup, station_setup
-from fixtures import DEFAULT_PROFILE
+from fixtures import DEFAULT_PROFILE, PROFILES_DIR
 from fixtures.profile import load_profile
 from procedures.attitude_check.descriptor import AttitudeCheckOptions
 from tests.conftest import emulated_run, emulated_sun_run
@@ -99,6 +99,8 @@ def test_an_uncalibrated_attitude_check_names_the_cause_and_the_next_command(unc
     lines = [text for text, _ in summary_lines(result.result, result.advice)]
     assert lines[0].startswith("FAIL: ") and "measurements outside their limits" in lines[0]
     assert lines[1] == f"Cause: {result.advice.cause}." and lines[2].startswith("Next: bench run attitude-check")
+    assert lines[3] == (f"Then: bench run attitude-check --emulate --calibration {result.run_dir.parent}/<its run>/"
+                        "calibration.json")
 
 
 def test_a_calibrating_run_reports_the_calibration_written_and_the_unit_as_measured_apart(calibrating):
@@ -153,3 +155,11 @@ def test_enter_at_the_sun_vector_setup_prompt_means_ready_and_nothing_else_does(
     assert [text for level, text in operator.messages if level == "refused"] == [
         "The bench cannot read 'ok' here: type nothing and press Enter when the unit is mounted and the cover "
         "closed, or abort to stop the run."]
+
+
+def test_uneven_faces_failing_on_nominal_responsivities_point_to_the_face_calibration(tmp_path):
+    result, _ = emulated_sun_run(tmp_path, PROFILES_DIR / "uneven_faces.toml", seed=3)
+    assert result.outcome is Outcome.FAIL
+    assert result.advice.cause.startswith("the faces were judged with their nominal responsivities")
+    assert result.advice.next_command == "bench run sun-vector --emulate --profile " + str(
+        PROFILES_DIR / "uneven_faces.toml") + " --calibrate-faces"
