@@ -137,3 +137,15 @@ def test_positions_are_printed_in_one_spelling_and_expected_readings_without_a_s
     assert not any("\u2212" in t for t in texts)  # ASCII -Z everywhere, as the positions are logged
     readings = [p.text.split("should read ")[1].split(" g ")[0] for p in operator.prompts]
     assert readings == ["[0, 0, +1]", "[0, 0, -1]", "[0, +1, 0]", "[0, -1, 0]", "[+1, 0, 0]", "[-1, 0, 0]"]
+
+
+def test_on_a_real_jig_only_the_position_asked_for_is_read_as_a_confirmation():
+    from bench.analysis.six_position import POSITIONS_BY_KEY
+    from procedures.six_position.procedure import placement_answers
+
+    real = placement_answers(POSITIONS_BY_KEY["+Z up"], emulated=False)
+    assert real.read("z") == "+Z up" and real.read("+Z UP") == "+Z up"
+    assert real.read("-y") is None  # nothing on a real jig moves the unit: another position is not an answer
+    assert "(or +Z up)" in real.can_type
+    emulated = placement_answers(POSITIONS_BY_KEY["+Z up"], emulated=True)
+    assert emulated.read("\u2212y") == "-Y up"
