@@ -14,8 +14,10 @@ import json
 import pytest
 from mcap.reader import make_reader
 
+from bench.analysis.six_position import POSITIONS_BY_KEY
 from bench.run.operator import ScriptedOperator
 from bench.run.records import Outcome
+from procedures.six_position.procedure import placement_answers
 from tests.conftest import emulated_run
 
 
@@ -140,9 +142,6 @@ def test_positions_are_printed_in_one_spelling_and_expected_readings_without_a_s
 
 
 def test_on_a_real_jig_only_the_position_asked_for_is_read_as_a_confirmation():
-    from bench.analysis.six_position import POSITIONS_BY_KEY
-    from procedures.six_position.procedure import placement_answers
-
     real = placement_answers(POSITIONS_BY_KEY["+Z up"], emulated=False)
     assert real.read("z") == "+Z up" and real.read("+Z UP") == "+Z up"
     assert real.read("-y") is None  # nothing on a real jig moves the unit: another position is not an answer
