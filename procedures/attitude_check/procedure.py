@@ -38,6 +38,7 @@ from bench.devices.assembly import ImuPlan, MagnetometerPlan, open_imu, open_mag
 from bench.devices.capabilities import Imu, Magnetometer
 from bench.errors import HardwareError
 from bench.log.schema import ATTITUDE_ESTIMATE
+from bench.run.advice import Advice, RunPlace
 from bench.run.context import LoggingOperator, RunContext
 from bench.run.operator import Prompt
 from bench.run.procedure import Step
@@ -46,8 +47,10 @@ from drivers.i2c import I2CError, link_fault, link_name
 from drivers.mpu9250 import ImuConfig
 from fixtures.attitude_fixture import Pose
 from fixtures.light_panel import PanelLamp
+from procedures.attitude_check.advice import attitude_advice
 from procedures.attitude_check.analysis import field_body, field_magnitude_error_pct, pose_set_values, solve_pose
 from procedures.attitude_check.field_samples import samples_from_fifo, take_sample, too_few
+from procedures.attitude_check.prompts import placement_prompt
 from procedures.imu_stream import ImuStream, wait_until_still
 from procedures.sun_vector.procedure import SunVectorTest
 
@@ -104,6 +107,8 @@ class PoseResult:
                 "faces_used": self.faces_used, "field_raw_uT": vec(self.field_raw_uT),
                 "field_body_uT": vec(self.field_body_uT), "field_error_deg": self.field_error_deg,
                 "field_magnitude_error_pct": self.field_magnitude_error_pct, "reason": self.reason}
+
+
 
 
 class AttitudeCheck:
@@ -194,15 +199,7 @@ class AttitudeCheck:
 
     # -- steps 3.. -------------------------------------------------------------------
     def _prompt(self, ctx: RunContext, pose: Pose, number: int, attempt: int) -> Prompt:
-        up = pose.up_body
-        axis = int(np.argmax(np.abs(up)))
-        side = ("+" if up[axis] > 0 else "−") + "XYZ"[axis]
-        text = (f"Pose {number} of {len(self.poses)} ({pose.name}): set the unit on the fixture {pose.description}, "
-                f"so that its {side} face points up, and let go. Press Enter when it is in place.")
-        if ctx.emulated:
-            text += " (Emulator: type 'pose NAME' to set it in another pose instead.)"
-        return Prompt("placement", text, default="", context={"pose": pose.name, "number": number,
-                                                                "attempt": attempt})
+        return placement_prompt(pose, number, self.poses, attempt, self.settings.max_placements, ctx.emulated)
 
     def _place(self, ctx: RunContext, pose: Pose, number: int, result: PoseResult) -> None:
         s = self.settings
@@ -283,6 +280,8 @@ class AttitudeCheck:
         result = PoseResult(pose)
         self.results.append(result)
         self._place(ctx, pose, number, result)
+        ctx.operator.status(f"Pose {number} of {len(self.poses)} ({pose.name}): reading the faces and the "
+                            "magnetometer…")
         sun_fixture = self._sun_fixture(ctx)  # the reference: from the unit's centre to the lamp, fixture frame
         self.light.switch_checked(ctx, self.lamp)
         try:
@@ -323,7 +322,7 @@ class AttitudeCheck:
             ctx.event("pose_undetermined", f"Pose {pose.name}: {result.reason}.", level="warning", pose=pose.name)
         else:
             ctx.event("pose_solved", f"Pose {pose.name}: attitude error {result.error_deg:.2f}° (sun vector "
-                      f"{result.sun_error_deg:.2f}°, field {result.field_error_deg:.2f}° off).", show=False,
+                      f"{result.sun_error_deg:.2f}°, field {result.field_error_deg:.2f}° off).",
                       pose=pose.name, error_deg=result.error_deg)
         ctx.measure(f"attitude.error_deg.{pose.name}", float("nan") if result.error_deg is None else result.error_deg)
 
@@ -384,6 +383,10 @@ class AttitudeCheck:
                   f"{np.round(fit.hard_iron_uT, 2).tolist()} µT (|B| {fit.radius_uT:.2f} µT against the lab's "
                   f"{lab:.2f}, residual {fit.rms_residual_uT:.2f} µT rms); written to calibration.json.",
                   **summary)
+
+    def advice(self, result: dict, place: RunPlace) -> Advice | None:
+        """The cause of a failure and the next command (an uncalibrated magnetometer), or a calibration's verdict."""
+        return attitude_advice(result, place, self.magnetometer_calibration is not None, self.calibrate_magnetometer)
 
     def cleanup(self, ctx: RunContext) -> None:
         if ctx.fixture.lit is not None:
