@@ -27,6 +27,7 @@ from bench.log.schema import LIGHT_READING, MAG_SAMPLE
 from bench.run.context import RunContext
 from bench.run.procedure import Step
 from bench.run.records import MeasurementSpec
+from drivers import mpu9250_registers as regs
 from drivers.i2c import link_fault, link_name
 from drivers.mpu9250 import ImuConfig
 from drivers.tcs34725 import RANGE_LADDER, dn40
@@ -35,11 +36,25 @@ from procedures.record.analysis import acquisition_values
 
 LIGHT_SETTING = RANGE_LADDER[1]  # 154 ms, gain 1
 STATUS_INTERVAL_S = 1.0
-RECORD_DRAIN_INTERVAL_S = 0.01  # 26 ms of the FIFO's 36 ms left for a stall of the host, the link or the GC
-# (13 ms of 23 with the magnetometer's 8 bytes in each frame, through the I2C master)
+LEGACY_DRAIN_INTERVAL_S = 0.01  # what every recording drained at before the interval was logged (replays of those)
 MAG_PERIOD_S = 0.01  # the AK8963 makes a sample every 10 ms in continuous mode 2
 MAG_EARLY_S = 0.001
 MAG_RETRY_S = 0.001
+DRAIN_INTERVALS_S = (2 * MAG_PERIOD_S, MAG_PERIOD_S)  # what a run with no link chooses from, longest first
+MIN_FIFO_ROOM_S = 0.012  # of samples the FIFO must still have room for when a drain is due
+
+
+def drain_interval_for(frame_bytes: int, rate_hz: float) -> float:
+    """The drain interval of a run whose link chose none (the emulator's): the longest of DRAIN_INTERVALS_S
+    that leaves the FIFO room for MIN_FIFO_ROOM_S more of samples (for a stall of the host or the GC). At
+    1 kHz: 20 ms with the IMU's 14-byte frames (16 ms of the FIFO's 36 left), 10 ms with the magnetometer's
+    8 bytes in each frame through the I2C master (13 ms of 23). Each drain costs the host its fixed work
+    (the transactions, the driver, the plausibility checks), so fewer drains make a faster emulated run;
+    the intervals are whole magnetometer periods, so the polls keep their phase to the drains (a drain
+    holds the bus for a few ms: at any other interval it pushes polls early, and each early poll is one more
+    transaction)."""
+    fifo_s = regs.FIFO_DEPTH_BYTES // frame_bytes / rate_hz
+    return next((s for s in DRAIN_INTERVALS_S if fifo_s - s >= MIN_FIFO_ROOM_S), DRAIN_INTERVALS_S[-1])
 
 
 class RecordCapture:
@@ -48,7 +63,7 @@ class RecordCapture:
 
     def __init__(self, duration_s: float, rate_hz: float = 1000.0, imu_address: int = 0x68,
                  mux_address: int = 0x70, faces: list[FaceWiring] | None = None,
-                 drain_interval_s: float = RECORD_DRAIN_INTERVAL_S, imu_part: str = DEFAULT_IMU_PART,
+                 drain_interval_s: float | None = None, imu_part: str = DEFAULT_IMU_PART,
                  magnetometer_part: str = DEFAULT_MAGNETOMETER_PART,
                  magnetometer_path: str = DEFAULT_MAGNETOMETER_PATH, rate_requested: bool = False):
         divider = round(1000.0 / rate_hz) - 1
@@ -57,7 +72,7 @@ class RecordCapture:
         self.config = ImuConfig(sample_rate_divider=divider)
         self.rate_requested = rate_requested  # refused, not lowered, when the link cannot carry it
         self.duration_s = duration_s
-        self.drain_interval_s = drain_interval_s  # the FIFO holds 36 ms at 1 kHz: drain well within that
+        self.drain_interval_s = drain_interval_s  # None: chosen at connect (drain_interval_for), logged with it
         self.imu_address = imu_address
         self.mux_address = mux_address
         self.faces = faces or []
@@ -95,10 +110,12 @@ class RecordCapture:
         self.mag = unit.magnetometer.device if unit.magnetometer else None
         self.mag_in_fifo = bool(unit.magnetometer and unit.magnetometer.in_fifo)
         self.sensors = [(face.wiring, face.sensor) for face in unit.faces if face.sensor is not None]
-        ctx.event("configured", f"IMU at {self.config.sample_rate_hz:g} Hz, magnetometer "
-                  f"{'on' if self.mag else 'off'}, {len(self.sensors)} light sensors", show=True)
-        self.stream = ImuStream(unit.imu, ctx.clock, ctx.log, self.drain_interval_s)
+        interval = self.drain_interval_s or drain_interval_for(unit.imu.fifo_frame_bytes, self.config.sample_rate_hz)
+        self.stream = ImuStream(unit.imu, ctx.clock, ctx.log, interval)
         self.drain_interval_s = self.stream.drain_interval_s  # the link's, when it chose one
+        ctx.event("configured", f"IMU at {self.config.sample_rate_hz:g} Hz, magnetometer "
+                  f"{'on' if self.mag else 'off'}, {len(self.sensors)} light sensors", show=True,
+                  drain_interval_s=self.drain_interval_s)  # a replay drains at the same times (replay.py)
 
     def _light(self, ctx: RunContext) -> None:
         """One face's reading per pass at most: the six come due together, and reading them back to back held
