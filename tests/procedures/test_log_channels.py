@@ -133,6 +133,21 @@ def test_six_position_transforms_follow_the_jig(logs):
         assert (frame["parent_frame_id"], frame["child_frame_id"]) == ("lab", "unit")
 
 
+def test_six_position_poses_are_where_the_jig_puts_the_unit_not_where_it_was(logs):
+    """Each /fixture/state (and so the 3D view) holds the position placed: body axis P up means lab up is +P in
+    the body (seed Table 1), not the pose the unit is turning away from when the state is logged."""
+    messages, _ = read(logs["six-position"])
+    states = [json.loads(m.data) for _, ch, m in messages if ch.topic == "/fixture/state"]
+    known = [s for s in states if s["body_from_lab_quaternion"] is not None]
+    assert [s["placed"] for s in known] == ["+Z up", "-Z up", "+Y up", "-Y up", "+X up", "-X up"]
+    for state in known:
+        sign, axis = state["placed"][0], "XYZ".index(state["placed"][1])
+        up_body = rotations.rotate(np.array(state["body_from_lab_quaternion"]), np.array([0.0, 0.0, 1.0]))
+        expected = np.zeros(3)
+        expected[axis] = 1.0 if sign == "+" else -1.0
+        np.testing.assert_allclose(up_body, expected, atol=1e-9)
+
+
 def test_sun_vector_arrows_are_the_lamp_and_the_estimate(logs):
     messages, _ = read(logs["sun-vector"])
     estimates = [json.loads(m.data) for _, ch, m in messages if ch.topic == "/light/estimate"]
