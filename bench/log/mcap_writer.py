@@ -195,6 +195,8 @@ class McapWriter:
         summary, offsets = b"", b""
         for opcode, records in groups:
             group = b"".join(records)
+            if not group:  # an offset for an empty group points at nothing (pymcap-cli doctor: an error)
+                continue
             offsets += _record(Op.SUMMARY_OFFSET, struct.pack("<BQQ", opcode, summary_start + len(summary),
                                                               len(group)))
             summary += group

@@ -96,3 +96,18 @@ def test_a_bus_transaction_is_encoded_as_json_dumps_encodes_it():
     assert [topic for topic, _, _ in log.got] == [BUS_TRANSACTION] * 3
     assert [p for _, _, (p,) in log.got] == [json.dumps(m, separators=(",", ":")).encode() for m in expected]
     assert [t for _, (t,), _ in log.got] == [m["time"] for m in expected]
+
+
+def test_every_summary_offset_points_at_a_group_that_is_there(tmp_path):
+    """MCAP spec, Summary Offset: "the location of a group of records of the same opcode in the summary section".
+    A log has no attachments, so it has no offset for the attachment index group (pymcap-cli doctor: an error)."""
+    from mcap.records import SummaryOffset
+    from mcap.stream_reader import StreamReader
+
+    path = tmp_path / "run.mcap"
+    _write(path, VirtualClock(1.8e9))
+    data = path.read_bytes()
+    offsets = [r for r in StreamReader(path.open("rb")).records if isinstance(r, SummaryOffset)]
+    assert {o.group_opcode for o in offsets} == {0x03, 0x04, 0x0B, 0x08, 0x0D}  # schema channel stats chunk metadata
+    for o in offsets:
+        assert o.group_length > 0 and data[o.group_start] == o.group_opcode
