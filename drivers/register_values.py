@@ -9,6 +9,7 @@ by address).
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Iterable, MutableSequence, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -69,14 +70,21 @@ class Words:
     def valid_mask(self) -> int:
         return (1 << self.valid_bits) - 1
 
+    @cached_property
+    def _struct(self) -> struct.Struct:
+        """The ``count`` words as one struct (a magnetometer poll or a light reading decodes one per transaction:
+        one unpack instead of a word at a time)."""
+        return struct.Struct(("<" if self.byteorder == "little" else ">") + ("h" if self.signed else "H") * self.count)
+
     def decode(self, data: bytes | Sequence[int]) -> tuple[int, ...]:
         """The ``count`` values in ``data`` (``length`` bytes as read from the first register on)."""
-        data = bytes(data)
         if len(data) != self.length:
             raise ValueError(f"value {self.name} takes {self.length} bytes, not {len(data)}")
-        words = (int.from_bytes(data[i:i + WORD_BYTES], self.byteorder, signed=self.signed)  # type: ignore[arg-type]
-                 for i in range(0, self.length, WORD_BYTES))
-        return tuple(w if self.signed else w & self.valid_mask for w in words)
+        words = self._struct.unpack(bytes(data))
+        if self.signed or self.valid_bits == 16:
+            return words
+        mask = self.valid_mask
+        return tuple(w & mask for w in words)
 
     def encode(self, values: Iterable[int]) -> bytes:
         """The bytes the chip holds for ``values``, in register order."""

@@ -70,7 +70,7 @@ class RecordingBus(BusWrapper):
         t = self.clock.now()
         seq = self.transactions
         self.transactions += 1
-        faults = getattr(self.inner, "link_faults", 0)
+        faults = getattr(self.inner, "link_faults", None)  # None: a transport that does not count them
         try:
             data = send(address, write, read_length)
         except I2CError as exc:
@@ -80,7 +80,8 @@ class RecordingBus(BusWrapper):
             self._link_faults(seq, address, faults)
             raise
         self._record(seq, t, address, write, read_length, data, "ok", "")
-        self._link_faults(seq, address, faults)
+        if faults is not None:
+            self._link_faults(seq, address, faults)
         return data
 
     def _link_faults(self, seq: int, address: int, before) -> None:
@@ -101,6 +102,6 @@ class RecordingBus(BusWrapper):
         tail = f',"error":{json.dumps(error)}}}' if error else "}"
         request = self._requests[address, write if type(write) is bytes else bytes(write), read_length]
         read = _b64(data) if data else ""
-        payload = (f'{{"seq":{int(seq)},"time":{float(t)!r},"end":{float(self.clock.now())!r},{request}{read}",'
+        payload = (f'{{"seq":{seq:d},"time":{float(t)!r},"end":{float(self.clock.now())!r},{request}{read}",'
                    f'"status":"{status}"{tail}')
-        self.log.write_encoded(BUS_TRANSACTION, [t], [payload.encode()])
+        self.log.write_encoded(BUS_TRANSACTION, (t,), (payload.encode(),))

@@ -37,14 +37,27 @@ class RetryingBus(BusWrapper):
 
     def _with_retries(self, send, retryable: tuple[type[Exception], ...], address: int, write: bytes,
                       read_length: int) -> bytes:
-        for attempt in range(self.retries + 1):
+        """The first try a straight call (nearly every transaction succeeds on it); the retries after it."""
+        try:
+            return send(address, write, read_length)
+        except retryable as exc:
+            if self.retries == 0:
+                raise
+            first_error = exc
+        return self._retry(send, retryable, address, write, read_length, first_error)
+
+    def _retry(self, send, retryable: tuple[type[Exception], ...], address: int, write: bytes, read_length: int,
+               error: Exception) -> bytes:
+        """Tries 2 .. ``retries`` + 1 after the first failed with ``error``, each after its back-off."""
+        for attempt in range(1, self.retries + 1):
+            self.retried += 1
+            if self.on_retry is not None:
+                self.on_retry(address, attempt, error)
+            self.clock.sleep(BACKOFF_S * attempt)
             try:
                 return send(address, write, read_length)
             except retryable as exc:
                 if attempt == self.retries:
                     raise
-                self.retried += 1
-                if self.on_retry is not None:
-                    self.on_retry(address, attempt + 1, exc)
-                self.clock.sleep(BACKOFF_S * (attempt + 1))
+                error = exc
         raise AssertionError("unreachable")

@@ -14,6 +14,7 @@ from drivers.i2c import BusDisconnected, I2CNack, check_address
 
 BITS_PER_BYTE_ON_WIRE = 9  # 8 data bits and the acknowledge bit
 START_STOP_BITS = 2
+MOST_WIRE_TIMES = 1024  # distinct transaction shapes remembered (a driver makes a handful)
 
 
 class DeviceNack(Exception):
@@ -40,6 +41,7 @@ class EmulatedI2CBus:
         self.devices: dict[int, EmulatedDevice] = {}
         self.gates: list = []  # multiplexers and bypasses: they connect further devices to this bus
         self._closed = False
+        self._wire_times: dict[tuple[int, int, float], float] = {}  # see _wire_time_of
 
     def attach(self, address: int, device: EmulatedDevice) -> None:
         check_address(address)
@@ -66,6 +68,17 @@ class EmulatedI2CBus:
         frames = 1 + write_length + ((1 + read_length) if read_length else 0)
         return (frames * BITS_PER_BYTE_ON_WIRE + START_STOP_BITS) / self.speed_hz
 
+    def _wire_time_of(self, write_length: int, read_length: int) -> float:
+        """:meth:`wire_time_s`, worked out once per (write, read) length at this speed: the drivers send the same
+        few shapes of transaction (a FIFO count, a pop, a magnetometer poll) thousands of times a second."""
+        key = (write_length, read_length, self.speed_hz)
+        seconds = self._wire_times.get(key)
+        if seconds is None:
+            if len(self._wire_times) >= MOST_WIRE_TIMES:
+                self._wire_times.clear()
+            seconds = self._wire_times[key] = self.wire_time_s(write_length, read_length)
+        return seconds
+
     def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
         check_address(address)
         if self._closed:
@@ -73,12 +86,12 @@ class EmulatedI2CBus:
         # The device acts on the state it has when the transaction starts; the wire time
         # passes while it is carried out (so data arriving meanwhile waits for the next one).
         started = self.clock.now()
-        self.clock.advance(self.wire_time_s(len(write), read_length))
-        device = self.find(address)
+        self.clock.advance(self._wire_time_of(len(write), read_length))
+        device = self.devices.get(address) or self.find(address)  # a device on the bus itself, or behind a gate
         if device is None:
             raise I2CNack(f"no device acknowledged address 0x{address:02x}", address)
         try:
-            return device.transaction(bytes(write), read_length, started)
+            return device.transaction(write if type(write) is bytes else bytes(write), read_length, started)
         except DeviceNack as exc:
             raise I2CNack(f"device 0x{address:02x} did not acknowledge: {exc}", address) from None
 
