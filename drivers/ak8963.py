@@ -102,6 +102,8 @@ class AK8963:
         self.port: RegisterPort = port if port is not None else BypassPort(bus, address)
         self.asa = (128, 128, 128)
         self.bits = 16
+        self._adjustment_of: tuple[int, ...] | None = None  # the ASA that _factors were worked out for
+        self._factors = (1.0, 1.0, 1.0)
 
     @property
     def path(self) -> str:
@@ -192,8 +194,16 @@ class AK8963:
     def decode(self, data: bytes, data_overrun: bool = False) -> MagReading:
         """HXL..HZH and ST2 (7 bytes) to a reading in the accelerometer frame."""
         raw = _H.decode(data[:_H.length])
-        bits = 16 if _BITM.decode(data[_H.length]) else 14
-        scale = regs.UT_PER_LSB[bits]
-        adjusted = [r * regs.adjustment(a) * scale for r, a in zip(raw, self.asa, strict=True)]
-        return MagReading(np.array(regs.accel_frame(*adjusted)), raw, bool(_HOFL.decode(data[_H.length])),
-                          data_overrun)
+        st2 = data[_H.length]
+        scale = regs.UT_PER_LSB[16 if _BITM.decode(st2) else 14]
+        ax, ay, az = self._adjustment()
+        hx, hy, hz = raw
+        return MagReading(np.array(regs.accel_frame(hx * ax * scale, hy * ay * scale, hz * az * scale)), raw,
+                          bool(_HOFL.decode(st2)), data_overrun)
+
+    def _adjustment(self) -> tuple[float, float, float]:
+        """The fuse ROM's sensitivity adjustment factors for ``asa``, worked out once per ASA (a poll every 10 ms
+        decodes with them)."""
+        if self._adjustment_of != self.asa:
+            self._adjustment_of, self._factors = self.asa, tuple(regs.adjustment(a) for a in self.asa)
+        return self._factors

@@ -78,9 +78,10 @@ class Words:
 
     def decode(self, data: bytes | Sequence[int]) -> tuple[int, ...]:
         """The ``count`` values in ``data`` (``length`` bytes as read from the first register on)."""
+        data = bytes(data)
         if len(data) != self.length:
             raise ValueError(f"value {self.name} takes {self.length} bytes, not {len(data)}")
-        words = self._struct.unpack(bytes(data))
+        words = self._struct.unpack(data)
         if self.signed or self.valid_bits == 16:
             return words
         mask = self.valid_mask
@@ -92,12 +93,12 @@ class Words:
         low, high = (-(1 << 15), (1 << 15) - 1) if self.signed else (0, self.valid_mask)
         if len(values) != self.count or any(not low <= v <= high for v in values):
             raise ValueError(f"value {self.name} takes {self.count} values in {low}..{high}, not {values}")
-        return b"".join(v.to_bytes(WORD_BYTES, self.byteorder, signed=self.signed)  # type: ignore[arg-type]
-                        for v in values)
+        return self._struct.pack(*values)
 
     # -- on a twin's register file ------------------------------------------------------
     def get(self, image: Sequence[int]) -> tuple[int, ...]:
-        return self.decode(bytes(image[a] for a in self.addresses))
+        start = self.addresses.start
+        return self.decode(bytes(image[start:start + self.length]))
 
     def set(self, image: MutableSequence[int], values: Iterable[int]) -> None:
         start = self.addresses.start

@@ -66,6 +66,7 @@ _HIGH_OF_LOW = {low: low + 1 for low in regs.DATA_LOW_BYTES}  # a channel's low 
 MAX_CYCLES_EVALUATED = 4096  # a longer gap between transactions judges the interrupt on its last 4096 cycles
 
 SPECTRUM_FRACTIONS = np.array([1.0, 0.36, 0.34, 0.26])  # clear, red, green, blue
+_FRACTIONS = tuple(SPECTRUM_FRACTIONS.tolist())  # the same, as floats for one reading's four channels
 G2_PER_CLEAR = 0.136 * 0.36 + 0.34 - 0.444 * 0.26  # DN40's G″ for one clear count of this spectrum
 
 
@@ -185,13 +186,16 @@ class EmulatedTCS34725(RegisterDevice):
         gain = regs.GAINS[_AGAIN.get(self.registers)]
         lux = self.light.face_illuminance_lux(self.normal_body, t0, t1)
         signal = self.responsivity * lux * regs.counts_per_lux(atime, gain) / G2_PER_CLEAR
-        counts = signal * SPECTRUM_FRACTIONS + self.dark_counts
+        counts = [signal * fraction + self.dark_counts for fraction in _FRACTIONS]
         if self.noise_counts > 0:
-            counts = counts + self.rng.normal(0.0, self.noise_counts, 4)
-        counts = np.clip(np.round(counts), 0, regs.full_scale_counts(atime)).astype(int)
+            counts = [c + n for c, n in zip(counts, self.rng.normal(0.0, self.noise_counts, 4).tolist(), strict=True)]
+        # four channels in plain floats (numpy's per-call cost is most of it on four values): rounded half to
+        # even as numpy's round is, then clipped to the integration's full scale
+        full_scale = regs.full_scale_counts(atime)
+        counts = [min(max(round(c), 0), full_scale) for c in counts]
         _RGBC.set(self.registers, counts)
         _AVALID.set(self.registers, 1)
-        self._judge_interrupt(int(counts[0]))
+        self._judge_interrupt(counts[0])
 
     def _judge_interrupt(self, clear: int) -> None:
         """Datasheet "Interrupt Threshold Registers" and "Persistence Register", after one RGBC cycle."""
