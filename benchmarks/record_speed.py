@@ -10,13 +10,19 @@ measured in the same run as the baseline: the IMU-only loop (FIFO drains
 through driver, emulator and MCAP log, no magnetometer, no faces, as
 ``six_position_speed.py`` measures it).
 
-    python benchmarks/record_speed.py [--seconds 60] [--repeats 3] [--profile]
+With ``--layers``: the microseconds one transaction costs at each layer of the live stack (retrying bus,
+recording bus, emulated bus, the chip twin), for the three requests the capture repeats (a magnetometer poll
+through the bypass, a face's light reading, the FIFO count), each layer's own cost the difference between
+two rows.
+
+    python benchmarks/record_speed.py [--seconds 60] [--repeats 3] [--profile | --layers]
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import sys
 import tempfile
 import time
@@ -77,15 +83,77 @@ def imu_only(out: Path, seconds: float) -> tuple[float, float, float]:
     return bench.clock.now() - t0, wall, cpu
 
 
+LAYER_CALLS = 2000  # transactions timed per layer and request (the best of LAYER_REPEATS runs)
+LAYER_REPEATS = 5
+LAYER_REQUESTS = (("magnetometer poll (ST1..ST2)", 0x0C, bytes([0x02]), 8, 0.01),
+                  ("light reading (STATUS..BDATAH)", 0x29, bytes([0xA0 | 0x13]), 9, 0.01),
+                  ("FIFO count", 0x68, bytes([0x72]), 2, 0.0001))  # (what, address, write, read, s between)
+
+
+def per_transaction_us(clock, send, between_s: float) -> float:
+    """The best time of ``send()`` in microseconds, the virtual clock moved on by ``between_s`` before each (so a
+    twin has its next sample to make, as in the capture), less the cost of moving the clock."""
+    def best(call) -> float:
+        runs = []
+        for _ in range(LAYER_REPEATS):
+            wall0 = time.perf_counter()
+            for _ in range(LAYER_CALLS):
+                clock.advance(between_s)
+                call()
+            runs.append(time.perf_counter() - wall0)
+        return min(runs) / LAYER_CALLS * 1e6
+    return best(send) - best(lambda: None)
+
+
+def chip_transaction(chip, clock, write: bytes, read_length: int) -> bytes:
+    """What the emulated bus asks of the twin, at the clock's time."""
+    return chip.transaction(write, read_length, clock.now())
+
+
+def print_layers(out: Path) -> None:
+    """The us per transaction at each layer, timed on the stack of an emulated ``bench record`` once connected."""
+    profile = dataclasses.replace(load_profile(DEFAULT_PROFILE), magnetometer_path="bypass")
+    setup, _ = emulated_setup(procedures.get("record"), profile, out, seed=1, options=RecordOptions(duration_s=1))
+    procedure = setup.procedure
+    capture = procedure.capture
+
+    def timed_layers(ctx):
+        for _, sensor in procedure.sensors:
+            sensor.start()  # integrating, as in the capture
+        retrying = ctx.bus
+        recording = retrying.inner
+        emulated = recording.inner
+        face_bus = procedure.sensors[0][1].bus  # the face's multiplexer channel, in front of the retrying bus
+        for what, address, write, read, between_s in LAYER_REQUESTS:
+            layers = [("multiplexer channel", face_bus)] if address == 0x29 else []
+            layers += [("retrying bus", retrying), ("recording bus", recording), ("emulated bus", emulated)]
+            print(what)
+            for name, bus in layers:
+                us = per_transaction_us(ctx.clock, functools.partial(bus.transfer, address, write, read), between_s)
+                print(f"  {name:22s} {us:6.1f} us")
+            chip = emulated.find(address)  # (a face's: the one whose channel the multiplexer row selected)
+            us = per_transaction_us(ctx.clock, functools.partial(chip_transaction, chip, ctx.clock, write, read),
+                                    between_s)
+            print(f"  {'chip twin':22s} {us:6.1f} us")
+        capture(ctx)
+
+    procedure.capture = timed_layers
+    execute(setup)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0, help="simulated recording time (s)")
     parser.add_argument("--repeats", type=int, default=3, help="runs of each; the best is printed")
     parser.add_argument("--profile", action="store_true", help="print where the recording's time goes (cProfile)")
     parser.add_argument("--sort", default="cumulative", help="with --profile: cProfile sort key")
+    parser.add_argument("--layers", action="store_true", help="print the us per transaction at each layer")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
+        if args.layers:
+            print_layers(tmp / "layers")
+            return
         if args.profile:
             import cProfile  # deferred: only for --profile
             import pstats
