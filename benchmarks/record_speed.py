@@ -91,16 +91,17 @@ LAYER_REQUESTS = (("magnetometer poll (ST1..ST2)", 0x0C, bytes([0x02]), 8, 0.01)
 
 
 def per_transaction_us(clock, send, between_s: float) -> float:
-    """The best time of ``send()`` in microseconds, the virtual clock moved on by ``between_s`` before each (so a
-    twin has its next sample to make, as in the capture), less the cost of moving the clock."""
+    """The best CPU time of ``send()`` in microseconds (CPU time: other processes inflate it less than the wall
+    clock), the virtual clock moved on by ``between_s`` before each (so a twin has its next sample to make, as in
+    the capture), less the cost of moving the clock."""
     def best(call) -> float:
         runs = []
         for _ in range(LAYER_REPEATS):
-            wall0 = time.perf_counter()
+            cpu0 = time.process_time()
             for _ in range(LAYER_CALLS):
                 clock.advance(between_s)
                 call()
-            runs.append(time.perf_counter() - wall0)
+            runs.append(time.process_time() - cpu0)
         return min(runs) / LAYER_CALLS * 1e6
     return best(send) - best(lambda: None)
 
