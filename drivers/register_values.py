@@ -9,6 +9,7 @@ by address).
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Iterable, MutableSequence, Sequence
 from dataclasses import dataclass
 from functools import cached_property
@@ -69,14 +70,22 @@ class Words:
     def valid_mask(self) -> int:
         return (1 << self.valid_bits) - 1
 
+    @cached_property
+    def _struct(self) -> struct.Struct:
+        """The ``count`` words as one struct (a magnetometer poll or a light reading decodes one per transaction:
+        one unpack instead of a word at a time)."""
+        return struct.Struct(("<" if self.byteorder == "little" else ">") + ("h" if self.signed else "H") * self.count)
+
     def decode(self, data: bytes | Sequence[int]) -> tuple[int, ...]:
         """The ``count`` values in ``data`` (``length`` bytes as read from the first register on)."""
         data = bytes(data)
         if len(data) != self.length:
             raise ValueError(f"value {self.name} takes {self.length} bytes, not {len(data)}")
-        words = (int.from_bytes(data[i:i + WORD_BYTES], self.byteorder, signed=self.signed)  # type: ignore[arg-type]
-                 for i in range(0, self.length, WORD_BYTES))
-        return tuple(w if self.signed else w & self.valid_mask for w in words)
+        words = self._struct.unpack(data)
+        if self.signed or self.valid_bits == 16:
+            return words
+        mask = self.valid_mask
+        return tuple(w & mask for w in words)
 
     def encode(self, values: Iterable[int]) -> bytes:
         """The bytes the chip holds for ``values``, in register order."""
@@ -84,12 +93,12 @@ class Words:
         low, high = (-(1 << 15), (1 << 15) - 1) if self.signed else (0, self.valid_mask)
         if len(values) != self.count or any(not low <= v <= high for v in values):
             raise ValueError(f"value {self.name} takes {self.count} values in {low}..{high}, not {values}")
-        return b"".join(v.to_bytes(WORD_BYTES, self.byteorder, signed=self.signed)  # type: ignore[arg-type]
-                        for v in values)
+        return self._struct.pack(*values)
 
     # -- on a twin's register file ------------------------------------------------------
     def get(self, image: Sequence[int]) -> tuple[int, ...]:
-        return self.decode(bytes(image[a] for a in self.addresses))
+        start = self.addresses.start
+        return self.decode(bytes(image[start:start + self.length]))
 
     def set(self, image: MutableSequence[int], values: Iterable[int]) -> None:
         start = self.addresses.start
