@@ -63,6 +63,9 @@ ARROW_SCHEMA = {"type": "object", "title": "foxglove.ArrowPrimitive",
                                "head_length": _NUMBER, "head_diameter": _NUMBER, "color": COLOR_SCHEMA}}
 KEY_VALUE_SCHEMA = {"type": "object", "title": "foxglove.KeyValuePair", "properties": {"key": _STRING,
                                                                                        "value": _STRING}}
+# The primitive kinds of a foxglove.SceneEntity the bench does not draw: the published schema requires each array
+# (empty here), so a strict reader accepts the entity.
+OTHER_PRIMITIVES = ("cubes", "spheres", "cylinders", "lines", "triangles", "texts", "models")
 SCENE_UPDATE_SCHEMA = {
     "title": "foxglove.SceneUpdate", "description": "An update to the entities displayed in a 3D scene",
     "type": "object",
@@ -77,7 +80,24 @@ SCENE_UPDATE_SCHEMA = {
             "properties": {"timestamp": TIME_SCHEMA, "frame_id": _STRING, "id": _STRING,
                            "lifetime": DURATION_SCHEMA, "frame_locked": {"type": "boolean"},
                            "metadata": {"type": "array", "items": KEY_VALUE_SCHEMA},
-                           "arrows": {"type": "array", "items": ARROW_SCHEMA}}}}}}
+                           "arrows": {"type": "array", "items": ARROW_SCHEMA},
+                           **{kind: {"type": "array", "items": {"type": "object"}} for kind in OTHER_PRIMITIVES}}}}}}
+
+
+def _require_every_property(schema: dict[str, Any]) -> dict[str, Any]:
+    """Foxglove's published JSON schemas require every field of every object: ours say so too, so a message the
+    bench writes without one fails its own channel's schema as it would fail Foxglove's."""
+    if isinstance(schema.get("properties"), dict):
+        schema["required"] = list(schema["properties"])
+        for value in schema["properties"].values():
+            _require_every_property(value)
+    if isinstance(schema.get("items"), dict):
+        _require_every_property(schema["items"])
+    return schema
+
+
+for _schema in (FRAME_TRANSFORM_SCHEMA, LOG_SCHEMA, SCENE_UPDATE_SCHEMA):
+    _require_every_property(_schema)
 
 
 def frame_transform_topic(name: str) -> Topic:
@@ -168,7 +188,7 @@ def arrows(source: str, topic: str, frame: str, entity: str, drawn: Sequence[Arr
         metadata = [{"key": a.key, "value": "shown" if message.get(a.key) is not None else "none"} for a in drawn]
         return [{"deletions": [], "entities": [{
             "timestamp": when, "frame_id": frame, "id": entity, "lifetime": {"sec": 0, "nsec": 0},
-            "frame_locked": True, "metadata": metadata, "arrows": shown}]}]
+            "frame_locked": True, "metadata": metadata, "arrows": shown, **{kind: [] for kind in OTHER_PRIMITIVES}}]}]
 
     return Twin(source, scene_update_topic(topic), make)
 

@@ -117,7 +117,12 @@ def test_our_schemas_are_parts_of_foxglove_s():
                                                                   "translation", "rotation"}
     assert set(foxglove.LOG_SCHEMA["properties"]) == {"timestamp", "level", "message", "name", "file", "line"}
     entity = foxglove.SCENE_UPDATE_SCHEMA["properties"]["entities"]["items"]["properties"]
-    assert {"timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows"} == set(entity)
+    # the published SceneEntity requires all of these (foxglove-sdk schemas/jsonschema/SceneEntity.json)
+    assert {"timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows", "cubes", "spheres",
+            "cylinders", "lines", "triangles", "texts", "models"} == set(entity)
+    entity_schema = foxglove.SCENE_UPDATE_SCHEMA["properties"]["entities"]["items"]
+    assert set(entity_schema["required"]) == set(entity)  # as Foxglove's: a missing array fails a strict reader
+    assert set(foxglove.FRAME_TRANSFORM_SCHEMA["required"]) == set(foxglove.FRAME_TRANSFORM_SCHEMA["properties"])
     arrow = entity["arrows"]["items"]["properties"]
     assert set(arrow) == {"pose", "shaft_length", "shaft_diameter", "head_length", "head_diameter", "color"}
     for schema in (foxglove.FRAME_TRANSFORM_SCHEMA, foxglove.LOG_SCHEMA, foxglove.SCENE_UPDATE_SCHEMA):
