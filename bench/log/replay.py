@@ -26,7 +26,7 @@ from bench.config.wiring import (
 )
 from bench.errors import ConfigError
 from bench.log.logfile import LogError, check_file, fast_messages, read_metadata
-from bench.log.replay_bus import ReplayBus, ReplayClock, ReplayDivergence, ReplayOperator
+from bench.log.replay_bus import RecordedStop, ReplayBus, ReplayClock, ReplayDivergence, ReplayOperator
 from bench.log.schema import RUN_METADATA
 from bench.log.values import (
     check_readable,
@@ -115,7 +115,8 @@ def replay_setup(path: str | Path, descriptor: ProcedureDescriptor, out_root: Pa
     where = f"{path}: the run metadata"
     wiring, options = run_wiring(run, where), descriptor.read_options(run_options(run, where, descriptor))
     clock = ReplayClock(start_time(run, where))
-    bus = ReplayBus(rec.messages["/bus/transaction"], clock, int(run.get("max_read_bytes", DEFAULT_MAX_READ_BYTES)))
+    bus = ReplayBus(rec.messages["/bus/transaction"], clock, int(run.get("max_read_bytes", DEFAULT_MAX_READ_BYTES)),
+                    stop=RecordedStop.from_events(rec.messages["/procedure/event"]))
     operator = ReplayOperator(rec.messages["/operator/prompt"], console)
     procedure, fixture = descriptor.rebuild(rec, options, wiring, clock)
     setup = RunSetup(procedure=procedure, descriptor=descriptor, out_root=Path(out_root),

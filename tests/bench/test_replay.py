@@ -8,6 +8,7 @@ import pytest
 
 import procedures
 from bench.log.replay import compare_with_recording, replay_setup
+from bench.run.operator import ScriptedOperator
 from bench.run.records import Outcome
 from bench.run.runner import execute
 from fixtures.jig import OperatorScript
@@ -103,3 +104,45 @@ def test_options_given_with_a_replay_are_refused_not_ignored(tmp_path, capsys, e
     err = capsys.readouterr().err
     assert "runs the procedure with the options its log recorded" in err and f"leave out {named}" in err
     assert not (tmp_path / "out").exists()  # refused before anything was written
+
+
+class _CtrlCDuringTheSecondCapture(ScriptedOperator):
+    """Enter at every prompt; Ctrl-C once the second position's capture is under way."""
+
+    def __init__(self):
+        super().__init__(lambda prompt: "")
+        self.capturing = 0
+
+    def status(self, text: str) -> None:
+        super().status(text)
+        if text.startswith("Capturing"):
+            self.capturing += 1
+            if self.capturing == 6:
+                raise KeyboardInterrupt
+
+
+def test_a_run_stopped_during_a_capture_replays_to_the_same_stop_not_to_a_divergence(tmp_path):
+    original, _ = emulated_run(tmp_path / "a", seed=3, operator=_CtrlCDuringTheSecondCapture(), capture_seconds=2.0)
+    assert original.outcome is Outcome.ABORTED
+    result, recording = replay(original.run_dir / "run.mcap", "six-position", tmp_path / "b")
+    assert result.outcome is Outcome.ABORTED, result.record.error
+    assert "the recorded run was stopped here (Ctrl-C pressed)" in result.record.aborted
+    assert compare_with_recording(result.result, recording) == []
+
+
+def test_a_changed_register_sequence_in_a_stopped_run_is_still_a_divergence(tmp_path, monkeypatch):
+    """Only the recording's last few transactions after the stop are taken as the stop: a driver change earlier
+    in the stopped run is still named."""
+    from drivers import mpu9250
+
+    original, _ = emulated_run(tmp_path / "a", seed=3, operator=_CtrlCDuringTheSecondCapture(), capture_seconds=2.0)
+    real = mpu9250.MPU9250.configure
+
+    def configure_with_an_extra_write(self, config):
+        self._write(mpu9250.regs.MAP.INT_ENABLE, 0x01)
+        real(self, config)
+
+    monkeypatch.setattr(mpu9250.MPU9250, "configure", configure_with_an_extra_write)
+    result, _ = replay(original.run_dir / "run.mcap", "six-position", tmp_path / "b")
+    assert result.outcome is Outcome.ERROR
+    assert "the drivers' register sequence has changed" in result.record.error
