@@ -12,8 +12,14 @@ from bench.reports.text import format_resolved
 from bench.text_safety import plot_label
 
 
+def _signed(x: float) -> str:
+    """A component in g to 0.1 mg; one that rounds to zero is 0.0000, never -0.0000 or +0.0000."""
+    text = f"{x:+.4f}"
+    return "0.0000" if float(text) == 0 else text
+
+
 def _vector(v) -> str:
-    return "[" + ", ".join(f"{x:+.4f}" for x in v) + "]"
+    return "[" + ", ".join(_signed(x) for x in v) + "]"
 
 
 def section(result: dict[str, Any]) -> ReportSection | None:

@@ -212,3 +212,14 @@ def test_the_work_of_a_capture_grows_linearly_with_its_length(tmp_path, monkeypa
     assert totals[1] < 2.3 * totals[0], totals
     assert totals[1] < 3 * samples[1] + 6 * 60_000, (totals, samples)  # the captures, plus the stillness waits
     assert sum(joined) == 0
+
+
+def test_the_positions_table_shows_no_signed_zero():
+    """A calibrated component that rounds to zero at 0.1 mg reads 0.0000 (not -0.0000 or +0.0000)."""
+    from procedures.six_position.report import section
+
+    position = {"key": "+Z up", "seed_label": "1", "expected_g": [0, 0, 1], "raw_g": [0.01, -0.02, 1.03],
+                "calibrated_g": [-0.00001, 0.00004, 1.0], "residual_mg": 0.1, "samples": 10, "temperature_c": 25.0}
+    (table,) = section({"data": {"positions": [position]}}).tables
+    assert table.rows[0][4] == "[0.0000, 0.0000, +1.0000]"
+    assert table.rows[0][3] == "[+0.0100, -0.0200, +1.0300]"
