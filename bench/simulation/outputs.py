@@ -47,7 +47,9 @@ def write_log(result: StudyResult, path: Path, started: float, stats: dict[str, 
     metadata = {"kind": "simulation", "study": "attitude", "options": json.dumps(asdict(result.options)),
                 "sensors": json.dumps(asdict(result.suite)), "started": f"{started:.6f}"}
     clock = _FixedClock(started)  # set to each step's simulated time: the time its messages are logged at
-    log = RunLog(path, clock, metadata, topics=topics.SIMULATION_TOPICS)
+    written = tuple(t for t in topics.SIMULATION_TOPICS  # only what this study writes: no star tracker, no channel
+                    if t is not topics.SIM_STAR_TRACKER or result.measurements.star_tracker is not None)
+    log = RunLog(path, clock, metadata, topics=written)
     try:
         m = result.measurements
         t = result.t_s

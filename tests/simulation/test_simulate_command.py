@@ -185,3 +185,15 @@ def test_the_report_gives_runs_options_and_the_nees_band_line(tmp_path, capsys):
     (band,) = [line for line in page.splitlines() if "steps with the runs' mean NEES inside" in line]
     label, value = band.strip("| ").split(" | ")
     assert label.split(" inside ")[1] in terminal and value in terminal  # the line the terminal printed
+
+
+def test_a_study_without_the_star_tracker_has_no_star_tracker_channel(tmp_path, study_folder):
+    """Only the topics a study can write are channels (issue 13): the suite without a star tracker writes none."""
+    assert main(["simulate", "attitude", "--duration", "10", "--seed", "1", "--sensors", "tabletsat-no-star-tracker",
+                 "--out", str(tmp_path)]) == 0
+    (folder,) = tmp_path.iterdir()
+    with (folder / "simulation.mcap").open("rb") as fh:
+        without = {c.topic for c in make_reader(fh).get_summary().channels.values()}
+    with (study_folder / "simulation.mcap").open("rb") as fh:
+        with_tracker = {c.topic for c in make_reader(fh).get_summary().channels.values()}
+    assert "/sim/star_tracker" not in without and with_tracker - without == {"/sim/star_tracker"}
