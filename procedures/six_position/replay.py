@@ -16,17 +16,24 @@ class ReplayJig:
     emulated = False
 
     def __init__(self, states: list[dict[str, Any]]):
-        self.placed = [s.get("placed") for s in states]
+        self.states = list(states)
+        self.pose: list[float] | None = None  # body_from_lab, as the recording's jig gave it for this placement
 
     def place(self, position, prompt, operator) -> str | None:
         operator.ask(prompt)
-        return self.placed.pop(0) if self.placed else None
+        if not self.states:
+            self.pose = None
+            return None
+        state = self.states.pop(0)
+        self.pose = state.get("body_from_lab_quaternion")
+        return state.get("placed")
 
     def capture_started(self, position) -> None:
         pass
 
-    def attitude_quaternion(self) -> None:
-        return None
+    def attitude_quaternion(self) -> list[float] | None:
+        """The pose the recording logged for this placement, so the replay's log draws the unit as it stood."""
+        return self.pose
 
 
 def rebuild(recording, options: SixPositionOptions, wiring: dict[str, Any], clock) -> tuple[Any, Any]:

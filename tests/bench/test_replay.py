@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 import procedures
-from bench.log.replay import compare_with_recording, replay_setup
+from bench.log.replay import compare_with_recording, read_recording, replay_setup
 from bench.run.operator import ScriptedOperator
 from bench.run.records import Outcome
 from bench.run.runner import execute
@@ -146,3 +146,13 @@ def test_a_changed_register_sequence_in_a_stopped_run_is_still_a_divergence(tmp_
     result, _ = replay(original.run_dir / "run.mcap", "six-position", tmp_path / "b")
     assert result.outcome is Outcome.ERROR
     assert "the drivers' register sequence has changed" in result.record.error
+
+
+def test_a_six_position_replay_logs_the_poses_the_recording_gave(tmp_path):
+    """The replayed log keeps the unit's pose per placement (its Foxglove 3D view), taken from the recording."""
+    original, _ = emulated_run(tmp_path / "a", seed=4)
+    result, recording = replay(original.run_dir / "run.mcap", "six-position", tmp_path / "b")
+    again = read_recording(result.run_dir / "run.mcap")
+    poses = [s["body_from_lab_quaternion"] for s in recording.messages["/fixture/state"]]
+    assert len(poses) == 6 and all(q is not None for q in poses)
+    assert [s["body_from_lab_quaternion"] for s in again.messages["/fixture/state"]] == poses
