@@ -3,7 +3,7 @@
 A procedure module builds a list of :class:`Step`; the runner executes them
 against a :class:`~bench.run.context.RunContext`. A step function may only record
 the measurements it declared, and a recorded value outside its limits fails
-the step by itself.
+the step by itself; a step the technician chose to skip raises :class:`StepSkipped`.
 """
 
 from __future__ import annotations
@@ -31,6 +31,12 @@ class Procedure(Protocol):
     title: str
 
     def steps(self) -> list[Step]: ...
+
+
+class StepSkipped(Exception):  # noqa: N818 (a step's way to end, not an error)
+    """Raised by a step the technician chose to go on without: the step ends SKIPPED with this sentence, the
+    measurements it declared are not taken, and the run goes on. Whether a run may pass without it is the
+    procedure's to judge (a count of skipped items that its limits bound, for instance)."""
 
 
 def declared_measurements(procedure: Procedure) -> list[MeasurementSpec]:

@@ -21,7 +21,7 @@ class Outcome(StrEnum):
     FAIL = "FAIL"
     ERROR = "ERROR"
     ABORTED = "ABORTED"
-    SKIPPED = "SKIPPED"  # a step that never ran because an earlier one ended the run
+    SKIPPED = "SKIPPED"  # a step that never ran because an earlier one ended the run, or the technician skipped
 
     def __str__(self) -> str:
         return self.value

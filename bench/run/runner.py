@@ -41,7 +41,7 @@ from bench.run.advice import Advice, RunPlace
 from bench.run.clock import iso_time
 from bench.run.context import RunContext
 from bench.run.descriptor import ProcedureDescriptor
-from bench.run.procedure import Procedure, declared_measurements
+from bench.run.procedure import Procedure, StepSkipped, declared_measurements
 from bench.run.recording_bus import RecordingBus
 from bench.run.records import Outcome, RunRecord, StepRecord, decide_outcome
 from bench.run.retrying_bus import RetryingBus
@@ -249,6 +249,9 @@ def _run_step(ctx: RunContext, step, step_record: StepRecord, record: RunRecord,
         record.aborted = reason
         _end_step(ctx, step_record, Outcome.ABORTED, f"aborted: {reason}")
         return False
+    except StepSkipped as exc:  # at the technician's choice: the run goes on without this step's measurements
+        _end_step(ctx, step_record, Outcome.SKIPPED, str(exc))
+        return True
     except Exception as exc:
         message = describe_failure(exc, step.title)
         if not isinstance(exc, (BenchError, I2CError, DeviceIdentityError)) and not _disk_error(exc):

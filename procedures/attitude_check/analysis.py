@@ -68,19 +68,21 @@ def solve_pose(sun: SunEstimate, field_uT: np.ndarray, lamp_fixture: np.ndarray,
     return PoseSolution(solution.quaternion, solution.covariance, float(solution.loss), error)
 
 
-def pose_set_values(errors_deg: Sequence[float], magnitude_errors_pct: Sequence[float]) -> dict[str, float]:
-    """The poses together: RMS error over the solved ones (NaN: undetermined), how many were not, and the
-    largest |field magnitude error|."""
+def pose_set_values(errors_deg: Sequence[float], magnitude_errors_pct: Sequence[float],
+                    skipped: int = 0) -> dict[str, float]:
+    """The poses together: RMS error over the solved ones (NaN: undetermined), how many were not (a pose the
+    technician skipped is not determined either: ``skipped`` of them), and the largest |field magnitude
+    error|."""
     solved = [e for e in errors_deg if not np.isnan(e)]
     return {"attitude.rms_error_deg": float(np.sqrt(np.mean(np.square(solved)))) if solved else float("nan"),
-            "attitude.poses_undetermined": float(len(errors_deg) - len(solved)),
+            "attitude.poses_undetermined": float(len(errors_deg) - len(solved) + skipped),
             "attitude.field_magnitude_error_pct": (max(abs(m) for m in magnitude_errors_pct)
                                                    if magnitude_errors_pct else float("nan"))}
 
 
 def reanalyse(messages: dict[str, list[dict[str, Any]]], path: Path) -> dict[str, float]:
     """Each pose from the readings logged after the previous pose's estimate (its light readings, its last
-    magnetometer samples), solved as the run did."""
+    magnetometer samples), solved as the run did; a skipped pose has neither (nor an entry in ``poses``)."""
     data = messages["/result"][-1]["data"]
     settings = data["settings"]
     faces = logged_faces(data)
@@ -111,5 +113,5 @@ def reanalyse(messages: dict[str, list[dict[str, Any]]], path: Path) -> dict[str
                             settings["dark_readings"], settings["threshold_sigma"], geometry, distance_m).estimate
         errors.append(solve_pose(sun, field, lamp, lab, sigmas, np.asarray(pose["body_from_fixture"])).error_deg)
         values[f"attitude.error_deg.{pose['name']}"] = errors[-1]
-    values.update(pose_set_values(errors, magnitudes))
+    values.update(pose_set_values(errors, magnitudes, len(data.get("poses_skipped", []))))
     return values

@@ -41,7 +41,7 @@ from bench.log.schema import ATTITUDE_ESTIMATE
 from bench.run.advice import Advice, RunPlace
 from bench.run.context import LoggingOperator, RunContext
 from bench.run.operator import Prompt
-from bench.run.procedure import Step
+from bench.run.procedure import Step, StepSkipped
 from bench.run.records import MeasurementSpec
 from drivers.i2c import I2CError, link_fault, link_name
 from drivers.mpu9250 import ImuConfig
@@ -50,7 +50,8 @@ from fixtures.light_panel import PanelLamp
 from procedures.attitude_check.advice import attitude_advice
 from procedures.attitude_check.analysis import field_body, field_magnitude_error_pct, pose_set_values, solve_pose
 from procedures.attitude_check.field_samples import samples_from_fifo, take_sample, too_few
-from procedures.attitude_check.prompts import placement_prompt
+from procedures.attitude_check.pose_result import PoseResult
+from procedures.attitude_check.prompts import go_on_prompt, placement_prompt
 from procedures.imu_stream import ImuStream, wait_until_still
 from procedures.sun_vector.procedure import SunVectorTest
 
@@ -73,42 +74,6 @@ class Settings:
     still_timeout_s: float = 60.0
     max_placements: int = 5
     imu: ImuConfig = field(default_factory=lambda: ImuConfig(sample_rate_divider=4))  # 200 Hz shows stillness
-
-
-@dataclass
-class PoseResult:
-    pose: Pose
-    attempts: int = 0
-    tilt_deg: float | None = None
-    sun_body: np.ndarray | None = None
-    sun_error_deg: float | None = None
-    faces_used: list[str] = field(default_factory=list)
-    field_raw_uT: np.ndarray | None = None
-    field_body_uT: np.ndarray | None = None
-    field_error_deg: float | None = None
-    field_magnitude_error_pct: float | None = None
-    estimate: np.ndarray | None = None  # quaternion
-    error_deg: float | None = None
-    three_sigma_deg: float | None = None
-    covariance_rad2: np.ndarray | None = None  # of the attitude error, body frame, from the QUEST weights
-    loss: float | None = None
-    reason: str = ""
-
-    def as_dict(self) -> dict:
-        def vec(v):
-            return None if v is None else np.asarray(v, float).tolist()
-
-        return {"name": self.pose.name, "description": self.pose.description,
-                "body_from_fixture": self.pose.body_from_fixture.tolist(),
-                "truth_quaternion": rotations.matrix_to_quaternion(self.pose.body_from_fixture).tolist(),
-                "estimate_quaternion": vec(self.estimate), "error_deg": self.error_deg,
-                "three_sigma_deg": self.three_sigma_deg, "loss": self.loss, "attempts": self.attempts,
-                "tilt_deg": self.tilt_deg, "sun_body": vec(self.sun_body), "sun_error_deg": self.sun_error_deg,
-                "faces_used": self.faces_used, "field_raw_uT": vec(self.field_raw_uT),
-                "field_body_uT": vec(self.field_body_uT), "field_error_deg": self.field_error_deg,
-                "field_magnitude_error_pct": self.field_magnitude_error_pct, "reason": self.reason}
-
-
 
 
 class AttitudeCheck:
@@ -139,7 +104,9 @@ class AttitudeCheck:
         self.imu: Imu | None = None
         self.stream: ImuStream | None = None
         self.mag: Magnetometer | None = None
-        self.results: list[PoseResult] = []
+        self.results: list[PoseResult] = []  # the poses measured, and the one being measured
+        self.measured: list[str] = []  # the poses whose estimate is logged
+        self.skipped: list[str] = []  # poses the technician chose to go on without
 
     def steps(self) -> list[Step]:
         light_steps = self.light.steps()
@@ -157,7 +124,8 @@ class AttitudeCheck:
         steps.append(Step("judge", "Judge the poses together", self.judge, (
             MeasurementSpec("attitude.rms_error_deg", "deg", "RMS attitude error over the poses solved"),
             MeasurementSpec("attitude.poses_undetermined", "count",
-                            "poses where the sun vector or the attitude could not be determined"),
+                            "poses where the sun vector or the attitude could not be determined, or that were "
+                            "skipped"),
             MeasurementSpec("attitude.field_magnitude_error_pct", "%",
                             "largest |(|B measured| − |B lab|)| / |B lab| over the poses (a sign of "
                             "uncorrected hard iron)"))))
@@ -202,28 +170,63 @@ class AttitudeCheck:
         return placement_prompt(pose, number, self.poses, attempt, self.settings.max_placements, ctx.emulated)
 
     def _place(self, ctx: RunContext, pose: Pose, number: int, result: PoseResult) -> None:
+        """Set the unit in ``pose``; after the configured number of wrong placements the technician chooses to
+        try again, to skip the pose (the others are still measured and judged) or to end the run (ERROR, as a
+        fixture that cannot be set right is; the poses measured stay in the log and the result)."""
+        while True:
+            for _ in range(self.settings.max_placements):
+                result.attempts += 1
+                if self._place_once(ctx, pose, number, result):
+                    return
+            choice = ctx.ask(go_on_prompt(pose, result.attempts, self._done_text()))
+            if choice == "skip":
+                self._skip(ctx, pose, result)
+            if choice == "end":
+                raise HardwareError(f"the unit was not found in pose {pose.name} after {result.attempts} "
+                                    f"placements ({self._done_text()}): check the fixture and the axis markings "
+                                    "on the unit")
+
+    def _place_once(self, ctx: RunContext, pose: Pose, number: int, result: PoseResult) -> bool:
+        """One placement: True when the accelerometer finds the pose's side up."""
         s = self.settings
-        operator = LoggingOperator(ctx)
-        for attempt in range(1, s.max_placements + 1):
-            result.attempts = attempt
-            placed = ctx.fixture.place(pose, self._prompt(ctx, pose, number, attempt), operator)
-            ctx.fixture_state(pose.name, attempt, placed)
-            self.stream.start()
-            try:
-                mean_g = wait_until_still(ctx, self.stream, pose.name, s.stillness_window_s, s.stillness,
-                                          s.still_timeout_s)
-            finally:
-                self.stream.stop()
-            tilt = angle_deg(mean_g, pose.up_body)
-            result.tilt_deg = tilt
-            if tilt <= s.tilt_tolerance_deg:
-                ctx.event("pose_ok", f"Pose {pose.name}: the up axis is where it should be (off by {tilt:.1f}°).",
-                          show=False, pose=pose.name, tilt_deg=tilt)
-                return
-            ctx.event("wrong_pose", f"The unit's up direction is {tilt:.0f}° away from pose {pose.name}'s: set it "
-                      f"down {pose.description}.", level="warning", pose=pose.name, tilt_deg=tilt)
-        raise HardwareError(f"the unit was not found in pose {pose.name} after {s.max_placements} placements: "
-                            "check the fixture and the axis markings on the unit")
+        placed = ctx.fixture.place(pose, self._prompt(ctx, pose, number, result.attempts), LoggingOperator(ctx))
+        ctx.fixture_state(pose.name, result.attempts, placed)
+        self.stream.start()
+        try:
+            mean_g = wait_until_still(ctx, self.stream, pose.name, s.stillness_window_s, s.stillness,
+                                      s.still_timeout_s)
+        finally:
+            self.stream.stop()
+        tilt = angle_deg(mean_g, pose.up_body)
+        result.tilt_deg = tilt
+        if tilt <= s.tilt_tolerance_deg:
+            ctx.event("pose_ok", f"Pose {pose.name}: the up axis is where it should be (off by {tilt:.1f}°).",
+                      show=False, pose=pose.name, tilt_deg=tilt)
+            return True
+        ctx.event("wrong_pose", f"The unit's up direction is {tilt:.0f}° away from pose {pose.name}'s: set it "
+                  f"down {pose.description}.", level="warning", pose=pose.name, tilt_deg=tilt)
+        return False
+
+    def _skip(self, ctx: RunContext, pose: Pose, result: PoseResult) -> None:
+        """Go on without ``pose``: it counts as undetermined when the poses are judged, and its step is SKIPPED."""
+        self.results.remove(result)
+        self.skipped.append(pose.name)
+        self._note_done(ctx)
+        message = (f"Pose {pose.name} skipped at the technician's choice after {result.attempts} placements; it "
+                   "counts as undetermined when the poses are judged.")
+        ctx.event("pose_skipped", message, level="warning", pose=pose.name, placements=result.attempts)
+        raise StepSkipped(message)
+
+    def _done_text(self) -> str:
+        return "poses measured: " + (", ".join(self.measured) if self.measured else "none") + (
+            "; skipped: " + ", ".join(self.skipped) if self.skipped else "")
+
+    def _note_done(self, ctx: RunContext) -> None:
+        """Which poses are measured and which skipped, in the result from the first one on: an ERROR or ABORTED
+        run's report says which are done (their readings are in the log)."""
+        ctx.record.data["poses_done"] = list(self.measured)
+        if self.skipped:
+            ctx.record.data["poses_skipped"] = list(self.skipped)
 
     def _read_field(self, ctx: RunContext, pose: str = "") -> np.ndarray:
         """The configured number of AK8963 samples (µT, body frame, (n, 3)), uncorrected.
@@ -325,20 +328,23 @@ class AttitudeCheck:
                       f"{result.sun_error_deg:.2f}°, field {result.field_error_deg:.2f}° off).",
                       pose=pose.name, error_deg=result.error_deg)
         ctx.measure(f"attitude.error_deg.{pose.name}", float("nan") if result.error_deg is None else result.error_deg)
+        self.measured.append(pose.name)
+        self._note_done(ctx)
 
     # -- last step -------------------------------------------------------------------
     def judge(self, ctx: RunContext) -> None:
         errors = [r.error_deg for r in self.results if r.error_deg is not None]
         values = pose_set_values([float("nan") if r.error_deg is None else r.error_deg for r in self.results],
                                  [r.field_magnitude_error_pct for r in self.results
-                                  if r.field_magnitude_error_pct is not None])
+                                  if r.field_magnitude_error_pct is not None], len(self.skipped))
         for name, value in values.items():
             ctx.measure(name, value)
         rms = values["attitude.rms_error_deg"]
         cal = self.magnetometer_calibration
         lamp = self.light.lamps[self.lamp]
         ctx.record.data.update({
-            "poses": [r.as_dict() for r in self.results],
+            "poses": [r.as_dict() for r in self.results], "poses_done": list(self.measured),
+            "poses_skipped": list(self.skipped),
             "lamp": self._lamp_data(ctx, lamp),
             "lab_field_fixture_uT": self.lab_field_fixture_uT.tolist(), "lab_field_source": self.lab_field_source,
             "magnetometer_calibration": cal.as_dict() if cal else None,
