@@ -125,6 +125,7 @@ def _prepare_run(args, console: Console, descriptor):
     """(RunSetup, bench) from the command line, after checking it."""
     # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.config.station import profile_file
+    from bench.run.advice import run_options
     from bench.run.session import emulated_setup, station_limits, station_setup
     from fixtures import DEFAULT_PROFILE
     from fixtures.profile import load_profile
@@ -146,6 +147,7 @@ def _prepare_run(args, console: Console, descriptor):
                                       **common)
     else:
         setup, bench = emulated_setup(descriptor, profile, args.out, **common)
+    setup.where = run_options(emulate=args.emulate, station=args.station, profile=args.profile, serial=serial)
     return setup, bench
 
 

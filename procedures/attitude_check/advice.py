@@ -2,23 +2,27 @@
 
 Out of the box a unit has no magnetometer calibration, its hard iron is judged
 as measured, and the check fails on several measurements at once: the cause is
-that, not nine separate faults. A run with ``--calibrate-magnetometer`` has two
-verdicts: the calibration it wrote (and how well the fit agrees with the lab's
-field) and the unit as measured, uncalibrated.
+that, not nine separate faults. A pose the technician skipped fails the run as
+undetermined: the cause says so, and the next command runs the check again.
+A run with ``--calibrate-magnetometer`` has two verdicts: the calibration it
+wrote (and how well the fit agrees with the lab's field) and the unit as
+measured, uncalibrated.
 """
 
 from __future__ import annotations
 
-import shlex
+from pathlib import Path
 from typing import Any
 
-from bench.run.advice import Advice, RunPlace
+from bench.run.advice import Advice, RunPlace, shell_word
 
 PROCEDURE = "attitude-check"
 
 
-def attitude_advice(result: dict[str, Any], place: RunPlace, calibrated: bool, calibrating: bool) -> Advice | None:
-    """``calibrated``: the run used a magnetometer calibration; ``calibrating``: it was asked to fit one."""
+def attitude_advice(result: dict[str, Any], place: RunPlace, calibrated: bool, calibrating: bool,
+                    calibration_files: tuple[Path, ...] = ()) -> Advice | None:
+    """``calibrated``: the run used a magnetometer calibration; ``calibrating``: it was asked to fit one;
+    ``calibration_files``: the --calibration files it was given (a run again gives them again)."""
     written = (result.get("calibration") or {}).get("magnetometer_fit")
     failed = result["outcome"] == "FAIL"
     if written is not None:
@@ -26,7 +30,7 @@ def attitude_advice(result: dict[str, Any], place: RunPlace, calibrated: bool, c
         return Advice(
             cause=("the unit was judged with its magnetometer as measured, before the calibration this run wrote"
                    if failed else ""),
-            next_command=place.command(PROCEDURE, "--calibration", shlex.quote(str(path))),
+            next_command=place.command(PROCEDURE, "--calibration", shell_word(str(path))),
             calibration=(f"magnetometer calibration written to {path}: hard iron "
                          f"{_vector(written['hard_iron_uT'])} µT from {written['readings']} poses, |B| "
                          f"{written['radius_uT']:.2f} µT against the lab's {written['lab_field_magnitude_uT']:.2f} "
@@ -42,7 +46,17 @@ def attitude_advice(result: dict[str, Any], place: RunPlace, calibrated: bool, c
                             "and all",
                       next_command=place.command(PROCEDURE, "--calibrate-magnetometer"),
                       then_command=place.command(PROCEDURE, "--calibration", place.later_file("calibration.json")))
+    skipped = (result.get("data") or {}).get("poses_skipped") or []
+    if failed and skipped:
+        again = [word for path in calibration_files for word in ("--calibration", shell_word(str(path)))]
+        return Advice(cause=f"{_names(skipped)} skipped at the technician's choice, and a skipped pose counts as "
+                            "undetermined: the unit is passed on all its poses only",
+                      next_command=place.command(PROCEDURE, *again))
     return None
+
+
+def _names(poses: list[str]) -> str:
+    return ("pose " if len(poses) == 1 else "poses ") + ", ".join(poses) + (" was" if len(poses) == 1 else " were")
 
 
 def _vector(values) -> str:

@@ -46,5 +46,5 @@ def build(options: AttitudeCheckOptions, wiring, bench) -> tuple[Any, Any]:
                               wiring.imu_address, cal.faces, cal.magnetometer,
                               calibrate_magnetometer=options.calibrate_magnetometer, imu_part=wiring.imu_part,
                               magnetometer_part=wiring.magnetometer_part,
-                              magnetometer_path=wiring.magnetometer_path)
+                              magnetometer_path=wiring.magnetometer_path, calibration_files=options.calibration)
     return procedure, fixture

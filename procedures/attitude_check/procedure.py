@@ -18,11 +18,11 @@ its samples come in the IMU's FIFO frames, on the IMU's clock (``field_samples``
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from bench.analysis import rotations
-from bench.analysis.magnetometer import HardIronFitError, fit_hard_iron
 from bench.analysis.repeats import outliers
 from bench.analysis.stillness import StillnessThresholds
 from bench.analysis.sun_vector import angle_deg
@@ -50,6 +50,7 @@ from fixtures.light_panel import PanelLamp
 from procedures.attitude_check.advice import attitude_advice
 from procedures.attitude_check.analysis import field_body, field_magnitude_error_pct, pose_set_values, solve_pose
 from procedures.attitude_check.field_samples import samples_from_fifo, take_sample, too_few
+from procedures.attitude_check.hard_iron import fit_hard_iron_to_poses
 from procedures.attitude_check.pose_result import PoseResult
 from procedures.attitude_check.prompts import go_on_prompt, placement_prompt
 from procedures.imu_stream import ImuStream, wait_until_still
@@ -59,7 +60,6 @@ MAG_PERIOD_S = 0.01  # continuous mode 2: a sample every 10 ms
 MAG_RETAKES = 2  # sets of magnetometer samples taken again when one disagrees with the rest
 MAG_LEVEL_FRACTION = 0.02  # of the field, for a unit that settles slowly on its pose
 MAG_FLOOR_UT = 2.0  # a few quantisation steps (0.15 µT each) beyond the noise
-MAX_FIT_FIELD_ERROR = 0.10  # a hard-iron fit whose sphere's radius is further than this from |B_lab| is refused
 
 
 @dataclass
@@ -86,7 +86,7 @@ class AttitudeCheck:
                  magnetometer: MagnetometerCalibration | None = None, settings: Settings | None = None,
                  calibrate_magnetometer: bool = False, imu_part: str = DEFAULT_IMU_PART,
                  magnetometer_part: str = DEFAULT_MAGNETOMETER_PART,
-                 magnetometer_path: str = DEFAULT_MAGNETOMETER_PATH):
+                 magnetometer_path: str = DEFAULT_MAGNETOMETER_PATH, calibration_files: tuple[Path, ...] = ()):
         self.light = SunVectorTest(faces, lamps, mux_address, responsivities)
         self.light.setup_text = ("Mount the unit on the light-panel fixture in its reference orientation, close the "
                                  "panel's cover so no room light reaches the faces, and press Enter. You will be "
@@ -100,6 +100,7 @@ class AttitudeCheck:
         self.mag_in_fifo = False  # its samples come in the IMU's FIFO frames (through the I2C master)
         self.magnetometer_calibration = magnetometer
         self.calibrate_magnetometer = calibrate_magnetometer
+        self.calibration_files = calibration_files  # as given (--calibration), for the next command to repeat
         self.settings = settings or Settings()
         self.imu: Imu | None = None
         self.stream: ImuStream | None = None
@@ -359,40 +360,13 @@ class AttitudeCheck:
                          "threshold_sigma": self.light.settings.threshold_sigma},
         })
         if self.calibrate_magnetometer:
-            self._fit_hard_iron(ctx)
-
-    def _fit_hard_iron(self, ctx: RunContext) -> None:
-        """Fit the hard iron to the raw fields of every pose (a sphere fit: the poses' truth is not used) and
-        write it to calibration.json for the next run; this run stays judged as measured."""
-        raw = [r.field_raw_uT for r in self.results if r.field_raw_uT is not None]
-        try:
-            fit = fit_hard_iron(raw)
-        except HardIronFitError as exc:
-            ctx.event("magnetometer_not_calibrated", f"No magnetometer calibration written: {exc}.", level="warning")
-            return
-        lab = float(np.linalg.norm(self.lab_field_fixture_uT))
-        if abs(fit.radius_uT / lab - 1) > MAX_FIT_FIELD_ERROR:
-            ctx.event("magnetometer_not_calibrated", f"No magnetometer calibration written: the fit implies a field "
-                      f"of {fit.radius_uT:.1f} µT where the lab's is {lab:.1f} µT, so the readings do not pin the "
-                      "hard iron down (or the field is not the surveyed one).", level="warning",
-                      radius_uT=fit.radius_uT, lab_field_magnitude_uT=lab)
-            return
-        summary = {"hard_iron_uT": fit.hard_iron_uT.tolist(), "radius_uT": fit.radius_uT,
-                   "lab_field_magnitude_uT": lab, "rms_residual_uT": fit.rms_residual_uT, "readings": fit.readings,
-                   "condition": fit.condition}
-        ctx.record.calibration = {
-            "magnetometer": {"hard_iron_uT": fit.hard_iron_uT.tolist(), "soft_iron": np.eye(3).tolist(),
-                             "model": "B = soft_iron⁻¹ · (m − hard_iron_uT), accelerometer frame, µT"},
-            "magnetometer_fit": summary}
-        ctx.record.data["magnetometer_fit"] = summary
-        ctx.event("magnetometer_calibrated", f"Hard iron fitted from {fit.readings} poses: "
-                  f"{np.round(fit.hard_iron_uT, 2).tolist()} µT (|B| {fit.radius_uT:.2f} µT against the lab's "
-                  f"{lab:.2f}, residual {fit.rms_residual_uT:.2f} µT rms); written to calibration.json.",
-                  **summary)
+            fit_hard_iron_to_poses(ctx, [r.field_raw_uT for r in self.results if r.field_raw_uT is not None],
+                                   self.lab_field_fixture_uT)
 
     def advice(self, result: dict, place: RunPlace) -> Advice | None:
         """The cause of a failure and the next command (an uncalibrated magnetometer), or a calibration's verdict."""
-        return attitude_advice(result, place, self.magnetometer_calibration is not None, self.calibrate_magnetometer)
+        return attitude_advice(result, place, self.magnetometer_calibration is not None, self.calibrate_magnetometer,
+                               self.calibration_files)
 
     def cleanup(self, ctx: RunContext) -> None:
         if ctx.fixture.lit is not None:

@@ -8,10 +8,9 @@ responsivities is pointed at the face calibration.
 
 from __future__ import annotations
 
-import shlex
 from typing import Any
 
-from bench.run.advice import Advice, RunPlace
+from bench.run.advice import Advice, RunPlace, shell_word
 
 PROCEDURE = "sun-vector"
 
@@ -29,7 +28,7 @@ def sun_vector_advice(result: dict[str, Any], place: RunPlace, nominal: bool, ca
         return Advice(
             cause=("the unit was judged with the responsivities it started with, before the calibration this run "
                    "wrote" if failed else ""),
-            next_command=place.command(PROCEDURE, "--calibration", shlex.quote(str(path))),
+            next_command=place.command(PROCEDURE, "--calibration", shell_word(str(path))),
             calibration=(f"face calibration written to {path}: {len(written)} of {faces or len(written)} faces "
                          f"fitted{quality}"))
     if calibrating:

@@ -120,3 +120,11 @@ def test_an_unreadable_choice_is_refused_and_asked_again(tmp_path):
     assert result.outcome is Outcome.ERROR
     assert [t for level, t in operator.messages if level == "refused"] == [
         "The bench cannot read 'maybe' here: type retry, skip or end (Enter ends the run), or abort."]
+
+
+def test_a_fail_on_a_skipped_pose_names_the_cause_and_runs_the_check_again(skipped):
+    result, _ = skipped
+    assert result.advice.cause == (f"pose {POSES[1]} was skipped at the technician's choice, and a skipped pose "
+                                   "counts as undetermined: the unit is passed on all its poses only")
+    calibration = result.run_dir.parent.parent / "mag.json"
+    assert result.advice.next_command == f"bench run attitude-check --emulate --calibration {calibration}"
