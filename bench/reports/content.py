@@ -2,7 +2,9 @@
 
 The run's reason to stop (its error or abort) is said once, in the outcome sentence at the top: the step
 that ended the run points to it instead of repeating it, and a warning that only restates it is left out.
-A run that ended early still shows the measurements it took and which steps were done.
+A run that ended early still shows the measurements it took and which steps were done, and which of the
+procedure's items (positions, poses...) were done or skipped: a procedure that takes items in turn keeps
+``data.<items>_done`` and ``data.<items>_skipped`` (lists of their names) in its result from the first one on.
 """
 
 from __future__ import annotations
@@ -59,6 +61,39 @@ def steps_done_sentence(result: dict[str, Any]) -> str | None:
     if taken:
         return sentence + f"; the {taken} measurement{'s' if taken != 1 else ''} taken until then are below."
     return sentence + "; no measurement had been taken yet."
+
+
+DONE, SKIPPED = "_done", "_skipped"
+
+
+def _names(value: Any) -> list[str] | None:
+    """A list of item names from the result (which may come from a damaged log): None unless it is a list."""
+    return [str(v) for v in value] if isinstance(value, list) else None
+
+
+def items_sentences(result: dict[str, Any]) -> list[str]:
+    """Which items were done and which skipped: both for a run that ended early (what was done is in its log),
+    the skipped ones for a run that went to its end; one sentence per kind of item, in the result's order."""
+    data = result.get("data")
+    if not isinstance(data, dict):
+        return []
+    early = result["outcome"] in ("ERROR", "ABORTED")
+    kinds = dict.fromkeys(key.removesuffix(DONE).removesuffix(SKIPPED) for key in data
+                          if isinstance(key, str) and key.endswith((DONE, SKIPPED)) and _names(data[key]) is not None)
+    sentences = []
+    for kind in kinds:
+        label = kind.replace("_", " ")
+        done, skipped = _names(data.get(kind + DONE)), _names(data.get(kind + SKIPPED)) or []
+        parts = []
+        if early and done is not None:
+            parts.append(f"{label.capitalize()} done before the run ended: {', '.join(done) or 'none'}"
+                         + (" (their data are in the log)" if done else ""))
+        if skipped:
+            parts.append(f"{label} skipped: {', '.join(skipped)}" if parts else
+                         f"{label.capitalize()} skipped: {', '.join(skipped)}")
+        if parts:
+            sentences.append("; ".join(parts) + ".")
+    return sentences
 
 
 def report_warnings(result: dict[str, Any]) -> list[str]:

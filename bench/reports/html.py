@@ -7,6 +7,7 @@ from typing import Any
 
 from bench.reports.content import (
     NO_MEASUREMENT,
+    items_sentences,
     measurement_table,
     report_warnings,
     run_facts,
@@ -53,6 +54,7 @@ def html_report(result: dict[str, Any], section: ReportSection | None) -> str:
     done = steps_done_sentence(result)
     if done is not None:
         parts.append(f"<p>{html_safe(done)}</p>")
+    parts += [f"<p>{html_safe(sentence)}</p>" for sentence in items_sentences(result)]
     parts.append(_table(measurement_table(result), "outcome") if result["measurements"]
                  else f"<h3>Measurements</h3><p>{html_safe(NO_MEASUREMENT)}</p>")
     if section is not None:

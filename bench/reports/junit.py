@@ -9,8 +9,9 @@ defines it) and to Jenkins' (the xunit plugin's junit-10.xsd), which accepts a s
   ``system-out`` (every measurement as a line) and ``system-err`` (why the run stopped, if it did), which
   the strict schema requires there and nowhere else;
 - the step that ended an ERROR or ABORTED run is an ``error`` case with its step's time; the steps that
-  never ran after it are ``skipped`` cases (the one element outside the strict schema's definition: a
-  PASS or FAIL run has none, so its file is valid against the strict schema as it is).
+  never ran after it are ``skipped`` cases, and so is a step the technician chose to skip (the one
+  element outside the strict schema's definition: a PASS or FAIL run with no skipped step has none, so its
+  file is valid against the strict schema as it is).
 """
 
 from __future__ import annotations
@@ -75,10 +76,21 @@ def _measurement_cases(suite: ET.Element, result: dict[str, Any]) -> None:
                      m.get("description") or "")
 
 
+def _skipped_cases(suite: ET.Element, result: dict[str, Any]) -> int:
+    """A skipped case per SKIPPED step, with its step's sentence (the technician chose to skip it) or that an
+    earlier step ended the run; how many."""
+    skipped = [s for s in result["steps"] if s["outcome"] == "SKIPPED"]
+    for s in skipped:
+        case = _element(suite, "testcase", {"classname": f"{result['procedure']}.{s['name']}",
+                                            "name": s["title"] or s["name"], "time": _seconds(0)})
+        _element(case, "skipped", {"message": s.get("message") or SKIPPED_MESSAGE})
+    return len(skipped)
+
+
 def _step_cases(suite: ET.Element, result: dict[str, Any]) -> tuple[int, int]:
-    """For a run that ended early: the error case and the skipped cases; (errors, skipped)."""
+    """The error case of a run that ended early, and the skipped cases; (errors, skipped)."""
     if result["outcome"] not in ("ERROR", "ABORTED"):
-        return 0, 0
+        return 0, _skipped_cases(suite, result)
     reason = result.get("error") or result.get("aborted") or result["outcome"]
     ended = next((s for s in result["steps"] if s["outcome"] in ("ERROR", "ABORTED")), None)
     if ended is None:  # the run broke between or after its steps (the log, the disk, no measurement)
@@ -88,12 +100,7 @@ def _step_cases(suite: ET.Element, result: dict[str, Any]) -> tuple[int, int]:
             _step_seconds(ended)
     case = _element(suite, "testcase", {"classname": classname, "name": name, "time": _seconds(seconds)})
     _element(case, "error", {"message": reason, "type": result["outcome"]}, reason)
-    skipped = [s for s in result["steps"] if s["outcome"] == "SKIPPED"]
-    for s in skipped:
-        case = _element(suite, "testcase", {"classname": f"{result['procedure']}.{s['name']}",
-                                            "name": s["title"] or s["name"], "time": _seconds(0)})
-        _element(case, "skipped", {"message": SKIPPED_MESSAGE})
-    return 1, len(skipped)
+    return 1, _skipped_cases(suite, result)
 
 
 def junit_xml(result: dict[str, Any]) -> str:

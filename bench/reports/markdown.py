@@ -10,6 +10,7 @@ from typing import Any
 
 from bench.reports.content import (
     NO_MEASUREMENT,
+    items_sentences,
     measurement_table,
     report_warnings,
     run_facts,
@@ -56,6 +57,8 @@ def markdown_report(result: dict[str, Any], section: ReportSection | None,
     done = steps_done_sentence(result)
     if done is not None:
         lines += [md(done), ""]
+    for sentence in items_sentences(result):
+        lines += [md(sentence), ""]
     lines += ["## Results", ""]
     lines += _table(measurement_table(result)) if result["measurements"] else [NO_MEASUREMENT, ""]
     if section is not None:

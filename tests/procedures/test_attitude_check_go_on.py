@@ -7,6 +7,7 @@ was, naming the poses measured; abort is ABORTED. The poses measured stay in the
 """
 
 import json
+import xml.etree.ElementTree as ET
 
 import pytest
 from mcap.reader import make_reader
@@ -128,3 +129,10 @@ def test_a_fail_on_a_skipped_pose_names_the_cause_and_runs_the_check_again(skipp
                                    "counts as undetermined: the unit is passed on all its poses only")
     calibration = result.run_dir.parent.parent / "mag.json"
     assert result.advice.next_command == f"bench run attitude-check --emulate --calibration {calibration}"
+
+
+def test_the_skipped_pose_is_a_skipped_junit_case_with_its_reason(skipped):
+    suite = ET.fromstring((skipped[0].run_dir / "junit.xml").read_text())
+    cases = [c for c in suite.iter("testcase") if c.find("skipped") is not None]
+    assert [c.get("classname") for c in cases] == ["attitude-check.pose_2"] and suite.get("skipped") == "1"
+    assert "skipped at the technician's choice" in cases[0].find("skipped").get("message")
