@@ -14,6 +14,7 @@ from mcap.reader import make_reader
 
 import procedures
 from bench.log.reanalysis import reanalyze
+from bench.log.replay import compare_with_recording, replay_setup
 from bench.run.operator import ScriptedOperator
 from bench.run.records import Outcome
 from bench.run.runner import execute
@@ -136,3 +137,10 @@ def test_the_skipped_pose_is_a_skipped_junit_case_with_its_reason(skipped):
     cases = [c for c in suite.iter("testcase") if c.find("skipped") is not None]
     assert [c.get("classname") for c in cases] == ["attitude-check.pose_2"] and suite.get("skipped") == "1"
     assert "skipped at the technician's choice" in cases[0].find("skipped").get("message")
+
+
+def test_a_run_with_a_skipped_pose_replays_to_the_same_measurements(skipped, tmp_path):
+    setup, recording = replay_setup(skipped[0].run_dir / "run.mcap", procedures.get("attitude-check"), tmp_path, None)
+    again = execute(setup)
+    assert compare_with_recording(again.result, recording) == [] and again.outcome is Outcome.FAIL
+    assert again.record.data["poses_skipped"] == [POSES[1]]
