@@ -281,6 +281,7 @@ class AttitudeCheck:
 
     def measure_pose(self, ctx: RunContext, pose: Pose, number: int) -> None:
         s = self.settings
+        self._note_done(ctx)  # from the first pose on: a run that ends in it says none was measured
         result = PoseResult(pose)
         self.results.append(result)
         self._place(ctx, pose, number, result)

@@ -144,3 +144,12 @@ def test_a_run_with_a_skipped_pose_replays_to_the_same_measurements(skipped, tmp
     again = execute(setup)
     assert compare_with_recording(again.result, recording) == [] and again.outcome is Outcome.FAIL
     assert again.record.data["poses_skipped"] == [POSES[1]]
+
+
+def test_a_run_that_ends_in_the_first_pose_says_no_pose_was_measured(tmp_path):
+    operator = ScriptedOperator(["", *[WRONG.replace("tip-x-90", "tip-y-90")] * 5, "end"])  # the reference pose
+    setup, _ = emulated_setup(procedures.get("attitude-check"), PROFILE, tmp_path, seed=3, operator=operator)
+    result = execute(setup)
+    assert result.outcome is Outcome.ERROR and "(poses measured: none)" in result.record.error
+    assert result.record.data["poses_done"] == []
+    assert "Poses done before the run ended: none." in (result.run_dir / "report.html").read_text()
