@@ -19,6 +19,7 @@ POSE_RESULT = s.obj({"name": s.NAME, "body_from_fixture": s.ROTATION, "error_deg
 RESULT_DATA = s.obj({
     "faces": s.listing(RESULT_FACE, s.MAX_FACES, 1),
     "poses": s.listing(POSE_RESULT, 1000),
+    "poses_done": s.listing(s.NAME, 1000), "poses_skipped": s.listing(s.NAME, 1000),  # names; older logs have none
     "lamp": s.obj({"index": s.integer(0, s.MAX_LAMPS - 1), "direction_fixture": s.UNIT_VECTOR},
                   ["index", "direction_fixture"]),
     "lab_field_fixture_uT": s.FIELD_UT, "lab_field_source": s.text(1000),

@@ -13,8 +13,10 @@ import pytest
 from mcap.reader import make_reader
 
 import procedures
+from bench.errors import LogError
 from bench.log.reanalysis import reanalyze
 from bench.log.replay import compare_with_recording, replay_setup
+from bench.log.values import validate_result_document
 from bench.run.operator import ScriptedOperator
 from bench.run.records import Outcome
 from bench.run.runner import execute
@@ -153,3 +155,11 @@ def test_a_run_that_ends_in_the_first_pose_says_no_pose_was_measured(tmp_path):
     assert result.outcome is Outcome.ERROR and "(poses measured: none)" in result.record.error
     assert result.record.data["poses_done"] == []
     assert "Poses done before the run ended: none." in (result.run_dir / "report.html").read_text()
+
+
+def test_a_hostile_poses_skipped_in_a_log_is_one_sentence_naming_the_field(skipped):
+    doc = json.loads((skipped[0].run_dir / "result.json").read_text())
+    validate_result_document(doc, "result.json", procedures.get("attitude-check"))
+    doc["data"]["poses_skipped"] = 3
+    with pytest.raises(LogError, match="poses_skipped"):
+        validate_result_document(doc, "result.json", procedures.get("attitude-check"))
