@@ -61,8 +61,7 @@ def placement_prompt(pose: Pose, number: int, poses: tuple[Pose, ...], attempt: 
 def go_on_prompt(pose: Pose, placements: int, done: str) -> Prompt:
     """After ``placements`` wrong ones: try five more, go on without this pose, or end the run (Enter)."""
     text = (f"The unit was not found in pose {pose.name} after {placements} placements ({done}). Type retry to "
-            "try this pose again, skip to go on with the other poses without it (the run is then judged on fewer "
-            "poses and cannot pass unless the limits allow an undetermined pose), or end to stop the run here; "
-            "Enter ends it.")
+            "try this pose again, skip to go on with the other poses (the skipped one counts as undetermined, so "
+            "the run fails unless the limits allow one), or end to stop the run here; Enter ends it.")
     return Prompt("go_on", text, default="end", context={"pose": pose.name, "placements": placements},
                   answers=GO_ON_ANSWERS, reask=f"Pose {pose.name}: retry, skip or end")

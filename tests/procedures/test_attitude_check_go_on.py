@@ -56,6 +56,7 @@ def test_five_wrong_poses_ask_to_retry_skip_or_end_with_the_poses_measured(skipp
     asked = [p for p in operator.prompts if p.kind == "go_on"]
     assert len(asked) == 1 and asked[0].context == {"pose": POSES[1], "placements": 5}
     assert f"not found in pose {POSES[1]} after 5 placements (poses measured: {POSES[0]})" in asked[0].text
+    assert "the skipped one counts as undetermined, so the run fails unless the limits allow one" in asked[0].text
     placements = [p for p in operator.prompts if p.kind == "placement" and p.context["pose"] == POSES[1]]
     assert [p.reask for p in placements][1:] == [f"Pose 2 of {len(POSES)} ({POSES[1]}), attempt {n} of 5"
                                                  for n in range(2, 6)]
