@@ -1,5 +1,5 @@
-"""The next command repeats the options the run was given (issue 13): --emulate or --station, --profile and
---serial as typed, each a shell word (shlex-quoted) that a terminal shows as it is (no escape sequence
+"""The next command repeats the options the run was given (issue 13): --emulate or --station, --profile,
+--serial, --out and --limits as typed, each a shell word (shlex-quoted) that a terminal shows as it is (no escape sequence
 reaches it) and that the shell reads back as the value."""
 
 import subprocess
@@ -32,4 +32,12 @@ def test_an_emulated_station_run_with_a_profile_and_a_serial_names_all_three_in_
     out = capsys.readouterr().out
     assert code == 1, out  # FAIL: the uneven faces judged on their nominal responsivities
     assert "Next: bench run sun-vector --station emulated --profile uneven_faces --serial 'SN 1' " \
-           "--calibrate-faces\n" in out
+           f"--out {shell_word(str(tmp_path))} --calibrate-faces\n" in out
+    assert f"{shell_word(str(tmp_path))}/<its run>/calibration.json" in out  # where the pasted Next writes it
+
+
+def test_the_next_command_keeps_the_output_folder_and_the_limits_files(tmp_path):
+    """Pasted, the next run lands where the advice's later file says and is judged against the same limits."""
+    assert run_options(emulate=True, out="runs2", limits=("lim a.toml", "b.toml")) == \
+        "--emulate --out runs2 --limits 'lim a.toml' --limits b.toml"
+    assert run_options(emulate=True) == "--emulate"  # the default folder is not repeated

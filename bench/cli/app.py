@@ -17,7 +17,7 @@ from rich.console import Console
 from rich.table import Table
 
 import procedures
-from bench.cli.parsers import build_parser
+from bench.cli.parsers import DEFAULT_OUT, build_parser
 from bench.cli.procedure_options import (
     changed_flags,
     emulation_only_flags,
@@ -147,7 +147,9 @@ def _prepare_run(args, console: Console, descriptor):
                                       **common)
     else:
         setup, bench = emulated_setup(descriptor, profile, args.out, **common)
-    setup.where = run_options(emulate=args.emulate, station=args.station, profile=args.profile, serial=serial)
+    setup.where = run_options(emulate=args.emulate, station=args.station, profile=args.profile, serial=serial,
+                              out=None if args.out == DEFAULT_OUT else str(args.out),
+                              limits=tuple(str(f) for f in args.limits))
     return setup, bench
 
 

@@ -18,6 +18,7 @@ from bench.cli.procedure_options import BenchParser, add_options
 from bench.log.schema import ALL_TOPICS, SIMULATION_TOPICS
 from bench.run.descriptor import ProcedureDescriptor
 
+DEFAULT_OUT = Path("runs")  # where run folders go unless --out says otherwise
 OUTPUT_FLAGS = ("-o", "--out", "--output")  # one spelling for every command that writes a folder or a file
 EXPORT_FORMATS = ("csv", "jsonl")
 REPLAY_HELP = "run again, drivers included, on the bus transactions recorded in this run.mcap"
@@ -84,7 +85,7 @@ def _add_run_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--auto", action="store_true", help="emulation only: confirm every prompt automatically")
     parser.add_argument("--serial", metavar="SERIAL", help="unit serial number (default: the profile's; else "
                                                            "asked for)")
-    parser.add_argument(*OUTPUT_FLAGS, dest="out", type=Path, default=Path("runs"), metavar="FOLDER",
+    parser.add_argument(*OUTPUT_FLAGS, dest="out", type=Path, default=DEFAULT_OUT, metavar="FOLDER",
                         help="folder for run folders (default ./runs)")
     parser.add_argument("--limits", type=Path, action="append", default=[], metavar="FILE",
                         help="limit override file (TOML, same format as the defaults); may be repeated")
@@ -191,5 +192,5 @@ def _add_simulate(sub) -> None:
                           help="initial body rate (°/s), default 1.5,-2,3")
     simulate.add_argument("--runs", type=int, default=1, metavar="N",
                           help="Monte Carlo runs (statistics over all; log and plots show the first)")
-    simulate.add_argument(*OUTPUT_FLAGS, dest="out", type=Path, default=Path("runs"), metavar="FOLDER",
+    simulate.add_argument(*OUTPUT_FLAGS, dest="out", type=Path, default=DEFAULT_OUT, metavar="FOLDER",
                           help="folder for result folders (default ./runs)")

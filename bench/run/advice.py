@@ -68,11 +68,13 @@ def _ansi_c(ch: str) -> str:
 
 
 def run_options(*, emulate: bool = False, station: str | None = None, profile: str | None = None,
-                serial: str | None = None) -> str:
+                serial: str | None = None, out: str | None = None, limits: tuple[str, ...] = ()) -> str:
     """The options that placed a run as its command line gave them (--emulate, --station, --profile,
-    --serial), for the next command to give them again: the same bench, unit and emulated world."""
+    --serial, --out, --limits), for the next command to give them again: the same bench, unit and emulated
+    world, judged against the same limits, its folder where the advice says it will be."""
     words = ["--emulate"] if emulate else []
-    for option, value in (("--station", station), ("--profile", profile), ("--serial", serial)):
+    given = [("--station", station), ("--profile", profile), ("--serial", serial), ("--out", out)]
+    for option, value in given + [("--limits", f) for f in limits]:
         if value is not None:
             words += [option, shell_word(str(value))]
     return " ".join(words)
