@@ -1,6 +1,6 @@
 """The next command repeats the options the run was given (issue 13): --emulate or --station, --profile,
---serial, --out and --limits as typed, each a shell word (shlex-quoted) that a terminal shows as it is (no escape sequence
-reaches it) and that the shell reads back as the value."""
+--serial, --out and --limits as typed, each a shell word (shlex-quoted) that a terminal shows as it is (no
+escape sequence reaches it) and that the shell reads back as the value."""
 
 import subprocess
 
