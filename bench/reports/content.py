@@ -97,9 +97,14 @@ def items_sentences(result: dict[str, Any]) -> list[str]:
 
 
 def report_warnings(result: dict[str, Any]) -> list[str]:
-    """The run's warnings, without those that only restate why it stopped (said once, at the top)."""
+    """The run's warnings, without those that only restate why it stopped (said once, at the top), and each
+    warning once (five wrong placements give one line with its count, not five)."""
     reason = _stop_reason(result)
-    return [w for w in result.get("warnings", []) if not _restates(w, reason)]
+    kept: dict[str, int] = {}  # each warning once, in the order first given, with how often it came
+    for w in result.get("warnings", []):
+        if not _restates(w, reason):
+            kept[w] = kept.get(w, 0) + 1
+    return [w if n == 1 else f"{w} ({n} times)" for w, n in kept.items()]
 
 
 def run_facts(result: dict[str, Any]) -> list[tuple[str, str]]:

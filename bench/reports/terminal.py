@@ -23,7 +23,6 @@ from bench.run.advice import Advice
 from bench.text_safety import safe_text
 
 _COLOURS = {"PASS": "green", "FAIL": "red", "ERROR": "red", "ABORTED": "yellow"}
-LISTED_FAILURES = 3  # a FAIL outside more limits than this is counted in the verdict, the table naming them
 
 
 def print_summary(console: Console, result: dict[str, Any], run_dir: Path, advice: Advice | None = None) -> None:
@@ -41,19 +40,11 @@ def print_summary(console: Console, result: dict[str, Any], run_dir: Path, advic
     console.print(safe_text(f"Run folder: {run_dir}"), highlight=False)
 
 
-def verdict_sentence(result: dict[str, Any]) -> str:
-    """The outcome in one sentence; a FAIL outside many limits is counted rather than listed."""
-    failed = [m["name"] for m in result["measurements"] if m["outcome"] != "PASS"]
-    if result["outcome"] == "FAIL" and len(failed) > LISTED_FAILURES:
-        return f"FAIL: {len(failed)} of {len(result['measurements'])} measurements outside their limits."
-    return outcome_sentence(result)
-
-
 def summary_lines(result: dict[str, Any], advice: Advice | None) -> list[tuple[str, str]]:
     """(text, style) of the lines under the table: the calibration written, the verdict, its cause, the next
     command."""
     colour = _COLOURS.get(result["outcome"], "")
-    verdict = verdict_sentence(result)
+    verdict = outcome_sentence(result)  # as the reports give it
     if advice is None:
         return [(verdict, f"bold {colour}".strip())]
     lines = []

@@ -71,12 +71,19 @@ def format_limits(m: dict[str, Any]) -> str:
     return f"{low:g} … {high:g}"
 
 
+LISTED_FAILURES = 3  # a FAIL outside more limits than this is counted in the verdict, the table naming them
+
+
 def outcome_sentence(result: dict[str, Any]) -> str:
+    """The outcome in one sentence (terminal and reports alike); a FAIL outside many limits is counted rather
+    than listed: the measurement table beside it names them."""
     outcome = result["outcome"]
     if outcome == "PASS":
         return "PASS: every measurement is within its limits."
     if outcome == "FAIL":
         failed = [m["name"] for m in result["measurements"] if m["outcome"] != "PASS"]
+        if len(failed) > LISTED_FAILURES:
+            return f"FAIL: {len(failed)} of {len(result['measurements'])} measurements outside their limits."
         return f"FAIL: outside limits: {', '.join(failed)}."
     if outcome == "ABORTED":
         return f"ABORTED: {result.get('aborted') or 'stopped by the operator'}."

@@ -162,3 +162,21 @@ def test_an_angle_computed_as_floating_point_dust_shows_as_zero():
     result["data"]["poses"][0]["sun_error_deg"] = 1.272e-14  # what the issue saw where the geometry gives 0
     (table,) = procedures.get("attitude-check").section(result).tables
     assert table.rows[0][table.headers.index("sun vector off (°)")] == "0"
+
+
+def test_a_warning_given_again_and_again_is_one_line_with_its_count():
+    from bench.reports.content import report_warnings
+
+    result = {"outcome": "ERROR", "error": "x", "warnings": ["the unit is -X up, not -Z up"] * 5 + ["other"]}
+    assert report_warnings(result) == ["the unit is -X up, not -Z up (5 times)", "other"]
+
+
+def test_a_fail_outside_many_limits_is_counted_in_the_reports_as_at_the_terminal():
+    from bench.reports.text import outcome_sentence
+
+    def result(failed: int) -> dict:
+        return {"outcome": "FAIL", "measurements": [{"name": f"m{i}", "outcome": "FAIL" if i < failed else "PASS"}
+                                                    for i in range(17)]}
+
+    assert outcome_sentence(result(9)) == "FAIL: 9 of 17 measurements outside their limits."
+    assert outcome_sentence(result(2)) == "FAIL: outside limits: m0, m1."
