@@ -25,7 +25,7 @@ from bench.cli.procedure_options import (
     options_from_args,
 )
 from bench.cli.replay_name import with_logged_procedure
-from bench.errors import EXIT_ABORTED, EXIT_ERROR, EXIT_USAGE, BenchError, ConfigError
+from bench.errors import EXIT_ABORTED, EXIT_ERROR, EXIT_USAGE, BenchError, ConfigError, OperatorAbort
 from bench.run.operator import AutoOperator, ConsoleOperator, Prompt
 from bench.run.records import Outcome
 from bench.safe_files import output_error
@@ -75,12 +75,21 @@ def cmd_run(args, console: Console) -> int:
     args.replay = args.replay or getattr(args, "replay_log", None)  # `bench run --replay LOG NAME`, or NAME first
     if args.replay is not None:
         return cmd_replay(args, console, descriptor)
-    with signals_live():
-        setup, bench = _prepare_run(args, console, descriptor)
+    operator = AutoOperator(None if args.quiet else console) if args.auto else ConsoleOperator(console)
     try:
-        result = execute(setup)
+        try:
+            with signals_live():
+                setup, bench = _prepare_run(args, console, descriptor, operator)
+        except (OperatorAbort, KeyboardInterrupt) as exc:  # at the serial prompt: said as a run's abort is
+            operator.settle()  # on a line of its own, not after the prompt's '>'
+            raise OperatorAbort(f"{exc if isinstance(exc, OperatorAbort) else cause_of(exc)} before the run "
+                                "started; nothing was recorded") from None
+        try:
+            result = execute(setup)
+        finally:
+            bench.close()
     finally:
-        bench.close()
+        getattr(operator, "close", operator.settle)()  # the terminal gets its echo back, whatever happened
     return _report_run(console, result)
 
 
@@ -121,7 +130,7 @@ def _where(args, descriptor, options):
     return station
 
 
-def _prepare_run(args, console: Console, descriptor):
+def _prepare_run(args, console: Console, descriptor, operator):
     """(RunSetup, bench) from the command line, after checking it."""
     # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.config.station import profile_file
@@ -132,7 +141,6 @@ def _prepare_run(args, console: Console, descriptor):
     options = options_from_args(descriptor, args)
     station = _where(args, descriptor, options)
     descriptor.check(options)
-    operator = AutoOperator(None if args.quiet else console) if args.auto else ConsoleOperator(console)
     serial = None if args.serial is None else decodable(args.serial)
     common = dict(operator=operator, serial=serial, options=options, limit_overrides=args.limits,
                   ask_serial=_ask_serial, seed=args.seed)
@@ -250,6 +258,11 @@ def _check_common(args) -> None:
         raise ConfigError(f"--seed takes a whole number from 0 to 2**64-1, not {seed}")
 
 
+def _sentence(text: str) -> str:
+    """``text`` ended with a full stop, as the verdict line inside a run is written."""
+    return text.strip().rstrip(".") + "."
+
+
 def _tell(err: Console, text: str) -> None:
     """One sentence on stderr; if the terminal is gone (SIGHUP) there is nobody to tell."""
     try:
@@ -271,6 +284,9 @@ def main(argv: list[str] | None = None) -> int:
                                                        procedures.names()))
         _check_common(args)
         return _dispatch(args, parser, console)
+    except OperatorAbort as exc:  # labelled as inside a run: "ABORTED: Ctrl-C pressed …"
+        _tell(err, f"ABORTED: {_sentence(str(exc))}")
+        return exc.exit_code
     except BenchError as exc:
         _tell(err, f"error: {exc}")
         return exc.exit_code
@@ -278,8 +294,10 @@ def main(argv: list[str] | None = None) -> int:
         _tell(err, f"error: {exc}")
         return EXIT_ERROR
     except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM or SIGHUP outside a run's steps
-        recorded = "before the run started; nothing was recorded" if getattr(args, "runs_procedure", False) else ""
-        _tell(err, f"aborted: {cause_of(exc)} {recorded}".rstrip())
+        if getattr(args, "runs_procedure", False):  # labelled as inside a run
+            _tell(err, f"ABORTED: {_sentence(f'{cause_of(exc)} before the run started; nothing was recorded')}")
+        else:
+            _tell(err, f"aborted: {cause_of(exc)}")
         return EXIT_ABORTED
     except BrokenPipeError:  # the reader went away (`bench log export ... | head`): nobody is left to tell
         _silence_stdout()

@@ -9,6 +9,7 @@ grammar reads comes back in the bench's own words (a position as its key,
 from __future__ import annotations
 
 import re
+import unicodedata
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
@@ -31,11 +32,12 @@ class Answers:
 
 
 def signed_axis(text: str) -> str | None:
-    """'+Z', '-z', 'z-', '−Y', 'minus y', 'Minus Y up', 'x' (plus) ... as '+Z' or '-Y'; None for anything else."""
-    t = text.translate(_MINUS_SIGNS).lower().strip()
-    t = re.sub(r"\bup$", "", t).strip()
-    t = re.sub(r"\bminus\b", "-", t)
-    t = re.sub(r"\bplus\b", "+", t)
+    """'+Z', '-z', 'z-', '−Y', 'minus y', 'negative y', 'Minus Y up', '-Yup', '-Y UP.', 'x' (plus) ... as '+Z' or
+    '-Y'; None for anything else ('−y−' gives two signs: refused). NFKC first, so full-width forms ('－Ｙ') read."""
+    t = unicodedata.normalize("NFKC", text).translate(_MINUS_SIGNS).lower().strip().rstrip(".").strip()
+    t = re.sub(r"\s*up$", "", t).strip()
+    t = re.sub(r"\b(minus|negative)\b", "-", t)
+    t = re.sub(r"\b(plus|positive)\b", "+", t)
     t = t.replace(" ", "")
     match = _SIGNED_AXIS.match(t)
     if match is None or (match.group(1) and match.group(3)):

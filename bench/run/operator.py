@@ -19,11 +19,14 @@ from rich.text import Text
 
 from bench.errors import OperatorAbort
 from bench.run.answers import ABORT_WORDS, Answers, take
+from bench.run.status_pace import StatusPace
+from bench.run.terminal_keys import Keys
 from bench.text_safety import terminal_safe
 
 __all__ = ["ABORT_WORDS", "AutoOperator", "ConsoleOperator", "Operator", "Prompt", "ScriptedOperator"]
 
 MAX_SCRIPTED_REFUSALS = 20  # a test whose answers are all refused fails instead of asking for ever
+STATUS_MARGIN = 3  # columns left free after a status line: an echoed ^C fits without wrapping it
 CLEAR_LINE = "\r\x1b[K"  # back to column 0 and erase to the end of the line (ECMA-48 EL 0)
 
 
@@ -83,6 +86,8 @@ class ConsoleOperator:
         self.console = console or Console(highlight=False)
         self.stdin = stdin or sys.stdin  # None when the command was started with standard input closed
         self._open = ""  # "status", "prompt" or "" (the cursor is at the start of a line)
+        self.keys = Keys(self.stdin)  # typeahead discarded before each prompt, no echo while a step runs
+        self._pace = StatusPace()  # off a terminal: a few status lines, not one per update
 
     def _read_answer(self) -> str:
         """One line typed by the technician; "" when nobody can answer (no standard input, or it is gone)."""
@@ -90,6 +95,8 @@ class ConsoleOperator:
             return ""
         try:
             self.console.file.flush()  # the question must be out before the wait (stdout may be a pipe)
+            self.keys.forget_typeahead()  # a key pressed during the last step answers nothing
+            self.keys.restore()  # the technician sees what they type
             return self.stdin.readline()
         except (OSError, ValueError):  # EIO once the terminal is gone, ValueError on a closed stream
             return ""
@@ -101,6 +108,11 @@ class ConsoleOperator:
             self.console.file.write("\n")
         self._open = ""
         self.console.file.flush()
+
+    def close(self) -> None:
+        """The run is over: end an open line and give the terminal its echo back."""
+        self.settle()
+        self.keys.restore()
 
     def _emit(self, *objects: Any, **options: Any) -> None:
         emit(self.console, *objects, **options)
@@ -132,12 +144,14 @@ class ConsoleOperator:
     def status(self, text: str) -> None:
         """On a terminal the status line is rewritten in place; elsewhere (a pipe, a file) each one is a line."""
         if not self.console.is_terminal:
-            self._emit(f"  {_shown(text)}", style="dim", markup=False, soft_wrap=True)
+            if self._pace.due():
+                self._emit(f"  {_shown(text)}", style="dim", markup=False, soft_wrap=True)
             return
         if self._open == "prompt":
             self.settle()
+        self.keys.quiet()  # a key typed now must not break this line (nor answer the next prompt)
         line = Text(f"  {terminal_safe(text)}", style="dim")
-        line.truncate(max(1, self.console.width - 1), overflow="ellipsis")
+        line.truncate(max(1, self.console.width - STATUS_MARGIN), overflow="ellipsis")
         self._open = "status"
         self.console.file.write("\r")
         self._emit(line, end="", soft_wrap=True)
@@ -150,6 +164,7 @@ class AutoOperator:
 
     def __init__(self, console: Console | None = None):
         self.console = console
+        self._pace = StatusPace()  # a few status lines, not one per update
 
     def say(self, text: str, level: str = "info") -> None:
         if self.console is not None:
@@ -161,7 +176,7 @@ class AutoOperator:
         return prompt.default
 
     def status(self, text: str) -> None:
-        if self.console is not None:
+        if self.console is not None and self._pace.due():
             emit(self.console, f"  {_shown(text)}", style="dim", markup=False)
 
     def settle(self) -> None:

@@ -226,9 +226,10 @@ class RecordCapture:
         received = self.counts["imu"]
         in_flight = rate * (self.drain_interval_s + 0.005)  # what may sit in the FIFO between drains
         dropped = max(0, round(elapsed * rate - received - in_flight))
-        ctx.operator.status(f"{elapsed:6.1f}/{self.duration_s:g} s  IMU {received} samples "
-                            f"({received / max(elapsed, 1e-9):.1f} Hz), {dropped} dropped, "
-                            f"{self.counts['fifo_overflows']} overflows  mag {self.counts['mag']}  "
+        # short words, so that every field (light last) fits an 80-column terminal
+        ctx.operator.status(f"{elapsed:.1f}/{self.duration_s:g} s  IMU {received} "
+                            f"({received / max(elapsed, 1e-9):.1f} Hz, {dropped} dropped, "
+                            f"{self.counts['fifo_overflows']} overflows)  mag {self.counts['mag']}  "
                             f"light {self.counts['light']}")
 
     def cleanup(self, ctx: RunContext) -> None:

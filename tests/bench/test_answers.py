@@ -13,7 +13,8 @@ from rich.console import Console
 
 from bench.errors import OperatorAbort
 from bench.run.answers import enter_only, one_of, signed_axis, take
-from bench.run.operator import ConsoleOperator, Prompt, ScriptedOperator
+from bench.run.operator import AutoOperator, ConsoleOperator, Prompt, ScriptedOperator
+from bench.run.status_pace import StatusPace
 from tests.terminal_screen import screen
 
 
@@ -21,13 +22,15 @@ from tests.terminal_screen import screen
     ("+Z", "+Z"), ("-z", "-Z"), ("z-", "-Z"), ("\u2212Y", "-Y"), ("\u2212Y up", "-Y"), ("minus y", "-Y"),
     ("Minus Y up", "-Y"), ("  - x  UP ", "-X"), ("x", "+X"), ("plus x", "+X"), ("+ y up", "+Y"), ("Z+", "+Z"),
     ("\u2013z", "-Z"),  # an en dash, as a word processor turns a typed minus
+    ("-Yup", "-Y"), ("-Y UP.", "-Y"), ("\uff0dY", "-Y"), ("\uff0d\uff39", "-Y"), ("negative y", "-Y"),
+    ("positive z up", "+Z"),  # review 13a #15: spacing, a full stop, full-width forms, spelled-out signs
 ])
 def test_a_position_is_read_however_it_is_written(typed, axis):
     assert signed_axis(typed) == axis
 
 
 @pytest.mark.parametrize("typed", ["asdf", "xyz", "+-z", "-z+", "w", "up", "minus", "z up up", "", "pose foo",
-                                   "--z", "x y"])
+                                   "--z", "x y", "\u2212y\u2212", "yupup"])
 def test_what_names_no_position_is_not_read_as_one(typed):
     assert signed_axis(typed) is None
 
@@ -104,10 +107,34 @@ def test_a_status_line_is_cut_to_the_terminal_width_so_it_never_wraps():
     assert len(screen(out.getvalue(), 30)) == 1 and screen(out.getvalue(), 30)[0].endswith("…")
 
 
-def test_status_lines_into_a_pipe_or_a_file_are_plain_lines():
+def test_status_lines_into_a_pipe_or_a_file_are_a_few_plain_lines():
+    """Review 13a #13: off a terminal each status is a line, so not every update is printed: one per 5 s."""
     out = io.StringIO()
     operator = ConsoleOperator(Console(file=out, width=80), stdin=io.StringIO(""))
-    operator.status("Lamp 1 of 13 (lamp 0): reading the faces…")
-    operator.status("Lamp 2 of 13 (lamp 1): reading the faces…")
-    assert out.getvalue() == ("  Lamp 1 of 13 (lamp 0): reading the faces…\n"
-                              "  Lamp 2 of 13 (lamp 1): reading the faces…\n")
+    now_s = [0.0]
+    operator._pace = StatusPace(5.0, clock=lambda: now_s[0])
+    for i in range(1, 13):
+        operator.status(f"Capturing at +Z up: {i * 100} of 1200 samples")
+        now_s[0] += 1.0
+    assert out.getvalue() == ("  Capturing at +Z up: 100 of 1200 samples\n"
+                              "  Capturing at +Z up: 600 of 1200 samples\n"
+                              "  Capturing at +Z up: 1100 of 1200 samples\n")
+
+
+def test_auto_status_lines_are_paced_too():
+    out = io.StringIO()
+    operator = AutoOperator(Console(file=out, width=80, force_terminal=True))
+    for i in range(20):
+        operator.status(f"Lamp {i + 1} of 20: reading the faces…")
+    assert screen(out.getvalue(), 80).count("  Lamp 1 of 20: reading the faces…") == 1
+    assert sum("reading the faces" in line for line in screen(out.getvalue(), 80)) == 1  # all within 5 s
+
+
+def test_a_status_line_leaves_room_for_an_echoed_ctrl_c():
+    """Review 13a #4: a status line as wide as the terminal wrapped the echoed ^C, and erasing left it."""
+    out = io.StringIO()
+    operator = ConsoleOperator(Console(file=out, width=40, force_terminal=True), stdin=io.StringIO(""))
+    operator.status("x" * 100)
+    out.write("^C")  # what the tty driver echoes on Ctrl-C
+    operator.settle()
+    assert screen(out.getvalue(), 40) == [""]
