@@ -92,7 +92,7 @@ def _step_cases(suite: ET.Element, result: dict[str, Any]) -> tuple[int, int]:
     for s in skipped:
         case = _element(suite, "testcase", {"classname": f"{result['procedure']}.{s['name']}",
                                             "name": s["title"] or s["name"], "time": _seconds(0)})
-        _element(case, "skipped", {"message": SKIPPED_MESSAGE})
+        _element(case, "skipped", {"message": s.get("message") or SKIPPED_MESSAGE})
     return 1, len(skipped)
 
 

@@ -133,6 +133,7 @@ class SixPositionCalibration:
         self.stream: ImuStream | None = None
         self.captures: list[PositionCapture] = []
         self.skipped: list[str] = []  # positions the technician chose to go on without
+        self._hinted = False  # the emulator's hint was shown (once a run is enough)
 
     def steps(self) -> list[Step]:
         steps = [Step("connect", "Identify and configure the MPU-9250", self.connect)]
@@ -169,9 +170,10 @@ class SixPositionCalibration:
                     f"straight up, away from the Earth (the {opposite_axis(up)} face down), and let go. The "
                     f"accelerometer should read {vector_text(position.expected_g)} g (seed Table 1, row "
                     f"'{position.seed_label}'). Press Enter when it is in place.")
-        else:
-            text = f"{reask}: set it {position.key} and press Enter when it is in place."
-        if ctx.emulated:
+        else:  # one short line with the count (the warning before it said what was wrong)
+            text = f"{reask}: set it {position.key} and press Enter."
+        if ctx.emulated and not self._hinted:  # said once, at the run's first prompt
+            self._hinted = True
             text += " (Emulator: type another position, such as '-X up', to place it there instead.)"
         return Prompt("placement", text, default="", context={"position": position.key, "number": number,
                                                                 "attempt": attempt},
@@ -195,6 +197,7 @@ class SixPositionCalibration:
                 ctx.event("position_skipped", f"{position.key} skipped at the technician's choice; the "
                           "calibration needs all six positions, so it will not be solved.", level="warning",
                           position=position.key, placements=tries.placements)
+                ctx.skip_step(f"skipped at the technician's choice after {tries.placements} placements")
                 self._note_done(ctx)
                 return
             if choice == "end":

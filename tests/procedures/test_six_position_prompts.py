@@ -122,6 +122,20 @@ def test_skip_captures_the_other_positions_then_ends_error_because_the_calibrati
     assert result.record.data["positions_done"] == ["+Z up", "-Z up", "-Y up", "+X up", "-X up"]
     assert result.record.data["positions_skipped"] == ["+Y up"]
     assert not (result.run_dir / "calibration.json").exists()
+    steps = {s["title"]: s for s in json.loads((result.run_dir / "result.json").read_text())["steps"]}
+    assert steps["Position 3 of 6: +Y up"]["outcome"] == "SKIPPED"  # review 13a #5: not a PASS
+    assert "technician's choice" in steps["Position 3 of 6: +Y up"]["message"]
+    assert steps["Position 4 of 6: -Y up"]["outcome"] == "PASS"  # the positions after it ran
+    assert "| Position 3 of 6: +Y up | SKIPPED |" in (result.run_dir / "report.md").read_text()
+
+
+def test_the_re_ask_after_a_wrong_placement_is_one_short_line_and_the_emulator_hint_is_said_once(tmp_path):
+    operator = ScriptedOperator(WrongAt("+Y up", "-Y up", 2))
+    emulated_run(tmp_path, operator=operator)
+    again = [p for p in operator.prompts if p.kind == "placement" and p.context["attempt"] > 1]
+    assert again[0].text == "Position 3 of 6 (+Y up), attempt 2 of 5: set it +Y up and press Enter."
+    assert all(len(p.text) <= 79 for p in again)  # one line at 80 columns
+    assert sum("(Emulator:" in p.text for p in operator.prompts) == 1
 
 
 def test_an_unreadable_choice_at_the_go_on_question_is_refused(tmp_path):
