@@ -15,6 +15,7 @@ from pathlib import Path
 
 from bench import __version__
 from bench.cli.procedure_options import BenchParser, add_options
+from bench.log.foxglove import FRAMEWORK_TWINS
 from bench.log.schema import ALL_TOPICS, SIMULATION_TOPICS
 from bench.run.descriptor import ProcedureDescriptor
 
@@ -23,9 +24,34 @@ EXPORT_FORMATS = ("csv", "jsonl")
 REPLAY_HELP = "run again, drivers included, on the bus transactions recorded in this run.mcap"
 
 
-def known_topics() -> tuple[str, ...]:
-    """The topics the log schema defines (a run's, then a simulation's), for the help of --topic."""
-    return tuple(t.name for t in ALL_TOPICS + SIMULATION_TOPICS)
+def known_topics(descriptors: list[ProcedureDescriptor] = ()) -> tuple[str, ...]:
+    """The topics the log schema defines (a run's, then a simulation's), then the Foxglove twins every log has
+    and those of ``descriptors``' procedures (their log specs), for the help of --topic."""
+    names = [t.name for t in ALL_TOPICS + SIMULATION_TOPICS] + [twin.topic.name for twin in FRAMEWORK_TWINS]
+    for d in descriptors:
+        specs = d.log_specs() if d.log_specs else None
+        if specs is not None:
+            names += [t.name for t in specs.topics or ()] + [twin.topic.name for twin in specs.foxglove]
+    return tuple(dict.fromkeys(names))
+
+
+class TopicHelp:
+    """--topic's help, made only when a help page is printed: the procedures' Foxglove topics come from their log
+    specs, whose import (numpy among it) a command that prints no help must not pay. argparse expands a help
+    with ``%``, tests it with ``strip``; this answers both."""
+
+    def __init__(self, what: str, descriptors: list[ProcedureDescriptor]):
+        self.what, self.descriptors = what, descriptors
+
+    def __str__(self) -> str:
+        topics = ", ".join(known_topics(self.descriptors))
+        return f"{self.what}: one of {topics} ('bench log info LOG' lists those a log holds)"
+
+    def strip(self) -> str:
+        return str(self).strip()
+
+    def __mod__(self, params) -> str:
+        return str(self) % params
 
 
 def build_parser(descriptors: list[ProcedureDescriptor]) -> BenchParser:
@@ -37,7 +63,7 @@ def build_parser(descriptors: list[ProcedureDescriptor]) -> BenchParser:
                    description="list the procedures this bench can run, one line each")
     _add_run(sub, descriptors)
     _add_emulate(sub)
-    parser.log_parser = _add_log(sub)
+    parser.log_parser = _add_log(sub, descriptors)
     _add_simulate(sub)
     check = sub.add_parser("check", help="probe every device a station file names and say what answered",
                            description="probe every device a station file names and say what answered where "
@@ -122,7 +148,7 @@ def _log_file(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", type=Path, metavar="LOG", help="a run's log: the run.mcap in its run folder")
 
 
-def _add_log(sub) -> argparse.ArgumentParser:
+def _add_log(sub, descriptors: list[ProcedureDescriptor]) -> argparse.ArgumentParser:
     log = sub.add_parser("log", help="review, verify, recover, report or export a run log (MCAP)",
                          description="review, verify, recover, report or export a run log (MCAP); 'bench log "
                                      "COMMAND --help' tells more")
@@ -141,8 +167,8 @@ def _add_log(sub) -> argparse.ArgumentParser:
     p = _log_command(logs, "report", "regenerate the run's reports from the log alone")
     _log_file(p)
     p.add_argument(*OUTPUT_FLAGS, dest="output", type=Path, metavar="FOLDER", help="folder (default: the log's)")
-    _add_export(logs)
-    _add_plot(logs)
+    _add_export(logs, descriptors)
+    _add_plot(logs, descriptors)
     p = _log_command(logs, "reanalyze", "re-run the analysis on the logged samples; exit 1 if the outcome changes",
                      "each measurement logged and recomputed, side by side")
     _log_file(p)
@@ -153,26 +179,26 @@ def _add_log(sub) -> argparse.ArgumentParser:
     return log
 
 
-def _topic_help(what: str) -> str:
-    return f"{what}: one of {', '.join(known_topics())} ('bench log info LOG' lists those a log holds)"
+def _topic_help(what: str, descriptors: list[ProcedureDescriptor]) -> TopicHelp:
+    return TopicHelp(what, descriptors)
 
 
-def _add_export(logs) -> None:
+def _add_export(logs, descriptors: list[ProcedureDescriptor]) -> None:
     p = _log_command(logs, "export", "one topic as CSV or JSON lines",
                      "to standard output, or to a file with -o; a CSV has a column for every field any message "
                      "of the topic has")
     _log_file(p)
-    p.add_argument("--topic", required=True, metavar="TOPIC", help=_topic_help("the topic to export"))
+    p.add_argument("--topic", required=True, metavar="TOPIC", help=_topic_help("the topic to export", descriptors))
     p.add_argument("--format", default="csv", metavar="{" + ",".join(EXPORT_FORMATS) + "}",
                    help="csv (the default) or jsonl, one JSON object a line")
     p.add_argument(*OUTPUT_FLAGS, dest="output", type=Path, metavar="FILE", help="file (default: standard output)")
 
 
-def _add_plot(logs) -> None:
+def _add_plot(logs, descriptors: list[ProcedureDescriptor]) -> None:
     p = _log_command(logs, "plot", "a time series of one field, with its measurement limits",
                      "a PNG (or any format matplotlib writes, by the file's extension)")
     _log_file(p)
-    p.add_argument("--topic", required=True, metavar="TOPIC", help=_topic_help("the topic to plot"))
+    p.add_argument("--topic", required=True, metavar="TOPIC", help=_topic_help("the topic to plot", descriptors))
     p.add_argument("--field", required=True, metavar="FIELD", help="e.g. accel_g, accel_g.2, error_deg")
     p.add_argument(*OUTPUT_FLAGS, dest="output", type=Path, metavar="FILE",
                    help="image file (default: a PNG next to the log)")

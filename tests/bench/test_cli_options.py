@@ -77,7 +77,9 @@ def test_every_log_help_page_has_a_description(capsys, monkeypatch, command):
 def test_log_help_lists_the_topics_of_the_log_schema(capsys, monkeypatch, command):
     text = " ".join(_help(capsys, monkeypatch, ["log", command]).split())
     assert len(known_topics()) >= len(ALL_TOPICS)
-    assert all(topic in text for topic in known_topics()), text
+    assert all(topic in text for topic in known_topics(procedures.all())), text
+    # review 13a #16: the Foxglove topics every log has, and those the procedures' log specs add
+    assert all(topic in text for topic in ("/foxglove/log", "/foxglove/unit_pose", "/foxglove/sun_vectors")), text
 
 
 def test_export_help_lists_its_formats(capsys, monkeypatch):
