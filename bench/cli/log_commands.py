@@ -16,7 +16,7 @@ import procedures
 from bench.cli.csv_export import write_rows
 from bench.cli.tables import print_table
 from bench.errors import EXIT_ERROR, ConfigError
-from bench.log.logfile import LogError, iter_topic_times, last_message, recover, summarise, verify
+from bench.log.logfile import LogError, UnknownTopic, iter_topic_times, last_message, recover, summarise, verify
 from bench.log.specs import MAX_NUMBER
 from bench.log.values import fail, named_procedure, validate_measurements, validate_result_document
 from bench.reports.limit_lines import draw_limits
@@ -156,6 +156,15 @@ class _TerminalSafeWriter:
         return self.stream.write(terminal_safe(text.replace("\r\n", "\n"), multiline=True))
 
 
+def _topic_messages(path, topic: str, sample_order: bool = False):
+    """iter_topic_times, with a --topic the log lacks refused as a usage mistake (exit 2), as a wrong --format
+    is: the log is fine, the command line is not."""
+    try:
+        yield from iter_topic_times(path, topic, sample_order=sample_order)
+    except UnknownTopic as exc:
+        raise ConfigError(str(exc)) from None
+
+
 def cmd_export(args, console: Console) -> int:
     """To -o (written atomically, never over the log; a link the user gives is followed) or to stdout."""
     if args.format not in ("csv", "jsonl"):
@@ -163,7 +172,7 @@ def cmd_export(args, console: Console) -> int:
 
     def rows():  # a CSV reads the topic twice: its header from every message, then the rows; each message
         # gives its sample time beside the time the bench received it (issue 13's MCAP time contract)
-        return ((t, {"publish_time_ns": p, **m}) for t, p, m in iter_topic_times(args.file, args.topic))
+        return ((t, {"publish_time_ns": p, **m}) for t, p, m in _topic_messages(args.file, args.topic))
 
     if not args.output:
         write_rows(_TerminalSafeWriter(sys.stdout) if sys.stdout.isatty() else sys.stdout, rows, args.format)
@@ -199,7 +208,7 @@ def cmd_plot(args, console: Console) -> int:
     refuse_overwriting_inputs(out, [args.file])
     image_format = _image_format(out)
     times, values, fields, number = [], [], set(), 0
-    for number, (_, t, message) in enumerate(iter_topic_times(args.file, args.topic, sample_order=True), start=1):
+    for number, (_, t, message) in enumerate(_topic_messages(args.file, args.topic, sample_order=True), start=1):
         value = _field(message, args.field)
         if value is None:
             if not values:  # the names are needed only for the sentence that no message has the field
@@ -207,8 +216,8 @@ def cmd_plot(args, console: Console) -> int:
             continue
         times.append(t / 1e9)
         values.append(_plottable(value, f"{args.file}: {args.topic} message {number}", args.field))
-    if not values:
-        raise LogError(_no_such_field(args.file, args.topic, args.field, fields, number))
+    if not values:  # a --field the topic's messages do not have is a usage mistake (exit 2); no data is not
+        raise (ConfigError if fields else LogError)(_no_such_field(args.file, args.topic, args.field, fields, number))
     t0 = times[0]
     fig, ax = plt.subplots(figsize=(9, 4), layout="constrained")
     data = [v if isinstance(v, list) else [v] for v in values]

@@ -74,6 +74,10 @@ def damaged(path: Path, exc: BaseException) -> LogError:
                     "is whole")
 
 
+class UnknownTopic(LogError):
+    """A topic asked for that the log has no channel of (the command line turns it into a usage error)."""
+
+
 @dataclass
 class TopicSummary:
     topic: str
@@ -258,7 +262,7 @@ def iter_topic_times(path: str | Path, topic: str, sample_order: bool = False
     with mcap:
         if not ids:
             known = ", ".join(sorted({c.topic for c in summary.channels.values()}))
-            raise LogError(f"{path} has no topic {topic!r}: it has {known}")
+            raise UnknownTopic(f"{path} has no topic {topic!r}: it has {known}")
         try:
             rows = ((m.log_time, m.publish_time, parse_json(m.data, f"{path}: {topic} message {n}"))
                     for n, m in enumerate(mcap.messages(summary, ids), start=1))

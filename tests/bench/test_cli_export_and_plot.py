@@ -77,7 +77,7 @@ def test_jsonl_is_unchanged_one_object_a_line():
 
 
 def test_export_of_an_unknown_topic_lists_the_topics_in_the_log(capsys):
-    assert main(["log", "export", str(SUN), "--topic", "/imu/smaple"]) == 3
+    assert main(["log", "export", str(SUN), "--topic", "/imu/smaple"]) == 2  # usage (13a #10)
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "has no topic '/imu/smaple'" in err
     assert "/light/estimate" in err and "/procedure/event" in err and "/sim/truth" not in err
@@ -86,7 +86,7 @@ def test_export_of_an_unknown_topic_lists_the_topics_in_the_log(capsys):
 def test_plot_of_a_missing_field_lists_the_fields_the_topic_has(tmp_path, capsys):
     log = LOGS / "six_position_emulated.mcap"
     assert main(["log", "plot", str(log), "--topic", "/imu/sample", "--field", "accel",
-                 "-o", str(tmp_path / "p.png")]) == 3
+                 "-o", str(tmp_path / "p.png")]) == 2  # a usage mistake (review 13a #10)
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "numeric field 'accel'" in err
     assert "accel_g, " in err and "gyro_dps" in err and "accel_g.2" in err
@@ -101,7 +101,7 @@ def test_plot_of_a_field_on_an_empty_topic_says_it_is_empty(tmp_path, capsys):
 
 def test_plot_names_nested_event_fields_as_field_takes_them(tmp_path, capsys):
     assert main(["log", "plot", str(SUN), "--topic", "/procedure/event", "--field", "nope",
-                 "-o", str(tmp_path / "p.png")]) == 3
+                 "-o", str(tmp_path / "p.png")]) == 2  # a usage mistake (review 13a #10)
     assert "fields.error_deg" in capsys.readouterr().err
     assert main(["log", "plot", str(SUN), "--topic", "/procedure/event", "--field", "fields.error_deg",
                  "-o", str(tmp_path / "p.png")]) == 0

@@ -91,7 +91,7 @@ def test_export_csv_and_jsonl(sun, tmp_path):
 
 
 def test_export_of_an_unknown_topic_names_the_ones_there_are(six, capsys):
-    assert main(["log", "export", str(six.run_dir / "run.mcap"), "--topic", "/imu"]) == 3
+    assert main(["log", "export", str(six.run_dir / "run.mcap"), "--topic", "/imu"]) == 2  # usage (13a #10)
     # only the topics a six-position run writes are channels of its log (no /attitude/estimate, no /light/*)
     assert "has no topic '/imu': it has /bus/transaction, /fixture/state, /foxglove/log" in capsys.readouterr().err
 
