@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import sys
 
+import bench
 from bench import signals
 from bench.own_packages import foreign_package
 
@@ -39,6 +40,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def _run(argv: list[str] | None) -> int:
     try:
+        if (sys.argv[1:] if argv is None else list(argv)) == ["--version"]:  # answerable whatever shadows us
+            return _version()
         problem = foreign_package()  # another distribution's `fixtures` first on the path: say so, not ImportError
         if problem is not None:
             _say(f"error: {problem}")
@@ -49,6 +52,13 @@ def _run(argv: list[str] | None) -> int:
     except KeyboardInterrupt as exc:  # while the command line was still loading
         _say(f"aborted: {signals.cause_of(exc)} before the command started; nothing was recorded")
         return EXIT_ABORTED
+
+
+def _version() -> int:
+    """``bench --version`` as argparse prints it, before the packages are checked: the version is the
+    distribution's metadata, which no shadowing folder changes."""
+    _say(f"adcs-bench {bench.__version__}", sys.stdout)
+    return 0
 
 
 def _forget_caught_interrupts() -> None:
@@ -62,9 +72,9 @@ def _forget_caught_interrupts() -> None:
     exec("None", {})  # noqa: S102 (a constant string: see the docstring)
 
 
-def _say(text: str) -> None:
+def _say(text: str, stream=None) -> None:
     try:
-        print(text, file=sys.stderr, flush=True)
+        print(text, file=stream or sys.stderr, flush=True)
     except (OSError, ValueError):  # the terminal is gone (SIGHUP) or stderr is closed: nothing to tell
         pass
 

@@ -36,10 +36,31 @@ def foreign_package() -> str | None:
         origin = Path(spec.origin).resolve() if spec is not None and spec.origin else None
         if origin is None:
             return f"the bench's package '{name}' cannot be found: reinstall adcs-bench, or {REMEDY}"
-        if origin.parent.parent != HOME or not _has_marker(name, marker):
-            return (f"the Python package '{name}' found first is not the bench's but another distribution's "
-                    f"({origin}; the PyPI 'fixtures' testing package is one): {REMEDY}")
+        if origin.parent.parent != HOME:
+            return _shadowed(name, origin)
+        if not _has_marker(name, marker):
+            return _foreign(name, origin)
     return None
+
+
+def _foreign(name: str, origin: Path) -> str:
+    return (f"the Python package '{name}' found first is not the bench's but another distribution's "
+            f"({origin}; the PyPI 'fixtures' testing package is one): {REMEDY}")
+
+
+def _shadowed(name: str, origin: Path) -> str:
+    """Why another ``name`` comes first, and the remedy that works: a new virtual environment helps only
+    against an installed distribution, not against a plain folder on the path (``python -m`` puts the current
+    folder first; PYTHONPATH puts its folders before site-packages)."""
+    folder = origin.parent
+    if folder.parent == Path.cwd().resolve():
+        return (f"a folder named '{name}' in the current folder ({folder}) shadows the bench's package of that "
+                "name (python -m puts the current folder first on Python's path): run the `bench` script "
+                "instead, or change to another folder")
+    if not {"site-packages", "dist-packages"} & set(folder.parts):
+        return (f"a folder named '{name}' ({folder}) comes before the bench's package of that name on Python's "
+                "path (PYTHONPATH puts its folders first): take that folder's parent off PYTHONPATH")
+    return _foreign(name, origin)
 
 
 def _has_marker(name: str, marker: str | None) -> bool:

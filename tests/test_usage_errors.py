@@ -182,3 +182,9 @@ def test_the_record_alias_replays_a_recorded_log_like_bench_run_record(tmp_path,
     capsys.readouterr()
     assert main(["record", "--replay", str(log), "--out", str(tmp_path / "again")]) == 0
     assert "reproduced all" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv", [["run", "--replay", "--out", "runs"], ["run", "six-position", "--replay", "-o", "r"]])
+def test_replay_with_its_log_left_out_says_it_needs_a_log_file(capsys, argv):
+    """Review 13a #12: argparse took `--out` for the log and the sentence named '--replay --out'."""
+    assert "--replay needs a log file" in one_usage_error(capsys, argv)

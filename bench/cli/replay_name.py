@@ -15,9 +15,13 @@ from bench.errors import ConfigError
 
 
 def replay_log_argument(argv: list[str]) -> str | None:
-    """The value of ``--replay`` in ``argv`` (``--replay LOG`` or ``--replay=LOG``), if there is one."""
+    """The value of ``--replay`` in ``argv`` (``--replay LOG`` or ``--replay=LOG``), if there is one; an option
+    after ``--replay`` (``--replay --out runs``: the log left out) is refused in one sentence."""
     for i, word in enumerate(argv):
         if word == "--replay" and i + 1 < len(argv):
+            if argv[i + 1].startswith("-"):
+                raise ConfigError(f"--replay needs a log file (the run.mcap of the run to replay), not the option "
+                                  f"{argv[i + 1]}")
             return argv[i + 1]
         if word.startswith("--replay="):
             return word.split("=", 1)[1]

@@ -60,22 +60,40 @@ def test_bench_check_takes_a_packaged_station_by_name(tmp_path, monkeypatch, cap
     assert "answered as expected" in capsys.readouterr().out
 
 
-def _bench_with_path_first(folder: Path, *args: str) -> subprocess.CompletedProcess:
+def _bench_with_path_first(folder: Path, *args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(folder), str(ROOT)])}
     return subprocess.run([sys.executable, "-m", "bench", *args], capture_output=True, text=True, timeout=60,
-                          cwd=folder, env=env)
+                          cwd=cwd or folder, env=env)
 
 
-def test_another_distributions_fixtures_first_on_the_path_is_named_with_the_remedy(tmp_path):
-    fake = tmp_path / "fixtures"
-    fake.mkdir()
+def _fake_fixtures(folder: Path) -> Path:
+    fake = folder / "fixtures"
+    fake.mkdir(parents=True)
     (fake / "__init__.py").write_text('"""A testing package that happens to be called fixtures."""\n'
                                       "class Fixture:\n    pass\n")
-    proc = _bench_with_path_first(tmp_path, "run", "six-position", "--emulate", "--auto")
+    return fake
+
+
+def test_another_fixtures_first_on_pythonpath_is_named_with_the_remedy(tmp_path):
+    fake = _fake_fixtures(tmp_path / "lib")
+    (tmp_path / "elsewhere").mkdir()
+    proc = _bench_with_path_first(fake.parent, "run", "six-position", "--emulate", "--auto",
+                                  cwd=tmp_path / "elsewhere")
     assert proc.returncode == 2 and proc.stdout == ""
     assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr, proc.stderr
-    assert "'fixtures'" in proc.stderr and str(fake / "__init__.py") in proc.stderr
-    assert "virtual environment" in proc.stderr
+    assert "'fixtures'" in proc.stderr and str(fake) in proc.stderr
+    assert "PYTHONPATH" in proc.stderr and "virtual environment" not in proc.stderr
+
+
+def test_a_fixtures_folder_in_the_current_folder_is_named_with_the_remedy_that_works(tmp_path):
+    """Review 13a #11: under python -m the current folder comes first; a new virtual environment would not help."""
+    fake = _fake_fixtures(tmp_path)
+    proc = _bench_with_path_first(tmp_path, "run", "six-position", "--emulate", "--auto")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    assert f"a folder named 'fixtures' in the current folder ({fake}) shadows the bench's" in proc.stderr
+    assert "run the `bench` script instead, or change to another folder" in proc.stderr
+    version = _bench_with_path_first(tmp_path, "--version")
+    assert version.returncode == 0 and version.stdout.startswith("adcs-bench "), version.stderr
 
 
 def test_a_foreign_package_written_over_ours_is_told_by_what_it_lacks(tmp_path):
