@@ -242,6 +242,8 @@ def campaign_document(rows: list[CampaignRow], key_results: KeyResults) -> dict[
     return {"runs": [r.as_dict() for r in rows], "count": len(rows), "units": [
                 {k: v for k, v in u.items() if k != "latest"} for u in units],
             "judged": len(judged), "passed": passed, "unreadable": sum(r.outcome == "UNREADABLE" for r in rows),
+            # a run that never ended is no run of its unit (no outcome), but the totals must still add up
+            "unfinished": sum(r.outcome == "UNFINISHED" for r in rows),
             "replays": sum(_is_replay(r) for r in rows),
             "pass_rate": passed / len(judged) if judged else None,
             "first_pass_passed": first_passed, "first_pass_yield": first_passed / len(units) if units else None,

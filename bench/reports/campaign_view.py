@@ -109,7 +109,8 @@ def _summary(doc: dict[str, Any]) -> list[str]:
     reruns = sum(u["runs"] - 1 for u in doc["units"])
     return [
         f"{_count(doc['count'], 'log')}: {_count(units, 'unit')}, {_count(reruns, 're-run')}, "
-        f"{_count(doc['replays'], 'replay')} (not counted), {doc['unreadable']} unreadable",
+        f"{_count(doc['replays'], 'replay')} (not counted), {doc['unreadable']} unreadable"
+        + (f", {doc['unfinished']} unfinished" if doc.get("unfinished") else ""),
         f"Latest result per unit: {doc['passed']} of {_count(doc['judged'], 'judged unit')} passed"
         + _percent(doc["passed"], doc["judged"]),
         f"First-pass yield: {doc['first_pass_passed']} of {_count(units, 'unit')} passed on their first run"

@@ -148,3 +148,16 @@ def test_a_folder_that_cannot_be_listed_is_a_row(tmp_path, monkeypatch):
     assert [r.outcome for r in rows] == ["PASS", "UNREADABLE"]
     assert rows[1].note == f"cannot list the folder {tmp_path / 'locked'}: Permission denied"
     assert campaign_document(rows, procedures.key_results)["unreadable"] == 1
+
+
+def test_an_unfinished_log_is_counted_in_the_totals(tmp_path, capsys):
+    """Review 13a #14: '2 logs: 1 unit, 0 re-runs, 0 replays (not counted), 0 unreadable' for a cut log and a
+    whole one: the unfinished log was counted nowhere."""
+    shutil.copy(SIX, tmp_path / "whole.mcap")
+    data = SUN.read_bytes()
+    (tmp_path / "cut.mcap").write_bytes(data[:len(data) // 2])  # the run's process died: no summary, no end
+    code, doc, _ = _campaign_json(tmp_path, capsys)
+    assert code == 0 and doc["count"] == 2 and doc["unfinished"] == 1 and len(doc["units"]) == 1
+    assert main(["log", "campaign", str(tmp_path)]) == 0
+    assert "2 logs: 1 unit, 0 re-runs, 0 replays (not counted), 0 unreadable, 1 unfinished" in " ".join(
+        capsys.readouterr().out.split())
