@@ -16,6 +16,7 @@ import re
 import unicodedata
 from typing import Any
 
+from rich.cells import cell_len
 from rich.text import Text
 
 # Characters that control a terminal or reorder the text around them rather than being shown:
@@ -65,10 +66,39 @@ def safe_text(text: Any, style: str = "") -> Text:
     return Text(terminal_safe(text), style=style)
 
 
+# What a line is never broken inside: a command in backticks (with what sticks to it, "`bench log verify`:"),
+# else a run of non-blanks (a word, a path, a quoted name).
+_UNBREAKABLE = re.compile(r"`[^`]*`\S*|\S+")
+HANGING_INDENT = 2  # columns a wrapped sentence's continuation lines are indented by
+
+
+def wrap_words(text: str, width: int, indent: int = HANGING_INDENT) -> str:
+    """``text`` wrapped at word boundaries to ``width`` columns, continuation lines indented by ``indent``.
+
+    A terminal wraps a long line anywhere (``…records a 'six-position' r`` / ``un, not …``); this breaks only
+    between words, never inside a command in backticks or a path, which keep their own line if they are
+    longer than the width (the terminal folds those, and a copy of them stays whole). Each line of a
+    multi-line text is wrapped on its own."""
+    out = []
+    for paragraph in text.split("\n"):
+        line = ""
+        for word in _UNBREAKABLE.findall(paragraph):
+            if line.strip() and cell_len(line) + 1 + cell_len(word) > width:
+                out.append(line)
+                line = " " * indent + word
+            else:
+                line = f"{line} {word}" if line.strip() else line + word
+        out.append(line)
+    return "\n".join(out)
+
+
 def print_safe(console: Any, text: Any, style: str = "") -> None:
     """Print one message (its parts from a log or a technician) on a rich console as plain, terminal-safe
-    text, wrapped as the terminal wraps it."""
-    console.print(safe_text(text, style), soft_wrap=True, highlight=False)
+    text: on a terminal wrapped at words with a hanging indent, elsewhere (a pipe, a file) one line."""
+    shown = terminal_safe(text)
+    if getattr(console, "is_terminal", False):
+        shown = wrap_words(shown, console.width)
+    console.print(Text(shown, style=style), soft_wrap=True, highlight=False)
 
 
 def plot_label(text: Any) -> str:

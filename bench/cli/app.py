@@ -30,7 +30,7 @@ from bench.run.operator import AutoOperator, ConsoleOperator, Prompt
 from bench.run.records import Outcome
 from bench.safe_files import output_error
 from bench.signals import cause_of, signals_live
-from bench.text_safety import decodable, safe_text, terminal_safe
+from bench.text_safety import decodable, safe_text, terminal_safe, wrap_words
 from drivers.chip import DeviceIdentityError
 from drivers.i2c import I2CError
 
@@ -264,9 +264,11 @@ def _sentence(text: str) -> str:
 
 
 def _tell(err: Console, text: str) -> None:
-    """One sentence on stderr; if the terminal is gone (SIGHUP) there is nobody to tell."""
+    """One sentence on stderr, wrapped at words on a terminal (one line into a pipe or a file, for scripts); if
+    the terminal is gone (SIGHUP) there is nobody to tell."""
+    shown = terminal_safe(text)
     try:
-        err.print(terminal_safe(text), markup=False, soft_wrap=True)
+        err.print(wrap_words(shown, err.width) if err.is_terminal else shown, markup=False, soft_wrap=True)
     except (OSError, ValueError):
         pass
 

@@ -17,7 +17,7 @@ from rich.table import Table
 from rich.text import Text
 
 from bench.reports.text import format_resolved
-from bench.text_safety import safe_text
+from bench.text_safety import safe_text, terminal_safe, wrap_words
 
 CampaignRow = Any  # a bench.log.campaign.CampaignRow (that module is above this one: it is handed in)
 INDENT = 4  # columns the key results and notes of a log are indented by
@@ -80,8 +80,8 @@ def _print_row(console: Console, row: CampaignRow) -> None:
     console.print(_heading(row), highlight=False, overflow="fold")
     body = [f"replays {row.replay_of}"] if row.replay_of else []
     body += fold(_items(row), max(20, console.width - INDENT))
-    if row.note:
-        body.append(row.note)
+    if row.note:  # a sentence: wrapped at words, its continuation lines indented under it
+        body += wrap_words(terminal_safe(row.note), max(20, console.width - INDENT)).split("\n")
     for line in body:
         console.print(Text(" " * INDENT) + safe_text(line), highlight=False, overflow="fold")
 
