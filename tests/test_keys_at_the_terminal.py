@@ -44,3 +44,16 @@ def test_ctrl_c_at_the_serial_prompt_is_an_abort_on_a_line_of_its_own(tmp_path):
     lines = term.screen()
     assert "ABORTED: Ctrl-C pressed before the run started; nothing was recorded." in lines, "\n".join(lines)
     assert not any(">" in line and "ABORTED" in line for line in lines)
+
+
+def test_standard_input_closed_at_the_serial_prompt_is_an_abort_labelled_as_inside_a_run(tmp_path):
+    profile = (ROOT / "fixtures/profiles/default.toml").read_text()
+    (tmp_path / "noserial.toml").write_text(profile.replace('serial = "EMU-0001"', ""))
+    term = Terminal(["run", "six-position", "--emulate", "--profile", "noserial.toml", "--out", "runs"], tmp_path,
+                    closed_stdin=True)
+    assert term.finish() == 4
+    lines = term.screen()
+    start = next(i for i, line in enumerate(lines) if "ABORTED" in line)
+    assert lines[start].startswith("ABORTED: standard input closed"), "\n".join(lines)  # not "error:"
+    assert "nothing was recorded." in " ".join(lines[start:])
+    assert not (tmp_path / "runs").exists() or not any((tmp_path / "runs").iterdir())
