@@ -6,9 +6,17 @@ prompt, keys are not echoed while a step runs (echo is back at every prompt), an
 prompt, before the run starts, is on a line of its own and labelled as inside a run.
 """
 
+import re
 import termios
 import time
+from types import SimpleNamespace
 
+import procedures
+from bench.run.operator import STATUS_MARGIN, ScriptedOperator
+from bench.run.session import emulated_setup
+from fixtures import DEFAULT_PROFILE
+from fixtures.profile import load_profile
+from procedures.record.descriptor import RecordOptions
 from tests.terminal_screen import ROOT, Terminal
 
 
@@ -57,3 +65,16 @@ def test_standard_input_closed_at_the_serial_prompt_is_an_abort_labelled_as_insi
     assert lines[start].startswith("ABORTED: standard input closed"), "\n".join(lines)  # not "error:"
     assert "nothing was recorded." in " ".join(lines[start:])
     assert not (tmp_path / "runs").exists() or not any((tmp_path / "runs").iterdir())
+
+
+def test_records_status_line_keeps_every_field_within_80_columns(tmp_path):
+    """Review 13a #4: at 80 columns the status line lost its 'light N' field (cut at width - 1)."""
+    operator = ScriptedOperator([])
+    setup, _ = emulated_setup(procedures.get("record"), load_profile(DEFAULT_PROFILE), tmp_path, seed=2,
+                              operator=operator, options=RecordOptions(duration_s=60.0))
+    setup.procedure.counts.update(imu=13000, mag=1300, light=130)  # 13 s into a 60 s recording, as reviewed
+    setup.procedure.drain_interval_s = 0.05  # as connect would have chosen it
+    setup.procedure._status(SimpleNamespace(operator=operator), 13.0, 1000.0)
+    shown = [text for level, text in operator.messages if level == "status"]
+    assert len(shown) == 1 and re.search(r"light 130$", shown[0]), shown
+    assert len("  " + shown[0]) <= 80 - STATUS_MARGIN  # the operator's indent, and room for an echoed ^C

@@ -227,8 +227,8 @@ class RecordCapture:
         in_flight = rate * (self.drain_interval_s + 0.005)  # what may sit in the FIFO between drains
         dropped = max(0, round(elapsed * rate - received - in_flight))
         # short words, so that every field (light last) fits an 80-column terminal
-        ctx.operator.status(f"{elapsed:.1f}/{self.duration_s:g} s  IMU {received} "
-                            f"({received / max(elapsed, 1e-9):.1f} Hz, {dropped} dropped, "
+        ctx.operator.status(f"{elapsed:.0f}/{self.duration_s:g} s  IMU {received} "
+                            f"({received / max(elapsed, 1e-9):.0f} Hz, {dropped} dropped, "
                             f"{self.counts['fifo_overflows']} overflows)  mag {self.counts['mag']}  "
                             f"light {self.counts['light']}")
 
