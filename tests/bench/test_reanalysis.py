@@ -89,7 +89,7 @@ def test_plot_draws_a_field_and_its_limits(runs, tmp_path, capsys):
                  "error_deg", "-o", str(out)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and "(13 points)" in capsys.readouterr().out
     assert main(["log", "plot", str(sun.run_dir / "run.mcap"), "--topic", "/light/estimate", "--field",
-                 "nonsense", "-o", str(out)]) == 3
+                 "nonsense", "-o", str(out)]) == 2  # a usage mistake (review 13a #10)
 
 
 def test_plot_of_a_vector_field(runs, tmp_path):
