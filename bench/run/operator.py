@@ -95,8 +95,6 @@ class ConsoleOperator:
             return ""
         try:
             self.console.file.flush()  # the question must be out before the wait (stdout may be a pipe)
-            self.keys.forget_typeahead()  # a key pressed during the last step answers nothing
-            self.keys.restore()  # the technician sees what they type
             return self.stdin.readline()
         except (OSError, ValueError):  # EIO once the terminal is gone, ValueError on a closed stream
             return ""
@@ -125,8 +123,15 @@ class ConsoleOperator:
         self._open = "prompt"  # before it is shown: a Ctrl-C while it is printed still ends its line
         self._emit(text, end=" ", markup=False)
 
+    def _ready_for_answer(self) -> None:
+        """Before a question is shown (never after: what is typed once it is on screen is its answer): a key
+        pressed during the last step answers nothing, and the technician sees what they type."""
+        self.keys.forget_typeahead()
+        self.keys.restore()
+
     def ask(self, prompt: Prompt) -> str:
         self.settle()
+        self._ready_for_answer()
         self._emit(_shown(prompt.text), style=_STYLES["instruction"], markup=False)
         self._question("> [abort to stop]" if prompt.kind != "serial" else ">")
         while True:
@@ -139,6 +144,7 @@ class ConsoleOperator:
             if answer is not None:
                 return answer
             self._emit(_shown(refusal), style=_STYLES["warning"], markup=False)
+            self._ready_for_answer()
             self._question(_shown(f"{prompt.reask or 'Again'} >"))
 
     def status(self, text: str) -> None:
