@@ -17,7 +17,7 @@ from rich.table import Table
 from rich.text import Text
 
 from bench.reports.text import format_resolved
-from bench.text_safety import safe_text
+from bench.text_safety import safe_text, terminal_safe, wrap_words
 
 CampaignRow = Any  # a bench.log.campaign.CampaignRow (that module is above this one: it is handed in)
 INDENT = 4  # columns the key results and notes of a log are indented by
@@ -80,8 +80,8 @@ def _print_row(console: Console, row: CampaignRow) -> None:
     console.print(_heading(row), highlight=False, overflow="fold")
     body = [f"replays {row.replay_of}"] if row.replay_of else []
     body += fold(_items(row), max(20, console.width - INDENT))
-    if row.note:
-        body.append(row.note)
+    if row.note:  # a sentence: wrapped at words, its continuation lines indented under it
+        body += wrap_words(terminal_safe(row.note), max(20, console.width - INDENT)).split("\n")
     for line in body:
         console.print(Text(" " * INDENT) + safe_text(line), highlight=False, overflow="fold")
 
@@ -109,7 +109,8 @@ def _summary(doc: dict[str, Any]) -> list[str]:
     reruns = sum(u["runs"] - 1 for u in doc["units"])
     return [
         f"{_count(doc['count'], 'log')}: {_count(units, 'unit')}, {_count(reruns, 're-run')}, "
-        f"{_count(doc['replays'], 'replay')} (not counted), {doc['unreadable']} unreadable",
+        f"{_count(doc['replays'], 'replay')} (not counted), {doc['unreadable']} unreadable"
+        + (f", {doc['unfinished']} unfinished" if doc.get("unfinished") else ""),
         f"Latest result per unit: {doc['passed']} of {_count(doc['judged'], 'judged unit')} passed"
         + _percent(doc["passed"], doc["judged"]),
         f"First-pass yield: {doc['first_pass_passed']} of {_count(units, 'unit')} passed on their first run"

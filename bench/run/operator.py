@@ -19,11 +19,14 @@ from rich.text import Text
 
 from bench.errors import OperatorAbort
 from bench.run.answers import ABORT_WORDS, Answers, take
+from bench.run.status_pace import StatusPace
+from bench.run.terminal_keys import Keys
 from bench.text_safety import terminal_safe
 
 __all__ = ["ABORT_WORDS", "AutoOperator", "ConsoleOperator", "Operator", "Prompt", "ScriptedOperator"]
 
 MAX_SCRIPTED_REFUSALS = 20  # a test whose answers are all refused fails instead of asking for ever
+STATUS_MARGIN = 3  # columns left free after a status line: an echoed ^C fits without wrapping it
 CLEAR_LINE = "\r\x1b[K"  # back to column 0 and erase to the end of the line (ECMA-48 EL 0)
 
 
@@ -83,6 +86,8 @@ class ConsoleOperator:
         self.console = console or Console(highlight=False)
         self.stdin = stdin or sys.stdin  # None when the command was started with standard input closed
         self._open = ""  # "status", "prompt" or "" (the cursor is at the start of a line)
+        self.keys = Keys(self.stdin)  # typeahead discarded before each prompt, no echo while a step runs
+        self._pace = StatusPace()  # off a terminal: a few status lines, not one per update
 
     def _read_answer(self) -> str:
         """One line typed by the technician; "" when nobody can answer (no standard input, or it is gone)."""
@@ -102,6 +107,11 @@ class ConsoleOperator:
         self._open = ""
         self.console.file.flush()
 
+    def close(self) -> None:
+        """The run is over: end an open line and give the terminal its echo back."""
+        self.settle()
+        self.keys.restore()
+
     def _emit(self, *objects: Any, **options: Any) -> None:
         emit(self.console, *objects, **options)
 
@@ -113,8 +123,15 @@ class ConsoleOperator:
         self._open = "prompt"  # before it is shown: a Ctrl-C while it is printed still ends its line
         self._emit(text, end=" ", markup=False)
 
+    def _ready_for_answer(self) -> None:
+        """Before a question is shown (never after: what is typed once it is on screen is its answer): a key
+        pressed during the last step answers nothing, and the technician sees what they type."""
+        self.keys.forget_typeahead()
+        self.keys.restore()
+
     def ask(self, prompt: Prompt) -> str:
         self.settle()
+        self._ready_for_answer()
         self._emit(_shown(prompt.text), style=_STYLES["instruction"], markup=False)
         self._question("> [abort to stop]" if prompt.kind != "serial" else ">")
         while True:
@@ -127,17 +144,20 @@ class ConsoleOperator:
             if answer is not None:
                 return answer
             self._emit(_shown(refusal), style=_STYLES["warning"], markup=False)
+            self._ready_for_answer()
             self._question(_shown(f"{prompt.reask or 'Again'} >"))
 
     def status(self, text: str) -> None:
         """On a terminal the status line is rewritten in place; elsewhere (a pipe, a file) each one is a line."""
         if not self.console.is_terminal:
-            self._emit(f"  {_shown(text)}", style="dim", markup=False, soft_wrap=True)
+            if self._pace.due():
+                self._emit(f"  {_shown(text)}", style="dim", markup=False, soft_wrap=True)
             return
         if self._open == "prompt":
             self.settle()
+        self.keys.quiet()  # a key typed now must not break this line (nor answer the next prompt)
         line = Text(f"  {terminal_safe(text)}", style="dim")
-        line.truncate(max(1, self.console.width - 1), overflow="ellipsis")
+        line.truncate(max(1, self.console.width - STATUS_MARGIN), overflow="ellipsis")
         self._open = "status"
         self.console.file.write("\r")
         self._emit(line, end="", soft_wrap=True)
@@ -150,6 +170,7 @@ class AutoOperator:
 
     def __init__(self, console: Console | None = None):
         self.console = console
+        self._pace = StatusPace()  # a few status lines, not one per update
 
     def say(self, text: str, level: str = "info") -> None:
         if self.console is not None:
@@ -161,7 +182,7 @@ class AutoOperator:
         return prompt.default
 
     def status(self, text: str) -> None:
-        if self.console is not None:
+        if self.console is not None and self._pace.due():
             emit(self.console, f"  {_shown(text)}", style="dim", markup=False)
 
     def settle(self) -> None:
