@@ -42,12 +42,6 @@ class RunContext:
     emulated: bool = False
     current_step: str = ""
     allowed: set[str] = field(default_factory=set)  # measurement names the current step declared
-    skipped_why: str = ""  # set by skip_step: the current step ends SKIPPED, not PASS
-
-    def skip_step(self, why: str) -> None:
-        """The current step ends SKIPPED with ``why`` (the technician chose to go on without it); the run goes
-        on with the next step."""
-        self.skipped_why = why
 
     def measure(self, name: str, value: float) -> Measurement:
         if name not in self.allowed:

@@ -238,7 +238,6 @@ def _run_step(ctx: RunContext, step, step_record: StepRecord, record: RunRecord,
     """Run one step (the only place a stop signal is taken); False when the run must end here."""
     ctx.current_step = step.name
     ctx.allowed = {m.name for m in step.measurements}
-    ctx.skipped_why = ""
     step_record.started = ctx.clock.now()
     ctx.event("step_started", step.title, show=False)
     first_measurement = len(record.measurements)
@@ -266,9 +265,6 @@ def _run_step(ctx: RunContext, step, step_record: StepRecord, record: RunRecord,
         record.error = f"step '{step.title}' did not record {', '.join(sorted(missing))}: a bench software bug"
         _end_step(ctx, step_record, Outcome.ERROR, record.error)
         return False
-    if ctx.skipped_why and not taken:  # gone on without it, at the technician's choice: not a PASS
-        _end_step(ctx, step_record, Outcome.SKIPPED, ctx.skipped_why)
-        return True
     failed = [m.name for m in taken if m.outcome is not Outcome.PASS]
     _end_step(ctx, step_record, Outcome.FAIL if failed else Outcome.PASS,
               f"outside limits: {', '.join(failed)}" if failed else "")

@@ -24,7 +24,7 @@ from bench.errors import HardwareError
 from bench.run.answers import Answers, one_of, signed_axis
 from bench.run.context import LoggingOperator, RunContext
 from bench.run.operator import Prompt
-from bench.run.procedure import Step
+from bench.run.procedure import Step, StepSkipped
 from bench.run.records import MeasurementSpec
 from drivers.mpu9250 import ImuConfig
 from procedures.imu_stream import ImuAccumulator, ImuBatch, ImuStream, log_lost_samples, spoilt_error, wait_until_still
@@ -197,9 +197,8 @@ class SixPositionCalibration:
                 ctx.event("position_skipped", f"{position.key} skipped at the technician's choice; the "
                           "calibration needs all six positions, so it will not be solved.", level="warning",
                           position=position.key, placements=tries.placements)
-                ctx.skip_step(f"skipped at the technician's choice after {tries.placements} placements")
                 self._note_done(ctx)
-                return
+                raise StepSkipped(f"skipped at the technician's choice after {tries.placements} placements")
             if choice == "end":
                 raise HardwareError(f"the unit was not found {position.key} after {tries.placements} placements "
                                     f"({self._done_text()}): check the jig and the axis markings on the unit")

@@ -112,7 +112,7 @@ def test_a_skipped_step_ends_skipped_the_run_goes_on_and_its_limits_judge_it(des
     (case,) = [c for c in suite.iter("testcase") if c.find("skipped") is not None]
     assert case.find("skipped").get("message") == SKIP_SENTENCE
     assert "Cause: a step was skipped.\n" in out
-    assert f"Next: bench run {NAME} --emulate --serial 'SN 1' --note 'x y'\n" in out
+    assert f"Next: bench run {NAME} --emulate --serial 'SN 1' --out {shell_word(str(tmp_path))} --note 'x y'\n" in out
 
 
 def test_an_advice_that_breaks_costs_the_hint_not_the_verdict(descriptor, tmp_path, capsys):
