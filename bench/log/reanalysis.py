@@ -115,6 +115,10 @@ def reanalyze(path: str | Path, lookup: Callable[[str], ProcedureDescriptor | No
     try:
         values = descriptor.reanalyse(messages, path)
     except (KeyError, IndexError, ValueError, TypeError, ArithmeticError) as exc:
+        if result.get("outcome") in ("ERROR", "ABORTED"):  # stopped before the analysis: nothing is missing
+            raise LogError(f"{path}: this {procedure} run ended {result['outcome']} before its analysis, so there "
+                           "is nothing to re-analyse; 'bench log info' and 'bench log report' show what it "
+                           "recorded") from None
         raise LogError(f"{path} lacks what the {procedure} analysis needs ({type(exc).__name__}: {exc})") from None
     logged = messages["/measurement"]
     again = [m if m["name"] not in values else {**m, "value": _finite_or_none(values[m["name"]])} for m in logged]

@@ -112,6 +112,10 @@ def test_end_or_enter_is_the_error_it_was_naming_the_poses_measured(tmp_path):
     assert saved["data"]["poses_done"] == [POSES[0]] and "poses_skipped" not in saved["data"]
     estimates = logged(result.run_dir / "run.mcap", "/attitude/estimate")
     assert [e["pose"] for e in estimates] == [POSES[0]]  # the pose measured stays in the log
+    with pytest.raises(LogError) as refused:  # measured, but stopped before its analysis: one sentence
+        reanalyze(result.run_dir / "run.mcap", procedures.get)
+    assert "ended ERROR before its analysis, so there is nothing to re-analyse" in str(refused.value)
+    assert "KeyError" not in str(refused.value)
 
 
 def test_abort_at_the_choice_ends_the_run_aborted(tmp_path):
