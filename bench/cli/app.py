@@ -186,6 +186,9 @@ def cmd_replay(args, console: Console, descriptor) -> int:
     elif differences:
         console.print("The replay differs from the recording: " + "; ".join(differences), style="bold red",
                       markup=False, soft_wrap=True)
+    elif not result.result["measurements"]:  # a run stopped before it measured: nothing to reproduce
+        console.print("The replay ended where the recording did; the recording holds no measurement to compare.",
+                      markup=False, soft_wrap=True)
     else:
         console.print(f"The replay reproduced all {len(result.result['measurements'])} recorded measurements.",
                       style="bold green", markup=False, soft_wrap=True)

@@ -121,13 +121,18 @@ class _CtrlCDuringTheSecondCapture(ScriptedOperator):
                 raise KeyboardInterrupt
 
 
-def test_a_run_stopped_during_a_capture_replays_to_the_same_stop_not_to_a_divergence(tmp_path):
+def test_a_run_stopped_during_a_capture_replays_to_the_same_stop_not_to_a_divergence(tmp_path, capsys):
     original, _ = emulated_run(tmp_path / "a", seed=3, operator=_CtrlCDuringTheSecondCapture(), capture_seconds=2.0)
     assert original.outcome is Outcome.ABORTED
     result, recording = replay(original.run_dir / "run.mcap", "six-position", tmp_path / "b")
     assert result.outcome is Outcome.ABORTED, result.record.error
     assert "the recorded run was stopped here (Ctrl-C pressed)" in result.record.aborted
     assert compare_with_recording(result.result, recording) == []
+    from bench.cli.app import main  # as the other command-line tests of this file
+
+    assert main(["run", "--replay", str(original.run_dir / "run.mcap"), "--out", str(tmp_path / "c")]) == 4
+    out = capsys.readouterr().out
+    assert "the recording holds no measurement to compare" in out and "reproduced all 0" not in out
 
 
 def test_a_changed_register_sequence_in_a_stopped_run_is_still_a_divergence(tmp_path, monkeypatch):
