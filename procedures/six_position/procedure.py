@@ -278,6 +278,8 @@ class SixPositionCalibration:
         # constant work per drain, however long the capture (re-joining every batch so far on each drain made a
         # long capture quadratic, and one join outlasted the FIFO's margin): appended once, windows judged on views
         kept, checked, shown = ImuAccumulator(need + 64), 0, 0
+        # at once: the technician sees the capture begin, and the terminal stops echoing keys from here on
+        ctx.operator.status(f"Capturing at {position.key}: 0 of {need} samples")
         while len(kept) < need:
             batch = self.stream.read("capture", position.key)
             if batch.link_fault:

@@ -87,7 +87,8 @@ def test_six_position_shows_each_capture_as_it_fills(tmp_path):
     operator = ScriptedOperator([])
     result, _ = emulated_run(tmp_path, operator=operator, capture_seconds=1.0)
     at_z = [s for s in statuses(operator) if s.startswith("Capturing at +Z up")]
-    assert at_z[-1] == "Capturing at +Z up: 1000 of 1000 samples" and 2 <= len(at_z) <= 4
+    assert at_z[0] == "Capturing at +Z up: 0 of 1000 samples"  # shown as the capture begins, not a quarter in
+    assert at_z[-1] == "Capturing at +Z up: 1000 of 1000 samples" and 3 <= len(at_z) <= 5
     assert "Capturing at +Z up:" not in logged_text(result.run_dir)
 
 
