@@ -18,6 +18,7 @@ from collections.abc import Callable, Iterable
 from typing import Any
 
 TIME_COLUMN = "log_time_ns"
+PUBLISH_COLUMN = "publish_time_ns"  # the sample's time, which the log commands add beside the log time
 
 
 def flatten(message: Any, prefix: str = "", empty_lists: set[str] | None = None) -> dict[str, Any]:
@@ -85,8 +86,9 @@ def write_rows(out, rows: Callable[[], Iterable[tuple[int, dict[str, Any]]]], fm
             yield {TIME_COLUMN: t, **flatten(m, empty_lists=empty_lists)}
 
     header = union_header(flattened(), empty_lists)
-    if not messages[0]:
-        return 0  # no message: no header either
+    if not messages[0]:  # no message: the times' header alone, so a reader sees an empty table, not a broken file
+        csv.writer(out).writerow([TIME_COLUMN, PUBLISH_COLUMN])
+        return 0
     writer = csv.DictWriter(out, fieldnames=header, extrasaction="ignore")
     writer.writeheader()
     for t, m in rows():

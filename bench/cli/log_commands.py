@@ -13,7 +13,7 @@ from rich.table import Table
 from rich.text import Text
 
 import procedures
-from bench.cli.csv_export import write_rows
+from bench.cli.csv_export import PUBLISH_COLUMN, write_rows
 from bench.cli.tables import print_table
 from bench.errors import EXIT_ERROR, ConfigError
 from bench.log.logfile import LogError, UnknownTopic, iter_topic_times, last_message, recover, summarise, verify
@@ -172,7 +172,7 @@ def cmd_export(args, console: Console) -> int:
 
     def rows():  # a CSV reads the topic twice: its header from every message, then the rows; each message
         # gives its sample time beside the time the bench received it (issue 13's MCAP time contract)
-        return ((t, {"publish_time_ns": p, **m}) for t, p, m in _topic_messages(args.file, args.topic))
+        return ((t, {PUBLISH_COLUMN: p, **m}) for t, p, m in _topic_messages(args.file, args.topic))
 
     if not args.output:
         write_rows(_TerminalSafeWriter(sys.stdout) if sys.stdout.isatty() else sys.stdout, rows, args.format)

@@ -105,3 +105,14 @@ def test_plot_names_nested_event_fields_as_field_takes_them(tmp_path, capsys):
     assert "fields.error_deg" in capsys.readouterr().err
     assert main(["log", "plot", str(SUN), "--topic", "/procedure/event", "--field", "fields.error_deg",
                  "-o", str(tmp_path / "p.png")]) == 0
+
+
+def test_a_topic_with_no_messages_exports_a_header_and_no_rows():
+    """Review 13b L11: an empty channel gave a 0-byte file; a CSV reader expects at least the header."""
+    import io
+
+    from bench.cli.csv_export import write_rows
+
+    out = io.StringIO()
+    assert write_rows(out, lambda: iter(()), "csv") == 0
+    assert out.getvalue().splitlines() == ["log_time_ns,publish_time_ns"]
