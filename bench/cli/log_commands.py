@@ -20,7 +20,7 @@ from bench.log.logfile import LogError, UnknownTopic, iter_topic_times, last_mes
 from bench.log.specs import MAX_NUMBER
 from bench.log.values import fail, named_procedure, validate_measurements, validate_result_document
 from bench.reports.limit_lines import draw_limits
-from bench.reports.text import format_limits, format_value
+from bench.reports.text import format_limits, format_measurement, format_value
 from bench.run.rundir import sanitise
 from bench.safe_files import OutputError, atomic_output, refuse_overwriting_inputs
 from bench.text_safety import plot_label, print_safe, safe_text, terminal_safe
@@ -63,7 +63,7 @@ def cmd_info(args, console: Console) -> int:
     console.print(_topic_table(summary))
     if summary.measurements:
         print_table(console, "Measurements", ("measurement", "value", "unit", "limits", "outcome"),
-                    [(m["name"], format_value(m["value"]), m["unit"], format_limits(m), m["outcome"])
+                    [(m["name"], format_measurement(m), m["unit"], format_limits(m), m["outcome"])
                      for m in summary.measurements])
     return 0
 

@@ -216,3 +216,13 @@ def test_a_run_aborted_at_its_first_prompt_verifies_and_its_reports_can_be_remad
     assert verify(log) == []
     assert main(["log", "report", str(log), "-o", str(tmp_path / "again")]) == 0
     assert json.loads((tmp_path / "again" / "result.json").read_text())["outcome"] == "ABORTED"
+
+
+def test_info_shows_each_measurement_to_its_resolution_as_the_run_did(six, capsys):
+    from bench.reports.text import format_measurement
+
+    assert main(["log", "info", str(six.run_dir / "run.mcap")]) == 0
+    out = capsys.readouterr().out
+    m = next(m for m in json.loads((six.run_dir / "result.json").read_text())["measurements"]
+             if abs(m["value"]) > 1e-3 and m.get("resolution"))
+    assert f" {format_measurement(m)} " in out  # as the run's terminal and reports give it
