@@ -284,7 +284,7 @@ class SunVectorTest:
     def lamp_sequence(self, ctx: RunContext) -> None:
         panel = ctx.fixture
         for number, lamp in enumerate(self.lamps, start=1):
-            ctx.operator.status(f"Lamp {number} of {len(self.lamps)} (lamp {lamp.index}): reading the faces…")
+            ctx.operator.status(f"Lamp {lamp.index} ({number} of {len(self.lamps)}): reading the faces…")
             self.switch_checked(ctx, lamp.index)
             estimate, details = self.measure_sun(ctx, lamp.index)
             truth = panel.direction_body(lamp.index)

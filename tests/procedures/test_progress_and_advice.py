@@ -65,7 +65,7 @@ def test_sun_vector_shows_the_dark_frame_and_each_lamp_n_of_n_with_its_result_as
     assert [s for s in shown if s.startswith("Dark frame")][0] == \
         "Dark frame: every lamp off, setting 1 of 5 (24 ms ×1)…"
     assert [s for s in shown if s.startswith("Lamp ")] == \
-        [f"Lamp {n} of {lamps} (lamp {n - 1}): reading the faces…" for n in range(1, lamps + 1)]
+        [f"Lamp {n - 1} ({n} of {lamps}): reading the faces…" for n in range(1, lamps + 1)]  # named as its result
     infos = [text for level, text in operator.messages if level == "info" and text.startswith("Lamp ")]
     assert len(infos) == lamps and infos[0].startswith("Lamp 0: error ")  # the per-lamp result, shown
     log = logged_text(result.run_dir)
