@@ -24,7 +24,7 @@ import numpy as np
 
 from bench.config.wiring import MAGNETOMETER_PATHS
 from bench.log.foxglove import FRAMEWORK_TWINS, Twin
-from bench.log.schema import ALL_TOPICS, FRAMEWORK_TOPICS, SIMULATION_TOPICS, Topic
+from bench.log.schema import ALL_TOPICS, FRAMEWORK_TOPICS, OPERATOR_PROMPT, SIMULATION_TOPICS, Topic
 from drivers.tcs34725_registers import GAINS
 
 MAX_TEXT = 10_000  # characters of any text (event messages and error sentences are far shorter)
@@ -178,7 +178,8 @@ class ProcedureSpecs:
     /procedure/event events it reads back, by event name. ``topics`` are the topics it writes beyond the
     framework's (:data:`bench.log.schema.FRAMEWORK_TOPICS`): its log registers those alone (None: every
     topic, for a procedure that declares none); ``foxglove`` the Foxglove twins of its topics
-    (:mod:`bench.log.foxglove`).
+    (:mod:`bench.log.foxglove`); ``prompts`` False for a procedure that never asks the technician anything
+    once the run has begun (its log then has no /operator/prompt channel).
     """
 
     result_data: dict[str, Any] | None = None
@@ -186,6 +187,7 @@ class ProcedureSpecs:
     events: Mapping[str, dict[str, Any]] = field(default_factory=dict)
     topics: tuple[Topic, ...] | None = None
     foxglove: tuple[Twin, ...] = ()
+    prompts: bool = True
 
 
 def run_channels(descriptor) -> dict[str, Any]:
@@ -193,6 +195,8 @@ def run_channels(descriptor) -> dict[str, Any]:
     procedure: the framework's topics and the procedure's declared ones, the framework's twins and its own."""
     own = descriptor.log_specs() if descriptor.log_specs is not None else ProcedureSpecs()
     declared = {t.name for t in (ALL_TOPICS if own.topics is None else (*FRAMEWORK_TOPICS, *own.topics))}
+    if not own.prompts:
+        declared.discard(OPERATOR_PROMPT.name)
     return {"topics": tuple(t for t in ALL_TOPICS if t.name in declared),
             "twins": (*FRAMEWORK_TWINS, *own.foxglove)}
 

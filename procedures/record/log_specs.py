@@ -5,7 +5,7 @@ from __future__ import annotations
 from bench.log.schema import IMU_SAMPLE, LIGHT_READING, MAG_SAMPLE
 from bench.log.specs import ProcedureSpecs
 
-SPECS = ProcedureSpecs(topics=(IMU_SAMPLE, MAG_SAMPLE, LIGHT_READING))
+SPECS = ProcedureSpecs(topics=(IMU_SAMPLE, MAG_SAMPLE, LIGHT_READING), prompts=False)  # it asks nothing
 
 
 def log_specs() -> ProcedureSpecs:

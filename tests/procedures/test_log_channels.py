@@ -62,6 +62,10 @@ def test_a_log_registers_only_what_its_procedure_declares(logs, name):
     assert len(topics) == len(summary.channels)  # one channel a topic
     if name == "sun-vector":
         assert "/imu/sample" not in topics and "/mag/sample" not in topics  # the light test reads no IMU
+    if name == "record":
+        assert "/operator/prompt" not in topics  # a streaming capture asks the technician nothing
+    else:
+        assert "/operator/prompt" in topics
 
 
 @pytest.mark.parametrize("name", PROCEDURES)
