@@ -10,7 +10,6 @@ import json
 import xml.etree.ElementTree as ET
 
 import pytest
-from mcap.reader import make_reader
 
 import procedures
 from bench.errors import LogError
@@ -26,6 +25,7 @@ from fixtures.attitude_fixture import default_poses
 from fixtures.profile import load_profile
 from procedures.attitude_check.descriptor import AttitudeCheckOptions
 from tests.procedures.test_attitude_check_run import magnetometer_calibration
+from tests.procedures.test_attitude_check_run import topic as logged
 
 PROFILE = load_profile(DEFAULT_PROFILE)
 POSES = [p.name for p in default_poses(PROFILE.body_from_fixture)]
@@ -38,11 +38,6 @@ def run(out, answers_for_second_pose, calibration=(), limits=()):
     setup, _ = emulated_setup(procedures.get("attitude-check"), PROFILE, out, seed=3, operator=operator,
                               options=AttitudeCheckOptions(calibration=tuple(calibration)), limit_overrides=limits)
     return execute(setup), operator
-
-
-def logged(path, topic):
-    with open(path, "rb") as fh:
-        return [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages(topics=[topic])]
 
 
 @pytest.fixture(scope="module")
