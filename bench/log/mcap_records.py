@@ -23,7 +23,10 @@ FOOTER_BYTES = RECORD_PREFIX_BYTES + 8 + 8 + 4
 MESSAGE_PREFIX_BYTES = 2 + 4 + 8 + 8  # channel id, sequence, log time, publish time
 MIN_MESSAGE_RECORD_BYTES = RECORD_PREFIX_BYTES + MESSAGE_PREFIX_BYTES
 MAX_CHUNK_BYTES = 32 * 1024 * 1024  # uncompressed; the run log writes chunks of about 0.5 MiB, recover of 1 MiB
-MAX_COMPRESSION_RATIO = 200  # run logs compress 6- to 35-fold: a chunk claiming more is built to exhaust a reader
+# Run logs compress 6- to 35-fold, but a message repeated word for word compresses far better (one warning
+# repeated 5,714 times in a result went past 200-fold): a chunk claiming more than this is built to exhaust a
+# reader; memory is bounded by MAX_CHUNK_BYTES anyway, this bounds the work a small file can demand.
+MAX_COMPRESSION_RATIO = 2000
 MAX_RECORD_BYTES = 256 * 1024 * 1024  # any other record
 
 

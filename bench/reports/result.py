@@ -26,7 +26,7 @@ def build_result(record: RunRecord, outcome: Outcome) -> dict[str, Any]:
         "duration_s": None if record.ended is None else round(record.ended - record.started, 6),
         "error": record.error,
         "aborted": record.aborted,
-        "warnings": list(record.warnings),
+        "warnings": record.stated_warnings(),
         "steps": [s.as_dict() for s in record.steps],
         "measurements": [m.as_dict() for m in record.measurements],
         "data": record.data,

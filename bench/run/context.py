@@ -56,7 +56,7 @@ class RunContext:
         self.log.write(PROCEDURE_EVENT, {"time": self.clock.now(), "step": self.current_step, "event": event,
                                          "level": level, "message": message, "fields": fields})
         if level == "warning":
-            self.record.warnings.append(message)
+            self.record.warn(message)
         if show:
             self.operator.say(message, level)
 

@@ -133,7 +133,22 @@ class RunRecord:
     aborted: str | None = None  # why the run was stopped by the operator
     data: dict[str, Any] = field(default_factory=dict)  # procedure-specific results
     calibration: dict[str, Any] | None = None
-    warnings: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)  # each distinct warning once, in the order first given
+    warning_counts: dict[str, int] = field(default_factory=dict)  # how many times each was given
+
+    def warn(self, message: str) -> None:
+        """Note a warning. One given again is counted, not repeated: a sensor can warn once per sample (a
+        magnetometer near a magnet overflowed 5,714 times in one run), and 5,714 copies made the result
+        unreadable and its log chunk compress past what any reader trusts."""
+        if message not in self.warning_counts:
+            self.warnings.append(message)
+            self.warning_counts[message] = 0
+        self.warning_counts[message] += 1
+
+    def stated_warnings(self) -> list[str]:
+        """The warnings as the result states them: each once, with the number of times when more than one."""
+        return [w if self.warning_counts.get(w, 1) <= 1 else f"{w} ({self.warning_counts[w]} times)"
+                for w in self.warnings]
 
 
 def decide_outcome(record: RunRecord) -> Outcome:

@@ -18,7 +18,7 @@ CAPTURE = s.obj({"samples": s.integer(1, 10 ** 9), "sample_rate_hz": s.number(1.
 RESULT_DATA = s.obj({"orientations_done": s.listing(s.NAME, 10_000), "capture": CAPTURE, "accel": ACCEL,
                      "gyro": GYRO, "intervals": s.listing(s.listing(s.integer(0, 10 ** 9), 2, 2), 10_000),
                      "threshold_multiple": s.number(0.0, 1e6)},
-                    ["orientations_done", "capture"])
+                    ["orientations_done"])  # a run stopped before its capture has only the first
 
 SPECS = s.ProcedureSpecs(
     result_data=RESULT_DATA, result_main="orientations_done",

@@ -116,6 +116,11 @@ def test_samples_saturated_near_a_magnet_are_logged_flagged_and_left_out_of_the_
     assert 250 <= capture["overflowed_samples"] <= 320  # 3 s at 100 Hz, give or take the edges' polls
     assert values(result)["mag.magnitude_scatter_uT"] < 1.0  # none of them reached the fit
     assert sum(result.result["data"]["fit"]["cell_counts"]) == capture["field_samples"]
+    # one warning, counted, however many samples overflowed: repeated, they made the log unreadable
+    overflow = [w for w in result.result["warnings"] if "overflowed (HOFL)" in w]
+    assert overflow == [f"A magnetometer sample overflowed (HOFL) and was left out. "
+                        f"({capture['overflowed_samples']} times)"]
+    assert main(["log", "verify", str(result.run_dir / "run.mcap")]) == 0
 
 
 def test_through_the_i2c_master_the_fifo_frames_give_the_same_calibration(tmp_path):
