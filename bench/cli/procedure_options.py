@@ -11,6 +11,7 @@ help, never the usage block.
 from __future__ import annotations
 
 import argparse
+import re
 from collections.abc import Iterable
 from typing import Any
 
@@ -23,6 +24,13 @@ class BenchParser(argparse.ArgumentParser):
     """argparse, with the procedures' own sentences for the two mistakes it cannot word well."""
 
     descriptors: list[ProcedureDescriptor] = []  # set on the top parser by the command line
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # A value that starts with a minus and a digit is a value, as in the README's
+        # `--setpoints -20,0,20,40,60`: argparse (before Python 3.13) takes only a plain negative number for
+        # one and reads a list of them as an unknown flag. No option of the bench's is spelt -<digit>.
+        self._negative_number_matcher = re.compile(r"^-\.?\d")
 
     def _check_value(self, action: argparse.Action, value: Any) -> None:
         if isinstance(action, argparse._SubParsersAction) and action.dest == "procedure" and \

@@ -165,3 +165,19 @@ def test_an_unknown_procedure_is_refused_before_anything_heavy_is_imported():
                           env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[]" and "unknown procedure 'no-such'" in proc.stderr
+
+
+@pytest.mark.parametrize("argv, dest, value", [
+    (["run", "thermal", "--setpoints", "-20,0,20,40,60"], "setpoints", "-20,0,20,40,60"),  # as the README spells it
+    (["run", "thermal", "--setpoints", "-5"], "setpoints", "-5"),
+    (["simulate", "attitude", "--rate-deg-s", "-1.5,2,-3"], "rate_deg_s", "-1.5,2,-3"),
+])
+def test_a_value_that_starts_with_a_minus_and_a_digit_is_taken_as_the_options_value(argv, dest, value):
+    assert getattr(_build_parser().parse_args(argv), dest) == value
+
+
+def test_no_option_is_spelt_as_a_negative_number():
+    """What lets the parser read ``-20,0`` as a value: no flag of any command looks like one."""
+    for path, parser in _parsers(_build_parser()):
+        for action in parser._actions:
+            assert not [s for s in action.option_strings if re.match(r"^-\.?\d", s)], (path, action.option_strings)
