@@ -90,9 +90,12 @@ def _values(kind: str, section: dict[str, Any]) -> str:
                          for name, e in section.items() if name != "provenance" and isinstance(e, dict))
     if kind == "noise":
         gyro, accel = get("gyro") or {}, get("accel") or {}
+        bound = gyro.get("rate_random_walk_is_upper_bound") is True  # K too slow to see: the figures are bounds
         return (f"gyro N (°/s/√Hz) {_fmt(gyro.get('angle_random_walk_dps_per_rthz'))}, B (°/s) "
                 f"{_fmt(gyro.get('bias_instability_dps'))}, K (°/s/√s) "
-                f"{_fmt(gyro.get('rate_random_walk_dps_per_s_rthz'))}; accel VRW (µg/√Hz) "
+                f"{'at most ' if bound else ''}{_fmt(gyro.get('rate_random_walk_dps_per_s_rthz'))}"
+                f"{' (upper bounds: the capture was too short to see it)' if bound else ''}"
+                f"; accel VRW (µg/√Hz) "
                 f"{_fmt(accel.get('velocity_random_walk_ug_per_rthz'))}, B (µg) "
                 f"{_fmt(accel.get('bias_instability_ug'))}")
     return (f"reference (°C) {_fmt(get('reference_c'))}; gyro bias c0..c3 (°/s, per °C^k) "
@@ -110,6 +113,21 @@ def _provenance(section: dict[str, Any], legacy: bool) -> str:
     return text + (" (older file: from its run keys)" if legacy else "")
 
 
+def check_sections(path: Path, doc: dict[str, Any]) -> None:
+    """Every section of ``doc`` checked by the reader that applies it, so that show and merge refuse (naming
+    the file and the key) what ``bench record`` and the procedures would refuse, rather than print or pass it on."""
+    # deferred: each command loads only what it runs (the calibration readers import numpy)
+    from bench.config.calibration_files import read_face_responsivities, read_noise_figures
+    from bench.config.unit_correction_files import SECTIONS as APPLIED
+    from bench.config.unit_correction_files import correction_of
+
+    correction_of({k: doc[k] for k in APPLIED if k in doc}, terminal_safe(path))
+    if "noise" in doc:
+        read_noise_figures(path)
+    if "faces" in doc:
+        read_face_responsivities(path)
+
+
 def cmd_show(args, console: Console) -> int:
     # deferred: each command loads only what it runs (the calibration readers import numpy)
     from bench.config.calibration_json import read_document
@@ -120,6 +138,7 @@ def cmd_show(args, console: Console) -> int:
     if not sections:
         raise ConfigError(f"the calibration file {terminal_safe(args.file)} holds none of the sections "
                           f"{', '.join(SECTIONS)}: give a calibration.json written by the bench")
+    check_sections(args.file, doc)
     written = (f"written by the {doc['procedure']} run" if isinstance(doc.get("procedure"), str)
                else f"merged from {len(doc.get('merged_from') or {})} files" if "merged_from" in doc else "")
     plural = "s" if len(sections) != 1 else ""
@@ -145,13 +164,15 @@ def merge_targets(out: Path) -> tuple[Path, Path]:
 def cmd_merge(args, console: Console) -> int:
     # deferred: each command loads only what it runs (the calibration readers import numpy)
     from bench.config.calibration_header import calibration_header
-    from bench.config.calibration_json import readable_json
+    from bench.config.calibration_json import read_document, readable_json
     from bench.config.unit_calibration import merge_documents
     from bench.safe_files import check_output, write_text_atomic
 
     paths = list(args.files)
     if len(paths) < 2:
         raise ConfigError("bench calibration merge needs at least two calibration files (one is already merged)")
+    for path in paths:
+        check_sections(path, read_document(path))
     merged, origin = merge_documents(paths)
     doc = {**merged, "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
            "software": {"name": "adcs-bench", "version": __version__},

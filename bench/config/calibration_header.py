@@ -148,6 +148,11 @@ def _noise(doc: dict[str, Any]) -> list[str]:
         values = (noise.get(sensor) or {}).get(key)
         if values is not None:
             lines.append(f"static const float {name}[3] = {c_array(values, (3,))};")
+    if "rate_random_walk_dps_per_s_rthz" in (noise.get("gyro") or {}):
+        bound = bool((noise.get("gyro") or {}).get("rate_random_walk_is_upper_bound", False))
+        lines += ["/* 1: the capture was too short to see the gyro's rate random walk, and NOISE_GYRO_RRW_* are",
+                  " * upper bounds on it (a filter may take them as such); 0: they are measured values. */",
+                  f"#define NOISE_GYRO_RRW_IS_UPPER_BOUND {int(bound)}"]
     return lines
 
 

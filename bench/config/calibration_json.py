@@ -23,7 +23,10 @@ def load_document(path: Path) -> dict:
     """The file as a JSON object; anything else is refused in one sentence."""
     text = read_config_file(path, "calibration")
     try:
-        doc = json.loads(text.decode("utf-8"))
+        doc = json.loads(text.decode("utf-8"), object_pairs_hook=_unique_keys)
+    except _DuplicateKey as exc:
+        raise ConfigError(f"the calibration file {path} holds the key {json.dumps(exc.key)} twice in one object, "
+                          "so which one is meant cannot be told: keep one and run again") from None
     except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise ConfigError(f"the calibration file {path} is not readable JSON ({exc}): give a calibration.json "
                           "written by the bench") from None
@@ -31,6 +34,23 @@ def load_document(path: Path) -> dict:
         raise ConfigError(f"the calibration file {path} is not a JSON object: give a calibration.json written by "
                           "the bench")
     return doc
+
+
+class _DuplicateKey(ValueError):
+    def __init__(self, key: str):
+        super().__init__(key)
+        self.key = key
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict:
+    """A JSON object as a dict, refusing a key given twice: json.loads keeps the last silently, and a file with
+    two "accel" sections had its second applied without a word."""
+    out: dict = {}
+    for key, value in pairs:
+        if key in out:
+            raise _DuplicateKey(key)
+        out[key] = value
+    return out
 
 
 def read_document(path: str | Path) -> dict:

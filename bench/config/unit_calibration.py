@@ -142,16 +142,26 @@ def carried_sections(paths: Iterable[str | Path], serial: str | None) -> dict[st
         doc = read_document(path)
         _refuse_serial(path, file_serial(doc), serial, "the unit under test,")
         for key, section in file_sections(path, doc).items():
+            if key in carried and carried[key] == section:
+                continue  # the same section, carried into both files from one run: one section, not two
             if key in carried:
-                raise ConfigError(f"two --calibration files hold a \"{key}\" section ({terminal_safe(origin[key])} "
+                raise ConfigError(f"two --calibration files hold {article(key)} \"{key}\" section "
+                                  f"({terminal_safe(origin[key])} "
                                   f"and {terminal_safe(path)}): give only one")
             carried[key], origin[key] = section, path
     return carried
 
 
+def article(word: str) -> str:
+    """ "a" or "an" before ``word`` (a section's name: "an accel section", "a gyro section")."""
+    return "an" if word[:1].lower() in "aeiou" else "a"
+
+
 def merge_documents(paths: list[Path]) -> tuple[dict[str, Any], dict[str, Path]]:
     """(the merged sections with the unit's serial, which file each section came from). A mix of serial
-    numbers, or a kind of section in two files, is refused in one sentence; so is a file with no section."""
+    numbers, or a kind of section in two different forms, is refused in one sentence; so is a file with no
+    section. A section that two files hold word for word, provenance and all (both runs were given the same
+    file), is one section: it comes from the first file that holds it."""
     sections: dict[str, Any] = {}
     origin: dict[str, Path] = {}
     serial, serial_from = None, None
@@ -168,8 +178,11 @@ def merge_documents(paths: list[Path]) -> tuple[dict[str, Any], dict[str, Path]]
             raise ConfigError(f"the calibration file {terminal_safe(path)} holds none of the sections "
                               f"{', '.join(SECTIONS)}: give a calibration.json written by the bench")
         for key, section in found.items():
+            if key in sections and sections[key] == section:
+                continue  # the same section (its provenance too) carried into both files: one section, not two
             if key in sections:
-                raise ConfigError(f"both {terminal_safe(origin[key])} and {terminal_safe(path)} hold a \"{key}\" "
+                raise ConfigError(f"both {terminal_safe(origin[key])} and {terminal_safe(path)} hold "
+                                  f"{article(key)} \"{key}\" "
                                   "section: merge only one of each kind (leave one file out)")
             sections[key], origin[key] = section, path
     return {"dut": {"serial": serial}, **sections}, origin

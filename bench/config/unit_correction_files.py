@@ -30,6 +30,7 @@ from bench.analysis.magnetometer import MagnetometerCalibration
 from bench.analysis.unit_correction import LinearSection, MagnetometerSection, TemperatureSection, UnitCorrection
 from bench.config.calibration_json import read_document
 from bench.config.tomlconfig import read_config_file
+from bench.config.unit_calibration import article
 from bench.errors import ConfigError
 
 SECTIONS = ("accel", "gyro", "magnetometer", "temperature")
@@ -188,7 +189,8 @@ def read_unit_calibration(paths, *, needed_by: str | None = None) -> UnitCalibra
         for name in SECTIONS:
             if name in doc:
                 if name in found:
-                    raise ConfigError(f"both {sources[name]} and {path} hold a \"{name}\" calibration: give only one")
+                    raise ConfigError(f"both {sources[name]} and {path} hold {article(name)} \"{name}\" "
+                                      "calibration: give only one")
                 _READERS[name](str(path), doc[name])  # checked here, so that the fault names its file
                 found[name], sources[name] = doc[name], str(path)
     if needed_by and not found:

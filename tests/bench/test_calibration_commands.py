@@ -94,9 +94,13 @@ def test_merge_refuses_a_mix_of_units_two_sections_of_a_kind_and_an_input_as_out
     out = tmp_path / "out.json"
     err = refused(["calibration", "merge", str(files[0]), str(other), "-o", str(out)], capsys)
     assert f"{files[0]} is of the unit SN-1 and {other} of SN-2: merge only one unit's files" in err
-    twice = write(tmp_path / "d.json", {"gyro": GYRO, "dut": {"serial": "SN-1"}})
+    twice = write(tmp_path / "d.json", {"gyro": {**GYRO, "provenance": provenance("imu-calibration", "RUN-2")},
+                                        "dut": {"serial": "SN-1"}})
     err = refused(["calibration", "merge", str(files[1]), str(twice), "-o", str(out)], capsys)
     assert f"both {files[1]} and {twice} hold a \"gyro\" section" in err
+    accel_twice = write(tmp_path / "e.json", {"accel": {**ACCEL, "offset": [0, 0, 0]}, "dut": {"serial": "SN-1"}})
+    err = refused(["calibration", "merge", str(files[0]), str(accel_twice), "-o", str(out)], capsys)
+    assert f"both {files[0]} and {accel_twice} hold an \"accel\" section" in err
     before = files[0].read_bytes()
     err = refused(["calibration", "merge", str(files[0]), str(files[1]), "-o", str(files[0])], capsys)
     assert "is the same file as the input" in err and files[0].read_bytes() == before
@@ -114,3 +118,58 @@ def test_show_refuses_a_file_without_sections_and_a_missing_file(tmp_path, capsy
     assert f"the calibration file {empty} holds none of the sections accel, gyro" in err
     err = refused(["calibration", "show", str(tmp_path / "nothing.json")], capsys)
     assert "does not exist" in err
+
+
+def test_merge_takes_a_section_two_files_carry_word_for_word_as_one(files, tmp_path, capsys):
+    """Two runs given the same six-position file each carry its accel section unchanged, provenance and all:
+    merging their files is merging one unit's sections, with that accel once."""
+    noise = write(tmp_path / "n" / "calibration.json", {"accel": ACCEL, "gyro": GYRO, "dut": {"serial": "SN-1"}})
+    out = tmp_path / "out.json"
+    assert main(["calibration", "merge", str(files[0]), str(noise), "-o", str(out)]) == 0
+    merged = json.loads(out.read_text())
+    assert merged["accel"] == ACCEL and merged["gyro"] == GYRO
+    assert merged["merged_from"] == {"accel": str(files[0]), "gyro": str(noise)}
+
+
+@pytest.mark.parametrize("command", ["show", "merge"])
+@pytest.mark.parametrize("section, sentence", [
+    ({"accel": {"matrix": [[1, 0, 0], [0, 1, 0]], "offset": [0, 0, 0]}}, "accel.matrix"),
+    ({"accel": {"matrix": np.eye(3).tolist()}}, "\"accel\" needs \"offset\""),
+    ({"gyro": {"matrix": np.eye(3).tolist(), "offset": ["abc", 0, 0]}}, "gyro.offset"),
+    ({"temperature": {"reference_c": 25.0, "gyro_bias_dps": [[0, 1], [0, 1], [0, 1]],
+                      "accel_offset_mg_per_c": [0, 0, 0], "mag_offset_uT_per_c": [0, 0, 0]}}, "gyro_bias_dps"),
+])
+def test_show_and_merge_refuse_a_section_the_bench_could_not_apply_naming_the_file(section, sentence, command,
+                                                                                 files, tmp_path, capsys):
+    bad = write(tmp_path / "bad.json", {**section, "dut": {"serial": "SN-1"}})
+    argv = ["calibration", "show", str(bad)] if command == "show" else \
+        ["calibration", "merge", str(files[1]), str(bad), "-o", str(tmp_path / "out.json")]
+    err = refused(argv, capsys)
+    assert str(bad) in err and sentence in err
+    assert not (tmp_path / "out.json").exists()
+
+
+def test_a_key_given_twice_in_one_object_is_refused_not_the_last_taken(tmp_path, capsys):
+    path = tmp_path / "twice.json"
+    second = json.dumps({**ACCEL, "matrix": np.eye(3).tolist()})
+    path.write_text(f'{{"dut": {{"serial": "SN-1"}}, "accel": {json.dumps(ACCEL)}, "accel": {second}}}',
+                    encoding="utf-8")
+    for argv in (["calibration", "show", str(path)], ["record", "--emulate", "--duration", "1", "--calibration",
+                                                      str(path), "--out", str(tmp_path / "runs")]):
+        err = refused(argv, capsys)
+        assert 'holds the key "accel" twice in one object' in err
+    assert not (tmp_path / "runs").exists() or not any((tmp_path / "runs").iterdir())
+
+
+def test_show_says_when_the_rate_random_walk_is_only_an_upper_bound(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "400")
+    gyro = {"angle_random_walk_dps_per_rthz": [0.01] * 3, "bias_instability_dps": [0.004] * 3,
+            "rate_random_walk_dps_per_s_rthz": [5e-4] * 3}
+    accel = {"velocity_random_walk_ug_per_rthz": [300.0] * 3, "bias_instability_ug": [40.0] * 3}
+    for bound, said in ((True, "K (°/s/√s) at most [0.0005, 0.0005, 0.0005] (upper bounds"),
+                        (False, "K (°/s/√s) [0.0005, 0.0005, 0.0005]; accel")):
+        noise = {"gyro": {**gyro, "rate_random_walk_is_upper_bound": bound}, "accel": accel,
+                 "provenance": provenance("noise", "RUN-N")}
+        path = write(tmp_path / f"{bound}.json", {"noise": noise, "dut": {"serial": "SN-1"}})
+        assert main(["calibration", "show", str(path)]) == 0
+        assert said in capsys.readouterr().out

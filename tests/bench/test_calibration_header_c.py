@@ -169,3 +169,12 @@ def test_an_older_magnetometer_section_becomes_the_inverse_of_its_soft_iron():
     header = calibration_header(doc)
     first = np.linalg.inv(soft)[0, 0]
     assert f"MAG_CAL_MATRIX[3][3] = {{{{{first:.9e}f" in header
+
+
+@pytest.mark.parametrize("bound", [True, False])
+def test_the_header_says_whether_the_rate_random_walk_is_an_upper_bound(bound):
+    noise = {"gyro": {"angle_random_walk_dps_per_rthz": [0.01] * 3, "bias_instability_dps": [0.004] * 3,
+                      "rate_random_walk_dps_per_s_rthz": [5e-4] * 3, "rate_random_walk_is_upper_bound": bound}}
+    header = calibration_header({**DOC, "noise": noise})
+    assert f"#define NOISE_GYRO_RRW_IS_UPPER_BOUND {int(bound)}" in header
+    assert "NOISE_GYRO_RRW_IS_UPPER_BOUND" not in calibration_header(DOC)  # no K, no word about it

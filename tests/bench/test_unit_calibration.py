@@ -72,9 +72,11 @@ def test_a_calibration_of_another_unit_and_a_kind_given_twice_are_refused(tmp_pa
     assert str(caught.value) == (f"the calibration file {other} is of the unit EMU-0002, not the unit under test, "
                                  "EMU-0001: give the calibration of this unit")
     a = write(tmp_path / "a.json", {"faces": FACES, "dut": {"serial": "EMU-0001"}})
-    b = write(tmp_path / "b.json", {"faces": FACES, "dut": {"serial": "EMU-0001"}})
+    b = write(tmp_path / "b.json", {"faces": {**FACES, "+X": {"responsivity": 1.5}}, "dut": {"serial": "EMU-0001"}})
     with pytest.raises(ConfigError, match=f"two --calibration files hold a \"faces\" section \\({a} and {b}\\)"):
         carried_sections([a, b], "EMU-0001")
+    same = write(tmp_path / "same.json", {"faces": FACES, "dut": {"serial": "EMU-0001"}})  # word for word: one
+    assert carried_sections([a, same], "EMU-0001") == {"faces": FACES}
 
 
 @pytest.fixture(scope="module")
