@@ -25,7 +25,7 @@ import os
 import platform
 import traceback
 from contextlib import suppress
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -46,7 +46,7 @@ from bench.run.recording_bus import RecordingBus
 from bench.run.records import Outcome, RunRecord, StepRecord, decide_outcome
 from bench.run.retrying_bus import RetryingBus
 from bench.run.rundir import check_filed_name, make_run_dir
-from bench.run.unit_file import unit_calibration
+from bench.run.unit_file import own_sections, replacement_warnings, unit_calibration, written_sentence
 from bench.safe_files import OutputError, output_error, unnamed_or, write_text_atomic
 from bench.signals import cause_of, signals_blocked, signals_live, take_pending
 from drivers.chip import DeviceIdentityError
@@ -156,8 +156,19 @@ def _execute(setup: RunSetup) -> RunResult:
         _settle(setup.operator)
         _cleanup(procedure, ctx)
     finished = _finish(ctx, log, record, run_dir, setup.descriptor, setup.carried_calibration)
-    finished.advice = _advice(procedure, finished, setup.where)
+    finished.advice = _with_calibration_written(_advice(procedure, finished, setup.where), finished,
+                                                setup.carried_calibration, setup.where)
     return finished
+
+
+def _with_calibration_written(advice: Advice | None, finished: RunResult, carried: dict[str, Any],
+                              where: str) -> Advice | None:
+    """The advice with the line that says what calibration the run wrote, when its procedure says none."""
+    own = own_sections(finished.record.calibration, carried)
+    if not where or finished.output_error or not own or (advice is not None and advice.calibration) or \
+            not (finished.run_dir / "calibration.json").is_file():
+        return advice
+    return replace(advice or Advice(), calibration=written_sentence(own, carried, finished.run_dir))
 
 
 def _settle(operator) -> None:
@@ -197,6 +208,9 @@ def _finish(ctx: RunContext, log: RunLog, record: RunRecord, run_dir: Path, desc
     that calibrated logs its sections stamped with their provenance and the carried ones beside them."""
     record.ended = ctx.clock.now()
     if record.calibration is not None:
+        for sentence in replacement_warnings(own_sections(record.calibration, carried), carried):
+            with suppress(OutputError):  # the log's failure, kept in log.failure
+                ctx.event("calibration_replaced", sentence, level="warning")
         record.calibration = unit_calibration(record.calibration, carried, record.procedure, run_dir, record.ended)
     result = build_result(record, decide_outcome(record))
     with suppress(OutputError):  # the log's failure, kept in log.failure

@@ -12,7 +12,7 @@ from typing import Any
 
 from bench import __version__
 from bench.config.calibration_header import calibration_header
-from bench.config.unit_calibration import RunStamp, carried_sections, stamped
+from bench.config.unit_calibration import SECTIONS, RunStamp, carried_sections, stamped
 from bench.errors import ConfigError
 from bench.run.clock import iso_time
 from bench.text_safety import terminal_safe
@@ -46,3 +46,40 @@ def unit_calibration(calibration: dict[str, Any], carried: dict[str, Any], proce
     """The run's calibration as it is logged and written: its own sections stamped, the carried ones beside."""
     stamp = RunStamp(procedure, run_dir.name, iso_time(ended), __version__)
     return stamped(calibration, stamp, carried)
+
+
+# Sections fitted on the accelerometer's calibrated frame: the gyro's misalignment and the magnetometer's rotation
+# are found against it, so a new accel section leaves them on the old frame.
+ON_THE_ACCEL_FRAME = ("gyro", "magnetometer")
+
+
+def own_sections(calibration: dict[str, Any] | None, carried: dict[str, Any]) -> list[str]:
+    """The kinds of section the run itself wrote (not those it carried unchanged)."""
+    return [k for k in SECTIONS if k in (calibration or {}) and (calibration or {})[k] is not carried.get(k)
+            and (calibration or {})[k] != carried.get(k)]
+
+
+def replacement_warnings(own: list[str], carried: dict[str, Any]) -> list[str]:
+    """Sentences for the technician when the run's own sections replace carried ones: which, from which run, and
+    a carried section that the new accelerometer calibration leaves on another frame (what to run again)."""
+    def origin(kind: str) -> str:
+        provenance = carried[kind].get("provenance") or {}
+        return f"{provenance.get('procedure') or 'an earlier'} run {provenance.get('run') or '(unnamed)'}"
+
+    out = [f"This run's {kind} section replaces the one carried from the --calibration files ({origin(kind)})."
+           for kind in own if kind in carried]
+    if "accel" in own and "accel" in carried:
+        for kind in ON_THE_ACCEL_FRAME:
+            if kind in carried and kind not in own:
+                procedure = (carried[kind].get("provenance") or {}).get("procedure") or "its procedure"
+                out.append(f"The carried {kind} section ({origin(kind)}) was fitted on the accelerometer "
+                           f"calibration this run replaced, so it is on the old frame: run {procedure} again "
+                           "with this run's calibration.json.")
+    return out
+
+
+def written_sentence(own: list[str], carried: dict[str, Any], run_dir: Path) -> str:
+    """What a calibrating run wrote, for the line under its table: its sections, and those it carried."""
+    kept = [k for k in SECTIONS if k in carried and k not in own]
+    return (f"{', '.join(own)} written to {run_dir / 'calibration.json'}"
+            + (f", with {', '.join(kept)} carried from the --calibration files" if kept else ""))

@@ -133,3 +133,37 @@ def test_a_given_section_that_cannot_be_applied_is_refused_before_the_run(tmp_pa
     assert code == 2 and len(err.strip().splitlines()) == 1, err
     assert f"the --calibration files {broken} hold a section that cannot be applied" in err
     assert not (tmp_path / "runs").exists()
+
+
+def _section(procedure: str, run: str, **values) -> dict:
+    return {**values, "provenance": {**FACES_PROVENANCE, "procedure": procedure, "run": run}}
+
+
+def test_a_run_that_replaces_the_accel_warns_of_the_sections_fitted_on_the_old_frame(tmp_path, capsys):
+    """The unit's file is built by running the procedures in turn: when a later run writes a new accelerometer
+    calibration, the carried gyro and magnetometer sections were found against the old one's frame, and the
+    technician is told which, from which run, and what to run again (the file itself is still written)."""
+    given = write(tmp_path / "given.json", {
+        "dut": {"serial": "EMU-0001"},
+        "accel": _section("imu-calibration", "RUN-A", matrix=(np.eye(3) / 16384).tolist(), offset=[0.0, 0.0, 0.0]),
+        "gyro": _section("imu-calibration", "RUN-A", matrix=(np.eye(3) / 131).tolist(), offset=[0.0, 0.0, 0.0]),
+        "magnetometer": _section("mag-calibration", "RUN-M", matrix=np.eye(3).tolist(), hard_iron_uT=[0, 0, 0])})
+    assert main(["run", "six-position", "--emulate", "--auto", "--capture-seconds", "0.5", "--calibration",
+                 str(given), "--out", str(tmp_path / "runs")]) == 0
+    out = "".join(capsys.readouterr().out.split())  # no spaces or line ends: the terminal wraps it anywhere
+    (run_dir,) = (tmp_path / "runs").iterdir()
+    assert f"Calibration:accelwrittento{run_dir / 'calibration.json'},withgyro,magnetometercarried" in out
+    warnings = json.loads((run_dir / "result.json").read_text())["warnings"]
+    assert warnings[:3] == [
+        "This run's accel section replaces the one carried from the --calibration files (imu-calibration run RUN-A).",
+        "The carried gyro section (imu-calibration run RUN-A) was fitted on the accelerometer calibration this run "
+        "replaced, so it is on the old frame: run imu-calibration again with this run's calibration.json.",
+        "The carried magnetometer section (mag-calibration run RUN-M) was fitted on the accelerometer calibration "
+        "this run replaced, so it is on the old frame: run mag-calibration again with this run's calibration.json."]
+    doc = json.loads((run_dir / "calibration.json").read_text())
+    assert doc["gyro"]["provenance"]["run"] == "RUN-A" and doc["accel"]["provenance"]["run"] == run_dir.name
+
+
+def test_a_run_that_only_adds_a_section_warns_of_nothing(carrying_run):
+    _, result = carrying_run
+    assert not [w for w in result.result["warnings"] if "replaces" in w or "old frame" in w]
