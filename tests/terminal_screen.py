@@ -2,7 +2,7 @@
 
 The command gets the pty as its controlling terminal (so Ctrl-C typed there is the tty driver's SIGINT, echoed
 as ``^C``, as at a real terminal). :func:`screen` replays what it wrote the way a terminal draws it: carriage
-return, erase to the end of the line, automatic wrap at the width, colours ignored.
+return, cursor up, erase to the end of the line or of the screen, automatic wrap at the width, colours ignored.
 """
 
 from __future__ import annotations
@@ -90,6 +90,12 @@ def screen(text: str, columns: int) -> list[str]:
         if match:
             if match.group(2) == "K":  # erase from the cursor to the end of the line
                 del lines[row][col:]
+            elif match.group(2) == "J":  # erase from the cursor to the end of the screen
+                del lines[row][col:]
+                for below in lines[row + 1:]:
+                    below.clear()
+            elif match.group(2) == "A":  # cursor up, in its column
+                row = max(0, row - int(match.group(1) or 1))
             i = match.end()
             continue
         ch = text[i]

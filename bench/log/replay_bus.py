@@ -162,3 +162,6 @@ class ReplayOperator:
 
     def status(self, text: str) -> None:
         pass
+
+    def status_grid(self, grid) -> None:
+        pass

@@ -95,3 +95,6 @@ class LoggingOperator:
 
     def status(self, text: str) -> None:
         self.ctx.operator.status(text)
+
+    def status_grid(self, grid) -> None:
+        self.ctx.operator.status_grid(grid)

@@ -19,15 +19,18 @@ from rich.text import Text
 
 from bench.errors import OperatorAbort
 from bench.run.answers import ABORT_WORDS, Answers, take
+from bench.run.status_grid import StatusGrid, grid_lines
 from bench.run.status_pace import StatusPace
 from bench.run.terminal_keys import Keys
 from bench.text_safety import terminal_safe
 
-__all__ = ["ABORT_WORDS", "AutoOperator", "ConsoleOperator", "Operator", "Prompt", "ScriptedOperator"]
+__all__ = ["ABORT_WORDS", "AutoOperator", "ConsoleOperator", "Operator", "Prompt", "ScriptedOperator", "StatusGrid"]
 
 MAX_SCRIPTED_REFUSALS = 20  # a test whose answers are all refused fails instead of asking for ever
 STATUS_MARGIN = 3  # columns left free after a status line: an echoed ^C fits without wrapping it
 CLEAR_LINE = "\r\x1b[K"  # back to column 0 and erase to the end of the line (ECMA-48 EL 0)
+ERASE_BELOW = "\x1b[J"  # erase from the cursor to the end of the screen (ECMA-48 ED 0)
+GRID_ROWS_FREE = 2  # rows of the terminal left above a status grid: a grid taller than the rest is a line
 
 
 @dataclass(frozen=True)
@@ -50,6 +53,10 @@ class Operator(Protocol):
 
     def status(self, text: str) -> None:
         """A transient status line (progress, waiting for stillness): on the terminal only, never logged."""
+
+    def status_grid(self, grid: StatusGrid) -> None:
+        """A transient status that is a small table (a coverage map): drawn whole where a status can be
+        redrawn in place, else its one-line form ``grid.line`` as :meth:`status` shows a line."""
 
     def settle(self) -> None:
         """End an open status line or prompt, so that what is printed next starts a line of its own."""
@@ -88,6 +95,7 @@ class ConsoleOperator:
         self._open = ""  # "status", "prompt" or "" (the cursor is at the start of a line)
         self.keys = Keys(self.stdin)  # typeahead discarded before each prompt, no echo while a step runs
         self._pace = StatusPace()  # off a terminal: a few status lines, not one per update
+        self._status_rows = 0  # lines of the open status on a terminal (a grid has several)
 
     def _read_answer(self) -> str:
         """One line typed by the technician; "" when nobody can answer (no standard input, or it is gone)."""
@@ -99,9 +107,15 @@ class ConsoleOperator:
         except (OSError, ValueError):  # EIO once the terminal is gone, ValueError on a closed stream
             return ""
 
+    def _lines_up(self) -> str:
+        """From the open status's last line to its first (a grid's lines are above the cursor): ECMA-48 CUU."""
+        return f"\x1b[{self._status_rows - 1}A" if self._status_rows > 1 else ""
+
     def settle(self) -> None:
         if self._open == "status" and self.console.is_terminal:
-            self.console.file.write(CLEAR_LINE)
+            taller = self._status_rows > 1
+            self.console.file.write("\r" + self._lines_up() + CLEAR_LINE[1:] + (ERASE_BELOW if taller else ""))
+            self._status_rows = 0
         elif self._open == "prompt":
             self.console.file.write("\n")
         self._open = ""
@@ -158,15 +172,34 @@ class ConsoleOperator:
             if self._pace.due():
                 self._emit(f"  {_shown(text)}", style="dim", markup=False, soft_wrap=True)
             return
-        if self._open == "prompt":
-            self.settle()
-        self.keys.quiet()  # a key typed now must not break this line (nor answer the next prompt)
         line = Text(f"  {terminal_safe(text)}", style="dim")
         line.truncate(max(1, self.console.width - STATUS_MARGIN), overflow="ellipsis")
-        self._open = "status"
-        self.console.file.write("\r")
-        self._emit(line, end="", soft_wrap=True)
-        self.console.file.write("\x1b[K")
+        self._draw_status([line])
+
+    def status_grid(self, grid: StatusGrid) -> None:
+        """On a terminal tall and wide enough the grid is redrawn in place; elsewhere its one-line form."""
+        lines = None
+        if self.console.is_terminal:
+            lines = grid_lines(grid, self.console.width - STATUS_MARGIN)
+        if lines is None or len(lines) > self.console.height - GRID_ROWS_FREE:
+            self.status(grid.line)
+            return
+        self._draw_status(lines)
+
+    def _draw_status(self, lines: list[Text]) -> None:
+        """Draw the status's lines over the open one (each erased to its end, and what a taller one left below
+        erased too); none is wider than the terminal, so none wraps and the cursor can go back to the first."""
+        if self._open == "prompt":
+            self.settle()
+        self.keys.quiet()  # a key typed now must not break this status (nor answer the next prompt)
+        up = self._lines_up() if self._open == "status" else ""
+        left_below = self._open == "status" and self._status_rows > len(lines)  # a taller status before
+        self.console.file.write("\r" + up)
+        for i, line in enumerate(lines):
+            self._emit(line, end="", soft_wrap=True)
+            last = i == len(lines) - 1
+            self.console.file.write("\x1b[K" + ("\n" if not last else ERASE_BELOW if left_below else ""))
+        self._open, self._status_rows = "status", len(lines)
         self.console.file.flush()
 
 
@@ -190,6 +223,9 @@ class AutoOperator:
         if self.console is not None and self._pace.due():
             emit(self.console, f"  {_shown(text)}", style="dim", markup=False)
 
+    def status_grid(self, grid: StatusGrid) -> None:
+        self.status(grid.line)  # echoed to a log or a pipe: the one-line form, paced
+
     def settle(self) -> None:
         pass
 
@@ -204,6 +240,7 @@ class ScriptedOperator:
         self._answers = answers
         self.prompts: list[Prompt] = []
         self.messages: list[tuple[str, str]] = []
+        self.grids: list[StatusGrid] = []
 
     def say(self, text: str, level: str = "info") -> None:
         self.messages.append((level, text))
@@ -224,6 +261,11 @@ class ScriptedOperator:
 
     def status(self, text: str) -> None:
         self.messages.append(("status", text))
+
+    def status_grid(self, grid: StatusGrid) -> None:
+        """Recorded as its line (what a log would show), the grid itself kept for a test to look at."""
+        self.grids.append(grid)
+        self.status(grid.line)
 
     def settle(self) -> None:
         pass

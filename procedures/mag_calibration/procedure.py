@@ -39,7 +39,7 @@ from procedures.mag_calibration.analysis import (
     still_moments,
 )
 from procedures.mag_calibration.capture import Capture
-from procedures.mag_calibration.coverage_map import coverage_status
+from procedures.mag_calibration.coverage_map import coverage_grid
 from procedures.mag_calibration.logged_samples import accel_correction
 from procedures.mag_calibration.measurements import measurement_specs
 from procedures.mag_calibration.motion import start_motion
@@ -178,8 +178,8 @@ class MagCalibration:
         return pressed
 
     def _status(self, ctx: RunContext, elapsed_s: float) -> bool:
-        """Show the live coverage map; True once the coverage goal and enough still moments are reached, or
-        when the technician pressed Enter."""
+        """Show the live coverage map (a grid at a terminal, its line elsewhere); True once the coverage goal
+        and enough still moments are reached, or when the technician pressed Enter."""
         if self._stop_pressed(ctx, elapsed_s):
             return True
         try:
@@ -190,8 +190,8 @@ class MagCalibration:
             moments = len(still_moments(self._capture_so_far())[0])
         except NeverStillError:
             moments = 0
-        ctx.operator.status(coverage_status(cov, moments, MIN_MOMENTS, self.coverage_goal, elapsed_s,
-                                            self.timeout_s))
+        ctx.operator.status_grid(coverage_grid(cov, moments, MIN_MOMENTS, self.coverage_goal, elapsed_s,
+                                               self.timeout_s))
         return cov.fraction >= self.coverage_goal and moments >= MIN_MOMENTS
 
     def fit(self, ctx: RunContext) -> None:

@@ -1,0 +1,60 @@
+"""`bench run mag-calibration --emulate` and `bench run imu-calibration --emulate` without --auto, at a
+technician's terminal (a pty, 100 columns): each prompt answered with Enter as a person would, each run
+finishes with its calibration file (issue 15, "How it will be checked": "calibrated through the CLI (auto and
+interactive)"). The magnetometer's live coverage is a multi-line map redrawn in place ("a 26- or 42-cell map
+drawn with rich, and how many samples each holds"), erased when the capture ends."""
+
+import json
+
+from tests.terminal_screen import Terminal
+
+COLUMNS = 100
+
+
+def answer_every_prompt(term, limit=60):
+    """Enter at each "[abort to stop]" prompt as it comes, until the run ends; how many were answered."""
+    answered = 0
+    while answered < limit:
+        try:
+            term.wait_for("[abort to stop]", count=answered + 1, timeout_s=120)
+        except AssertionError:  # the run ended: no further prompt
+            return answered
+        term.type("\r")
+        answered += 1
+    return answered
+
+
+def calibration(tmp_path):
+    (run_dir,) = (tmp_path / "runs").iterdir()
+    return json.loads((run_dir / "calibration.json").read_text())
+
+
+def test_an_interactive_mag_calibration_draws_its_coverage_map_in_place_and_writes_the_section(tmp_path):
+    term = Terminal(["run", "mag-calibration", "--emulate", "--out", "runs"], tmp_path, columns=COLUMNS)
+    term.wait_for("Press Enter, hold the unit still")
+    term.wait_for("[abort to stop]")
+    term.type("\r")
+    term.wait_for("el\\az", count=4)  # the map, drawn a few times
+    during = term.screen()
+    assert sum(line.startswith("el\\az") for line in during) == 1, "\n".join(during)  # redrawn over itself
+    assert any(" cells (" in line and "Enter ends" in line for line in during)
+    assert sum(line.startswith(("+90°", "-90°")) for line in during) == 2  # the poles' rows, once each
+    assert term.finish(timeout_s=180) == 0, "\n".join(term.screen()[-30:])
+    after = term.screen()
+    assert not any(line.startswith("el\\az") or "Enter ends" in line for line in after)  # erased at the end
+    assert all(len(line) <= COLUMNS for line in after)
+    assert "PASS: every measurement is within its limits." in after
+    section = calibration(tmp_path)["magnetometer"]
+    assert len(section["matrix"]) == 3 and section["provenance"]["procedure"] == "mag-calibration"
+
+
+def test_an_interactive_imu_calibration_asks_each_orientation_and_writes_both_sections(tmp_path):
+    term = Terminal(["run", "imu-calibration", "--emulate", "--out", "runs", "--orientations", "12"], tmp_path,
+                    columns=COLUMNS)
+    assert answer_every_prompt(term) == 13  # the first hold, then twelve orientations
+    assert term.finish(timeout_s=180) == 0, "\n".join(term.screen()[-30:])
+    text = " ".join(term.text().split())
+    assert "Orientation 1 of 12 (11 more distinct orientations needed)" in text
+    document = calibration(tmp_path)
+    assert {"accel", "gyro"} <= set(document)
+    assert document["gyro"]["provenance"]["procedure"] == "imu-calibration"
