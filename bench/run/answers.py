@@ -25,10 +25,14 @@ _SIGNED_AXIS = re.compile(r"^([+-]?)([xyz])([+-]?)$")
 @dataclass(frozen=True)
 class Answers:
     """A prompt's grammar: ``read`` gives the answer in the bench's words, or None when the text is not one;
-    ``can_type`` ends the sentence "type ..." of a refusal (what the technician may type, Enter included)."""
+    ``can_type`` ends the sentence "type ..." of a refusal (what the technician may type, Enter included);
+    ``not_yet`` gives the sentence refusing an answer that is understood but not allowed yet (then asked
+    again like any refused answer), or None to take it."""
 
     read: Callable[[str], str | None]
     can_type: str
+    # an answer the bench reads but will not take now ("done" before enough is done): its refusal sentence
+    not_yet: Callable[[str], str | None] | None = None
 
 
 def signed_axis(text: str) -> str | None:
@@ -69,6 +73,9 @@ def take(answers: Answers | None, default: str, line: str) -> tuple[str | None, 
         return default, ""
     if answers is None:
         return answer, ""
+    refusal = answers.not_yet(answer) if answers.not_yet is not None else None
+    if refusal:
+        return None, refusal
     read = answers.read(answer)
     if read is not None:
         return read, ""

@@ -28,7 +28,7 @@ from bench.analysis.multi_position import MIN_SEPARATION_DEG, novelty_deg, still
 from bench.analysis.static_intervals import NeverStillError, initial_variance_magnitude
 from bench.config.wiring import DEFAULT_IMU_PART, UnitWiring
 from bench.devices.assembly import ImuPlan, open_unit
-from bench.run.answers import enter_only
+from bench.run.answers import Answers, enter_only
 from bench.run.context import LoggingOperator, RunContext
 from bench.run.operator import Prompt
 from bench.run.procedure import Step
@@ -41,6 +41,9 @@ from procedures.imu_stream import ImuAccumulator, ImuStream, log_lost_samples, s
 from procedures.record.procedure import drain_interval_for
 
 RATE_DIVIDER = 4  # 1 kHz / (1 + 4) = 200 Hz: a 144 °/s turn moves 0.7° a sample, well inside RK4's reach
+DONE = "done"  # the answer, in the bench's words, that ends the collection once enough orientations are held
+DONE_WORDS = ("done", "finish", "finished", "end", "enough")  # what the technician may type for it
+DONE_TYPED = "done (or finish, end, enough)"  # the words as a prompt lists them
 
 
 @dataclass
@@ -171,21 +174,31 @@ class ImuCalibration:
     def turn_and_hold(self, ctx: RunContext) -> None:
         ctx.record.data["orientations_done"] = []
         for number in range(1, self.orientations + 1):
-            if not self._one_orientation(ctx, number):
+            try:
+                held = self._one_orientation(ctx, number)
+            except CollectionEnded:
+                ctx.event("collection_ended", f"The technician ended the collection after {number - 1} of "
+                          f"{self.orientations} orientations.", orientations=number - 1)
+                return
+            if not held:
                 ctx.event("turns_stopped", f"The unit was not turned within {self.settings.motion_timeout_s:g} s "
                           f"of asking for orientation {number}: the capture ends with {number - 1}.",
                           level="warning", orientations=number - 1)
                 return
 
     def _one_orientation(self, ctx: RunContext, number: int) -> bool:
+        """Ask for orientation ``number``, let the hands turn the unit there, and wait until it is held; False
+        when it is never turned. A "done" answer (taken only once enough distinct orientations are held)
+        raises CollectionEnded before the hands move."""
         needed = still_needed(np.array(self.directions), MIN_ORIENTATIONS)
-        still = f"{needed} more distinct orientations needed" if needed else "enough distinct orientations held"
+        still = (f"{needed} more distinct orientation{'s' if needed > 1 else ''} needed" if needed else
+                 f"enough distinct orientations held: type {DONE_TYPED} to end the collection here")
         prompt = Prompt("orientation", f"Orientation {number} of {self.orientations} ({still}): press Enter, "
                         f"turn the unit smoothly to an orientation unlike the ones before (another face or corner "
                         f"up) and hold it still for {self.hold_s:g} s.", default="",
                         context={"orientation": number, "still_needed": needed},
-                        answers=enter_only("when ready to turn the unit"), reask=f"Orientation {number}")
-        self._while_held(lambda: self.hands.new_orientation(self.hold_s, LoggingOperator(ctx), prompt,
+                        answers=orientation_answers(needed), reask=f"Orientation {number}")
+        self._while_held(lambda: self.hands.new_orientation(self.hold_s, DoneEndsCollection(ctx), prompt,
                                                             self.settings.turn_s))
         if not self._wait_for_motion(ctx):
             return False
@@ -227,3 +240,38 @@ class ImuCalibration:
     def cleanup(self, ctx: RunContext) -> None:
         if self.stream is not None:
             self.stream.stop()
+
+
+class CollectionEnded(Exception):
+    """The technician answered "done" to an orientation's prompt: the collection ends with what is held."""
+
+
+class DoneEndsCollection(LoggingOperator):
+    """The operator the hands ask through (prompts logged as any other): a "done" answer ends the collection
+    before the hands turn the unit, emulated or real."""
+
+    def ask(self, prompt: Prompt) -> str:
+        answer = super().ask(prompt)
+        if answer == DONE:
+            raise CollectionEnded()
+        return answer
+
+
+def orientation_answers(needed: int) -> Answers:
+    """An orientation prompt's grammar: Enter (turn the unit), or "done" once no more distinct orientations
+    are needed; before that "done" is refused with a sentence saying how many more are."""
+    words = set(DONE_WORDS)
+
+    def read(text: str) -> str | None:
+        return DONE if " ".join(text.lower().split()) in words else None
+
+    def not_yet(text: str) -> str | None:
+        if not needed or read(text) is None:
+            return None
+        more = "1 more distinct orientation is" if needed == 1 else f"{needed} more distinct orientations are"
+        return (f"The collection cannot end yet: {more} needed for the {MIN_ORIENTATIONS} the fit must have; "
+                "press Enter and turn the unit to a new one, or abort to stop the run.")
+
+    can_type = ("nothing and press Enter when ready to turn the unit" + (f", {DONE_TYPED} to end the collection" if not
+                needed else "") + ", or abort to stop the run")
+    return Answers(read, can_type, not_yet)

@@ -1,6 +1,7 @@
 """`bench run mag-calibration --emulate` and `bench run imu-calibration --emulate` without --auto, at a
-technician's terminal (a pty, 100 columns): each prompt answered with Enter as a person would, each run
-finishes with its calibration file (issue 15, "How it will be checked": "calibrated through the CLI (auto and
+technician's terminal (a pty, 100 columns): each prompt answered as a person would (Enter; "done" to end
+the imu-calibration's collection, refused until twelve orientations are held), each run finishes with its
+calibration file (issue 15, "How it will be checked": "calibrated through the CLI (auto and
 interactive)"). The magnetometer's live coverage is a multi-line map redrawn in place ("a 26- or 42-cell map
 drawn with rich, and how many samples each holds"), erased when the capture ends."""
 
@@ -11,17 +12,9 @@ from tests.terminal_screen import Terminal
 COLUMNS = 100
 
 
-def answer_every_prompt(term, limit=60):
-    """Enter at each "[abort to stop]" prompt as it comes, until the run ends; how many were answered."""
-    answered = 0
-    while answered < limit:
-        try:
-            term.wait_for("[abort to stop]", count=answered + 1, timeout_s=120)
-        except AssertionError:  # the run ended: no further prompt
-            return answered
-        term.type("\r")
-        answered += 1
-    return answered
+def shown(term):
+    """What the screen shows, its lines (wrapped by rich at the width) joined into one line of words."""
+    return " ".join(" ".join(term.screen()).split())
 
 
 def calibration(tmp_path):
@@ -48,13 +41,27 @@ def test_an_interactive_mag_calibration_draws_its_coverage_map_in_place_and_writ
     assert len(section["matrix"]) == 3 and section["provenance"]["procedure"] == "mag-calibration"
 
 
-def test_an_interactive_imu_calibration_asks_each_orientation_and_writes_both_sections(tmp_path):
-    term = Terminal(["run", "imu-calibration", "--emulate", "--out", "runs", "--orientations", "12"], tmp_path,
-                    columns=COLUMNS)
-    assert answer_every_prompt(term) == 13  # the first hold, then twelve orientations
+def test_an_interactive_imu_calibration_ended_with_done_writes_both_sections(tmp_path):
+    term = Terminal(["run", "imu-calibration", "--emulate", "--out", "runs"], tmp_path, columns=COLUMNS)
+    term.wait_for("[abort to stop]")
+    term.type("\r")  # the first hold
+    term.wait_for("Orientation 1 of 24 (11 more distinct orientations needed)")
+    term.wait_for("[abort to stop]", count=2)
+    term.type("done\r")  # too soon: refused, and asked again shortly
+    term.wait_for("Orientation 1 >")
+    term.type("\r")
+    for asked in range(3, 40):
+        term.wait_for("[abort to stop]", count=asked)
+        if "to end the collection here" in shown(term):  # twelve distinct orientations are held
+            term.type("done\r")
+            break
+        term.type("\r")
     assert term.finish(timeout_s=180) == 0, "\n".join(term.screen()[-30:])
-    text = " ".join(term.text().split())
-    assert "Orientation 1 of 12 (11 more distinct orientations needed)" in text
+    text = shown(term)
+    assert ("The collection cannot end yet: 11 more distinct orientations are needed for the 12 the fit must "
+            "have;") in text
+    assert "Orientation 12 of 24 (enough distinct orientations held: type done (or finish, end, enough)" in text
+    assert "The technician ended the collection after 11 of 24 orientations." in text
     document = calibration(tmp_path)
     assert {"accel", "gyro"} <= set(document)
     assert document["gyro"]["provenance"]["procedure"] == "imu-calibration"
