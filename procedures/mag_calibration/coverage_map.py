@@ -21,6 +21,7 @@ from bench.run.status_grid import GridCell, GridRow, StatusGrid
 BLOCKS = "▁▂▃▄▅▆▇█"
 FULL_CELL = 8 * MIN_PER_CELL * 4  # samples at which a cell's mark is full height (and its count green)
 EMPTY = "·"
+CORNER = "el\\az"  # above the bands' labels: rows of elevation, columns of azimuth
 AZIMUTH_COLUMNS = (8, 12, 16, 24)  # the fewest equal steps of azimuth that keep a band's cells apart
 
 
@@ -79,22 +80,30 @@ def _level(count: int) -> str:
     return "full" if count >= FULL_CELL else "some"
 
 
+def count_rows(counts) -> tuple[list[str], list[tuple[str, list[int | None]]]]:
+    """The map's layout for any cell counts (26 or 42 of them): the azimuth columns' headings and, band by
+    band from north to south, the band's mean elevation and its counts by column (None: no cell there)."""
+    counts = np.asarray(counts)
+    azimuths, column = azimuth_columns(len(counts))
+    elevation = cell_elevation_azimuth_deg(len(counts))[:, 0]
+    rows = []
+    for band in _band_order(len(counts)):
+        by_column: list[int | None] = [None] * len(azimuths)
+        for i in band:
+            by_column[column[i]] = int(counts[i])
+        rows.append((f"{float(np.mean(elevation[band])):+.0f}°", by_column))
+    return [f"{a:+.0f}" if a else "0" for a in azimuths], rows
+
+
 def coverage_grid(cov: Coverage, moments: int, moments_needed: int, goal: float, elapsed_s: float,
                   timeout_s: float) -> StatusGrid:
     """The map as a grid of counts, and its one-line form (:func:`coverage_status`) for where it cannot be
     drawn."""
-    counts = np.asarray(cov.counts)
-    azimuths, column = azimuth_columns(cov.cells)
-    elevation = cell_elevation_azimuth_deg(cov.cells)[:, 0]
-    rows = []
-    for band in _band_order(cov.cells):
-        cells: list[GridCell | None] = [None] * len(azimuths)
-        for i in band:
-            n = int(counts[i])
-            cells[column[i]] = GridCell(str(n) if n else EMPTY, _level(n))
-        rows.append(GridRow(f"{float(np.mean(elevation[band])):+.0f}°", tuple(cells)))
+    headings, rows = count_rows(cov.counts)
+    grid_rows = tuple(GridRow(label, tuple(None if n is None else GridCell(str(n) if n else EMPTY, _level(n))
+                                           for n in by_column)) for label, by_column in rows)
     return StatusGrid(
         line=coverage_status(cov, moments, moments_needed, goal, elapsed_s, timeout_s),
         title=_numbers(cov, moments, moments_needed, goal, elapsed_s, timeout_s),
-        corner="el\\az", columns=tuple(f"{a:+.0f}" if a else "0" for a in azimuths), rows=tuple(rows),
+        corner=CORNER, columns=tuple(headings), rows=grid_rows,
         legend=f"samples per field direction (unit frame); visited at {MIN_PER_CELL}, full at {FULL_CELL}")

@@ -7,6 +7,7 @@ from typing import Any
 
 from bench.reports.section import ReportSection, ReportTable
 from bench.reports.text import format_resolved
+from procedures.mag_calibration.coverage_map import CORNER, count_rows
 
 AXES = "xyz"
 
@@ -20,11 +21,12 @@ def _correction(fit: dict[str, Any]) -> ReportTable:
 
 
 def _coverage(fit: dict[str, Any]) -> ReportTable:
-    counts = fit["cell_counts"]
-    per_row = 14
-    rows = [[f"{i + 1}–{min(i + per_row, len(counts))}", " ".join(str(c) for c in counts[i:i + per_row])]
-            for i in range(0, len(counts), per_row)]
-    return ReportTable(f"Field samples per cell ({fit['cells']} cells)", ["cells", "samples"], rows)
+    """The samples per cell as the live map lays them out: a row per band of elevation, a column per step of
+    azimuth (the accelerometer's axes)."""
+    headings, rows = count_rows(fit["cell_counts"])
+    return ReportTable(f"Field samples per cell ({fit['cells']} cells), by elevation (rows) and azimuth "
+                       "(columns), accelerometer axes", [CORNER, *headings],
+                       [[label, *("" if n is None else str(n) for n in by_column)] for label, by_column in rows])
 
 
 def section(result: dict[str, Any]) -> ReportSection | None:

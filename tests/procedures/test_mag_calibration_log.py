@@ -40,6 +40,12 @@ def test_the_report_is_remade_from_the_log(tmp_path, capsys):
     assert "Field samples per cell (42 cells)" in report
     data = json.loads((tmp_path / "result.json").read_text())["data"]
     assert data["fit"]["cells"] == 42 and sum(data["fit"]["cell_counts"]) == data["capture"]["field_samples"]
+    # laid out as the live map is: a row per band of elevation, north to south, each cell's count once
+    table = report.split("Field samples per cell (42 cells)")[1].split("\n\n")[1].splitlines()[2:]
+    assert [row.split("|")[1].strip() for row in table] == ["+90°", "+58°", "+54°", "+31°", "+18°", "+0°", "-18°",
+                                                            "-31°", "-54°", "-58°", "-90°"]
+    shown = [int(cell) for row in table for cell in row.split("|")[2:-1] if cell.strip()]
+    assert sorted(shown) == sorted(data["fit"]["cell_counts"])
 
 
 def test_the_log_holds_the_imu_and_magnetometer_samples():
