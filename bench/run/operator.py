@@ -139,8 +139,20 @@ class ConsoleOperator:
 
     def enter_pressed(self) -> bool:
         """True once the technician pressed Enter during a step (a capture they may end; other operators have no
-        keyboard, and a procedure that asks looks this method up)."""
-        return self.keys.line_typed()
+        keyboard, and a procedure that asks looks this method up). An abort word stops the run, as at a prompt;
+        other text is not Enter: it is refused, in a line that says what to type, and the step goes on."""
+        line = self.keys.typed_line()
+        if line is None:
+            return False
+        text = line.strip()
+        if text.lower() in ABORT_WORDS:
+            raise OperatorAbort(f"the technician typed '{text}'")
+        if text:
+            shown = text if len(text) <= 40 else text[:39] + "…"
+            self.say(f"The bench cannot read '{shown}' here: press Enter alone to end the capture, or type abort "
+                     "to stop the run.", "warning")
+            return False
+        return True
 
     def _ready_for_answer(self) -> None:
         """Before a question is shown (never after: what is typed once it is on screen is its answer): a key

@@ -43,18 +43,23 @@ class Keys:
         self._call(lambda fd: termios.tcflush(fd, termios.TCIFLUSH))
 
     def line_typed(self) -> bool:
-        """True once the technician pressed Enter since the last look (the line is consumed): a step that a key
-        may end early (a capture the technician stops) asks this. In canonical mode the terminal offers input
-        only once a line is complete, so a key without Enter is not taken."""
+        """True once the technician pressed Enter since the last look (the line is consumed)."""
+        return self.typed_line() is not None
+
+    def typed_line(self) -> str | None:
+        """The line the technician typed and ended with Enter since the last look (consumed; "" for Enter
+        alone), or None: a step that a key may end early (a capture the technician stops) asks this. In
+        canonical mode the terminal offers input only once a line is complete, so a key without Enter is not
+        taken; lines typed together count as their last."""
         if self._fd is None:
-            return False
+            return None
         try:
             if not select.select([self._fd], [], [], 0)[0]:
-                return False
-            os.read(self._fd, 4096)
-            return True
+                return None
+            lines = os.read(self._fd, 4096).decode("utf-8", "replace").splitlines()
+            return lines[-1] if lines else ""
         except (OSError, ValueError):  # the terminal hung up: nobody can press Enter
-            return False
+            return None
 
     def quiet(self) -> None:
         """Stop echoing keys (a step runs; the status line is being rewritten)."""

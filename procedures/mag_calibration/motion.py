@@ -7,8 +7,10 @@ from __future__ import annotations
 
 from typing import Any
 
+from bench.run.answers import enter_only
 from bench.run.operator import Prompt
 from fixtures.hands import DEFAULT_TURN_S
+from procedures.mag_calibration.analysis import MIN_MOMENTS
 
 TUMBLE_S = 3.0  # one tumble of the emulated script
 HOLD_S = 2.2  # then a still orientation this long (the detector keeps its middle: a 1 s window each side)
@@ -19,8 +21,9 @@ def start_motion(hands: Any, operator: Any, timeout_s: float, init_s: float) -> 
     prompt = Prompt("tumble", f"Press Enter, hold the unit still for {init_s:g} s, then turn it slowly through "
                               "as many orientations as you can (every face up and down in turn, twisting as you "
                               "go), stopping to hold it still for a couple of seconds now and then; the capture "
-                              "ends by itself when the coverage is reached, when you press Enter again, or after "
-                              f"{timeout_s:g} s.")
+                              f"ends by itself once the coverage is reached and the unit has been held still "
+                              f"{MIN_MOMENTS} times, when you press Enter again, or after {timeout_s:g} s.",
+                    answers=enter_only("when you are ready to hold the unit still and begin"))
     if not getattr(hands, "emulated", False):
         hands.tumble(timeout_s, operator, prompt)
         return

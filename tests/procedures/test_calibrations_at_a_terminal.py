@@ -36,7 +36,8 @@ def test_an_interactive_mag_calibration_draws_its_coverage_map_in_place_and_writ
     after = term.screen()
     assert not any(line.startswith("el\\az") or "Enter ends" in line for line in after)  # erased at the end
     assert all(len(line) <= COLUMNS for line in after)
-    assert "PASS: every measurement is within its limits." in after
+    assert "Unit as measured: PASS: every measurement is within its limits." in after
+    assert "Calibration: magnetometer written to" in shown(term)
     section = calibration(tmp_path)["magnetometer"]
     assert len(section["matrix"]) == 3 and section["provenance"]["procedure"] == "mag-calibration"
 
@@ -65,3 +66,23 @@ def test_an_interactive_imu_calibration_ended_with_done_writes_both_sections(tmp
     document = calibration(tmp_path)
     assert {"accel", "gyro"} <= set(document)
     assert document["gyro"]["provenance"]["procedure"] == "imu-calibration"
+
+
+def test_at_the_mag_calibration_an_unreadable_answer_is_asked_again_and_abort_stops_the_capture(tmp_path):
+    """An answer the bench cannot read is refused and asked again, never taken for Enter: at the first prompt and
+    during the capture (where Enter alone ends it); an abort word typed during the capture stops the run, as at a
+    prompt, with its log finished."""
+    term = Terminal(["run", "mag-calibration", "--emulate", "--out", "runs"], tmp_path, columns=COLUMNS)
+    term.wait_for("[abort to stop]")
+    term.type("asdf\r")
+    term.wait_for("The bench cannot read 'asdf' here")
+    term.type("\r")
+    term.wait_for("el\\az", count=2)  # the capture runs
+    term.type("asdf\r")
+    term.wait_for("press Enter alone to end the capture")
+    term.wait_for("el\\az", count=4)  # and goes on
+    term.type("abort\r")
+    assert term.finish(timeout_s=120) == 4, "\n".join(term.screen()[-30:])
+    assert "the technician typed 'abort'" in shown(term)
+    (run_dir,) = (tmp_path / "runs").iterdir()
+    assert json.loads((run_dir / "result.json").read_text())["outcome"] == "ABORTED"
