@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bench.analysis.correlated_mean import mean_standard_error
+
 
 @dataclass(frozen=True)
 class Position:
@@ -76,13 +78,25 @@ class SixPositionCalibration:
         return -np.linalg.solve(self.matrix, self.offset)
 
 
+MIN_CAPTURE_SAMPLES = 8  # a run of equal expected readings shorter than this is not a capture (see fit)
+
+
 def fit(raw_counts: np.ndarray, expected_g: np.ndarray) -> SixPositionCalibration:
     """Least-squares fit of the 12 parameters from raw samples and their positions' readings.
 
     ``raw_counts`` (n, 3) are individual samples (or per-position means), ``expected_g``
     (n, 3) the normalised gravity reading each was taken at. Every sample is a row
-    of w, so the result equals the fit of the means weighted by sample count, and
-    the standard errors come from the scatter of the samples about the fit.
+    of w, so the result equals the fit of the means weighted by sample count (up to
+    the samples' scatter about their means, ~10⁻⁶ of wᵀw).
+
+    The standard errors are those of the fit of the means. Each run of consecutive
+    rows with the same expected reading is one capture, its rows in time order;
+    behind the DLPF its samples are correlated, so each capture's mean is uncertain
+    by the standard error its own autocorrelation gives
+    (:func:`bench.analysis.correlated_mean.mean_standard_error`), and that is
+    propagated through the fit (:func:`_propagated_std`). When a run is shorter
+    than ``MIN_CAPTURE_SAMPLES`` (per-position means, say) the rows are taken as
+    independent and the standard errors come from their scatter about the fit.
     """
     raw = np.asarray(raw_counts, dtype=float)
     y = np.asarray(expected_g, dtype=float)
@@ -99,10 +113,14 @@ def fit(raw_counts: np.ndarray, expected_g: np.ndarray) -> SixPositionCalibratio
     xs = np.linalg.solve(wtw, ws.T @ y)
     x = xs / scale[:, None]
     residual = y - w @ x
-    dof = max(len(raw) - 4, 1)
-    sigma2 = (residual ** 2).sum(axis=0) / dof  # per output axis
-    cov_unit = np.linalg.inv(wtw) / np.outer(scale, scale)
-    std = np.sqrt(np.outer(np.diag(cov_unit), sigma2))  # (4, 3) like X
+    cov_unit = np.linalg.inv(wtw) / np.outer(scale, scale)  # (wᵀw)⁻¹ in the unscaled parameters
+    runs = capture_runs(y)
+    if min(stop - start for start, stop in runs) >= MIN_CAPTURE_SAMPLES:
+        std = _propagated_std(raw, residual, x, cov_unit, runs)
+    else:
+        dof = max(len(raw) - 4, 1)
+        sigma2 = (residual ** 2).sum(axis=0) / dof  # per output axis
+        std = np.sqrt(np.outer(np.diag(cov_unit), sigma2))  # (4, 3) like X
     return SixPositionCalibration(
         matrix=x[:3].T.copy(),
         offset=x[3].copy(),
@@ -111,6 +129,37 @@ def fit(raw_counts: np.ndarray, expected_g: np.ndarray) -> SixPositionCalibratio
         residual_rms_g=np.sqrt((residual ** 2).mean(axis=0)),
         samples=len(raw),
     )
+
+
+def capture_runs(expected_g: np.ndarray) -> list[tuple[int, int]]:
+    """(start, stop) of each run of consecutive rows with the same expected reading: one capture each."""
+    changes = np.flatnonzero(np.any(np.diff(expected_g, axis=0) != 0.0, axis=1)) + 1
+    edges = [0, *changes.tolist(), len(expected_g)]
+    return list(zip(edges[:-1], edges[1:], strict=True))
+
+
+def _propagated_std(raw: np.ndarray, residual: np.ndarray, x: np.ndarray, cov_unit: np.ndarray,
+                    runs: list[tuple[int, int]]) -> np.ndarray:
+    """(4, 3) standard errors of X when each capture's mean is uncertain by its correlated standard error.
+
+    Moving every sample of capture g (n_g rows, mean w̄_g = [m̄_g, 1], mean residual r̄_g) by δ along a raw
+    axis changes X = (wᵀw)⁻¹ wᵀY, to first order, by n_g (wᵀw)⁻¹ ([δ, 0] r̄_gᵀ − w̄_g (M δ)ᵀ), M = X[:3]ᵀ.
+    The captures' errors are independent, and so (an assumption: the axes' noise is) are the raw axes' within
+    a capture; the variances add.
+    """
+    matrix = x[:3].T
+    variance = np.zeros_like(x)
+    for start, stop in runs:
+        n = stop - start
+        mean_row = np.append(raw[start:stop].mean(axis=0), 1.0)
+        mean_residual = residual[start:stop].mean(axis=0)
+        sigma = mean_standard_error(raw[start:stop])  # (3,) counts
+        for axis in range(3):
+            shift = np.zeros(4)
+            shift[axis] = sigma[axis]
+            change = n * cov_unit @ (np.outer(shift, mean_residual) - np.outer(mean_row, matrix @ shift[:3]))
+            variance += change ** 2
+    return np.sqrt(variance)
 
 
 @dataclass(frozen=True)

@@ -7,9 +7,9 @@ misalignment) and the offsets, where it biases the calibration unseen. So the bu
 can do, by propagating it through the same 12-parameter fit (calibrated_g = M · raw + o, least squares over
 the positions' means; the LS solution is linear in the expected vectors, and locally in the means):
 
-- noise: each position's mean is uncertain by its batch-means standard error (the capture cut in
-  ``BATCHES`` equal parts; the spread of their means is honest for noise correlated from sample to sample,
-  as a DLPF'd sensor's is);
+- noise: each position's mean is uncertain by the standard error its capture's own autocorrelation gives
+  (:func:`bench.analysis.correlated_mean.mean_standard_error`, honest for noise correlated from sample to
+  sample, as a DLPF'd sensor's is, and the same the fit states: its ``offset_std_error``);
 - jig: a jig whose faces are square to ±δ (the station's ``[jig] face_accuracy_deg``) tilts each position's
   gravity about the two axes perpendicular to it, each tilt independent and uniform in ±δ (standard
   uncertainty δ/√3, GUM's rectangular distribution);
@@ -27,8 +27,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from bench.analysis.correlated_mean import mean_standard_error
+
 ACCEL_TEMPCO_MG_PER_C = 1.5  # PS-MPU-9250A-01 §3.2: zero-g level change vs. temperature, ±1.5 mg/°C
-BATCHES = 10
 RECTANGULAR = 1.0 / np.sqrt(3.0)  # standard uncertainty per half-width of a uniform distribution
 
 
@@ -67,8 +68,7 @@ def _perpendiculars(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _noise(counts: Sequence[np.ndarray], means: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     out = []
     for p, c in enumerate(counts):
-        batches = np.array([b.mean(axis=0) for b in np.array_split(np.asarray(c, float), BATCHES)])
-        sigma = batches.std(axis=0, ddof=1) / np.sqrt(BATCHES)
+        sigma = mean_standard_error(np.asarray(c, float))
         for axis in range(3):
             d = np.zeros_like(means)
             d[p, axis] = sigma[axis]

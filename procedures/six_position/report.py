@@ -46,6 +46,8 @@ def section(result: dict[str, Any]) -> ReportSection | None:
                                   ["row", "matrix (g/count)", "offset (g)", "offset std error (g)"],
                                   [[str(i), "  ".join(f"{x:.6e}" for x in m[i]), f"{cal['offset'][i]:+.6f}",
                                     f"{cal['offset_std_error'][i]:.2e}"] for i in range(3)]))
+        paragraphs.append("The standard errors are 1σ, from each capture's mean uncertain by its own "
+                          "autocorrelation: behind the DLPF successive samples are not independent.")
     budget = data.get("error_budget")
     if budget:
         tables.append(_budget_table(budget))
@@ -60,7 +62,7 @@ def section(result: dict[str, Any]) -> ReportSection | None:
     return ReportSection("Six-position calibration", paragraphs, tables, figures)
 
 
-BUDGET_SOURCES = (("noise", "noise (batch means of each capture)"),
+BUDGET_SOURCES = (("noise", "noise (each capture's mean, by its autocorrelation)"),
                   ("jig", "jig (faces square to ±{accuracy:g}°, uniform)"),
                   ("temperature", "temperature (±{tempco:g} mg/°C over {span:.2f} °C)"))
 

@@ -24,8 +24,6 @@ from bench.run.operator import AutoOperator
 from bench.run.records import Outcome
 from bench.run.runner import execute
 from bench.run.session import emulated_setup
-from drivers.mpu9250 import ImuConfig
-from drivers.mpu9250_registers import accel_bandwidth_hz
 from fixtures import PROFILES_DIR
 from fixtures.profile import load_profile
 from procedures.imu_calibration.descriptor import ImuCalibrationOptions
@@ -35,7 +33,6 @@ PROFILE = PROFILES_DIR / "imu_errors.toml"
 ACCEL_LSB_PER_G, GYRO_LSB_PER_DPS = 16384.0, 131.0
 OFFSET_TOLERANCE_MG = 0.5  # ten times the fit's stated 1σ (about 0.05 mg from 25 four-second holds)
 SCALE_TOLERANCE = 1e-3  # the issue's target for the gyro's scale factors: 0.1 %
-SIX_POSITION_RATE_HZ = 1000.0  # six-position's IMU: the driver's default configuration
 READING_S = 20.0  # how long the slow technician reads each prompt
 GYRO_BIAS_TOLERANCE_DPS = 0.01  # the mean of some 20 000 still samples of 0.1 °/s noise each, and the Earth's rate
 
@@ -115,13 +112,10 @@ def test_the_accelerometer_agrees_with_a_six_position_run_within_their_uncertain
     mine = AccelCalibration(np.array(a["matrix"]), np.array(a["offset"]), np.array(a["matrix_std_error"]),
                             np.array(a["offset_std_error"]), a["residual_rms_g"], a["orientations"])
     turned = mine.in_frame_of(np.array(jig["matrix"]))  # into the jig's frame: |a| = 1 g cannot see a rotation
-    # six-position states its errors from the scatter of its samples as if independent; since issue 14 the
-    # emulated noise is white through the DLPF's one pole (fixtures/profiles/README.md: one sample's σ is
-    # N·√B_f while a mean over T s has N/√T), so its samples are correlated and the σ of its means is √(f_s/B_f)
-    # times the one it states. imu-calibration's come from the scatter of its orientations' means, independent.
-    correlated = np.sqrt(SIX_POSITION_RATE_HZ / accel_bandwidth_hz(ImuConfig().accel_dlpf_cfg, 0))
-    matrix_sigma = np.hypot(turned.matrix_std_error, correlated * np.array(jig["matrix_std_error"]))
-    offset_sigma = np.hypot(turned.offset_std_error, correlated * np.array(jig["offset_std_error"]))
+    # both state honest 1σ: six-position from each capture's own autocorrelation (its samples are correlated
+    # behind the DLPF), imu-calibration from the scatter of its orientations' means, independent
+    matrix_sigma = np.hypot(turned.matrix_std_error, np.array(jig["matrix_std_error"]))
+    offset_sigma = np.hypot(turned.offset_std_error, np.array(jig["offset_std_error"]))
     assert np.all(np.abs(turned.matrix - np.array(jig["matrix"])) <= 3 * matrix_sigma)
     assert np.all(np.abs(turned.offset - np.array(jig["offset"])) <= 3 * offset_sigma)
 

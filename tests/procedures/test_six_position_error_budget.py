@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.signal import lfilter
 
 from bench.analysis import six_position as sixpos
 from bench.analysis.six_position import POSITIONS
@@ -70,12 +71,21 @@ def test_the_temperature_term_is_the_spread_a_drift_of_the_datasheet_s_size_give
     assert steady["sources"]["temperature"]["offset_mg"] == [0.0, 0.0, 0.0]
 
 
-def test_the_noise_term_agrees_with_the_fit_s_standard_errors_for_white_noise():
-    captures = _still(noise_counts=40.0, seed=3)
-    budget = error_budget(captures, EXPECTED, [25.0] * 6, LSB_PER_G, None)
-    fitted = sixpos.fit(np.vstack(captures), np.repeat(EXPECTED, 2000, axis=0))
-    # ten batches per capture: their standard error is itself uncertain by about a quarter
-    assert budget["sources"]["noise"]["offset_mg"] == pytest.approx(fitted.offset_std_error * 1000.0, rel=0.35)
+def test_the_noise_term_is_the_fit_s_own_standard_error_for_white_and_for_filtered_noise():
+    for captures in (_still(noise_counts=40.0, seed=3), _filtered(seed=4)):
+        budget = error_budget(captures, EXPECTED, [25.0] * 6, LSB_PER_G, None)
+        fitted = sixpos.fit(np.vstack(captures), np.repeat(EXPECTED, len(captures[0]), axis=0))
+        # both propagate each capture's mean's standard error through the fit (the budget by refitting, the fit
+        # to first order): one statement of the noise, not two
+        assert budget["sources"]["noise"]["offset_mg"] == pytest.approx(fitted.offset_std_error * 1000.0, rel=1e-3)
+
+
+def _filtered(n=2000, seed=0, sigma_counts=33.0):
+    """Still captures with noise through a one-pole low-pass like the emulated 44.8 Hz DLPF at 1 kHz."""
+    rng = np.random.default_rng(seed)
+    a = (1000.0 - 44.8) / (1000.0 + 44.8)
+    white = rng.normal(0.0, sigma_counts * np.sqrt((1 + a) / (1 - a)), (6, n + 200, 3))
+    return [LSB_PER_G * e + lfilter([1 - a], [1, -a], w, axis=0)[200:] for e, w in zip(EXPECTED, white, strict=True)]
 
 
 def test_without_a_stated_jig_the_budget_leaves_it_out_and_combines_the_rest():
