@@ -39,22 +39,24 @@ def _fit(means: np.ndarray, expected: np.ndarray) -> np.ndarray:
     return np.linalg.lstsq(design, expected, rcond=None)[0]
 
 
-def _effect(p0: np.ndarray, p1: np.ndarray, means: np.ndarray) -> tuple[np.ndarray, float]:
-    """The change a perturbed fit makes: in the offsets (g) and, largest over the positions, in the reading."""
+def _effect(p0: np.ndarray, p1: np.ndarray, means: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The change a perturbed fit makes: in the offsets (g) and in the reading of each position (g, |Δ|)."""
     design = np.column_stack([means, np.ones(len(means))])
     change = design @ (p1 - p0)
-    return p1[3] - p0[3], float(np.max(np.linalg.norm(change, axis=1)))
+    return p1[3] - p0[3], np.linalg.norm(change, axis=1)
 
 
 def _propagate(means: np.ndarray, expected: np.ndarray, perturbations) -> dict[str, object]:
-    """Root sum of squares of the effects of independent one-sigma perturbations (Δmeans, Δexpected)."""
+    """Root sum of squares of the effects of independent one-sigma perturbations (Δmeans, Δexpected): per
+    offset axis, and per position's reading, of which the largest is stated."""
     p0 = _fit(means, expected)
-    offsets, readings = np.zeros(3), 0.0
+    offsets, readings = np.zeros(3), np.zeros(len(means))
     for d_means, d_expected in perturbations:
         d_offset, d_reading = _effect(p0, _fit(means + d_means, expected + d_expected), means)
         offsets += d_offset ** 2
         readings += d_reading ** 2
-    return {"offset_mg": (np.sqrt(offsets) * 1000.0).tolist(), "reading_mg": float(np.sqrt(readings) * 1000.0)}
+    return {"offset_mg": (np.sqrt(offsets) * 1000.0).tolist(),
+            "reading_mg": float(np.sqrt(readings.max()) * 1000.0)}
 
 
 def _perpendiculars(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

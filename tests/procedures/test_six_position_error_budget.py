@@ -55,6 +55,20 @@ def test_the_jig_term_is_the_spread_of_the_offsets_a_jig_of_that_accuracy_gives(
     assert spread.min() > 3.0  # 1° of tilt is 17 mg of gravity across: it is no rounding error
 
 
+def test_the_jig_s_reading_term_is_the_rms_error_of_the_worst_position_s_reading():
+    accuracy_deg = 1.0
+    budget = error_budget(_still(), EXPECTED, [25.0] * 6, LSB_PER_G, accuracy_deg)
+    rng = np.random.default_rng(5)
+    squared = np.zeros(6)
+    for _ in range(1000):
+        tilts = np.radians(rng.uniform(-accuracy_deg, accuracy_deg, (6, 2)))
+        truth = np.array([_tilted(e, t) for e, t in zip(EXPECTED, tilts, strict=True)])
+        nominal = sixpos.fit(LSB_PER_G * truth, EXPECTED)  # a perfect sensor read on the tilted faces
+        squared += np.sum((nominal.apply(LSB_PER_G * truth) - truth) ** 2, axis=1)
+    rms_mg = np.sqrt(squared / 1000) * 1000.0  # each position's calibrated reading, RMS error over the jigs
+    assert budget["sources"]["jig"]["reading_mg"] == pytest.approx(rms_mg.max(), rel=0.08)
+
+
 def test_the_temperature_term_is_the_spread_a_drift_of_the_datasheet_s_size_gives():
     temperatures = np.array([24.0, 24.6, 25.1, 25.5, 25.8, 26.0])  # a unit warming during the calibration
     budget = error_budget(_still(), EXPECTED, temperatures, LSB_PER_G, None)
