@@ -206,23 +206,30 @@ def _lab(root: Table) -> np.ndarray | None:
     return None if surveyed is None else np.array(surveyed, dtype=float)
 
 
-JIG_TABLE = "jig"  # [jig]: the hand-placed jig's stated accuracy, in Station.settings["jig"] as a JigSetup
+JIG_TABLE = "jig"  # [jig]: the jig's stated accuracy and whether it moves itself, in Station.settings["jig"]
 
 
 @dataclass(frozen=True)
 class JigSetup:
     """What a station says of its jig: each face square to within ± ``face_accuracy_deg`` (its maker's or its
-    inspection's figure), which a calibration on it cannot see and states in its error budget."""
+    inspection's figure), which a calibration on it cannot see and states in its error budget; ``automated``:
+    a motorised positioner sets the six positions on command (bench.devices.fixture_capabilities.AutomatedJig)."""
 
     face_accuracy_deg: float | None = None  # None: not stated
+    automated: bool = False
 
 
-def _jig(root: Table) -> dict[str, JigSetup]:
-    """[jig] face_accuracy_deg, when the station has the table; the jig is a fixture of any procedure's."""
+def _jig(root: Table, emulated: bool) -> dict[str, JigSetup]:
+    """[jig] face_accuracy_deg and automated, when the station has the table; the jig is a fixture of any
+    procedure's. Only the emulator has an automated jig's driver so far: a real station saying so is refused."""
     if not root.has(JIG_TABLE):
         return {}
     t = root.table(JIG_TABLE)
-    setup = JigSetup(t.number("face_accuracy_deg", None, low=0.0, high=10.0))
+    setup = JigSetup(t.number("face_accuracy_deg", None, low=0.0, high=10.0), bool(t.boolean("automated", False)))
+    if setup.automated and not emulated:
+        raise ConfigError(f"{t.source}: key '{t.key('automated')}' can be true only with bus.transport = "
+                          "\"emulated\": the bench has no driver for a real positioner yet (fixtures/stations/"
+                          "README.md says what one must provide)")
     t.done()
     return {JIG_TABLE: setup}
 
@@ -267,7 +274,7 @@ def load_station(path: str | Path, procedures: Collection[str] | None = None,
     panel = _panel(root)
     lab_field_uT = _lab(root)
     chamber = read_chamber(root, bus.emulated)
-    settings = {**_sections(root, sections), **_jig(root)}
+    settings = {**_sections(root, sections), **_jig(root, bus.emulated)}
     limits = _limits(root, procedures)
     root.done()
     station = Station(str(path), name, operator, bus, unit or UnitWiring(), panel, limits, lab_field_uT, settings,

@@ -8,6 +8,10 @@ protocols only, so any of the three serves it; ``tests/devices/test_fixture_capa
 implementation to them. The thermal chamber (issue 14) joins them the same way: a Watlow F4 over Modbus
 (``drivers.watlow_f4.WatlowF4Chamber``), the emulated one (``fixtures.emulated_chamber.EmulatedChamber``), a
 manual one and none (``fixtures.chamber``); its errors are ``drivers.watlow_f4.ChamberError`` sentences.
+A jig that moves the unit itself (issue 14: the six-position calibration at each of a chamber's set points) is
+an :class:`AutomatedJig`: ``fixtures.automated_jig.EmulatedAutomatedJig`` turns the emulated world; a real
+motorised positioner's driver would implement the same protocol (no such driver exists yet: see
+``fixtures/stations/README.md`` for what it must provide).
 The technician's hands with no fixture at all (issue 15: turning the unit through many orientations, holding it
 still in many) are :class:`Hands`: ``fixtures.hands.ManualHands`` asks the technician, ``EmulatedHands`` turns
 the emulated world.
@@ -39,6 +43,19 @@ class Jig(Placing, Protocol):
     while capturing."""
 
     def capture_started(self, position: Any) -> None: ...  # an emulated technician may bump it now
+
+
+@runtime_checkable
+class AutomatedJig(Jig, Protocol):
+    """A motorised jig (a two-axis positioner inside the chamber) that puts the unit in each of the six positions
+    of seed Table 1 on command, with no technician. The unit is mounted on it once (``place`` asks for that with
+    its prompt, then moves to ``target``); after that ``move_to`` alone sets each position."""
+
+    automated: bool  # True: procedures may command positions without asking anyone
+
+    def move_to(self, position: Any) -> Movement:
+        """Put the unit in ``position`` (a ``bench.analysis.six_position.Position``) and return once the jig holds
+        it there (``still_from_s``: when the motion ended); a positioner fault is a HardwareError sentence."""
 
 
 @runtime_checkable

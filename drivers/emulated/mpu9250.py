@@ -6,9 +6,10 @@ virtual time, latching the newest sample into the data registers and pushing
 every sample into the FIFO when it is enabled. The values come from the
 emulated world through the unit's error model (see ``fixtures/profile.py``):
 
-    counts = round(S · (diag(1 + scale_error) · misalignment · x + offset + drift(T_die) + n))
+    counts = round(S · ((1 + s·ΔT) · diag(1 + scale_error) · misalignment · x + offset + drift(T_die) + n))
 
-clipped to int16, with drift the offsets' polynomial in the world's die temperature (which the temperature
+clipped to int16, with s the accelerometer's sensitivity drift per °C (``scale_tempco``; 0 for the gyro) and
+ΔT = T_die − 25 °C, drift the offsets' polynomial in the world's die temperature (which the temperature
 register reports), n the noise of :mod:`drivers.emulated.noise` (a function of the sample's index and time,
 whatever the reads), and shifted by the offset registers: the gyro by
 X_OFFS_USR · 4 / 2^FS_SEL LSB (RM-MPU-9250A-00 §4.3), the accelerometer by (XA_OFFS − its power-up value)
@@ -35,7 +36,7 @@ from drivers.emulated.mpu9250_fifo import fifo_columns, fifo_frames
 from drivers.emulated.mpu9250_i2c_master import AuxiliaryDevice, I2CMaster
 from drivers.emulated.noise import ImuNoise, noise_seed
 from drivers.emulated.register_device import ADDRESS_SPACE, RegisterDevice
-from drivers.emulated.tempco import offset_drift
+from drivers.emulated.tempco import TEMPCO_REFERENCE_C, offset_drift
 from drivers.registers import Field
 
 # -- every register, field and value used below, bound when the module is imported: a misspelt
@@ -328,8 +329,9 @@ class EmulatedMPU9250(RegisterDevice):
         bandwidths_hz = (regs.accel_bandwidth_hz(_A_DLPF_CFG.get(r), _ACCEL_FCHOICE_B.get(r)),
                          regs.gyro_bandwidth_hz(_DLPF_CFG.get(r), _GYRO_FCHOICE_B.get(r)))
         tempcos = tuple(m.offset_tempco if np.any(m.offset_tempco) else None for m in (accel, gyro))
+        scale_tempco = getattr(accel, "scale_tempco", None)
         return _FrameModel(accel.gain.T, gyro.gain.T, offset, lsb, shift if shift.any() else None, bandwidths_hz,
-                           tempcos)
+                           tempcos, scale_tempco if scale_tempco is not None and np.any(scale_tempco) else None)
 
     def _sample_frames(self, times: np.ndarray, index: int) -> np.ndarray:
         """Big-endian int16 frames (n, 7): accel x,y,z, temperature, gyro x,y,z; each column
@@ -343,6 +345,9 @@ class EmulatedMPU9250(RegisterDevice):
         # assign the view back onto itself, a copy as costly as the sum on a drain's few samples)
         parts = (counts[:, _ACCEL_COLUMNS], counts[:, _GYRO_COLUMNS])
         parts[0][...] = force_g @ model.accel_gain_t
+        if model.accel_scale_tempco is not None:  # the sensitivity's drift: gain · (1 + s·ΔT), per axis
+            np.multiply(parts[0], 1.0 + (temp_c - TEMPCO_REFERENCE_C)[:, None] * model.accel_scale_tempco,
+                        out=parts[0])
         counts[:, _TEMP_COLUMN] = temp_c
         parts[1][...] = rate_dps @ model.gyro_gain_t
         counts += model.offset
@@ -383,3 +388,4 @@ class _FrameModel(NamedTuple):
     shift: np.ndarray | None  # counts, from the offset registers; None for no shift
     bandwidths_hz: tuple[float, float]  # the accelerometer's and the gyro's filter bandwidth
     tempcos: tuple  # their offset tempcos (3, 3), c1..c3 per axis, or None for none
+    accel_scale_tempco: np.ndarray | None = None  # the accelerometer's sensitivity drift (fraction/°C), or None

@@ -6,7 +6,12 @@ cannot drift apart. Per axis of the sensor frame:
 
 - gyro bias (°/s) against the die temperature (the unit's TEMP_OUT, °C): a polynomial of cross-validated order
   ≤ 3 in ΔT = T − 25 °C (:func:`bench.analysis.thermal_fit.fit_bias_polynomial`);
-- accelerometer zero-g offset (mg), the mean minus the fixed pose's expected gravity, linear in ΔT;
+- accelerometer zero-g offset (mg), the mean minus the fixed pose's expected gravity, linear in ΔT; with an
+  automated jig, the zero-g offsets of the six-position calibration at each set point instead (one pose cannot
+  tell the up axis's sensitivity drift from its offset drift; six positions can), and the sensitivity's
+  drift beside them in ``data.fit.accel_scale`` (ppm/°C of the sensitivity at 25 °C; reported, not a
+  measurement: a fixed-pose run cannot have it, and both routes judge the same measurements). The fixed
+  pose's figures are then kept in ``data.fit.accel_fixed_pose`` for comparison;
 - magnetometer reading (µT) in the fixed pose, linear in ΔT: the unknown field inside the chamber is constant
   and falls into the intercept, so the slope is the offset's tempco.
 
@@ -22,6 +27,8 @@ from typing import Any
 
 import numpy as np
 
+from bench.analysis.six_position import fit as fit_six_positions
+from bench.analysis.six_position import position_residuals_mg, sensor_figures
 from bench.analysis.thermal_fit import fit_bias_polynomial, fit_linear_tempco, hysteresis
 from bench.log.values import LogValueError
 
@@ -29,6 +36,7 @@ AXES = "xyz"
 REFERENCE_C = 25.0
 MG_PER_G = 1000.0
 MIN_POINTS = 3
+PPM_PER_PCT = 1e4
 
 
 @dataclass(frozen=True)
@@ -54,13 +62,13 @@ def _hysteresis(temperature: np.ndarray, values: np.ndarray, up: np.ndarray) -> 
 
 
 def _linear(name: str, unit_key: str, temperature: np.ndarray, values: np.ndarray,
-            up: np.ndarray) -> tuple[dict[str, float], dict[str, Any]]:
+            up: np.ndarray, quantity: str = "offset") -> tuple[dict[str, float], dict[str, Any]]:
     measured, fits = {}, {}
     for i, axis in enumerate(AXES):
         fit = fit_linear_tempco(temperature, values[:, i], REFERENCE_C)
-        measured[f"{name}.offset_tempco.{axis}"] = fit.slope
-        measured[f"{name}.offset_residual.{axis}"] = fit.residual_rms
-        measured[f"{name}.offset_hysteresis.{axis}"] = _hysteresis(temperature, values[:, i], up)
+        measured[f"{name}.{quantity}_tempco.{axis}"] = fit.slope
+        measured[f"{name}.{quantity}_residual.{axis}"] = fit.residual_rms
+        measured[f"{name}.{quantity}_hysteresis.{axis}"] = _hysteresis(temperature, values[:, i], up)
         fits[axis] = {f"slope_{unit_key}": fit.slope, "slope_sigma": fit.slope_sigma,
                       "intercept": fit.intercept, "intercept_sigma": fit.intercept_sigma,
                       "residual_rms": fit.residual_rms}
@@ -83,9 +91,50 @@ def _gyro(temperature: np.ndarray, bias: np.ndarray,
     return measured, fits, rows
 
 
+def six_position_result(positions: list[dict[str, Any]], lsb_per_g: float) -> dict[str, Any]:
+    """The seed's six-position calibration of one set point's positions (each with its mean raw ``accel_counts``
+    and ``expected_g``): the zero-g offsets (mg), the sensitivity errors (% of nominal) and the largest position
+    residual (mg)."""
+    counts = np.array([q["accel_counts"] for q in positions], dtype=float)
+    expected = np.array([q["expected_g"] for q in positions], dtype=float)
+    calibration = fit_six_positions(counts, expected)
+    figures = sensor_figures(calibration, lsb_per_g)
+    return {"zero_g_offset_mg": figures.zero_g_offset_mg.tolist(),
+            "sensitivity_error_pct": figures.sensitivity_error_pct.tolist(),
+            "max_position_residual_mg": float(position_residuals_mg(calibration, counts, expected).max())}
+
+
+def _route(points: list[dict[str, Any]]) -> bool:
+    """True when every set point has its six-position round; a mixture is no run this procedure makes."""
+    rounds = [p.get("six_position") is not None for p in points]
+    if any(rounds) and not all(rounds):
+        raise ValueError("some set points have a six-position round and some have not: the accelerometer's "
+                         "offsets cannot be fitted from a mixture")
+    return all(rounds)
+
+
+def _six_position_accel(points: list[dict[str, Any]], up: np.ndarray) -> tuple[dict[str, float], dict[str, Any]]:
+    """The zero-g offsets' and the sensitivities' tempcos from the six positions of each set point, against
+    the die's mean temperature over the round. The sensitivity's slope is relative to its value at 25 °C
+    (ppm/°C), as the datasheet's "Sensitivity Change vs. Temperature" is."""
+    rounds = [p["six_position"] for p in points]
+    results = [six_position_result(r["positions"], r["lsb_per_g"]) for r in rounds]
+    temperature = np.array([r["die_c"] for r in rounds], dtype=float)
+    offsets = np.array([r["zero_g_offset_mg"] for r in results])
+    values, fits = _linear("accel", "mg_per_c", temperature, offsets, up)
+    sensitivity_ppm = np.array([r["sensitivity_error_pct"] for r in results]) * PPM_PER_PCT  # of nominal
+    _, scale_fits = _linear("accel", "ppm_per_c", temperature, sensitivity_ppm, up, quantity="scale")
+    for axis in AXES:
+        f = scale_fits[axis]
+        relative = 1.0 + f["intercept"] * 1e-6  # the sensitivity at 25 °C, in nominals
+        f["slope_ppm_per_c"] /= relative
+        f["slope_sigma"] /= relative
+    return values, {"accel": fits, "accel_scale": scale_fits}
+
+
 def analyse(points: list[dict[str, Any]]) -> ThermalAnalysis:
     """The fits of the captured set points (each with ``die_c``, ``leg``, ``gyro_dps``, ``accel_g``,
-    ``expected_g``, ``mag_uT``)."""
+    ``expected_g``, ``mag_uT``, and ``six_position`` when an automated jig took the six positions)."""
     if len(points) < MIN_POINTS:
         raise ValueError(f"the thermal fits need at least {MIN_POINTS} set points, not {len(points)}")
     temperature = _columns(points, "die_c")
@@ -93,6 +142,12 @@ def analyse(points: list[dict[str, Any]]) -> ThermalAnalysis:
     gyro_values, gyro_fits, rows = _gyro(temperature, _columns(points, "gyro_dps"), up)
     accel_mg = (_columns(points, "accel_g") - _columns(points, "expected_g")) * MG_PER_G
     accel_values, accel_fits = _linear("accel", "mg_per_c", temperature, accel_mg, up)
+    extra: dict[str, Any] = {}
+    if _route(points):
+        extra["accel_fixed_pose"] = accel_fits
+        accel_values, six = _six_position_accel(points, up)
+        accel_fits, extra["accel_scale"] = six["accel"], six["accel_scale"]
+        extra["accel_route"] = "six-position"
     mag_values, mag_fits = _linear("mag", "uT_per_c", temperature, _columns(points, "mag_uT"), up)
     values = {**gyro_values, **accel_values, **mag_values,
               "thermal.die_span": float(temperature.max() - temperature.min())}
@@ -100,7 +155,7 @@ def analyse(points: list[dict[str, Any]]) -> ThermalAnalysis:
                "accel_offset_mg_per_c": [accel_fits[a]["slope_mg_per_c"] for a in AXES],
                "mag_offset_uT_per_c": [mag_fits[a]["slope_uT_per_c"] for a in AXES],
                "accel_offset_mg": [accel_fits[a]["intercept"] for a in AXES]}
-    fit = {"reference_c": REFERENCE_C, "gyro": gyro_fits, "accel": accel_fits, "mag": mag_fits}
+    fit = {"reference_c": REFERENCE_C, "gyro": gyro_fits, "accel": accel_fits, "mag": mag_fits, **extra}
     return ThermalAnalysis(values, fit, section)
 
 

@@ -4,6 +4,10 @@
 The plan is the way up and the way back down (the way up's set points but the highest, in reverse), so the
 hysteresis is measured at every set point but the top. A bench without a chamber ("none") cannot step the
 temperature: its plan is a passive warm-up, captures taken as the die heats itself from power-on.
+
+The six positions at every set point need an automated jig (the bench's ``automated_jig``; only the emulated
+bench has one so far): asked for by ``--six-position`` or by the station's ``[jig] automated = true``; a resumed
+run keeps the route its log took.
 """
 
 from __future__ import annotations
@@ -13,12 +17,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from bench.config.station import JIG_TABLE, JigSetup
 from bench.config.tomlconfig import Table
 from bench.errors import ConfigError
 from fixtures.chamber import NoChamber
 from procedures.thermal.descriptor import DEFAULT_SETPOINTS_C, DESCRIPTOR, ThermalOptions
 from procedures.thermal.procedure import SetPoint, ThermalCharacterisation
-from procedures.thermal.resume import read_resumed
+from procedures.thermal.resume import Resumed, read_resumed
 
 MIN_SETPOINTS = 3  # the way up: three temperatures at least, so that a curve can be told from a line
 MAX_SETPOINTS = 40
@@ -85,6 +90,21 @@ def way_up(options: ThermalOptions, station: ThermalStation | None) -> tuple[flo
     return DEFAULT_SETPOINTS_C
 
 
+def six_position_route(options: ThermalOptions, bench, resumed: Resumed | None) -> bool:
+    """Whether the run takes six positions at every set point, refused in one sentence when the bench cannot."""
+    jig = getattr(bench, "station_settings", {}).get(JIG_TABLE) or JigSetup()
+    if resumed is not None and options.six_position and not resumed.six_position:
+        raise ConfigError("--resume continues the logged run as it was taken, in one fixed pose: leave out "
+                          "--six-position")
+    wanted = resumed.six_position if resumed is not None else options.six_position or jig.automated
+    if wanted and getattr(bench, "automated_jig", None) is None:
+        why = ("the run it resumes took six positions at every set point" if resumed is not None and
+               not options.six_position else "--six-position needs an automated jig")
+        raise ConfigError(f"{why}, and this bench has none: only the emulated bench has one so far (--emulate, "
+                          "or an emulated station)")
+    return wanted
+
+
 def build(options: ThermalOptions, wiring, bench) -> tuple[Any, Any]:
     chamber = getattr(bench, "chamber", None) or NoChamber()
     station = getattr(bench, "station_settings", {}).get("thermal")
@@ -96,6 +116,7 @@ def build(options: ThermalOptions, wiring, bench) -> tuple[Any, Any]:
         setpoints = resumed.plan
     else:
         setpoints = () if chamber.name == "none" else plan(way_up(options, station))
+    six_position = six_position_route(options, bench, resumed)
     procedure = ThermalCharacterisation(setpoints, chamber, wiring, resumed=resumed.points if resumed else (),
-                                        resumed_from=resumed.log if resumed else "")
-    return procedure, bench.jig
+                                        resumed_from=resumed.log if resumed else "", six_position=six_position)
+    return procedure, bench.automated_jig if six_position else bench.jig

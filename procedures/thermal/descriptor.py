@@ -2,7 +2,8 @@
 
 ``--setpoints`` is the way up; the way back down (the same set points but the highest, in reverse) is added,
 so that every run measures the hysteresis. Without it the station's ``[thermal] setpoints_c`` is used, else
-−20 to +60 °C in 10 °C steps.
+−20 to +60 °C in 10 °C steps. ``--six-position`` (or a station whose ``[jig] automated`` is true) takes the
+six-position calibration at every set point with the automated jig.
 """
 
 from __future__ import annotations
@@ -23,6 +24,11 @@ class ThermalOptions:
     calibration: tuple[Path, ...] = option((), "--calibration", "a calibration.json whose sections this run's "
                                            "calibration.json carries unchanged beside its \"temperature\" section",
                                            parse=Path, metavar="FILE")
+    six_position: bool = option(False, "--six-position", "at every set point, after the soak, have the automated "
+                                "jig turn the unit through the six positions of seed Table 1 and take the "
+                                "accelerometer's offsets (and sensitivities) from their calibration rather than "
+                                "from one fixed pose; the default when the station's [jig] automated is true "
+                                "(with --emulate: the emulated automated jig)")
     resume: str = option("", "--resume", "the log of an interrupted thermal run: continue it from its last "
                          "completed set point (its plan and captures are read back from the log)", metavar="LOG",
                          parse=str)

@@ -12,6 +12,12 @@ on the virtual clock at a few register reads a minute.
 
 A bench with no chamber ("none") takes a passive warm-up: captures every ``Settings.warmup_interval_s`` from
 power-on while the die heats itself, over its self-heating range alone.
+
+With an automated jig (``six_position``: the station's ``[jig] automated = true`` or ``--six-position``) the unit
+is mounted on the jig once; at each set point the jig turns it back to the first position before the soak, and
+after that position's capture to the other five of seed Table 1 in turn (:mod:`procedures.thermal.six_positions`),
+so that the accelerometer's zero-g offsets, and its sensitivities, come from a six-position calibration at every
+set point rather than from one pose, where the up axis's sensitivity drift reads as offset drift.
 """
 
 from __future__ import annotations
@@ -36,6 +42,7 @@ from procedures.imu_stream import ImuStream, wait_until_still
 from procedures.record.procedure import drain_interval_for
 from procedures.soak import SoakCriteria, SoakWording, wait_for_soak
 from procedures.thermal.analysis import AXES, analyse
+from procedures.thermal.six_positions import SixPositionRound
 from procedures.thermal.specs import fit_specs
 
 POSITION = POSITIONS_BY_KEY["+Z up"]  # asked for; any of the six, squarely, is accepted
@@ -66,6 +73,7 @@ class Settings:
     stillness_window_s: float = 0.5
     still_timeout_s: float = 60.0
     orientation_tolerance_deg: float = 20.0
+    six_position_capture_s: float = 5.0  # each of the other five positions with an automated jig
     imu: ImuConfig = field(default_factory=ImuConfig)
 
 
@@ -75,7 +83,7 @@ class ThermalCharacterisation:
 
     def __init__(self, setpoints: tuple[SetPoint, ...], chamber, wiring, settings: Settings | None = None,
                  drain_interval_s: float | None = None,
-                 resumed=(), resumed_from: str = ""):
+                 resumed=(), resumed_from: str = "", six_position: bool = False):
         self.settings = settings or Settings()
         self.chamber = chamber
         s = self.settings
@@ -88,11 +96,15 @@ class ThermalCharacterisation:
         self.resumed_from = resumed_from
         self.points: list[dict[str, Any]] = list(self.resumed)
         self.started_at: float | None = None
+        self.six_position = six_position  # an automated jig sets the six positions at every set point
+        self.round = SixPositionRound(self) if six_position else None
 
     def steps(self) -> list[Step]:
         n = len(self.setpoints)
         steps = [Step("connect", "Identify and configure the MPU-9250 and its magnetometer", self.connect),
-                 Step("place", "Set the unit in the chamber in one fixed pose and wait until it is still", self.place)]
+                 Step("place", "Mount the unit on the automated jig in the chamber and wait until it is still"
+                      if self.six_position else "Set the unit in the chamber in one fixed pose and wait until it is "
+                      "still", self.place)]
         for i, point in enumerate(self.setpoints):
             if i < len(self.resumed):
                 continue  # done by the run resumed
@@ -121,7 +133,7 @@ class ThermalCharacterisation:
         """The plan (what --resume and a replay read back) and, on a resumed run, the set points done before."""
         ctx.event("plan", f"{len(self.setpoints)} set points: " + ", ".join(p.label for p in self.setpoints),
                   show=False, setpoints=[{"set_point_c": p.set_point_c, "leg": p.leg} for p in self.setpoints],
-                  resumed_from=self.resumed_from or None)
+                  resumed_from=self.resumed_from or None, **({"six_position": True} if self.six_position else {}))
         if not self.resumed:
             return
         ctx.event("resumed", f"Resuming {self.resumed_from}: {len(self.resumed)} of {len(self.setpoints)} set points "
@@ -136,12 +148,19 @@ class ThermalCharacterisation:
         ctx.record.data["setpoints"] = list(self.points)
         ctx.record.data["setpoints_done"] = [p.label for p in self.setpoints[:len(self.points)]]
 
+    def _placement_prompt(self) -> Prompt:
+        if self.six_position:
+            return Prompt("placement", "Mount the unit on the automated jig in the chamber as its drawing shows "
+                          "(the jig then turns it to each of the six positions itself) and press Enter.", default="",
+                          context={"position": POSITION.key}, answers=enter_only("when the unit is mounted"),
+                          reask="Unit mounted on the automated jig")
+        return Prompt("placement", f"Set the unit in the chamber with its {POSITION.up_axis} axis up (any of the "
+                      "six jig positions will do, squarely), where it stays for the whole run, and press Enter.",
+                      default="", context={"position": POSITION.key},
+                      answers=enter_only("when the unit is in place"), reask="Unit in the chamber, at rest")
+
     def place(self, ctx: RunContext) -> None:
-        prompt = Prompt("placement", f"Set the unit in the chamber with its {POSITION.up_axis} axis up (any of the "
-                        "six jig positions will do, squarely), where it stays for the whole run, and press Enter.",
-                        default="", context={"position": POSITION.key},
-                        answers=enter_only("when the unit is in place"), reask="Unit in the chamber, at rest")
-        placed = ctx.fixture.place(POSITION, prompt, LoggingOperator(ctx))
+        placed = ctx.fixture.place(POSITION, self._placement_prompt(), LoggingOperator(ctx))
         ctx.fixture_state(POSITION.key, 1, placed)
         s = self.settings
         self.stream.start()
@@ -154,6 +173,8 @@ class ThermalCharacterisation:
         if seen.position is None:
             raise HardwareError(f"the unit is {seen.tilt_deg:.0f}° away from the nearest jig position "
                                 f"({seen.nearest.key}): set it squarely, on one of its faces, and run again")
+        if self.round is not None:
+            self.round.check_orientation(seen, POSITION)
         self.position = seen.position
         ctx.event("orientation_ok", f"At rest {seen.position.key} (tilt {seen.tilt_deg:.1f}°).",
                   position=seen.position.key, tilt_deg=seen.tilt_deg)
@@ -170,6 +191,8 @@ class ThermalCharacterisation:
         point = self.setpoints[index]
         if point.set_point_c is not None:
             self.chamber.set_point_c(point.set_point_c)
+        if self.round is not None:
+            self.round.return_to_first(ctx)
         self._chamber_state(ctx, point, index)
         began = ctx.clock.now()
         if point.set_point_c is None:
@@ -179,11 +202,13 @@ class ThermalCharacterisation:
             self._soak(ctx, point, index, began)
         soak_s = ctx.clock.now() - began
         means = self._capture(ctx, point, index)
+        first_counts = means.pop("accel_counts")
+        six = None if self.round is None else self.round.take(ctx, point, first_counts, means)
         air = self.chamber.air_c()
         self._chamber_state(ctx, point, index)
         record = {"index": index, "set_point_c": point.set_point_c, "leg": point.leg, "air_c": air,
                   "soak_s": soak_s, "position": self.position.key, "expected_g": list(self.position.expected_g),
-                  **means}
+                  **means, **({"six_position": six} if six is not None else {})}
         self.points.append(record)
         ctx.event("setpoint_done", f"Set point {index + 1} of {len(self.setpoints)} ({point.label}): die "
                   f"{means['die_c']:.2f} °C after {soak_s / 60:.0f} min; gyro bias "
@@ -230,30 +255,39 @@ class ThermalCharacterisation:
             f"Set point {index + 1} of {len(self.setpoints)} ({point.label}): "))
 
     def _capture(self, ctx: RunContext, point: SetPoint, index: int) -> dict[str, Any]:
-        """Stream the IMU for capture_s and read the magnetometer beside it: the means (sensor frame)."""
-        need = max(1, int(round(self.settings.capture_s * self.imu.config.sample_rate_hz)))
-        gyro, accel, temperature, fields, n = np.zeros(3), np.zeros(3), 0.0, [], 0
+        """Stream the IMU for capture_s and read the magnetometer beside it: the means (sensor frame), with the
+        raw accelerometer counts' mean (``accel_counts``, for a six-position round) beside them."""
+        means, fields = self.stream_means(point.label, point.label, self.settings.capture_s, magnetometer=True)
+        if not fields:
+            raise HardwareError(f"the magnetometer gave no reading during the capture at {point.label}: check "
+                                "the unit")
+        return {**means, "mag_uT": np.mean(fields, axis=0).tolist(), "mag_samples": len(fields)}
+
+    def stream_means(self, label: str, where: str, seconds: float,
+                     magnetometer: bool) -> tuple[dict[str, Any], list[np.ndarray]]:
+        """Stream the IMU for ``seconds`` (its samples logged at ``label``): the means, and the magnetometer's
+        fields beside them when asked for; lost samples end the run, naming ``where``."""
+        need = max(1, int(round(seconds * self.imu.config.sample_rate_hz)))
+        gyro, accel, counts, temperature, fields, n = np.zeros(3), np.zeros(3), np.zeros(3), 0.0, [], 0
         self.stream.start()
         try:
             while n < need:
-                batch = self.stream.read(PHASE, point.label)
+                batch = self.stream.read(PHASE, label)
                 if batch.link_fault or batch.overflowed:
-                    raise HardwareError(f"the IMU's samples were lost during the capture at {point.label} "
+                    raise HardwareError(f"the IMU's samples were lost during the capture at {where} "
                                         f"({batch.cause or 'link'}): check the link, then run again")
                 take = min(len(batch), need - n)
                 gyro += batch.gyro_dps[:take].sum(axis=0)
                 accel += batch.accel_g[:take].sum(axis=0)
+                counts += batch.accel_counts[:take].sum(axis=0)
                 temperature += float(batch.temperature_c[:take].sum())
                 n += take
-                fields += self._mag_fields(batch)
+                if magnetometer:
+                    fields += self._mag_fields(batch)
         finally:
             self.stream.stop()
-        if not fields:
-            raise HardwareError(f"the magnetometer gave no reading during the capture at {point.label}: check "
-                                "the unit")
         return {"samples": n, "die_c": temperature / n, "gyro_dps": (gyro / n).tolist(),
-                "accel_g": (accel / n).tolist(), "mag_uT": np.mean(fields, axis=0).tolist(),
-                "mag_samples": len(fields)}
+                "accel_g": (accel / n).tolist(), "accel_counts": (counts / n).tolist()}, fields
 
     def _mag_fields(self, batch) -> list[np.ndarray]:
         mag = self.magnetometer

@@ -1,16 +1,18 @@
 """Rebuilding a thermal run from its log, for a replay: the jig's placement and the chamber's states from
-/fixture/state, the drains at the logged interval, the set points from the logged options."""
+/fixture/state, the drains at the logged interval, the set points from the logged options; a run on an
+automated jig gets a replay of its moves (each ends when the recording's jig reported it in place)."""
 
 from __future__ import annotations
 
 from typing import Any
 
+from bench.devices.fixture_capabilities import Movement
 from bench.log.replay import unit_from_wiring
 from procedures.record.replay import logged_drain_interval_s
 from procedures.six_position.replay import ReplayJig
 from procedures.thermal.descriptor import ThermalOptions
 from procedures.thermal.procedure import ThermalCharacterisation
-from procedures.thermal.resume import completed_points, logged_plan
+from procedures.thermal.resume import completed_points, logged_plan, logged_six_position
 
 FAR_C = float("inf")  # an air reading of a poll the live run found short of its set point
 
@@ -51,6 +53,35 @@ class ReplayChamber:
         """Nothing to release."""
 
 
+class ReplayAutomatedJig(ReplayJig):
+    """The automated jig in a replay: each placement and move takes the next logged state, and lasts until the
+    time the recording logged it (when its jig was in place), as the live jig's move did."""
+
+    name = "automated-jig (replay)"
+    automated = True
+
+    def __init__(self, states: list[dict[str, Any]], clock):
+        super().__init__(states)
+        self.clock = clock
+
+    def _next_state(self) -> dict[str, Any]:
+        if not self.states:
+            self.pose = None
+            return {}
+        self.clock.sleep(max(0.0, float(self.states[0].get("time", 0.0)) - self.clock.now()))
+        state = self.states.pop(0)
+        self.pose = state.get("body_from_lab_quaternion")
+        return state
+
+    def place(self, position, prompt, operator) -> str | None:
+        operator.ask(prompt)
+        return self._next_state().get("placed")
+
+    def move_to(self, position) -> Movement:
+        self._next_state()
+        return Movement(None, None, None)
+
+
 def rebuild(recording, options: ThermalOptions, wiring: dict[str, Any], clock) -> tuple[Any, Any]:
     """The plan, and a resumed run's earlier set points, from the log itself (the --calibration files and the log
     a run resumed are not read again: they may be gone); a replay reproduces the measurements."""
@@ -64,10 +95,12 @@ def rebuild(recording, options: ThermalOptions, wiring: dict[str, Any], clock) -
     resumed = completed_points(recording.messages) if resumed_from else []
     done = next((e["fields"].get("completed", 0) for e in events if e.get("event") == "resumed"), 0)
     chamber = ReplayChamber(name, chamber_states, [e for e in events if e not in _resumed_events(events, done)])
+    six_position = logged_six_position(recording.messages)
     procedure = ThermalCharacterisation(setpoints, chamber, unit_from_wiring(wiring),
                                         drain_interval_s=logged_drain_interval_s(recording),
-                                        resumed=resumed[:done], resumed_from=resumed_from or "")
-    return procedure, ReplayJig(placements)
+                                        resumed=resumed[:done], resumed_from=resumed_from or "",
+                                        six_position=six_position)
+    return procedure, ReplayAutomatedJig(placements, clock) if six_position else ReplayJig(placements)
 
 
 def _resumed_events(events: list[dict[str, Any]], done: int) -> list[dict[str, Any]]:

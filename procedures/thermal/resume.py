@@ -24,6 +24,7 @@ class Resumed:
     plan: tuple[SetPoint, ...]
     points: list[dict[str, Any]]  # the completed set points' setpoint_done fields, in order
     log: str  # the log resumed
+    six_position: bool = False  # its set points each had a six-position round (an automated jig)
 
 
 def logged_plan(messages: dict[str, list[dict[str, Any]]]) -> tuple[SetPoint, ...] | None:
@@ -32,6 +33,14 @@ def logged_plan(messages: dict[str, list[dict[str, Any]]]) -> tuple[SetPoint, ..
         if event.get("event") == "plan":
             return tuple(SetPoint(p["set_point_c"], p["leg"]) for p in event["fields"]["setpoints"])
     return None
+
+
+def logged_six_position(messages: dict[str, list[dict[str, Any]]]) -> bool:
+    """Whether the log's plan took six positions at every set point (logs before the automated jig: never)."""
+    for event in messages.get("/procedure/event", []):
+        if event.get("event") == "plan":
+            return bool(event["fields"].get("six_position"))
+    return False
 
 
 def completed_points(messages: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
@@ -53,4 +62,4 @@ def read_resumed(path: Path, descriptor) -> Resumed:
     if len(points) >= len(plan):
         raise ConfigError(f"--resume {path}: that run completed all {len(plan)} set points; nothing is left to "
                           "resume (re-analyse it with 'bench log reanalyze')")
-    return Resumed(plan, points, str(path))
+    return Resumed(plan, points, str(path), logged_six_position(recording.messages))
