@@ -1,6 +1,6 @@
 """Recovery of the temperature coefficients over many seeds, through the CLI: issue 14's thermal accuracy figures.
 
-    python benchmarks/thermal_accuracy.py [--seeds 20] [--setpoints -20,0,20,40,60] [--jobs 1]
+    python benchmarks/thermal_accuracy.py [--seeds 20] [--setpoints -20,0,20,40,60] [--jobs 1] [--six-position]
 
 Per seed, an emulated unit with temperature coefficients of its own is drawn (:func:`draw_unit`) and written as a
 profile (tests/data/thermal_unit.toml with its three tempco keys replaced: its noise is issue 14's, N 0.01 °/s/√Hz,
@@ -16,6 +16,13 @@ steps and back down: 17 captures), and the run's result.json and calibration.jso
   points of the fitted polynomial minus the true one (the constant taken off: c0 is the bias at 25 °C, which
   is the profile's ``bias_dps`` plus the flicker's slowest wander, not a temperature term);
 - the accelerometer's and the magnetometer's tempcos (calibration.json ``temperature``), within ±10 %.
+
+With ``--six-position`` each run takes the six-position calibration at every set point on the emulated automated
+jig (`bench run thermal --six-position`), and each drawn unit's accelerometer also has a sensitivity tempco
+(``scale_tempco_ppm_per_c``, ±(50..260) ppm/°C per axis: PS-MPU-9250A-01 table 2's ±0.026 %/°C class), which
+one fixed pose reads into the up axis's offset tempco; the accelerometer's figures are then printed for the six
+positions, for the fixed pose of the same runs (``data.fit.accel_fixed_pose``), and for the sensitivity tempco
+(``data.fit.accel_scale``).
 
 The drawn units: each gyro axis's order uniformly 0..3; every term up to it nonzero, with a swing |c_k|·40^k
 (its size at ΔT = ±40 °C) log-uniform in 0.1..1 °/s and a random sign (the MPU-9250 Product Specification gives
@@ -56,6 +63,7 @@ class Unit:
     gyro_tempco: list[list[float]]  # per axis c1, c2, c3 (°/s/°C^k), ΔT = T_die − 25 °C
     accel_mg_per_c: list[float]
     mag_uT_per_c: list[float]
+    accel_scale_ppm_per_c: list[float] | None = None  # the sensitivity's drift (--six-position's units only)
 
     @property
     def orders(self) -> list[int]:
@@ -67,14 +75,18 @@ def _signed(rng: np.random.Generator, low: float, high: float, log: bool = False
     return size if rng.random() < 0.5 else -size
 
 
-def draw_unit(seed: int) -> Unit:
-    """The unit of ``seed`` (its own generator, apart from the emulator's noise seed)."""
+def draw_unit(seed: int, scale: bool = False) -> Unit:
+    """The unit of ``seed`` (its own generator, apart from the emulator's noise seed); with ``scale`` its
+    accelerometer's sensitivity drifts too (drawn after the rest, so the other terms are the same unit's)."""
     rng = np.random.default_rng([seed, 14])
     gyro = []
     for _ in AXES:
         order = int(rng.integers(0, 4))
         gyro.append([_signed(rng, 0.1, 1.0, log=True) / SWING_AT_C ** k if k <= order else 0.0 for k in (1, 2, 3)])
-    return Unit(gyro, [_signed(rng, 0.2, 1.5) for _ in AXES], [_signed(rng, 0.02, 0.1) for _ in AXES])
+    unit = Unit(gyro, [_signed(rng, 0.2, 1.5) for _ in AXES], [_signed(rng, 0.02, 0.1) for _ in AXES])
+    if not scale:
+        return unit
+    return Unit(unit.gyro_tempco, unit.accel_mg_per_c, unit.mag_uT_per_c, [_signed(rng, 50.0, 260.0) for _ in AXES])
 
 
 def _replace_once(text: str, pattern: str, value: str) -> str:
@@ -90,14 +102,18 @@ def profile_text(unit: Unit) -> str:
     rows = ", ".join("[" + ", ".join(f"{c:.9e}" for c in row) + "]" for row in unit.gyro_tempco)
     text = _replace_once(text, r"^bias_tempco_dps = \[\[.*?\]\]", f"bias_tempco_dps = [{rows}]")
     vector = "[" + ", ".join(f"{v:.9e}" for v in unit.accel_mg_per_c) + "]"
-    text = _replace_once(text, r"^offset_tempco_mg_per_c = \[[^\]]*\]", f"offset_tempco_mg_per_c = {vector}")
+    line = f"offset_tempco_mg_per_c = {vector}"
+    if unit.accel_scale_ppm_per_c is not None:
+        line += "\nscale_tempco_ppm_per_c = [" + ", ".join(f"{v:.9e}" for v in unit.accel_scale_ppm_per_c) + "]"
+    text = _replace_once(text, r"^offset_tempco_mg_per_c = \[[^\]]*\]", line)
     vector = "[" + ", ".join(f"{v:.9e}" for v in unit.mag_uT_per_c) + "]"
     return _replace_once(text, r"^offset_tempco_uT_per_c = \[[^\]]*\]", f"offset_tempco_uT_per_c = {vector}")
 
 
-def run_seed(seed: int, out: Path, setpoints: str | None) -> tuple[Unit, dict, dict, float]:
+def run_seed(seed: int, out: Path, setpoints: str | None,
+             six_position: bool = False) -> tuple[Unit, dict, dict, float]:
     """One `bench run thermal` of the unit of ``seed``: (truth, result.json, calibration.json, wall seconds)."""
-    unit = draw_unit(seed)
+    unit = draw_unit(seed, scale=six_position)
     where = out / f"seed{seed}"
     where.mkdir()
     profile = where / "unit.toml"
@@ -105,7 +121,9 @@ def run_seed(seed: int, out: Path, setpoints: str | None) -> tuple[Unit, dict, d
     command = [sys.executable, "-m", "bench", "run", "thermal", "--emulate", "--auto", "--seed", str(seed),
                "--profile", str(profile), "--out", str(where / "runs")]
     if setpoints:
-        command += ["--setpoints", setpoints]
+        command += [f"--setpoints={setpoints}"]  # one word: a value beginning with "-" is no flag
+    if six_position:
+        command += ["--six-position"]
     wall0 = time.perf_counter()
     done = subprocess.run(command, capture_output=True, text=True, cwd=ROOT)
     wall = time.perf_counter() - wall0
@@ -144,6 +162,32 @@ def tempco_ratios(unit: Unit, calibration: dict) -> dict[str, list[float]]:
             "mag": [f / t for f, t in zip(section["mag_offset_uT_per_c"], unit.mag_uT_per_c, strict=True)]}
 
 
+def _ratio_line(name: str, unit_name: str, ratio: np.ndarray) -> str:
+    return (f"{name} ({unit_name}): found/true median {np.median(ratio):.4f}, range {ratio.min():.4f}.."
+            f"{ratio.max():.4f}, {np.mean(np.abs(ratio - 1) <= TEMPCO_TOLERANCE):.0%} within ±10 %")
+
+
+def six_position_summary(rows: list[tuple[Unit, dict, dict, float]]) -> None:
+    """The accelerometer from six positions, against the one pose of the same runs, and the sensitivity's drift."""
+    fixed, fixed_error, scale, error = [], [], [], []
+    for unit, result, cal, _ in rows:
+        fit = result["data"]["fit"]
+        one_pose = [fit["accel_fixed_pose"][a]["slope_mg_per_c"] for a in AXES]
+        fixed += [f / t for f, t in zip(one_pose, unit.accel_mg_per_c, strict=True)]
+        fixed_error += [f - t for f, t in zip(one_pose, unit.accel_mg_per_c, strict=True)]
+        scale += [fit["accel_scale"][a]["slope_ppm_per_c"] / t for a, t in zip(AXES, unit.accel_scale_ppm_per_c,
+                                                                               strict=True)]
+        error += [f - t for f, t in zip(cal["temperature"]["accel_offset_mg_per_c"], unit.accel_mg_per_c,
+                                        strict=True)]
+    error = np.abs(np.array(error))
+    print(f"  six positions: |found − true| accel tempco median {np.median(error):.4f} mg/°C, largest "
+          f"{error.max():.4f} mg/°C")
+    fixed_error = np.abs(np.array(fixed_error))
+    print("  " + _ratio_line("one fixed pose, same runs: accel tempco", "mg/°C", np.array(fixed)) +
+          f"; |found − true| median {np.median(fixed_error):.4f}, largest {fixed_error.max():.4f} mg/°C")
+    print("  " + _ratio_line("accel sensitivity tempco, six positions", "ppm/°C", np.array(scale)))
+
+
 def summary(rows: list[tuple[Unit, dict, dict, float]]) -> None:
     gyro = [gyro_figures(unit, result) for unit, result, _, _ in rows]
     seeds_right = sum(all(a["order"] == a["true_order"] for a in axes) for axes in gyro)
@@ -168,8 +212,9 @@ def summary(rows: list[tuple[Unit, dict, dict, float]]) -> None:
           f"{np.mean(error < floor):.0%} of axes below the noise floor")
     for sensor, unit_name in (("accel", "mg/°C"), ("mag", "µT/°C")):
         ratio = np.array([r for unit, _, cal, _ in rows for r in tempco_ratios(unit, cal)[sensor]])
-        print(f"{sensor} tempco ({unit_name}): found/true median {np.median(ratio):.4f}, range {ratio.min():.4f}.."
-              f"{ratio.max():.4f}, {np.mean(np.abs(ratio - 1) <= TEMPCO_TOLERANCE):.0%} within ±10 %")
+        print(_ratio_line(f"{sensor} tempco", unit_name, ratio))
+        if sensor == "accel" and rows[0][0].accel_scale_ppm_per_c is not None:
+            six_position_summary(rows)
     walls = [w for *_, w in rows]
     print(f"({len(rows)} runs, {np.median(walls):.0f} s of wall time each, median)")
 
@@ -180,11 +225,14 @@ def main() -> None:
     parser.add_argument("--first-seed", type=int, default=0)
     parser.add_argument("--setpoints", help="as `bench run thermal --setpoints` (default its own: −20..60 °C)")
     parser.add_argument("--jobs", type=int, default=1, help="runs at once (each is one process)")
+    parser.add_argument("--six-position", action="store_true", help="the automated jig's route: six positions at "
+                        "every set point, on units whose accelerometer sensitivity drifts too")
     args = parser.parse_args()
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     with tempfile.TemporaryDirectory() as out, ThreadPoolExecutor(max(1, args.jobs)) as pool:
-        rows = list(pool.map(lambda s: run_seed(s, Path(out), args.setpoints), seeds))
-    print(f"thermal: {len(rows)} emulated units through `bench run thermal --emulate --auto`, set points "
+        rows = list(pool.map(lambda s: run_seed(s, Path(out), args.setpoints, args.six_position), seeds))
+    route = " --six-position" if args.six_position else ""
+    print(f"thermal: {len(rows)} emulated units through `bench run thermal --emulate --auto{route}`, set points "
           f"{args.setpoints or 'the default (-20..60 °C by 10, and back down)'}")
     summary(rows)
 

@@ -1,5 +1,6 @@
 """The thermal report section: the set points' table, the fitted coefficients and the plots of bias and offsets
-against the die temperature with their fits, all made from ``result["data"]`` alone."""
+against the die temperature with their fits, all made from ``result["data"]`` alone. A run on an automated jig
+adds each set point's six-position calibration, the sensitivity's drift and the one-pose figures beside them."""
 
 from __future__ import annotations
 
@@ -42,6 +43,35 @@ def _coefficient_rows(fit: dict[str, Any]) -> list[list[str]]:
     return rows
 
 
+def _six_position_rows(points: list[dict[str, Any]]) -> list[list[str]]:
+    return [[str(i + 1), f"{p['six_position']['die_c']:.2f}",
+             ", ".join(f"{v:+.2f}" for v in p["six_position"].get("zero_g_offset_mg", [])),
+             ", ".join(f"{v:+.4f}" for v in p["six_position"].get("sensitivity_error_pct", [])),
+             _cell(p["six_position"].get("max_position_residual_mg"), ".2f")]
+            for i, p in enumerate(points) if p.get("six_position")]
+
+
+def _six_position_tables(points: list[dict[str, Any]], fit: dict[str, Any] | None) -> list[ReportTable]:
+    """The six positions' calibration per set point, and (fitted) the sensitivity's drift and the one-pose
+    offset tempcos it replaced."""
+    rows = _six_position_rows(points)
+    if not rows:
+        return []
+    tables = [ReportTable("Six-position calibration at each set point (automated jig)",
+                          ["#", "die (°C)", "zero-g offset (mg)", "sensitivity error (%)", "largest residual (mg)"],
+                          rows)]
+    if fit and fit.get("accel_scale"):
+        tables.append(ReportTable(
+            "Accelerometer from six positions, against one fixed pose", ["axis", "offset tempco (mg/°C)",
+                                                                          "one pose (mg/°C)",
+                                                                          "sensitivity tempco (ppm/°C)"],
+            [[a, f"{fit['accel'][a]['slope_mg_per_c']:+.4f} ± {fit['accel'][a].get('slope_sigma', 0.0):.1e}",
+              f"{fit['accel_fixed_pose'][a]['slope_mg_per_c']:+.4f}",
+              f"{fit['accel_scale'][a]['slope_ppm_per_c']:+.1f} ± {fit['accel_scale'][a].get('slope_sigma', 0.0):.1f}"]
+             for a in AXES]))
+    return tables
+
+
 def section(result: dict[str, Any]) -> ReportSection | None:
     data = result.get("data") or {}
     points = data.get("setpoints") or []
@@ -52,6 +82,7 @@ def section(result: dict[str, Any]) -> ReportSection | None:
                           _setpoint_rows(points))]
     paragraphs, figures = [], []
     fit = data.get("fit")
+    tables += _six_position_tables(points, fit)
     if fit:
         tables.append(ReportTable(f"Fits in ΔT = T_die − {fit['reference_c']:g} °C: gyro bias_i = Σ c_k·ΔT^k; "
                                   "offsets linear", ["sensor", "order", "coefficients (c0..c3) ± 1σ", "residual"],

@@ -169,3 +169,11 @@ def test_the_fixed_pose_run_is_the_run_it_was(runs):
     assert len(states) == 1 and states[0]["fixture"] == "six-position-jig (emulated)"
     events = [m for _, m in iter_topic(fixed.run_dir / "run.mcap", "/procedure/event") if m["event"] == "plan"]
     assert "six_position" not in events[0]["fields"]
+
+
+def test_the_report_shows_the_six_positions_and_the_one_pose_figure_beside_them(runs):
+    _, _, six, fixed = runs
+    report = (six.run_dir / "report.md").read_text()
+    assert "Six-position calibration at each set point (automated jig)" in report
+    assert "Accelerometer from six positions, against one fixed pose" in report
+    assert "Six-position calibration" not in (fixed.run_dir / "report.md").read_text()
