@@ -257,16 +257,16 @@ class ThermalCharacterisation:
     def _capture(self, ctx: RunContext, point: SetPoint, index: int) -> dict[str, Any]:
         """Stream the IMU for capture_s and read the magnetometer beside it: the means (sensor frame), with the
         raw accelerometer counts' mean (``accel_counts``, for a six-position round) beside them."""
-        means, fields = self.stream_means(point.label, point.label, self.settings.capture_s, magnetometer=True)
+        means, fields = self.stream_means(point.label, self.settings.capture_s, magnetometer=True)
         if not fields:
             raise HardwareError(f"the magnetometer gave no reading during the capture at {point.label}: check "
                                 "the unit")
         return {**means, "mag_uT": np.mean(fields, axis=0).tolist(), "mag_samples": len(fields)}
 
-    def stream_means(self, label: str, where: str, seconds: float,
+    def stream_means(self, label: str, seconds: float,
                      magnetometer: bool) -> tuple[dict[str, Any], list[np.ndarray]]:
         """Stream the IMU for ``seconds`` (its samples logged at ``label``): the means, and the magnetometer's
-        fields beside them when asked for; lost samples end the run, naming ``where``."""
+        fields beside them when asked for; lost samples end the run, naming ``label``."""
         need = max(1, int(round(seconds * self.imu.config.sample_rate_hz)))
         gyro, accel, counts, temperature, fields, n = np.zeros(3), np.zeros(3), np.zeros(3), 0.0, [], 0
         self.stream.start()
@@ -274,7 +274,7 @@ class ThermalCharacterisation:
             while n < need:
                 batch = self.stream.read(PHASE, label)
                 if batch.link_fault or batch.overflowed:
-                    raise HardwareError(f"the IMU's samples were lost during the capture at {where} "
+                    raise HardwareError(f"the IMU's samples were lost during the capture at {label} "
                                         f"({batch.cause or 'link'}): check the link, then run again")
                 take = min(len(batch), need - n)
                 gyro += batch.gyro_dps[:take].sum(axis=0)

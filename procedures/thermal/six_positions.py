@@ -65,7 +65,7 @@ class SixPositionRound:
             p.stream.stop()
         seen = detect_orientation(mean_g, s.orientation_tolerance_deg)
         self.check_orientation(seen, position)
-        means, _ = p.stream_means(label, label, s.six_position_capture_s, magnetometer=False)
+        means, _ = p.stream_means(label, s.six_position_capture_s, magnetometer=False)
         return {"position": position.key, "expected_g": list(position.expected_g),
                 "accel_counts": means["accel_counts"], "samples": means["samples"], "die_c": means["die_c"]}
 

@@ -43,3 +43,18 @@ def test_the_draws_cover_every_order_and_each_term_swings_as_stated():
             assert all(0.1 <= s <= 1.0 for s in swings) and not any(row[order:])
         assert all(0.2 <= abs(v) <= 1.5 for v in unit.accel_mg_per_c)
         assert all(0.02 <= abs(v) <= 0.1 for v in unit.mag_uT_per_c)
+
+
+def test_the_six_position_units_add_a_sensitivity_tempco_and_keep_the_rest(tmp_path):
+    for seed in range(3):
+        plain, drifting = bench_module.draw_unit(seed), bench_module.draw_unit(seed, scale=True)
+        assert drifting.gyro_tempco == plain.gyro_tempco and drifting.accel_mg_per_c == plain.accel_mg_per_c
+        assert plain.accel_scale_ppm_per_c is None
+        assert all(50.0 <= abs(v) <= 260.0 for v in drifting.accel_scale_ppm_per_c)  # the datasheet's ±0.026 %/°C
+        path = tmp_path / f"unit{seed}.toml"
+        path.write_text(bench_module.profile_text(drifting))
+        profile = load_profile(path)
+        np.testing.assert_allclose(profile.imu.accel.scale_tempco, np.array(drifting.accel_scale_ppm_per_c) * 1e-6,
+                                   rtol=1e-6)
+        np.testing.assert_allclose(profile.imu.accel.offset_tempco[:, 0], np.array(plain.accel_mg_per_c) * 1e-3,
+                                   rtol=1e-6)
