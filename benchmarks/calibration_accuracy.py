@@ -24,18 +24,30 @@ magnetometer on the same capture.
 from __future__ import annotations
 
 import argparse
+import json
+import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
 
 from bench.analysis import six_position  # noqa: E402
 from bench.analysis.imu_calibration import calibrate_imu, interval_means  # noqa: E402
 from bench.analysis.mag_calibration import calibrate_magnetometer  # noqa: E402
 from bench.analysis.multi_position import AccelCalibration  # noqa: E402
+from procedures.mag_calibration.logged_samples import logged_capture  # noqa: E402
+from tests.analysis.held_out_unit import (  # noqa: E402
+    GYRO_NOISE_DPS,
+    Fresh,
+    HeldOutUnit,
+    judge,
+    write_profile,
+)
 from tests.analysis.synthetic_tumble import (  # noqa: E402
     ACCEL_DENSITY_G,
     ACCEL_LSB_PER_G,
@@ -117,32 +129,121 @@ def _one_unit(seed: int, args: argparse.Namespace) -> dict[str, tuple[float, flo
     }
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--units", type=int, default=10)
-    parser.add_argument("--orientations", type=int, default=25)
-    parser.add_argument("--rate", type=float, default=100.0, help="sample rate (Hz)")
-    parser.add_argument("--jig-tilt-deg", type=float, default=0.25, help="rms tilt of the baseline's jig")
-    args = parser.parse_args()
+# --- the --cli route: held-out emulated units calibrated through `bench run` ----------------------------------
+
+def _bench(procedure: str, profile: Path, seed: int, out: Path, *extra: str) -> tuple[int, dict | None, Path | None]:
+    """(exit code, the run's calibration.json, its run folder) of one `bench run PROCEDURE --emulate --auto`."""
+    done = subprocess.run([sys.executable, "-m", "bench", "run", procedure, "--emulate", "--auto", "--quiet",
+                           "--profile", str(profile), "--seed", str(seed), "-o", str(out), *extra],
+                          cwd=ROOT, capture_output=True, text=True)
+    folders = sorted(out.glob(f"*_{procedure}_*"))
+    if not folders or not (folders[-1] / "calibration.json").exists():
+        tail = (done.stdout + done.stderr).strip().splitlines()[-1:] or ["no output"]
+        print(f"  {procedure} (exit {done.returncode}) wrote no calibration: {tail[0]}")
+        return done.returncode, None, folders[-1] if folders else None
+    return done.returncode, json.loads((folders[-1] / "calibration.json").read_text()), folders[-1]
+
+
+def _turntable_gyro(unit: HeldOutUnit, rng: np.random.Generator, tilt_deg: float) -> dict:
+    """SIMULATED, not run: Ferraris' gyro from one 360° turn (10 s) about each of a turntable's axes, each
+    tilted from the body's by ``tilt_deg`` rms, the angle's noise the white rate noise integrated over the turn.
+    The turn's integral is 131 · gain · axis · 360° counts·s; the matrix inverts the three of them."""
+    turns = Rotation.from_rotvec(rng.normal(0, np.radians(tilt_deg), (3, 3))).as_matrix()
+    axes = np.stack([turns[j][:, j] for j in range(3)], axis=1)  # column j: the turntable's axis for body j
+    noise_deg = GYRO_NOISE_DPS * np.sqrt(10.0)
+    integrated = GYRO_LSB_PER_DPS * (360.0 * unit.gyro_gain @ axes + rng.normal(0, noise_deg, (3, 3)))
+    matrix = np.linalg.inv(integrated / 360.0)
+    return {"matrix": matrix.tolist(), "offset": (-matrix @ (GYRO_LSB_PER_DPS * unit.gyro_bias_dps)).tolist()}
+
+
+def _sphere_section(mag_run: Path) -> dict:
+    """The plain sphere fit (hard iron only) of the mag-calibration run's own logged field samples:
+    |m|² = 2·m·c + (r² − |c|²), linear least squares for the centre c."""
+    m = logged_capture(mag_run / "run.mcap", ACCEL_LSB_PER_G, 100.0).fields_uT
+    solution = np.linalg.lstsq(np.column_stack([2 * m, np.ones(len(m))]), np.sum(m * m, 1), rcond=None)[0]
+    return {"matrix": np.eye(3).tolist(), "hard_iron_uT": solution[:3].tolist()}
+
+
+def _cli_unit(seed: int, args: argparse.Namespace, out: Path) -> dict[str, tuple[float, ...]] | None:
+    unit, profile = write_profile(seed, out, args.jig_tilt_deg)
+    where = out / unit.serial
+    code, imu, imu_run = _bench("imu-calibration", profile, seed, where, "--orientations", str(args.orientations - 1))
+    if imu is None:
+        return None
+    code, ours, mag_run = _bench("mag-calibration", profile, seed, where, "--calibration",
+                                 str(imu_run / "calibration.json"))
+    _, six, _ = _bench("six-position", profile, seed, where)
+    if ours is None or six is None:
+        return None
+    baseline = {"accel": six["accel"], "gyro": _turntable_gyro(unit, np.random.default_rng(seed), args.jig_tilt_deg),
+                "magnetometer": _sphere_section(mag_run)}
+    fresh = Fresh.draw(20_000 + seed)
+    mine, base = judge(ours, unit, fresh, seed), judge(baseline, unit, fresh, seed)
+    return {key: (mine[key][1], mine[key][0], base[key][1], base[key][0]) for key in mine}
+
+
+def cli_route(args: argparse.Namespace) -> None:
+    with tempfile.TemporaryDirectory(prefix="calibration_cli_") as scratch:
+        out = Path(args.keep or scratch)
+        out.mkdir(parents=True, exist_ok=True)
+        rows = []
+        for seed in range(args.units):
+            row = _cli_unit(seed, args, out)
+            if row is None:
+                print(f"unit {seed}: not calibrated (see above)")
+            else:
+                rows.append(row)
+    if rows:
+        _print_table(f"{len(rows)} held-out units through `bench run` ({args.orientations} orientations, the first "
+                     f"hold included); worst unit (median); own = after the accelerometer's unseen frame "
+                     f"rotation; baseline: six-position on a jig tilted {args.jig_tilt_deg:g}° rms, a simulated "
+                     "turntable, a sphere fit of the mag run's log", rows,
+                     ("ours, own frame", "ours, body frame", "baseline, own", "baseline, body"))
+
+
+
+def _print_table(title: str, rows: list[dict], columns: tuple[str, ...]) -> None:
+    """One line per figure: the target, then the worst unit (the median) of each column."""
+    print(title)
+    print(f"{'figure':28s} {'target':>7s} " + " ".join(f"{c:>19s}" for c in columns) + "  met")
+    for key in rows[0]:
+        target = TARGETS.get(key)
+        cells, met = [], []
+        for col in range(len(columns)):
+            v = np.array([r[key][col] for r in rows], dtype=float)
+            cells.append("" if np.all(np.isnan(v)) else f"{np.nanmax(v):8.4f} ({np.nanmedian(v):7.4f})")
+            if col < len(columns) // 2 and target is not None:  # our columns: the first half
+                met.append("yes" if np.nanmax(v) <= target else "NO")
+        print(f"{key:28s} {'' if target is None else f'{target:7g}':>7s} " + " ".join(f"{c:>19s}" for c in cells)
+              + f"  {'/'.join(met)}")
+
+
+def _synthetic(args: argparse.Namespace) -> None:
     rows = []
     for seed in range(args.units):
         try:
             rows.append(_one_unit(seed, args))
         except ValueError as exc:  # the analysis' refusals (thin coverage, too few orientations) are ValueErrors
             print(f"unit {seed} refused: {exc}")
-    if not rows:
-        return
-    print(f"{len(rows)} units, {args.orientations} orientations at {args.rate:g} Hz; worst unit (median) of "
-          f"each figure; baselines: Ferraris on a jig tilted {args.jig_tilt_deg:g}° rms, plain sphere fit")
-    print(f"{'figure':26s} {'target':>8s} {'ours':>18s} {'baseline':>18s}  met")
-    for key in rows[0]:
-        ours = np.array([r[key][0] for r in rows])
-        base = np.array([r[key][1] for r in rows])
-        target = TARGETS.get(key)
-        met = "" if target is None else ("yes" if ours.max() <= target else "NO")
-        baseline = "" if np.all(np.isnan(base)) else f"{base.max():8.4f} ({np.median(base):7.4f})"
-        print(f"{key:26s} {'' if target is None else f'{target:8g}':>8s} {ours.max():8.4f} ({np.median(ours):7.4f}) "
-              f"{baseline:>18s}  {met}")
+    if rows:
+        _print_table(f"{len(rows)} units, {args.orientations} orientations at {args.rate:g} Hz; worst unit (median) "
+                     f"of each figure; baselines: Ferraris on a jig tilted {args.jig_tilt_deg:g}° rms, plain sphere "
+                     "fit", rows, ("ours", "baseline"))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--units", type=int, default=10)
+    parser.add_argument("--orientations", type=int, default=25, help="still orientations, the first hold included")
+    parser.add_argument("--rate", type=float, default=100.0, help="sample rate (Hz) of the synthetic route")
+    parser.add_argument("--jig-tilt-deg", type=float, default=0.25, help="rms tilt of the baseline's jig")
+    parser.add_argument("--cli", action="store_true", help="calibrate emulated units through `bench run`")
+    parser.add_argument("--keep", metavar="DIR", help="--cli: keep the profiles and run folders here")
+    args = parser.parse_args()
+    if args.cli:
+        cli_route(args)
+    else:
+        _synthetic(args)
 
 
 if __name__ == "__main__":
