@@ -30,6 +30,7 @@ from bench.analysis.gyro_turns import GyroFitError
 from bench.analysis.imu_calibration import ImuCalibration, calibrate_imu
 from bench.analysis.multi_position import MultiPositionError
 from bench.analysis.static_intervals import NeverStillError
+from bench.analysis.unit_correction import ACCEL_BASE_RANGE_G, GYRO_BASE_RANGE_DPS
 from bench.errors import BenchError
 from bench.run.records import MeasurementSpec
 from drivers.mpu9250_registers import ACCEL_SENSITIVITY_LSB_PER_G, GYRO_SENSITIVITY_LSB_PER_DPS
@@ -55,13 +56,21 @@ class ImuFigures:
                              ) -> dict[str, Any]:
         """calibration.json's "accel" and "gyro" sections: the issue's {"matrix", "offset"} with, beside them,
         the one-sigma errors and the range the raw counts are at (the accel keys six-position writes), and the
-        mean die temperature the runner moves into each section's provenance."""
+        mean die temperature the runner moves into each section's provenance.
+
+        The issue's formats take raw counts at ±2 g and ±250 °/s whatever range the run used (a perfect gyro has
+        matrix = I/131): counts at ±R are R/R₀ times fewer, so the fit's matrix per count at ±R is scaled by
+        R₀/R (R₀ the base range) and the ranges written are the base ones."""
         a, g = self.calibration.accel, self.calibration.gyro
-        return {"accel": {**a.section(), "matrix_std_error": a.matrix_std_error.tolist(),
-                          "offset_std_error": a.offset_std_error.tolist(), "accel_range_g": accel_range_g,
+        to_accel = ACCEL_BASE_RANGE_G / accel_range_g
+        to_gyro = GYRO_BASE_RANGE_DPS / gyro_range_dps
+        return {"accel": {"matrix": (a.matrix * to_accel).tolist(), "offset": a.offset.tolist(),
+                          "matrix_std_error": (a.matrix_std_error * to_accel).tolist(),
+                          "offset_std_error": a.offset_std_error.tolist(), "accel_range_g": int(ACCEL_BASE_RANGE_G),
                           "model": "calibrated_g = matrix · raw_counts + offset", "temperature_c": temperature_c},
-                "gyro": {**g.section(), "matrix_std_error": g.matrix_std_error.tolist(),
-                         "offset_std_error": g.offset_std_error.tolist(), "gyro_range_dps": gyro_range_dps,
+                "gyro": {"matrix": (g.matrix * to_gyro).tolist(), "offset": g.offset.tolist(),
+                         "matrix_std_error": (g.matrix_std_error * to_gyro).tolist(),
+                         "offset_std_error": g.offset_std_error.tolist(), "gyro_range_dps": int(GYRO_BASE_RANGE_DPS),
                          "model": "calibrated_dps = matrix · raw_counts + offset", "temperature_c": temperature_c}}
 
     def data(self) -> dict[str, Any]:
