@@ -19,6 +19,20 @@ Baselines on the same unit: imucal's Ferraris method (Ferraris et al. 1995: the 
 of a jig, the gyro from one 360° turn about each of the jig's axes on a turntable), on a jig whose faces and
 turntable axes are tilted by ``--jig-tilt-deg`` rms; and a plain sphere fit (hard iron only) of the
 magnetometer on the same capture.
+
+    python benchmarks/calibration_accuracy.py --cli [--units 10] [--orientations 25] [--keep DIR]
+
+The route the issue's check takes: held-out emulated units (tests/analysis/held_out_unit.py: default.toml with
+random gyro and accelerometer scale errors, general misalignments and offsets, an AK8963 hard iron and a soft
+iron that is a rotation times a symmetric matrix, a six-position jig tilted ``--jig-tilt-deg`` rms), each
+calibrated by subprocesses `bench run imu-calibration --emulate --auto --profile P --seed S` (``--orientations``
+still orientations counting the first hold) and `bench run mag-calibration ... --calibration` its file (so the
+unit's file is built in turn), and once more by mag-calibration alone. The unit's calibration.json is applied to
+fresh noise-free chip outputs in 2,000 random orientations by held_out_unit.judge, written from the issue's
+Formats, in the body frame and after the accelerometer's unseen frame rotation (see held_out_unit.py).
+Baselines on the same unit: the accelerometer from `bench run six-position` on the tilted jig (run, through the
+CLI), the gyro from turntable turns (SIMULATED as below: no emulated turntable exists) and a sphere fit of the
+mag-calibration run's own logged field samples (read from its run.mcap).
 """
 
 from __future__ import annotations
@@ -61,7 +75,7 @@ from tests.analysis.synthetic_tumble import (  # noqa: E402
 )
 
 TARGETS = {"gyro scale (%)": 0.1, "gyro misalignment (deg)": 0.05, "accel error (mg)": 1.0,
-           "mag direction (deg)": 0.5, "mag scatter / noise": 1.5}
+           "mag direction (deg)": 0.5, "mag scatter / noise": 1.5, "mag direction, run alone (deg)": 0.5}
 
 
 def _gyro_errors(matrix_body: np.ndarray, unit) -> tuple[float, float]:
@@ -179,7 +193,12 @@ def _cli_unit(seed: int, args: argparse.Namespace, out: Path) -> dict[str, tuple
                 "magnetometer": _sphere_section(mag_run)}
     fresh = Fresh.draw(20_000 + seed)
     mine, base = judge(ours, unit, fresh, seed), judge(baseline, unit, fresh, seed)
-    return {key: (mine[key][1], mine[key][0], base[key][1], base[key][0]) for key in mine}
+    row = {key: (mine[key][1], mine[key][0], base[key][1], base[key][0]) for key in mine}
+    _, solo, _ = _bench("mag-calibration", profile, seed, where / "alone")  # given no --calibration
+    if solo is not None:  # judged in the frame of the imu-calibration's accelerometer, the same unit's
+        alone = judge({"accel": ours["accel"], "magnetometer": solo["magnetometer"]}, unit, fresh, seed)
+        row["mag direction, run alone (deg)"] = (*alone["mag direction (deg)"][::-1], np.nan, np.nan)
+    return row
 
 
 def cli_route(args: argparse.Namespace) -> None:

@@ -18,8 +18,9 @@ import numpy as np
 
 from bench.analysis.mag_calibration import MagnetometerFit, calibrate_magnetometer
 from bench.analysis.magnetometer import HardIronFitError, fit_hard_iron
+from bench.analysis.multi_position import MultiPositionError, fit_accel
 from bench.analysis.sphere_coverage import Coverage, ThinCoverageError, coverage, require_coverage
-from bench.analysis.static_intervals import detect
+from bench.analysis.static_intervals import NeverStillError, detect
 from procedures.mag_calibration.capture import Capture
 from procedures.mag_calibration.logged_samples import logged_capture
 
@@ -54,6 +55,23 @@ def still_moments(capture: Capture) -> tuple[np.ndarray, np.ndarray, list[tuple[
         ups.append(accel[a:b].mean(axis=0))
         spans.append((t0, t1))
     return np.array(fields).reshape(-1, 3), np.array(ups).reshape(-1, 3), spans
+
+
+def accel_from_moments(capture: Capture) -> dict[str, Any] | None:
+    """The accelerometer's {"matrix", "offset"} fitted on the capture's own still intervals (the multi-position
+    fit on |a| = 1 g, :func:`bench.analysis.multi_position.fit_accel`), for a run given no "accel" section;
+    None when they do not pin it (too few, or too alike), and the raw counts are then "up" as before.
+
+    The alignment takes "up" from the still moments: raw counts over the nominal sensitivity are off by the
+    accelerometer's own offsets and gains (60 mg turns "up" by 3.4°), which the rotation would absorb. The fit's
+    frame is the one nearest the sensor's axes, imu-calibration's, so both procedures' sections agree."""
+    try:
+        intervals = detect(capture.accel_g, capture.rate_hz, STILL_MULTIPLE, INIT_S, STILL_WINDOW_S, MIN_STILL_S)
+        means = np.array([np.mean(capture.accel_counts[a:b], axis=0) for a, b in intervals]).reshape(-1, 3)
+        fit = fit_accel(means, capture.accel_lsb_per_g)
+    except (NeverStillError, MultiPositionError):  # the fit step says why in its own sentence
+        return None
+    return {"matrix": fit.matrix.tolist(), "offset": fit.offset.tolist()}
 
 
 def analyse(capture: Capture, survey_field_uT: float | None, cells: int) -> tuple[MagnetometerFit, int]:
@@ -91,6 +109,7 @@ def reanalyse(messages: dict[str, Any], path: Path) -> dict[str, float]:
     if not done:
         raise KeyError("no capture_done event: no capture was finished")
     fields = done[-1]["fields"]
-    capture = logged_capture(path, fields["accel_lsb_per_g"], fields["rate_hz"], fields.get("accel_calibration"))
+    accel = fields.get("accel_calibration") or fields.get("accel_from_moments")  # the one the run used, if any
+    capture = logged_capture(path, fields["accel_lsb_per_g"], fields["rate_hz"], accel)
     fit, _ = analyse(capture, fields.get("survey_field_uT"), fields["cells"])
     return measurement_values(fit)

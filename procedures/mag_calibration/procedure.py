@@ -33,6 +33,7 @@ from procedures.mag_calibration.analysis import (
     INIT_S,
     MIN_MOMENTS,
     TooFewMomentsError,
+    accel_from_moments,
     analyse,
     coverage_of,
     measurement_values,
@@ -60,11 +61,13 @@ class MagCalibration:
     def __init__(self, wiring: UnitWiring, hands: Any, timeout_s: float, coverage_goal: float, cells: int,
                  survey_field_uT: float | None,
                  accel_section: dict[str, Any] | None = None, drain_interval_s: float = DRAIN_INTERVAL_S,
-                 stopped_at_tick: int | None = None):
+                 stopped_at_tick: int | None = None, own_accel: bool = True):
         self.wiring, self.hands = wiring, hands
         self.timeout_s, self.coverage_goal, self.cells = timeout_s, coverage_goal, cells
         self.survey_field_uT = survey_field_uT
         self.accel_section = accel_section  # {"matrix", "offset"}: the still moments' "up" is the calibrated one
+        self.own_accel = own_accel  # without a section, fit one on the capture's still moments (False: logs before)
+        self.accel_from_moments: dict[str, Any] | None = None
         self.drain_interval_s = drain_interval_s
         self.stopped_at_tick = stopped_at_tick  # a replay: the status tick at which the technician pressed Enter
         self._ticks = 0
@@ -105,6 +108,8 @@ class MagCalibration:
             self._sample(ctx)
         finally:
             self.stream.stop()
+        if self.accel_section is None and self.own_accel:
+            self.accel_from_moments = accel_from_moments(self._capture_so_far())
         summary = ctx.record.data["capture"]
         summary.update({"field_samples": len(self._fields), "overflowed_samples": self.overflowed,
                         "accel_samples": int(sum(len(t) for t in self._accel_times))})
@@ -112,7 +117,8 @@ class MagCalibration:
                   "left out).", show=True, field_samples=len(self._fields), overflowed=self.overflowed,
                   accel_lsb_per_g=self.imu.config.accel_lsb_per_g, rate_hz=self.imu.config.sample_rate_hz,
                   cells=self.cells, survey_field_uT=self.survey_field_uT,
-                  emulated_hands=bool(getattr(self.hands, "emulated", False)), accel_calibration=self.accel_section)
+                  emulated_hands=bool(getattr(self.hands, "emulated", False)), accel_calibration=self.accel_section,
+                  accel_from_moments=self.accel_from_moments)
 
     def _sample(self, ctx: RunContext) -> None:
         """Drain the FIFO and poll the magnetometer, each when it is due, until the goal or the time-out."""
@@ -162,7 +168,7 @@ class MagCalibration:
         times = np.concatenate(self._accel_times) if self._accel_times else np.zeros(0)
         return Capture(np.array(self._field_times), np.array(self._fields).reshape(-1, 3), times, accel,
                        self.imu.config.accel_lsb_per_g, self.imu.config.sample_rate_hz,
-                       *accel_correction(self.accel_section))
+                       *accel_correction(self.accel_section or self.accel_from_moments))
 
     def _stop_pressed(self, ctx: RunContext, elapsed_s: float) -> bool:
         """The technician pressed Enter (logged with the tick, so that a replay stops at the same one)."""

@@ -49,5 +49,6 @@ def rebuild(recording, options: MagCalibrationOptions, wiring: dict[str, Any], c
     stopped = [e for e in recording.messages["/procedure/event"] if e["event"] == "stopped_by_technician"]
     procedure = MagCalibration(unit_from_wiring(wiring), hands, options.timeout_s, options.coverage, options.cells,
                                fields.get("survey_field_uT"), accel_section=fields.get("accel_calibration"),
-                               stopped_at_tick=stopped[-1]["fields"]["tick"] if stopped else None)
+                               stopped_at_tick=stopped[-1]["fields"]["tick"] if stopped else None,
+                               own_accel="accel_from_moments" in fields)  # a log from before it: raw "up"
     return procedure, hands
