@@ -108,6 +108,12 @@ class ChamberAir:
     def working_set_point_c(self, t_s: float) -> float:
         return self._at(t_s).working_set_point_c(t_s)
 
+    @property
+    def key(self) -> _Segment:
+        """Equal for as long as ``air_c`` gives what it gives now at every time: the newest segment (a set point
+        or a fault starts a new one). An emulated chip making its samples ahead keeps them while this holds."""
+        return self._segments[-1]
+
     def set(self, set_point_c: float, t_s: float) -> None:
         """A new set point from ``t_s`` on: a new ramp from the air as it is then (a stuck air stays stuck)."""
         self._segments.append(self._segment(t_s, self.air_c(t_s), set_point_c, self.stuck))

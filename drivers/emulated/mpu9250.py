@@ -31,6 +31,7 @@ import numpy as np
 
 from drivers import mpu9250_registers as regs
 from drivers.emulated import self_test
+from drivers.emulated.mpu9250_ahead import FramesAhead
 from drivers.emulated.mpu9250_fifo import fifo_columns, fifo_frames
 from drivers.emulated.mpu9250_i2c_master import AuxiliaryDevice, I2CMaster
 from drivers.emulated.noise import ImuNoise, noise_seed
@@ -105,6 +106,7 @@ class EmulatedMPU9250(RegisterDevice):
         self._tick_origin_s = 0.0
         self._tick_period_s = 1e-3
         self._frame_cache: tuple | None = None  # (registers it depends on, (accel, gyro models), _FrameModel)
+        self._ahead = FramesAhead()  # the samples made ahead while nothing that shapes them changes
         super().__init__(regs.MAP)
         self.master = I2CMaster(self.registers)  # the internal I2C master, on this register file
         self._power_up_values()
@@ -225,7 +227,7 @@ class EmulatedMPU9250(RegisterDevice):
             self._tick_origin_s = now
             self._tick_period_s = 1.0 / self.sample_rate_hz
             self._last_tick = 0
-            self._produce(np.array([now]), self._noise_base)
+            self._produce(0, 0)  # at the clock's origin: now
             return
         newest = math.floor((now - self._tick_origin_s) / self._tick_period_s + 1e-9)
         if newest <= self._last_tick:
@@ -236,8 +238,7 @@ class EmulatedMPU9250(RegisterDevice):
             self._overflow()  # more samples came and went than the FIFO holds
         if self._master_on() and first > self._last_tick + 1:
             self._catch_up_master(self._last_tick + 1, first)
-        ticks = np.arange(first, newest + 1)
-        self._produce(self._tick_origin_s + ticks * self._tick_period_s, self._noise_base + first)
+        self._produce(first, newest)
         self._last_tick = newest
 
     def _fifo_enabled(self) -> bool:
@@ -263,11 +264,15 @@ class EmulatedMPU9250(RegisterDevice):
         ticks = range(first + skipped, stop)
         self.master.run_cycles([self._tick_origin_s + tick * self._tick_period_s for tick in ticks])
 
-    def _produce(self, times: np.ndarray, index: int) -> None:
-        """Samples at ``times``, the first the ``index``-th since power-up: the newest latched into the data
-        registers, every one queued in the FIFO if it is enabled."""
-        frames = self._sample_frames(times, index)
-        external = self._run_master(times) if self._master_on() else None
+    def _tick_times(self, first: int, stop: int) -> np.ndarray:
+        """The times of samples first..stop-1 of the current sample clock."""
+        return self._tick_origin_s + np.arange(first, stop) * self._tick_period_s
+
+    def _produce(self, first: int, newest: int) -> None:
+        """Samples first..newest of the current sample clock: the newest latched into the data registers, every
+        one queued in the FIFO if it is enabled."""
+        frames = self._ahead.frames(self, first, newest + 1)
+        external = self._run_master(self._tick_times(first, newest + 1)) if self._master_on() else None
         self.registers[_SAMPLE_BYTES] = frames[-1].tobytes()
         _RAW_DATA_RDY_INT.set(self.registers, 1)
         if self._fifo_enabled():
@@ -309,8 +314,27 @@ class EmulatedMPU9250(RegisterDevice):
         models = (self.profile.accel, self.profile.gyro)
         cached = self._frame_cache
         if cached is None or cached[0] != key or cached[1][0] is not models[0] or cached[1][1] is not models[1]:
-            cached = self._frame_cache = (key, models, self._work_out_frame_model(*models))
+            generation = 0 if cached is None else cached[3] + 1  # numbers each model worked out (shape_key)
+            cached = self._frame_cache = (key, models, self._work_out_frame_model(*models), generation)
         return cached[2]
+
+    # -- the frames made ahead (drivers.emulated.mpu9250_ahead) ---------------------
+    def shape_key(self) -> tuple:
+        """What shapes the frames on the chip's side: the error model as configured (its generation), the
+        sample clock and the world it samples."""
+        self._frame_model()
+        return self._frame_cache[3], self._noise_base, self._tick_origin_s, self._tick_period_s, self.world
+
+    def truth_key(self, first: int, stop: int):
+        """The world's key for samples first..stop-1 (``steady_truth_key``), None from a world that has none."""
+        steady = getattr(self.world, "steady_truth_key", None)
+        if steady is None:
+            return None
+        origin, period = self._tick_origin_s, self._tick_period_s
+        return steady(origin + first * period, origin + (stop - 1) * period)
+
+    def make_frames(self, first: int, stop: int) -> np.ndarray:
+        return self._sample_frames(self._tick_times(first, stop), self._noise_base + first)
 
     def _work_out_frame_model(self, accel, gyro) -> _FrameModel:
         r = self.registers
