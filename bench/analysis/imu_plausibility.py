@@ -31,6 +31,7 @@ CALM_FRACTION = 0.25  # an edge sample is judged only when the rest of the batch
 MIN_CALM_STEPS = 2  # steps besides the edge one needed to call the rest of a batch calm
 FILLER_VALUES = (-1, 0)  # every channel of a frame reading this (0xFFFF or 0x0000) is filler
 SPIKE_DLPF_SETTINGS = range(2, 7)  # DLPF settings (gyro and accelerometer) under which the spike test holds
+_MAX, _ANY, _ALL = np.maximum, np.logical_or, np.logical_and  # their reduce: no ndarray.max's Python wrapper
 
 
 @dataclass(frozen=True)
@@ -44,10 +45,10 @@ class Plausibility:
 
 
 def frames_of(accel: np.ndarray, temperature: np.ndarray, gyro: np.ndarray) -> np.ndarray:
-    """(n, 7) counts in the FIFO's order: accel x, y, z, temperature, gyro x, y, z."""
-    return np.column_stack([np.asarray(accel, dtype=np.int64).reshape(-1, 3),
-                            np.asarray(temperature, dtype=np.int64).reshape(-1),
-                            np.asarray(gyro, dtype=np.int64).reshape(-1, 3)])
+    """(n, 7) counts in the FIFO's order: accel x, y, z, temperature, gyro x, y, z (one concatenation, cast as
+    it goes: a drain's ten rows cost their numpy calls, not their numbers)."""
+    return np.concatenate((np.asarray(accel).reshape(-1, 3), np.asarray(temperature).reshape(-1, 1),
+                           np.asarray(gyro).reshape(-1, 3)), axis=1, dtype=np.int64, casting="unsafe")
 
 
 def _spikes(x: np.ndarray, limit: int) -> np.ndarray:
@@ -89,8 +90,12 @@ def check_samples(frames: np.ndarray, previous: np.ndarray | None = None, spikes
     flagged = _filler(frames)
     if spikes and n:
         lead = 0 if previous is None else 1
-        x = frames if previous is None else np.vstack([np.asarray(previous, dtype=np.int64).reshape(1, 7), frames])
-        if len(x) < 2 or np.abs(np.diff(x, axis=0)).max() <= limit:
+        x = frames if previous is None else np.concatenate(
+            (np.asarray(previous, dtype=np.int64).reshape(1, 7), frames))
+        if len(x) < 2:
+            return _plausibility(frames, flagged)
+        steps = x[1:] - x[:-1]
+        if _MAX.reduce(np.abs(steps, out=steps), axis=None) <= limit:
             return _plausibility(frames, flagged)  # no step beyond the limit: neither a spike nor an edge jump
         flagged |= _spikes(x, limit)[lead:]
         if previous is None and _edge_jump(x, 0, limit):
@@ -101,7 +106,15 @@ def check_samples(frames: np.ndarray, previous: np.ndarray | None = None, spikes
 
 
 def _filler(frames: np.ndarray) -> np.ndarray:
-    """(n,) bool: frames whose every channel reads one of FILLER_VALUES."""
+    """(n,) bool: frames whose every channel reads one of FILLER_VALUES. A filler frame's first channel is one
+    of them, c·(c − FILLER_VALUES[0])·… = 0, and nearly no read has one: that one product over a column rules
+    most reads out in three numpy calls, where the full test costs a comparison and a row reduction per value."""
+    first = frames[:, 0]
+    product = first - FILLER_VALUES[0]
+    for value in FILLER_VALUES[1:]:
+        product *= first - value
+    if _ALL.reduce(product, axis=None):  # no first channel reads a filler value (|c| < 2^16: no overflow)
+        return np.zeros(len(frames), bool)
     flagged = np.zeros(len(frames), bool)
     for value in FILLER_VALUES:
         flagged |= np.all(frames == value, axis=1)
@@ -111,7 +124,7 @@ def _filler(frames: np.ndarray) -> np.ndarray:
 def _plausibility(frames: np.ndarray, flagged: np.ndarray) -> Plausibility:
     """The check's result, with the first few flagged samples as its evidence."""
     evidence = ""
-    if flagged.any():
+    if _ANY.reduce(flagged, axis=None):
         shown = np.flatnonzero(flagged)[:3]
         evidence = "; ".join(f"sample {i} of {len(frames)}: {frames[i].tolist()}" for i in shown)
     return Plausibility(flagged, evidence)
@@ -119,5 +132,8 @@ def _plausibility(frames: np.ndarray, flagged: np.ndarray) -> Plausibility:
 
 def last_plausible(frames: np.ndarray, check: Plausibility) -> np.ndarray | None:
     """The last sample of a read that passed, to judge the next read's first one against."""
-    good = np.flatnonzero(~check.implausible)
+    implausible = check.implausible
+    if len(implausible) and not implausible[-1]:
+        return np.asarray(frames, dtype=np.int64).reshape(-1, 7)[-1]  # the usual case: the last one passed
+    good = np.flatnonzero(~implausible)
     return None if not len(good) else np.asarray(frames, dtype=np.int64).reshape(-1, 7)[good[-1]]
