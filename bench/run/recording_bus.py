@@ -25,9 +25,12 @@ from drivers.i2c import (
     transfer_without_retry,
 )
 
+_B2A = binascii.b2a_base64
+_OK_END = '","status":"ok"}'  # how a successful transaction's message ends, after its read's base64
+
 
 def _b64(data: bytes) -> str:
-    return binascii.b2a_base64(data, newline=False).decode("ascii")
+    return _B2A(data, newline=False).decode("ascii")
 
 
 class _Requests(dict):
@@ -98,10 +101,11 @@ class RecordingBus(BusWrapper):
 
     def _record(self, seq, t, address, write, read_length, data, status, error) -> None:
         """One /bus/transaction message, encoded by hand (the hot path: one per transaction): the same bytes
-        ``json.dumps(message, separators=(",", ":"))`` makes of the message of bench.log.schema."""
-        tail = f',"error":{json.dumps(error)}}}' if error else "}"
+        ``json.dumps(message, separators=(",", ":"))`` makes of the message of bench.log.schema. A successful
+        transaction's end is one constant (``_OK_END``), and its read is encoded to base64 in place."""
+        end = _OK_END if status == "ok" and not error else f'","status":"{status}"' + (
+            f',"error":{json.dumps(error)}}}' if error else "}")
         request = self._requests[address, write if type(write) is bytes else bytes(write), read_length]
-        read = _b64(data) if data else ""
-        payload = (f'{{"seq":{seq:d},"time":{float(t)!r},"end":{float(self.clock.now())!r},{request}{read}",'
-                   f'"status":"{status}"{tail}')
+        read = _B2A(data, newline=False).decode("ascii") if data else ""
+        payload = f'{{"seq":{seq:d},"time":{float(t)!r},"end":{float(self.clock.now())!r},{request}{read}{end}'
         self.log.write_encoded(BUS_TRANSACTION, (t,), (payload.encode(),))
