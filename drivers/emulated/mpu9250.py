@@ -19,7 +19,8 @@ added, as InvenSense's MotionDriver writes them (``mpu_set_gyro_bias_reg`` write
 With USER_CTRL.I2C_MST_EN set, the internal I2C master (:mod:`drivers.emulated.mpu9250_i2c_master`)
 makes its transfers on the auxiliary bus at every sample, at the sample's time; the FIFO takes the
 EXT_SENS_DATA bytes of the slaves whose FIFO enable is set after each sample's sensor bytes (register
-order, RM §4.11 and §4.37). Without the master, samples are made for a run of times at once.
+order, RM §4.11 and §4.37). Samples are made for a run of times at once, and ahead of time in blocks while
+nothing that shapes them changes (:mod:`drivers.emulated.mpu9250_ahead`).
 """
 
 from __future__ import annotations
@@ -327,11 +328,8 @@ class EmulatedMPU9250(RegisterDevice):
 
     def truth_key(self, first: int, stop: int):
         """The world's key for samples first..stop-1 (``steady_truth_key``), None from a world that has none."""
-        steady = getattr(self.world, "steady_truth_key", None)
-        if steady is None:
-            return None
-        origin, period = self._tick_origin_s, self._tick_period_s
-        return steady(origin + first * period, origin + (stop - 1) * period)
+        steady, origin, period = getattr(self.world, "steady_truth_key", None), self._tick_origin_s, self._tick_period_s
+        return None if steady is None else steady(origin + first * period, origin + (stop - 1) * period)
 
     def make_frames(self, first: int, stop: int) -> np.ndarray:
         return self._sample_frames(self._tick_times(first, stop), self._noise_base + first)
