@@ -76,6 +76,7 @@ def test_at_the_mag_calibration_an_unreadable_answer_is_asked_again_and_abort_st
     term.wait_for("[abort to stop]")
     term.type("asdf\r")
     term.wait_for("The bench cannot read 'asdf' here")
+    term.wait_for("Again >")  # what is typed before the question is shown answers nothing
     term.type("\r")
     term.wait_for("el\\az", count=2)  # the capture runs
     term.type("asdf\r")
