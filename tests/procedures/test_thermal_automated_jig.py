@@ -27,6 +27,7 @@ from bench.run.runner import execute
 from bench.run.session import emulated_setup
 from fixtures.profile import load_profile
 from procedures.thermal.descriptor import ThermalOptions
+from tests.procedures.thermal_interruption import run_broken_at_the_fourth_set_point
 
 BASE = Path(__file__).parents[1] / "data" / "thermal_unit.toml"
 DESCRIPTOR = procedures.get("thermal")
@@ -70,16 +71,7 @@ def runs(tmp_path_factory):
     root = tmp_path_factory.mktemp("autojig")
     profile = _profile(root)
     setup, bench = _setup(root / "first", profile, setpoints=SETPOINTS, six_position=True)
-    take = setup.procedure.take
-
-    def break_at_the_fourth(ctx, index):
-        if index == 3:
-            bench.chamber_twin.inject("sensor-break")
-        take(ctx, index)
-
-    setup.procedure.take = break_at_the_fourth
-    first = execute(setup)
-    assert first.outcome is Outcome.ERROR and len(first.result["data"]["setpoints"]) == 3
+    first = run_broken_at_the_fourth_set_point(setup, bench)
     setup, _ = _setup(root / "second", profile, resume=str(first.run_dir / "run.mcap"))
     six = execute(setup)
     assert six.outcome is Outcome.PASS, six.result.get("error")

@@ -18,6 +18,7 @@ from bench.run.session import emulated_setup
 from fixtures import DEFAULT_PROFILE
 from fixtures.profile import load_profile
 from procedures.thermal.descriptor import ThermalOptions
+from tests.procedures.thermal_interruption import run_broken_at_the_fourth_set_point
 
 PROFILE = Path(__file__).parents[1] / "data" / "thermal_unit.toml"
 DESCRIPTOR = procedures.get("thermal")
@@ -31,16 +32,7 @@ def _setup(root, **options):
 def interrupted_and_resumed(tmp_path_factory):
     root = tmp_path_factory.mktemp("resume")
     setup, bench = _setup(root / "first", setpoints="0,20,40")
-    take = setup.procedure.take
-
-    def break_at_the_fourth(ctx, index):
-        if index == 3:
-            bench.chamber_twin.inject("sensor-break")
-        take(ctx, index)
-
-    setup.procedure.take = break_at_the_fourth
-    first = execute(setup)
-    assert first.outcome is Outcome.ERROR and len(first.result["data"]["setpoints"]) == 3
+    first = run_broken_at_the_fourth_set_point(setup, bench)
     setup, _ = _setup(root / "second", resume=str(first.run_dir / "run.mcap"))
     second = execute(setup)
     assert second.outcome is Outcome.PASS, second.result.get("error")
