@@ -28,23 +28,30 @@ the τ where the flicker is flat. Per axis:
   within ±0.15 of −½, which leaves out the shortest τ of a low-pass filtered signal): ln N is the
   EDF-weighted mean of ln(σ·√τ) over them, dominated by the shortest τ, whose estimates are the most precise.
 - K: the fitted +½ line, read at 3 s. τ_rise = 3·F²/K² is where it crosses the floor. K is a measurement
-  only when the capture lasts at least ten times τ_rise and the rise is in the data, not only in the fit:
-  past the floor's τ, some point's lower confidence bound (one-sided 84 % at the default 68.3 %), less the
-  white line's variance, has reached twice the floor's variance (the random walk at least the floor; a
-  noisy last point of a flat curve, or the fit's answer to it, does not pass), and some point past the
-  curve's own (reliable) minimum has its lower bound above that minimum's upper bound (so a curve that is
-  still falling, whose split between floor and +½ line the fit cannot make, never yields a K). Otherwise
-  K is an upper bound: the smallest K for which K·√(τ/3) stays at or below every point's one-sided 99.5 %
-  upper bound, i.e. min over τ of upper(τ)·√(3/τ) (the random walk's own deviation can be no larger
-  than the whole curve), so the bound is never a number the data cannot support. The bound is most often
-  asked for exactly when the data read low (a real random walk the rule declined): from one-sided 95 %
-  bounds a tenth of those fell below the truth (emulated hours, the rise at T/40), from 99.5 % one (0.93 ×)
-  of 186 given over 60 seeds with the rise at T/160, T/40, T/10 and T/4, at the price of bounds 30 % looser.
-  On emulated hours with the rise at a fortieth of the capture, about 80 % of axes pass the rule and about
-  87 % of those land within ±30 %: the longest τ, a ninth of the capture, has 6–8 degrees of
-  freedom, and K's spread there is about ±20 % at 1 σ (±35 % as the fit's own σ states it), so ±30 % on
-  every axis is out of an hour's reach; at ten rises (the issue's threshold) the +½ line barely leaves the
-  floor by τ = T/9 and a fifth of the axes pass, their K high (a number with the σ it states).
+  only when the capture lasts at least ten times τ_rise (the issue's rule, from the fitted F and K) and the
+  fitted lines show the rise, judged on the whole curve rather than on its last point or two: the
+  likelihood-ratio statistic of the +½ term (:func:`walk_evidence`: how much the deviance of the octave-spaced
+  τ drops when the term is added) reaches ``WALK_EVIDENCE``, and some point past the curve's own (reliable)
+  minimum has its lower bound above that minimum's upper bound (so a curve that is still falling, whose
+  split between floor and +½ line the fit cannot make, never yields a K). Octave spacing is how the
+  correlation of overlapping estimates is treated: neighbours ten to a decade are nearly the same number,
+  a factor of two apart they share little, and what they still share makes the statistic about 1.8 times
+  the ½χ²₁ of independent points, so the threshold is set from simulation rather than from χ² tables: of
+  1,800 synthetic flicker-only hours (no random walk within reach) 2 reach 18 (1 in 900 of 4-h captures),
+  where the rule this replaced (some point's one-sided 84 % lower bound past the floor at twice the floor's
+  variance) passed 1 in 90, and then gave K at 14–20 × the truth (an upturn of the last two τ, which at
+  6–8 and 20–25 degrees of freedom read 1.4–1.7 × the floor by chance; the slow half of a flicker bank
+  wanders like a random walk within an hour). Otherwise K is an upper bound: the smallest K for which
+  K·√(τ/3) stays at or below every point's one-sided 99.5 % upper bound, i.e. min over τ of upper(τ)·√(3/τ)
+  (the random walk's own deviation can be no larger than the whole curve), so the bound is never a number
+  the data cannot support. The bound is most often asked for exactly when the data read low (a real random
+  walk the rule declined), hence 99.5 % and not 95 % (from 95 % a tenth of those fell below the truth);
+  about one in a hundred still does, at 0.9 × (synthetic hours, the rise at T/40). On synthetic hours
+  with the rise at a fortieth of the capture about 70 % of axes pass the rule and 85 % of those land within
+  ±30 % (80 % and 94 % in 4 h); at a 160th all pass, 96 % within ±30 %. The longest τ, a ninth of the
+  capture, has 6–8 degrees of freedom, and K's spread there is about ±20 % at 1 σ, so ±30 % on every
+  axis is out of reach; at ten rises (the issue's threshold) the +½ line barely leaves the floor by τ = T/9
+  and one axis in twenty passes, its K 1.5–2.2 × the truth (a number with the σ it states).
 
 Uncertainties (1 σ when the ADEV's bounds are the default 68.3 %) come from the confidence bounds of the
 point that carries each reading (the most precise one in the −½ region for N, the floor's point for B, or
@@ -68,7 +75,7 @@ WHITE_OVER_FLOOR = 3.0  # the −½ region: σ at least this many times the floo
 SLOPE_TOLERANCE = 0.15
 BOUND_CONFIDENCE = 0.99  # two-sided: K's upper bound uses each point's one-sided 99.5 % upper bound
 K_DURATION_FACTOR = 10.0  # K is measured only when the capture lasts this many times τ_rise
-RISE_SEEN = 2.0  # the random walk seen: see "K" above (1.5 let 12 % of flat hour-long curves through)
+WALK_EVIDENCE = 18.0  # walk_evidence needed for a measured K: exceeded by 1 in 1,000 flicker-only hours (see "K")
 K_TAU_S = 3.0
 FLOOR_UNSEEN_SIGMA = 0.5  # F's relative σ at which F² is within one σ of 0 (σ_F²/F² = 2·σ_F/F)
 N_TAU_S = 1.0
@@ -88,6 +95,7 @@ class NoiseTerms:
     rate_random_walk_sigma: float  # 0.0 for a bound (a bound has no uncertainty of its own)
     rate_random_walk_is_upper_bound: bool
     rate_random_walk_rise_tau_s: float  # τ at which the +½ line crosses the floor (inf when none is fitted)
+    rate_random_walk_evidence: float  # the +½ line's likelihood-ratio statistic (walk_evidence; 0 when none)
     curve_minimum_bias_instability: float  # IEEE 952's plain reading, minimum / 0.664 (a cross-check)
 
 
@@ -141,8 +149,8 @@ def _fit_axis(ax: _Axis, duration_s: float, filtered: bool) -> NoiseTerms:
     if white_sq / ax.tau[i_reliable] > floor_sq:  # the fitted floor is never reached: it is not a reading
         floor, floor_sq, i_floor = float(ax.dev[i_reliable]), float(ax.dev[i_reliable]) ** 2, i_reliable
         floor_tau_s = float(ax.tau[i_reliable])
-    k, k_sigma, rise_tau_s, bound = _rate_random_walk(ax, white_sq, floor_sq, walk_slope, floor_tau_s, duration_s,
-                                                      i_reliable)
+    k, k_sigma, rise_tau_s, evidence, bound = _rate_random_walk(ax, floor_sq, walk_slope, duration_s, i_reliable,
+                                                                filtered)
     b_relative_sigma = float(ax.half_width[i_floor])
     if bound:  # no random walk the data support: the floor is read from the white line and the floor alone
         white_sq, floor_sq, floor_tau_s, i_floor, b_relative_sigma = _floor_without_walk(ax, filtered, i_reliable)
@@ -155,6 +163,7 @@ def _fit_axis(ax: _Axis, duration_s: float, filtered: bool) -> NoiseTerms:
                       bias_instability=b, bias_instability_sigma=b * b_relative_sigma,
                       floor_tau_s=floor_tau_s, rate_random_walk=k, rate_random_walk_sigma=k_sigma,
                       rate_random_walk_is_upper_bound=bound, rate_random_walk_rise_tau_s=rise_tau_s,
+                      rate_random_walk_evidence=evidence,
                       curve_minimum_bias_instability=float(ax.dev[i_reliable] / FLOOR_FACTOR))
 
 
@@ -185,12 +194,19 @@ def fit_variance_lines(tau: np.ndarray, dev: np.ndarray, edf: np.ndarray, filter
     """(N², F², K²/3): the non-negative least-squares fit of σ² = N²/τ + F² + (K²/3)·τ, EDF-weighted, with a
     filter's first-order loss −D/τ² as a fourth term when ``filtered`` (see :func:`fit_noise_terms`); without
     the +½ term (K = 0) when not ``walk``."""
+    coef, _ = _fit_lines(tau, dev, edf, filtered, walk)
+    return float(coef[0]), float(coef[1]), float(coef[2])
+
+
+def _fit_lines(tau: np.ndarray, dev: np.ndarray, edf: np.ndarray, filtered: bool,
+               walk: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The coefficients of :func:`fit_variance_lines` (with D, when ``filtered``) and the design they multiply."""
     columns = [1.0 / tau, np.ones_like(tau)] + ([tau] if walk else [np.zeros_like(tau)]) \
         + ([-1.0 / tau**2] if filtered else [])
     design = np.stack(columns, axis=1)
     target = dev ** 2
     model = target
-    coef = np.zeros(3)
+    coef = np.zeros(design.shape[1])
     for _ in range(3):  # weights from the data first, then twice from the model (the data's own noise biases them)
         w = np.sqrt(edf / 2.0) / np.maximum(model, np.finfo(float).tiny)
         scale = np.max(np.abs(design * w[:, None]), axis=0)  # columns of comparable size for NNLS
@@ -198,7 +214,37 @@ def fit_variance_lines(tau: np.ndarray, dev: np.ndarray, edf: np.ndarray, filter
         coef, _ = nnls(design * w[:, None] / scale, target * w)
         coef = coef / scale
         model = design @ coef
-    return float(coef[0]), float(coef[1]), float(coef[2])
+    return coef, design
+
+
+def octave_indices(tau: np.ndarray) -> np.ndarray:
+    """Indices of the τ at most half apart, counted down from the longest (which is always one of them)."""
+    keep = [tau.size - 1]
+    for i in range(tau.size - 2, -1, -1):
+        if tau[i] <= 0.5 * tau[keep[-1]] * (1.0 + 1e-9):
+            keep.append(i)
+    return np.array(keep[::-1], dtype=np.int64)
+
+
+def walk_evidence(tau: np.ndarray, dev: np.ndarray, edf: np.ndarray, filtered: bool = False) -> float:
+    """How much better the octave-spaced τ fit with the +½ line than without it: the drop in deviance.
+
+    Each Allan variance estimate is taken as ν/χ²_ν-distributed about the model (ν its EDF, the same law the
+    confidence bounds use), so a fit's deviance is Σ ν·(r − 1 − ln r) with r = σ̂²/model; the drop when the
+    +½ term is added is a likelihood-ratio statistic, weighed over every octave past the floor at once, not
+    one point's bound. Octave spacing keeps the estimates little correlated; what correlation is left makes
+    the statistic about 1.8 times the independent points' ½χ²₁ (see ``WALK_EVIDENCE``)."""
+    o = octave_indices(tau)
+    if o.size < 4:  # three or four lines need more points than they have terms
+        return 0.0
+    t, d, e = tau[o], dev[o], edf[o]
+    return _deviance(t, d, e, filtered, walk=False) - _deviance(t, d, e, filtered, walk=True)
+
+
+def _deviance(tau: np.ndarray, dev: np.ndarray, edf: np.ndarray, filtered: bool, walk: bool) -> float:
+    coef, design = _fit_lines(tau, dev, edf, filtered, walk)
+    ratio = dev ** 2 / np.maximum(design @ coef, np.finfo(float).tiny)
+    return float(np.sum(edf * (ratio - 1.0 - np.log(ratio))))
 
 
 def _reliable_minimum(dev: np.ndarray, edf: np.ndarray) -> int:
@@ -221,17 +267,16 @@ def _angle_random_walk(ax: _Axis, i_floor: int, floor: float) -> tuple[float, fl
     return n, float(n * ax.half_width[best])
 
 
-def _rate_random_walk(ax: _Axis, white_sq: float, floor_sq: float, walk_slope: float, floor_tau_s: float,
-                      duration_s: float, i_minimum: int) -> tuple[float, float, float, bool]:
-    """(K, σ_K, τ_rise, is_upper_bound) by the rule of the module docstring."""
+def _rate_random_walk(ax: _Axis, floor_sq: float, walk_slope: float, duration_s: float, i_minimum: int,
+                      filtered: bool) -> tuple[float, float, float, float, bool]:
+    """(K, σ_K, τ_rise, the evidence for the +½ line, is_upper_bound) by the rule of the module docstring."""
     rise_tau_s = float(floor_sq / walk_slope) if walk_slope > 0 else float("inf")  # K²τ/3 = F²
-    past_floor = ax.tau > floor_tau_s
-    seen = bool(np.any(ax.lower[past_floor] ** 2 - white_sq / ax.tau[past_floor] >= RISE_SEEN * floor_sq))
-    past_minimum = ax.tau > ax.tau[i_minimum]  # and the curve itself climbs out of its own minimum
-    seen = seen and bool(np.any(ax.lower[past_minimum] > ax.upper[i_minimum]))
-    if walk_slope > 0 and duration_s >= K_DURATION_FACTOR * rise_tau_s and seen:
+    evidence = walk_evidence(ax.tau, ax.dev, ax.edf, filtered) if walk_slope > 0 else 0.0
+    past_minimum = ax.tau > ax.tau[i_minimum]  # the curve itself climbs out of its own minimum
+    climbs = bool(np.any(ax.lower[past_minimum] > ax.upper[i_minimum]))
+    if walk_slope > 0 and duration_s >= K_DURATION_FACTOR * rise_tau_s and evidence >= WALK_EVIDENCE and climbs:
         k = float(np.sqrt(3.0 * walk_slope))
         k_hi = np.sqrt(3.0 * max(ax.upper[-1] ** 2 - floor_sq, 0.0) / ax.tau[-1])
         k_lo = np.sqrt(3.0 * max(ax.lower[-1] ** 2 - floor_sq, 0.0) / ax.tau[-1])
-        return k, float(0.5 * (k_hi - k_lo)), rise_tau_s, False
-    return float(np.min(ax.bound_upper * np.sqrt(K_TAU_S / ax.tau))), 0.0, rise_tau_s, True
+        return k, float(0.5 * (k_hi - k_lo)), rise_tau_s, evidence, False
+    return float(np.min(ax.bound_upper * np.sqrt(K_TAU_S / ax.tau))), 0.0, rise_tau_s, evidence, True
