@@ -8,7 +8,10 @@ flicker, a rate random walk; tests/analysis/synthetic_noise.py) with known N, B 
 bench.analysis.allan and noise_fit exactly as the noise procedure does. Three cases: issue 14's gyro
 (N 0.01 °/s/√Hz, B 0.004 °/s, K 2e-5 °/s/√s: its +½ slope would rise only after ~53,000 s, so an hour
 must report K as an upper bound), the same gyro with a K whose rise comes at a fortieth of the capture
-(K must be measured), and issue 14's accelerometer (300 µg/√Hz, 40 µg).
+(K must be measured), and issue 14's accelerometer (300 µg/√Hz, 40 µg). Beside the Allan fit's B, B_best
+is a reference no estimator can beat by much: maximum likelihood from each axis's periodogram, told the
+generator's own flicker spectrum, N and K (best_bias_instability); its spread is what the hour's samples
+hold about B, so it says how much of the Allan fit's spread is the capture's and how much the fit's.
 
 --cli route: `bench run noise --emulate --auto --seed S --duration D` per seed, reading the run's
 calibration.json against the profile's [mpu9250.gyro] and [mpu9250.accel] truth (for when the emulator's
@@ -31,24 +34,28 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import minimize_scalar
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from bench.analysis.allan import overlapping_adev  # noqa: E402
 from bench.analysis.noise_fit import fit_noise_terms  # noqa: E402
-from tests.analysis.synthetic_noise import rate_noise  # noqa: E402
+from tests.analysis.synthetic_noise import flicker_psd, rate_noise  # noqa: E402
 
 TOLERANCE = {"N": 0.05, "B": 0.25, "K": 0.30}
+FLOOR_PER_B = 0.664  # IEEE Std 952: flicker's Allan floor is 0.664·B
 
 
 def _summary(name: str, truth: dict, found: list[dict]) -> None:
     print(f"{name}: {len(found)} axes")
-    for term in ("N", "B"):
-        ratio = np.array([f[term] for f in found]) / truth[term]
-        inside = np.mean(np.abs(ratio - 1) <= TOLERANCE[term])
+    for term in ("N", "B", "B_best"):
+        if not np.isfinite(found[0].get(term, np.nan)):
+            continue
+        ratio = np.array([f[term] for f in found]) / truth[term[0]]
+        inside = np.mean(np.abs(ratio - 1) <= TOLERANCE[term[0]])
         print(f"  {term}: median {np.median(ratio):.3f} x truth, range {ratio.min():.3f}..{ratio.max():.3f}, "
-              f"{inside:.0%} within ±{TOLERANCE[term]:.0%}")
+              f"{inside:.0%} within ±{TOLERANCE[term[0]]:.0%}, 1σ of ln {np.std(np.log(ratio)):.3f}")
     bound = np.array([f["K_bound"] for f in found])
     k = np.array([f["K"] for f in found]) / truth["K"]
     if bound.any():
@@ -60,9 +67,28 @@ def _summary(name: str, truth: dict, found: list[dict]) -> None:
               f"{measured.min():.2f}..{measured.max():.2f}, {np.mean(np.abs(measured - 1) <= 0.3):.0%} within ±30 %")
 
 
+def best_bias_instability(rate: np.ndarray, rate_hz: float, truth: dict) -> list[float]:
+    """B of each axis by maximum likelihood (Whittle) from the periodogram, told the generator's exact flicker
+    shape, white level and random walk and fitting the flicker's scale alone: more than any estimator from the samples
+    could know, so its spread is a floor under what the Allan fit can reach on the same data (B_best). Only
+    where the random walk stays below the floor within the capture: a walk that dominates the lowest
+    frequencies leaks across the periodogram's bins and biases this reference, not the Allan fit."""
+    f = np.fft.rfftfreq(rate.shape[0], 1.0 / rate_hz)[1:-1]
+    flicker = flicker_psd(f, truth["B"])  # one-sided PSDs (unit²/Hz); a rate random walk's is K²/(2π²f²)
+    white = 2.0 * truth["N"] ** 2 + truth["K"] ** 2 / (2.0 * np.pi ** 2 * f ** 2)
+    found = []
+    for y in rate.T:
+        power = 2.0 * np.abs(np.fft.rfft(y - y.mean())[1:-1]) ** 2 / (rate_hz * y.size)  # one-sided periodogram
+        def nll(log_scale, power=power):
+            model = white + np.exp(log_scale) * flicker
+            return float(np.sum(np.log(model) + power / model))
+        found.append(truth["B"] * float(np.exp(0.5 * minimize_scalar(nll, bounds=(-6, 6), method="bounded").x)))
+    return found
+
+
 def _synthetic(args) -> None:
     n = int(args.seconds * args.rate)
-    floor = 0.664 * 0.004
+    floor = FLOOR_PER_B * 0.004
     cases = [("gyro, issue 14's profile (°/s)", {"N": 0.01, "B": 0.004, "K": 2e-5}),
              ("gyro, K rising at a fortieth of the capture", {"N": 0.01, "B": 0.004,
                                                               "K": floor * np.sqrt(3.0 / (args.seconds / 40))}),
@@ -72,8 +98,11 @@ def _synthetic(args) -> None:
         found = []
         for seed in range(args.seeds):
             rate = rate_noise(n, args.rate, truth["N"], truth["B"], truth["K"], np.random.default_rng(seed))
-            for terms in fit_noise_terms(overlapping_adev(rate, args.rate), n / args.rate):
-                found.append({"N": terms.angle_random_walk, "B": terms.bias_instability,
+            walk_seen = truth["K"] > 0 and 3.0 * (FLOOR_PER_B * truth["B"] / truth["K"]) ** 2 < n / args.rate
+            best = [np.nan] * 3 if walk_seen else best_bias_instability(rate, args.rate, truth)
+            for terms, b_best in zip(fit_noise_terms(overlapping_adev(rate, args.rate), n / args.rate), best,
+                                     strict=True):
+                found.append({"N": terms.angle_random_walk, "B": terms.bias_instability, "B_best": b_best,
                               "K": terms.rate_random_walk, "K_bound": terms.rate_random_walk_is_upper_bound})
         if truth["K"] == 0:
             truth = {**truth, "K": 1.0}  # no random walk: the K line shows the bound's absolute size

@@ -15,14 +15,22 @@ the τ where the flicker is flat. Per axis:
   low where one noisy long-τ point dips (EDF about 8 at the longest τ: the minimum over all τ reads B
   10–15 % low on average). ``curve_minimum_bias_instability`` keeps IEEE 952's plain reading (the minimum
   over the τ with at least ``MIN_FLOOR_EDF`` degrees of freedom, over 0.664) beside it, as a cross-check.
-  When K turns out to be a bound (below), the floor is fitted again with the white line and the floor alone
-  (:func:`_floor_without_walk`): a +½ term the data do not support takes a noisy upturn of the longest τ
-  and leaves the floor low, and where the capture ends before the white noise has fallen to the floor (an
-  accelerometer of 300 µg/√Hz and 40 µg in an hour: they meet at 130 s, the longest τ is 400 s) the curve's
-  minimum, which the three-term fit fell back on there, still holds white noise and read B 12–19 % high on
-  average. The white line, fixed by the short τ to a fraction of a per cent, separates the floor without
-  bias; what limits B there is the few degrees of freedom of the long τ (about ±18 % at 1 σ for that
-  accelerometer in an hour, so ±25 % holds for some 85 % of axes: benchmarks/noise_accuracy.py).
+  The fitted F is the reading even where the white noise or the random walk still exceeds it at the
+  curve's lowest point (the fit separates the lines there; the curve's minimum, which the fit once fell
+  back on in that case, holds their share too and read a gyro's B with the walk rising at T/160 0.86..1.74 ×
+  the truth, 69 % within ±25 %, against 96 % now); only a fit that finds no floor at all falls back on
+  the minimum, an upper estimate. When K turns out to be a bound (below) and the +½ line's evidence is
+  below ``FLOOR_WALK_EVIDENCE`` (no random walk in sight: 99 % of flicker-only hours), the floor is fitted
+  again with the white line and the floor alone (:func:`_floor_without_walk`): a +½ term the data do not
+  support takes a noisy upturn of the longest τ and leaves the floor low, and where the capture ends
+  before the white noise has fallen to the floor (an accelerometer of 300 µg/√Hz and 40 µg in an hour:
+  they meet at 130 s, the longest τ is 400 s) the split between the floor and the slopes is weakest. The
+  white line, fixed by the short τ to a fraction of a per cent, separates the floor without bias; what
+  limits B there is the few degrees of freedom of the long τ (about ±18 % at 1 σ for that accelerometer in
+  an hour, so ±25 % holds for some 80–88 % of axes). That is the hour's own limit, not the fit's: B by
+  maximum likelihood from the periodogram, told the generator's exact flicker spectrum, N and K, spreads
+  as much on the same samples (benchmarks/noise_accuracy.py, B_best). Octave-spaced τ alone, which are
+  less correlated, read B no better (1σ of ln B 0.207 against 0.205 on 180 accelerometer hours).
 - N: the −½ line through the points where white noise dominates (below the floor's τ, the deviation at
   least three times the floor, so the floor adds at most 11 % of the variance there, and a local slope
   within ±0.15 of −½, which leaves out the shortest τ of a low-pass filtered signal): ln N is the
@@ -76,6 +84,7 @@ SLOPE_TOLERANCE = 0.15
 BOUND_CONFIDENCE = 0.99  # two-sided: K's upper bound uses each point's one-sided 99.5 % upper bound
 K_DURATION_FACTOR = 10.0  # K is measured only when the capture lasts this many times τ_rise
 WALK_EVIDENCE = 18.0  # walk_evidence needed for a measured K: exceeded by 1 in 1,000 flicker-only hours (see "K")
+FLOOR_WALK_EVIDENCE = 10.0  # below it the floor is read without a +½ term: the 99th percentile of flicker alone
 K_TAU_S = 3.0
 FLOOR_UNSEEN_SIGMA = 0.5  # F's relative σ at which F² is within one σ of 0 (σ_F²/F² = 2·σ_F/F)
 N_TAU_S = 1.0
@@ -146,13 +155,14 @@ def _fit_axis(ax: _Axis, duration_s: float, filtered: bool) -> NoiseTerms:
     floor_tau_s = float(np.sqrt(white_sq / walk_slope)) if walk_slope > 0 else float(ax.tau[-1])
     i_floor = int(np.argmin(np.abs(np.log(ax.tau / floor_tau_s))))
     i_reliable = _reliable_minimum(ax.dev, ax.edf)
-    if white_sq / ax.tau[i_reliable] > floor_sq:  # the fitted floor is never reached: it is not a reading
+    no_floor = floor_sq <= 0  # the fit found none: the curve's reliable minimum instead, an upper estimate
+    if no_floor:
         floor, floor_sq, i_floor = float(ax.dev[i_reliable]), float(ax.dev[i_reliable]) ** 2, i_reliable
         floor_tau_s = float(ax.tau[i_reliable])
     k, k_sigma, rise_tau_s, evidence, bound = _rate_random_walk(ax, floor_sq, walk_slope, duration_s, i_reliable,
                                                                 filtered)
     b_relative_sigma = float(ax.half_width[i_floor])
-    if bound:  # no random walk the data support: the floor is read from the white line and the floor alone
+    if bound and (evidence < FLOOR_WALK_EVIDENCE or no_floor):  # no random walk in sight: white line and floor
         white_sq, floor_sq, floor_tau_s, i_floor, b_relative_sigma = _floor_without_walk(ax, filtered, i_reliable)
         floor = float(np.sqrt(floor_sq))
     n, n_sigma = _angle_random_walk(ax, i_floor, floor)

@@ -36,6 +36,14 @@ def flicker_adev(tau_s: np.ndarray, bias_instability: float) -> np.ndarray:
     return np.sqrt(sum(_gauss_markov_avar(tau_s, v, tc) for tc in CORRELATION_TIMES_S))
 
 
+def flicker_psd(frequency_hz: np.ndarray, bias_instability: float) -> np.ndarray:
+    """The one-sided power spectral density of the generator's flicker bank (unit²/Hz): each process's
+    4·v·Tc / (1 + (2π·f·Tc)²), the Fourier transform of its autocorrelation v·e^(−|s|/Tc)."""
+    v = _bank_variance(bias_instability)
+    f = np.asarray(frequency_hz, dtype=float)
+    return sum(4.0 * v * tc / (1.0 + (2.0 * np.pi * f * tc) ** 2) for tc in CORRELATION_TIMES_S)
+
+
 def rate_noise(n: int, sample_rate_hz: float, n_density: float, bias_instability: float,
                rate_random_walk: float, rng: np.random.Generator, axes: int = 3) -> np.ndarray:
     """(n, axes) rate samples with the given N (unit/√Hz), B (unit) and K (unit/√s)."""

@@ -66,3 +66,20 @@ def test_octave_indices_run_down_from_the_longest_tau_at_most_half_apart():
     picked = octave_indices(tau)
     assert picked.tolist() == [1, 4, 6, 8]  # 12.8, then the longest ≤ 6.4, ≤ 3.2 and ≤ 1.6
     assert np.all(tau[picked[1:]] / tau[picked[:-1]] >= 2.0)
+
+
+def test_the_floor_is_the_fitted_one_where_the_walk_rises_before_the_white_noise_falls_to_it():
+    """A random walk rising at a 160th of the hour (22.5 s) crosses the floor about where the white noise
+    meets it (14 s): the curve never sits on its floor, and its minimum holds all three lines. The fitted
+    floor reads B within ±25 % on at least 90 % of axes (the minimum, read there before, on 69 %)."""
+    k = FLOOR_DPS * np.sqrt(3.0 / (HOUR_S / 160))
+    ratios, minimum = [], []
+    for seed in range(70, 90):
+        rate = rate_noise(int(HOUR_S * FS_HZ), FS_HZ, N_DPS_RTHZ, B_DPS, k, np.random.default_rng(seed))
+        for t in fit_noise_terms(overlapping_adev(rate, FS_HZ), HOUR_S):
+            ratios.append(t.bias_instability / B_DPS)
+            minimum.append(t.curve_minimum_bias_instability / B_DPS)
+    ratios = np.array(ratios)
+    assert np.mean(np.abs(ratios - 1.0) <= 0.25) >= 0.90
+    assert np.median(ratios) == pytest.approx(1.0, abs=0.08)
+    assert np.median(minimum) > 1.2  # the case: the curve's minimum is well above the floor
