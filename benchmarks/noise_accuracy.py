@@ -1,7 +1,8 @@
 """Recovery of the noise terms N, B and K over many seeds: issue 14's accuracy figures.
 
     python benchmarks/noise_accuracy.py [--seeds 20] [--seconds 3600] [--rate 100]
-    python benchmarks/noise_accuracy.py --cli [--profile FILE] [--seeds 20] [--seconds 3600]
+    python benchmarks/noise_accuracy.py --cli [--profile FILE] [--seeds 20] [--seconds 3600] [--keep DIR]
+    python benchmarks/noise_accuracy.py --reanalyse DIR [--profile FILE]
 
 Default route: synthetic 3-axis series made here (white noise, a bank of Gauss–Markov processes for the
 flicker, a rate random walk; tests/analysis/synthetic_noise.py) with known N, B and K, analysed by
@@ -41,6 +42,9 @@ sys.path.insert(0, str(ROOT))
 
 from bench.analysis.allan import overlapping_adev  # noqa: E402
 from bench.analysis.noise_fit import fit_noise_terms  # noqa: E402
+from bench.log.logfile import message_batches  # noqa: E402
+from procedures.noise.analysis import CaptureAllan, ImuSettings  # noqa: E402
+from procedures.noise.logged_samples import stream_logged_capture  # noqa: E402
 from tests.analysis.synthetic_noise import flicker_psd, rate_noise  # noqa: E402
 
 TOLERANCE = {"N": 0.05, "B": 0.25, "K": 0.30}
@@ -58,6 +62,8 @@ def _summary(name: str, truth: dict, found: list[dict]) -> None:
               f"{inside:.0%} within ±{TOLERANCE[term[0]]:.0%}, 1σ of ln {np.std(np.log(ratio)):.3f}")
     bound = np.array([f["K_bound"] for f in found])
     k = np.array([f["K"] for f in found]) / truth["K"]
+    if not k.any():  # no K read (the accelerometer through the CLI)
+        return
     if bound.any():
         print(f"  K: {bound.mean():.0%} upper bounds; bounds from {k[bound].min():.2f} to {k[bound].max():.2f} x "
               f"truth, {np.mean(k[bound] >= 1):.0%} at or above it")
@@ -145,27 +151,77 @@ def _cli_seed(seed: int, seconds: float, profile: Path, out: Path) -> tuple[list
     return gyro, accel, wall
 
 
+def _truth(profile: Path) -> tuple[dict, dict]:
+    unit = tomllib.loads(profile.read_text())["mpu9250"]
+    gyro = {"N": unit["gyro"]["noise_density_dps_per_rthz"], "B": unit["gyro"]["bias_instability_dps"],
+            "K": unit["gyro"]["rate_random_walk_dps_per_s_rthz"]}
+    return gyro, {"N": unit["accel"]["noise_density_ug_per_rthz"], "B": unit["accel"]["bias_instability_ug"], "K": 1.0}
+
+
+def _print_seed(label: str, g: list[dict], a: list[dict], truth_gyro: dict, truth_accel: dict) -> None:
+    print(f"{label}: gyro N/B/K x truth " + "  ".join(
+        f"{x['N'] / truth_gyro['N']:.3f}/{x['B'] / truth_gyro['B']:.3f}/"
+        f"{'<=' if x['K_bound'] else ''}{x['K'] / truth_gyro['K']:.2f}" for x in g)
+          + "; accel N/B " + "  ".join(f"{x['N'] / truth_accel['N']:.3f}/{x['B'] / truth_accel['B']:.3f}"
+                                       for x in a), flush=True)
+
+
 def _cli(args) -> None:
     gyro, accel = [], []
-    with tempfile.TemporaryDirectory() as out:
-        profile = cli_profile(Path(out), args.profile)
-        unit = tomllib.loads(profile.read_text())["mpu9250"]
-        truth_gyro = {"N": unit["gyro"]["noise_density_dps_per_rthz"], "B": unit["gyro"]["bias_instability_dps"],
-                      "K": unit["gyro"]["rate_random_walk_dps_per_s_rthz"]}
-        truth_accel = {"N": unit["accel"]["noise_density_ug_per_rthz"], "B": unit["accel"]["bias_instability_ug"],
-                       "K": 1.0}
+    with tempfile.TemporaryDirectory() as scratch:
+        out = Path(args.keep) if args.keep else Path(scratch)
+        out.mkdir(parents=True, exist_ok=True)
+        profile = cli_profile(out, args.profile)
+        truth_gyro, truth_accel = _truth(profile)
         for seed in range(args.first_seed, args.first_seed + args.seeds):
-            g, a, wall = _cli_seed(seed, args.seconds, profile, Path(out))
+            g, a, wall = _cli_seed(seed, args.seconds, profile, out)
             gyro += g
             accel += a
-            print(f"seed {seed} ({wall:.0f} s): gyro N/B/K x truth " + "  ".join(
-                f"{x['N'] / truth_gyro['N']:.3f}/{x['B'] / truth_gyro['B']:.3f}/"
-                f"{'<=' if x['K_bound'] else ''}{x['K'] / truth_gyro['K']:.2f}" for x in g)
-                  + "; accel N/B " + "  ".join(f"{x['N'] / truth_accel['N']:.3f}/{x['B'] / truth_accel['B']:.3f}"
-                                               for x in a), flush=True)
+            _print_seed(f"seed {seed} ({wall:.0f} s)", g, a, truth_gyro, truth_accel)
     print(f"through the CLI: {args.seeds} seeds of `bench run noise --emulate --auto --duration {args.seconds:g}`")
     _summary("gyro through the CLI", truth_gyro, gyro)
     _summary("accel through the CLI", truth_accel, accel)
+
+
+def _reanalysed(log: Path) -> tuple[list[dict], list[dict]]:
+    """The accepted capture of a noise run's log analysed again by this checkout (procedures/noise/analysis.py
+    as `bench log reanalyze` runs it), with each axis's K flagged as a bound or not."""
+    events, results = [], []
+    for topics, batch in message_batches(log, {"/procedure/event", "/result"}):
+        for channel, _, _, _, data in batch.messages:
+            (events if topics[channel] == "/procedure/event" else results).append(json.loads(data))
+    done = [e for e in events if e["event"] == "capture_done"][-1]["fields"]
+    c = results[-1]["data"]["capture"]
+    settings = ImuSettings(c["sample_rate_hz"], c["gyro_range_dps"], c["accel_range_g"], c["dlpf_cfg"],
+                           c["accel_dlpf_cfg"])
+    captures: list[CaptureAllan] = []
+    stream_logged_capture(log, done["first_sample_time"], done["samples"],
+                          lambda: captures.append(CaptureAllan(done["samples"], settings)),
+                          lambda g, a: captures[-1].add(g, a))
+    analysis = captures[-1].analyse()
+    gyro = [{"N": t.angle_random_walk, "B": t.bias_instability, "K": t.rate_random_walk,
+             "K_bound": t.rate_random_walk_is_upper_bound} for t in analysis.gyro.terms]
+    accel = [{"N": t.angle_random_walk, "B": t.bias_instability, "K": 0.0, "K_bound": True}
+             for t in analysis.accel.terms]
+    return gyro, accel
+
+
+def _reanalyse(args) -> None:
+    """Every finished run (its calibration.json written) under --reanalyse DIR, e.g. a --keep DIR of --cli."""
+    logs = sorted(p.parent / "run.mcap" for p in Path(args.reanalyse).rglob("calibration.json"))
+    if not logs:
+        raise SystemExit(f"{args.reanalyse} holds no finished noise run (no calibration.json)")
+    profile = Path(args.profile) if args.profile else ROOT / "tests" / "data" / "thermal_unit.toml"
+    truth_gyro, truth_accel = _truth(profile)
+    gyro, accel = [], []
+    for log in logs:
+        g, a = _reanalysed(log)
+        gyro += g
+        accel += a
+        _print_seed(f"{log.parent.parent.name}/{log.parent.name}", g, a, truth_gyro, truth_accel)
+    print(f"re-analysed by this checkout: {len(logs)} runs under {args.reanalyse}")
+    _summary("gyro, re-analysed", truth_gyro, gyro)
+    _summary("accel, re-analysed", truth_accel, accel)
 
 
 def main() -> None:
@@ -176,8 +232,14 @@ def main() -> None:
     parser.add_argument("--first-seed", type=int, default=0, help="--cli: the first emulator seed")
     parser.add_argument("--cli", action="store_true", help="characterise emulated units through `bench run noise`")
     parser.add_argument("--profile", help="the emulated unit for --cli (default: see cli_profile)")
+    parser.add_argument("--keep", metavar="DIR", help="--cli: keep the run folders in DIR (default: a temporary one)")
+    parser.add_argument("--reanalyse", metavar="DIR", help="analyse again, with this checkout, every finished noise "
+                        "run under DIR (a --keep DIR): the emulation is the slow part, the analysis 16 s a run")
     args = parser.parse_args()
-    _cli(args) if args.cli else _synthetic(args)
+    if args.reanalyse:
+        _reanalyse(args)
+    else:
+        _cli(args) if args.cli else _synthetic(args)
 
 
 if __name__ == "__main__":
