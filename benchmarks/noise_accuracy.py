@@ -3,6 +3,7 @@
     python benchmarks/noise_accuracy.py [--seeds 20] [--seconds 3600] [--rate 100]
     python benchmarks/noise_accuracy.py --cli [--profile FILE] [--seeds 20] [--seconds 3600] [--keep DIR]
     python benchmarks/noise_accuracy.py --reanalyse DIR [--profile FILE]
+    python benchmarks/noise_accuracy.py --null-hours 1800 [--seconds 3600]
 
 Default route: synthetic 3-axis series made here (white noise, a bank of Gauss–Markov processes for the
 flicker, a rate random walk; tests/analysis/synthetic_noise.py) with known N, B and K, analysed by
@@ -41,7 +42,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from bench.analysis.allan import overlapping_adev  # noqa: E402
-from bench.analysis.noise_fit import fit_noise_terms  # noqa: E402
+from bench.analysis.noise_fit import WALK_EVIDENCE, fit_noise_terms  # noqa: E402
 from bench.log.logfile import message_batches  # noqa: E402
 from procedures.noise.analysis import CaptureAllan, ImuSettings  # noqa: E402
 from procedures.noise.logged_samples import stream_logged_capture  # noqa: E402
@@ -114,6 +115,23 @@ def _synthetic(args) -> None:
             truth = {**truth, "K": 1.0}  # no random walk: the K line shows the bound's absolute size
         _summary(name, truth, found)
         print(f"  ({time.perf_counter() - t0:.1f} s for {args.seeds} seeds)")
+
+
+def _null_hours(args) -> None:
+    """The +½ line's evidence (noise_fit.walk_evidence) on flicker-only hours at 10 Hz: issue 14's gyro, whose
+    random walk would rise only after 53,000 s. How often it reaches WALK_EVIDENCE is how often a K the hour
+    cannot support would be given as a number."""
+    t0, evidence, measured = time.perf_counter(), [], 0
+    for seed in range(1000, 1000 + args.null_hours // 3):
+        rate = rate_noise(int(args.seconds * 10), 10.0, 0.01, 0.004, 2e-5, np.random.default_rng(seed))
+        for terms in fit_noise_terms(overlapping_adev(rate, 10.0), args.seconds):
+            evidence.append(terms.rate_random_walk_evidence)
+            measured += not terms.rate_random_walk_is_upper_bound
+    e = np.array(evidence)
+    print(f"flicker-only {args.seconds:g} s at 10 Hz, {e.size} axes: evidence median {np.median(e):.1f}, 99th "
+          f"percentile {np.percentile(e, 99):.1f}, 99.9th {np.percentile(e, 99.9):.1f}, max {e.max():.1f}; "
+          f"{np.sum(e >= WALK_EVIDENCE)} at or above {WALK_EVIDENCE:g}, K measured on {measured} "
+          f"({time.perf_counter() - t0:.0f} s)")
 
 
 def cli_profile(out: Path, given: str | None) -> Path:
@@ -235,8 +253,12 @@ def main() -> None:
     parser.add_argument("--keep", metavar="DIR", help="--cli: keep the run folders in DIR (default: a temporary one)")
     parser.add_argument("--reanalyse", metavar="DIR", help="analyse again, with this checkout, every finished noise "
                         "run under DIR (a --keep DIR): the emulation is the slow part, the analysis 16 s a run")
+    parser.add_argument("--null-hours", type=int, metavar="AXES", help="instead: the +½ line's evidence on AXES "
+                        "flicker-only captures of --seconds at 10 Hz (how often K would be a number it cannot be)")
     args = parser.parse_args()
-    if args.reanalyse:
+    if args.null_hours:
+        _null_hours(args)
+    elif args.reanalyse:
         _reanalyse(args)
     else:
         _cli(args) if args.cli else _synthetic(args)
