@@ -68,7 +68,8 @@ def test_the_soak_and_the_dies_drift_over_the_capture_are_in_result_json(soaked)
 
 def test_without_the_soak_the_warm_up_drift_reads_as_bias_instability(soaked, unsoaked):
     """The same seed captured at once: the die climbs through its tempcos during the capture, and gyro B
-    leaves ±25 % on some axis, every axis's accelerometer B reads well above the soaked run's."""
+    leaves ±25 % on some axis, far beyond the soaked run's worst, and every axis's accelerometer B reads
+    well above the soaked run's."""
     gyro = load_profile(UNIT).imu.gyro
     accel = load_profile(UNIT).imu.accel
     code, result = unsoaked
@@ -78,7 +79,10 @@ def test_without_the_soak_the_warm_up_drift_reads_as_bias_instability(soaked, un
     assert capture["die_end_c"] - capture["die_start_c"] > 1.0  # the warm-up, inside the capture
     b_soaked = _ratios(soaked[1], "gyro", "bias_instability", gyro.bias_instability)
     b_unsoaked = _ratios(result, "gyro", "bias_instability", gyro.bias_instability)
-    assert np.max(np.abs(b_unsoaked - 1.0)) > 0.25 and np.max(b_unsoaked) > np.max(b_soaked) + 0.25
+    # the drift's +1 slope is no line of the fit: it reads B far off, high from the curve's minimum or low
+    # where the fitted +½ line takes it (bench/analysis/noise_fit.py reads the fitted floor)
+    far = np.abs(np.log(b_unsoaked))
+    assert np.max(np.abs(b_unsoaked - 1.0)) > 0.25 and np.max(far) > np.max(np.abs(np.log(b_soaked))) + 0.25
     a_soaked = _ratios(soaked[1], "accel", "bias_instability", accel.bias_instability * 1e6)
     a_unsoaked = _ratios(result, "accel", "bias_instability", accel.bias_instability * 1e6)
     assert np.all(a_unsoaked > 1.5 * a_soaked), (a_soaked, a_unsoaked)
