@@ -44,8 +44,7 @@ sys.path.insert(0, str(ROOT))
 from bench.analysis.allan import overlapping_adev  # noqa: E402
 from bench.analysis.noise_fit import WALK_EVIDENCE, fit_noise_terms  # noqa: E402
 from bench.log.logfile import message_batches  # noqa: E402
-from procedures.noise.analysis import CaptureAllan, ImuSettings  # noqa: E402
-from procedures.noise.logged_samples import stream_logged_capture  # noqa: E402
+from procedures.noise.analysis import logged_analysis  # noqa: E402
 from tests.analysis.synthetic_noise import flicker_psd, rate_noise  # noqa: E402
 
 TOLERANCE = {"N": 0.05, "B": 0.25, "K": 0.30}
@@ -204,19 +203,11 @@ def _cli(args) -> None:
 def _reanalysed(log: Path) -> tuple[list[dict], list[dict]]:
     """The accepted capture of a noise run's log analysed again by this checkout (procedures/noise/analysis.py
     as `bench log reanalyze` runs it), with each axis's K flagged as a bound or not."""
-    events, results = [], []
-    for topics, batch in message_batches(log, {"/procedure/event", "/result"}):
+    messages: dict[str, list] = {"/procedure/event": [], "/result": []}
+    for topics, batch in message_batches(log, set(messages)):
         for channel, _, _, _, data in batch.messages:
-            (events if topics[channel] == "/procedure/event" else results).append(json.loads(data))
-    done = [e for e in events if e["event"] == "capture_done"][-1]["fields"]
-    c = results[-1]["data"]["capture"]
-    settings = ImuSettings(c["sample_rate_hz"], c["gyro_range_dps"], c["accel_range_g"], c["dlpf_cfg"],
-                           c["accel_dlpf_cfg"])
-    captures: list[CaptureAllan] = []
-    stream_logged_capture(log, done["first_sample_time"], done["samples"],
-                          lambda: captures.append(CaptureAllan(done["samples"], settings)),
-                          lambda g, a: captures[-1].add(g, a))
-    analysis = captures[-1].analyse()
+            messages[topics[channel]].append(json.loads(data))
+    analysis = logged_analysis(messages, log)
     gyro = [{"N": t.angle_random_walk, "B": t.bias_instability, "K": t.rate_random_walk,
              "K_bound": t.rate_random_walk_is_upper_bound} for t in analysis.gyro.terms]
     accel = [{"N": t.angle_random_walk, "B": t.bias_instability, "K": 0.0, "K_bound": True}

@@ -163,6 +163,12 @@ def reanalyse(messages: dict[str, Any], path: Path) -> dict[str, float]:
     """The measurements again from the capture the run accepted, streamed back from the log. A run that ended
     before a capture was accepted has none: the KeyError lets re-analysis say so in its own sentence (a run
     that ended ERROR logged no measurement to compare)."""
+    return logged_analysis(messages, path).values
+
+
+def logged_analysis(messages: dict[str, Any], path: Path):
+    """The analysis of the capture the run accepted, streamed back from the log at ``path`` (``messages`` its
+    /procedure/event and /result messages); KeyError when no capture was accepted."""
     done = [e for e in messages["/procedure/event"] if e["event"] == "capture_done"]
     if not done:
         raise KeyError("no capture_done event: no capture was accepted")
@@ -174,4 +180,4 @@ def reanalyse(messages: dict[str, Any], path: Path) -> dict[str, float]:
     stream_logged_capture(path, fields["first_sample_time"], fields["samples"],
                           lambda: captures.append(CaptureAllan(fields["samples"], settings)),
                           lambda gyro, accel: captures[-1].add(gyro, accel))
-    return captures[-1].analyse().values
+    return captures[-1].analyse()
