@@ -86,6 +86,9 @@ K_DURATION_FACTOR = 10.0  # K is measured only when the capture lasts this many 
 WALK_EVIDENCE = 18.0  # walk_evidence needed for a measured K: exceeded by 1 in 1,000 flicker-only hours (see "K")
 FLOOR_WALK_EVIDENCE = 10.0  # below it the floor is read without a +½ term: the 99th percentile of flicker alone
 K_TAU_S = 3.0
+FLOOR_EVIDENCE = 10.0  # floor_evidence below it: no floor seen, B an upper bound (white noise alone exceeds it
+# in about 1 capture in 100 at 60 s, none of 90 at 600 s; issue 14's gyro in an hour reads 600..1,100, its
+# accelerometer, whose white line meets the floor only at 130 s, 11..98)
 FLOOR_UNSEEN_SIGMA = 0.5  # F's relative σ at which F² is within one σ of 0 (σ_F²/F² = 2·σ_F/F)
 N_TAU_S = 1.0
 FILTER_MEMORY_CYCLES = 10.0  # τ ≥ 10/B: a one-pole's T ≤ 1/(2B) is at most a twentieth of τ there
@@ -106,6 +109,9 @@ class NoiseTerms:
     rate_random_walk_rise_tau_s: float  # τ at which the +½ line crosses the floor (inf when none is fitted)
     rate_random_walk_evidence: float  # the +½ line's likelihood-ratio statistic (walk_evidence; 0 when none)
     curve_minimum_bias_instability: float  # IEEE 952's plain reading, minimum / 0.664 (a cross-check)
+    # No floor seen (floor_evidence below FLOOR_EVIDENCE: white noise alone, as far as the capture shows): the
+    # B read is no number the capture supports, only a bound on it, as a K the capture cannot see is.
+    bias_instability_is_upper_bound: bool = False
 
 
 @dataclass(frozen=True)
@@ -174,7 +180,8 @@ def _fit_axis(ax: _Axis, duration_s: float, filtered: bool) -> NoiseTerms:
                       floor_tau_s=floor_tau_s, rate_random_walk=k, rate_random_walk_sigma=k_sigma,
                       rate_random_walk_is_upper_bound=bound, rate_random_walk_rise_tau_s=rise_tau_s,
                       rate_random_walk_evidence=evidence,
-                      curve_minimum_bias_instability=float(ax.dev[i_reliable] / FLOOR_FACTOR))
+                      curve_minimum_bias_instability=float(ax.dev[i_reliable] / FLOOR_FACTOR),
+                      bias_instability_is_upper_bound=floor_evidence(ax.tau, ax.dev, ax.edf, filtered) < FLOOR_EVIDENCE)
 
 
 def _floor_without_walk(ax: _Axis, filtered: bool, i_reliable: int) -> tuple[float, float, float, int, float]:
@@ -209,9 +216,11 @@ def fit_variance_lines(tau: np.ndarray, dev: np.ndarray, edf: np.ndarray, filter
 
 
 def _fit_lines(tau: np.ndarray, dev: np.ndarray, edf: np.ndarray, filtered: bool,
-               walk: bool) -> tuple[np.ndarray, np.ndarray]:
-    """The coefficients of :func:`fit_variance_lines` (with D, when ``filtered``) and the design they multiply."""
-    columns = [1.0 / tau, np.ones_like(tau)] + ([tau] if walk else [np.zeros_like(tau)]) \
+               walk: bool, floor: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The coefficients of :func:`fit_variance_lines` (with D, when ``filtered``; without the floor when not
+    ``floor``) and the design they multiply."""
+    columns = [1.0 / tau, np.ones_like(tau) if floor else np.zeros_like(tau)] \
+        + ([tau] if walk else [np.zeros_like(tau)]) \
         + ([-1.0 / tau**2] if filtered else [])
     design = np.stack(columns, axis=1)
     target = dev ** 2
@@ -251,8 +260,20 @@ def walk_evidence(tau: np.ndarray, dev: np.ndarray, edf: np.ndarray, filtered: b
     return _deviance(t, d, e, filtered, walk=False) - _deviance(t, d, e, filtered, walk=True)
 
 
-def _deviance(tau: np.ndarray, dev: np.ndarray, edf: np.ndarray, filtered: bool, walk: bool) -> float:
-    coef, design = _fit_lines(tau, dev, edf, filtered, walk)
+def floor_evidence(tau: np.ndarray, dev: np.ndarray, edf: np.ndarray, filtered: bool = False) -> float:
+    """How much better the octave-spaced τ fit with a floor than with the white line alone (no +½ line in
+    either): the drop in deviance, as :func:`walk_evidence` weighs the +½ line. A short capture of white noise
+    scatters at its last few τ, and a floor fitted there reads a B of the white noise's size with a small σ."""
+    o = octave_indices(tau)
+    if o.size < 3:
+        return 0.0
+    t, d, e = tau[o], dev[o], edf[o]
+    return _deviance(t, d, e, filtered, walk=False, floor=False) - _deviance(t, d, e, filtered, walk=False)
+
+
+def _deviance(tau: np.ndarray, dev: np.ndarray, edf: np.ndarray, filtered: bool, walk: bool,
+              floor: bool = True) -> float:
+    coef, design = _fit_lines(tau, dev, edf, filtered, walk, floor)
     ratio = dev ** 2 / np.maximum(design @ coef, np.finfo(float).tiny)
     return float(np.sum(edf * (ratio - 1.0 - np.log(ratio))))
 

@@ -91,12 +91,16 @@ def _values(kind: str, section: dict[str, Any]) -> str:
     if kind == "noise":
         gyro, accel = get("gyro") or {}, get("accel") or {}
         bound = gyro.get("rate_random_walk_is_upper_bound") is True  # K too slow to see: the figures are bounds
-        return (f"gyro N (°/s/√Hz) {_fmt(gyro.get('angle_random_walk_dps_per_rthz'))}, B (°/s) "
+
+        def at_most(sensor: dict) -> str:  # B with no floor seen in the capture: an upper bound
+            return "at most " if sensor.get("bias_instability_is_upper_bound") is True else ""
+
+        return (f"gyro N (°/s/√Hz) {_fmt(gyro.get('angle_random_walk_dps_per_rthz'))}, B (°/s) {at_most(gyro)}"
                 f"{_fmt(gyro.get('bias_instability_dps'))}, K (°/s/√s) "
                 f"{'at most ' if bound else ''}{_fmt(gyro.get('rate_random_walk_dps_per_s_rthz'))}"
                 f"{' (upper bounds: the capture was too short to see it)' if bound else ''}"
                 f"; accel VRW (µg/√Hz) "
-                f"{_fmt(accel.get('velocity_random_walk_ug_per_rthz'))}, B (µg) "
+                f"{_fmt(accel.get('velocity_random_walk_ug_per_rthz'))}, B (µg) {at_most(accel)}"
                 f"{_fmt(accel.get('bias_instability_ug'))}")
     return (f"reference (°C) {_fmt(get('reference_c'))}; gyro bias c0..c3 (°/s, per °C^k) "
             f"{_fmt(get('gyro_bias_dps'))}; accel offset (mg/°C) {_fmt(get('accel_offset_mg_per_c'))}; mag offset "

@@ -153,6 +153,10 @@ def _noise(doc: dict[str, Any]) -> list[str]:
         lines += ["/* 1: the capture was too short to see the gyro's rate random walk, and NOISE_GYRO_RRW_* are",
                   " * upper bounds on it (a filter may take them as such); 0: they are measured values. */",
                   f"#define NOISE_GYRO_RRW_IS_UPPER_BOUND {int(bound)}"]
+    for sensor, name in (("gyro", "NOISE_GYRO_BIAS_INSTABILITY_IS_UPPER_BOUND"),
+                         ("accel", "NOISE_ACCEL_BIAS_INSTABILITY_IS_UPPER_BOUND")):
+        if (noise.get(sensor) or {}).get("bias_instability_is_upper_bound") is True:  # no floor seen: B is a bound
+            lines.append(f"#define {name} 1  /* the capture was too short to reach the floor */")
     return lines
 
 

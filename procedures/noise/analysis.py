@@ -59,6 +59,11 @@ class NoiseAnalysis:
             gyro["rate_random_walk_upper_bound_axes"] = [t.rate_random_walk_is_upper_bound for t in self.gyro.terms]
         accel = {"velocity_random_walk_ug_per_rthz": [t.angle_random_walk for t in self.accel.terms],
                  "bias_instability_ug": [t.bias_instability for t in self.accel.terms]}
+        for figures, sensor in ((gyro, self.gyro), (accel, self.accel)):  # beside the keys, as K's flag
+            if any(t.bias_instability_is_upper_bound for t in sensor.terms):
+                figures["bias_instability_is_upper_bound"] = True
+                figures["bias_instability_upper_bound_axes"] = [t.bias_instability_is_upper_bound
+                                                                for t in sensor.terms]
         return {"gyro": gyro, "accel": accel}
 
     def allan_data(self) -> dict[str, Any]:
@@ -87,7 +92,8 @@ def _terms_dict(t: NoiseTerms) -> dict[str, Any]:
             "bias_instability": t.bias_instability, "bias_instability_sigma": t.bias_instability_sigma,
             "floor_tau_s": t.floor_tau_s, "rate_random_walk": t.rate_random_walk,
             "rate_random_walk_sigma": t.rate_random_walk_sigma,
-            "rate_random_walk_is_upper_bound": bool(t.rate_random_walk_is_upper_bound)}
+            "rate_random_walk_is_upper_bound": bool(t.rate_random_walk_is_upper_bound),
+            "bias_instability_is_upper_bound": bool(t.bias_instability_is_upper_bound)}
 
 
 @dataclass(frozen=True)

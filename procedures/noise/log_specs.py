@@ -16,7 +16,8 @@ SENSOR_ALLAN = s.obj({"unit": s.text(20), "axes": s.obj({a: AXIS_ALLAN for a in 
 TERMS = s.obj({"random_walk": s.result_number(), "random_walk_sigma": s.result_number(),
                "bias_instability": s.result_number(), "bias_instability_sigma": s.result_number(),
                "floor_tau_s": s.result_number(), "rate_random_walk": s.result_number(),
-               "rate_random_walk_sigma": s.result_number(), "rate_random_walk_is_upper_bound": s.BOOL},
+               "rate_random_walk_sigma": s.result_number(), "rate_random_walk_is_upper_bound": s.BOOL,
+               "bias_instability_is_upper_bound": s.BOOL},
               ["random_walk", "bias_instability", "rate_random_walk", "rate_random_walk_is_upper_bound"])
 SENSOR_TERMS = s.obj({a: TERMS for a in "xyz"}, list("xyz"))
 CAPTURE = s.obj({"position": s.NAME, "samples": s.integer(1, 10 ** 9), "duration_s": s.number(0, 1e6),

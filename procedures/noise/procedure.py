@@ -243,6 +243,13 @@ class NoiseCharacterisation:
                       f"{max(t.rate_random_walk for t in result.gyro.terms):.3g} (°/s)/√s): the capture is too "
                       "short for the +½ slope to rise above the floor; a longer --duration measures it.",
                       show=True, axes=bounded)
+        for sensor, name, unit in ((result.gyro, "Gyro", "°/s"), (result.accel, "Accelerometer", "µg")):
+            unseen = [a for a, t in zip(AXES, sensor.terms, strict=True) if t.bias_instability_is_upper_bound]
+            if unseen:
+                ctx.event("bias_instability_bound", f"{name} B on {', '.join(unseen)} is an upper bound (≤ "
+                          f"{max(t.bias_instability for t in sensor.terms):.3g} {unit}): the capture shows white "
+                          "noise alone, its floor not reached; a longer --duration measures it.", show=True,
+                          axes=unseen)
         ctx.record.data.update(noise_data(result))
         ctx.record.data["capture"] = capture_summary(config, self.position.key, samples, first_time,
                                                      temperature_c, self.restarts, die_ends_c)

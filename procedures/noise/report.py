@@ -33,13 +33,19 @@ def _rate_random_walk(t: dict[str, Any], step: float) -> str:
     return _value(t["rate_random_walk"], t.get("rate_random_walk_sigma"), step / 100)
 
 
+def _bias_instability(t: dict[str, Any], step: float) -> str:
+    if t.get("bias_instability_is_upper_bound"):  # no floor seen (logs before the flag have none: a number)
+        return f"≤ {_value(t['bias_instability'], None, step / 10)}"
+    return _value(t["bias_instability"], t.get("bias_instability_sigma"), step / 10)
+
+
 def _table(data: dict[str, Any], sensor: str, title: str, unit: str, n_unit: str, k_unit: str,
            step: float) -> ReportTable:
     rows = []
     for axis in AXES:
         t = data["noise"][sensor][axis]
         rows.append([axis, _value(t["random_walk"], t.get("random_walk_sigma"), step),
-                     _value(t["bias_instability"], t.get("bias_instability_sigma"), step / 10),
+                     _bias_instability(t, step),
                      _value(t.get("floor_tau_s"), None, 0.1), _rate_random_walk(t, step)])
     return ReportTable(f"{title}: noise terms (1σ)", ["axis", f"N ({n_unit})", f"B ({unit})", "floor at τ (s)",
                                                       f"K ({k_unit})"], rows)

@@ -27,6 +27,7 @@ def test_an_hour_recovers_n_and_b_and_bounds_k_from_above(seed):
         assert terms.rate_random_walk_sigma == 0.0
         assert 0 < terms.angle_random_walk_sigma < 0.01 * N_DPS_RTHZ
         assert 0 < terms.bias_instability_sigma < 0.3 * B_DPS
+        assert not terms.bias_instability_is_upper_bound  # an hour reaches this floor: B is a number
 
 
 K_RISING = 0.664 * B_DPS * np.sqrt(3 / 1000.0)  # its +½ line crosses the floor at τ_rise = 1000 s
@@ -69,6 +70,26 @@ def test_white_noise_alone_gives_n_with_a_small_uncertainty():
     for terms in fit_noise_terms(overlapping_adev(rate, 1000.0), 200.0):
         assert terms.angle_random_walk == pytest.approx(0.02, rel=0.01)
         assert terms.angle_random_walk_sigma == pytest.approx(0.02 / np.sqrt(2 * 0.67 * 200_000), rel=0.2)
+
+
+@pytest.mark.parametrize("seed", [4, 5, 6, 7])
+def test_white_noise_alone_gives_b_only_as_an_upper_bound(seed):
+    """A minute of white noise scatters at its last few τ, and a floor fitted there reads a B of about the white
+    noise's size with a σ of 13 % (the default unit, whose B is 0, read 0.006..0.009 °/s). The floor's evidence
+    (floor_evidence, the deviance it saves over the white line alone) says no floor was seen: B is flagged as a
+    bound, as issue 14 says of a K the capture cannot support."""
+    rate = rate_noise(6_000, 100.0, N_DPS_RTHZ, 0.0, 0.0, np.random.default_rng(seed), axes=3)  # 60 s
+    for terms in fit_noise_terms(overlapping_adev(rate, 100.0), 60.0):
+        assert terms.bias_instability_is_upper_bound and terms.bias_instability > 0
+
+
+@pytest.mark.parametrize("seed", [22, 23])
+def test_an_accelerometer_floor_reached_late_in_the_hour_is_still_seen(seed):
+    """Issue 14's accelerometer (300 µg/√Hz, B 40 µg): its white line meets the floor only at 130 s, the
+    hardest floor an hour has to show, and the floor's evidence still clears the threshold (on 58 of 60 axes
+    of seeds 20..39; the other two, whose floor the hour barely shows, read as bounds)."""
+    rate = rate_noise(360_000, 100.0, 300.0, 40.0, 0.0, np.random.default_rng(seed), axes=3)
+    assert not any(t.bias_instability_is_upper_bound for t in fit_noise_terms(overlapping_adev(rate, 100.0), 3600.0))
 
 
 def test_a_duration_that_is_not_positive_is_refused():

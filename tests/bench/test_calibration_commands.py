@@ -161,15 +161,18 @@ def test_a_key_given_twice_in_one_object_is_refused_not_the_last_taken(tmp_path,
     assert not (tmp_path / "runs").exists() or not any((tmp_path / "runs").iterdir())
 
 
-def test_show_says_when_the_rate_random_walk_is_only_an_upper_bound(tmp_path, capsys, monkeypatch):
+def test_show_says_when_the_rate_random_walk_or_a_bias_instability_is_only_a_bound(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("COLUMNS", "400")
     gyro = {"angle_random_walk_dps_per_rthz": [0.01] * 3, "bias_instability_dps": [0.004] * 3,
             "rate_random_walk_dps_per_s_rthz": [5e-4] * 3}
     accel = {"velocity_random_walk_ug_per_rthz": [300.0] * 3, "bias_instability_ug": [40.0] * 3}
     for bound, said in ((True, "K (°/s/√s) at most [0.0005, 0.0005, 0.0005] (upper bounds"),
                         (False, "K (°/s/√s) [0.0005, 0.0005, 0.0005]; accel")):
-        noise = {"gyro": {**gyro, "rate_random_walk_is_upper_bound": bound}, "accel": accel,
+        noise = {"gyro": {**gyro, "rate_random_walk_is_upper_bound": bound},
+                 "accel": {**accel, "bias_instability_is_upper_bound": bound},
                  "provenance": provenance("noise", "RUN-N")}
         path = write(tmp_path / f"{bound}.json", {"noise": noise, "dut": {"serial": "SN-1"}})
         assert main(["calibration", "show", str(path)]) == 0
-        assert said in capsys.readouterr().out
+        out = capsys.readouterr().out
+        assert said in out
+        assert ("B (µg) at most [40, 40, 40]" in out) == bound and "B (°/s) [0.004, 0.004, 0.004]" in out

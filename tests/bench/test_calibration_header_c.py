@@ -172,9 +172,12 @@ def test_an_older_magnetometer_section_becomes_the_inverse_of_its_soft_iron():
 
 
 @pytest.mark.parametrize("bound", [True, False])
-def test_the_header_says_whether_the_rate_random_walk_is_an_upper_bound(bound):
+def test_the_header_says_whether_the_rate_random_walk_and_bias_instability_are_upper_bounds(bound):
     noise = {"gyro": {"angle_random_walk_dps_per_rthz": [0.01] * 3, "bias_instability_dps": [0.004] * 3,
                       "rate_random_walk_dps_per_s_rthz": [5e-4] * 3, "rate_random_walk_is_upper_bound": bound}}
     header = calibration_header({**DOC, "noise": noise})
     assert f"#define NOISE_GYRO_RRW_IS_UPPER_BOUND {int(bound)}" in header
     assert "NOISE_GYRO_RRW_IS_UPPER_BOUND" not in calibration_header(DOC)  # no K, no word about it
+    b_bound = calibration_header({**DOC, "noise": {**noise, "accel": {"bias_instability_ug": [40.0] * 3,
+                                                                     "bias_instability_is_upper_bound": bound}}})
+    assert ("#define NOISE_ACCEL_BIAS_INSTABILITY_IS_UPPER_BOUND 1" in b_bound) == bound

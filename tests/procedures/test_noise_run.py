@@ -70,7 +70,9 @@ def test_calibration_json_has_the_issues_noise_keys_and_carries_the_given_sectio
     assert set(noise) == {"gyro", "accel", "provenance"}
     assert {"angle_random_walk_dps_per_rthz", "bias_instability_dps",
             "rate_random_walk_dps_per_s_rthz"} <= set(noise["gyro"])
-    assert set(noise["accel"]) == {"velocity_random_walk_ug_per_rthz", "bias_instability_ug"}
+    assert {"velocity_random_walk_ug_per_rthz", "bias_instability_ug"} <= set(noise["accel"])
+    assert set(noise["accel"]) - {"velocity_random_walk_ug_per_rthz", "bias_instability_ug"} <= {
+        "bias_instability_is_upper_bound", "bias_instability_upper_bound_axes"}  # beside the issue's keys
     for sensor in (noise["gyro"], noise["accel"]):
         for key, value in sensor.items():
             if key.endswith("_is_upper_bound"):
@@ -82,6 +84,9 @@ def test_calibration_json_has_the_issues_noise_keys_and_carries_the_given_sectio
     # a bound is flagged beside the K list, never passed off as a measured K
     bounds = [result.result["data"]["noise"]["gyro"][a]["rate_random_walk_is_upper_bound"] for a in "xyz"]
     assert noise["gyro"].get("rate_random_walk_is_upper_bound", False) is any(bounds)
+    for sensor in ("gyro", "accel"):  # and a B whose floor the capture did not reach, likewise
+        unseen = [result.result["data"]["noise"][sensor][a]["bias_instability_is_upper_bound"] for a in "xyz"]
+        assert noise[sensor].get("bias_instability_is_upper_bound", False) is any(unseen)
     # carried unchanged, each with the provenance of the file it came from (its run keys: an older file)
     carried = {"procedure": "attitude-check", "run": result.run_dir.parent.parent.name, "log_sha256": None,
                "time": "2026-01-01T00:00:00.000Z", "software_version": None, "temperature_c": None}
