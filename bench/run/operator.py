@@ -113,8 +113,8 @@ class ConsoleOperator:
 
     def settle(self) -> None:
         if self._open == "status" and self.console.is_terminal:
-            taller = self._status_rows > 1
-            self.console.file.write("\r" + self._lines_up() + CLEAR_LINE[1:] + (ERASE_BELOW if taller else ""))
+            # below the cursor: a taller status's lines, or those a Ctrl-C left undrawn over an older one
+            self.console.file.write("\r" + self._lines_up() + CLEAR_LINE[1:] + ERASE_BELOW)
             self._status_rows = 0
         elif self._open == "prompt":
             self.console.file.write("\n")
@@ -206,12 +206,15 @@ class ConsoleOperator:
         self.keys.quiet()  # a key typed now must not break this status (nor answer the next prompt)
         up = self._lines_up() if self._open == "status" else ""
         left_below = self._open == "status" and self._status_rows > len(lines)  # a taller status before
+        # Open from the first character on, and counted line by line: a Ctrl-C while the status is drawn still
+        # finds what to erase (settle goes up the lines drawn so far and erases below them).
+        self._open, self._status_rows = "status", 1
         self.console.file.write("\r" + up)
         for i, line in enumerate(lines):
             self._emit(line, end="", soft_wrap=True)
             last = i == len(lines) - 1
             self.console.file.write("\x1b[K" + ("\n" if not last else ERASE_BELOW if left_below else ""))
-        self._open, self._status_rows = "status", len(lines)
+            self._status_rows += 0 if last else 1
         self.console.file.flush()
 
 
