@@ -36,6 +36,10 @@ class BenchFixtures(Protocol):
     clock: Any  # bench.run.clock: RealClock or VirtualClock
     jig: Any  # fixtures: ManualJig or EmulatedJig, the jig of the hand-placed positions
     hands: Any  # bench.devices.fixture_capabilities.Hands: fixtures.hands.ManualHands or EmulatedHands
+    # bench.devices.fixture_capabilities.AutomatedJig: the motorised positioner that puts the unit in the six
+    # positions itself (fixtures.automated_jig.EmulatedAutomatedJig); None on a bench without one (every real
+    # station so far: no positioner driver exists)
+    automated_jig: Any
     # bench.devices.fixture_capabilities.Chamber: the station's [chamber] (a real bench opens its port when first
     # asked for it), None when the station names none; the emulated bench's emulated chamber unless its station
     # says transport = "none"

@@ -39,6 +39,7 @@ class RealBench:
         self.clock = clock or RealClock()
         self.bus = open_transport(station)
         self.jig = ManualJig()
+        self.automated_jig = None  # no driver for a real positioner yet (fixtures/stations/README.md)
         self.hands = ManualHands()
         self.operator = operator
         self._panel: LightPanel | None = None

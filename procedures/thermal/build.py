@@ -97,7 +97,7 @@ def six_position_route(options: ThermalOptions, bench, resumed: Resumed | None) 
         raise ConfigError("--resume continues the logged run as it was taken, in one fixed pose: leave out "
                           "--six-position")
     wanted = resumed.six_position if resumed is not None else options.six_position or jig.automated
-    if wanted and getattr(bench, "automated_jig", None) is None:
+    if wanted and bench.automated_jig is None:
         why = ("the run it resumes took six positions at every set point" if resumed is not None and
                not options.six_position else "--six-position needs an automated jig")
         raise ConfigError(f"{why}, and this bench has none: only the emulated bench has one so far (--emulate, "
