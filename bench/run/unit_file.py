@@ -55,8 +55,8 @@ ON_THE_ACCEL_FRAME = ("gyro", "magnetometer")
 
 def own_sections(calibration: dict[str, Any] | None, carried: dict[str, Any]) -> list[str]:
     """The kinds of section the run itself wrote (not those it carried unchanged)."""
-    return [k for k in SECTIONS if k in (calibration or {}) and (calibration or {})[k] is not carried.get(k)
-            and (calibration or {})[k] != carried.get(k)]
+    calibration = calibration or {}
+    return [k for k in SECTIONS if k in calibration and calibration[k] != carried.get(k)]
 
 
 def replacement_warnings(own: list[str], carried: dict[str, Any]) -> list[str]:
