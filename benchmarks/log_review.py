@@ -37,11 +37,11 @@ sys.path.insert(0, str(CODE))
 import procedures  # noqa: E402
 from bench.analysis.six_position import POSITIONS  # noqa: E402
 from bench.log.campaign import campaign  # noqa: E402
-from bench.log.capture_samples import capture_sample  # noqa: E402
+from bench.log.imu_samples import BatchEncoder, per_sample  # noqa: E402
 from bench.log.logfile import fast_messages, iter_topic, summarise  # noqa: E402
 from bench.log.reanalysis import reanalyze  # noqa: E402
 from bench.log.runlog import RunLog  # noqa: E402
-from bench.log.schema import IMU_SAMPLE  # noqa: E402
+from bench.log.schema import IMU_SAMPLES  # noqa: E402
 from bench.run.clock import VirtualClock  # noqa: E402
 from bench.run.runner import execute  # noqa: E402
 from bench.run.session import emulated_setup  # noqa: E402
@@ -69,25 +69,32 @@ def best_of(fn, repeats: int = 5) -> float:
 
 
 def large_log(path: Path, minutes: float) -> None:
+    """A recording's worth of IMU samples at 1 kHz, as the bench logs them: one /imu/samples message of 20
+    samples per 20 ms drain."""
     clock = VirtualClock(1.8e9)
     log = RunLog(path, clock, {"procedure": "record", "serial": "BIG"})
-    payload = (b'{"sample_time":1.0,"source":"fifo","accel_counts":[1,2,3],"gyro_counts":[4,5,6],'
-               b'"temperature_counts":1002,"accel_g":[0.0,0.0,1.0],"gyro_dps":[0.0,0.0,0.0],"temperature_c":24.0}')
-    for _ in range(int(minutes * 60 * 1000 / 100)):
-        clock.sleep(0.1)
-        t0 = clock.now()
-        log.write_encoded(IMU_SAMPLE, [t0 + i / 1000 for i in range(100)], [payload] * 100)
+    encoder, n = BatchEncoder(), 20
+    rng = np.random.default_rng(1)
+    accel = rng.integers(-20, 20, (n, 3)) + np.array([0, 0, 16384])
+    gyro, temperature = rng.integers(-30, 30, (n, 3)), np.full(n, 1002)
+    for _ in range(int(minutes * 60 * 1000 / n)):
+        clock.sleep(n / 1000)
+        times = (clock.now() - (n - 1 - np.arange(n)) / 1000).tolist()
+        payload = encoder.encode("fifo", "", "record", times, accel, gyro, temperature, accel / 16384.0,
+                                 gyro / 131.0, temperature / 333.87 + 21.0)
+        log.write_encoded(IMU_SAMPLES, times[:1], [payload])
     log.close({"outcome": "PASS", "measurements": "[]"})
 
 
 def old_reanalyse(path: Path) -> dict[str, float]:
     """The six-position re-analysis as it read the log before issue 12 (the baseline): every capture sample
-    decoded to a dict and kept in a list until the end, then grouped by position."""
+    decoded to a dict and kept in a list until the end, then grouped by position (today's drains decoded and
+    taken apart into those samples)."""
     samples, events, result = [], [], None
-    for topic, _, data in fast_messages(path, {"/imu/sample", "/procedure/event", "/result"}):
-        if topic == "/imu/sample":
+    for topic, _, data in fast_messages(path, {"/imu/samples", "/procedure/event", "/result"}):
+        if topic == "/imu/samples":
             if b'"phase":"capture"' in data:
-                samples.append(capture_sample(data, path))
+                samples += per_sample(json.loads(data))
         elif topic == "/procedure/event":
             events.append(json.loads(data))
         else:
@@ -203,13 +210,15 @@ def main() -> None:
         print(f"bench log reanalyze (sun-vector, {sun_duration:.1f} s of run): {t:.2f} s, "
               f"{sun_duration / t:.0f}x real time")
         t0 = time.perf_counter()
-        n = sum(1 for _ in iter_topic(big, "/imu/sample"))
+        n = sum(1 for _ in iter_topic(big, "/imu/samples"))
         rate = n / (time.perf_counter() - t0)
         t0 = time.perf_counter()
         with big.open("rb") as fh:
-            b = sum(1 for _, _, m in make_reader(fh).iter_messages(topics=["/imu/sample"]) if json.loads(m.data))
-        print(f"export read-out: {rate:,.0f} messages/s (/imu/sample of the large log, every CRC checked); "
-              f"baseline, mcap's reader with the same JSON decoding: {b / (time.perf_counter() - t0):,.0f}/s")
+            b = sum(len(json.loads(m.data)["sample_time"]) for _, _, m in make_reader(fh).iter_messages(
+                topics=["/imu/samples"]))
+        print(f"export read-out: {rate:,.0f} samples/s (/imu/samples of the large log, every CRC and value "
+              f"checked, a row per sample); baseline, mcap's reader with the same JSON decoding: "
+              f"{b / (time.perf_counter() - t0):,.0f}/s")
         folder = tmp / "campaign"
         folder.mkdir()
         for i in range(args.campaign_runs):

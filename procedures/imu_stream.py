@@ -12,8 +12,6 @@ reconstructed from the drain time and the configured output rate.
 
 from __future__ import annotations
 
-import functools
-import json
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,7 +20,8 @@ from bench.analysis.imu_plausibility import SPIKE_DLPF_SETTINGS, check_samples, 
 from bench.analysis.stillness import StillnessThresholds, check_stillness
 from bench.devices.capabilities import Imu
 from bench.errors import HardwareError
-from bench.log.schema import IMU_SAMPLE
+from bench.log.imu_samples import BatchEncoder
+from bench.log.schema import IMU_SAMPLES
 from drivers.i2c import LINK_ADVICE, link_name
 
 DRAIN_INTERVAL_S = 0.015
@@ -179,7 +178,7 @@ class ImuStream:
         self.overflows = 0  # FIFO overflows (the link or the host did not keep up)
         self.link_faults = 0  # reads the link garbled, or that held samples the chip cannot have produced
         self._previous: np.ndarray | None = None  # the last plausible sample, to judge the next read's first
-        self._reprs = FloatReprs()  # the scaled values' JSON numbers (see _log)
+        self._encoder = BatchEncoder()  # the drains' JSON (see _log)
 
     @property
     def link_name(self) -> str:
@@ -228,46 +227,14 @@ class ImuStream:
         return batch
 
     def _log(self, b: ImuBatch, phase: str, position: str) -> None:
-        """One /imu/sample message per sample (schema in bench.log.schema), encoded by hand for speed: the bytes
-        ``json.dumps(message, separators=(",", ":"))`` makes. The scaled values repeat (a count's g is always the
-        same float), so their reprs come from :class:`FloatReprs`; only the sample time is formatted afresh."""
+        """One /imu/samples message per drain (schema in bench.log.schema; its JSON made by
+        bench.log.imu_samples.BatchEncoder), published at its first sample's time."""
         if not len(b):
             return
-        tail = _tail(position, phase)
         times = b.times.tolist()
-        c = self._reprs
-        if len(c) > FloatReprs.MOST:
-            c.clear()
-        payloads = [
-            (f'{{"sample_time":{t!r},"source":"fifo","accel_counts":[{ac[0]},{ac[1]},{ac[2]}],'
-             f'"gyro_counts":[{gc[0]},{gc[1]},{gc[2]}],"temperature_counts":{tc},'
-             f'"accel_g":[{c[ag[0]]},{c[ag[1]]},{c[ag[2]]}],"gyro_dps":[{c[gd[0]]},{c[gd[1]]},{c[gd[2]]}],'
-             f'"temperature_c":{c[tp]},{tail}').encode()
-            for t, ac, gc, tc, ag, gd, tp in zip(times, b.accel_counts.tolist(), b.gyro_counts.tolist(),
-                                                 b.temperature_counts.tolist(), b.accel_g.tolist(),
-                                                 b.gyro_dps.tolist(), b.temperature_c.tolist(), strict=True)
-        ]
-        self.log.write_encoded(IMU_SAMPLE, times, payloads)
-
-
-@functools.lru_cache(maxsize=256)
-def _tail(position: str, phase: str) -> str:
-    """A sample message's last fields as json.dumps writes them (the same few phases and positions recur)."""
-    return json.dumps({"position": position, "phase": phase}, separators=(",", ":"))[1:]
-
-
-class FloatReprs(dict):
-    """``reprs[x]`` is ``repr(x)``, worked out once per value: a sample's g, °/s and °C are its counts scaled,
-    so a few hundred values recur (at rest, the counts within a few of their mean) and formatting a
-    17-digit float is most of a sample's JSON. Keys compare as floats do, so 0.0 and -0.0 would share one
-    entry: the scaled counts never make -0.0 (an integer 0 divided by a scale is +0.0), and a NaN, which
-    equals nothing, is formatted every time (and never fits JSON anyway). Cleared when it holds ``MOST``."""
-
-    MOST = 1 << 16
-
-    def __missing__(self, x: float) -> str:
-        text = self[x] = repr(x)
-        return text
+        payload = self._encoder.encode("fifo", position, phase, times, b.accel_counts, b.gyro_counts,
+                                       b.temperature_counts, b.accel_g, b.gyro_dps, b.temperature_c)
+        self.log.write_encoded(IMU_SAMPLES, times[:1], (payload,))
 
 
 def still_window_samples(window_s: float, rate_hz: float) -> int:

@@ -16,6 +16,7 @@ import procedures
 from bench.cli.csv_export import PUBLISH_COLUMN, write_rows
 from bench.cli.tables import print_table
 from bench.errors import EXIT_ERROR, ConfigError
+from bench.log.imu_samples import TOPICS as IMU_TOPICS
 from bench.log.logfile import LogError, UnknownTopic, iter_topic_times, last_message, recover, summarise, verify
 from bench.log.specs import MAX_NUMBER
 from bench.log.values import fail, named_procedure, validate_measurements, validate_result_document
@@ -200,7 +201,8 @@ def cmd_export(args, console: Console) -> int:
         return 0
     with atomic_output(args.output, inputs=[args.file], text=True, newline="", follow_symlink=True) as out:
         count = write_rows(out, rows, args.format)
-    print_safe(console, f"exported {count} messages of {args.topic} to {args.output}")
+    noun = "samples" if args.topic in IMU_TOPICS else "messages"  # an IMU topic is exported sample by sample
+    print_safe(console, f"exported {count} {noun} of {args.topic} to {args.output}")
     return 0
 
 

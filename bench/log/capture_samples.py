@@ -1,6 +1,9 @@
 """The IMU samples of one phase of a log (a six-position "capture", the noise run's "noise"), read for
-re-analysis in batches and handed on as columns.
+re-analysis in batches and handed on as columns, from either of the log's layouts.
 
+Since adcs-bench 0.3 a log holds one /imu/samples message per FIFO drain, the drain's samples as columns
+(:mod:`bench.log.imu_samples`): each is decoded and checked in full, and its columns handed on as they are.
+Older logs hold one /imu/sample message per sample, which the rest of this module reads fast.
 Re-analysis needs a few fields of each /imu/sample message of its phase (sample time, accel and gyro
 counts, position), and those messages are most of a log. Kept as dicts they took about ten times the log's
 size, and the garbage collector's passes over them made re-analysis slow down as captures grew. Here the
@@ -24,9 +27,10 @@ from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
+from bench.log.imu_samples import BATCH_TOPIC, PER_SAMPLE_TOPIC, TOPICS, sample_publish_ns
 from bench.log.logfile import message_batches
 from bench.log.specs import EPOCH_HIGH_S, EPOCH_LOW_S, MAX_NAME
-from bench.log.values import fields_validator, parse_json
+from bench.log.values import fields_validator, parse_json, validate_message
 
 CAPTURE_PHASE = b'"phase":"capture"'  # in every message of a capture (the reader skips the others undecoded)
 BATCH_MESSAGES = 4096
@@ -193,6 +197,29 @@ class CaptureSamples:
                 np.frombuffer(self._accel, dtype=np.int16).reshape(-1, 3)[mine])
 
 
+class KeptColumns:
+    """A sink that keeps every batch's times and counts, in file order, for a capture read back whole (a
+    self-test's, an imu-calibration's, a magnetometer calibration's accelerometer: minutes at most)."""
+
+    def __init__(self) -> None:
+        self._times: list[np.ndarray] = []
+        self._accel: list[np.ndarray] = []
+        self._gyro: list[np.ndarray] = []
+
+    def add_columns(self, publish_times_ns: list[int], columns: SampleColumns) -> None:
+        self._times.append(np.asarray(columns.times, dtype=float))
+        self._accel.append(np.asarray(columns.accel, dtype=np.int64).reshape(-1, 3))
+        if columns.gyro is not None:
+            self._gyro.append(np.asarray(columns.gyro, dtype=np.int64).reshape(-1, 3))
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(sample times (n,) s, accel counts (n, 3), gyro counts (n, 3), empty (0, 3) unless read with the gyro)."""
+        def joined(parts: list[np.ndarray], shape: tuple[int, ...], dtype) -> np.ndarray:
+            return np.concatenate(parts) if parts else np.zeros(shape, dtype=dtype)
+        return (joined(self._times, (0,), float), joined(self._accel, (0, 3), np.int64),
+                joined(self._gyro, (0, 3), np.int64))
+
+
 class CaptureReader:
     """Gathers the messages of ``phase`` as the log is read and parses them a batch at a time into ``samples``
     (a :class:`CaptureSamples` unless another sink is given); ``gyro``: the gyro counts are needed too."""
@@ -206,6 +233,23 @@ class CaptureReader:
         self._publish_ns: list[int] = []
         self._payloads: list[bytes] = []
         self._numbers: list[int] = []  # each message's number among the topic's, for the error sentence
+
+    def add_chunk(self, topics: dict[int, str], batch, counts: dict[str, int]) -> None:
+        """One chunk's IMU messages as :func:`bench.log.logfile.message_batches` gives them (the per-sample topic
+        as columns), ``counts`` the messages of each topic before it (moved on past this chunk's); other
+        topics' messages are left to the caller."""
+        for channel, (_, publish_times, payloads) in batch.columns.items():
+            if topics[channel] == PER_SAMPLE_TOPIC:
+                self.add_many(publish_times, payloads, counts[PER_SAMPLE_TOPIC] + 1)
+                counts[PER_SAMPLE_TOPIC] += len(payloads)
+        for channel, _, _, publish_time, data in batch.messages:
+            topic = topics[channel]
+            if topic in TOPICS:
+                counts[topic] += 1
+                if topic == BATCH_TOPIC:
+                    self.add_batch(data, counts[topic])
+                else:
+                    self.add(publish_time, data, counts[topic])
 
     def add(self, publish_time_ns: int, data: bytes, number: int) -> None:
         self._publish_ns.append(publish_time_ns)
@@ -233,6 +277,22 @@ class CaptureReader:
         while len(self._payloads) >= BATCH_MESSAGES:
             self._parse(BATCH_MESSAGES)
 
+    def add_batch(self, data: bytes, number: int) -> None:
+        """One /imu/samples message (a FIFO drain's samples as columns, the layout since adcs-bench 0.3), numbered
+        ``number`` among that topic's: decoded and checked in full when it may be of the phase, its samples
+        kept in file order after those gathered before it."""
+        if self._marker not in data:
+            return
+        where = f"{self.path}: {BATCH_TOPIC} message {number}"
+        message = validate_message(BATCH_TOPIC, parse_json(data, where), where)
+        if message["phase"] != self.phase:
+            return
+        self.finish()  # what came before this message goes first
+        times = np.array(message["sample_time"], dtype=np.float64)
+        self.samples.add_columns([sample_publish_ns(t) for t in message["sample_time"]], SampleColumns(
+            times, _xyz(message["accel_counts"]), _xyz(message["gyro_counts"]) if self.gyro else None,
+            [message["position"]], np.zeros(len(times), dtype=np.intp)))
+
     def finish(self) -> None:
         """Parse what is gathered."""
         self._parse(len(self._payloads))
@@ -255,17 +315,18 @@ class CaptureReader:
             self.samples.add_columns([t for t, _ in kept], columns_of([s for _, s in kept], self.gyro))
 
 
+def _xyz(column: dict[str, list[int]]) -> np.ndarray:
+    """(n, 3) int16 counts of a checked {"x", "y", "z"} column (each within int16)."""
+    return np.array([column["x"], column["y"], column["z"]], dtype=np.int16).T.copy()
+
+
 def read_phase_samples(path: Path | str, phase: str, sink: SampleSink, gyro: bool = False) -> None:
-    """Every /imu/sample of ``phase`` in the log at ``path`` into ``sink``, as columns, in file order (the way a
-    procedure's re-analysis reads back the capture it streamed live); a sample that is not the bench's own
-    layout is decoded and checked one by one, as :class:`CaptureReader` does."""
+    """Every IMU sample of ``phase`` in the log at ``path`` into ``sink``, as columns, in file order (the way a
+    procedure's re-analysis reads back the capture it streamed live), from /imu/samples or, in a log written
+    before adcs-bench 0.3, /imu/sample messages (one not in the bench's own layout is decoded and checked one
+    by one, as :class:`CaptureReader` does)."""
     reader = CaptureReader(path, phase, sink, gyro=gyro)
-    number = 1
-    for _, batch in message_batches(Path(path), {"/imu/sample"}, columns={"/imu/sample"}):
-        for _, publish_times, payloads in batch.columns.values():
-            reader.add_many(publish_times, payloads, number)
-            number += len(payloads)
-        for _, _, _, publish_time, data in batch.messages:  # a topic not read as columns (none today)
-            reader.add(publish_time, data, number)
-            number += 1
+    counts = {PER_SAMPLE_TOPIC: 0, BATCH_TOPIC: 0}
+    for topics, batch in message_batches(Path(path), set(TOPICS), columns={PER_SAMPLE_TOPIC}):
+        reader.add_chunk(topics, batch, counts)
     reader.finish()

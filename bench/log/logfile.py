@@ -19,6 +19,8 @@ from pathlib import Path
 from typing import Any
 
 from bench.errors import LogError
+from bench.log.imu_samples import BATCH_TOPIC, per_sample, sample_publish_ns
+from bench.log.imu_samples import TOPICS as IMU_TOPICS
 from bench.log.mcap_reader import ChunkBatch, DamagedLog, McapFile, Summary
 from bench.log.mcap_records import MAGIC, Op, RecordError
 from bench.log.recover import Recovery
@@ -31,6 +33,7 @@ from bench.log.values import (
     measurements_from_json,
     named_procedure,
     parse_json,
+    validate_message,
     validate_run_metadata,
 )
 from bench.log.verify import verify as verify_file
@@ -260,17 +263,41 @@ def iter_topic_times(path: str | Path, topic: str, sample_order: bool = False
     publish time is the sample's time in every log; the log time is when the bench received it in a log
     written since issue 13, and the sample's time too in one written before."""
     path = Path(path)
-    mcap, summary, ids = open_messages(path, {topic})
+    imu = topic in IMU_TOPICS  # either name reads the log's IMU samples, in whichever layout it holds them
+    mcap, summary, ids = open_messages(path, set(IMU_TOPICS) if imu else {topic})
     with mcap:
         if not ids:
             known = ", ".join(sorted({c.topic for c in summary.channels.values()}))
             raise UnknownTopic(f"{path} has no topic {topic!r}: it has {known}")
         try:
-            rows = ((m.log_time, m.publish_time, parse_json(m.data, f"{path}: {topic} message {n}"))
-                    for n, m in enumerate(mcap.messages(summary, ids), start=1))
+            numbered = enumerate(mcap.messages(summary, ids), start=1)
+            batches = {cid for cid, name in ids.items() if name == BATCH_TOPIC}
+            if batches:
+                rows = _imu_sample_rows(path, ((m.log_time, m.publish_time, m.channel_id in batches,
+                                                parse_json(m.data, f"{path}: {ids[m.channel_id]} message {n}"))
+                                               for n, m in numbered))
+            else:
+                rows = ((m.log_time, m.publish_time, parse_json(m.data, f"{path}: {topic} message {n}"))
+                        for n, m in numbered)
             yield from sorted(rows, key=lambda row: row[1]) if sample_order else rows
         except READ_ERRORS as exc:
             raise damaged(path, exc) from None
+
+
+def _imu_sample_rows(path: Path, rows: Iterator[tuple[int, int, bool, Any]]
+                     ) -> Iterator[tuple[int, int, dict[str, Any]]]:
+    """The samples of a log's /imu/samples messages (each checked) one by one, in the shape of the /imu/sample
+    messages of older logs, each at its own sample time: so ``bench log export`` and ``plot`` of either topic
+    give a row or a point per sample, whatever the log's age."""
+    number = 0
+    for log_time, publish_time, batched, message in rows:
+        if not batched:  # an /imu/sample message (a log holding both layouts was not written by the bench)
+            yield log_time, publish_time, message
+            continue
+        number += 1
+        where = f"{path}: {BATCH_TOPIC} message {number}"
+        for sample in per_sample(validate_message(BATCH_TOPIC, message, where)):
+            yield log_time, sample_publish_ns(sample["sample_time"]), sample
 
 
 def last_message(path: str | Path, topic: str) -> dict[str, Any] | None:

@@ -17,6 +17,7 @@ from typing import Any
 
 from bench.errors import ConfigError
 from bench.log.capture_samples import CaptureReader
+from bench.log.imu_samples import BATCH_TOPIC, PER_SAMPLE_TOPIC
 from bench.log.logfile import READ_ERRORS, LogError, message_batches
 from bench.log.values import (
     Lookup,
@@ -29,8 +30,8 @@ from bench.log.values import (
 from bench.run.descriptor import ProcedureDescriptor
 from bench.run.records import rejudge, same_value
 
-TOPICS = ("/result", "/measurement", "/procedure/event", "/imu/sample", "/light/reading", "/mag/sample",
-          "/attitude/estimate")
+TOPICS = ("/result", "/measurement", "/procedure/event", PER_SAMPLE_TOPIC, BATCH_TOPIC, "/light/reading",
+          "/mag/sample", "/attitude/estimate")
 
 
 @dataclass
@@ -64,17 +65,21 @@ def _read(path: Path, lookup: Lookup) -> dict[str, Any]:
     the events' fields once the /result has said whose they are, before anything reads them. Each topic is a
     list of messages in sample order (by publish time, the sample's time in every log; ties in file order),
     except "/imu/sample": the captures' samples as :class:`bench.log.capture_samples.CaptureSamples` (the
-    bulk of a log, kept as columns and never decoded one by one)."""
+    bulk of a log, kept as columns and never decoded one by one), from whichever layout the log holds (one
+    /imu/sample message per sample before adcs-bench 0.3, one /imu/samples message per drain since)."""
     check_readable(path)
     messages: dict[str, list] = defaultdict(list)  # (publish time, message), sorted below: a stable order
     counts: dict[str, int] = defaultdict(int)
     events: list[tuple[dict[str, Any], str]] = []
     captures = CaptureReader(path)  # the samples of the captures, as columns: most of a log, kept small
     try:
-        for topics, batch in message_batches(path, set(TOPICS), columns={"/imu/sample"}):
+        for topics, batch in message_batches(path, set(TOPICS), columns={PER_SAMPLE_TOPIC}):
             for channel, _, _, publish_time, data in batch.messages:
                 topic = topics[channel]
                 counts[topic] += 1
+                if topic == BATCH_TOPIC:  # a drain's samples: the captures' columns, never kept as dicts
+                    captures.add_batch(data, counts[topic])
+                    continue
                 where = f"{path}: {topic} message {counts[topic]}"
                 message = parse_json(data, where)
                 messages[topic].append((publish_time, validate_message(topic, message, where,
@@ -95,7 +100,7 @@ def _read(path: Path, lookup: Lookup) -> dict[str, Any]:
         validate_event(event, where, descriptor)
     ordered: dict[str, Any] = {topic: [m for _, m in sorted(items, key=lambda item: item[0])]
                                for topic, items in messages.items()}
-    ordered["/imu/sample"] = captures.samples.in_sample_order()
+    ordered[PER_SAMPLE_TOPIC] = captures.samples.in_sample_order()
     return ordered
 
 

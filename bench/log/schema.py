@@ -46,12 +46,31 @@ BUS_TRANSACTION = Topic("/bus/transaction", "adcs_bench.BusTransaction", _obj(
     ["seq", "time", "bus", "address", "write", "read_length", "read", "status"]))
 
 IMU_SAMPLE = Topic("/imu/sample", "adcs_bench.ImuSample", _obj(
-    "One MPU-9250 sample in counts and in units (sensor frame)",
+    "One MPU-9250 sample in counts and in units (sensor frame): the layout of logs written before adcs-bench 0.3, "
+    "read, no longer written (see /imu/samples)",
     {"sample_time": _NUM, "source": {"type": "string", "enum": ["fifo", "poll"]},
      "accel_counts": _VEC3, "gyro_counts": _VEC3, "temperature_counts": _INT,
      "accel_g": _VEC3, "gyro_dps": _VEC3, "temperature_c": _NUM, "position": _STR, "phase": _STR},
     ["sample_time", "accel_counts", "gyro_counts", "temperature_counts", "accel_g", "gyro_dps",
      "temperature_c"]))
+
+_NUMS = {"type": "array", "items": _NUM, "minItems": 1}
+_INTS = {"type": "array", "items": _INT, "minItems": 1}
+
+
+def _xyz(column: dict[str, Any]) -> dict[str, Any]:
+    return {"type": "object", "properties": {"x": column, "y": column, "z": column}, "required": ["x", "y", "z"]}
+
+
+IMU_SAMPLES = Topic("/imu/samples", "adcs_bench.ImuSamples", _obj(
+    "The MPU-9250 samples of one FIFO drain in counts and in units (sensor frame), as columns: element i of "
+    "every array is sample i (Foxglove: plot /imu/samples.accel_g.x[:] against /imu/samples.sample_time[:]); "
+    "logs written before adcs-bench 0.3 hold one /imu/sample message per sample instead",
+    {"source": {"type": "string", "enum": ["fifo", "poll"]}, "position": _STR, "phase": _STR,
+     "sample_time": _NUMS, "accel_counts": _xyz(_INTS), "gyro_counts": _xyz(_INTS), "temperature_counts": _INTS,
+     "accel_g": _xyz(_NUMS), "gyro_dps": _xyz(_NUMS), "temperature_c": _NUMS},
+    ["source", "position", "phase", "sample_time", "accel_counts", "gyro_counts", "temperature_counts", "accel_g",
+     "gyro_dps", "temperature_c"]))
 
 FIXTURE_STATE = Topic("/fixture/state", "adcs_bench.FixtureState", _obj(
     "What the fixture was asked for and, on the emulator, where the unit truly is",
@@ -111,7 +130,7 @@ MAG_SAMPLE = Topic("/mag/sample", "adcs_bench.MagSample", _obj(
     ["sample_time", "field_uT", "raw_counts", "overflow"]))
 
 IMU_CALIBRATED = Topic("/imu/calibrated", "adcs_bench.ImuCalibrated", _obj(
-    "One MPU-9250 sample with the unit's calibration applied (sensor frame), beside its raw /imu/sample",
+    "One MPU-9250 sample with the unit's calibration applied (sensor frame), beside its raw one in /imu/samples",
     {"sample_time": _NUM, "accel_g": _VEC3, "gyro_dps": _VEC3, "temperature_c": _NUM},
     ["sample_time", "accel_g", "gyro_dps", "temperature_c"]))
 
@@ -136,11 +155,13 @@ ATTITUDE_ESTIMATE = Topic("/attitude/estimate", "adcs_bench.AttitudeEstimate", _
      "loss": _NULLABLE_NUM, "method": _STR, "reason": _STR},
     ["time", "pose", "truth_quaternion", "estimate_quaternion", "error_deg"]))
 
-ALL_TOPICS = (BUS_TRANSACTION, IMU_SAMPLE, FIXTURE_STATE, PROCEDURE_EVENT, OPERATOR_PROMPT, MEASUREMENT,
+ALL_TOPICS = (BUS_TRANSACTION, IMU_SAMPLES, FIXTURE_STATE, PROCEDURE_EVENT, OPERATOR_PROMPT, MEASUREMENT,
               RESULT, LIGHT_READING, SUN_ESTIMATE, MAG_SAMPLE, ATTITUDE_ESTIMATE, IMU_CALIBRATED, MAG_CALIBRATED)
 # What every run writes, whatever its procedure (the bus, the steps' events, the prompts, the verdict); a
 # procedure's log_specs declares which of the others it writes, and a run registers only those.
 FRAMEWORK_TOPICS = (BUS_TRANSACTION, PROCEDURE_EVENT, OPERATOR_PROMPT, MEASUREMENT, RESULT)
+# What older logs hold and the readers still read, but no run writes any more.
+EARLIER_TOPICS = (IMU_SAMPLE,)
 
 # ----------------------------------------------------------------- the attitude simulation's own log
 # (`bench simulate attitude`): times are the simulation's start plus simulated seconds; "t_s" is the

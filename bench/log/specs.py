@@ -24,7 +24,8 @@ import numpy as np
 
 from bench.config.wiring import MAGNETOMETER_PATHS
 from bench.log.foxglove import FRAMEWORK_TWINS, Twin
-from bench.log.schema import ALL_TOPICS, FRAMEWORK_TOPICS, OPERATOR_PROMPT, SIMULATION_TOPICS, Topic
+from bench.log.imu_samples import MAX_BATCH_SAMPLES
+from bench.log.schema import ALL_TOPICS, EARLIER_TOPICS, FRAMEWORK_TOPICS, OPERATOR_PROMPT, SIMULATION_TOPICS, Topic
 from drivers.tcs34725_registers import GAINS
 
 MAX_TEXT = 10_000  # characters of any text (event messages and error sentences are far shorter)
@@ -67,6 +68,12 @@ def listing(item: dict[str, Any], longest: int = MAX_ITEMS, shortest: int = 0) -
     return {"type": "array", "items": item, "minItems": shortest, "maxItems": longest}
 
 
+def columns3(item: dict[str, Any]) -> dict[str, Any]:
+    """A vector column of a batch message: {"x": [...], "y": [...], "z": [...]}, each 1..MAX_BATCH_SAMPLES items."""
+    column = listing(item, MAX_BATCH_SAMPLES, 1)
+    return obj({"x": column, "y": column, "z": column}, ["x", "y", "z"])
+
+
 def obj(properties: dict[str, Any], required=(), null: bool = False) -> dict[str, Any]:
     return {"type": ["object", "null"] if null else "object", "properties": properties, "required": list(required)}
 
@@ -97,7 +104,8 @@ UNIT_VECTOR = {**vector(3, number(-1.001, 1.001)), "x-check": _is_unit,
 MATRIX3 = vector(3, vector(3))
 ROTATION = {**MATRIX3, "x-check": _is_rotation, "x-describe": "a 3×3 rotation matrix"}
 INVERTIBLE = {**MATRIX3, "x-check": _is_invertible, "x-describe": "an invertible 3×3 matrix"}
-COUNTS16 = vector(3, integer(-32768, 32767))
+COUNT16 = integer(-32768, 32767)
+COUNTS16 = vector(3, COUNT16)
 FIELD_UT = vector(3, number(-1e4, 1e4))  # µT: the AK8963 reads ±4912 µT
 QUATERNION = vector(4, number(-1.001, 1.001))
 OUTCOMES = ["PASS", "FAIL", "ERROR", "ABORTED"]
@@ -113,6 +121,11 @@ RANGES: dict[str, dict[str, dict[str, Any]]] = {
                     "temperature_counts": integer(-32768, 32767), "accel_g": vector(3, number(-64, 64)),
                     "gyro_dps": vector(3, number(-1e4, 1e4)), "temperature_c": number(-300, 300),
                     "position": NAME, "phase": NAME},
+    "/imu/samples": {"sample_time": listing(TIME, MAX_BATCH_SAMPLES, 1), "accel_counts": columns3(COUNT16),
+                     "gyro_counts": columns3(COUNT16), "temperature_counts": listing(COUNT16, MAX_BATCH_SAMPLES, 1),
+                     "accel_g": columns3(number(-64, 64)), "gyro_dps": columns3(number(-1e4, 1e4)),
+                     "temperature_c": listing(number(-300, 300), MAX_BATCH_SAMPLES, 1), "position": NAME,
+                     "phase": NAME},
     "/fixture/state": {"time": TIME, "fixture": NAME, "requested": NAME, "attempt": integer(0, 10 ** 6),
                        "placed": text(MAX_NAME, null=True), "body_from_lab_quaternion": vector(4, null=True)},
     "/procedure/event": {"time": TIME, "step": NAME, "event": NAME, "level": NAME},
@@ -260,4 +273,5 @@ RUN_WIRING = obj({"imu_address": integer(0x08, 0x77), "mux_address": integer(0x7
                                         "part": NAME}, ["face", "normal_body", "mux_channel"]), MAX_FACES)},
                  ["imu_address", "mux_address", "faces"])
 
-TOPIC_SPECS: dict[str, dict[str, Any]] = {t.name: _topic_spec(t) for t in (*ALL_TOPICS, *SIMULATION_TOPICS)}
+TOPIC_SPECS: dict[str, dict[str, Any]] = {t.name: _topic_spec(t)
+                                          for t in (*ALL_TOPICS, *EARLIER_TOPICS, *SIMULATION_TOPICS)}

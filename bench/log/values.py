@@ -32,6 +32,7 @@ from bench.devices.parts import KINDS, known
 from bench.errors import LogError
 from bench.log import specs as specs
 from bench.log.checks import Bad, Check, compile_spec, field_name, show
+from bench.log.imu_samples import BATCH_TOPIC, batch_length, column_lengths
 
 DAMAGED = "the log is damaged or was not written by adcs-bench"
 
@@ -134,6 +135,11 @@ def validate_message(topic: str, message: Any, where: str, max_read_bytes: int =
     run_check(_TOPIC_CHECKS.get(topic, _FREE_OBJECT), message, where)
     if topic == "/bus/transaction":
         _transaction(message, where, max_read_bytes)
+    elif topic == BATCH_TOPIC and batch_length(message) is None:
+        n = len(message["sample_time"])
+        column, length = next((c, k) for c, k in column_lengths(message).items() if k != n)
+        fail(where, column, [f"{length} samples"], f"a column of {n} samples, as long as sample_time: element i of "
+             "every column is sample i")
     elif topic == "/procedure/event":
         validate_event(message, where, descriptor)
     elif topic == "/result":

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from bench.log import foxglove
 from bench.log import specs as s
-from bench.log.schema import ATTITUDE_ESTIMATE, FIXTURE_STATE, IMU_SAMPLE, LIGHT_READING, MAG_SAMPLE
+from bench.log.schema import ATTITUDE_ESTIMATE, FIXTURE_STATE, IMU_SAMPLES, LIGHT_READING, MAG_SAMPLE
 from procedures.sun_vector.log_specs import LIGHT_EVENTS, LIGHT_SETTINGS, RESULT_FACE
 
 UNIT_CALIBRATION = {**s.UNIT_CALIBRATION, "type": ["object", "null"]}
@@ -46,7 +46,7 @@ POSE_TRANSFORMS = foxglove.transforms(ATTITUDE_ESTIMATE.name, "/foxglove/unit_po
 
 SPECS = s.ProcedureSpecs(result_data=RESULT_DATA, result_main="poses",
                          events={**LIGHT_EVENTS, "attitude_setup": ATTITUDE_SETUP},
-                         topics=(IMU_SAMPLE, FIXTURE_STATE, LIGHT_READING, MAG_SAMPLE, ATTITUDE_ESTIMATE),
+                         topics=(IMU_SAMPLES, FIXTURE_STATE, LIGHT_READING, MAG_SAMPLE, ATTITUDE_ESTIMATE),
                          foxglove=(POSE_TRANSFORMS,))
 
 

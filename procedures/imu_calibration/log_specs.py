@@ -4,7 +4,7 @@ event) and the topics it writes: the IMU's samples."""
 from __future__ import annotations
 
 from bench.log import specs as s
-from bench.log.schema import IMU_SAMPLE
+from bench.log.schema import IMU_SAMPLES
 
 FIT = {"matrix": s.MATRIX3, "offset": s.vector(3), "matrix_std_error": s.MATRIX3, "offset_std_error": s.vector(3)}
 ACCEL = s.obj({**FIT, "residual_rms_g": s.result_number(0.0), "orientations": s.integer(0, 10 ** 6)},
@@ -24,7 +24,7 @@ SPECS = s.ProcedureSpecs(
     result_data=RESULT_DATA, result_main="orientations_done",
     events={"capture_done": s.obj({"samples": s.integer(1, 10 ** 9), "first_sample_time": s.TIME,
                                    "init_s": s.number(0.0, 1e6)}, ["samples", "first_sample_time", "init_s"])},
-    topics=(IMU_SAMPLE,))
+    topics=(IMU_SAMPLES,))
 
 
 def log_specs() -> s.ProcedureSpecs:

@@ -11,24 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.log.capture_samples import SampleColumns, read_phase_samples
+from bench.log.capture_samples import KeptColumns, read_phase_samples
 from bench.log.values import LogValueError
 
 PHASE = "imu-calibration"  # the phase of the capture's samples (ImuStream.read(PHASE))
-
-
-class _Columns:
-    """A sink for the reader that keeps every batch (a capture is minutes at 200 Hz: tens of thousands)."""
-
-    def __init__(self):
-        self.times: list[np.ndarray] = []
-        self.accel: list[np.ndarray] = []
-        self.gyro: list[np.ndarray] = []
-
-    def add_columns(self, publish_times_ns: list[int], columns: SampleColumns) -> None:
-        self.times.append(np.asarray(columns.times, dtype=float))
-        self.accel.append(np.asarray(columns.accel, dtype=np.int64).reshape(-1, 3))
-        self.gyro.append(np.asarray(columns.gyro, dtype=np.int64).reshape(-1, 3))
 
 
 def logged_capture(path: str | Path, first_sample_time: float, samples: int) -> tuple[np.ndarray, np.ndarray]:
@@ -36,14 +22,13 @@ def logged_capture(path: str | Path, first_sample_time: float, samples: int) -> 
     ``first_sample_time`` on (logged as its repr, so read back to the bit), as its capture_done event counts
     them."""
     path = Path(path)
-    sink = _Columns()
+    sink = KeptColumns()
     read_phase_samples(path, PHASE, sink, gyro=True)
-    times = np.concatenate(sink.times) if sink.times else np.zeros(0)
+    times, accel, gyro = sink.arrays()
     starts = np.flatnonzero(times == first_sample_time)
     first = int(starts[-1]) if starts.size else len(times)
     if len(times) - first < samples:
         raise LogValueError(f"{path}: the capture_done event counts {samples} samples from {first_sample_time!r} s "
                             f"but the log holds {len(times) - first} from there: the log is damaged or was not "
                             "written by adcs-bench")
-    accel, gyro = np.concatenate(sink.accel), np.concatenate(sink.gyro)
     return accel[first:first + samples], gyro[first:first + samples]

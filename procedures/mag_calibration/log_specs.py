@@ -4,7 +4,7 @@ events read back) and the topics it writes: the IMU's samples and the magnetomet
 from __future__ import annotations
 
 from bench.log import specs as s
-from bench.log.schema import IMU_SAMPLE, MAG_SAMPLE
+from bench.log.schema import IMU_SAMPLES, MAG_SAMPLE
 
 VEC3 = s.listing(s.result_number(), 3, 3)
 CAPTURE = s.obj({"sample_rate_hz": s.number(1.0, 32000.0), "accel_range_g": s.integer(2, 16),
@@ -33,7 +33,7 @@ SPECS = s.ProcedureSpecs(
                                   ["field_samples", "accel_lsb_per_g", "rate_hz", "cells"]),
             "stopped_by_technician": s.obj({"tick": s.integer(1, 10 ** 7), "elapsed_s": s.number(0.0, 1e7)},
                                            ["tick"])},
-    topics=(IMU_SAMPLE, MAG_SAMPLE), prompts=True)
+    topics=(IMU_SAMPLES, MAG_SAMPLE), prompts=True)
 
 
 def log_specs() -> s.ProcedureSpecs:

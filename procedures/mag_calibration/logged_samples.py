@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bench.log.capture_samples import KeptColumns, read_phase_samples
 from bench.log.logfile import fast_messages
 from bench.log.values import parse_json, validate_message
 from procedures.mag_calibration.capture import Capture
@@ -18,19 +19,16 @@ PHASE = "capture"
 def logged_capture(path: str | Path, accel_lsb_per_g: float, rate_hz: float, accel_section: dict | None = None):
     """A :class:`Capture` of the log's samples; ``accel_section`` the unit's "accel" section the run applied."""
     path = Path(path)
-    field_times, fields, accel_times, accel = [], [], [], []
-    for number, (_, _, data) in enumerate(fast_messages(path, {"/imu/sample", "/mag/sample"}), start=1):
-        where = f"{path}: message {number}"
-        if b'"field_uT"' in data:
-            message = validate_message("/mag/sample", parse_json(data, where), where)
-            if not message["overflow"]:
-                field_times.append(float(message["sample_time"]))
-                fields.append([float(v) for v in message["field_uT"]])
-            continue
-        message = validate_message("/imu/sample", parse_json(data, where), where)
-        if message.get("phase") == PHASE:
-            accel_times.append(float(message["sample_time"]))
-            accel.append([int(v) for v in message["accel_counts"]])
+    field_times, fields = [], []
+    for number, (_, _, data) in enumerate(fast_messages(path, {"/mag/sample"}), start=1):
+        where = f"{path}: /mag/sample message {number}"
+        message = validate_message("/mag/sample", parse_json(data, where), where)
+        if not message["overflow"]:
+            field_times.append(float(message["sample_time"]))
+            fields.append([float(v) for v in message["field_uT"]])
+    sink = KeptColumns()  # the accelerometer's samples of the capture, from either of the log's layouts
+    read_phase_samples(path, PHASE, sink)
+    accel_times, accel, _ = sink.arrays()
     return Capture(np.array(field_times), np.array(fields, dtype=float).reshape(-1, 3), np.array(accel_times),
                    np.array(accel, dtype=np.int64).reshape(-1, 3), accel_lsb_per_g, rate_hz,
                    *accel_correction(accel_section))

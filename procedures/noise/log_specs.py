@@ -4,7 +4,7 @@ the topics it writes: the IMU's samples and the jig's placement."""
 from __future__ import annotations
 
 from bench.log import specs as s
-from bench.log.schema import FIXTURE_STATE, IMU_SAMPLE
+from bench.log.schema import FIXTURE_STATE, IMU_SAMPLES
 
 MAX_TAUS = 10_000
 CURVE = s.listing(s.result_number(0.0), MAX_TAUS)
@@ -43,7 +43,7 @@ SPECS = s.ProcedureSpecs(
     result_data=RESULT_DATA, result_main="allan",
     events={"capture_done": s.obj({"samples": s.integer(1, 10 ** 9), "first_sample_time": s.TIME},
                                   ["samples", "first_sample_time"])},
-    topics=(IMU_SAMPLE, FIXTURE_STATE))
+    topics=(IMU_SAMPLES, FIXTURE_STATE))
 
 
 def log_specs() -> s.ProcedureSpecs:

@@ -1,5 +1,5 @@
 """``bench record --calibration``: the unit's calibration applied to every sample as it comes, logged beside
-the raw samples (which stay where they always were: /imu/sample, /mag/sample).
+the raw samples (which stay on their own topics: /imu/samples, /mag/sample).
 
 /imu/calibrated holds each IMU sample's calibrated acceleration and rate at its die temperature, /mag/calibrated
 each magnetometer sample's calibrated field at the die temperature of that instant: the MPU-9250's sensor is

@@ -4,7 +4,7 @@ and with --calibration the calibrated samples beside them and the calibration ap
 from __future__ import annotations
 
 from bench.log import specs as s
-from bench.log.schema import IMU_CALIBRATED, IMU_SAMPLE, LIGHT_READING, MAG_CALIBRATED, MAG_SAMPLE
+from bench.log.schema import IMU_CALIBRATED, IMU_SAMPLES, LIGHT_READING, MAG_CALIBRATED, MAG_SAMPLE
 
 UNIT_CALIBRATION = {**s.UNIT_CALIBRATION,
                     "properties": {**s.UNIT_CALIBRATION["properties"],
@@ -12,7 +12,7 @@ UNIT_CALIBRATION = {**s.UNIT_CALIBRATION,
                                    "gyro_range_dps": {"type": "integer", "enum": [250, 500, 1000, 2000]}},
                     "required": [*s.UNIT_CALIBRATION["required"], "accel_range_g", "gyro_range_dps"]}
 
-SPECS = s.ProcedureSpecs(topics=(IMU_SAMPLE, MAG_SAMPLE, LIGHT_READING, IMU_CALIBRATED, MAG_CALIBRATED),
+SPECS = s.ProcedureSpecs(topics=(IMU_SAMPLES, MAG_SAMPLE, LIGHT_READING, IMU_CALIBRATED, MAG_CALIBRATED),
                          events={"unit_calibration": UNIT_CALIBRATION}, prompts=False)  # it asks nothing
 
 

@@ -4,7 +4,7 @@ the topics it writes: the IMU's samples of the two captures."""
 from __future__ import annotations
 
 from bench.log import specs as s
-from bench.log.schema import IMU_SAMPLE
+from bench.log.schema import IMU_SAMPLES
 from procedures.self_test.analysis import ABSOLUTE, FACTORY, MAG_AXES, OFF, ON
 
 CODES = s.listing(s.integer(0, 255), 3, 3)
@@ -31,7 +31,7 @@ SPECS = s.ProcedureSpecs(
             "trim_codes": s.obj({"gyro": CODES, "accel": CODES}, ["gyro", "accel"]),
             "mag_self_test": s.obj({"raw_counts": COUNTS, "asa": CODES, "bits": {"type": "integer", "enum": [14, 16]},
                                     "overflow": s.BOOL}, ["raw_counts", "asa", "bits"])},
-    topics=(IMU_SAMPLE,), prompts=False)
+    topics=(IMU_SAMPLES,), prompts=False)
 
 
 def log_specs() -> s.ProcedureSpecs:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from bench.analysis.six_position import POSITIONS
 from bench.log import foxglove
-from bench.log.schema import FIXTURE_STATE, IMU_SAMPLE
+from bench.log.schema import FIXTURE_STATE, IMU_SAMPLES
 from bench.log.specs import (
     MATRIX3,
     MAX_NAME,
@@ -37,7 +37,7 @@ SPECS = ProcedureSpecs(
     result_data=RESULT_DATA, result_main="positions",
     events={"capture_done": obj({"position": text(MAX_NAME, enum=POSITION_KEYS), "samples": integer(1, 10 ** 9)},
                                 ["position", "samples"])},
-    topics=(IMU_SAMPLE, FIXTURE_STATE),
+    topics=(IMU_SAMPLES, FIXTURE_STATE),
     # the jig's pose of the unit at each position (the emulated jig knows it; a real one logs null: none drawn)
     foxglove=(foxglove.transforms(FIXTURE_STATE.name, "/foxglove/unit_pose", parent="lab",
                                   children={"unit": "body_from_lab_quaternion"}),))

@@ -5,7 +5,7 @@ set point)."""
 from __future__ import annotations
 
 from bench.log import specs as s
-from bench.log.schema import FIXTURE_STATE, IMU_SAMPLE
+from bench.log.schema import FIXTURE_STATE, IMU_SAMPLES
 
 MAX_SETPOINTS = 200
 TEMPERATURE = s.number(-300.0, 300.0)
@@ -48,7 +48,7 @@ PLAN = s.obj({"setpoints": s.listing(s.obj({"set_point_c": s.number(-300.0, 300.
               "resumed_from": s.text(s.MAX_PATH, null=True), "six_position": s.BOOL}, ["setpoints"])
 
 SPECS = s.ProcedureSpecs(result_data=RESULT_DATA, result_main="setpoints",
-                         events={"setpoint_done": POINT, "plan": PLAN}, topics=(IMU_SAMPLE, FIXTURE_STATE))
+                         events={"setpoint_done": POINT, "plan": PLAN}, topics=(IMU_SAMPLES, FIXTURE_STATE))
 
 
 def log_specs() -> s.ProcedureSpecs:

@@ -1,15 +1,20 @@
 """Re-analysis reads the captures' samples in batches into columns: the same values as one message at a time,
-the per-message reader for anything not in the bench's own layout, and memory that does not hold dicts."""
+the per-message reader for anything not in the bench's own layout, and memory that does not hold dicts; a log
+of either layout (one /imu/sample message per sample before 0.3, one /imu/samples per drain since) alike."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
+from mcap.reader import make_reader
 
 import procedures
 from bench.errors import LogError
 from bench.log import capture_samples
 from bench.log.capture_samples import CAPTURE_PHASE, CaptureReader, CaptureSamples, capture_sample, parse_batch
+from bench.log.imu_samples import BatchEncoder
 from bench.log.logfile import fast_messages
 from bench.log.reanalysis import _read, reanalyze
 from fixtures.jig import OperatorScript
@@ -17,7 +22,15 @@ from tests.conftest import DATA, emulated_run
 
 
 @pytest.fixture(scope="module")
-def six(tmp_path_factory):
+def six():
+    """A six-position log of adcs-bench 0.2 (one /imu/sample message per sample), with a discarded capture: the
+    emulated technician bumped the jig at +X up."""
+    return DATA / "logs" / "six_position_emulated_crc.mcap"
+
+
+@pytest.fixture(scope="module")
+def six_batched(tmp_path_factory):
+    """A six-position log of today's (one /imu/samples message per drain), with a discarded capture."""
     script = OperatorScript(bump_during_capture={"-Z up"})  # a discarded capture: the samples before it go
     result, _ = emulated_run(tmp_path_factory.mktemp("six"), seed=2, script=script)
     return result.run_dir / "run.mcap"
@@ -29,7 +42,7 @@ def _captures(path):
 
 def test_a_batch_in_the_bench_layout_gives_what_the_message_reader_gives(six):
     messages = _captures(six)
-    assert len(messages) > 6000
+    assert len(messages) > 1000
     times, accel, gyro, names, which = parse_batch([d for _, d in messages])
     one = [capture_sample(d, gyro=True) for _, d in messages]
     assert times.tolist() == [s["sample_time"] for s in one]  # the same doubles, bit for bit
@@ -94,3 +107,56 @@ def test_the_recorded_logs_go_through_either_reader_to_their_measurements():
     for log in sorted((DATA / "logs").glob("six_position*.mcap")):
         r = reanalyze(log, procedures.find)
         assert r.rows and all(row.identical for row in r.rows) and not r.outcome_changed, log.name
+
+
+def as_drains(messages: list[bytes], size: int = 20) -> list[bytes]:
+    """Per-sample messages of one phase and position regrouped as /imu/samples messages of ``size`` samples."""
+    samples = [json.loads(d) for d in messages]
+    out = []
+    for i in range(0, len(samples), size):
+        part = samples[i:i + size]
+        column = {k: np.array([s[k] for s in part]) for k in part[0] if k not in ("source", "position", "phase")}
+        out.append(BatchEncoder().encode("fifo", part[0]["position"], part[0]["phase"],
+                                         column["sample_time"].tolist(), column["accel_counts"],
+                                         column["gyro_counts"], column["temperature_counts"], column["accel_g"],
+                                         column["gyro_dps"], column["temperature_c"]))
+    return out
+
+
+def test_either_layout_gives_the_same_columns(six):
+    by_position = {}
+    for _, data in _captures(six):
+        by_position.setdefault(json.loads(data)["position"], []).append(data)
+    per_sample, batched = CaptureReader("old.mcap", gyro=True), CaptureReader("new.mcap", gyro=True)
+    number = 0
+    for messages in by_position.values():
+        per_sample.add_many([0] * len(messages), messages, 1)
+        for data in as_drains(messages):
+            number += 1
+            batched.add_batch(data, number)
+    per_sample.finish()
+    batched.finish()
+    for position in by_position:
+        old, new = per_sample.samples.at(position), batched.samples.at(position)
+        assert len(old[0]) > 100 and np.array_equal(old[0], new[0]) and np.array_equal(old[1], new[1])
+
+
+def test_a_batch_of_another_phase_is_skipped_undecoded_and_a_damaged_one_named(six):
+    messages = [d for _, d in _captures(six)[:40]]
+    reader = CaptureReader("run.mcap")
+    reader.add_batch(b"not json at all, and no phase marker", 1)  # another phase: never decoded
+    assert len(reader.samples) == 0
+    drains = as_drains(messages)
+    with pytest.raises(LogError, match=r"run\.mcap: /imu/samples message 7 .*damaged"):
+        reader.add_batch(drains[0].replace(b'"temperature_c":[', b'"temperature_c":[1,', 1), 7)
+
+
+def test_reanalysis_of_today_s_log_reads_its_drains_as_columns(six_batched):
+    messages = _read(six_batched, procedures.find)
+    samples = messages["/imu/sample"]
+    with open(six_batched, "rb") as fh:
+        drains = [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages(topics=["/imu/samples"])]
+    captured = [d for d in drains if d["phase"] == "capture"]
+    assert isinstance(samples, CaptureSamples) and len(samples) == sum(len(d["sample_time"]) for d in captured)
+    r = reanalyze(six_batched, procedures.find)
+    assert not r.outcome_changed and all(row.identical for row in r.rows)

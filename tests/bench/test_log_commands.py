@@ -33,7 +33,8 @@ def test_info_reads_procedure_outcome_topics_and_measurements(six, capsys):
     summary = summarise(six.run_dir / "run.mcap")
     assert summary.finished and summary.run["procedure"] == "six-position" and summary.result["outcome"] == "PASS"
     topics = {t.topic: t for t in summary.topics}
-    assert topics["/imu/sample"].messages > 10_000 and 900 < topics["/imu/sample"].rate_hz < 1100
+    assert "/imu/sample" not in topics  # one /imu/samples message per FIFO drain
+    assert topics["/imu/samples"].messages > 10_000 / 42 and 20 < topics["/imu/samples"].rate_hz < 100
     assert [m["name"] for m in summary.measurements] == [m.name for m in six.record.measurements]
     assert main(["log", "info", str(six.run_dir / "run.mcap"), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
@@ -164,12 +165,12 @@ def test_the_cli_on_a_damaged_file_prints_no_traceback(six, tmp_path):
 KILL_SCRIPT = """
 import sys, time
 from bench.run.clock import RealClock
-from bench.log.schema import IMU_SAMPLE
+from bench.log.schema import MAG_SAMPLE
 from bench.log.runlog import RunLog
 log = RunLog(sys.argv[1], RealClock(), {"procedure": "kill-test"})
 i = 0
 while True:
-    log.write(IMU_SAMPLE, {"sample_time": time.time(), "i": i})
+    log.write(MAG_SAMPLE, {"sample_time": time.time(), "i": i})
     i += 1
     time.sleep(0.001)
 """

@@ -10,7 +10,7 @@ from mcap.reader import make_reader
 from bench.log.logfile import summarise, verify
 from bench.log.mcap_reader import McapFile
 from bench.log.runlog import RunLog
-from bench.log.schema import BUS_TRANSACTION, IMU_SAMPLE, PROCEDURE_EVENT
+from bench.log.schema import BUS_TRANSACTION, MAG_SAMPLE, PROCEDURE_EVENT
 from bench.run.clock import VirtualClock
 from bench.run.recording_bus import RecordingBus
 
@@ -24,8 +24,8 @@ def _write(path, clock) -> list[tuple[str, int, bytes]]:
         clock.sleep(0.01)
         times = [clock.now() - 0.01 + k * 0.001 for k in range(10)]
         payloads = [json.dumps({"sample_time": t, "i": i, "k": k}).encode() for k, t in enumerate(times)]
-        log.write_encoded(IMU_SAMPLE, times, payloads)
-        sent += [("/imu/sample", round(t * 1e9), p) for t, p in zip(times, payloads, strict=True)]
+        log.write_encoded(MAG_SAMPLE, times, payloads)
+        sent += [("/mag/sample", round(t * 1e9), p) for t, p in zip(times, payloads, strict=True)]
         event = {"time": clock.now(), "step": "s", "event": "e", "message": f"m{i}"}
         log.write(PROCEDURE_EVENT, event)
         sent.append(("/procedure/event", round(clock.now() * 1e9), json.dumps(event, separators=(",", ":")).encode()))
@@ -46,7 +46,7 @@ def test_an_independent_reader_reads_every_message_with_every_crc_checked(tmp_pa
         log_times = [m.log_time for _, _, m in read]
         summary = reader.get_summary()
     with path.open("rb") as fh:
-        sequences = [m.sequence for _, _, m in make_reader(fh).iter_messages(topics=["/imu/sample"],
+        sequences = [m.sequence for _, _, m in make_reader(fh).iter_messages(topics=["/mag/sample"],
                                                                             log_time_order=False)]
     assert got == sent
     assert log_times == sorted(log_times)  # when the bench wrote them: never backwards in the file

@@ -105,20 +105,19 @@ def test_the_fast_capture_reader_agrees_with_json(runs):
     from bench.log.capture_samples import capture_sample as _capture_sample
     from bench.log.logfile import fast_messages
 
-    _, six, _, _ = runs
-    checked = 0
-    for _, _, data in fast_messages(six.run_dir / "run.mcap", {"/imu/sample"}):
+    checked = 0  # on a log of adcs-bench 0.2, one /imu/sample message per sample
+    for _, _, data in fast_messages(DATA / "logs" / "six_position_emulated_crc.mcap", {"/imu/sample"}):
         if b'"phase":"capture"' in data:
             full = json.loads(data)
             fast = _capture_sample(data)
             assert {k: full[k] for k in fast} == fast
             checked += 1
-    assert checked > 5000
+    assert checked > 1000
     assert _capture_sample(b'{"phase":"capture","position":"+Z up","accel_counts":[1,2,3],"sample_time":1.8e9}') \
         == {"phase": "capture", "position": "+Z up", "accel_counts": [1, 2, 3], "sample_time": 1.8e9}
 
 
-RECORDED_LOGS = sorted((DATA / "logs").glob("*.mcap"))
+RECORDED_LOGS = sorted(p for p in (DATA / "logs").glob("*.mcap") if not p.name.startswith("record_"))  # record: none
 
 
 @pytest.mark.parametrize("log", RECORDED_LOGS, ids=[p.name for p in RECORDED_LOGS])

@@ -8,7 +8,7 @@ import textwrap
 from mcap.reader import NonSeekingReader, make_reader
 
 from bench.log.runlog import RunLog
-from bench.log.schema import IMU_SAMPLE, PROCEDURE_EVENT, with_metadata_crc
+from bench.log.schema import MAG_SAMPLE, PROCEDURE_EVENT, with_metadata_crc
 from bench.run.clock import VirtualClock
 
 
@@ -17,16 +17,16 @@ def test_messages_schemas_and_metadata_round_trip(tmp_path):
     log = RunLog(tmp_path / "run.mcap", clock, {"procedure": "p", "serial": "S"})
     log.write(PROCEDURE_EVENT, {"time": 100.0, "step": "s", "event": "e", "message": "m"})
     clock.sleep(0.5)
-    log.write(IMU_SAMPLE, {"sample_time": 100.5, "accel_counts": [1, 2, 3]})
+    log.write(MAG_SAMPLE, {"sample_time": 100.5, "accel_counts": [1, 2, 3]})
     log.close({"outcome": "PASS"})
     with open(tmp_path / "run.mcap", "rb") as fh:
         reader = make_reader(fh)
         got = [(ch.topic, m.log_time, json.loads(m.data)) for _, ch, m in reader.iter_messages()]
         schemas = {s.name: json.loads(s.data) for s in reader.get_summary().schemas.values()}
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
-    assert got[0][0] == "/procedure/event" and got[1] == ("/imu/sample", 100_500_000_000,
+    assert got[0][0] == "/procedure/event" and got[1] == ("/mag/sample", 100_500_000_000,
                                                            {"sample_time": 100.5, "accel_counts": [1, 2, 3]})
-    assert schemas["adcs_bench.ImuSample"]["type"] == "object"
+    assert schemas["adcs_bench.MagSample"]["type"] == "object"
     # each metadata record carries the CRC of its other entries (the summary-only readers check it)
     assert meta == {"run": with_metadata_crc({"procedure": "p", "serial": "S"}),
                     "result": with_metadata_crc({"outcome": "PASS"})}
@@ -40,14 +40,14 @@ def test_a_killed_writer_leaves_all_but_the_last_second_of_wall_time(tmp_path):
     script = textwrap.dedent(f"""
         import os, time
         from bench.run.clock import RealClock
-        from bench.log.schema import IMU_SAMPLE
+        from bench.log.schema import MAG_SAMPLE
         from bench.log.runlog import RunLog
         clock = RealClock()
         log = RunLog({str(path)!r}, clock, {{}})
         start, i = time.time(), 0
         while time.time() - start < 2.5:  # a live recording at about 1 kHz: far from a chunk's size
             time.sleep(0.001)
-            log.write(IMU_SAMPLE, {{"sample_time": time.time(), "i": i}})
+            log.write(MAG_SAMPLE, {{"sample_time": time.time(), "i": i}})
             i += 1
         print(time.time(), flush=True)
         os.kill(os.getpid(), 9)
@@ -79,7 +79,7 @@ def test_chunks_are_cut_by_size_not_by_log_time(tmp_path, monkeypatch):
     for i in range(20_000):  # 20 s of samples at 1 kHz, about 5 MB
         clock.sleep(0.001)
         if i % 20 == 0:
-            log.write_encoded(IMU_SAMPLE, [clock.now() - 0.02 + k * 0.001 for k in range(20)], [payload] * 20)
+            log.write_encoded(MAG_SAMPLE, [clock.now() - 0.02 + k * 0.001 for k in range(20)], [payload] * 20)
         log.write(PROCEDURE_EVENT, {"time": clock.now()})
     log.close()
     with open(tmp_path / "run.mcap", "rb") as fh:
@@ -107,10 +107,10 @@ def test_a_topic_the_procedure_did_not_declare_is_refused_by_name(tmp_path):
     import pytest
 
     log = RunLog(tmp_path / "run.mcap", VirtualClock(0.0), {}, topics=(PROCEDURE_EVENT,))
-    with pytest.raises(ValueError, match="/imu/sample is not one of this run's topics"):
-        log.write(IMU_SAMPLE, {"sample_time": 0.0})
-    with pytest.raises(ValueError, match="/imu/sample is not one of this run's topics"):
-        log.write_encoded(IMU_SAMPLE, [0.0], [b"{}"])
+    with pytest.raises(ValueError, match="/mag/sample is not one of this run's topics"):
+        log.write(MAG_SAMPLE, {"sample_time": 0.0})
+    with pytest.raises(ValueError, match="/mag/sample is not one of this run's topics"):
+        log.write_encoded(MAG_SAMPLE, [0.0], [b"{}"])
     log.close()
     with open(tmp_path / "run.mcap", "rb") as fh:
         assert [c.topic for c in make_reader(fh).get_summary().channels.values()] == ["/procedure/event"]
@@ -120,7 +120,7 @@ def test_log_time_is_when_written_and_publish_time_what_the_message_is_of(tmp_pa
     clock = VirtualClock(50.0)
     log = RunLog(tmp_path / "run.mcap", clock, {})
     clock.sleep(0.1)
-    log.write_encoded(IMU_SAMPLE, [49.95, 50.05], [b"{}", b"{}"])  # read at 50.1, taken before it
+    log.write_encoded(MAG_SAMPLE, [49.95, 50.05], [b"{}", b"{}"])  # read at 50.1, taken before it
     log.write(PROCEDURE_EVENT, {"time": 50.1}, at=49.0)
     clock._now = 49.5  # a clock stepped back (a real one set by NTP): the log time holds
     log.write(PROCEDURE_EVENT, {"time": 49.5})
@@ -136,9 +136,9 @@ def test_a_batch_s_publish_times_are_each_time_rounded_to_the_nanosecond_as_one_
     half-way values (x.5 ns) rounded to even as round() does, for epoch-sized and small times alike."""
     times = [1765000000.0 + k * 0.001 + 1e-7 * k for k in range(200)] + [0.5e-9, 1.5e-9, 2.5e-9, 12.0, 7e-10]
     log = RunLog(tmp_path / "run.mcap", VirtualClock(1765000001.0), {})
-    log.write_encoded(IMU_SAMPLE, times, [b"{}"] * len(times))
+    log.write_encoded(MAG_SAMPLE, times, [b"{}"] * len(times))
     for t in times:
-        log.write_encoded(IMU_SAMPLE, [t], [b"{}"])
+        log.write_encoded(MAG_SAMPLE, [t], [b"{}"])
     log.close()
     with open(tmp_path / "run.mcap", "rb") as fh:
         got = [m.publish_time for _, _, m in make_reader(fh).iter_messages(log_time_order=False)]

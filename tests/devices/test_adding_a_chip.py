@@ -12,6 +12,7 @@ from bench.devices import parts
 from bench.log.schema import BUS_TRANSACTION
 from fixtures.emulated_bench import INITIAL_ATTITUDE
 from tests.devices import lis3mdl_chip as chip
+from tests.logged import messages
 
 LAB_FIELD_UT = np.array([20.0, 5.0, -40.0])
 HARD_IRON_UT = np.array([3.0, -2.0, 1.5])
@@ -31,11 +32,6 @@ def lis3mdl():
     parts.register(chip.PART)
     yield chip.PART
     del parts.PARTS[chip.PART.name]
-
-
-def messages(path, topic):
-    with open(path, "rb") as fh:
-        return [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages(topics=[topic])]
 
 
 def run_record(tmp_path, profile_text: str) -> tuple[int, object]:

@@ -26,7 +26,8 @@ from procedures.six_position.descriptor import SixPositionOptions
 ROOT = Path(__file__).resolve().parents[2]
 LAYOUTS = ROOT / "docs" / "foxglove"
 # recorded since procedures declare their channels
-CHANNELS_DECLARED = {"self_test_emulated_crc.mcap", "imu_calibration_emulated_crc.mcap"}
+CHANNELS_DECLARED = {"self_test_emulated_crc.mcap", "imu_calibration_emulated_crc.mcap",
+                     *(p.name for p in (ROOT / "tests" / "data" / "logs").glob("*_batched.mcap"))}
 OLD_LOGS = sorted(p for p in (ROOT / "tests" / "data" / "logs").glob("*.mcap") if p.name not in CHANNELS_DECLARED)
 OPTIONS = {"six-position": SixPositionOptions(capture_seconds=0.5), "record": RecordOptions(duration_s=0.5)}
 PROCEDURES = ("six-position", "sun-vector", "attitude-check", "record")
@@ -81,12 +82,11 @@ def test_log_time_never_goes_back_in_the_file(logs, name):
 
 def test_publish_time_is_the_sample_s_time_and_log_time_when_it_was_received(logs):
     messages, _ = read(logs["six-position"])
-    samples = [(json.loads(m.data)["sample_time"], m) for _, ch, m in messages if ch.topic == "/imu/sample"]
-    assert len(samples) > 1000
-    assert all(m.publish_time == round(t * 1e9) for t, m in samples)
-    assert all(m.log_time >= m.publish_time for _, m in samples)  # a FIFO sample is read after it was taken
-    # most samples were taken before the FIFO read that brought them in: logged later than they were taken
-    assert sum(m.log_time > m.publish_time for _, m in samples) > len(samples) / 2
+    drains = [(json.loads(m.data)["sample_time"], m) for _, ch, m in messages if ch.topic == "/imu/samples"]
+    assert sum(len(t) for t, _ in drains) > 1000
+    assert all(m.publish_time == round(t[0] * 1e9) for t, m in drains)  # a drain: its first sample's time
+    # a FIFO sample is read after it was taken: its drain is logged after its last sample was taken
+    assert all(m.log_time >= round(t[-1] * 1e9) for t, m in drains)
 
 
 @pytest.mark.parametrize("name", PROCEDURES)

@@ -22,13 +22,9 @@ from fixtures import DEFAULT_PROFILE
 from fixtures.profile import load_profile
 from procedures.attitude_check.descriptor import AttitudeCheckOptions
 from procedures.record.descriptor import RecordOptions
+from tests.logged import messages
 
 MASTER = replace(load_profile(DEFAULT_PROFILE), magnetometer_path="i2c-master")
-
-
-def messages(path, topic):
-    with open(path, "rb") as fh:
-        return [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages(topics=[topic])]
 
 
 def run_metadata(path):

@@ -17,6 +17,7 @@ from fixtures import DEFAULT_PROFILE
 from fixtures.profile import load_profile
 from procedures.noise.descriptor import NoiseOptions
 from procedures.noise.procedure import Settings
+from tests.logged import messages
 
 
 def run_cli(argv, capsys):
@@ -90,7 +91,7 @@ def test_a_unit_moved_in_every_capture_leaves_a_finished_log_with_every_capture_
     discarded = _events(path, "capture_discarded")
     assert len(discarded) == 4 and all(e["fields"]["reason"] == "motion" for e in discarded)
     assert len(_events(path, "capture_started")) == 4 and not _events(path, "capture_done")
-    noise = sum(b'"phase":"noise"' in data for _, _, data in fast_messages(path, {"/imu/sample"}))
+    noise = sum(s["phase"] == "noise" for s in messages(path, "/imu/sample"))
     assert noise >= 4 * 300  # each knock lands 0.3 s into its capture, and the drains before it are logged
     assert json.loads((result.run_dir / "result.json").read_text())["outcome"] == "ERROR"
     with pytest.raises(LogError, match="ended ERROR before its analysis"):

@@ -10,7 +10,6 @@ import pytest
 
 import procedures
 from bench.log.capture_samples import CaptureReader, SampleColumns, parse_batch
-from bench.log.logfile import message_batches
 from bench.log.reanalysis import reanalyze
 from bench.log.replay import compare_with_recording, replay_setup
 from bench.log.values import LogValueError
@@ -21,6 +20,7 @@ from fixtures import DEFAULT_PROFILE
 from fixtures.profile import load_profile
 from procedures.noise import logged_samples
 from procedures.noise.descriptor import NoiseOptions
+from tests.logged import messages
 
 DURATION_S = 120.0
 RATE_HZ = 1000.0
@@ -145,12 +145,9 @@ def test_the_logged_capture_reads_any_json_layout_alike_and_refuses_a_short_one(
     full to the same counts, and a capture_done that counts more samples than the log holds is one sentence."""
     _, result = noise_run
     path = result.run_dir / "run.mcap"
-    payloads = []
-    for _, batch in message_batches(path, {"/imu/sample"}, columns={"/imu/sample"}):
-        for _, _, chunk in batch.columns.values():
-            payloads += [p for p in chunk if p.endswith(b'"phase":"noise"}')][:50]
-        if len(payloads) >= 50:
-            break
+    # the samples as adcs-bench 0.2 logged them, one /imu/sample message each (json.dumps of the same dict)
+    payloads = [json.dumps(s, separators=(",", ":")).encode() for s in messages(path, "/imu/sample")
+                if s["phase"] == "noise"][:50]
     fast = parse_batch(payloads, logged_samples.PHASE)
     # the keys in reverse order: not the bench's layout (the phase still written as the bench writes it)
     other = [json.dumps(dict(reversed(json.loads(p).items())), separators=(",", ":")).encode() for p in payloads]

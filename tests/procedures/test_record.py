@@ -12,6 +12,7 @@ from bench.run.session import emulated_setup
 from fixtures import DEFAULT_PROFILE
 from fixtures.profile import load_profile
 from procedures.record.descriptor import RecordOptions
+from tests.logged import messages
 
 
 def record(tmp_path, duration_s=3.0, rate_hz=1000.0, tweak=None):
@@ -33,7 +34,9 @@ def test_a_clean_recording_passes_with_every_sample_logged(tmp_path, rate_hz):
     result = record(tmp_path, 3.0, rate_hz)
     assert result.outcome is Outcome.PASS
     counts = topic_counts(result.run_dir / "run.mcap")
-    assert counts["/imu/sample"] == pytest.approx(3.0 * rate_hz, abs=rate_hz * 0.04)
+    assert len(messages(result.run_dir / "run.mcap", "/imu/sample")) == pytest.approx(3.0 * rate_hz,
+                                                                                    abs=rate_hz * 0.04)
+    assert counts["/imu/samples"] == pytest.approx(3.0 / 0.02, abs=2)  # a message per drain, every 20 ms
     assert counts["/mag/sample"] == pytest.approx(300, abs=5)  # 100 Hz
     # six faces integrating back to back, 153.6 ms each
     assert counts["/light/reading"] == pytest.approx(6 * 3.0 / 0.1536, abs=8)

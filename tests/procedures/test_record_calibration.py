@@ -21,6 +21,7 @@ from fixtures import DEFAULT_PROFILE
 from fixtures.profile import load_profile
 from procedures.record.descriptor import RecordOptions
 from procedures.record.live_calibration import recalibrated
+from tests.logged import drain_samples
 
 RECORD = procedures.get("record")
 ACCEL_M = np.eye(3) / 16384 * 1.02 + np.array([[0, 1e-6, 0], [0, 0, 0], [-2e-6, 0, 0]])
@@ -55,6 +56,7 @@ def logged(run_dir):
         for _, channel, message in make_reader(fh).iter_messages(log_time_order=False):
             messages[channel.topic].append(json.loads(message.data))
     messages["/procedure/event"] = read_recording(run_dir / "run.mcap", RECORD).messages["/procedure/event"]
+    messages["/imu/sample"] = [s for batch in messages["/imu/samples"] for s in drain_samples(batch)]
     return messages
 
 

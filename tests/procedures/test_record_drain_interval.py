@@ -13,16 +13,16 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from mcap.reader import make_reader
 
 import procedures
+from bench.log.imu_samples import BatchEncoder
 from bench.log.replay import compare_with_recording, replay_setup
 from bench.run.records import Outcome
 from bench.run.runner import execute
 from bench.run.session import emulated_setup
 from fixtures import DEFAULT_PROFILE
 from fixtures.profile import load_profile
-from procedures.imu_stream import FloatReprs, ImuBatch, ImuStream
+from procedures.imu_stream import ImuBatch, ImuStream
 from procedures.record.descriptor import RecordOptions
 from procedures.record.procedure import (
     LEGACY_DRAIN_INTERVAL_S,
@@ -31,13 +31,9 @@ from procedures.record.procedure import (
     drain_interval_for,
 )
 from procedures.record.replay import logged_drain_interval_s
+from tests.logged import drain_samples, messages
 
 FIFO_COUNTH, FIFO_DEPTH_BYTES = 0x72, 512
-
-
-def messages(path, topic):
-    with open(path, "rb") as fh:
-        return [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages(topics=[topic])]
 
 
 @pytest.mark.parametrize("frame_bytes, rate_hz, expected_s", [(14, 1000.0, 0.02), (22, 1000.0, 0.01),
@@ -108,38 +104,23 @@ class _Log:
         self.got.append((topic.name, times, payloads))
 
 
-def test_the_imu_samples_json_is_what_json_dumps_makes():
+def test_a_drain_is_one_imu_samples_message_published_at_its_first_sample():
     rng = np.random.default_rng(4)
-    n = 50
-    accel = rng.integers(-32768, 32768, (n, 3))
-    accel[:5] = [[0, 0, 16384], [-1, 1, 0], [0, -32768, 32767], [3, 3, 3], [0, 0, 16384]]  # repeats and edges
-    gyro = rng.integers(-40, 40, (n, 3))
+    n = 20
+    accel, gyro = rng.integers(-32768, 32768, (n, 3)), rng.integers(-40, 40, (n, 3))
     temperature = rng.integers(-500, 3000, n)
     times = 1.8e9 + np.arange(n) * 1e-3
     batch = ImuBatch(times, accel, gyro, temperature, accel / 16384.0, gyro / 131.0, temperature / 333.87 + 21.0,
                      overflowed=False)
     log = _Log()
     stream = ImuStream.__new__(ImuStream)
-    stream.log, stream._reprs = log, FloatReprs()
-    for _ in range(2):  # the second time every value's repr comes from the cache
-        stream._log(batch, "record", "+Z up")
-    expected = [json.dumps({"sample_time": float(times[i]), "source": "fifo",
-                            "accel_counts": accel[i].tolist(), "gyro_counts": gyro[i].tolist(),
-                            "temperature_counts": int(temperature[i]), "accel_g": (accel[i] / 16384.0).tolist(),
-                            "gyro_dps": (gyro[i] / 131.0).tolist(),
-                            "temperature_c": float(temperature[i] / 333.87 + 21.0), "position": "+Z up",
-                            "phase": "record"}, separators=(",", ":")).encode() for i in range(n)]
-    assert [payloads for _, _, payloads in log.got] == [expected, expected]
-    assert log.got[0][1] == times.tolist()
-
-
-def test_the_reprs_cache_gives_repr_and_is_cleared_when_full():
-    reprs = FloatReprs()
-    values = [0.1, 1e-7, -2.5, 1.8e9 + 0.123, 0.30000000000000004]
-    assert [reprs[v] for v in values] == [repr(v) for v in values]
-    stream = ImuStream.__new__(ImuStream)
-    stream.log, stream._reprs = _Log(), FloatReprs((i / 7.0, "x") for i in range(FloatReprs.MOST + 1))
-    batch = ImuBatch(np.array([1.0]), np.zeros((1, 3), int), np.zeros((1, 3), int), np.zeros(1, int),
-                     np.zeros((1, 3)), np.zeros((1, 3)), np.array([21.0]), overflowed=False)
-    stream._log(batch, "", "")
-    assert len(stream._reprs) == 2  # 0.0 and 21.0: what this sample needed, after the full cache was dropped
+    stream.log, stream._encoder = log, BatchEncoder()
+    stream._log(batch, "record", "+Z up")
+    stream._log(ImuBatch.join([]), "record", "+Z up")  # an empty drain writes nothing
+    [(topic, published, payloads)] = log.got
+    assert topic == "/imu/samples" and published == [times[0]] and len(payloads) == 1
+    samples = drain_samples(json.loads(payloads[0]))
+    assert [s["sample_time"] for s in samples] == times.tolist()
+    assert [s["accel_counts"] for s in samples] == accel.tolist()
+    assert [s["gyro_dps"] for s in samples] == (gyro / 131.0).tolist()
+    assert {(s["phase"], s["position"]) for s in samples} == {("record", "+Z up")}

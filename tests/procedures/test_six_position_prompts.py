@@ -12,18 +12,13 @@ positions are done.
 import json
 
 import pytest
-from mcap.reader import make_reader
 
 from bench.analysis.six_position import POSITIONS_BY_KEY
 from bench.run.operator import ScriptedOperator
 from bench.run.records import Outcome
 from procedures.six_position.procedure import placement_answers
 from tests.conftest import emulated_run
-
-
-def messages(path, topic):
-    with open(path, "rb") as fh:
-        return [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages(topics=[topic])]
+from tests.logged import messages
 
 
 def captured_positions(run_dir):

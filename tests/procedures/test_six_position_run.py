@@ -12,12 +12,7 @@ from fixtures import PROFILES_DIR
 from fixtures.jig import OperatorScript
 from fixtures.profile import load_profile
 from tests.conftest import emulated_run
-
-
-def messages(path, topic):
-    with open(path, "rb") as fh:
-        reader = make_reader(fh)
-        return [json.loads(m.data) for _, ch, m in reader.iter_messages(topics=[topic])]
+from tests.logged import messages
 
 
 @pytest.fixture(scope="module")
@@ -75,7 +70,8 @@ def test_the_log_holds_everything_the_run_saw(passing_run):
         summary = reader.get_summary()
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
     counts = {ch.topic: summary.statistics.channel_message_counts.get(cid, 0) for cid, ch in summary.channels.items()}
-    assert counts["/imu/sample"] >= 6 * 2000 and counts["/bus/transaction"] > 100
+    assert "/imu/sample" not in counts and counts["/bus/transaction"] > 100  # the samples: a message per drain
+    assert len(messages(path, "/imu/sample")) >= 6 * 2000 > counts["/imu/samples"] > 6 * 2000 / 42
     assert counts["/measurement"] == 13 and counts["/result"] == 1 and counts["/operator/prompt"] == 6
     assert all(ch.message_encoding == "json" for ch in summary.channels.values())
     assert all(s.encoding == "jsonschema" for s in summary.schemas.values())

@@ -2,9 +2,11 @@
 
     python tests/data/logs/record_emulated_logs.py [six_position_emulated attitude_check_emulated ...]
 
-Each is written as ``<name>_crc.mcap``, in today's log format (data-section CRC, self-checking metadata, since
-adcs-bench 0.2.0). The logs without ``_crc`` were recorded by adcs-bench 0.1.0 and are kept as they are: they are
-the proof that earlier logs stay readable and replayable, and cannot be made again.
+Each is written as ``<name>_batched.mcap``, in today's log format (since adcs-bench 0.3.0: the IMU's samples one
+/imu/samples message per FIFO drain; a data-section CRC and self-checking metadata since 0.2.0). The logs of the
+earlier versions are kept as they are, never recorded again: they are the proof that earlier logs stay readable
+and replayable. ``_crc`` logs were recorded by adcs-bench 0.2.0 (one /imu/sample message per sample), logs
+without a suffix by 0.1.0 (before the data-section CRC).
 
 The logs recorded over pseudo-terminals or python-can's virtual bus are made as the README beside this
 script says; this script makes the ones recorded on the in-process emulated bench.
@@ -33,6 +35,7 @@ from fixtures.profile import load_profile  # noqa: E402
 from procedures.attitude_check.descriptor import AttitudeCheckOptions  # noqa: E402
 from procedures.attitude_check.station import AttitudeCheckSetup  # noqa: E402
 from procedures.imu_calibration.descriptor import ImuCalibrationOptions  # noqa: E402
+from procedures.record.descriptor import RecordOptions  # noqa: E402
 from procedures.six_position.descriptor import SixPositionOptions  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -86,7 +89,14 @@ def imu_calibration(out: Path) -> Path:
     return execute(setup).run_dir / "run.mcap"
 
 
-RECORDINGS = {"six_position_emulated": six_position, "sun_vector_emulated": sun_vector,
+def record(out: Path) -> Path:
+    """One second of ``bench record --emulate`` (IMU at 1 kHz, magnetometer, six faces), seed 11."""
+    setup, _ = emulated_setup(procedures.get("record"), load_profile(DEFAULT_PROFILE), out, seed=11,
+                              options=RecordOptions(duration_s=1.0))
+    return execute(setup).run_dir / "run.mcap"
+
+
+RECORDINGS = {"six_position_emulated": six_position, "record_emulated": record, "sun_vector_emulated": sun_vector,
               "attitude_check_emulated": attitude_check, "self_test_emulated": self_test,
               "mag_calibration_emulated": mag_calibration, "imu_calibration_emulated": imu_calibration}
 
@@ -98,7 +108,7 @@ def main() -> None:
             raise SystemExit(f"unknown log {name!r}: choose from {', '.join(RECORDINGS)}")
         with tempfile.TemporaryDirectory() as tmp:
             log = RECORDINGS[name](Path(tmp))
-            target = HERE / f"{name}_crc.mcap"
+            target = HERE / f"{name}_batched.mcap"
             shutil.copy(log, target)
         print(f"recorded {target.name} ({target.stat().st_size} bytes)")
 

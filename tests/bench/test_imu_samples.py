@@ -1,0 +1,99 @@
+"""The IMU's samples as the log holds them since 0.3: one /imu/samples message per FIFO drain, as columns.
+
+Its JSON is made by hand for speed, so it is held here to what ``json.dumps`` makes of the same message;
+read back sample by sample it gives exactly the per-sample /imu/sample messages an older log holds; and a
+message whose columns do not line up is refused with the column named.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from bench.log.imu_samples import BatchEncoder, FloatReprs, batch_length, per_sample
+from bench.log.schema import IMU_SAMPLES
+from bench.log.values import LogValueError, validate_message
+from tests.logged import drain_samples
+
+
+def drain(n: int = 30, seed: int = 4):
+    rng = np.random.default_rng(seed)
+    accel = rng.integers(-32768, 32768, (n, 3))
+    accel[:5] = [[0, 0, 16384], [-1, 1, 0], [0, -32768, 32767], [3, 3, 3], [0, 0, 16384]]  # repeats and edges
+    gyro = rng.integers(-40, 40, (n, 3))
+    temperature = rng.integers(-500, 3000, n)
+    times = (1.8e9 + np.arange(n) * 1e-3).tolist()
+    return times, accel, gyro, temperature, accel / 16384.0, gyro / 131.0, temperature / 333.87 + 21.0
+
+
+def as_dict(position, phase, times, accel, gyro, temperature, accel_g, gyro_dps, temperature_c) -> dict:
+    def xyz(a):
+        return {axis: a[:, i].tolist() for i, axis in enumerate("xyz")}
+    return {"source": "fifo", "position": position, "phase": phase, "sample_time": times,
+            "accel_counts": xyz(accel), "gyro_counts": xyz(gyro), "temperature_counts": temperature.tolist(),
+            "accel_g": xyz(accel_g), "gyro_dps": xyz(gyro_dps), "temperature_c": temperature_c.tolist()}
+
+
+@pytest.mark.parametrize("position, phase", [("+Z up", "capture"), ("", "record"), ('q"uote\\', "ünï")])
+def test_a_drain_s_json_is_what_json_dumps_makes_of_its_message(position, phase):
+    columns = drain()
+    encoder = BatchEncoder()
+    expected = json.dumps(as_dict(position, phase, *columns), separators=(",", ":")).encode()
+    assert encoder.encode("fifo", position, phase, *columns) == expected
+    assert encoder.encode("fifo", position, phase, *columns) == expected  # every repr from the cache now
+
+
+def test_the_reprs_cache_gives_repr_and_is_cleared_when_full():
+    reprs = FloatReprs()
+    values = [0.1, 1e-7, -2.5, 1.8e9 + 0.123, 0.30000000000000004]
+    assert [reprs[v] for v in values] == [repr(v) for v in values]
+    encoder = BatchEncoder()
+    encoder._reprs = FloatReprs((i / 7.0, "x") for i in range(FloatReprs.MOST + 1))
+    encoder.encode("fifo", "", "", [1.0], np.zeros((1, 3), int), np.zeros((1, 3), int), np.zeros(1, int),
+                   np.zeros((1, 3)), np.zeros((1, 3)), np.array([21.0]))
+    assert len(encoder._reprs) == 2  # 0.0 and 21.0: what this sample needed, after the full cache was dropped
+
+
+def test_read_back_sample_by_sample_a_drain_is_the_older_logs_per_sample_messages():
+    times, accel, gyro, temperature, accel_g, gyro_dps, temperature_c = columns = drain()
+    message = json.loads(BatchEncoder().encode("fifo", "-Y up", "capture", *columns))
+    older = [{"sample_time": times[i], "source": "fifo", "accel_counts": accel[i].tolist(),
+              "gyro_counts": gyro[i].tolist(), "temperature_counts": int(temperature[i]),
+              "accel_g": accel_g[i].tolist(), "gyro_dps": gyro_dps[i].tolist(),
+              "temperature_c": float(temperature_c[i]), "position": "-Y up", "phase": "capture"}
+             for i in range(len(times))]
+    samples = per_sample(validate_message("/imu/samples", message, "here"))
+    assert samples == older
+    assert [json.dumps(s) for s in samples] == [json.dumps(s) for s in older]  # the keys in the same order too
+    assert drain_samples(message) == older  # the tests' own reader, written from the schema, agrees
+    assert batch_length(message) == len(times)
+
+
+def test_columns_of_different_lengths_are_refused_naming_the_column():
+    message = json.loads(BatchEncoder().encode("fifo", "", "record", *drain(5)))
+    message["gyro_dps"]["z"].pop()
+    with pytest.raises(LogValueError, match=r"log\.mcap: message 3 has gyro_dps\.z .*5 samples, as long as "
+                                            r"sample_time.*damaged or was not written by adcs-bench"):
+        validate_message("/imu/samples", message, "log.mcap: message 3")
+
+
+@pytest.mark.parametrize("change", [lambda m: m["accel_counts"]["x"].__setitem__(0, 40000),
+                                    lambda m: m["sample_time"].__setitem__(1, 1e300),
+                                    lambda m: m.__setitem__("sample_time", []),
+                                    lambda m: m["accel_g"].pop("y"),
+                                    lambda m: m.__setitem__("source", "dma")])
+def test_a_value_the_chip_cannot_have_made_is_refused(change):
+    message = json.loads(BatchEncoder().encode("fifo", "", "record", *drain(5)))
+    validate_message("/imu/samples", message, "here")
+    change(message)
+    with pytest.raises(LogValueError, match="here (has|lacks) .*: the log is damaged"):
+        validate_message("/imu/samples", message, "here")
+
+
+def test_the_schema_describes_the_columns_for_an_independent_reader():
+    schema = IMU_SAMPLES.schema
+    assert schema["properties"]["accel_g"]["required"] == ["x", "y", "z"]
+    assert schema["properties"]["sample_time"]["type"] == "array"
+    assert "/imu/samples.accel_g.x[:]" in schema["title"]  # how Foxglove plots it, said where a reader looks
