@@ -147,7 +147,7 @@ def test_a_bug_on_a_full_disk_leaves_no_empty_traceback(tmp_path, monkeypatch, c
     assert not (only_run(tmp_path / "runs") / "traceback.txt").exists()
 
 
-@pytest.mark.parametrize("size", ["1m", "2330k"])  # 2330k: the log fits, the reports do not
+@pytest.mark.parametrize("size", ["1m", "1760k"])  # 1760k: the log (1.70 MB) fits, the reports do not
 def test_a_run_on_a_really_full_file_system(tmp_path, size):
     disk = tmp_path / "disk"
     with small_tmpfs(disk, f"size={size}"):
