@@ -115,47 +115,77 @@ class McapWriter:
         published = times_ns if publish_times_ns is None else publish_times_ns
         self.add_batches([(channel_id, times_ns, published, payloads)], {channel_id: first_sequence})
 
-    def add_batches(self, batches: list[tuple[int, list[int], list[int], list[bytes]]],
-                    sequences: dict[int, int]) -> None:
-        """Batches of messages, each ``(channel, log times ns, publish times ns, payloads)``, in the file in the
-        order given, each channel's numbered on from ``sequences[channel]`` (which is moved on past them).
+    def add_batches(self, batches: list[tuple], sequences: dict[int, int]) -> None:
+        """Messages in the file in the order given, each entry one message ``(channel, log time ns, publish time
+        ns, payload)`` (its log time an ``int``) or a batch of them ``(channel, [log times ns], [publish times
+        ns], [payloads])``; each channel's numbered on from ``sequences[channel]`` (which is moved on past them).
 
-        One call for a run log's whole queue, most of whose batches are one bus transaction each: the
-        writer's per-call work (binding its state, the spans, the counts) is then paid once per queue, not
-        once per message; a chunk is still finished after the batch that takes it past the chunk size."""
+        One call for a run log's whole queue, most of whose entries are one bus transaction each: the writer's
+        per-call work (binding its state, the spans) is then paid once per queue, and a lone message costs no
+        loop of its own; a chunk is still finished after the entry (message or batch) that takes it past the
+        chunk size, so a batch of one writes the file one message writes."""
         chunk = self._chunk
-        parts, size, head, opcode, counts = chunk.parts, chunk.size, _MESSAGE_HEAD.pack, Op.MESSAGE, self._counts
+        parts, index_of, size, head, opcode, counts = (chunk.parts, chunk.index, chunk.size, _MESSAGE_HEAD.pack,
+                                                       Op.MESSAGE, self._counts)
         added, low, high = 0, None, None  # messages put into ``chunk`` by this call, and their log-time span
-        for channel_id, times_ns, published, payloads in batches:
-            if not payloads:
-                continue
-            index = chunk.index.get(channel_id)
-            if index is None:
-                index = chunk.index[channel_id] = []
-            seq = sequences[channel_id]
-            if low is None:
-                low = high = times_ns[0]
-            for t, p, data in zip(times_ns, published, payloads, strict=True):  # the hot loop: constants bound once
+        for channel_id, t, p, data in batches:
+            if type(t) is int:  # one message: the hot path, inline
+                index = index_of.get(channel_id)
+                if index is None:
+                    index = index_of[channel_id] = []
+                seq = sequences[channel_id]
+                sequences[channel_id] = seq + 1
+                counts[channel_id] = counts.get(channel_id, 0) + 1
                 length = len(data)
                 index += (t, size)
                 parts += (head(opcode, _MESSAGE_FIXED + length, channel_id, seq, t, p), data)
                 size += _MESSAGE_HEAD_BYTES + length
-                seq += 1
-                if t < low:
+                added += 1
+                if low is None:
+                    low = high = t
+                elif t < low:
                     low = t
                 elif t > high:
                     high = t
-            n = seq - sequences[channel_id]
-            sequences[channel_id] = seq
-            counts[channel_id] = counts.get(channel_id, 0) + n
-            added += n
+            elif data:
+                size, n, low, high = self._add_batch(chunk, channel_id, t, p, data, sequences, size, low, high)
+                added += n
+            else:
+                continue
             if size > self._chunk_size:
                 self._spanned(chunk, size, added, low, high)
                 self._finish_chunk()
                 chunk = self._chunk
-                parts, size, added, low, high = chunk.parts, chunk.size, 0, None, None
+                parts, index_of, size, added, low, high = chunk.parts, chunk.index, chunk.size, 0, None, None
         if added:
             self._spanned(chunk, size, added, low, high)
+
+    def _add_batch(self, chunk: _Chunk, channel_id: int, times_ns: list[int], published: list[int],
+                   payloads: list[bytes], sequences: dict[int, int], size: int, low: int | None,
+                   high: int | None) -> tuple[int, int, int, int]:
+        """One batch's records into ``chunk`` (``size`` bytes so far, ``low`` .. ``high`` the log-time span of
+        what this call of add_batches put in it, None if nothing yet): its new size, the messages added, and the
+        span widened."""
+        parts, head, opcode = chunk.parts, _MESSAGE_HEAD.pack, Op.MESSAGE
+        index = chunk.index.get(channel_id)
+        if index is None:
+            index = chunk.index[channel_id] = []
+        first = seq = sequences[channel_id]
+        if low is None:
+            low = high = times_ns[0]
+        for t, p, data in zip(times_ns, published, payloads, strict=True):  # the hot loop: constants bound once
+            length = len(data)
+            index += (t, size)
+            parts += (head(opcode, _MESSAGE_FIXED + length, channel_id, seq, t, p), data)
+            size += _MESSAGE_HEAD_BYTES + length
+            seq += 1
+            if t < low:
+                low = t
+            elif t > high:
+                high = t
+        sequences[channel_id] = seq
+        self._counts[channel_id] = self._counts.get(channel_id, 0) + seq - first
+        return size, seq - first, low, high
 
     def _spanned(self, chunk: _Chunk, size: int, added: int, low: int, high: int) -> None:
         """``chunk`` now ``size`` bytes with ``added`` more messages logged from ``low`` to ``high`` ns: its span,

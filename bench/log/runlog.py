@@ -99,12 +99,13 @@ class RunLog:
                 if twin.topic.name not in self._channels:
                     self._register(twin.topic)
         self._writer.add_metadata(RUN_METADATA, with_metadata_crc({k: str(v) for k, v in metadata.items()}))
-        self._queue: list[tuple[int, list[int], list[int], list[bytes]]] = []  # (channel, log ns, publish ns, data)
-        self._queued = 0
-        self._log_ns = 0  # the last log time written: the next is never earlier
-        self._last_flush_wall = time.monotonic()
-        self.closed = False
+        # one message (channel, log ns, publish ns, data), or a batch of them (channel, [log ns], [publish ns], [data])
+        self._queue: list[tuple] = []
         self.message_count = 0
+        self._drain_at = QUEUE_MESSAGES  # the message_count at which the queue is drained
+        self._log_ns = 0  # the last log time written: the next is never earlier
+        self._flush_at = time.monotonic() + FLUSH_INTERVAL_S  # the wall time (monotonic s) of the next flush
+        self.closed = False
 
     def _register(self, topic: Topic) -> None:
         schema_id = self._writer.register_schema(
@@ -152,32 +153,55 @@ class RunLog:
             return
         if len(times_s) != len(payloads):
             raise ValueError(f"{len(times_s)} times for {len(payloads)} messages")
+        if len(payloads) == 1:  # a magnetometer sample, a calibrated sample: no lists to build
+            self.write_one(topic, times_s[0], payloads[0])
+            return
         channel = self._channel(topic)
-        log_ns = int(round(self.clock.now() * 1e9))  # _received_ns, inline on the hot path
+        log_ns = round(self.clock.now() * 1e9)  # _received_ns, inline on the hot path
         if log_ns < self._log_ns:
             log_ns = self._log_ns
         self._log_ns = log_ns
-        if len(payloads) == 1:  # a bus transaction, a magnetometer sample: no lists to build
-            self._enqueue(channel, [log_ns], [int(round(times_s[0] * 1e9))], payloads)
-            return
         # a drain's samples: rounded to ns together (np.rint rounds half to even, as round() does, and the
         # products are the same floats, so the integers are those round() gives one by one)
         publish_ns = np.rint(np.asarray(times_s, dtype=float) * 1e9).astype(np.int64).tolist()
-        self._enqueue(channel, [log_ns] * len(payloads), publish_ns, payloads)
+        self._queue.append((channel, [log_ns] * len(payloads), publish_ns, payloads))
+        self.message_count += len(payloads)
+        self._queued()
+
+    def write_one(self, topic: Topic, time_s: float, payload: bytes) -> None:
+        """Log one message already encoded as JSON, of ``time_s``: what ``write_encoded(topic, [time_s],
+        [payload])`` logs, byte for byte, without its lists (the hot path of every bus transaction, a few
+        hundred a second: the queue holds the message as one tuple, not a batch of one)."""
+        if self.closed:
+            return
+        channel = self._channels.get(topic.name)
+        if channel is None:
+            channel = self._channel(topic)  # says which topic the procedure did not declare
+        log_ns = round(self.clock.now() * 1e9)  # _received_ns, inline (round of a float is an int)
+        if log_ns < self._log_ns:
+            log_ns = self._log_ns
+        self._log_ns = log_ns
+        self._queue.append((channel, log_ns, round(time_s * 1e9), payload))
+        self.message_count += 1
+        if self.message_count >= self._drain_at or time.monotonic() >= self._flush_at:
+            self._queued()
 
     def _enqueue(self, channel: int, log_ns: list[int], publish_ns: list[int], payloads: list[bytes]) -> None:
         self._queue.append((channel, log_ns, publish_ns, payloads))
-        self._queued += len(payloads)
         self.message_count += len(payloads)
-        if self._queued >= QUEUE_MESSAGES:
+        self._queued()
+
+    def _queued(self) -> None:
+        """After messages were queued: drained once it holds QUEUE_MESSAGES, all flushed once a second is up."""
+        if self.message_count >= self._drain_at:
             self._drain()
-        if time.monotonic() - self._last_flush_wall >= FLUSH_INTERVAL_S:
+        if time.monotonic() >= self._flush_at:
             self.flush()
 
     @_guarded
     def _drain(self) -> None:
         """Move the queue into the open chunk (the writer finishes a chunk once it holds CHUNK_BYTES)."""
-        queue, self._queue, self._queued = self._queue, [], 0
+        queue, self._queue, self._drain_at = self._queue, [], self.message_count + QUEUE_MESSAGES
         self._writer.add_batches(queue, self._sequence)  # moves each channel's sequence number on
 
     @_guarded
@@ -186,7 +210,7 @@ class RunLog:
         if not self.closed:
             self._drain()
             self._writer.flush()
-            self._last_flush_wall = time.monotonic()
+            self._flush_at = time.monotonic() + FLUSH_INTERVAL_S
 
     @_guarded
     def close(self, result_metadata: dict[str, str] | None = None) -> None:

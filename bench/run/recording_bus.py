@@ -53,6 +53,18 @@ class _Requests(dict):
         return text
 
 
+def _one_by_one(log):
+    """``log.write_one`` (RunLog's path for one encoded message), or for a log without it (a test's, a tool's)
+    the same message through ``write_encoded`` as a batch of one."""
+    write_one = getattr(log, "write_one", None)
+    if write_one is not None:
+        return write_one
+
+    def write_one(topic, time_s, payload):
+        log.write_encoded(topic, (time_s,), (payload,))
+    return write_one
+
+
 class RecordingBus(BusWrapper):
     def __init__(self, bus: I2CBus, log, clock, name: str):
         super().__init__(bus)
@@ -60,6 +72,8 @@ class RecordingBus(BusWrapper):
         self.clock = clock
         self.name = name
         self._requests = _Requests(json.dumps(name))
+        self._write_one = _one_by_one(log)
+        self._end_s, self._end_text = None, ""  # the last transaction's end time and its repr (see _record)
         self.transactions = 0
 
     def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
@@ -102,10 +116,18 @@ class RecordingBus(BusWrapper):
     def _record(self, seq, t, address, write, read_length, data, status, error) -> None:
         """One /bus/transaction message, encoded by hand (the hot path: one per transaction): the same bytes
         ``json.dumps(message, separators=(",", ":"))`` makes of the message of bench.log.schema. A successful
-        transaction's end is one constant (``_OK_END``), and its read is encoded to base64 in place."""
+        transaction's end is one constant (``_OK_END``), and its read is encoded to base64 in place.
+
+        A float's repr is the dearest part (0.4 us for an epoch time): a transaction that starts when the one
+        before it ended (most do: a FIFO pop after its count, a reading after its multiplexer's select) reuses
+        that end's text, the repr of an equal float (0.0 excepted: -0.0 equals it and reads otherwise)."""
+        end_s = self.clock.now()
         end = _OK_END if status == "ok" and not error else f'","status":"{status}"' + (
             f',"error":{json.dumps(error)}}}' if error else "}")
         request = self._requests[address, write if type(write) is bytes else bytes(write), read_length]
         read = _B2A(data, newline=False).decode("ascii") if data else ""
-        payload = f'{{"seq":{seq:d},"time":{float(t)!r},"end":{float(self.clock.now())!r},{request}{read}{end}'
-        self.log.write_encoded(BUS_TRANSACTION, (t,), (payload.encode(),))
+        start_text = self._end_text if t == self._end_s and t else repr(float(t))
+        end_text = repr(end_s if type(end_s) is float else float(end_s))
+        self._end_s, self._end_text = end_s, end_text
+        payload = f'{{"seq":{seq:d},"time":{start_text},"end":{end_text},{request}{read}{end}'
+        self._write_one(BUS_TRANSACTION, t, payload.encode())

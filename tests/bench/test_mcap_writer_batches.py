@@ -59,3 +59,23 @@ def test_the_queue_at_once_writes_the_file_one_call_per_batch_writes():
     sent = [(f"/{'abc'[ch - 1]}", t, p, d) for ch, ts, ps, ds in batches for t, p, d in zip(ts, ps, ds, strict=True)]
     assert [(topic, t, p, d) for topic, _, t, p, d in read] == sent
     assert [seq for topic, seq, *_ in read if topic == "/b"] == list(range(134 * 20))
+
+
+def test_a_lone_message_entry_writes_what_a_batch_of_one_writes():
+    """The run log queues a lone message (a bus transaction) as ``(channel, log ns, publish ns, payload)``, not
+    as a batch of one: the file is the same, byte for byte, chunk boundaries and counts included, with lone
+    messages and batches interleaved."""
+    as_batches, as_entries = io.BytesIO(), io.BytesIO()
+    batches = _batches()
+    entries = [(ch, ts[0], ps[0], ds[0]) if len(ds) == 1 else (ch, ts, ps, ds) for ch, ts, ps, ds in batches]
+    assert sum(type(e[1]) is int for e in entries) > 400  # most entries are lone messages
+    for stream, queue in ((as_batches, batches), (as_entries, entries)):
+        writer = _writer(stream)
+        moved = {1: 0, 2: 0, 3: 0}
+        for start in range(0, len(queue), 37):  # drained a few dozen entries at a time, as the run log does
+            writer.add_batches(queue[start:start + 37], moved)
+        writer.finish()
+        assert moved == {1: 400, 2: 134 * 20, 3: 58}
+    assert as_entries.getvalue() == as_batches.getvalue()
+    as_entries.seek(0)
+    assert len(make_reader(as_entries).get_summary().chunk_indexes) > 10

@@ -145,3 +145,44 @@ def test_a_batch_s_publish_times_are_each_time_rounded_to_the_nanosecond_as_one_
     expected = [int(round(t * 1e9)) for t in times]
     assert got == expected + expected
     assert expected[-5:] == [0, 2, 2, 12_000_000_000, 1]  # half to even: 0.5 -> 0, 1.5 -> 2, 2.5 -> 2
+
+
+def test_one_encoded_message_is_logged_as_write_logs_it(tmp_path, monkeypatch):
+    """write_one (a bus transaction's path) and write_encoded of one message queue a lone tuple, not a batch:
+    the file is byte for byte the one write() makes of the same messages (log times held back by a clock
+    stepped back, publish times rounded alike, sequence numbers, chunks cut at the same message), and a
+    closed log or an undeclared topic behaves alike."""
+    import pytest
+
+    from bench.log import runlog
+    from bench.log.schema import BUS_TRANSACTION
+
+    monkeypatch.setattr(runlog, "FLUSH_INTERVAL_S", 1e9)  # chunks by size only: the same on any machine
+    monkeypatch.setattr(runlog, "CHUNK_BYTES", 8 * 1024)
+    monkeypatch.setattr(runlog, "QUEUE_MESSAGES", 50)
+    messages = [{"seq": i, "time": 1765000000.0 + i * 0.0003 + 0.5e-9, "pad": "x" * (i % 40)} for i in range(900)]
+    paths = []
+    for way in ("write", "write_one", "write_encoded"):
+        clock = VirtualClock(1765000000.0)
+        log = RunLog(tmp_path / f"{way}.mcap", clock, {"way": "same"}, topics=(BUS_TRANSACTION, PROCEDURE_EVENT))
+        for i, message in enumerate(messages):
+            clock._now = 1765000000.0 + (i * 0.0002 if i % 11 else i * 0.0001)  # now and then stepped back
+            data = json.dumps(message, separators=(",", ":")).encode()
+            if way == "write":
+                log.write(BUS_TRANSACTION, message, at=message["time"])
+            elif way == "write_one":
+                log.write_one(BUS_TRANSACTION, message["time"], data)
+            else:
+                log.write_encoded(BUS_TRANSACTION, [message["time"]], [data])
+            if i % 97 == 0:
+                log.write(PROCEDURE_EVENT, {"time": clock.now()})
+        with pytest.raises(ValueError, match="/imu/sample is not one of this run's topics"):
+            log.write_one(IMU_SAMPLE, 0.0, b"{}")
+        log.close()
+        log.write_one(BUS_TRANSACTION, 0.0, b"{}")  # closed: nothing more is written
+        assert log.message_count == 900 + 10
+        paths.append(tmp_path / f"{way}.mcap")
+    plain = paths[0].read_bytes()
+    assert paths[1].read_bytes() == plain and paths[2].read_bytes() == plain
+    with open(paths[0], "rb") as fh:
+        assert len(make_reader(fh).get_summary().chunk_indexes) > 10

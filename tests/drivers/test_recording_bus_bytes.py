@@ -67,3 +67,29 @@ def test_every_outcome_is_encoded_as_json_dumps_encodes_it():
             assert bus.transfer(address, write, read_length) == outcome
             want.append(expected(seq, t, clock.now(), address, bytes(write), read_length, outcome, "ok"))
     assert [p for _, p in log.payloads] == want
+
+
+class ScriptedClock:
+    """Tells the times given, one per call of now()."""
+
+    def __init__(self, times):
+        self.times = list(times)
+
+    def now(self):
+        return self.times.pop(0)
+
+
+def test_a_start_that_equals_the_last_end_is_written_as_that_float_is_even_at_zero():
+    """A transaction starting when the one before it ended reuses that end's text; -0.0 equals 0.0 but reads
+    otherwise, and a start after a different end is its own repr."""
+    # (start, end) of each transaction: equal to the end before, -0.0 after 0.0, unequal, equal again
+    spans = [(5.0, 0.0), (-0.0, -0.0), (-0.0, 0.1), (0.1, 0.30000000000000004), (0.3, 1797534944.7052453),
+             (1797534944.7052453, 1797534944.7052453)]
+    clock = ScriptedClock([t for span in spans for t in span])
+    log = RawLog()
+    bus = RecordingBus(ScriptedBus(VirtualClock(0.0), [b"\x01"] * len(spans)), log, clock, "bus \"A\"")
+    for _ in spans:
+        bus.transfer(0x0C, b"\x02", 1)
+    assert [p for _, p in log.payloads] == [expected(seq, t, end, 0x0C, b"\x02", 1, b"\x01", "ok")
+                                            for seq, (t, end) in enumerate(spans)]
+    assert b'"time":-0.0,"end":-0.0' in log.payloads[1][1] and b'"time":0.3,' in log.payloads[4][1]
