@@ -32,6 +32,7 @@ _U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
 # recording's messages) in two thirds of the time, and compressing a 1 kHz recording's 0.8 MB/s was a tenth of
 # its CPU; any zstd decoder reads either
 ZSTD_LEVEL = 1
+_NO_LOW, _NO_HIGH = 2 ** 64, -1  # the log-time span (ns) of no message: any message's time widens both
 
 
 def _string(text: str) -> bytes:
@@ -125,54 +126,59 @@ class McapWriter:
         loop of its own; a chunk is still finished after the entry (message or batch) that takes it past the
         chunk size, so a batch of one writes the file one message writes."""
         chunk = self._chunk
-        parts, index_of, size, head, opcode, counts = (chunk.parts, chunk.index, chunk.size, _MESSAGE_HEAD.pack,
-                                                       Op.MESSAGE, self._counts)
-        added, low, high = 0, None, None  # messages put into ``chunk`` by this call, and their log-time span
+        parts, index_of, size, head, opcode, counts, most = (chunk.parts, chunk.index, chunk.size,
+                                                             _MESSAGE_HEAD.pack, Op.MESSAGE, self._counts,
+                                                             self._chunk_size)
+        added, low, high = 0, _NO_LOW, _NO_HIGH  # messages put into ``chunk`` by this call, and their log-time span
         for channel_id, t, p, data in batches:
             if type(t) is int:  # one message: the hot path, inline
-                index = index_of.get(channel_id)
-                if index is None:
-                    index = index_of[channel_id] = []
+                try:
+                    index = index_of[channel_id]
+                except KeyError:
+                    index = self._new_index(chunk, channel_id)
                 seq = sequences[channel_id]
                 sequences[channel_id] = seq + 1
-                counts[channel_id] = counts.get(channel_id, 0) + 1
+                counts[channel_id] += 1
                 length = len(data)
                 index += (t, size)
                 parts += (head(opcode, _MESSAGE_FIXED + length, channel_id, seq, t, p), data)
                 size += _MESSAGE_HEAD_BYTES + length
                 added += 1
-                if low is None:
-                    low = high = t
-                elif t < low:
+                if t < low:
                     low = t
-                elif t > high:
+                if t > high:
                     high = t
             elif data:
                 size, n, low, high = self._add_batch(chunk, channel_id, t, p, data, sequences, size, low, high)
                 added += n
             else:
                 continue
-            if size > self._chunk_size:
+            if size > most:
                 self._spanned(chunk, size, added, low, high)
                 self._finish_chunk()
                 chunk = self._chunk
-                parts, index_of, size, added, low, high = chunk.parts, chunk.index, chunk.size, 0, None, None
+                parts, index_of, size, added, low, high = chunk.parts, chunk.index, chunk.size, 0, _NO_LOW, _NO_HIGH
         if added:
             self._spanned(chunk, size, added, low, high)
 
+    def _new_index(self, chunk: _Chunk, channel_id: int) -> list[int]:
+        """The message index of ``channel_id`` in ``chunk``, new; the channel counted from its first message in
+        the file on (the statistics list the channels in that order)."""
+        if channel_id not in self._counts:
+            self._counts[channel_id] = 0
+        index = chunk.index[channel_id] = []
+        return index
+
     def _add_batch(self, chunk: _Chunk, channel_id: int, times_ns: list[int], published: list[int],
-                   payloads: list[bytes], sequences: dict[int, int], size: int, low: int | None,
-                   high: int | None) -> tuple[int, int, int, int]:
+                   payloads: list[bytes], sequences: dict[int, int], size: int, low: int,
+                   high: int) -> tuple[int, int, int, int]:
         """One batch's records into ``chunk`` (``size`` bytes so far, ``low`` .. ``high`` the log-time span of
-        what this call of add_batches put in it, None if nothing yet): its new size, the messages added, and the
-        span widened."""
+        what this call of add_batches put in it): its new size, the messages added, and the span widened."""
         parts, head, opcode = chunk.parts, _MESSAGE_HEAD.pack, Op.MESSAGE
         index = chunk.index.get(channel_id)
         if index is None:
-            index = chunk.index[channel_id] = []
+            index = self._new_index(chunk, channel_id)
         first = seq = sequences[channel_id]
-        if low is None:
-            low = high = times_ns[0]
         for t, p, data in zip(times_ns, published, payloads, strict=True):  # the hot loop: constants bound once
             length = len(data)
             index += (t, size)
@@ -181,10 +187,10 @@ class McapWriter:
             seq += 1
             if t < low:
                 low = t
-            elif t > high:
+            if t > high:
                 high = t
         sequences[channel_id] = seq
-        self._counts[channel_id] = self._counts.get(channel_id, 0) + seq - first
+        self._counts[channel_id] += seq - first
         return size, seq - first, low, high
 
     def _spanned(self, chunk: _Chunk, size: int, added: int, low: int, high: int) -> None:
