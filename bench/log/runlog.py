@@ -72,10 +72,11 @@ def _guarded(method):
 
 
 class RunLog:
-    """The run's MCAP log. Messages wait in a short queue (:meth:`write` and :meth:`write_encoded` only append
-    to it) and go into the open chunk in batches, with the signals blocked once per batch rather than once per
-    message; the queue is emptied when it holds :data:`QUEUE_MESSAGES`, whenever a second of wall time has
-    passed (then the chunk is finished and the file flushed), at every flush and at the close."""
+    """The run's MCAP log. Messages wait in a short queue (:meth:`write`, :meth:`write_encoded` and
+    :meth:`write_one` only append to it) and go into the open chunk in batches, with the signals blocked once
+    per batch rather than once per message; the queue is emptied when it holds :data:`QUEUE_MESSAGES`,
+    whenever a second of wall time has passed (then the chunk is finished and the file flushed), at every
+    flush and at the close."""
 
     failure: OutputError | None = None  # why the log stopped writing (the disk), if it did
 
@@ -101,11 +102,11 @@ class RunLog:
         self._writer.add_metadata(RUN_METADATA, with_metadata_crc({k: str(v) for k, v in metadata.items()}))
         # one message (channel, log ns, publish ns, data), or a batch of them (channel, [log ns], [publish ns], [data])
         self._queue: list[tuple] = []
-        self.message_count = 0
         self._drain_at = QUEUE_MESSAGES  # the message_count at which the queue is drained
         self._log_ns = 0  # the last log time written: the next is never earlier
         self._flush_at = time.monotonic() + FLUSH_INTERVAL_S  # the wall time (monotonic s) of the next flush
         self.closed = False
+        self.message_count = 0  # set last: _failed takes its absence for a failure while opening
 
     def _register(self, topic: Topic) -> None:
         schema_id = self._writer.register_schema(
