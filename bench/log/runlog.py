@@ -141,7 +141,9 @@ class RunLog:
         log_ns = self._received_ns(now_ns)
         t_ns = now_ns if at is None else int(round(at * 1e9))
         data = json.dumps(message, separators=(",", ":"), default=_plain).encode()
-        self._enqueue(channel, [log_ns], [t_ns], [data])
+        self._queue.append((channel, log_ns, t_ns, data))  # one message, one tuple (as write_one queues it)
+        self.message_count += 1
+        self._queued()
         for twin in self._twins.get(topic.name, ()):
             made = [json.dumps(m, separators=(",", ":"), default=_plain).encode() for m in twin.make(message)]
             if made:
