@@ -176,8 +176,8 @@ def test_one_encoded_message_is_logged_as_write_logs_it(tmp_path, monkeypatch):
                 log.write_encoded(BUS_TRANSACTION, [message["time"]], [data])
             if i % 97 == 0:
                 log.write(PROCEDURE_EVENT, {"time": clock.now()})
-        with pytest.raises(ValueError, match="/imu/sample is not one of this run's topics"):
-            log.write_one(IMU_SAMPLE, 0.0, b"{}")
+        with pytest.raises(ValueError, match="/mag/sample is not one of this run's topics"):
+            log.write_one(MAG_SAMPLE, 0.0, b"{}")
         log.close()
         log.write_one(BUS_TRANSACTION, 0.0, b"{}")  # closed: nothing more is written
         assert log.message_count == 900 + 10
