@@ -16,6 +16,7 @@ import procedures
 from bench.cli.csv_export import PUBLISH_COLUMN, write_rows
 from bench.cli.tables import print_table
 from bench.errors import EXIT_ERROR, ConfigError
+from bench.log.imu_samples import AXES
 from bench.log.imu_samples import TOPICS as IMU_TOPICS
 from bench.log.logfile import LogError, UnknownTopic, iter_topic_times, last_message, recover, summarise, verify
 from bench.log.specs import MAX_NUMBER
@@ -291,6 +292,8 @@ def _field(message: dict, path: str):
             value = value[part]
         elif isinstance(value, list) and part.isdigit() and int(part) < len(value):
             value = value[int(part)]
+        elif isinstance(value, list) and part in AXES and len(value) == len(AXES):  # a vector's x, y or z
+            value = value[AXES.index(part)]
         else:
             return None
     if isinstance(value, (int, float)):

@@ -16,7 +16,7 @@ from pathlib import Path
 from bench import __version__
 from bench.cli.procedure_options import BenchParser, add_options
 from bench.log.foxglove import FRAMEWORK_TWINS
-from bench.log.schema import ALL_TOPICS, SIMULATION_TOPICS
+from bench.log.schema import ALL_TOPICS, EARLIER_TOPICS, SIMULATION_TOPICS
 from bench.run.descriptor import ProcedureDescriptor
 
 DEFAULT_OUT = Path("runs")  # where run folders go unless --out says otherwise
@@ -28,7 +28,8 @@ REPLAY_HELP = "run again, drivers included, on the bus transactions recorded in 
 def known_topics(descriptors: list[ProcedureDescriptor] = ()) -> tuple[str, ...]:
     """The topics the log schema defines (a run's, then a simulation's), then the Foxglove twins every log has
     and those of ``descriptors``' procedures (their log specs), for the help of --topic."""
-    names = [t.name for t in ALL_TOPICS + SIMULATION_TOPICS] + [twin.topic.name for twin in FRAMEWORK_TWINS]
+    names = [t.name for t in ALL_TOPICS + EARLIER_TOPICS + SIMULATION_TOPICS] + [twin.topic.name
+                                                                                  for twin in FRAMEWORK_TWINS]
     for d in descriptors:
         specs = d.log_specs() if d.log_specs else None
         if specs is not None:

@@ -279,14 +279,13 @@ class CaptureReader:
 
     def add_batch(self, data: bytes, number: int) -> None:
         """One /imu/samples message (a FIFO drain's samples as columns, the layout since adcs-bench 0.3), numbered
-        ``number`` among that topic's: decoded and checked in full when it may be of the phase, its samples
-        kept in file order after those gathered before it."""
-        if self._marker not in data:
-            return
+        ``number`` among that topic's: decoded (a message that is not JSON is named, whatever its phase) and, when
+        of the phase, checked in full, its samples kept in file order after those gathered before it."""
         where = f"{self.path}: {BATCH_TOPIC} message {number}"
-        message = validate_message(BATCH_TOPIC, parse_json(data, where), where)
-        if message["phase"] != self.phase:
-            return
+        message = parse_json(data, where)
+        if isinstance(message, dict) and isinstance(message.get("phase"), str) and message["phase"] != self.phase:
+            return  # another phase's drain: its values are not read
+        validate_message(BATCH_TOPIC, message, where)
         self.finish()  # what came before this message goes first
         times = np.array(message["sample_time"], dtype=np.float64)
         self.samples.add_columns([sample_publish_ns(t) for t in message["sample_time"]], SampleColumns(

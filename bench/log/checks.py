@@ -89,7 +89,8 @@ def _describe_one(spec: dict[str, Any], kind: str) -> str:
     if kind == "array":
         n, m = spec.get("minItems"), spec.get("maxItems")
         item = describe(spec.get("items", {})).removeprefix("a ").removeprefix("an ")
-        count = f"{n}" if n is not None and n == m else f"at most {m}" if m is not None else "some"
+        count = (f"{n}" if n is not None and n == m else f"{n} to {m}" if n and m is not None
+                 else f"at most {m}" if m is not None else "some")
         return f"a list of {count} ({item})"
     if kind == "boolean":
         return "true or false"

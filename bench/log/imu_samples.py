@@ -1,6 +1,6 @@
 """The IMU's samples in a run log, in either of the two layouts the bench has written.
 
-Since version 0.22 a run logs one ``/imu/samples`` message per FIFO drain: the drain's samples as columns
+Since adcs-bench 0.3 a run logs one ``/imu/samples`` message per FIFO drain: the drain's samples as columns
 (element ``i`` of every array is sample ``i``; vectors as ``{"x": [...], "y": [...], "z": [...]}``, which
 Foxglove's Plot panel reads as ``/imu/samples.accel_g.x[:]`` against ``/imu/samples.sample_time[:]``). Its
 publish time is the first sample's time, its log time when the bench received the drain. Logs written before
@@ -21,13 +21,13 @@ import json
 from functools import lru_cache
 from typing import Any
 
-PER_SAMPLE_TOPIC = "/imu/sample"  # one message per sample: logs written before version 0.22
+PER_SAMPLE_TOPIC = "/imu/sample"  # one message per sample: logs written before adcs-bench 0.3
 BATCH_TOPIC = "/imu/samples"  # one message per FIFO drain
 TOPICS = frozenset({PER_SAMPLE_TOPIC, BATCH_TOPIC})
 AXES = ("x", "y", "z")
 VECTORS = ("accel_counts", "gyro_counts", "accel_g", "gyro_dps")  # the {"x", "y", "z"} columns
 SCALARS = ("sample_time", "temperature_counts", "temperature_c")  # the plain columns
-MAX_BATCH_SAMPLES = 4096  # samples in one message: a FIFO drain holds at most 42 (512 bytes of 12-byte frames)
+MAX_BATCH_SAMPLES = 4096  # samples in one message: a FIFO drain holds at most 85 (512 bytes of 6-byte frames)
 
 
 class FloatReprs(dict):
@@ -97,7 +97,7 @@ def per_sample(message: dict[str, Any]) -> list[dict[str, Any]]:
     same keys in the same order, the same values)."""
     columns = {k: message[k] for k in SCALARS}
     vectors = {k: list(zip(*(message[k][a] for a in AXES), strict=True)) for k in VECTORS}
-    source, position, phase = message["source"], message.get("position", ""), message.get("phase", "")
+    source, position, phase = message["source"], message["position"], message["phase"]
     return [{"sample_time": t, "source": source, "accel_counts": list(ac), "gyro_counts": list(gc),
              "temperature_counts": tc, "accel_g": list(ag), "gyro_dps": list(gd), "temperature_c": tp,
              "position": position, "phase": phase}

@@ -18,6 +18,7 @@ from typing import Any
 from bench.errors import ConfigError
 from bench.log.capture_samples import CaptureReader
 from bench.log.imu_samples import BATCH_TOPIC, PER_SAMPLE_TOPIC
+from bench.log.imu_samples import TOPICS as IMU_TOPICS
 from bench.log.logfile import READ_ERRORS, LogError, message_batches
 from bench.log.values import (
     Lookup,
@@ -74,21 +75,18 @@ def _read(path: Path, lookup: Lookup) -> dict[str, Any]:
     captures = CaptureReader(path)  # the samples of the captures, as columns: most of a log, kept small
     try:
         for topics, batch in message_batches(path, set(TOPICS), columns={PER_SAMPLE_TOPIC}):
+            captures.add_chunk(topics, batch, counts)  # the IMU's samples: the captures' columns, never dicts
             for channel, _, _, publish_time, data in batch.messages:
                 topic = topics[channel]
-                counts[topic] += 1
-                if topic == BATCH_TOPIC:  # a drain's samples: the captures' columns, never kept as dicts
-                    captures.add_batch(data, counts[topic])
+                if topic in IMU_TOPICS:
                     continue
+                counts[topic] += 1
                 where = f"{path}: {topic} message {counts[topic]}"
                 message = parse_json(data, where)
                 messages[topic].append((publish_time, validate_message(topic, message, where,
                                                                        descriptor=named_procedure(lookup, message))))
                 if topic == "/procedure/event":
                     events.append((message, where))
-            for channel, (_, publish_times, payloads) in batch.columns.items():
-                captures.add_many(publish_times, payloads, counts[topics[channel]] + 1)
-                counts[topics[channel]] += len(payloads)
         captures.finish()
     except READ_ERRORS as exc:
         raise LogError(f"{path} cannot be read to the end ({str(exc) or type(exc).__name__}): "

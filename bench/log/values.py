@@ -138,8 +138,8 @@ def validate_message(topic: str, message: Any, where: str, max_read_bytes: int =
     elif topic == BATCH_TOPIC and batch_length(message) is None:
         n = len(message["sample_time"])
         column, length = next((c, k) for c, k in column_lengths(message).items() if k != n)
-        fail(where, column, [f"{length} samples"], f"a column of {n} samples, as long as sample_time: element i of "
-             "every column is sample i")
+        raise LogValueError(f"{where} has {length} samples in {'.'.join(column)} where sample_time has {n} (element i "
+                            f"of every column is sample i): {DAMAGED}")
     elif topic == "/procedure/event":
         validate_event(message, where, descriptor)
     elif topic == "/result":

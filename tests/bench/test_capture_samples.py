@@ -141,11 +141,13 @@ def test_either_layout_gives_the_same_columns(six):
         assert len(old[0]) > 100 and np.array_equal(old[0], new[0]) and np.array_equal(old[1], new[1])
 
 
-def test_a_batch_of_another_phase_is_skipped_undecoded_and_a_damaged_one_named(six):
+def test_a_batch_of_another_phase_is_skipped_unchecked_and_a_damaged_one_named(six):
     messages = [d for _, d in _captures(six)[:40]]
     reader = CaptureReader("run.mcap")
-    reader.add_batch(b"not json at all, and no phase marker", 1)  # another phase: never decoded
+    reader.add_batch(b'{"phase":"settle","sample_time":"not read"}', 1)  # another phase: its values not read
     assert len(reader.samples) == 0
+    with pytest.raises(LogError, match=r"run\.mcap: /imu/samples message 2 is not valid JSON"):
+        reader.add_batch(b'{"phase":"capt\xffure"}', 2)  # damaged where the phase is: named, not skipped
     drains = as_drains(messages)
     with pytest.raises(LogError, match=r"run\.mcap: /imu/samples message 7 .*damaged"):
         reader.add_batch(drains[0].replace(b'"temperature_c":[', b'"temperature_c":[1,', 1), 7)

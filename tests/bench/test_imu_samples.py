@@ -74,8 +74,9 @@ def test_read_back_sample_by_sample_a_drain_is_the_older_logs_per_sample_message
 def test_columns_of_different_lengths_are_refused_naming_the_column():
     message = json.loads(BatchEncoder().encode("fifo", "", "record", *drain(5)))
     message["gyro_dps"]["z"].pop()
-    with pytest.raises(LogValueError, match=r"log\.mcap: message 3 has gyro_dps\.z .*5 samples, as long as "
-                                            r"sample_time.*damaged or was not written by adcs-bench"):
+    with pytest.raises(LogValueError, match=r"^log\.mcap: message 3 has 4 samples in gyro_dps\.z where sample_time "
+                                            r"has 5 \(element i of every column is sample i\): the log is damaged or "
+                                            r"was not written by adcs-bench$"):
         validate_message("/imu/samples", message, "log.mcap: message 3")
 
 
