@@ -189,8 +189,12 @@ class RecordCapture:
         for _, sensor in self.sensors:
             sensor.start()
         # A full collection of the heap (numpy, scipy, rich...) can stall the loop for >10 ms, a third
-        # of the FIFO; freezing what exists now leaves the collector only the capture's own objects.
-        gc.collect()
+        # of the FIFO; freezing what exists now leaves the collector only the capture's own objects, so that
+        # any collection during the capture (a full one too) looks at those alone. The freeze is what keeps
+        # the stalls away, not a collection before it: a full one here cost 35-45 ms once per run (the whole
+        # heap), while the young generations (collected here in well under 1 ms) hold most of the connect
+        # step's garbage; older garbage is frozen with the rest and collected after gc.unfreeze().
+        gc.collect(1)
         gc.freeze()
         self.stream.start()  # an empty FIFO from here: every sample counted below was made after it
         start = ctx.clock.now()
