@@ -13,6 +13,7 @@ judged and decoded here and nowhere else (:meth:`AK8963.reading_from`, :meth:`AK
 
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass, replace
 from typing import Protocol
 
@@ -41,6 +42,14 @@ ST1_RESERVED = _ST1.unnamed_bits  # ST1 bits 7..2 read 0 (register map)
 ST2_RESERVED = _ST2.unnamed_bits  # ST2 bits 7..5 and 2..0 read 0
 POLL_BYTES = _ST2.address - _ST1.address + 1  # ST1, HXL..HZH, ST2
 POLL_START = _ST1.address
+_DRDY_MASK, _DOR_MASK, _BITM_MASK, _HOFL_MASK = _DRDY.mask, _DOR.mask, _BITM.mask, _HOFL.mask
+_UT_PER_LSB_16, _UT_PER_LSB_14 = regs.UT_PER_LSB[16], regs.UT_PER_LSB[14]
+# a poll's 8 bytes in one unpack: ST1, the map's HX, HY, HZ words (as _H.decode reads them), ST2
+_POLL_LAYOUT = struct.Struct(("<" if _H.byteorder == "little" else ">") + "B"
+                             + ("h" if _H.signed else "H") * _H.count + "B")
+if (_POLL_LAYOUT.size != POLL_BYTES or _H.address != _ST1.address + 1 or _H.valid_bits != 16
+        or _ST2.address != _H.addresses.stop):
+    raise ImportError("the AK8963 map's ST1, HXL..HZH, ST2 are not the one burst _POLL_LAYOUT reads")
 
 BYPASS = "bypass"  # the two ways to the chip, as a unit's wiring names them (magnetometer_path)
 I2C_MASTER = "i2c-master"
@@ -94,7 +103,7 @@ class BypassPort:
         self._poll = (register, length)  # nothing to set up: each poll is a burst read of its own
 
     def read_polled(self) -> bytes:
-        return self.read(*self._poll)
+        return read_registers(self.bus, self.address, *self._poll)  # read(), without its call: 100 a second
 
 
 class AK8963:
@@ -190,16 +199,24 @@ class AK8963:
 
     def reading_from(self, data: bytes) -> MagReading | None:
         """ST1, HXL..HZH, ST2 as read in one burst (from the chip, EXT_SENS_DATA or a FIFO frame), judged: None
-        when ST1 says no new measurement, a ``garbled`` reading when the status bytes cannot be the chip's."""
-        if data[0] & ST1_RESERVED:  # not the chip's ST1: the link corrupted it, DRDY with it
-            return replace(self.decode(data[1:]), garbled=f"ST1 read 0x{data[0]:02x}, with reserved bits set")
-        if not _DRDY.decode(data[0]):
+        when ST1 says no new measurement, a ``garbled`` reading when the status bytes cannot be the chip's.
+
+        A new measurement with plain status bytes (every poll but a rare one) is decoded here from one unpack
+        of the 8 bytes, with the same numbers and operations as :meth:`decode` (which the other cases take, and
+        the tests hold this one to): it runs 100 times a second in a recording."""
+        st1, hx, hy, hz, st2 = _POLL_LAYOUT.unpack_from(data)
+        if st1 & ST1_RESERVED:  # not the chip's ST1: the link corrupted it, DRDY with it
+            return replace(self.decode(data[1:]), garbled=f"ST1 read 0x{st1:02x}, with reserved bits set")
+        if not st1 & _DRDY_MASK:
             return None
-        reading = self.decode(data[1:], bool(_DOR.decode(data[0])))
-        st2 = data[POLL_BYTES - 1]
-        if st2 & ST2_RESERVED or bool(_BITM.decode(st2)) != (self.bits == 16):
-            return replace(reading, garbled=f"ST2 read 0x{st2:02x} ({self.bits}-bit output set up)")
-        return reading
+        sixteen = self.bits == 16
+        if st2 & ST2_RESERVED or bool(st2 & _BITM_MASK) != sixteen:
+            return replace(self.decode(data[1:], bool(st1 & _DOR_MASK)),
+                           garbled=f"ST2 read 0x{st2:02x} ({self.bits}-bit output set up)")
+        scale = _UT_PER_LSB_16 if sixteen else _UT_PER_LSB_14  # BITM is as set up (just checked)
+        ax, ay, az = self._adjustment()
+        return MagReading(np.array(regs.accel_frame(hx * ax * scale, hy * ay * scale, hz * az * scale)),
+                          (hx, hy, hz), bool(st2 & _HOFL_MASK), bool(st1 & _DOR_MASK))
 
     def readings_in_frames(self, frames: np.ndarray) -> list[tuple[int, MagReading]]:
         """The measurements in FIFO frames' slave bytes ((n, k) bytes, ST1..ST2 first): (frame index, reading)

@@ -5,6 +5,8 @@ A 1 kHz recording logs a magnetometer sample every 10 ms and a face's reading ev
 ``json.dumps(message, separators=(",", ":"))`` makes of the same dict (the tests hold it to that for many
 values), when every field is of the plain type the schema (bench.log.schema) gives it and every float is
 finite; otherwise it returns None and the message goes through ``json.dumps`` as it always did.
+:func:`mag_sample_encoded` and :func:`light_reading_encoded` make the same bytes straight from the reading,
+without the dict, for the 100 samples and ~40 readings of each second of a recording.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import math
 
 _BOOL = {True: "true", False: "false"}
+_SOURCES = ("poll", "fifo")  # a magnetometer sample's sources (plain names: written as they are)
 
 
 def mag_sample(sample_time: float, source: str, reading) -> dict:
@@ -24,6 +27,48 @@ def light_reading(time_s: float, face: str, mux_channel: int, reading, lux: floa
     """The /light/reading message of one drivers.tcs34725.RgbcReading of a face during the recording."""
     return {"time": time_s, "face": face, "mux_channel": mux_channel, "phase": "record", "lamp": None,
             **reading.as_dict(), "lux": lux, "cct_k": cct_k}
+
+
+def mag_sample_encoded(sample_time: float, source: str, reading) -> bytes | None:
+    """``encoded(mag_sample(sample_time, source, reading))``, made without the dict: the checks :func:`encoded`
+    makes field by field are made at once (every float finite: their sum is, unless it overflows, and then
+    the plain path is taken), and anything else takes the plain path too."""
+    try:
+        x, y, z = field = reading.field_uT.tolist()
+        hx, hy, hz = raw = reading.raw_counts
+    except (ValueError, TypeError, AttributeError):  # not a (3,) array and three counts: encoded() says
+        return encoded(mag_sample(sample_time, source, reading))
+    overflow, overrun = reading.overflow, reading.data_overrun
+    if (type(sample_time) is not float or list(map(type, field)) != _THREE_FLOATS
+            or list(map(type, raw)) != _THREE_INTS or type(overflow) is not bool or type(overrun) is not bool
+            or type(source) is not str or source not in _SOURCES or not math.isfinite(sample_time + x + y + z)):
+        return encoded(mag_sample(sample_time, source, reading))
+    return (f'{{"sample_time":{sample_time!r},"source":"{source}","field_uT":[{x!r},{y!r},{z!r}],'
+            f'"raw_counts":[{hx},{hy},{hz}],"overflow":{_BOOL[overflow]},"data_overrun":{_BOOL[overrun]}}}'
+            ).encode()
+
+
+def light_reading_encoded(time_s: float, face: str, mux_channel: int, reading, lux: float,
+                          cct_k: float | None) -> bytes | None:
+    """``encoded(light_reading(...))`` of the same arguments, made without the dict (as :func:`mag_sample_encoded`:
+    the floats' finiteness checked at once, anything not plain left to the plain path)."""
+    counts = (reading.clear, reading.red, reading.green, reading.blue, reading.atime, reading.gain, mux_channel)
+    integration_ms, saturated = reading.integration_ms, reading.saturated
+    cct = 0.0 if cct_k is None else cct_k
+    if (list(map(type, counts)) != _SEVEN_INTS or type(time_s) is not float or type(integration_ms) is not float
+            or type(lux) is not float or type(cct) is not float or type(saturated) is not bool
+            or not math.isfinite(time_s + integration_ms + lux + cct) or not _plain_name(face)):
+        return encoded(light_reading(time_s, face, mux_channel, reading, lux, cct_k))
+    c, r, g, b, atime, gain, channel = counts
+    return (f'{{"time":{time_s!r},"face":"{face}","mux_channel":{channel},"phase":"record","lamp":null,'
+            f'"clear":{c},"red":{r},"green":{g},"blue":{b},"atime":{atime},"gain":{gain},'
+            f'"integration_ms":{integration_ms!r},"saturated":{_BOOL[saturated]},"lux":{lux!r},'
+            f'"cct_k":{"null" if cct_k is None else repr(cct_k)}}}').encode()
+
+
+def _plain_name(x) -> bool:
+    """A str that JSON writes as it is, between quotes (nothing it would escape)."""
+    return type(x) is str and x.isascii() and x.isprintable() and '"' not in x and "\\" not in x
 
 
 def _float(x) -> str:
@@ -45,7 +90,7 @@ def _bool(x) -> str:
 
 
 def _name(x) -> str:
-    if type(x) is not str or not x.isascii() or not x.isprintable() or '"' in x or "\\" in x:
+    if not _plain_name(x):
         raise _NotPlain  # anything JSON would escape
     return x
 
@@ -71,6 +116,8 @@ def _light(m: dict) -> str:
             f'"gain":{_int(m["gain"])},"integration_ms":{_float(m["integration_ms"])},'
             f'"saturated":{_bool(m["saturated"])},"lux":{_float(m["lux"])},"cct_k":{cct}}}')
 
+
+_THREE_FLOATS, _THREE_INTS, _SEVEN_INTS = [float] * 3, [int] * 3, [int] * 7
 
 _KEYS = {("sample_time", "source", "field_uT", "raw_counts", "overflow", "data_overrun"): _mag,
          ("time", "face", "mux_channel", "phase", "lamp", "clear", "red", "green", "blue", "atime", "gain",

@@ -61,11 +61,12 @@ def drain_interval_for(frame_bytes: int, rate_hz: float) -> float:
     return next((s for s in DRAIN_INTERVALS_S if fifo_s - s >= MIN_FIFO_ROOM_S), DRAIN_INTERVALS_S[-1])
 
 
-def _log(ctx: RunContext, topic, message: dict) -> None:
-    """Log ``message`` now, its JSON made by hand when it can be (procedures.record.messages: the same bytes)."""
-    data = messages.encoded(message)
+def _log(ctx: RunContext, topic, encoded, message, args: tuple) -> None:
+    """Log now the message ``message(*args)`` (a dict), its JSON made by hand by ``encoded(*args)`` when it can be
+    (procedures.record.messages: the bytes json.dumps makes), else through json.dumps."""
+    data = encoded(*args)
     if data is None:
-        ctx.log.write(topic, message)
+        ctx.log.write(topic, message(*args))
     else:
         ctx.log.write_encoded(topic, (ctx.clock.now(),), (data,))
 
@@ -147,8 +148,8 @@ class RecordCapture:
             if reading is None:
                 continue
             light = dn40(reading.clear, reading.red, reading.green, reading.blue, reading.atime, reading.gain)
-            _log(ctx, LIGHT_READING, messages.light_reading(ctx.clock.now(), face.name, face.mux_channel, reading,
-                                                            light.lux, light.cct_k))
+            _log(ctx, LIGHT_READING, messages.light_reading_encoded, messages.light_reading,
+                 (ctx.clock.now(), face.name, face.mux_channel, reading, light.lux, light.cct_k))
             self.counts["light"] += 1
             return
 
@@ -180,7 +181,7 @@ class RecordCapture:
         self.counts["mag"] += 1
         self.counts["mag_overflow"] += int(reading.overflow)
         self.counts["mag_overrun"] += int(reading.data_overrun)
-        _log(ctx, MAG_SAMPLE, messages.mag_sample(sample_time, source, reading))
+        _log(ctx, MAG_SAMPLE, messages.mag_sample_encoded, messages.mag_sample, (sample_time, source, reading))
         if self.live is not None:
             self.live.mag(ctx, sample_time, reading)
 

@@ -65,3 +65,52 @@ def test_what_the_hand_encoding_is_not_for_is_left_to_json_dumps():
     assert messages.encoded({"time": 1.0}) is None  # a message of another shape
     plain = messages.light_reading(1.0, "+X", 0, rgbc, 2.5, None)
     assert messages.encoded(plain) == dumped(plain) and b'"cct_k":null' in dumped(plain)
+
+
+# -- the messages made straight from the readings (no dict) are the plain path's bytes ---------------------------
+any_floats = st.floats(allow_nan=True, allow_infinity=True) | st.sampled_from([1e308, -1e308, -0.0, 5e-324])
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.tuples(any_floats, any_floats, any_floats), st.tuples(counts, counts, counts) | st.just((True, 0, 1)),
+       st.booleans(), st.booleans(), any_floats, st.sampled_from(["poll", "fifo", 'po"ll']))
+def test_a_magnetometer_sample_made_from_the_reading_is_the_plain_path_s(field, raw, overflow, overrun, sample_time,
+                                                                           source):
+    reading = MagReading(np.array(field), raw, overflow, overrun)
+    plain = messages.encoded(messages.mag_sample(sample_time, source, reading))
+    assert messages.mag_sample_encoded(sample_time, source, reading) == plain
+    if plain is not None:
+        assert plain == dumped(messages.mag_sample(sample_time, source, reading))
+
+
+def test_a_magnetometer_sample_the_hand_encoding_is_not_for_is_left_to_json_dumps():
+    for reading, sample_time in ((MagReading(np.array([1e308, 1e308, 0.0]), (0, 0, 0), False, False), 1.0),  # sum inf
+                                 (MagReading(np.array([1.0, 2.0]), (0, 0, 0), False, False), 1.0),  # two axes
+                                 (MagReading(np.array([1.0, 2.0, 3.0]), (0, 0, 0), np.bool_(True), False), 1.0),
+                                 (MagReading(np.array([1.0, 2.0, 3.0], np.float32), (0, 0, 0), False, False), 1.0),
+                                 (MagReading(np.array([1.0, 2.0, 3.0]), (0, 0, 0), False, False), np.float64(1.0))):
+        message = messages.mag_sample(sample_time, "poll", reading)
+        assert messages.mag_sample_encoded(sample_time, "poll", reading) == messages.encoded(message)
+    big = MagReading(np.array([1e308, 1e308, 0.0]), (0, 0, 0), False, False)  # finite, though their sum is not
+    assert messages.mag_sample_encoded(1.0, "poll", big) == dumped(messages.mag_sample(1.0, "poll", big))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.tuples(*[st.integers(0, 65535)] * 4), st.sampled_from(RANGE_LADDER), any_floats,
+       st.text(min_size=1, max_size=8), st.integers(0, 7), any_floats, st.none() | any_floats)
+def test_a_light_reading_made_from_the_reading_is_the_plain_path_s(rgbc, setting, time_s, face, channel, lux, cct_k):
+    reading = RgbcReading(*rgbc, *setting)
+    plain = messages.encoded(messages.light_reading(time_s, face, channel, reading, lux, cct_k))
+    assert messages.light_reading_encoded(time_s, face, channel, reading, lux, cct_k) == plain
+    light = dn40(*rgbc, *setting)  # as the recording computes them
+    made = messages.light_reading_encoded(time_s, "+X", channel, reading, light.lux, light.cct_k)
+    assert made == messages.encoded(messages.light_reading(time_s, "+X", channel, reading, light.lux, light.cct_k))
+
+
+def test_a_light_reading_of_numpy_numbers_is_left_to_json_dumps():
+    reading = RgbcReading(np.int64(1), 2, 3, 4, *RANGE_LADDER[1])
+    assert messages.light_reading_encoded(1.0, "+X", 0, reading, 1.0, None) is None
+    assert messages.light_reading_encoded(1.0, "+X", np.int64(0), RgbcReading(1, 2, 3, 4, *RANGE_LADDER[1]), 1.0,
+                                          2000.0) is None
+    assert messages.light_reading_encoded(1.0, "+X", 0, RgbcReading(1, 2, 3, 4, *RANGE_LADDER[1]), 1.0,
+                                          np.float64(2000.0)) is None
