@@ -69,7 +69,7 @@ class EmulatedAK8963(RegisterDevice):
         self._next_at: float | None = None  # when the next measurement completes
         self._reading = False  # the host has read data registers but not yet ST2
         self._held: tuple[tuple[int, ...], int] | None = None  # (H, ST2) measured while the host was reading
-        self._adjustment_cache: tuple | None = None  # (ASA, the adjustment factors)
+        self._constants_cache: tuple | None = None  # (output bits, ASA, their constants): see _constants
         self._base_cache: tuple | None = None  # (model, field, soft_iron · B_body + hard_iron, tempco?)
         self._normals: list[list[float]] = []  # standard normal draws for the next measurements' noise
         self._normals_at = 0
@@ -123,6 +123,8 @@ class EmulatedAK8963(RegisterDevice):
 
     def update(self, now: float) -> None:
         self._now = now
+        if self._next_at is None or now < self._next_at:  # no measurement due (most transactions): nothing to do
+            return
         mode = self._mode()
         while self._next_at is not None and now >= self._next_at:
             self._measure(self._next_at, self_test=mode == regs.MODE_SELF_TEST and bool(_SELF.get(self.registers)))
@@ -136,15 +138,13 @@ class EmulatedAK8963(RegisterDevice):
 
     def _measure(self, t: float, self_test: bool) -> None:
         bits = self._bits()
-        scale = regs.UT_PER_LSB[bits]
+        scale, limit, (ax, ay, az) = self._constants(bits)
         if self_test:
             hx, hy, hz = self_test_model.magnetometer_field_uT(self.model, self.rng)  # the internal source's field
         else:
             mx, my, mz = self._field_uT(t)
             hx, hy, hz = my, mx, -mz  # the chip's axes
         overflow = abs(hx) > OVERFLOW_UT or abs(hy) > OVERFLOW_UT or abs(hz) > OVERFLOW_UT
-        limit = regs.MAX_COUNTS[bits]
-        ax, ay, az = self._adjustment()
         # round half to even, as the chip's counts are modelled; then clipped to the output's range (one
         # measurement every 10 ms: written out per axis, no per-sample generators)
         raw = (max(-limit, min(limit, round(hx / scale / ax))), max(-limit, min(limit, round(hy / scale / ay))),
@@ -187,12 +187,18 @@ class EmulatedAK8963(RegisterDevice):
         self._normals_at += 1
         return self._normals[self._normals_at - 1]
 
-    def _adjustment(self) -> tuple[float, ...]:
-        """The fuse ROM's sensitivity adjustment per axis (the measurement is divided by it)."""
-        asa = tuple(self.model.asa)
-        if self._adjustment_cache is None or self._adjustment_cache[0] != asa:
-            self._adjustment_cache = (asa, tuple(regs.adjustment(a) for a in asa))
-        return self._adjustment_cache[1]
+    def _constants(self, bits: int) -> tuple[float, int, tuple[float, ...]]:
+        """(µT per LSB, the largest count, the fuse ROM's sensitivity adjustment per axis, which the measurement is
+        divided by) at ``bits`` output, worked out once per output width and ASA (a measurement every 10 ms uses
+        them). The ASA is compared as the model holds it: a tuple equal to the last one's is the same ASA (any
+        other sequence is worked out again each time)."""
+        asa = self.model.asa
+        cached = self._constants_cache
+        if cached is None or cached[0] != bits or cached[1] != asa:
+            key = tuple(asa)
+            cached = self._constants_cache = (bits, key, (regs.UT_PER_LSB[bits], regs.MAX_COUNTS[bits],
+                                                          tuple(regs.adjustment(a) for a in key)))
+        return cached[2]
 
     def _latch(self, raw: tuple[int, ...], st2: int) -> None:
         drdy = _DRDY.get(self.registers)

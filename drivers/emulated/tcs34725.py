@@ -44,6 +44,7 @@ AINT is always kept; ENABLE.AIEN only lets it drive the active-low INT pin
 
 from __future__ import annotations
 
+import struct
 from typing import Protocol
 
 import numpy as np
@@ -61,8 +62,24 @@ _RGBC = regs.MAP.RGBC  # clear, red, green, blue, little-endian uint16 from CDAT
 _PON, _AEN, _WEN, _AIEN = _ENABLE.PON, _ENABLE.AEN, _ENABLE.WEN, _ENABLE.AIEN
 _WLONG, _AGAIN, _AVALID = regs.MAP.CONFIG.WLONG, regs.MAP.CONTROL.AGAIN, regs.MAP.STATUS.AVALID
 _AINT, _APERS = regs.MAP.STATUS.AINT, regs.MAP.PERS.APERS
+_STATUS_ADDRESS = regs.MAP.STATUS.address
 _AILT, _AIHT = regs.MAP.AILT, regs.MAP.AIHT  # clear-channel thresholds, little-endian uint16
 _HIGH_OF_LOW = {low: low + 1 for low in regs.DATA_LOW_BYTES}  # a channel's low byte -> its high byte
+
+
+def _layout(words) -> struct.Struct:
+    """The struct of a map's words as the register file holds them (every bit valid: a twin packs its own counts,
+    within range, and reads its thresholds back as Words.get would)."""
+    if words.valid_bits != 16:
+        raise ImportError(f"{words.name} is not a run of whole 16-bit words")
+    return struct.Struct(("<" if words.byteorder == "little" else ">") + ("h" if words.signed else "H") * words.count)
+
+
+# the per-cycle registers as slices and structs, bound at import (Words.get/set work them out at each call)
+_RGBC_BYTES = slice(_RGBC.addresses.start, _RGBC.addresses.start + _RGBC.length)
+_RGBC_PACK = _layout(_RGBC)
+_AILT_AT, _AILT_UNPACK = _AILT.addresses.start, _layout(_AILT).unpack_from
+_AIHT_AT, _AIHT_UNPACK = _AIHT.addresses.start, _layout(_AIHT).unpack_from
 NOISE_BLOCK = 256  # RGBC cycles whose noise is drawn at once
 MAX_CYCLES_EVALUATED = 4096  # a longer gap between transactions judges the interrupt on its last 4096 cycles
 
@@ -130,6 +147,26 @@ class EmulatedTCS34725(RegisterDevice):
         return True
 
     def _read(self, length: int) -> bytes:
+        """``length`` reads of one register each from the pointer on (:meth:`_read_register`), as one slice when
+        they do not wrap and the first is not a high byte read before (a shadow to return): then within the run
+        every high byte whose low byte is in it is read right after it (its shadow is the register, and is used
+        up), a low byte whose high byte lies past the end leaves its shadow, and nothing else has an effect."""
+        start = self.pointer
+        stop = start + length
+        shadow = self._shadow
+        if stop <= regs.REGISTER_SPACE and start not in shadow:
+            registers = self.registers
+            for low in regs.DATA_LOW_BYTES:
+                if start <= low < stop:
+                    if low + 1 < stop:
+                        shadow.pop(low + 1, None)
+                    else:
+                        shadow[low + 1] = registers[low + 1]
+            self.pointer = stop % regs.REGISTER_SPACE
+            return bytes(registers[start:stop])
+        return self._read_byte_by_byte(length)
+
+    def _read_byte_by_byte(self, length: int) -> bytes:
         out = bytearray()
         for _ in range(length):
             out.append(self._read_register(self.pointer))
@@ -197,8 +234,8 @@ class EmulatedTCS34725(RegisterDevice):
         # even as numpy's round is, then clipped to the integration's full scale
         full_scale = regs.full_scale_counts(atime)
         counts = [min(max(round(c), 0), full_scale) for c in counts]
-        _RGBC.set(self.registers, counts)
-        _AVALID.set(self.registers, 1)
+        self.registers[_RGBC_BYTES] = _RGBC_PACK.pack(*counts)  # the map's words (counts within 0..full scale)
+        self.registers[_STATUS_ADDRESS] |= _AVALID.mask  # AVALID set, STATUS's other bits as they were
         self._judge_interrupt(counts[0])
 
     def _standard_normals(self) -> list[float]:
@@ -212,7 +249,7 @@ class EmulatedTCS34725(RegisterDevice):
 
     def _judge_interrupt(self, clear: int) -> None:
         """Datasheet "Interrupt Threshold Registers" and "Persistence Register", after one RGBC cycle."""
-        (low,), (high,) = _AILT.get(self.registers), _AIHT.get(self.registers)
+        (low,), (high,) = _AILT_UNPACK(self.registers, _AILT_AT), _AIHT_UNPACK(self.registers, _AIHT_AT)
         self._out_of_range = self._out_of_range + 1 if (clear < low or clear > high) else 0
         if self._out_of_range >= regs.PERSISTENCE_CYCLES[_APERS.get(self.registers)]:  # APERS 0: every cycle
             _AINT.set(self.registers, 1)
