@@ -17,6 +17,7 @@ CHANNELS = regs.CHANNELS
 
 # the control value used below, bound when the module is imported: a misspelt name fails the import
 _NO_CHANNEL = regs.MAP.CONTROL.compose()  # every channel disconnected
+_CONNECTS = tuple(regs.channel_bit(n).encode(1) for n in range(CHANNELS))  # the control value of each channel alone
 
 
 class TCA9548A:
@@ -38,7 +39,9 @@ class TCA9548A:
 
     def select(self, channel: int | None) -> None:
         """Connect one channel (or none with None); skipped when it is already the one connected."""
-        value = _NO_CHANNEL if channel is None else regs.channel_bit(channel).encode(1)
+        value = _NO_CHANNEL if channel is None else _connects(channel)
+        if value is None:
+            value = regs.channel_bit(channel).encode(1)  # (no channel of the chip: raises, saying so)
         if self.selected != value:
             self.write_control(value)
 
@@ -46,10 +49,17 @@ class TCA9548A:
         return MuxChannel(self, channel)
 
 
+def _connects(channel) -> int | None:
+    """The control value that connects ``channel`` alone; None when it is no channel of the chip (then
+    ``regs.channel_bit`` says what is wrong, when the channel is first selected, as ever)."""
+    return _CONNECTS[channel] if type(channel) is int and 0 <= channel < CHANNELS else None
+
+
 class MuxChannel:
     def __init__(self, mux: TCA9548A, channel: int):
         self.mux = mux
         self.number = channel
+        self._connects = _connects(channel)
 
     @property
     def max_read_bytes(self) -> int:
@@ -59,8 +69,15 @@ class MuxChannel:
         return f"mux 0x{self.mux.address:02x} channel {self.number}"
 
     def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
-        self.mux.select(self.number)
-        return self.mux.bus.transfer(address, write, read_length)
+        """Select the channel (``mux.select``, written out: a face's every transaction comes this way), then
+        the transaction on the bus before the multiplexer."""
+        mux = self.mux
+        connects = self._connects
+        if connects is None:
+            mux.select(self.number)  # no channel of the chip: select says so
+        elif mux.selected != connects:
+            mux.write_control(connects)
+        return mux.bus.transfer(address, write, read_length)
 
     def close(self) -> None:
         pass

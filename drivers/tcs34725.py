@@ -7,6 +7,7 @@ better gain and integration time.
 
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass
 
 from drivers import tcs34725_registers as regs
@@ -25,6 +26,15 @@ _RGBC = regs.MAP.RGBC  # clear, red, green, blue, little-endian uint16 from CDAT
 
 _AGAIN = _CONTROL.AGAIN
 _AVALID = _STATUS.AVALID
+
+# a streaming read: STATUS and C, R, G, B in one burst (one command byte with auto-increment), in one unpack
+_CONTINUOUS_READ = bytes([regs.COMMAND | regs.AUTO_INCREMENT | _STATUS.address])
+_CONTINUOUS_BYTES = 1 + _RGBC.length
+_CONTINUOUS_LAYOUT = struct.Struct(("<" if _RGBC.byteorder == "little" else ">") + "B"
+                                   + ("h" if _RGBC.signed else "H") * _RGBC.count)
+if _RGBC.address != _STATUS.address + 1 or _RGBC.valid_bits != 16 or _CONTINUOUS_LAYOUT.size != _CONTINUOUS_BYTES:
+    raise ImportError("the TCS34725 map's STATUS, CDATAL..BDATAH are not the one burst _CONTINUOUS_LAYOUT reads")
+_AVALID_MASK = _AVALID.mask
 
 _POWER_ON = _ENABLE.compose(PON=1)  # the oscillator on, no integration
 _POWER_ON_AND_INTEGRATE = _ENABLE.compose(PON=1, AEN=1)
@@ -167,11 +177,14 @@ class TCS34725:
         expected one integration time later. Cheaper than :meth:`measure` for
         streaming, since the integration is not restarted.
         """
-        data = self._read(_STATUS.address, 1 + _RGBC.length)
+        data = self.bus.transfer(self.address, _CONTINUOUS_READ, _CONTINUOUS_BYTES)  # _read, its command made once
         self._ready_at += regs.integration_ms(self.atime) / 1000.0
-        if not _AVALID.decode(data[0]):
+        if not data[0] & _AVALID_MASK:
             return None
-        c, r, g, b = _RGBC.decode(data[1:])
+        if len(data) != _CONTINUOUS_BYTES:
+            c, r, g, b = _RGBC.decode(data[1:])  # a reply of another length: decode says what is wrong with it
+        else:
+            _, c, r, g, b = _CONTINUOUS_LAYOUT.unpack(data)  # what _RGBC.decode makes of data[1:], in one go
         return RgbcReading(c, r, g, b, self.atime, self.gain)
 
     def measure(self) -> RgbcReading:

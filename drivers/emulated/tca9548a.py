@@ -48,8 +48,13 @@ class EmulatedTCA9548A:
         return bytes([self.control]) * read_length
 
     def downstream(self, address: int):
-        """The device at ``address`` on the connected channels (several at once share the transaction)."""
-        found = [devices[address] for devices in self._connected() if address in devices]
+        """The device at ``address`` on the connected channels (several at once share the transaction). Asked
+        of every transaction to a device not on the host bus itself (the magnetometer behind the bypass too):
+        with one channel connected, the one look-up."""
+        connected = self._connected()
+        if len(connected) == 1:
+            return connected[0].get(address)
+        found = [devices[address] for devices in connected if address in devices]
         if len(found) > 1:
             return _SharedAddress(found)
         return found[0] if found else None

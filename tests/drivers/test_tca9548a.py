@@ -58,3 +58,28 @@ def test_the_twin_connects_the_channels_its_control_bits_name():
     both = twin.downstream(0x29)  # two selected channels share one address: both see the transaction
     assert both.devices == [chips[2], chips[6]]  # (tests/drivers/test_tca9548a_datasheet.py)
     assert twin.downstream(0x30) is None
+
+
+def test_a_channel_s_transactions_select_it_as_select_does_and_a_wrong_channel_fails_when_first_used():
+    plain_bus, fast_bus = Recorder(EmulatedTCA9548A()), Recorder(EmulatedTCA9548A())
+    plain, fast = TCA9548A(plain_bus), TCA9548A(fast_bus)
+    for channel in (2, 2, 5, 0, 0, 7, 2):
+        plain.select(channel)
+        plain_bus.transfer(0x70, b"", 1)  # (the mux itself answers: the transaction after the selection)
+        fast.channel(channel).transfer(0x70, b"", 1)
+    assert fast_bus.log == plain_bus.log and fast.selected == plain.selected
+    wrong = fast.channel(9)  # made as before; refused when first used
+    with pytest.raises(ValueError, match="TCA9548A channels are 0..7, not 9"):
+        wrong.transfer(0x29, b"\x92", 1)
+
+
+def test_the_device_behind_one_or_several_connected_channels_is_found_as_before():
+    mux = EmulatedTCA9548A()
+    a, b = object(), object()
+    mux.attach(1, 0x29, a)
+    mux.attach(4, 0x29, b)
+    for control, expected in ((0x00, None), (0x02, a), (0x10, b), (0x01, None)):
+        mux.control = control
+        assert mux.downstream(0x29) is expected and mux.downstream(0x0C) is None
+    mux.control = 0x12  # both: one shared bus behind the switch
+    assert mux.downstream(0x29).devices == [a, b]
