@@ -44,6 +44,7 @@ POLL_BYTES = _ST2.address - _ST1.address + 1  # ST1, HXL..HZH, ST2
 POLL_START = _ST1.address
 _DRDY_MASK, _DOR_MASK, _BITM_MASK, _HOFL_MASK = _DRDY.mask, _DOR.mask, _BITM.mask, _HOFL.mask
 _UT_PER_LSB_16, _UT_PER_LSB_14 = regs.UT_PER_LSB[16], regs.UT_PER_LSB[14]
+_FLAGGED = _DRDY_MASK | ST1_RESERVED  # an ST1 with a new measurement, or one that cannot be the chip's
 # a poll's 8 bytes in one unpack: ST1, the map's HX, HY, HZ words (as _H.decode reads them), ST2
 _POLL_LAYOUT = struct.Struct(("<" if _H.byteorder == "little" else ">") + "B"
                              + ("h" if _H.signed else "H") * _H.count + "B")
@@ -224,13 +225,15 @@ class AK8963:
         frames = np.asarray(frames, dtype=np.uint8)
         if frames.ndim != 2 or frames.shape[1] < POLL_BYTES:
             return []
-        st1 = frames[:, 0]
-        flagged = np.flatnonzero((st1 & (_DRDY.mask | ST1_RESERVED)) != 0)
+        # the frames' ST1..ST2 as one bytes object, 8 a frame, and ST1 every 8th byte: a drain holds a few tens
+        # of frames, 100 drains a second, where numpy's per-call cost was most of it
+        data = frames[:, :POLL_BYTES].tobytes()
         out = []
-        for i in flagged.tolist():
-            reading = self.reading_from(frames[i, :POLL_BYTES].tobytes())
-            if reading is not None:
-                out.append((i, reading))
+        for i, st1 in enumerate(data[::POLL_BYTES]):
+            if st1 & _FLAGGED:
+                reading = self.reading_from(data[i * POLL_BYTES:(i + 1) * POLL_BYTES])
+                if reading is not None:
+                    out.append((i, reading))
         return out
 
     def decode(self, data: bytes, data_overrun: bool = False) -> MagReading:

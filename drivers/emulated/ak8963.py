@@ -110,7 +110,16 @@ class EmulatedAK8963(RegisterDevice):
         return super().next_pointer(address)
 
     def transaction(self, write: bytes, read_length: int, now: float) -> bytes:
+        """A poll (the pointer set, then a read that stays within the data area: one run of §7.2's
+        auto-increment) goes straight to that run, as RegisterDevice.transaction's read_block would take it
+        (update, the pointer, the run, the pointer after it); anything else goes through it."""
         self._now = now
+        if len(write) == 1 and 0 < read_length and write[0] + read_length <= _DATA_AREA_LAST + 1:
+            self.update(now)
+            start = self.pointer = write[0]
+            data = self.read_run(start, read_length)
+            self.pointer = self.next_pointer(start + read_length - 1)
+            return data
         return super().transaction(write, read_length, now)
 
     def quiet_state(self) -> tuple[tuple, float]:

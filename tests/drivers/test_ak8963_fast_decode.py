@@ -74,3 +74,37 @@ def test_a_longer_buffer_is_judged_on_its_first_eight_bytes():
     driver = AK8963(EmulatedI2CBus(NoClock()), NoClock())
     data = bytes([DRDY, 1, 0, 2, 0, 3, 0, BITM])
     assert same(driver.reading_from(data + b"\xff\xff"), driver.reading_from(data))
+
+
+def plain_readings_in_frames(driver: AK8963, frames) -> list:
+    """What readings_in_frames gave before it scanned the frames as bytes: numpy's flagged rows, each judged."""
+    frames = np.asarray(frames, dtype=np.uint8)
+    if frames.ndim != 2 or frames.shape[1] < 8:
+        return []
+    flagged = np.flatnonzero((frames[:, 0] & (DRDY | ST1_RESERVED)) != 0)
+    out = []
+    for i in flagged.tolist():
+        reading = driver.reading_from(frames[i, :8].tobytes())
+        if reading is not None:
+            out.append((i, reading))
+    return out
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 40), st.integers(8, 14), st.data())
+def test_the_measurements_in_fifo_frames_are_those_the_plain_scan_finds(n, width, data):
+    driver = AK8963(EmulatedI2CBus(NoClock()), NoClock())
+    st1 = st.sampled_from([0x00, DRDY, DRDY | DOR, DOR, 0x04, 0x80])  # mostly plain, some garbled
+    rows = [[data.draw(st1), *data.draw(st.lists(st.integers(0, BYTE_MASK), min_size=width - 1,
+                                                 max_size=width - 1))] for _ in range(n)]
+    frames = np.array(rows, dtype=np.uint8).reshape(n, width)
+    got, expected = driver.readings_in_frames(frames), plain_readings_in_frames(driver, frames)
+    assert [i for i, _ in got] == [i for i, _ in expected]
+    assert all(same(a, b) for (_, a), (_, b) in zip(got, expected, strict=True))
+
+
+def test_frames_too_narrow_or_not_a_table_hold_no_measurement():
+    driver = AK8963(EmulatedI2CBus(NoClock()), NoClock())
+    assert driver.readings_in_frames(np.ones((3, 7), np.uint8)) == []
+    assert driver.readings_in_frames(np.ones(8, np.uint8)) == []
+    assert [i for i, _ in driver.readings_in_frames([[DRDY, 0, 0, 0, 0, 0, 0, BITM]] * 2)] == [0, 1]
