@@ -155,7 +155,7 @@ class RecordCapture:
 
     def _next_light(self) -> float:
         """When the first face's next reading is due (a face's ``ready_at`` moves only when it is read)."""
-        return min((sensor.ready_at for _, sensor in self.sensors), default=float("inf"))
+        return min([sensor.ready_at for _, sensor in self.sensors], default=float("inf"))
 
     def _magnetometer(self, ctx: RunContext) -> bool:
         """Poll the magnetometer (the bypass path): True when it had a new sample."""
@@ -200,42 +200,7 @@ class RecordCapture:
         self.stream.start()  # an empty FIFO from here: every sample counted below was made after it
         start = ctx.clock.now()
         cpu_start = time.process_time()
-        next_status = start + STATUS_INTERVAL_S
-        next_drain = start + self.drain_interval_s
-        next_mag = start + MAG_PERIOD_S
-        polled = self.mag is not None and not self.mag_in_fifo
-        next_light = self._next_light()
-        while ctx.clock.now() - start < self.duration_s:
-            # sleep until the next thing is due: a magnetometer sample, a FIFO drain, a light reading
-            due = min(next_drain, next_status, next_light, next_mag if polled else next_drain)
-            ctx.clock.sleep(due - ctx.clock.now())
-            now = ctx.clock.now()
-            if polled and now >= next_mag:
-                # lock on to the chip's own sample clock: poll just before the next sample is due,
-                # and again 1 ms later while it is not there yet
-                got = self._magnetometer(ctx)
-                next_mag = now + (MAG_PERIOD_S - MAG_EARLY_S if got else MAG_RETRY_S)
-            if now >= next_drain:
-                next_drain += self.drain_interval_s
-                batch = self.stream.read_now("record")
-                self.counts["imu"] += len(batch)
-                if self.mag_in_fifo:
-                    self._magnetometer_in_frames(ctx, batch)
-                if self.live is not None:  # after the drain's magnetometer samples: they lie within it
-                    self.live.imu(ctx, batch)
-                if batch.link_fault:
-                    self.counts["link_faults"] += 1
-                    log_lost_samples(ctx, self.stream, batch, "the recording goes on")
-                elif batch.overflowed:
-                    self.counts["fifo_overflows"] += 1
-                    ctx.event("fifo_overflow", "the IMU FIFO overflowed: samples were lost", level="warning",
-                              show=False)
-            if ctx.clock.now() >= next_light:  # else no face is due, and _light would look at each for nothing
-                self._light(ctx)
-                next_light = self._next_light()
-            if ctx.clock.now() >= next_status:
-                self._status(ctx, ctx.clock.now() - start, rate)
-                next_status += STATUS_INTERVAL_S
+        self._loop(ctx, start)
         gc.unfreeze()
         if self.live is not None:
             self.live.finish(ctx)
@@ -260,6 +225,52 @@ class RecordCapture:
                 f"{link_name(ctx.bus)} or the host could not keep up at {rate:g} Hz, which says nothing about the "
                 "unit (every sample that arrived is in the log); close other programs or record at a lower --rate, "
                 "then run again")
+
+    def _loop(self, ctx: RunContext, start: float) -> None:
+        """Sleep until the next thing is due (a magnetometer sample, a FIFO drain, a light reading, the status
+        line) and do it, until the duration has passed since ``start``. The clock's methods and the intervals
+        are bound once: the loop turns some 400 times a simulated second."""
+        now_of, sleep = ctx.clock.now, ctx.clock.sleep
+        rate, duration, drain_interval = self.config.sample_rate_hz, self.duration_s, self.drain_interval_s
+        next_status = start + STATUS_INTERVAL_S
+        next_drain = start + drain_interval
+        next_mag = start + MAG_PERIOD_S
+        polled = self.mag is not None and not self.mag_in_fifo
+        next_light = self._next_light()
+        while now_of() - start < duration:
+            due = min(next_drain, next_status, next_light, next_mag if polled else next_drain)
+            sleep(due - now_of())
+            now = now_of()
+            if polled and now >= next_mag:
+                # lock on to the chip's own sample clock: poll just before the next sample is due,
+                # and again 1 ms later while it is not there yet
+                got = self._magnetometer(ctx)
+                next_mag = now + (MAG_PERIOD_S - MAG_EARLY_S if got else MAG_RETRY_S)
+            if now >= next_drain:
+                next_drain += drain_interval
+                self._drain(ctx)
+            if now_of() >= next_light:  # else no face is due, and _light would look at each for nothing
+                self._light(ctx)
+                next_light = self._next_light()
+            if now_of() >= next_status:
+                self._status(ctx, now_of() - start, rate)
+                next_status += STATUS_INTERVAL_S
+
+    def _drain(self, ctx: RunContext) -> None:
+        """One FIFO drain: its samples counted and logged, the magnetometer's in its frames (the I2C master's
+        path), the live calibration, a link fault or an overflow noted."""
+        batch = self.stream.read_now("record")
+        self.counts["imu"] += len(batch)
+        if self.mag_in_fifo:
+            self._magnetometer_in_frames(ctx, batch)
+        if self.live is not None:  # after the drain's magnetometer samples: they lie within it
+            self.live.imu(ctx, batch)
+        if batch.link_fault:
+            self.counts["link_faults"] += 1
+            log_lost_samples(ctx, self.stream, batch, "the recording goes on")
+        elif batch.overflowed:
+            self.counts["fifo_overflows"] += 1
+            ctx.event("fifo_overflow", "the IMU FIFO overflowed: samples were lost", level="warning", show=False)
 
     def _status(self, ctx: RunContext, elapsed: float, rate: float) -> None:
         received = self.counts["imu"]
