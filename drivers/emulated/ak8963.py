@@ -55,6 +55,34 @@ _H_BYTES = slice(_H.addresses.start, _H.addresses.stop)
 _H_PACK = struct.Struct(("<" if _H.byteorder == "little" else ">") + ("h" if _H.signed else "H") * _H.count)
 
 
+def _counts(hx: float, hy: float, hz: float, constants: tuple) -> tuple[tuple[int, int, int], bool]:
+    """The chip's counts of a field on its own axes (µT), and whether it overflows (HOFL): divided by the
+    resolution and the sensitivity adjustment, rounded half to even as the chip's counts are modelled, then
+    clipped to the output's range (written out per axis, no per-sample generators)."""
+    scale, limit, (ax, ay, az) = constants
+    overflow = abs(hx) > OVERFLOW_UT or abs(hy) > OVERFLOW_UT or abs(hz) > OVERFLOW_UT
+    raw = (max(-limit, min(limit, round(hx / scale / ax))), max(-limit, min(limit, round(hy / scale / ay))),
+           max(-limit, min(limit, round(hz / scale / az))))
+    return raw, overflow
+
+
+def _block_counts(base: list[float], noise: float, normals: list[list[float]],
+                  constants: tuple) -> list[tuple[tuple[int, int, int], bool]] | None:
+    """:func:`_counts` of ``base + noise · z`` on the chip's axes for each row z of ``normals``, at once: numpy
+    makes the same floats with the same operations (the product, then the sum; the negation; the two
+    divisions in that order), rounds half to even as round() does, and the clip of a rounded float is the clip
+    of the integer. None when a value is not finite (round() refuses those: the one-by-one path says so)."""
+    scale, limit, adjustment = constants
+    m = np.array(base) + noise * np.array(normals)
+    h = np.stack([m[:, 1], m[:, 0], -m[:, 2]], axis=1)  # the chip's axes
+    q = h / scale / np.array(adjustment)
+    if not np.isfinite(q).all():
+        return None
+    raw = np.clip(np.rint(q), -limit, limit).astype(np.int64).tolist()
+    overflow = (np.abs(h) > OVERFLOW_UT).any(axis=1).tolist()
+    return [(tuple(r), o) for r, o in zip(raw, overflow, strict=True)]
+
+
 class FieldTruth(Protocol):
     def field_body_uT(self, t: float) -> np.ndarray: ...
 
@@ -73,6 +101,8 @@ class EmulatedAK8963(RegisterDevice):
         self._base_cache: tuple | None = None  # (model, field, soft_iron · B_body + hard_iron, tempco?)
         self._normals: list[list[float]] = []  # standard normal draws for the next measurements' noise
         self._normals_at = 0
+        self._steady: tuple | None = None  # the base of the last measurement worked out one by one (_measured)
+        self._counts_block: tuple | None = None  # (normals, base, constants, noise, first row, counts): _measured
         super().__init__(regs.MAP)
         self.registers[_WIA_ADDRESS] = model.wia
 
@@ -147,30 +177,53 @@ class EmulatedAK8963(RegisterDevice):
 
     def _measure(self, t: float, self_test: bool) -> None:
         bits = self._bits()
-        scale, limit, (ax, ay, az) = self._constants(bits)
+        constants = self._constants(bits)
         if self_test:
             hx, hy, hz = self_test_model.magnetometer_field_uT(self.model, self.rng)  # the internal source's field
+            raw, overflow = _counts(hx, hy, hz, constants)
         else:
-            mx, my, mz = self._field_uT(t)
-            hx, hy, hz = my, mx, -mz  # the chip's axes
-        overflow = abs(hx) > OVERFLOW_UT or abs(hy) > OVERFLOW_UT or abs(hz) > OVERFLOW_UT
-        # round half to even, as the chip's counts are modelled; then clipped to the output's range (one
-        # measurement every 10 ms: written out per axis, no per-sample generators)
-        raw = (max(-limit, min(limit, round(hx / scale / ax))), max(-limit, min(limit, round(hy / scale / ay))),
-               max(-limit, min(limit, round(hz / scale / az))))
+            raw, overflow = self._measured(t, constants)
         st2 = _ST2_16_BIT[bits == 16] | (_HOFL_SET if overflow else 0)
         if self._reading:
             self._held = (raw, st2)
             return
         self._latch(raw, st2)
 
-    def _field_uT(self, t: float) -> list[float]:
-        """m at ``t`` (accelerometer frame, µT): the one place the true field becomes the chip's measurement.
+    def _measured(self, t: float, constants: tuple) -> tuple[tuple[int, int, int], bool]:
+        """The counts (and HOFL) of the measurement at ``t``: :func:`_counts` of :meth:`_field_uT` on the chip's
+        axes. While the field, the model and the output stay as they were (a unit at rest: every measurement of
+        a recording), they are the counts of the current block of noise draws, worked out for the rest of the
+        block at once (:func:`_block_counts`: the same operations on the same numbers, in numpy), once the
+        field has been the same at two measurements in a row; else they are worked out one by one."""
+        cached = self._base(t)
+        noise = self.model.noise_uT
+        if cached[3] or not noise > 0:  # a drifting offset (a die temperature each time) or no noise: one by one
+            mx, my, mz = self._field_from(cached, t)
+            return _counts(my, mx, -mz, constants)
+        row = self._next_normals_row()
+        block = self._counts_block
+        current = (block is not None and block[0] is self._normals and block[1] is cached and block[2] is constants
+                   and block[3] == noise)
+        if not current:
+            if self._steady is cached:  # the same field as at the last measurement: the rest of the block at once
+                block = self._counts_block = (self._normals, cached, constants, noise, row,
+                                              _block_counts(cached[2], noise, self._normals[row:], constants))
+                current = True
+            self._steady = cached
+        if current and block[5] is not None:  # (None: a value that is not finite, left to the one-by-one path)
+            return block[5][row - block[4]]
+        mx, my, mz = [a + noise * z for a, z in zip(cached[2], self._normals[row], strict=True)]
+        return _counts(my, mx, -mz, constants)
 
-        soft_iron · B_body + hard_iron is worked out once per field and model (the world's field is the same
-        for every measurement while the unit rests; a model is replaced, not changed, as the MPU-9250's are), in
-        numpy as ever; then the drift and the noise are added in plain floats, the same operations on the same
-        numbers as the arrays did."""
+    def _field_uT(self, t: float) -> list[float]:
+        """m at ``t`` (accelerometer frame, µT): the one place the true field becomes the chip's measurement
+        (:meth:`_measured` takes its counts from it, or from the same numbers in a block)."""
+        return self._field_from(self._base(t), t)
+
+    def _base(self, t: float) -> tuple:
+        """(model, the field's bytes, soft_iron · B_body + hard_iron as floats, whether the offset drifts) at ``t``:
+        worked out once per field and model (the world's field is the same for every measurement while the unit
+        rests; a model is replaced, not changed, as the MPU-9250's are), in numpy as ever."""
         model = self.model
         field = self.world.field_body_uT(t)
         key = field.tobytes()
@@ -178,23 +231,30 @@ class EmulatedAK8963(RegisterDevice):
         if cached is None or cached[0] is not model or cached[1] != key:
             drifts = offset_drift(model.offset_tempco_uT_per_c, 0.0) is not None  # no tempco: no question asked
             cached = self._base_cache = (model, key, (model.soft_iron @ field + model.hard_iron_uT).tolist(), drifts)
+        return cached
+
+    def _field_from(self, cached: tuple, t: float) -> list[float]:
+        """m from its :meth:`_base`: the drift and the noise added in plain floats, the same operations on the
+        same numbers as the arrays did."""
+        model = self.model
         m = cached[2]
         if cached[3]:
             drift = offset_drift(model.offset_tempco_uT_per_c, self.world.die_temperature_c(t)).tolist()
             m = [a + b for a, b in zip(m, drift, strict=True)]
         if model.noise_uT > 0:
-            noise = model.noise_uT
-            m = [a + noise * z for a, z in zip(m, self._standard_normals(), strict=True)]
+            noise, row = model.noise_uT, self._next_normals_row()  # (the row first: it may draw a new block)
+            m = [a + noise * z for a, z in zip(m, self._normals[row], strict=True)]
         return m
 
-    def _standard_normals(self) -> list[float]:
-        """The next measurement's three standard normal draws from ``rng``, drawn NOISE_BLOCK measurements at a
-        time: the generator makes the same numbers in the same order either way, so each measurement's noise
-        (noise_uT times them, as rng.normal(0, noise_uT, 3) makes it) is what drawing one at a time gave."""
+    def _next_normals_row(self) -> int:
+        """The row of ``_normals`` holding the next measurement's three standard normal draws from ``rng``, drawn
+        NOISE_BLOCK measurements at a time: the generator makes the same numbers in the same order either way,
+        so each measurement's noise (noise_uT times them, as rng.normal(0, noise_uT, 3) makes it) is what
+        drawing one at a time gave."""
         if self._normals_at >= len(self._normals):
             self._normals, self._normals_at = self.rng.standard_normal((NOISE_BLOCK, 3)).tolist(), 0
         self._normals_at += 1
-        return self._normals[self._normals_at - 1]
+        return self._normals_at - 1
 
     def _constants(self, bits: int) -> tuple[float, int, tuple[float, ...]]:
         """(µT per LSB, the largest count, the fuse ROM's sensitivity adjustment per axis, which the measurement is
