@@ -190,11 +190,13 @@ class EmulatedAK8963(RegisterDevice):
         self._latch(raw, st2)
 
     def _measured(self, t: float, constants: tuple) -> tuple[tuple[int, int, int], bool]:
-        """The counts (and HOFL) of the measurement at ``t``: :func:`_counts` of :meth:`_field_uT` on the chip's
-        axes. While the field, the model and the output stay as they were (a unit at rest: every measurement of
-        a recording), they are the counts of the current block of noise draws, worked out for the rest of the
-        block at once (:func:`_block_counts`: the same operations on the same numbers, in numpy), once the
-        field has been the same at two measurements in a row; else they are worked out one by one."""
+        """The counts (and HOFL) of the measurement at ``t``: the one place the true field becomes the chip's
+        measurement, m (:meth:`_base`, :meth:`_field_from`) put on the chip's axes (HX = m_y, HY = m_x,
+        HZ = −m_z) and counted (:func:`_counts`). While the field, the model and the output stay as they were
+        (a unit at rest: every measurement of a recording), they are the counts of the current block of noise
+        draws, worked out for the rest of the block at once (:func:`_block_counts`: the same operations on the
+        same numbers, in numpy), once the field has been the same at two measurements in a row; else they are
+        worked out one by one."""
         cached = self._base(t)
         noise = self.model.noise_uT
         if cached[3] or not noise > 0:  # a drifting offset (a die temperature each time) or no noise: one by one
@@ -215,11 +217,6 @@ class EmulatedAK8963(RegisterDevice):
         mx, my, mz = [a + noise * z for a, z in zip(cached[2], self._normals[row], strict=True)]
         return _counts(my, mx, -mz, constants)
 
-    def _field_uT(self, t: float) -> list[float]:
-        """m at ``t`` (accelerometer frame, µT): the one place the true field becomes the chip's measurement
-        (:meth:`_measured` takes its counts from it, or from the same numbers in a block)."""
-        return self._field_from(self._base(t), t)
-
     def _base(self, t: float) -> tuple:
         """(model, the field's bytes, soft_iron · B_body + hard_iron as floats, whether the offset drifts) at ``t``:
         worked out once per field and model (the world's field is the same for every measurement while the unit
@@ -234,8 +231,8 @@ class EmulatedAK8963(RegisterDevice):
         return cached
 
     def _field_from(self, cached: tuple, t: float) -> list[float]:
-        """m from its :meth:`_base`: the drift and the noise added in plain floats, the same operations on the
-        same numbers as the arrays did."""
+        """m (accelerometer frame, µT) from its :meth:`_base`: the drift and the noise added in plain floats, the
+        same operations on the same numbers as the arrays did."""
         model = self.model
         m = cached[2]
         if cached[3]:
