@@ -8,8 +8,6 @@
   hold what the map's Words.set writes, and the interrupt be judged on what Words.get reads.
 """
 
-import copy
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -45,7 +43,7 @@ def byte_by_byte(tcs: EmulatedTCS34725, length: int) -> bytes:
 @given(st.lists(st.tuples(st.integers(0, regs.REGISTER_SPACE - 1), st.integers(0, 40)), min_size=1, max_size=6))
 def test_reads_anywhere_give_the_bytes_and_shadows_of_reading_register_by_register(reads):
     fast = chip()
-    slow = copy.deepcopy(fast)
+    slow = chip()  # the same chip: made the same way from the same seed
     for start, length in reads:
         fast.pointer = slow.pointer = start
         assert fast._read(length) == byte_by_byte(slow, length)
@@ -57,7 +55,7 @@ def test_reads_anywhere_give_the_bytes_and_shadows_of_reading_register_by_regist
 @pytest.mark.parametrize("start", [CDATAL + 1, CDATAL + 3, STATUS])
 def test_a_read_starting_at_a_latched_high_byte_returns_the_shadow(start):
     fast = chip()
-    slow = copy.deepcopy(fast)
+    slow = chip()  # the same chip: made the same way from the same seed
     for tcs in (fast, slow):
         tcs.pointer = start - 1 if start != STATUS else CDATAL + 6
         tcs._read(1)  # a low byte alone: its high byte latched
