@@ -61,11 +61,12 @@ def drain_interval_for(frame_bytes: int, rate_hz: float) -> float:
     return next((s for s in DRAIN_INTERVALS_S if fifo_s - s >= MIN_FIFO_ROOM_S), DRAIN_INTERVALS_S[-1])
 
 
-def _log(ctx: RunContext, topic, message: dict) -> None:
-    """Log ``message`` now, its JSON made by hand when it can be (procedures.record.messages: the same bytes)."""
-    data = messages.encoded(message)
+def _log(ctx: RunContext, topic, encoded, message, args: tuple) -> None:
+    """Log now the message ``message(*args)`` (a dict), its JSON made by hand by ``encoded(*args)`` when it can be
+    (procedures.record.messages: the bytes json.dumps makes), else through json.dumps."""
+    data = encoded(*args)
     if data is None:
-        ctx.log.write(topic, message)
+        ctx.log.write(topic, message(*args))
     else:
         ctx.log.write_encoded(topic, (ctx.clock.now(),), (data,))
 
@@ -147,14 +148,14 @@ class RecordCapture:
             if reading is None:
                 continue
             light = dn40(reading.clear, reading.red, reading.green, reading.blue, reading.atime, reading.gain)
-            _log(ctx, LIGHT_READING, messages.light_reading(ctx.clock.now(), face.name, face.mux_channel, reading,
-                                                            light.lux, light.cct_k))
+            _log(ctx, LIGHT_READING, messages.light_reading_encoded, messages.light_reading,
+                 (ctx.clock.now(), face.name, face.mux_channel, reading, light.lux, light.cct_k))
             self.counts["light"] += 1
             return
 
     def _next_light(self) -> float:
         """When the first face's next reading is due (a face's ``ready_at`` moves only when it is read)."""
-        return min((sensor.ready_at for _, sensor in self.sensors), default=float("inf"))
+        return min([sensor.ready_at for _, sensor in self.sensors], default=float("inf"))
 
     def _magnetometer(self, ctx: RunContext) -> bool:
         """Poll the magnetometer (the bypass path): True when it had a new sample."""
@@ -180,7 +181,7 @@ class RecordCapture:
         self.counts["mag"] += 1
         self.counts["mag_overflow"] += int(reading.overflow)
         self.counts["mag_overrun"] += int(reading.data_overrun)
-        _log(ctx, MAG_SAMPLE, messages.mag_sample(sample_time, source, reading))
+        _log(ctx, MAG_SAMPLE, messages.mag_sample_encoded, messages.mag_sample, (sample_time, source, reading))
         if self.live is not None:
             self.live.mag(ctx, sample_time, reading)
 
@@ -189,48 +190,17 @@ class RecordCapture:
         for _, sensor in self.sensors:
             sensor.start()
         # A full collection of the heap (numpy, scipy, rich...) can stall the loop for >10 ms, a third
-        # of the FIFO; freezing what exists now leaves the collector only the capture's own objects.
-        gc.collect()
+        # of the FIFO; freezing what exists now leaves the collector only the capture's own objects, so that
+        # any collection during the capture (a full one too) looks at those alone. The freeze is what keeps
+        # the stalls away, not a collection before it: a full one here cost 35-45 ms once per run (the whole
+        # heap), while the young generations (collected here in well under 1 ms) hold most of the connect
+        # step's garbage; older garbage is frozen with the rest and collected after gc.unfreeze().
+        gc.collect(1)
         gc.freeze()
         self.stream.start()  # an empty FIFO from here: every sample counted below was made after it
         start = ctx.clock.now()
         cpu_start = time.process_time()
-        next_status = start + STATUS_INTERVAL_S
-        next_drain = start + self.drain_interval_s
-        next_mag = start + MAG_PERIOD_S
-        polled = self.mag is not None and not self.mag_in_fifo
-        next_light = self._next_light()
-        while ctx.clock.now() - start < self.duration_s:
-            # sleep until the next thing is due: a magnetometer sample, a FIFO drain, a light reading
-            due = min(next_drain, next_status, next_light, next_mag if polled else next_drain)
-            ctx.clock.sleep(due - ctx.clock.now())
-            now = ctx.clock.now()
-            if polled and now >= next_mag:
-                # lock on to the chip's own sample clock: poll just before the next sample is due,
-                # and again 1 ms later while it is not there yet
-                got = self._magnetometer(ctx)
-                next_mag = now + (MAG_PERIOD_S - MAG_EARLY_S if got else MAG_RETRY_S)
-            if now >= next_drain:
-                next_drain += self.drain_interval_s
-                batch = self.stream.read_now("record")
-                self.counts["imu"] += len(batch)
-                if self.mag_in_fifo:
-                    self._magnetometer_in_frames(ctx, batch)
-                if self.live is not None:  # after the drain's magnetometer samples: they lie within it
-                    self.live.imu(ctx, batch)
-                if batch.link_fault:
-                    self.counts["link_faults"] += 1
-                    log_lost_samples(ctx, self.stream, batch, "the recording goes on")
-                elif batch.overflowed:
-                    self.counts["fifo_overflows"] += 1
-                    ctx.event("fifo_overflow", "the IMU FIFO overflowed: samples were lost", level="warning",
-                              show=False)
-            if ctx.clock.now() >= next_light:  # else no face is due, and _light would look at each for nothing
-                self._light(ctx)
-                next_light = self._next_light()
-            if ctx.clock.now() >= next_status:
-                self._status(ctx, ctx.clock.now() - start, rate)
-                next_status += STATUS_INTERVAL_S
+        self._loop(ctx, start)
         gc.unfreeze()
         if self.live is not None:
             self.live.finish(ctx)
@@ -255,6 +225,52 @@ class RecordCapture:
                 f"{link_name(ctx.bus)} or the host could not keep up at {rate:g} Hz, which says nothing about the "
                 "unit (every sample that arrived is in the log); close other programs or record at a lower --rate, "
                 "then run again")
+
+    def _loop(self, ctx: RunContext, start: float) -> None:
+        """Sleep until the next thing is due (a magnetometer sample, a FIFO drain, a light reading, the status
+        line) and do it, until the duration has passed since ``start``. The clock's methods and the intervals
+        are bound once: the loop turns some 400 times a simulated second."""
+        now_of, sleep = ctx.clock.now, ctx.clock.sleep
+        rate, duration, drain_interval = self.config.sample_rate_hz, self.duration_s, self.drain_interval_s
+        next_status = start + STATUS_INTERVAL_S
+        next_drain = start + drain_interval
+        next_mag = start + MAG_PERIOD_S
+        polled = self.mag is not None and not self.mag_in_fifo
+        next_light = self._next_light()
+        while now_of() - start < duration:
+            due = min(next_drain, next_status, next_light, next_mag if polled else next_drain)
+            sleep(due - now_of())
+            now = now_of()
+            if polled and now >= next_mag:
+                # lock on to the chip's own sample clock: poll just before the next sample is due,
+                # and again 1 ms later while it is not there yet
+                got = self._magnetometer(ctx)
+                next_mag = now + (MAG_PERIOD_S - MAG_EARLY_S if got else MAG_RETRY_S)
+            if now >= next_drain:
+                next_drain += drain_interval
+                self._drain(ctx)
+            if now_of() >= next_light:  # else no face is due, and _light would look at each for nothing
+                self._light(ctx)
+                next_light = self._next_light()
+            if now_of() >= next_status:
+                self._status(ctx, now_of() - start, rate)
+                next_status += STATUS_INTERVAL_S
+
+    def _drain(self, ctx: RunContext) -> None:
+        """One FIFO drain: its samples counted and logged, the magnetometer's in its frames (the I2C master's
+        path), the live calibration, a link fault or an overflow noted."""
+        batch = self.stream.read_now("record")
+        self.counts["imu"] += len(batch)
+        if self.mag_in_fifo:
+            self._magnetometer_in_frames(ctx, batch)
+        if self.live is not None:  # after the drain's magnetometer samples: they lie within it
+            self.live.imu(ctx, batch)
+        if batch.link_fault:
+            self.counts["link_faults"] += 1
+            log_lost_samples(ctx, self.stream, batch, "the recording goes on")
+        elif batch.overflowed:
+            self.counts["fifo_overflows"] += 1
+            ctx.event("fifo_overflow", "the IMU FIFO overflowed: samples were lost", level="warning", show=False)
 
     def _status(self, ctx: RunContext, elapsed: float, rate: float) -> None:
         received = self.counts["imu"]
