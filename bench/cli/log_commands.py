@@ -16,7 +16,7 @@ import procedures
 from bench.cli.csv_export import PUBLISH_COLUMN, write_rows
 from bench.cli.tables import print_table
 from bench.errors import EXIT_ERROR, ConfigError
-from bench.log.imu_samples import AXES
+from bench.log.imu_samples import AXES, BATCH_TOPIC
 from bench.log.imu_samples import TOPICS as IMU_TOPICS
 from bench.log.logfile import LogError, UnknownTopic, iter_topic_times, last_message, recover, summarise, verify
 from bench.log.specs import MAX_NUMBER
@@ -63,6 +63,9 @@ def cmd_info(args, console: Console) -> int:
     else:
         print_safe(console, summary.note, "bold yellow")
     console.print(_topic_table(summary))
+    if any(t.topic == BATCH_TOPIC and t.messages for t in summary.topics):  # its rate is the drains', not the IMU's
+        print_safe(console, f"{BATCH_TOPIC} holds a message per FIFO drain, its samples as columns; 'bench log "
+                            f"export --topic {BATCH_TOPIC}' gives a row per sample.")
     if summary.measurements:
         print_table(console, "Measurements", ("measurement", "value", "unit", "limits", "outcome"),
                     [(m["name"], format_measurement(m), m["unit"], format_limits(m), m["outcome"])

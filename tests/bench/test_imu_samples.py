@@ -7,15 +7,18 @@ message whose columns do not line up is refused with the column named.
 
 from __future__ import annotations
 
+import csv
 import json
 
 import numpy as np
 import pytest
 
+from bench.cli.app import main
 from bench.log.imu_samples import BatchEncoder, FloatReprs, batch_length, per_sample
 from bench.log.schema import IMU_SAMPLES
 from bench.log.values import LogValueError, validate_message
-from tests.logged import drain_samples
+from tests.conftest import DATA
+from tests.logged import drain_samples, messages
 
 
 def drain(n: int = 30, seed: int = 4):
@@ -98,3 +101,35 @@ def test_the_schema_describes_the_columns_for_an_independent_reader():
     assert schema["properties"]["accel_g"]["required"] == ["x", "y", "z"]
     assert schema["properties"]["sample_time"]["type"] == "array"
     assert "/imu/samples.accel_g.x[:]" in schema["title"]  # how Foxglove plots it, said where a reader looks
+
+
+NEW_LOG = DATA / "logs" / "record_emulated_batched.mcap"
+OLD_LOG = DATA / "logs" / "six_position_emulated_crc.mcap"
+
+
+def test_info_says_the_drains_topic_holds_a_message_per_drain_and_how_to_get_its_samples(capsys):
+    assert main(["log", "info", str(NEW_LOG)]) == 0
+    assert "/imu/samples holds a message per FIFO drain" in capsys.readouterr().out
+    assert main(["log", "info", str(OLD_LOG)]) == 0
+    assert "per FIFO drain" not in capsys.readouterr().out
+
+
+def test_export_of_either_imu_topic_gives_a_row_per_sample_with_the_older_columns(tmp_path, capsys):
+    rows = {}
+    for topic in ("/imu/samples", "/imu/sample"):
+        out = tmp_path / f"{topic.count('s')}.csv"
+        assert main(["log", "export", str(NEW_LOG), "--topic", topic, "-o", str(out)]) == 0
+        rows[topic] = list(csv.DictReader(out.open()))
+        assert f"exported {len(rows[topic])} samples of {topic}" in capsys.readouterr().out
+    assert rows["/imu/samples"] == rows["/imu/sample"] and len(rows["/imu/sample"]) >= 990  # 1 s at 1 kHz
+    old = tmp_path / "old.csv"
+    assert main(["log", "export", str(OLD_LOG), "--topic", "/imu/sample", "-o", str(old)]) == 0
+    assert list(csv.DictReader(old.open())).pop().keys() == rows["/imu/sample"][0].keys()
+
+
+def test_a_vector_s_component_is_plotted_by_its_axis_letter_as_by_its_index(tmp_path, capsys):
+    for field in ("accel_g.z", "accel_g.2"):
+        assert main(["log", "plot", str(NEW_LOG), "--topic", "/imu/samples", "--field", field,
+                     "-o", str(tmp_path / f"{field}.png")]) == 0
+    said = capsys.readouterr().out
+    assert said.count(f"({len(messages(NEW_LOG, '/imu/sample'))} points)") == 2
