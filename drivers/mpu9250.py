@@ -27,6 +27,10 @@ _INT_PIN_CFG, _INT_STATUS, _USER_CTRL = regs.MAP.INT_PIN_CFG, regs.MAP.INT_STATU
 _FIFO_EN, _FIFO_R_W = regs.MAP.FIFO_EN, regs.MAP.FIFO_R_W
 _FIFO_COUNT = regs.MAP.FIFO_COUNT  # the FIFO's byte count, 13 bits in FIFO_COUNTH:L
 _SAMPLE = regs.MAP.SAMPLE  # the 14-byte burst from ACCEL_XOUT_H, also the FIFO's frame
+_ACCEL_COLUMNS, _GYRO_COLUMNS = (slice(c.start, c.stop) for c in (_SAMPLE.columns(regs.MAP.ACCEL),
+                                                                  _SAMPLE.columns(regs.MAP.GYRO)))
+_TEMP_COLUMN = _SAMPLE.columns(regs.MAP.TEMP).start
+_WORD_BYTES = _SAMPLE.dtype.itemsize  # 2: big-endian int16 words
 
 _DLPF_CFG = _CONFIG.DLPF_CFG
 _GYRO_FS_SEL, _GYRO_FCHOICE_B = _GYRO_CONFIG.GYRO_FS_SEL, _GYRO_CONFIG.FCHOICE_B
@@ -92,12 +96,15 @@ class ImuConfig:
 class ImuCounts:
     """Raw samples: arrays of shape (n, 3) for accel and gyro, (n,) for temperature, in LSB; from the FIFO, the
     bytes the I2C master's slaves read at each sample too (``slave_bytes``, (n, k) uint8, EXT_SENS_DATA_00 on;
-    None when the FIFO queues none)."""
+    None when the FIFO queues none). ``frames`` is the (n, 7) int64 array the three are views of (accel x, y, z,
+    temperature, gyro x, y, z: the FIFO's order), for the plausibility check, which would otherwise join them
+    again (``bench.analysis.imu_plausibility.frames_of``); None when the counts were made some other way."""
 
     accel: np.ndarray
     gyro: np.ndarray
     temperature: np.ndarray
     slave_bytes: np.ndarray | None = None
+    frames: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.temperature)
@@ -122,14 +129,24 @@ def fifo_frame_bytes(fifo_en: int, slave_bytes: int = 0) -> int:
 
 def _decode_frames(data: bytes, slave_bytes: int = 0) -> ImuCounts:
     """Whole FIFO frames (or one data burst) to counts: the sample part through the map, the slaves' bytes as
-    they are."""
-    if not slave_bytes:
-        accel, temperature, gyro = _SAMPLE.decode(data)
-        return ImuCounts(accel=accel, temperature=temperature[:, 0], gyro=gyro)
-    frames = np.frombuffer(data, dtype=np.uint8).reshape(-1, _SAMPLE.length + slave_bytes)
-    accel, temperature, gyro = _SAMPLE.decode(frames[:, :_SAMPLE.length].tobytes())
-    return ImuCounts(accel=accel, temperature=temperature[:, 0], gyro=gyro,
-                     slave_bytes=frames[:, _SAMPLE.length:].copy())
+    they are.
+
+    The sample words are read in place, a strided view of ``data`` (each frame's first 14 bytes as seven
+    big-endian int16 words), and cast to int64 once: the arrays ``_SAMPLE.decode`` makes of the same bytes
+    (tests/drivers/test_mpu9250_decode.py), without copying the sample part out of 22-byte frames first, at a
+    third of the numpy calls (a drain decodes 50 or 100 times a simulated second).
+    """
+    width = _SAMPLE.length + slave_bytes
+    if len(data) % width:
+        raise ValueError(f"{len(data)} bytes are not whole frames of {width}")
+    n = len(data) // width
+    frames = np.ndarray((n, _SAMPLE.width), _SAMPLE.dtype, data, 0, (width, _WORD_BYTES)).astype(np.int64)
+    slaves = None
+    if slave_bytes:
+        slaves = (np.ndarray((n, slave_bytes), np.uint8, data, _SAMPLE.length, (width, 1)).copy() if n
+                  else np.empty((0, slave_bytes), np.uint8))
+    return ImuCounts(accel=frames[:, _ACCEL_COLUMNS], temperature=frames[:, _TEMP_COLUMN],
+                     gyro=frames[:, _GYRO_COLUMNS], slave_bytes=slaves, frames=frames)
 
 
 class MPU9250:

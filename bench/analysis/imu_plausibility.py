@@ -31,7 +31,8 @@ CALM_FRACTION = 0.25  # an edge sample is judged only when the rest of the batch
 MIN_CALM_STEPS = 2  # steps besides the edge one needed to call the rest of a batch calm
 FILLER_VALUES = (-1, 0)  # every channel of a frame reading this (0xFFFF or 0x0000) is filler
 SPIKE_DLPF_SETTINGS = range(2, 7)  # DLPF settings (gyro and accelerometer) under which the spike test holds
-_MAX, _ANY, _ALL = np.maximum, np.logical_or, np.logical_and  # their reduce: no ndarray.max's Python wrapper
+_MAX, _ANY = np.maximum, np.logical_or  # their reduce: no ndarray.max's Python wrapper
+_FILLER_ARRAYS = tuple(np.array(v, np.int64) for v in FILLER_VALUES)  # 0-d: cheaper operands than Python ints
 
 
 @dataclass(frozen=True)
@@ -82,39 +83,43 @@ def check_samples(frames: np.ndarray, previous: np.ndarray | None = None, spikes
     ``previous`` is the last plausible sample before them (None right after the FIFO started), so the
     first one is judged against its real neighbour; ``spikes`` False (a DLPF setting outside
     :data:`SPIKE_DLPF_SETTINGS`) keeps only the filler check. Nearly every read steps by far less than
-    ``limit`` everywhere: one difference over the read says so, and the spike and edge tests, each of which
-    needs a step beyond the limit, are then skipped (a drain every 20 ms at 1 kHz runs this 50 times a second).
+    ``limit`` everywhere and holds no filler: one difference over the read says the first, a product over one
+    column the second (:func:`_filler`), and the rest is then skipped, the verdict an array of False made once
+    at the end (a drain every 10 or 20 ms at 1 kHz runs this 50 or 100 times a second).
     """
-    frames = np.asarray(frames, dtype=np.int64).reshape(-1, 7)
+    if type(frames) is not np.ndarray or frames.dtype != np.int64 or frames.ndim != 2 or frames.shape[1] != 7:
+        frames = np.asarray(frames, dtype=np.int64).reshape(-1, 7)
     n = len(frames)
-    flagged = _filler(frames)
-    if spikes and n:
+    flagged = _filler(frames)  # None: no filler
+    if spikes and n and (n > 1 or previous is not None):
         lead = 0 if previous is None else 1
         x = frames if previous is None else np.concatenate(
             (np.asarray(previous, dtype=np.int64).reshape(1, 7), frames))
-        if len(x) < 2:
-            return _plausibility(frames, flagged)
         steps = x[1:] - x[:-1]
-        if _MAX.reduce(np.abs(steps, out=steps), axis=None) <= limit:
-            return _plausibility(frames, flagged)  # no step beyond the limit: neither a spike nor an edge jump
-        flagged |= _spikes(x, limit)[lead:]
-        if previous is None and _edge_jump(x, 0, limit):
-            flagged[0] = True
-        if _edge_jump(x, -1, limit):
-            flagged[-1] = True
+        if _MAX.reduce(np.abs(steps, out=steps), axis=None) > limit:  # else neither a spike nor an edge jump
+            if flagged is None:
+                flagged = np.zeros(n, bool)
+            flagged |= _spikes(x, limit)[lead:]
+            if previous is None and _edge_jump(x, 0, limit):
+                flagged[0] = True
+            if _edge_jump(x, -1, limit):
+                flagged[-1] = True
+    if flagged is None:
+        return Plausibility(np.zeros(n, bool), "")
     return _plausibility(frames, flagged)
 
 
-def _filler(frames: np.ndarray) -> np.ndarray:
-    """(n,) bool: frames whose every channel reads one of FILLER_VALUES. A filler frame's first channel is one
-    of them, c·(c − FILLER_VALUES[0])·… = 0, and nearly no read has one: that one product over a column rules
-    most reads out in three numpy calls, where the full test costs a comparison and a row reduction per value."""
+def _filler(frames: np.ndarray) -> np.ndarray | None:
+    """(n,) bool: frames whose every channel reads one of FILLER_VALUES, or None when there is none. A filler
+    frame's first channel is one of them, c·(c − FILLER_VALUES[0])·… = 0, and nearly no read has one: that one
+    product over a column rules most reads out in three numpy calls, where the full test costs a comparison and
+    a row reduction per value."""
     first = frames[:, 0]
-    product = first - FILLER_VALUES[0]
-    for value in FILLER_VALUES[1:]:
+    product = first - _FILLER_ARRAYS[0]
+    for value in _FILLER_ARRAYS[1:]:
         product *= first - value
-    if _ALL.reduce(product, axis=None):  # no first channel reads a filler value (|c| < 2^16: no overflow)
-        return np.zeros(len(frames), bool)
+    if np.count_nonzero(product) == len(product):  # no first channel reads a filler value (|c| < 2^16: no overflow)
+        return None
     flagged = np.zeros(len(frames), bool)
     for value in FILLER_VALUES:
         flagged |= np.all(frames == value, axis=1)
