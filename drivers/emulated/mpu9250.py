@@ -63,6 +63,7 @@ _I2C_MST_RST, _SLV_3_FIFO_EN = _USER_CTRL.I2C_MST_RST, regs.MAP.I2C_MST_CTRL.SLV
 _GYRO_OFFSET, _ACCEL_OFFSET = regs.MAP.GYRO_OFFSET, regs.ACCEL_OFFSET  # X/Y/Z_OFFS_USR; XA, YA, ZA_OFFSET
 _SLEEP, _H_RESET = _PWR_MGMT_1.SLEEP, _PWR_MGMT_1.H_RESET
 _RAW_DATA_RDY_INT, _FIFO_OFLOW_INT = _INT_STATUS.RAW_DATA_RDY_INT, _INT_STATUS.FIFO_OFLOW_INT
+_RAW_DATA_RDY_MASK = _RAW_DATA_RDY_INT.encode(1)  # the bit set at each sample, OR'd in directly
 _QUEUE_SLAVES_0_2 = _FIFO_EN.compose(SLV0=1, SLV1=1, SLV2=1)  # slave 3's enable is I2C_MST_CTRL.SLV_3_FIFO_EN
 
 _ACCEL_FS = {v: k for k, v in regs.ACCEL_RANGE_G_TO_FS_SEL.items()}
@@ -229,18 +230,18 @@ class EmulatedMPU9250(RegisterDevice):
             self._tick_origin_s = now
             self._tick_period_s = 1.0 / self.sample_rate_hz
             self._last_tick = 0
-            self._produce(0, 0)  # at the clock's origin: now
+            self._produce(0, 0, self._fifo_enabled(), self._master_on())  # at the clock's origin: now
             return
         newest = math.floor((now - self._tick_origin_s) / self._tick_period_s + 1e-9)
         if newest <= self._last_tick:
             return
-        fifo_on = self._fifo_enabled()
+        fifo_on, master_on = self._fifo_enabled(), self._master_on()  # what no cycle of the master changes
         first = max(self._last_tick + 1, newest - (self._fifo_frames_to_fill() if fifo_on else 0))
         if first > self._last_tick + 1 and fifo_on:
             self._overflow()  # more samples came and went than the FIFO holds
-        if self._master_on() and first > self._last_tick + 1:
+        if master_on and first > self._last_tick + 1:
             self._catch_up_master(self._last_tick + 1, first)
-        self._produce(first, newest)
+        self._produce(first, newest, fifo_on, master_on)
         self._last_tick = newest
 
     def _fifo_enabled(self) -> bool:
@@ -263,26 +264,29 @@ class EmulatedMPU9250(RegisterDevice):
         overflowed); after a long idle only the last ones (a device behind it has overrun anyway)."""
         skipped = max(0, stop - first - _MASTER_CATCH_UP_SAMPLES)
         self.master.skip(skipped)
-        ticks = range(first + skipped, stop)
-        self.master.run_cycles([self._tick_origin_s + tick * self._tick_period_s for tick in ticks])
+        self.master.run_cycles(self._tick_list(first + skipped, stop))
 
     def _tick_times(self, first: int, stop: int) -> np.ndarray:
         """The times of samples first..stop-1 of the current sample clock."""
         return self._tick_origin_s + np.arange(first, stop) * self._tick_period_s
 
-    def _produce(self, first: int, newest: int) -> None:
-        """Samples first..newest of the current sample clock: the newest latched into the data registers, every
-        one queued in the FIFO if it is enabled."""
-        frames = self._ahead.frames(self, first, newest + 1)
-        external = self._run_master(self._tick_times(first, newest + 1)) if self._master_on() else None
-        self.registers[_SAMPLE_BYTES] = frames[-1].tobytes()
-        _RAW_DATA_RDY_INT.set(self.registers, 1)
-        if self._fifo_enabled():
-            self._push_fifo(self._fifo_bytes(frames, external))
+    def _tick_list(self, first: int, stop: int) -> list[float]:
+        """:meth:`_tick_times` as Python floats, for the master's cycles: the same two operations on each (an
+        exact int-to-float, a multiplication, an addition), the same floats, without an array made to be taken
+        apart again (a drain's ten samples: a third of the cost)."""
+        origin, period = self._tick_origin_s, self._tick_period_s
+        return [origin + tick * period for tick in range(first, stop)]
 
-    def _run_master(self, times: np.ndarray) -> list[bytes]:
-        """The master's cycle at each sample time, in order; EXT_SENS_DATA after each (24 bytes a sample)."""
-        return self.master.run_cycles(times.tolist())
+    def _produce(self, first: int, newest: int, fifo_on: bool, master_on: bool) -> None:
+        """Samples first..newest of the current sample clock: the newest latched into the data registers, every
+        one queued in the FIFO if it is enabled (``fifo_on``), the master's cycle run at each if it is on."""
+        frames = self._ahead.frames(self, first, newest + 1)
+        external = self.master.run_cycles(self._tick_list(first, newest + 1)) if master_on else None
+        r = self.registers
+        r[_SAMPLE_BYTES] = frames[-1].tobytes()
+        r[_INT_STATUS_ADDRESS] |= _RAW_DATA_RDY_MASK
+        if fifo_on:
+            self._push_fifo(self._fifo_bytes(frames, external))
 
     def _fifo_bytes(self, frames: np.ndarray, external: list[bytes] | None) -> bytes:
         """What the FIFO takes of ``frames`` (:func:`~drivers.emulated.mpu9250_fifo.fifo_frames`): the slaves'

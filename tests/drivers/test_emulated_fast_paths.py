@@ -10,6 +10,7 @@
 - The I2C master skips the cycles that would change nothing: the FIFO and EXT_SENS_DATA must be those of a
   master that runs every cycle in full (RM-MPU-9250A-00 §4.13: the slaves are accessed at the sample rate).
 - A drain's frames are worked out together: each must be the error model's counts for its sensor.
+- The master's cycle times are worked out as Python floats: the sample clock's times as numpy makes them.
 """
 
 import numpy as np
@@ -266,3 +267,14 @@ def test_a_register_device_burst_follows_next_pointer_and_read_byte_as_byte_by_b
     data = burst.transaction(bytes([start]), 13, 0.0)
     assert data == byte_by_byte(reference, start, 13, 0.0)
     assert burst.pointer == reference.pointer and burst.queue == reference.queue
+
+
+@pytest.mark.parametrize("origin", [0.0, 1000.0, 1.8e9 + 0.123456789, 1765990000.000313])
+@pytest.mark.parametrize("rate_hz", [1000.0, 500.0, 1000.0 / 3, 3.90625, 8000.0])
+def test_the_master_s_cycle_times_are_the_sample_clock_s_times_as_numpy_makes_them(origin, rate_hz):
+    mpu = EmulatedMPU9250(EmulatedWorld(None), parse_profile({}, "test").imu, np.random.default_rng(0))
+    mpu._tick_origin_s, mpu._tick_period_s = origin, 1.0 / rate_hz
+    for first, stop in ((0, 1), (0, 10), (123_456, 123_476), (10**9, 10**9 + 3), (5, 5)):
+        times = mpu._tick_list(first, stop)
+        assert all(type(t) is float for t in times)
+        assert times == mpu._tick_times(first, stop).tolist()  # the same floats, bit for bit
