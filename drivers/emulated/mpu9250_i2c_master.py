@@ -56,6 +56,12 @@ _CYCLE_INPUTS = (slice(regs.MAP.I2C_MST_CTRL.address, _SLV4_CTRL.address + 1),
                  slice(_SLAVES[0].do.address, regs.MAP.I2C_MST_DELAY_CTRL.address + 1))
 _CYCLE_OUTPUTS = (slice(_SLV4_DI_ADDRESS, _STATUS.address + 1), slice(_EXT_START, _EXT_START + _EXT_BYTES))
 _DELAYS = tuple(slave.dly_en for slave in _SLAVES) + (_SLV4_DLY_EN,)  # I2C_SLV0..4_DLY_EN
+# the registers holding the slaves' FIFO enables, FIFO_EN and I2C_MST_CTRL (side by side)
+_ENABLE_ADDRESSES = sorted({slave.fifo_en.register_address for slave in _SLAVES})
+_FIFO_ENABLES = slice(_ENABLE_ADDRESSES[0], _ENABLE_ADDRESSES[-1] + 1)
+# the two bits tested at every cycle, as (address, mask): I2C_MST_DLY's and I2C_SLV4_EN's (both in I2C_SLV4_CTRL)
+_MST_DLY_ADDRESS, _MST_DLY_MASK = _MST_DLY.register_address, _MST_DLY.mask
+_SLV4_EN_ADDRESS, _SLV4_EN_MASK = _SLV4_EN.register_address, _SLV4_EN.mask
 
 
 class AuxiliaryDevice(Protocol):
@@ -101,6 +107,7 @@ class I2CMaster:
         self._allocation: dict[int, range] = {}  # slave number -> its EXT_SENS_DATA offsets
         self._repeating: tuple | None = None  # (inputs, outputs) where a cycle changes nothing (see run_cycles)
         self._planned: tuple | None = None  # (the slaves' registers, their transfers): see _plan
+        self._offsets: tuple | None = None  # (the FIFO enables, the allocation, fifo_offsets()): see there
 
     def skip(self, cycles: int) -> None:
         """Samples that went by without their transfers (a long idle): the delay count keeps step."""
@@ -115,7 +122,8 @@ class I2CMaster:
         cycle that starts where such a one left, before a device changes by itself (its next measurement),
         is counted, not run, and gives the same EXT_SENS_DATA. That is most samples at 1 kHz with the
         AK8963 at 100 Hz: two cycles run in full per measurement, the one that reads it and the one that
-        reads its ST1 cleared."""
+        reads its ST1 cleared. A cycle run in full is handed the registers' part of what it reads, which
+        its plan is keyed on (see _plan)."""
         out: list[bytes] = []
         i, n = 0, len(times)
         inputs = self._inputs()
@@ -127,7 +135,7 @@ class I2CMaster:
                 i = j
                 if i == n:
                     break
-            self.run(times[i])
+            self.run(times[i], None if inputs is None else inputs[0][0])
             i += 1
             out.append(self.ext_sens_data())
             after = self._inputs()
@@ -141,10 +149,9 @@ class I2CMaster:
         changes by itself), or None when a cycle may differ from the one before without that changing (a
         delayed slave, which goes by the cycle count; a device that cannot say its state)."""
         r = self.registers
-        if _MST_DLY.get(r) and any(delayed.get(r) for delayed in _DELAYS):
+        if r[_MST_DLY_ADDRESS] & _MST_DLY_MASK and any(delayed.get(r) for delayed in _DELAYS):
             return None
-        state: list[object] = [bytes(r[_CYCLE_INPUTS[0]] + r[_CYCLE_INPUTS[1]])]
-        state.append(tuple(self._requested.items()))
+        state: list[object] = [bytes(r[_CYCLE_INPUTS[0]] + r[_CYCLE_INPUTS[1]]), tuple(self._requested.items())]
         until = math.inf
         for device in self.devices.values():
             quiet_state = getattr(device, "quiet_state", None)  # optional (QuietDevice)
@@ -152,7 +159,8 @@ class I2CMaster:
                 return None
             device_state, device_until = quiet_state()
             state.append(device_state)
-            until = min(until, device_until)
+            if device_until < until:
+                until = device_until
         return tuple(state), until
 
     def _outputs(self) -> bytes:
@@ -160,24 +168,26 @@ class I2CMaster:
         return bytes(r[_CYCLE_OUTPUTS[0]] + r[_CYCLE_OUTPUTS[1]])
 
     # -- one sample -----------------------------------------------------------------------------------
-    def run(self, now: float) -> None:
-        """One cycle of transfers at the sample's virtual time ``now``."""
+    def run(self, now: float, key: bytes | None = None) -> None:
+        """One cycle of transfers at the sample's virtual time ``now``; ``key``: the registers a cycle reads
+        (``_plan``), when the caller has them as they stand."""
         r = self.registers
         due_delayed = self._cycle % (1 + _MST_DLY.get(r)) == 0
         self._cycle += 1
-        for slave, delayed, address, write, length, swap in self._plan():
+        for slave, delayed, address, write, length, swap in self._plan(key):
             if due_delayed or not delayed:
                 self._serve(slave, address, write, length, swap, now)
-        if _SLV4_EN.get(r) and (due_delayed or not _SLV4_DLY_EN.get(r)):
+        if r[_SLV4_EN_ADDRESS] & _SLV4_EN_MASK and (due_delayed or not _SLV4_DLY_EN.get(r)):
             self._serve_slave4(now)
 
-    def _plan(self) -> list[tuple]:
+    def _plan(self, key: bytes | None = None) -> list[tuple]:
         """Slaves 0..3's transfers as their registers set them (with the EXT_SENS_DATA allocation made): per
         enabled slave (slave, delayed, address, bytes written, bytes read (0 for a write), (first register,
         GRP) when BYTE_SW swaps). Worked out again only when those registers change (a cycle reads them, never
         writes them) or the master is reset: the same transfers, without a dozen fields decoded per cycle."""
         r = self.registers
-        key = bytes(r[_CYCLE_INPUTS[0]] + r[_CYCLE_INPUTS[1]])
+        if key is None:
+            key = bytes(r[_CYCLE_INPUTS[0]] + r[_CYCLE_INPUTS[1]])
         if self._planned is not None and self._planned[0] == key:
             return self._planned[1]
         self._allocate()  # what it makes depends on these registers alone, and a second call changes nothing
@@ -257,7 +267,19 @@ class I2CMaster:
     # -- what the FIFO takes ----------------------------------------------------------------------------
     def fifo_offsets(self) -> tuple[int, ...]:
         """The EXT_SENS_DATA offsets whose bytes go into the FIFO after the sensor data, in register order:
-        those of each slave whose FIFO enable is set (FIFO_EN.SLV_0..2, I2C_MST_CTRL.SLV_3_FIFO_EN)."""
+        those of each slave whose FIFO enable is set (FIFO_EN.SLV_0..2, I2C_MST_CTRL.SLV_3_FIFO_EN). Asked at
+        every drain: worked out again only when those two registers or the allocation (a new dict each time
+        it is made, never changed after) are not what they were."""
+        r = self.registers
+        key = bytes(r[_FIFO_ENABLES])
+        known = self._offsets
+        if known is not None and known[0] == key and known[1] is self._allocation:
+            return known[2]
+        offsets = self._work_out_fifo_offsets()
+        self._offsets = (key, self._allocation, offsets)
+        return offsets
+
+    def _work_out_fifo_offsets(self) -> tuple[int, ...]:
         r = self.registers
         offsets: list[int] = []
         for slave in _SLAVES:

@@ -31,7 +31,7 @@ CONTINUOUS_100HZ_16BIT, FUSE_ROM = 0x16, 0x0F
 SMPLRT_DIV, CONFIG, GYRO_CONFIG, ACCEL_CONFIG, FIFO_EN = 0x19, 0x1A, 0x1B, 0x1C, 0x23
 SLV0_ADDR, SLV4_ADDR, SLV4_CTRL, I2C_MST_STATUS, INT_STATUS = 0x25, 0x31, 0x34, 0x36, 0x3A
 EXT_SENS_DATA_00, I2C_MST_DELAY_CTRL, USER_CTRL, PWR_MGMT_1, FIFO_COUNTH, FIFO_R_W = 0x49, 0x67, 0x6A, 0x6B, 0x72, 0x74
-XG_OFFSET_H = 0x13
+XG_OFFSET_H, I2C_MST_CTRL = 0x13, 0x24
 FIFO_ON, I2C_MST_EN = 0x40, 0x20
 NOISY = {"ak8963": {"noise_uT": 0.4, "hard_iron_uT": [12.0, -8.0, 5.0], "asa": [176, 128, 64]},
          "mpu9250": {"accel": {"scale_error": [0.01, -0.02, 0.005], "offset_mg": [25.0, -40.0, 55.0],
@@ -278,3 +278,24 @@ def test_the_master_s_cycle_times_are_the_sample_clock_s_times_as_numpy_makes_th
         times = mpu._tick_list(first, stop)
         assert all(type(t) is float for t in times)
         assert times == mpu._tick_times(first, stop).tolist()  # the same floats, bit for bit
+
+
+def test_the_master_s_fifo_offsets_kept_between_drains_are_those_worked_out_afresh():
+    # FIFO_EN's slave bits and I2C_MST_CTRL's SLV_3_FIFO_EN turned on and off, slaves enabled with new lengths
+    # (a new allocation), disabled (the allocation kept), all disabled (dropped) and I2C_MST_RST (made afresh)
+    mpu = mpu9250(master=True)
+    master, t = mpu.master, 0.01
+    steps = [(FIFO_EN, 0xF8), (FIFO_EN, 0xFB), (I2C_MST_CTRL, 0x20), (SLV0_ADDR + 2, 0x83), (SLV0_ADDR + 5, 0x00),
+             (SLV0_ADDR + 5, 0x84), (SLV0_ADDR + 8, 0x8C), (SLV0_ADDR + 11, 0x82), (FIFO_EN, 0xF9),
+             (I2C_MST_CTRL, 0x00), (SLV0_ADDR + 2, 0x00), (SLV0_ADDR + 5, 0x00), (SLV0_ADDR + 11, 0x00),
+             (SLV0_ADDR + 2, 0x88), (FIFO_EN, 0xF9), (USER_CTRL, FIFO_ON | I2C_MST_EN | 0x02)]  # 0x02: I2C_MST_RST
+    seen = set()
+    for register, value in steps:
+        mpu.transaction(bytes([register, value]), 0, t)
+        for _ in range(2):  # the second from what the first kept
+            t += 0.0015
+            mpu.transaction(bytes([FIFO_COUNTH]), 2, t)  # the samples made, the master's cycles run
+            assert master.fifo_offsets() == master._work_out_fifo_offsets()
+        seen.add(master.fifo_offsets())
+        mpu.fifo.clear()
+    assert len(seen) >= 4  # the steps changed the offsets
