@@ -327,7 +327,7 @@ class MPU9250:
             # A timeout or a garbled reply while popping: the popped bytes may be lost and the frame
             # boundary with them. Start again from an empty FIFO and report the loss, caused by the link.
             return self._restart_fifo("link", f"a FIFO read was garbled ({exc})")
-        if self._may_have_overflowed(count, started) and self._overflow_status() != "clear":
+        if self._may_have_overflowed(count, started, frame) and self._overflow_status() != "clear":
             return self._restart_fifo(*self._overflow_cause())  # the popped frames may be shifted
         return FifoRead(_decode_frames(b"".join(chunks), self._queued_slave_bytes()), overflowed=False)
 
@@ -338,14 +338,15 @@ class MPU9250:
         now = getattr(self.clock, "now", None)
         return None if now is None else now()
 
-    def _may_have_overflowed(self, count: int, started: float | None) -> bool:
-        """Could the FIFO have reached its depth since ``started``, when it held ``count`` bytes?"""
+    def _may_have_overflowed(self, count: int, started: float | None, frame: int) -> bool:
+        """Could the FIFO have reached its depth since ``started``, when it held ``count`` bytes of ``frame``-byte
+        frames?"""
         now = self._now()
         if started is None or now is None:
             return True  # no clock to reason with: always look
         # frames, with 10 % for a sample clock faster than nominal and one frame in flight at each end
         added = (now - started) * self.config.sample_rate_hz * 1.1 + 2
-        return count + added * self.fifo_frame_bytes >= regs.FIFO_DEPTH_BYTES
+        return count + added * frame >= regs.FIFO_DEPTH_BYTES
 
     def _overflow_status(self) -> str:
         """"overflow", "clear", or "garbled" when INT_STATUS has reserved bits set (it is clear-on-read,

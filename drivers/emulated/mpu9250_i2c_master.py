@@ -104,6 +104,7 @@ class I2CMaster:
         """I2C_MST_RST or H_RESET: the cycle count restarts and EXT_SENS_DATA is allocated afresh."""
         self._cycle = 0  # samples the master has run; a delayed slave goes when it is a multiple of 1 + I2C_MST_DLY
         self._requested: dict[int, int] = {}  # slave number -> the length its allocation was made for
+        self._requested_items: tuple = ()  # its items, for _inputs (set with it)
         self._allocation: dict[int, range] = {}  # slave number -> its EXT_SENS_DATA offsets
         self._repeating: tuple | None = None  # (inputs, outputs) where a cycle changes nothing (see run_cycles)
         self._planned: tuple | None = None  # (the slaves' registers, their transfers): see _plan
@@ -127,8 +128,9 @@ class I2CMaster:
         out: list[bytes] = []
         i, n = 0, len(times)
         inputs = self._inputs()
+        repeating = inputs is not None and self._repeating == (inputs[0], self._outputs())
         while i < n:
-            if inputs is not None and self._repeating == (inputs[0], self._outputs()):
+            if repeating:
                 j = bisect_left(times, inputs[1], i)  # the cycles before the next change: nothing to do
                 out.extend([self.ext_sens_data()] * (j - i))
                 self._cycle += j - i
@@ -141,6 +143,9 @@ class I2CMaster:
             after = self._inputs()
             if inputs is not None and after is not None and after[0] == inputs[0]:
                 self._repeating = (inputs[0], self._outputs())
+                repeating = True  # what the test would find: the next cycle starts where this one left
+            else:
+                repeating = after is not None and self._repeating == (after[0], self._outputs())
             inputs = after
         return out
 
@@ -151,7 +156,7 @@ class I2CMaster:
         r = self.registers
         if r[_MST_DLY_ADDRESS] & _MST_DLY_MASK and any(delayed.get(r) for delayed in _DELAYS):
             return None
-        state: list[object] = [bytes(r[_CYCLE_INPUTS[0]] + r[_CYCLE_INPUTS[1]]), tuple(self._requested.items())]
+        state: list[object] = [bytes(r[_CYCLE_INPUTS[0]] + r[_CYCLE_INPUTS[1]]), self._requested_items]
         until = math.inf
         for device in self.devices.values():
             quiet_state = getattr(device, "quiet_state", None)  # optional (QuietDevice)
@@ -213,12 +218,12 @@ class I2CMaster:
         slave was disabled."""
         r = self.registers
         if not any(s.en.get(r) for s in _SLAVES):
-            self._requested, self._allocation = {}, {}
+            self._requested, self._requested_items, self._allocation = {}, (), {}
             return
         wanted = {s.number: s.leng.get(r) for s in _SLAVES if s.en.get(r) and s.rnw.get(r) and s.leng.get(r)}
         if wanted.items() <= self._requested.items():
             return
-        self._requested, self._allocation, at = wanted, {}, 0
+        self._requested, self._requested_items, self._allocation, at = wanted, tuple(wanted.items()), {}, 0
         for number, length in wanted.items():  # a total beyond 24 bytes is lost (§4.25)
             stop = min(at + length, _EXT_BYTES)
             self._allocation[number] = range(at, stop)
