@@ -189,6 +189,8 @@ class EmulatedMPU9250(RegisterDevice):
     def read_run(self, start: int, count: int) -> bytes:
         """One slice of the register file, with the registers whose reads do more (``_READ_HOOKS``) read one
         by one in address order: their side effects reach no other register, so the slice stays exact."""
+        if start == _FIFO_COUNT.address and count == _FIFO_COUNT.length:  # FIFO_COUNTH:L, every drain's first read
+            return len(self.fifo).to_bytes(_FIFO_COUNT.length, _FIFO_COUNT.byteorder)  # what read_byte gives each
         stop = start + count
         data = self.registers[start:stop]
         if _READ_HOOKS.find(1, start, stop) >= 0:
