@@ -273,9 +273,8 @@ class EmulatedMPU9250(RegisterDevice):
         return self._tick_origin_s + np.arange(first, stop) * self._tick_period_s
 
     def _tick_list(self, first: int, stop: int) -> list[float]:
-        """:meth:`_tick_times` as Python floats, for the master's cycles: the same two operations on each (an
-        exact int-to-float, a multiplication, an addition), the same floats, without an array made to be taken
-        apart again (a drain's ten samples: a third of the cost)."""
+        """:meth:`_tick_times` as Python floats for the master's cycles: the same operations (an exact int-to-float,
+        a multiplication, an addition), the same floats, without an array made to be taken apart again."""
         origin, period = self._tick_origin_s, self._tick_period_s
         return [origin + tick * period for tick in range(first, stop)]
 
