@@ -210,7 +210,9 @@ class ImuStream:
         times = now - (n - 1 - np.arange(n)) * period_s
         if fifo.overflowed:
             self._previous = None  # the FIFO restarted: what comes next does not follow the last sample
-        frames = frames_of(counts.accel, counts.temperature, counts.gyro)
+        frames = counts.frames  # the (n, 7) array the counts are views of (drivers.mpu9250.ImuCounts)
+        if frames is None:
+            frames = frames_of(counts.accel, counts.temperature, counts.gyro)
         config = self.imu.config
         check = check_samples(frames, self._previous, spikes=config.dlpf_cfg in SPIKE_DLPF_SETTINGS
                               and config.accel_dlpf_cfg in SPIKE_DLPF_SETTINGS)
