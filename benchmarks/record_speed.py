@@ -20,7 +20,12 @@ and within them the FIFO read with the emulated chip's samples, the plausibility
 and log records; the magnetometer's polls and its samples' messages; the faces; the loop's own rest), each
 measured by timing that part's calls during one capture (a few per cent of overhead, spread evenly).
 
-    python benchmarks/record_speed.py [--seconds 60] [--repeats 3] [--profile [--path P] | --layers | --parts]
+With ``--compare CHECKOUT``: the bypass capture of this checkout and of another (an older commit's
+worktree, say), each in a fresh process, alternately, ``--repeats`` times: the best CPU ms per simulated
+second of each, measured side by side on the same machine at the same time (its load shared alike).
+
+    python benchmarks/record_speed.py [--seconds 60] [--repeats 3] [--profile [--path P] | --layers | --parts |
+                                      --compare CHECKOUT]
 """
 
 from __future__ import annotations
@@ -28,6 +33,8 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import functools
+import json
+import subprocess
 import sys
 import tempfile
 import time
@@ -193,6 +200,33 @@ def print_parts(out: Path, seconds: float, path: str) -> None:
         print(f"  {what:55s} {ms:6.2f}")
 
 
+# run by --compare in a fresh process, with the checkout to measure first on the path
+COMPARE_CHILD = """
+import json, sys, tempfile
+from pathlib import Path
+sys.path[:0] = [sys.argv[1], sys.argv[1] + "/benchmarks"]
+import record_speed
+with tempfile.TemporaryDirectory() as tmp:
+    simulated, wall, _, cpu = record_speed.record_capture(Path(tmp) / "run", float(sys.argv[2]), "bypass")
+print(json.dumps({"cpu_ms_per_s": cpu / simulated * 1e3, "wall_ms_per_s": wall / simulated * 1e3}))
+"""
+
+
+def compare(checkouts: list[Path], seconds: float, repeats: int) -> None:
+    """The bypass capture of each checkout in a fresh process, alternately; the best of ``repeats`` each."""
+    best: dict[Path, list[float]] = {c: [] for c in checkouts}
+    for _ in range(repeats):
+        for checkout in checkouts:
+            done = subprocess.run([sys.executable, "-c", COMPARE_CHILD, str(checkout), str(seconds)], cwd=checkout,
+                                  capture_output=True, text=True)
+            if done.returncode:
+                raise SystemExit(f"{checkout}: the capture failed: {done.stderr.strip().splitlines()[-1:]}")
+            best[checkout].append(json.loads(done.stdout.strip().splitlines()[-1])["cpu_ms_per_s"])
+    for checkout, runs in best.items():
+        print(f"{checkout}: {min(runs):.2f} ms of CPU per simulated second, {1e3 / min(runs):.0f}x real time by CPU "
+              f"(best of {repeats}, {seconds:g} s captures, bypass, run alternately)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0, help="simulated recording time (s)")
@@ -203,7 +237,12 @@ def main() -> None:
                         help="with --profile or --parts: the magnetometer path")
     parser.add_argument("--parts", action="store_true", help="print the CPU ms per simulated second of each part")
     parser.add_argument("--layers", action="store_true", help="print the us per transaction at each layer")
+    parser.add_argument("--compare", type=Path, metavar="CHECKOUT",
+                        help="the bypass capture of this checkout and of CHECKOUT, alternately, side by side")
     args = parser.parse_args()
+    if args.compare:
+        compare([Path(__file__).resolve().parents[1], args.compare.resolve()], args.seconds, args.repeats)
+        return
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         if args.layers:

@@ -27,6 +27,7 @@ from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
+from bench.log.drain_layout import Drain, phase_of, read_drain
 from bench.log.imu_samples import BATCH_TOPIC, PER_SAMPLE_TOPIC, TOPICS, sample_publish_ns
 from bench.log.logfile import message_batches
 from bench.log.specs import EPOCH_HIGH_S, EPOCH_LOW_S, MAX_NAME
@@ -279,18 +280,26 @@ class CaptureReader:
 
     def add_batch(self, data: bytes, number: int) -> None:
         """One /imu/samples message (a FIFO drain's samples as columns, the layout since adcs-bench 0.3), numbered
-        ``number`` among that topic's: decoded (a message that is not JSON is named, whatever its phase) and, when
-        of the phase, checked in full, its samples kept in file order after those gathered before it."""
-        where = f"{self.path}: {BATCH_TOPIC} message {number}"
-        message = parse_json(data, where)
-        if isinstance(message, dict) and isinstance(message.get("phase"), str) and message["phase"] != self.phase:
-            return  # another phase's drain: its values are not read
-        validate_message(BATCH_TOPIC, message, where)
+        ``number`` among that topic's, its samples kept in file order after those gathered before it. One in the
+        bench's own layout is read fast (:mod:`bench.log.drain_layout`: what the fit reads, checked in full) and
+        skipped unread when of another phase; any other is decoded as JSON (one that is not is named, whatever
+        its phase) and, when of the phase, checked in full."""
+        phase = phase_of(data)
+        if phase is not None and phase != self.phase:
+            return  # another phase's drain, in the bench's layout: its values are not read
+        drain = read_drain(data) if phase is not None else None
+        if drain is None:
+            where = f"{self.path}: {BATCH_TOPIC} message {number}"
+            message = parse_json(data, where)
+            if isinstance(message, dict) and isinstance(message.get("phase"), str) and message["phase"] != self.phase:
+                return
+            message = validate_message(BATCH_TOPIC, message, where)
+            drain = Drain(message["position"], np.array(message["sample_time"], dtype=np.float64),
+                          _xyz(message["accel_counts"]), _xyz(message["gyro_counts"]))
         self.finish()  # what came before this message goes first
-        times = np.array(message["sample_time"], dtype=np.float64)
-        self.samples.add_columns([sample_publish_ns(t) for t in message["sample_time"]], SampleColumns(
-            times, _xyz(message["accel_counts"]), _xyz(message["gyro_counts"]) if self.gyro else None,
-            [message["position"]], np.zeros(len(times), dtype=np.intp)))
+        self.samples.add_columns([sample_publish_ns(t) for t in drain.times.tolist()], SampleColumns(
+            drain.times, drain.accel, drain.gyro if self.gyro else None, [drain.position],
+            np.zeros(len(drain.times), dtype=np.intp)))
 
     def finish(self) -> None:
         """Parse what is gathered."""
