@@ -31,7 +31,7 @@ from bench.log.drain_layout import Drain, phase_of, read_drain
 from bench.log.imu_samples import BATCH_TOPIC, PER_SAMPLE_TOPIC, TOPICS, sample_publish_ns
 from bench.log.logfile import message_batches
 from bench.log.specs import EPOCH_HIGH_S, EPOCH_LOW_S, MAX_NAME
-from bench.log.values import fields_validator, parse_json, validate_message
+from bench.log.values import LogValueError, fields_validator, parse_json, validate_message
 
 CAPTURE_PHASE = b'"phase":"capture"'  # in every message of a capture (the reader skips the others undecoded)
 BATCH_MESSAGES = 4096
@@ -326,6 +326,24 @@ class CaptureReader:
 def _xyz(column: dict[str, list[int]]) -> np.ndarray:
     """(n, 3) int16 counts of a checked {"x", "y", "z"} column (each within int16)."""
     return np.array([column["x"], column["y"], column["z"]], dtype=np.int16).T.copy()
+
+
+def accepted_capture(path: Path | str, phase: str, first_sample_time: float, samples: int, event: str
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """(accel counts (n, 3), gyro counts (n, 3)) of a capture of ``phase`` that its procedure accepted: the
+    ``samples`` samples from the one at ``first_sample_time`` on (logged as its repr, so read back to the bit),
+    as ``event`` (the event that counted them, for the error sentence) says; the last sample at that time
+    starts it, should the time recur. Shared by the procedures whose captures are read back whole."""
+    sink = KeptColumns()
+    read_phase_samples(path, phase, sink, gyro=True)
+    times, accel, gyro = sink.arrays()
+    starts = np.flatnonzero(times == first_sample_time)
+    first = int(starts[-1]) if starts.size else len(times)
+    if len(times) - first < samples:
+        raise LogValueError(f"{path}: {event} counts {samples} samples from {first_sample_time!r} s but the log "
+                            f"holds {len(times) - first} from there: the log is damaged or was not written by "
+                            "adcs-bench")
+    return accel[first:first + samples], gyro[first:first + samples]
 
 
 def read_phase_samples(path: Path | str, phase: str, sink: SampleSink, gyro: bool = False) -> None:

@@ -11,8 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.log.capture_samples import KeptColumns, read_phase_samples
-from bench.log.values import LogValueError
+from bench.log.capture_samples import accepted_capture
 
 PHASE = "imu-calibration"  # the phase of the capture's samples (ImuStream.read(PHASE))
 
@@ -21,14 +20,4 @@ def logged_capture(path: str | Path, first_sample_time: float, samples: int) -> 
     """(accel counts (n, 3), gyro counts (n, 3)) of the capture: its ``samples`` samples from the one at
     ``first_sample_time`` on (logged as its repr, so read back to the bit), as its capture_done event counts
     them."""
-    path = Path(path)
-    sink = KeptColumns()
-    read_phase_samples(path, PHASE, sink, gyro=True)
-    times, accel, gyro = sink.arrays()
-    starts = np.flatnonzero(times == first_sample_time)
-    first = int(starts[-1]) if starts.size else len(times)
-    if len(times) - first < samples:
-        raise LogValueError(f"{path}: the capture_done event counts {samples} samples from {first_sample_time!r} s "
-                            f"but the log holds {len(times) - first} from there: the log is damaged or was not "
-                            "written by adcs-bench")
-    return accel[first:first + samples], gyro[first:first + samples]
+    return accepted_capture(Path(path), PHASE, first_sample_time, samples, "the capture_done event")

@@ -11,8 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench.log.capture_samples import KeptColumns, read_phase_samples
-from bench.log.values import LogValueError
+from bench.log.capture_samples import accepted_capture
 
 
 def logged_capture(path: str | Path, phase: str, first_sample_time: float, samples: int
@@ -20,14 +19,6 @@ def logged_capture(path: str | Path, phase: str, first_sample_time: float, sampl
     """(gyro counts (n, 3), accel counts (n, 3)) of the accepted capture of ``phase``: its ``samples`` samples from
     the one at ``first_sample_time`` on (logged as its repr, so read back to the bit), as its capture_done event
     counts them."""
-    path = Path(path)
-    sink = KeptColumns()
-    read_phase_samples(path, phase, sink, gyro=True)
-    times, accel, gyro = sink.arrays()
-    starts = np.flatnonzero(times == first_sample_time)
-    first = int(starts[-1]) if starts.size else len(times)
-    if len(times) - first < samples:
-        raise LogValueError(f"{path}: the capture_done event of phase {phase} counts {samples} samples from "
-                            f"{first_sample_time!r} s but the log holds {len(times) - first} from there: the log is "
-                            "damaged or was not written by adcs-bench")
-    return gyro[first:first + samples], accel[first:first + samples]
+    accel, gyro = accepted_capture(Path(path), phase, first_sample_time, samples,
+                                   f"the capture_done event of phase {phase}")
+    return gyro, accel

@@ -162,3 +162,22 @@ def test_reanalysis_of_today_s_log_reads_its_drains_as_columns(six_batched):
     assert isinstance(samples, CaptureSamples) and len(samples) == sum(len(d["sample_time"]) for d in captured)
     r = reanalyze(six_batched, procedures.find)
     assert not r.outcome_changed and all(row.identical for row in r.rows)
+
+
+def test_an_accepted_capture_is_its_counted_samples_from_its_first_and_a_short_log_is_named():
+    """accepted_capture (the self-test's and imu-calibration's read-back) against the drains as mcap's own reader
+    and json give them: the counted samples from the first one's time on, accel and gyro; more than the log
+    holds is a damaged log, named by the event that counted them."""
+    path = DATA / "logs" / "self_test_emulated_batched.mcap"
+    with open(path, "rb") as fh:
+        drains = [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages(topics=["/imu/samples"])]
+    mine = [d for d in drains if d["phase"] == "self_test_on"]
+    times = [t for d in mine for t in d["sample_time"]]
+    accel = [xyz for d in mine for xyz in zip(*(d["accel_counts"][a] for a in "xyz"), strict=True)]
+    gyro = [xyz for d in mine for xyz in zip(*(d["gyro_counts"][a] for a in "xyz"), strict=True)]
+    assert len(times) > 40
+    got_accel, got_gyro = capture_samples.accepted_capture(path, "self_test_on", times[7], 30, "the event")
+    assert got_accel.tolist() == [list(v) for v in accel[7:37]] and got_gyro.tolist() == [list(v) for v in gyro[7:37]]
+    with pytest.raises(LogError, match=rf"the event counts {len(times)} samples from .* but the log holds "
+                                       rf"{len(times) - 7} from there: the log is damaged"):
+        capture_samples.accepted_capture(path, "self_test_on", times[7], len(times), "the event")
