@@ -55,9 +55,11 @@ from procedures.imu_stream import ImuStream  # noqa: E402
 from procedures.record.descriptor import RecordOptions  # noqa: E402
 
 
-def record_capture(out: Path, seconds: float, path: str = "bypass") -> tuple[float, float, dict, float]:
-    """(simulated s, wall s, counts, CPU s) of the capture step of one emulated ``bench record``, the magnetometer
-    reached by ``path`` ("bypass" or "i2c-master")."""
+def record_capture(out: Path, seconds: float, path: str = "bypass") -> tuple[float, float, dict, float, float | None]:
+    """(simulated s, wall s, counts, CPU s of the run process, CPU s of the log's writer process or None) of the
+    capture step of one emulated ``bench record``, the magnetometer reached by ``path`` ("bypass" or
+    "i2c-master"). The wall time ends once the writer has written what the capture sent it (the capture asks
+    it for its CPU time at its end, which waits for that)."""
     profile = dataclasses.replace(load_profile(DEFAULT_PROFILE), magnetometer_path=path)
     setup, _ = emulated_setup(procedures.get("record"), profile, out, seed=1, options=RecordOptions(duration_s=seconds))
     procedure = setup.procedure
@@ -65,6 +67,8 @@ def record_capture(out: Path, seconds: float, path: str = "bypass") -> tuple[flo
     capture = procedure.capture
 
     def timed_capture(ctx):
+        ctx.log.writer_cpu_s  # noqa: B018 - waits for the log's writer process to be up (its 0.2 s start-up, once
+        # per run, overlaps the connect step; at the real bench's pace it is long over before the capture)
         t0, wall0, cpu0 = ctx.clock.now(), time.perf_counter(), time.process_time()
         capture(ctx)
         timed["wall"], timed["simulated"] = time.perf_counter() - wall0, ctx.clock.now() - t0
@@ -74,7 +78,9 @@ def record_capture(out: Path, seconds: float, path: str = "bypass") -> tuple[flo
     result = execute(setup)
     if result.outcome.value != "PASS":
         raise SystemExit(f"the recording did not pass: {result.outcome.value}")
-    return timed["simulated"], timed["wall"], dict(procedure.counts), timed["cpu"]
+    data = json.loads(next(Path(out).rglob("result.json")).read_text())["data"]
+    writer_s = data["capture_log_writer_cpu_s"] if data["capture_log_writer_cpu_s"] else None
+    return timed["simulated"], timed["wall"], dict(procedure.counts), timed["cpu"], writer_s
 
 
 def imu_only(out: Path, seconds: float) -> tuple[float, float, float]:
@@ -189,7 +195,7 @@ def print_parts(out: Path, seconds: float, path: str) -> None:
         originals.append((holder, name, holder.__dict__[name]))
         setattr(holder, name, _timed(spent, what, getattr(holder, name)))
     try:
-        simulated, _, _, cpu = record_capture(out, seconds, path)
+        simulated, _, _, cpu, _ = record_capture(out, seconds, path)
     finally:
         for holder, name, original in originals:
             setattr(holder, name, original)
@@ -207,24 +213,30 @@ from pathlib import Path
 sys.path[:0] = [sys.argv[1], sys.argv[1] + "/benchmarks"]
 import record_speed
 with tempfile.TemporaryDirectory() as tmp:
-    simulated, wall, _, cpu = record_speed.record_capture(Path(tmp) / "run", float(sys.argv[2]), "bypass")
-print(json.dumps({"cpu_ms_per_s": cpu / simulated * 1e3, "wall_ms_per_s": wall / simulated * 1e3}))
+    simulated, wall, _, cpu, *writer = record_speed.record_capture(Path(tmp) / "run", float(sys.argv[2]), "bypass")
+writer_s = writer[0] if writer and writer[0] else 0.0  # (a checkout before the writer process returns four)
+print(json.dumps({"cpu_ms_per_s": cpu / simulated * 1e3, "wall_ms_per_s": wall / simulated * 1e3,
+                  "writer_cpu_ms_per_s": writer_s / simulated * 1e3}))
 """
 
 
 def compare(checkouts: list[Path], seconds: float, repeats: int) -> None:
     """The bypass capture of each checkout in a fresh process, alternately; the best of ``repeats`` each."""
-    best: dict[Path, list[float]] = {c: [] for c in checkouts}
+    runs: dict[Path, list[dict]] = {c: [] for c in checkouts}
     for _ in range(repeats):
         for checkout in checkouts:
             done = subprocess.run([sys.executable, "-c", COMPARE_CHILD, str(checkout), str(seconds)], cwd=checkout,
                                   capture_output=True, text=True)
             if done.returncode:
                 raise SystemExit(f"{checkout}: the capture failed: {done.stderr.strip().splitlines()[-1:]}")
-            best[checkout].append(json.loads(done.stdout.strip().splitlines()[-1])["cpu_ms_per_s"])
-    for checkout, runs in best.items():
-        print(f"{checkout}: {min(runs):.2f} ms of CPU per simulated second, {1e3 / min(runs):.0f}x real time by CPU "
-              f"(best of {repeats}, {seconds:g} s captures, bypass, run alternately)")
+            runs[checkout].append(json.loads(done.stdout.strip().splitlines()[-1]))
+    for checkout, measured in runs.items():
+        best = min(measured, key=lambda m: m["wall_ms_per_s"])
+        writer = (f", the log's writer process {best['writer_cpu_ms_per_s']:.2f} ms beside it"
+                  if best.get("writer_cpu_ms_per_s") else "")
+        print(f"{checkout}: {best['wall_ms_per_s']:.2f} ms of wall time per simulated second, "
+              f"{1e3 / best['wall_ms_per_s']:.0f}x real time; CPU {best['cpu_ms_per_s']:.2f} ms in the run process"
+              f"{writer} (best of {repeats} by wall time, {seconds:g} s captures, bypass, run alternately)")
 
 
 def main() -> None:
@@ -263,12 +275,14 @@ def main() -> None:
                    for path in ("bypass", "i2c-master")}
         baselines = [imu_only(tmp, args.seconds) for _ in range(args.repeats)]
     for path, runs in records.items():
-        simulated, wall, counts, cpu = min(runs, key=lambda r: r[1] / r[0])
+        simulated, wall, counts, cpu, writer_s = min(runs, key=lambda r: r[1] / r[0])
+        writer = ("; the log's writer process, on the other core, "
+                  f"{writer_s / simulated * 1e3:.1f} ms" if writer_s else "; the log written in the run process")
         print(f"bench record --emulate, every sensor, magnetometer through the {path}: simulated {simulated:.1f} s "
-              f"in {wall:.2f} s of wall time, {simulated / wall:.0f}x real time (target >= 100x; "
-              f"{simulated / cpu:.0f}x by CPU time, which a loaded machine inflates less: "
-              f"{cpu / simulated * 1e3:.1f} ms of CPU per simulated second); {counts['imu']} IMU "
-              f"samples, {counts['mag']} magnetometer samples, {counts['light']} light readings, "
+              f"in {wall:.2f} s of wall time, {simulated / wall:.0f}x real time (target >= 100x); CPU per "
+              f"simulated second: the run process {cpu / simulated * 1e3:.1f} ms ({simulated / cpu:.0f}x by "
+              f"it, which a loaded machine inflates less){writer}; {counts['imu']} IMU samples, "
+              f"{counts['mag']} magnetometer samples, {counts['light']} light readings, "
               f"{counts['fifo_overflows']} overflows")
     b_sim, b_wall, b_cpu = min(baselines, key=lambda r: r[1] / r[0])
     print(f"baseline, the IMU-only loop (FIFO into the log every 10 ms, nothing else): simulated {b_sim:.1f} s in "

@@ -20,7 +20,8 @@ from bench.analysis.imu_plausibility import SPIKE_DLPF_SETTINGS, check_samples, 
 from bench.analysis.stillness import StillnessThresholds, check_stillness
 from bench.devices.capabilities import Imu
 from bench.errors import HardwareError
-from bench.log.imu_samples import BatchEncoder
+from bench.log.imu_samples import PackedDrains, packed_drain
+from bench.log.later import later_writer
 from bench.log.schema import IMU_SAMPLES
 from drivers.i2c import LINK_ADVICE, link_name
 
@@ -178,7 +179,8 @@ class ImuStream:
         self.overflows = 0  # FIFO overflows (the link or the host did not keep up)
         self.link_faults = 0  # reads the link garbled, or that held samples the chip cannot have produced
         self._previous: np.ndarray | None = None  # the last plausible sample, to judge the next read's first
-        self._encoder = BatchEncoder()  # the drains' JSON (see _log)
+        handle_of, self._write = later_writer(log)
+        self._drains = handle_of(PackedDrains())  # the drains' JSON (see _log)
 
     @property
     def link_name(self) -> str:
@@ -230,13 +232,14 @@ class ImuStream:
 
     def _log(self, b: ImuBatch, phase: str, position: str) -> None:
         """One /imu/samples message per drain (schema in bench.log.schema; its JSON made by
-        bench.log.imu_samples.BatchEncoder), published at its first sample's time."""
+        bench.log.imu_samples.BatchEncoder, here or in the log's writer process), published at its first
+        sample's time."""
         if not len(b):
             return
-        times = b.times.tolist()
-        payload = self._encoder.encode("fifo", position, phase, times, b.accel_counts, b.gyro_counts,
-                                       b.temperature_counts, b.accel_g, b.gyro_dps, b.temperature_c)
-        self.log.write_encoded(IMU_SAMPLES, times[:1], (payload,))
+        self._write(IMU_SAMPLES, float(b.times[0]), self._drains,
+                    ("fifo", position, phase, packed_drain(b.times, b.accel_counts, b.gyro_counts,
+                                                          b.temperature_counts, b.accel_g, b.gyro_dps,
+                                                          b.temperature_c)))
 
 
 def still_window_samples(window_s: float, rate_hz: float) -> int:

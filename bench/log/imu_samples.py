@@ -21,6 +21,8 @@ import json
 from functools import lru_cache
 from typing import Any
 
+import numpy as np
+
 PER_SAMPLE_TOPIC = "/imu/sample"  # one message per sample: logs written before adcs-bench 0.3
 BATCH_TOPIC = "/imu/samples"  # one message per FIFO drain
 TOPICS = frozenset({PER_SAMPLE_TOPIC, BATCH_TOPIC})
@@ -56,6 +58,12 @@ class BatchEncoder:
     def __init__(self) -> None:
         self._reprs = FloatReprs()
 
+    def __getstate__(self) -> dict:  # its cache stays behind (a separate writer process makes its own)
+        return {}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__()
+
     def encode(self, source: str, position: str, phase: str, times_s: list[float], accel_counts, gyro_counts,
                temperature_counts, accel_g, gyro_dps, temperature_c) -> bytes:
         """The message of one drain: ``times_s`` a list of floats (s since the epoch), the vectors (n, 3) and
@@ -79,6 +87,39 @@ class BatchEncoder:
                 f'"temperature_counts":[{",".join(map(str, temperature_counts.tolist()))}],'
                 f'"accel_g":{floats(accel_g)},"gyro_dps":{floats(gyro_dps)},'
                 f'"temperature_c":[{",".join(map(scaled, temperature_c.tolist()))}]}}').encode()
+
+
+def packed_drain(times_s, accel_counts, gyro_counts, temperature_counts, accel_g, gyro_dps,
+                 temperature_c) -> tuple:
+    """A drain's columns (numpy arrays, as :meth:`BatchEncoder.encode` takes them, with ``times_s`` an array too)
+    as their dtypes and bytes: what :class:`PackedDrains` encodes, and what pickles in a few microseconds where
+    the arrays take tens (a separate log writer process gets them so; a shipment's drains share the few dtype
+    objects, which pickle once per shipment)."""
+    return (times_s.dtype, times_s.tobytes(), accel_counts.dtype, accel_counts.tobytes(), gyro_counts.dtype,
+            gyro_counts.tobytes(), temperature_counts.dtype, temperature_counts.tobytes(), accel_g.dtype,
+            accel_g.tobytes(), gyro_dps.dtype, gyro_dps.tobytes(), temperature_c.dtype, temperature_c.tobytes())
+
+
+class PackedDrains:
+    """The ``/imu/samples`` message of a drain given as :func:`packed_drain`'s values: the arrays again, exactly
+    (their bytes), through a :class:`BatchEncoder`."""
+
+    def __init__(self) -> None:
+        self._encoder = BatchEncoder()
+
+    def __getstate__(self) -> dict:
+        return {}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__()
+
+    def encode(self, source: str, position: str, phase: str, columns: tuple) -> bytes:
+        times, accel_counts, gyro_counts, temperature_counts, accel_g, gyro_dps, temperature_c = (
+            np.frombuffer(columns[i + 1], columns[i]) for i in range(0, 14, 2))
+        n = len(times)
+        return self._encoder.encode(source, position, phase, times.tolist(), accel_counts.reshape(n, 3),
+                                    gyro_counts.reshape(n, 3), temperature_counts, accel_g.reshape(n, 3),
+                                    gyro_dps.reshape(n, 3), temperature_c)
 
 
 def column_lengths(message: dict[str, Any]) -> dict[tuple[str, ...], int]:

@@ -26,8 +26,10 @@ from typing import Any
 import numpy as np
 
 from bench.log.foxglove import Twin
+from bench.log.later import json_bytes
 from bench.log.mcap_writer import McapWriter
 from bench.log.schema import ALL_TOPICS, RESULT_METADATA, RUN_METADATA, Topic, with_metadata_crc
+from bench.log.writer_process import RemoteWriter
 from bench.safe_files import OutputError, output_error
 from bench.signals import signals_blocked
 
@@ -35,16 +37,6 @@ FLUSH_INTERVAL_S = 1.0  # wall time between flushes at most (a crash loses no mo
 CHUNK_BYTES = 1024 * 1024  # uncompressed bytes of a chunk before it is finished
 QUEUE_MESSAGES = 512  # messages waiting before they go into the open chunk (a few ms of a recording)
 PROFILE = ""  # no ROS profile: plain JSON channels
-
-
-def _plain(value: Any) -> Any:
-    """numpy scalars and arrays as the JSON numbers, booleans and lists they stand for (a field computed with
-    numpy must not be able to stop a run from being logged)."""
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"a {type(value).__name__} cannot go into the run log as JSON")
 
 
 LOG_THEN = "run again (what was logged before can be salvaged with 'bench log recover')"
@@ -82,12 +74,16 @@ class RunLog:
 
     @_guarded
     def __init__(self, path: str | Path, clock, metadata: dict[str, str], topics=ALL_TOPICS,
-                 twins: tuple[Twin, ...] = ()):
+                 twins: tuple[Twin, ...] = (), separate_process: bool = False):
         self.path = Path(path)
         self.clock = clock
         self._file = self.path.open("wb")
-        # every CRC on: each chunk's, the summary's and the data section's (``bench log verify`` checks each byte)
-        self._writer = McapWriter(self._file, chunk_size=CHUNK_BYTES)
+        # every CRC on: each chunk's, the summary's and the data section's (``bench log verify`` checks each byte);
+        # separate_process: the same writer, in a process of its own (bench.log.writer_process), which also
+        # encodes the messages given to write_later
+        self._remote = separate_process
+        self._writer = (RemoteWriter(self._file, CHUNK_BYTES) if separate_process
+                        else McapWriter(self._file, chunk_size=CHUNK_BYTES))
         self._writer.start(profile=PROFILE, library="adcs-bench")
         self._channels: dict[str, int] = {}
         self._sequence: dict[int, int] = {}
@@ -140,12 +136,12 @@ class RunLog:
         now_ns = int(round(self.clock.now() * 1e9))
         log_ns = self._received_ns(now_ns)
         t_ns = now_ns if at is None else int(round(at * 1e9))
-        data = json.dumps(message, separators=(",", ":"), default=_plain).encode()
+        data = json_bytes(message)
         self._queue.append((channel, log_ns, t_ns, data))  # one message, one tuple (as write_one queues it)
         self.message_count += 1
         self._queued()
         for twin in self._twins.get(topic.name, ()):
-            made = [json.dumps(m, separators=(",", ":"), default=_plain).encode() for m in twin.make(message)]
+            made = [json_bytes(m) for m in twin.make(message)]
             if made:
                 self._enqueue(self._channels[twin.topic.name], [log_ns] * len(made), [t_ns] * len(made), made)
 
@@ -188,6 +184,49 @@ class RunLog:
         self.message_count += 1
         if self.message_count >= self._drain_at or time.monotonic() >= self._flush_at:
             self._queued()
+
+    @_guarded
+    def encoder(self, encoder):
+        """The handle :meth:`write_later` takes for ``encoder`` (an object whose ``encode(*args)`` gives a message's
+        JSON bytes, picklable with its configuration): the encoder itself, or the number a separate writer
+        process knows its copy by."""
+        return self._writer.add_encoder(encoder) if self._remote else encoder
+
+    def write_later(self, topic: Topic, time_s: float, encoder, args: tuple) -> None:
+        """Log the message ``encode(*args)`` of the encoder whose handle (:meth:`encoder`) is ``encoder``, of
+        ``time_s``: encoded now, or by the separate writer process (``args`` then plain values: numbers, text,
+        bytes, which pickle quickly), logged at the time of this call either way."""
+        if not self._remote:
+            self.write_one(topic, time_s, encoder.encode(*args))
+            return
+        if self.closed:
+            return
+        channel = self._channels.get(topic.name)
+        if channel is None:
+            channel = self._channel(topic)
+        log_ns = round(self.clock.now() * 1e9)  # as write_one
+        if log_ns < self._log_ns:
+            log_ns = self._log_ns
+        self._log_ns = log_ns
+        self._queue.append((channel, log_ns, round(time_s * 1e9), encoder, args))
+        self.message_count += 1
+        if self.message_count >= self._drain_at or time.monotonic() >= self._flush_at:
+            self._queued()
+
+    @property
+    def writer_cpu_s(self) -> float | None:
+        """The CPU time (s) of the separate writer process: so far (it has written what it was sent), or its
+        whole once the log is closed; None for an inline writer, whose time is the run process's own."""
+        if not self._remote or self.failure is not None:
+            return None
+        if self.closed:
+            return self._writer.cpu_s
+        self._drain()
+        return self._cpu_time_s()
+
+    @_guarded
+    def _cpu_time_s(self) -> float:
+        return self._writer.cpu_time_s()
 
     def _enqueue(self, channel: int, log_ns: list[int], publish_ns: list[int], payloads: list[bytes]) -> None:
         self._queue.append((channel, log_ns, publish_ns, payloads))
@@ -233,6 +272,9 @@ class RunLog:
         opening = getattr(self, "message_count", None) is None  # failed while opening: nothing was recorded
         self.failure = output_error(exc, self.path, "run again" if opening else LOG_THEN)
         self.closed = True
+        writer = getattr(self, "_writer", None)
+        if isinstance(writer, RemoteWriter):
+            writer.close()  # the end of its pipe: a writer that has not failed finishes what it has
         handle = getattr(self, "_file", None)
         if handle is not None:
             try:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import binascii
 import json
 
+from bench.log.later import later_writer
 from bench.log.schema import BUS_TRANSACTION, PROCEDURE_EVENT
 from drivers.i2c import (
     BusDisconnected,
@@ -53,16 +54,38 @@ class _Requests(dict):
         return text
 
 
-def _one_by_one(log):
-    """``log.write_one`` (RunLog's path for one encoded message), or for a log without it (a test's, a tool's)
-    the same message through ``write_encoded`` as a batch of one."""
-    write_one = getattr(log, "write_one", None)
-    if write_one is not None:
-        return write_one
+class TransactionPayloads:
+    """The JSON of /bus/transaction messages, encoded by hand (the hot path: one per transaction): the same bytes
+    ``json.dumps(message, separators=(",", ":"))`` makes of the message of bench.log.schema. A successful
+    transaction's end is one constant (``_OK_END``), and its read is encoded to base64 in place.
 
-    def write_one(topic, time_s, payload):
-        log.write_encoded(topic, (time_s,), (payload,))
-    return write_one
+    A float's repr is the dearest part (0.4 us for an epoch time): a transaction that starts when the one
+    before it ended (most do: a FIFO pop after its count, a reading after its multiplexer's select) reuses
+    that end's text, the repr of an equal float (0.0 excepted: -0.0 equals it and reads otherwise). So the
+    transactions of a bus go through one encoder, in order. Pickled (for a separate log writer process) it
+    takes only the bus's name, and starts its caches afresh there."""
+
+    def __init__(self, bus_name: str):
+        self.bus_name = bus_name
+        self._requests = _Requests(json.dumps(bus_name))
+        self._end_s, self._end_text = None, ""  # the last transaction's end time and its repr
+
+    def __getstate__(self) -> dict:
+        return {"bus_name": self.bus_name}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__(state["bus_name"])
+
+    def encode(self, seq: int, t: float, end_s: float, address: int, write: bytes, read_length: int, data: bytes,
+               status: str, error: str) -> bytes:
+        end = _OK_END if status == "ok" and not error else f'","status":"{status}"' + (
+            f',"error":{json.dumps(error)}}}' if error else "}")
+        request = self._requests[address, write, read_length]
+        read = _B2A(data, newline=False).decode("ascii") if data else ""
+        start_text = self._end_text if t == self._end_s and t else repr(float(t))
+        end_text = repr(end_s if type(end_s) is float else float(end_s))
+        self._end_s, self._end_text = end_s, end_text
+        return f'{{"seq":{seq:d},"time":{start_text},"end":{end_text},{request}{read}{end}'.encode()
 
 
 class RecordingBus(BusWrapper):
@@ -71,9 +94,8 @@ class RecordingBus(BusWrapper):
         self.log = log
         self.clock = clock
         self.name = name
-        self._requests = _Requests(json.dumps(name))
-        self._write_one = _one_by_one(log)
-        self._end_s, self._end_text = None, ""  # the last transaction's end time and its repr (see _record)
+        handle_of, self._write = later_writer(log)
+        self._payloads = handle_of(TransactionPayloads(name))
         self.transactions = 0
 
     def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
@@ -114,20 +136,8 @@ class RecordingBus(BusWrapper):
             "fields": {"reason": "link_fault", "evidence": detail, "transaction": seq, "link_faults": now}})
 
     def _record(self, seq, t, address, write, read_length, data, status, error) -> None:
-        """One /bus/transaction message, encoded by hand (the hot path: one per transaction): the same bytes
-        ``json.dumps(message, separators=(",", ":"))`` makes of the message of bench.log.schema. A successful
-        transaction's end is one constant (``_OK_END``), and its read is encoded to base64 in place.
-
-        A float's repr is the dearest part (0.4 us for an epoch time): a transaction that starts when the one
-        before it ended (most do: a FIFO pop after its count, a reading after its multiplexer's select) reuses
-        that end's text, the repr of an equal float (0.0 excepted: -0.0 equals it and reads otherwise)."""
-        end_s = self.clock.now()
-        end = _OK_END if status == "ok" and not error else f'","status":"{status}"' + (
-            f',"error":{json.dumps(error)}}}' if error else "}")
-        request = self._requests[address, write if type(write) is bytes else bytes(write), read_length]
-        read = _B2A(data, newline=False).decode("ascii") if data else ""
-        start_text = self._end_text if t == self._end_s and t else repr(float(t))
-        end_text = repr(end_s if type(end_s) is float else float(end_s))
-        self._end_s, self._end_text = end_s, end_text
-        payload = f'{{"seq":{seq:d},"time":{start_text},"end":{end_text},{request}{read}{end}'
-        self._write_one(BUS_TRANSACTION, t, payload.encode())
+        """One /bus/transaction message (its JSON made by :class:`TransactionPayloads`), ended now."""
+        write = write if type(write) is bytes else bytes(write)  # (a bytearray, a memoryview: as the bytes they hold)
+        data = data if type(data) is bytes else bytes(data)
+        self._write(BUS_TRANSACTION, t, self._payloads,
+                    (seq, t, self.clock.now(), address, write, read_length, data, status, error))

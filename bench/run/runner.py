@@ -35,6 +35,7 @@ from bench.errors import BenchError, OperatorAbort
 from bench.log.runlog import RunLog
 from bench.log.schema import RESULT
 from bench.log.specs import run_channels
+from bench.log.writer_process import usable_cores
 from bench.reports import write_reports
 from bench.reports.result import build_result
 from bench.run.advice import Advice, RunPlace
@@ -138,7 +139,8 @@ def _execute(setup: RunSetup) -> RunResult:
         "emulated": str(setup.emulated).lower(), "python": platform.python_version(),
         "max_read_bytes": str(max_read_bytes(setup.bus)), **setup.metadata,
     }
-    log = RunLog(run_dir / "run.mcap", clock, metadata, **run_channels(setup.descriptor))
+    log = RunLog(run_dir / "run.mcap", clock, metadata, **run_channels(setup.descriptor),
+                 separate_process=setup.descriptor.log_writer == "process" and usable_cores() >= 2)
     record = RunRecord(procedure.name, setup.serial, setup.station, __version__, started, procedure.title)
     record.steps = [StepRecord(s.name, s.title) for s in steps]
     recording = RecordingBus(setup.bus, log, clock, setup.bus_name)

@@ -13,6 +13,12 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from bench.log.later import json_bytes
+from drivers.ak8963 import MagReading
+from drivers.tcs34725 import RgbcReading
+
 _BOOL = {True: "true", False: "false"}
 _SOURCES = ("poll", "fifo")  # a magnetometer sample's sources (plain names: written as they are)
 
@@ -64,6 +70,42 @@ def light_reading_encoded(time_s: float, face: str, mux_channel: int, reading, l
             f'"clear":{c},"red":{r},"green":{g},"blue":{b},"atime":{atime},"gain":{gain},'
             f'"integration_ms":{integration_ms!r},"saturated":{_BOOL[saturated]},"lux":{lux!r},'
             f'"cct_k":{"null" if cct_k is None else repr(cct_k)}}}').encode()
+
+
+class MagSamples:
+    """/mag/sample messages from :func:`mag_fields` (plain values, which a separate log writer process takes at
+    a microsecond's pickling): the bytes :func:`mag_sample_encoded` makes, else json.dumps of the dict."""
+
+    def encode(self, sample_time: float, source: str, reading) -> bytes:
+        if type(reading) is tuple:
+            field, raw, overflow, overrun = reading
+            reading = MagReading(np.array(field), raw, overflow, overrun)
+        data = mag_sample_encoded(sample_time, source, reading)
+        return json_bytes(mag_sample(sample_time, source, reading)) if data is None else data
+
+
+def mag_fields(sample_time: float, source: str, reading) -> tuple:
+    """:class:`MagSamples`'s arguments: a drivers.ak8963.MagReading as its fields (another kind of reading as it is)."""
+    if type(reading) is MagReading and type(reading.field_uT) is np.ndarray and reading.field_uT.dtype == float:
+        reading = (reading.field_uT.tolist(), reading.raw_counts, reading.overflow, reading.data_overrun)
+    return sample_time, source, reading
+
+
+class LightReadings:
+    """/light/reading messages from :func:`light_fields` (as :class:`MagSamples`)."""
+
+    def encode(self, time_s: float, face: str, mux_channel: int, reading, lux: float, cct_k: float | None) -> bytes:
+        if type(reading) is tuple:
+            reading = RgbcReading(*reading)
+        data = light_reading_encoded(time_s, face, mux_channel, reading, lux, cct_k)
+        return json_bytes(light_reading(time_s, face, mux_channel, reading, lux, cct_k)) if data is None else data
+
+
+def light_fields(time_s: float, face: str, mux_channel: int, reading, lux: float, cct_k: float | None) -> tuple:
+    """:class:`LightReadings`'s arguments: a drivers.tcs34725.RgbcReading as its six counts (another kind as it is)."""
+    if type(reading) is RgbcReading:
+        reading = (reading.clear, reading.red, reading.green, reading.blue, reading.atime, reading.gain)
+    return time_s, face, mux_channel, reading, lux, cct_k
 
 
 def _plain_name(x) -> bool:

@@ -25,6 +25,7 @@ from bench.config.wiring import (
 from bench.devices.assembly import FacesPlan, ImuPlan, MagnetometerPlan, open_unit
 from bench.devices.capabilities import Imu, LightSensor, Magnetometer
 from bench.errors import HardwareError
+from bench.log.later import later_writer
 from bench.log.schema import LIGHT_READING, MAG_SAMPLE
 from bench.run.context import RunContext
 from bench.run.procedure import Step
@@ -61,14 +62,9 @@ def drain_interval_for(frame_bytes: int, rate_hz: float) -> float:
     return next((s for s in DRAIN_INTERVALS_S if fifo_s - s >= MIN_FIFO_ROOM_S), DRAIN_INTERVALS_S[-1])
 
 
-def _log(ctx: RunContext, topic, encoded, message, args: tuple) -> None:
-    """Log now the message ``message(*args)`` (a dict), its JSON made by hand by ``encoded(*args)`` when it can be
-    (procedures.record.messages: the bytes json.dumps makes), else through json.dumps."""
-    data = encoded(*args)
-    if data is None:
-        ctx.log.write(topic, message(*args))
-    else:
-        ctx.log.write_encoded(topic, (ctx.clock.now(),), (data,))
+def _writer_cpu_s(log) -> float:
+    """The CPU time (s) of ``log``'s writer process so far; 0 when it writes in this process."""
+    return getattr(log, "writer_cpu_s", None) or 0.0
 
 
 class RecordCapture:
@@ -122,6 +118,8 @@ class RecordCapture:
                             self.magnetometer_part, magnetometer_path=self.magnetometer_path)
         unit = open_unit(ctx, wiring, imu=ImuPlan(self.config, rate_requested=self.rate_requested),
                          magnetometer=MagnetometerPlan(), faces=FacesPlan(LIGHT_SETTING, recording=True))
+        handle_of, self._write = later_writer(ctx.log)  # the messages' JSON made here or by the log's writer process
+        self._mag_messages, self._light_messages = handle_of(messages.MagSamples()), handle_of(messages.LightReadings())
         self.imu = unit.imu
         self.config = unit.imu.config  # at the rate the link carries (bench.devices.link_rate)
         self.mag = unit.magnetometer.device if unit.magnetometer else None
@@ -148,8 +146,9 @@ class RecordCapture:
             if reading is None:
                 continue
             light = dn40(reading.clear, reading.red, reading.green, reading.blue, reading.atime, reading.gain)
-            _log(ctx, LIGHT_READING, messages.light_reading_encoded, messages.light_reading,
-                 (ctx.clock.now(), face.name, face.mux_channel, reading, light.lux, light.cct_k))
+            now = ctx.clock.now()
+            self._write(LIGHT_READING, now, self._light_messages,
+                        messages.light_fields(now, face.name, face.mux_channel, reading, light.lux, light.cct_k))
             self.counts["light"] += 1
             return
 
@@ -181,12 +180,14 @@ class RecordCapture:
         self.counts["mag"] += 1
         self.counts["mag_overflow"] += int(reading.overflow)
         self.counts["mag_overrun"] += int(reading.data_overrun)
-        _log(ctx, MAG_SAMPLE, messages.mag_sample_encoded, messages.mag_sample, (sample_time, source, reading))
+        self._write(MAG_SAMPLE, ctx.clock.now(), self._mag_messages, messages.mag_fields(sample_time, source, reading))
         if self.live is not None:
             self.live.mag(ctx, sample_time, reading)
 
     def capture(self, ctx: RunContext) -> None:
         rate = self.config.sample_rate_hz
+        # before anything streams: asking the log's writer process waits until it has written what it was sent
+        writer_start = _writer_cpu_s(ctx.log)
         for _, sensor in self.sensors:
             sensor.start()
         # A full collection of the heap (numpy, scipy, rich...) can stall the loop for >10 ms, a third
@@ -206,7 +207,9 @@ class RecordCapture:
             self.live.finish(ctx)
         in_fifo = self.imu.fifo_count_bytes() // self.imu.fifo_frame_bytes  # made during the last read, not lost
         elapsed = ctx.clock.now() - start
-        cpu_s = time.process_time() - cpu_start
+        writer_s = _writer_cpu_s(ctx.log) - writer_start  # the log's writer process's part (0: none); the FIFO's
+        # count is read first: waiting for the writer to catch up may take longer than the FIFO holds
+        cpu_s = time.process_time() - cpu_start + writer_s
         values, dropped = acquisition_values(self.counts["imu"], in_fifo, elapsed, rate, self.counts["fifo_overflows"],
                                              self.counts["mag_overflow"])
         self._status(ctx, elapsed, rate)
@@ -218,6 +221,7 @@ class RecordCapture:
             ctx.measure(name, value)
         ctx.record.data.update({"duration_s": elapsed, "imu_rate_hz": rate, "counts": dict(self.counts),
                                 "imu_dropped_samples": dropped, "capture_cpu_s": cpu_s,
+                                "capture_log_writer_cpu_s": writer_s,
                                 "capture_cpu_fraction_of_one_core": cpu_s / elapsed})
         if self.counts["fifo_overflows"]:  # the bench fell behind the unit: no verdict on the unit
             raise HardwareError(

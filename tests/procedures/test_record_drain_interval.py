@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 import procedures
-from bench.log.imu_samples import BatchEncoder
+from bench.log.imu_samples import PackedDrains
+from bench.log.later import later_writer
 from bench.log.replay import compare_with_recording, replay_setup
 from bench.run.records import Outcome
 from bench.run.runner import execute
@@ -114,11 +115,12 @@ def test_a_drain_is_one_imu_samples_message_published_at_its_first_sample():
                      overflowed=False)
     log = _Log()
     stream = ImuStream.__new__(ImuStream)
-    stream.log, stream._encoder = log, BatchEncoder()
+    stream.log, (handle_of, stream._write) = log, later_writer(log)
+    stream._drains = handle_of(PackedDrains())
     stream._log(batch, "record", "+Z up")
     stream._log(ImuBatch.join([]), "record", "+Z up")  # an empty drain writes nothing
     [(topic, published, payloads)] = log.got
-    assert topic == "/imu/samples" and published == [times[0]] and len(payloads) == 1
+    assert topic == "/imu/samples" and list(published) == [times[0]] and len(payloads) == 1
     samples = drain_samples(json.loads(payloads[0]))
     assert [s["sample_time"] for s in samples] == times.tolist()
     assert [s["accel_counts"] for s in samples] == accel.tolist()

@@ -1,0 +1,228 @@
+"""The run log written by a process of its own (bench.log.writer_process): the same messages as the inline
+writer, a finished file whatever becomes of the run process, and every failure the same one sentence."""
+
+import dataclasses
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+import bench.run.runner as runner
+import procedures
+from bench.log.imu_samples import PackedDrains, packed_drain
+from bench.log.runlog import RunLog
+from bench.log.schema import BUS_TRANSACTION, IMU_SAMPLES, MAG_SAMPLE, PROCEDURE_EVENT
+from bench.log.writer_process import RemoteWriter
+from bench.run.clock import VirtualClock
+from bench.run.recording_bus import TransactionPayloads
+from bench.run.runner import execute
+from bench.run.session import emulated_setup
+from bench.safe_files import OutputError
+from fixtures import DEFAULT_PROFILE, emulated_bench
+from fixtures.profile import load_profile
+from procedures.record.descriptor import RecordOptions
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _messages(path: Path) -> list[tuple]:
+    """Every message of a log as (topic, sequence, log time, publish time, bytes), in the file's order."""
+    with path.open("rb") as fh:
+        reader = make_reader(fh)
+        return [(channel.topic, m.sequence, m.log_time, m.publish_time, m.data)
+                for _, channel, m in reader.iter_messages(log_time_order=False)]
+
+
+def _write_some(log: RunLog, clock: VirtualClock, n: int) -> None:
+    """Messages through every path a run takes: an event (write), transactions, drains and a sample
+    (write_later), a pre-encoded message (write_encoded), with flushes between."""
+    transactions = log.encoder(TransactionPayloads("emulated"))
+    drains = log.encoder(PackedDrains())
+    rng = np.random.default_rng(3)
+    for i in range(n):
+        t0 = clock.now()
+        clock.advance(1e-4)
+        log.write_later(BUS_TRANSACTION, t0, transactions,
+                        (i, t0, clock.now(), 0x68, b"\x72", 2, bytes([i % 256, 7]), "ok", ""))
+        if i % 7 == 0:
+            log.write_later(BUS_TRANSACTION, clock.now(), transactions,
+                            (i, clock.now(), clock.now(), 0x0C, b"\x02", 8, b"", "nack", 'no "ack" é'))
+        if i % 20 == 0:
+            counts = rng.integers(-32768, 32768, (20, 7)).astype(">i2")
+            times = clock.now() - np.arange(20)[::-1] * 1e-3
+            log.write_later(IMU_SAMPLES, float(times[0]), drains, (
+                "fifo", "+Z up", "record", packed_drain(times, counts[:, :3], counts[:, 4:], counts[:, 3],
+                                                       counts[:, :3] / 16384.0, counts[:, 4:] / 131.0,
+                                                       counts[:, 3] / 333.87 + 21.0)))
+        if i % 100 == 0:
+            log.write(PROCEDURE_EVENT, {"time": clock.now(), "step": "s", "event": "e", "message": f"m{i}"})
+            log.write_encoded(MAG_SAMPLE, [clock.now()], [b'{"sample_time":1.0}'])
+        if i % 1000 == 999:
+            log.flush()
+        clock.advance(1e-3)
+
+
+def test_a_separate_writer_logs_the_messages_the_inline_writer_logs(tmp_path):
+    paths = []
+    for separate in (False, True):
+        clock = VirtualClock(1.8e9)
+        path = tmp_path / f"{'separate' if separate else 'inline'}.mcap"
+        log = RunLog(path, clock, {"procedure": "p"}, separate_process=separate)
+        _write_some(log, clock, 3000)
+        log.close({"outcome": "PASS"})
+        assert (log.writer_cpu_s is not None) is separate  # the separate one did run in its own process
+        paths.append(path)
+    inline, separate = (_messages(p) for p in paths)
+    assert len(inline) > 3500 and separate == inline  # every byte of every message, in the same order
+
+
+def test_a_record_run_with_its_writer_in_a_process_of_its_own_logs_what_an_inline_one_logs(tmp_path, monkeypatch):
+    """The record procedure asks for a separate writer (its descriptor); the same seeded run with an inline
+    writer logs the same messages, byte for byte."""
+    started = []
+    original = RemoteWriter.__init__
+
+    def spied(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        started.append(self._process.pid)
+
+    monkeypatch.setattr(RemoteWriter, "__init__", spied)
+    monkeypatch.setattr(runner, "usable_cores", lambda: 2)  # as on the two-core CI host, whatever this one has
+    monkeypatch.setattr(emulated_bench, "VirtualClock", lambda start=None: VirtualClock(1.8e9))  # the same times
+    profile = load_profile(DEFAULT_PROFILE)
+    record = procedures.get("record")
+    logs, writer_cpu = [], []
+    for descriptor in (record, dataclasses.replace(record, log_writer="inline")):
+        setup, _ = emulated_setup(descriptor, profile, tmp_path / descriptor.log_writer, seed=5,
+                                  options=RecordOptions(duration_s=2.0))
+        result = execute(setup)
+        assert result.outcome.value == "PASS"
+        [log] = (tmp_path / descriptor.log_writer).rglob("run.mcap")
+        logs.append(_messages(log))
+        data = json.loads((log.parent / "result.json").read_text())["data"]
+        writer_cpu.append(data["capture_log_writer_cpu_s"])
+        assert data["capture_cpu_s"] >= writer_cpu[-1]  # the run's CPU time counts the writer's in
+    assert len(started) == 1  # the record descriptor's run, not the inline one
+    assert writer_cpu[0] > 0 and writer_cpu[1] == 0
+    separate, inline = logs
+    topics = {m[0] for m in inline}
+    assert {"/bus/transaction", "/imu/samples", "/mag/sample", "/light/reading", "/result"} <= topics
+    # all but the result, which holds the capture's CPU time
+    assert [m for m in separate if m[0] != "/result"] == [m for m in inline if m[0] != "/result"]
+
+
+def _script(path: Path, body: str) -> str:
+    return textwrap.dedent(f"""
+        import os, sys, time
+        sys.path.insert(0, {str(ROOT)!r})
+        from bench.run.clock import VirtualClock
+        from bench.log.runlog import RunLog
+        from bench.log.schema import BUS_TRANSACTION
+        from bench.run.recording_bus import TransactionPayloads
+        clock = VirtualClock(1.8e9)
+        log = RunLog({str(path)!r}, clock, {{}}, separate_process=True)
+        payloads = log.encoder(TransactionPayloads("emulated"))
+        for i in range(5000):
+            log.write_later(BUS_TRANSACTION, clock.now(), payloads,
+                            (i, clock.now(), clock.now(), 0x68, b"\\x75", 1, b"\\x71", "ok", ""))
+            clock.advance(1e-3)
+    """) + textwrap.dedent(body)
+
+
+def _finished(path: Path, timeout_s: float = 30.0) -> bytes:
+    """The file once it ends with the MCAP magic (the writer finishing it on its own), within ``timeout_s``."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        data = path.read_bytes() if path.exists() else b""
+        if data.endswith(b"\x89MCAP0\r\n") and len(data) > 16:
+            return data
+        time.sleep(0.05)
+    raise AssertionError(f"{path} was not finished within {timeout_s} s")
+
+
+def test_the_writer_finishes_the_file_when_the_run_process_is_killed(tmp_path):
+    """SIGKILL leaves the run process no chance to close its log: the writer reads the end of its pipe and
+    finishes the file (summary, index, footer) with every message shipped to it."""
+    path = tmp_path / "run.mcap"
+    proc = subprocess.run([sys.executable, "-c", _script(path, """
+        log.flush()  # everything so far shipped to the writer
+        os.kill(os.getpid(), 9)
+    """)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == -9, proc.stderr
+    _finished(path)
+    with path.open("rb") as fh:
+        reader = make_reader(fh)
+        summary = reader.get_summary()  # a finished file: its summary is there
+        seqs = [m.sequence for _, _, m in reader.iter_messages()]
+    assert summary.statistics.message_count == 5000 and seqs == list(range(5000))
+
+
+def test_stop_signals_reach_the_run_process_not_the_writer(tmp_path):
+    """The writer runs in a session of its own, the stop signals ignored: a Ctrl-C sent to the run's process
+    group (a terminal's) or to the writer itself leaves it writing, and the run process closes the log."""
+    clock = VirtualClock(1.8e9)
+    path = tmp_path / "run.mcap"
+    log = RunLog(path, clock, {}, separate_process=True)
+    pid = log._writer._process.pid
+    assert os.getsid(pid) != os.getsid(0) and os.getpgid(pid) != os.getpgid(0)
+    for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        os.kill(pid, signum)
+    _write_some(log, clock, 1500)
+    log.close()
+    assert log.failure is None and len(_messages(path)) > 1500
+
+
+def _full_disk_sentence(tmp_path: Path, separate: bool) -> str:
+    path = tmp_path / f"{'separate' if separate else 'inline'}.mcap"
+    path.symlink_to("/dev/full")  # every write to it: ENOSPC
+    clock = VirtualClock(1.8e9)
+    log = RunLog(path, clock, {}, separate_process=separate)
+    with pytest.raises(OutputError) as caught:
+        _write_some(log, clock, 3000)
+        log.close()
+    assert log.closed and log.failure is not None and str(log.failure) == str(caught.value)
+    log.close()  # after the failure: nothing more happens, nothing is raised
+    return str(caught.value)
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full (Linux)")
+def test_a_full_disk_under_the_writer_is_the_sentence_it_is_for_an_inline_writer(tmp_path):
+    inline = _full_disk_sentence(tmp_path, separate=False)
+    separate = _full_disk_sentence(tmp_path, separate=True)
+    assert inline.startswith("no space left on the device holding ")
+    assert separate == inline.replace("inline.mcap", "separate.mcap")
+
+
+def test_a_writer_that_dies_ends_the_log_in_one_sentence_naming_it(tmp_path):
+    clock = VirtualClock(1.8e9)
+    path = tmp_path / "run.mcap"
+    log = RunLog(path, clock, {}, separate_process=True)
+    _write_some(log, clock, 200)
+    os.kill(log._writer._process.pid, signal.SIGKILL)
+    log._writer._process.wait()
+    with pytest.raises(OutputError) as caught:
+        _write_some(log, clock, 3000)
+        log.close()
+    sentence = str(caught.value)
+    assert "the run log's writer process stopped (exit status -9)" in sentence
+    assert sentence.startswith("could not write run.mcap in ") and "bench log recover" in sentence
+    assert "\n" not in sentence and log.closed
+
+
+def test_a_writer_that_fails_to_open_is_an_error_while_opening(tmp_path, monkeypatch):
+    """No writer process (an executable that cannot start): the log is not opened, nothing is left behind."""
+    monkeypatch.setattr(sys, "executable", str(tmp_path / "no-python"))
+    with pytest.raises(OutputError) as caught:
+        RunLog(tmp_path / "run.mcap", VirtualClock(1.8e9), {}, separate_process=True)
+    assert not (tmp_path / "run.mcap").exists()
+    sentence = str(caught.value)
+    assert sentence.startswith("could not write run.mcap in ") and sentence.endswith("then run again")
+    assert "the run log's writer process could not start (No such file or directory)" in sentence
