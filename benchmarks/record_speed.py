@@ -5,10 +5,15 @@ through its FIFO, the AK8963 every 10 ms, the faces of the default profile,
 every bus transaction and sample into the MCAP log): the simulated time, the
 wall time and their ratio (target: at least 100 times real time), with the
 magnetometer polled through the bypass (the default profile's path) and read
-through the IMU's I2C master into the FIFO's frames. Beside them,
+through the IMU's I2C master into the FIFO's frames; and the CPU time per
+simulated second of the run process and of the log's writer process beside it
+(``bench record`` writes its log in a process of its own on a host with two
+cores: bench.log.writer_process). The wall time ends once the writer has
+written everything the capture sent it; it starts once the writer is up (its
+start-up, 0.2 s once per run, overlaps the connect step). Beside them,
 measured in the same run as the baseline: the IMU-only loop (FIFO drains
-through driver, emulator and MCAP log, no magnetometer, no faces, as
-``six_position_speed.py`` measures it).
+through driver, emulator and an inline MCAP log, no magnetometer, no faces,
+as ``six_position_speed.py`` measures it).
 
 With ``--layers``: the microseconds one transaction costs at each layer of the live stack (retrying bus,
 recording bus, emulated bus, the chip twin), for the three requests the capture repeats (a magnetometer poll
@@ -16,13 +21,15 @@ through the bypass, a face's light reading, the FIFO count), each layer's own co
 two rows.
 
 With ``--parts``: the CPU milliseconds each part of the capture takes per simulated second (the IMU's drains,
-and within them the FIFO read with the emulated chip's samples, the plausibility check and the samples' JSON
-and log records; the magnetometer's polls and its samples' messages; the faces; the loop's own rest), each
-measured by timing that part's calls during one capture (a few per cent of overhead, spread evenly).
+and within them the FIFO read with the emulated chip's samples, the plausibility check and the samples' log
+records (their fields queued for the writer process, which makes their JSON); the magnetometer's polls and its
+samples' messages; the faces; the loop's own rest), each measured by timing that part's calls during one
+capture (a few per cent of overhead, spread evenly), in the run process.
 
 With ``--compare CHECKOUT``: the bypass capture of this checkout and of another (an older commit's
-worktree, say), each in a fresh process, alternately, ``--repeats`` times: the best CPU ms per simulated
-second of each, measured side by side on the same machine at the same time (its load shared alike).
+worktree, say), each in a fresh process, alternately, ``--repeats`` times: the best wall ms per simulated
+second of each, with its CPU ms (the run process's, and the log writer process's where it has one), measured
+side by side on the same machine at the same time (its load shared alike).
 
     python benchmarks/record_speed.py [--seconds 60] [--repeats 3] [--profile [--path P] | --layers | --parts |
                                       --compare CHECKOUT]
@@ -166,7 +173,7 @@ PARTS = (("IMU drains", "procedures.imu_stream:ImuStream", "read_now"),
          ("faces", "procedures.record.procedure:RecordCapture", "_light"),
          ("  drains: FIFO read, chip twin's samples included", "drivers.mpu9250:MPU9250", "read_fifo"),
          ("  drains: plausibility check", "procedures.imu_stream", "check_samples"),
-         ("  drains: samples' JSON and log records", "procedures.imu_stream:ImuStream", "_log"),
+         ("  drains: samples' log records", "procedures.imu_stream:ImuStream", "_log"),
          ("  every part: the bus transactions' log records", "bench.run.recording_bus:RecordingBus", "_record"),
          ("  polls: the samples' messages", "procedures.record.procedure:RecordCapture", "_mag_sample"))
 

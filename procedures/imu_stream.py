@@ -181,6 +181,7 @@ class ImuStream:
         self._previous: np.ndarray | None = None  # the last plausible sample, to judge the next read's first
         handle_of, self._write = later_writer(log)
         self._drains = handle_of(PackedDrains())  # the drains' JSON (see _log)
+        self._ages: dict[tuple[int, float], np.ndarray] = {}  # (count, rate) -> the samples' ages (see _ages_s)
 
     @property
     def link_name(self) -> str:
@@ -208,8 +209,7 @@ class ImuStream:
         now = self.clock.now()
         counts = fifo.counts
         n = len(counts)
-        period_s = 1.0 / self.imu.config.sample_rate_hz
-        times = now - (n - 1 - np.arange(n)) * period_s
+        times = now - self._ages_s(n, self.imu.config.sample_rate_hz)
         if fifo.overflowed:
             self._previous = None  # the FIFO restarted: what comes next does not follow the last sample
         frames = counts.frames  # the (n, 7) array the counts are views of (drivers.mpu9250.ImuCounts)
@@ -220,7 +220,8 @@ class ImuStream:
                               and config.accel_dlpf_cfg in SPIKE_DLPF_SETTINGS)
         if n:
             self._previous = last_plausible(frames, check)
-        evidence = "; ".join(e for e in (fifo.detail if fifo.cause == "link" else "", check.evidence) if e)
+        link_detail = fifo.detail if fifo.cause == "link" else ""
+        evidence = "; ".join(e for e in (link_detail, check.evidence) if e) if link_detail or check.evidence else ""
         batch = ImuBatch(times, counts.accel, counts.gyro, counts.temperature, self.imu.accel_g(counts),
                          self.imu.gyro_dps(counts), self.imu.temperature_c(counts), fifo.overflowed,
                          fifo.cause, check.count, evidence, slave_bytes=counts.slave_bytes)
@@ -229,6 +230,17 @@ class ImuStream:
         self.link_faults += int(batch.link_fault)
         self._log(batch, phase, position)
         return batch
+
+    def _ages_s(self, n: int, rate_hz: float) -> np.ndarray:
+        """How long before the read each of its ``n`` samples was taken (s), the last 0: ``(n - 1 - i) / rate``,
+        worked out once per count and rate (a drain's count is nearly always one of a few)."""
+        key = (n, rate_hz)
+        ages = self._ages.get(key)
+        if ages is None:
+            if len(self._ages) >= 64:
+                self._ages.clear()
+            ages = self._ages[key] = (n - 1 - np.arange(n)) * (1.0 / rate_hz)
+        return ages
 
     def _log(self, b: ImuBatch, phase: str, position: str) -> None:
         """One /imu/samples message per drain (schema in bench.log.schema; its JSON made by

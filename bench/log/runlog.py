@@ -21,6 +21,7 @@ import functools
 import json
 import time
 from pathlib import Path
+from time import monotonic as _monotonic
 from typing import Any
 
 import numpy as np
@@ -77,6 +78,7 @@ class RunLog:
                  twins: tuple[Twin, ...] = (), separate_process: bool = False):
         self.path = Path(path)
         self.clock = clock
+        self._now = clock.now  # bound once: every message asks it
         self._file = self.path.open("wb")
         # every CRC on: each chunk's, the summary's and the data section's (``bench log verify`` checks each byte);
         # separate_process: the same writer, in a process of its own (bench.log.writer_process), which also
@@ -195,7 +197,8 @@ class RunLog:
     def write_later(self, topic: Topic, time_s: float, encoder, args: tuple) -> None:
         """Log the message ``encode(*args)`` of the encoder whose handle (:meth:`encoder`) is ``encoder``, of
         ``time_s``: encoded now, or by the separate writer process (``args`` then plain values: numbers, text,
-        bytes, which pickle quickly), logged at the time of this call either way."""
+        bytes, which pickle quickly), logged at the time of this call either way. (The hot path of every
+        transaction and sample: write_one's steps, inline, with the entry's encoding left to the writer.)"""
         if not self._remote:
             self.write_one(topic, time_s, encoder.encode(*args))
             return
@@ -204,13 +207,13 @@ class RunLog:
         channel = self._channels.get(topic.name)
         if channel is None:
             channel = self._channel(topic)
-        log_ns = round(self.clock.now() * 1e9)  # as write_one
+        log_ns = round(self._now() * 1e9)
         if log_ns < self._log_ns:
             log_ns = self._log_ns
         self._log_ns = log_ns
         self._queue.append((channel, log_ns, round(time_s * 1e9), encoder, args))
-        self.message_count += 1
-        if self.message_count >= self._drain_at or time.monotonic() >= self._flush_at:
+        count = self.message_count = self.message_count + 1
+        if count >= self._drain_at or _monotonic() >= self._flush_at:
             self._queued()
 
     @property

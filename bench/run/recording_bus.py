@@ -97,6 +97,7 @@ class RecordingBus(BusWrapper):
         handle_of, self._write = later_writer(log)
         self._payloads = handle_of(TransactionPayloads(name))
         self.transactions = 0
+        self._counts_faults = hasattr(bus, "link_faults")  # a transport that counts them has it from its start
 
     def transfer(self, address: int, write: bytes, read_length: int = 0) -> bytes:
         return self._transfer(self.inner.transfer, address, write, read_length)
@@ -109,7 +110,7 @@ class RecordingBus(BusWrapper):
         t = self.clock.now()
         seq = self.transactions
         self.transactions += 1
-        faults = getattr(self.inner, "link_faults", None)  # None: a transport that does not count them
+        faults = self.inner.link_faults if self._counts_faults else None  # None: a transport that does not count them
         try:
             data = send(address, write, read_length)
         except I2CError as exc:
