@@ -31,8 +31,8 @@ CALM_FRACTION = 0.25  # an edge sample is judged only when the rest of the batch
 MIN_CALM_STEPS = 2  # steps besides the edge one needed to call the rest of a batch calm
 FILLER_VALUES = (-1, 0)  # every channel of a frame reading this (0xFFFF or 0x0000) is filler
 SPIKE_DLPF_SETTINGS = range(2, 7)  # DLPF settings (gyro and accelerometer) under which the spike test holds
-_MAX, _ANY = np.maximum, np.logical_or  # their reduce: no ndarray.max's Python wrapper
-_FILLER_ARRAYS = tuple(np.array(v, np.int64) for v in FILLER_VALUES)  # 0-d: cheaper operands than Python ints
+_MAX, _MIN, _ANY = np.maximum, np.minimum, np.logical_or  # their reduce: no ndarray.max's Python wrapper
+_FILLER_MAX_ENERGY = 3 * max(v * v for v in FILLER_VALUES)  # the most a filler frame's accel squares sum to
 
 
 @dataclass(frozen=True)
@@ -111,19 +111,18 @@ def check_samples(frames: np.ndarray, previous: np.ndarray | None = None, spikes
 
 def _filler(frames: np.ndarray) -> np.ndarray | None:
     """(n,) bool: frames whose every channel reads one of FILLER_VALUES, or None when there is none. A filler
-    frame's first channel is one of them, c·(c − FILLER_VALUES[0])·… = 0, and nearly no read has one: that one
-    product over a column rules most reads out in three numpy calls, where the full test costs a comparison and
-    a row reduction per value."""
-    first = frames[:, 0]
-    product = first - _FILLER_ARRAYS[0]
-    for value in _FILLER_ARRAYS[1:]:
-        product *= first - value
-    if np.count_nonzero(product) == len(product):  # no first channel reads a filler value (|c| < 2^16: no overflow)
+    frame's accelerometer reads at most 1 count on each axis, so the sum of its squares is at most 3, where
+    gravity alone gives any real frame millions (1 g is 2,048 counts even at ±16 g): one einsum over the
+    accelerometer's columns rules nearly every read out, whichever way the unit stands (a test of one column
+    did not when that axis lay level: at rest it reads 0 and -1 often), where the full test costs a
+    comparison and a row reduction per value."""
+    accel = frames[:, :3]
+    if _MIN.reduce(np.einsum("ij,ij->i", accel, accel), axis=None, initial=_FILLER_MAX_ENERGY + 1) > _FILLER_MAX_ENERGY:
         return None
     flagged = np.zeros(len(frames), bool)
     for value in FILLER_VALUES:
         flagged |= np.all(frames == value, axis=1)
-    return flagged
+    return flagged if flagged.any() else None
 
 
 def _plausibility(frames: np.ndarray, flagged: np.ndarray) -> Plausibility:
