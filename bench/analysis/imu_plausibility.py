@@ -37,12 +37,23 @@ _FILLER_MAX_ENERGY = 3 * max(v * v for v in FILLER_VALUES)  # the most a filler 
 
 @dataclass(frozen=True)
 class Plausibility:
-    implausible: np.ndarray  # (n,) bool: samples the chip cannot have produced
+    implausible: np.ndarray  # (n,) bool: samples the chip cannot have produced (read-only when none is)
     evidence: str  # the first few, for the log ("" when none)
+    count: int  # how many there are
 
-    @property
-    def count(self) -> int:
-        return int(np.count_nonzero(self.implausible))
+
+def _none_flagged(n: int) -> np.ndarray:
+    """A read-only (n,) array of False: the verdict of nearly every read, made once per length."""
+    flagged = _NONE_FLAGGED.get(n)
+    if flagged is None:
+        if len(_NONE_FLAGGED) >= 256:
+            _NONE_FLAGGED.clear()
+        flagged = _NONE_FLAGGED[n] = np.zeros(n, bool)
+        flagged.flags.writeable = False
+    return flagged
+
+
+_NONE_FLAGGED: dict[int, np.ndarray] = {}  # n -> _none_flagged(n): a cache of constants, never written to
 
 
 def frames_of(accel: np.ndarray, temperature: np.ndarray, gyro: np.ndarray) -> np.ndarray:
@@ -105,7 +116,7 @@ def check_samples(frames: np.ndarray, previous: np.ndarray | None = None, spikes
             if _edge_jump(x, -1, limit):
                 flagged[-1] = True
     if flagged is None:
-        return Plausibility(np.zeros(n, bool), "")
+        return Plausibility(_none_flagged(n), "", 0)
     return _plausibility(frames, flagged)
 
 
@@ -128,16 +139,21 @@ def _filler(frames: np.ndarray) -> np.ndarray | None:
 def _plausibility(frames: np.ndarray, flagged: np.ndarray) -> Plausibility:
     """The check's result, with the first few flagged samples as its evidence."""
     evidence = ""
-    if _ANY.reduce(flagged, axis=None):
+    count = int(np.count_nonzero(flagged))
+    if count:
         shown = np.flatnonzero(flagged)[:3]
         evidence = "; ".join(f"sample {i} of {len(frames)}: {frames[i].tolist()}" for i in shown)
-    return Plausibility(flagged, evidence)
+    return Plausibility(flagged, evidence, count)
 
 
 def last_plausible(frames: np.ndarray, check: Plausibility) -> np.ndarray | None:
     """The last sample of a read that passed, to judge the next read's first one against."""
     implausible = check.implausible
+    if not check.count and len(implausible):  # the usual case: every one passed, the last with them
+        if type(frames) is np.ndarray and frames.dtype == np.int64 and frames.ndim == 2:
+            return frames[-1]
+        return np.asarray(frames, dtype=np.int64).reshape(-1, 7)[-1]
     if len(implausible) and not implausible[-1]:
-        return np.asarray(frames, dtype=np.int64).reshape(-1, 7)[-1]  # the usual case: the last one passed
+        return np.asarray(frames, dtype=np.int64).reshape(-1, 7)[-1]
     good = np.flatnonzero(~implausible)
     return None if not len(good) else np.asarray(frames, dtype=np.int64).reshape(-1, 7)[good[-1]]

@@ -38,6 +38,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import traceback
 from pathlib import Path
 from typing import Any, BinaryIO
 
@@ -90,6 +91,31 @@ def _receive(stream: BinaryIO) -> tuple | None:
     return pickle.loads(data) if len(data) == length else None
 
 
+class _Unbuffered:
+    """The writer's replies read straight from the pipe's descriptor, ``read(n)`` giving n bytes or fewer at its
+    end: nothing read ahead waits in a buffer where ``select`` cannot see it (an error frame sent unasked)."""
+
+    def __init__(self, stream: BinaryIO):
+        self._stream = stream
+        self._fd = stream.fileno()
+
+    def fileno(self) -> int:
+        return self._fd
+
+    def read(self, n: int) -> bytes:
+        parts, left = [], n
+        while left:
+            part = os.read(self._fd, left)
+            if not part:
+                break
+            parts.append(part)
+            left -= len(part)
+        return b"".join(parts)
+
+    def close(self) -> None:
+        self._stream.close()
+
+
 class RemoteWriter:
     """The run process's side: what :class:`bench.log.mcap_writer.McapWriter` offers a RunLog (start, schemas,
     channels, batches of messages, metadata, flush, finish), done by the writer process on ``handle``'s file,
@@ -108,7 +134,7 @@ class RemoteWriter:
         except OSError as exc:
             self._errors.close()
             raise OSError(exc.errno, f"the run log's writer process could not start ({exc.strerror})") from None
-        self._to, self._from = self._process.stdin, self._process.stdout
+        self._to, self._from = self._process.stdin, _Unbuffered(self._process.stdout)
         _widen(self._to)
         self._encoders = 0
         self.cpu_s: float | None = None  # the writer's CPU time, once it has finished
@@ -261,6 +287,16 @@ def _serve(requests: BinaryIO, replies: BinaryIO, handle: BinaryIO, chunk_size: 
         except OSError as exc:
             failure = exc
             _send(replies, ("error", exc.errno, exc.strerror or str(exc)))  # said at once, unasked
+            continue
+        except Exception as exc:  # a message it cannot encode (a bug): what came before stays readable
+            traceback.print_exc()  # into the run process's temporary file for the writer's last words
+            failure = OSError(errno.EIO, f"the run log's writer could not encode a message "
+                                         f"({type(exc).__name__}: {exc})")
+            _send(replies, ("error", failure.errno, failure.strerror))
+            try:
+                writer.finish()
+            except OSError:
+                pass
             continue
         if op in _ANSWERED:
             answer(value)

@@ -226,3 +226,21 @@ def test_a_writer_that_fails_to_open_is_an_error_while_opening(tmp_path, monkeyp
     sentence = str(caught.value)
     assert sentence.startswith("could not write run.mcap in ") and sentence.endswith("then run again")
     assert "the run log's writer process could not start (No such file or directory)" in sentence
+
+
+def test_a_message_the_writer_cannot_encode_ends_the_log_with_what_came_before_it(tmp_path):
+    """A bug (fields its encoder cannot take) fails in the writer, not the run process: the run still ends in
+    one sentence, and the file is finished with every message before the bad one."""
+    clock = VirtualClock(1.8e9)
+    path = tmp_path / "run.mcap"
+    log = RunLog(path, clock, {}, separate_process=True)
+    _write_some(log, clock, 1000)
+    log.flush()
+    before = log.message_count
+    log.write_later(BUS_TRANSACTION, clock.now(), log.encoder(TransactionPayloads("emulated")), (1, 2))
+    with pytest.raises(OutputError) as caught:
+        _write_some(log, clock, 3000)
+        log.close()
+    sentence = str(caught.value)
+    assert "the run log's writer could not encode a message (TypeError: " in sentence and "\n" not in sentence
+    assert len(_messages(path)) == before  # finished by the writer, everything before the bad message in it
