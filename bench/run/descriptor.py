@@ -143,10 +143,6 @@ class ProcedureDescriptor:
     alias: str | None = None  # a top-level command that runs this procedure too ("bench <alias>")
     log_specs: Callable[[], Any] | None = None
     station_section: StationSection | None = None
-    # "process": the run log's writer in a process of its own when the host has a second core to run it
-    # (bench.log.writer_process): for a procedure whose log, not its analysis, is most of its work (a streaming
-    # capture); "inline": in the run's process
-    log_writer: str = "inline"
 
     def default_options(self) -> Any:
         return self.options()

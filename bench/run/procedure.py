@@ -27,6 +27,10 @@ class Step:
 
 
 class Procedure(Protocol):
+    """A procedure's run. It may also say ``separate_log_writer`` (true: its run log is written by a process of
+    its own when the host has a second core, bench.log.writer_process; for a procedure whose log, not its
+    analysis, is most of its work); without it the log is written in the run's process."""
+
     name: str  # as typed on the command line (its descriptor's name)
     title: str
 

@@ -140,7 +140,7 @@ def _execute(setup: RunSetup) -> RunResult:
         "max_read_bytes": str(max_read_bytes(setup.bus)), **setup.metadata,
     }
     log = RunLog(run_dir / "run.mcap", clock, metadata, **run_channels(setup.descriptor),
-                 separate_process=setup.descriptor.log_writer == "process" and usable_cores() >= 2)
+                 separate_process=bool(getattr(procedure, "separate_log_writer", False)) and usable_cores() >= 2)
     record = RunRecord(procedure.name, setup.serial, setup.station, __version__, started, procedure.title)
     record.steps = [StepRecord(s.name, s.title) for s in steps]
     recording = RecordingBus(setup.bus, log, clock, setup.bus_name)

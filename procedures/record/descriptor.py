@@ -33,5 +33,4 @@ DESCRIPTOR = in_folder(
     options=RecordOptions,
     key_results=("record.imu_dropped_samples", "record.imu_rate_error_pct"),
     alias="record",
-    log_writer="process",  # its log is most of a capture's CPU: on a host with two cores, the other core writes it
 )

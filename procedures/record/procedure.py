@@ -47,6 +47,11 @@ MAG_EARLY_S = 0.001
 MAG_RETRY_S = 0.001
 DRAIN_INTERVALS_S = (2 * MAG_PERIOD_S, MAG_PERIOD_S)  # what a run with no link chooses from, longest first
 MIN_FIFO_ROOM_S = 0.012  # of samples the FIFO must still have room for when a drain is due
+# a capture from this long on has its log written by a process of its own (on two cores): its JSON and records are
+# half of an emulated capture's CPU, and the writer's start-up (0.2 s of CPU, a tenth of a second before the
+# capture can start) pays for itself from about 15 s at the emulator's pace; at a real unit's pace either way
+# costs the run process a few per cent of a core
+SEPARATE_WRITER_MIN_S = 15.0
 
 
 def drain_interval_for(frame_bytes: int, rate_hz: float) -> float:
@@ -99,6 +104,11 @@ class RecordCapture:
         self.expected_imu = 0.0
         self.calibration = calibration  # --calibration: applied live, logged beside the raw samples
         self.live: LiveCalibration | None = None
+
+    @property
+    def separate_log_writer(self) -> bool:
+        """Whether the run log is worth a process of its own (bench.run.procedure.Procedure)."""
+        return self.duration_s >= SEPARATE_WRITER_MIN_S
 
     def steps(self) -> list[Step]:
         return [

@@ -1,7 +1,6 @@
 """The run log written by a process of its own (bench.log.writer_process): the same messages as the inline
 writer, a finished file whatever becomes of the run process, and every failure the same one sentence."""
 
-import dataclasses
 import json
 import os
 import signal
@@ -29,6 +28,7 @@ from bench.safe_files import OutputError
 from fixtures import DEFAULT_PROFILE, emulated_bench
 from fixtures.profile import load_profile
 from procedures.record.descriptor import RecordOptions
+from procedures.record.procedure import SEPARATE_WRITER_MIN_S, RecordCapture
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -85,8 +85,8 @@ def test_a_separate_writer_logs_the_messages_the_inline_writer_logs(tmp_path):
 
 
 def test_a_record_run_with_its_writer_in_a_process_of_its_own_logs_what_an_inline_one_logs(tmp_path, monkeypatch):
-    """The record procedure asks for a separate writer (its descriptor); the same seeded run with an inline
-    writer logs the same messages, byte for byte."""
+    """A record of SEPARATE_WRITER_MIN_S (15 s) or more asks for a separate writer; the same seeded run with an
+    inline writer logs the same messages, byte for byte."""
     started = []
     original = RemoteWriter.__init__
 
@@ -98,19 +98,21 @@ def test_a_record_run_with_its_writer_in_a_process_of_its_own_logs_what_an_inlin
     monkeypatch.setattr(runner, "usable_cores", lambda: 2)  # as on the two-core CI host, whatever this one has
     monkeypatch.setattr(emulated_bench, "VirtualClock", lambda start=None: VirtualClock(1.8e9))  # the same times
     profile = load_profile(DEFAULT_PROFILE)
-    record = procedures.get("record")
     logs, writer_cpu = [], []
-    for descriptor in (record, dataclasses.replace(record, log_writer="inline")):
-        setup, _ = emulated_setup(descriptor, profile, tmp_path / descriptor.log_writer, seed=5,
-                                  options=RecordOptions(duration_s=2.0))
+    for separate in (True, False):
+        setup, _ = emulated_setup(procedures.get("record"), profile, tmp_path / str(separate), seed=5,
+                                  options=RecordOptions(duration_s=SEPARATE_WRITER_MIN_S))
+        assert setup.procedure.separate_log_writer
+        if not separate:
+            monkeypatch.setattr(RecordCapture, "separate_log_writer", False)
         result = execute(setup)
         assert result.outcome.value == "PASS"
-        [log] = (tmp_path / descriptor.log_writer).rglob("run.mcap")
+        [log] = (tmp_path / str(separate)).rglob("run.mcap")
         logs.append(_messages(log))
         data = json.loads((log.parent / "result.json").read_text())["data"]
         writer_cpu.append(data["capture_log_writer_cpu_s"])
         assert data["capture_cpu_s"] >= writer_cpu[-1]  # the run's CPU time counts the writer's in
-    assert len(started) == 1  # the record descriptor's run, not the inline one
+    assert len(started) == 1  # the first run's, not the inline one's
     assert writer_cpu[0] > 0 and writer_cpu[1] == 0
     separate, inline = logs
     topics = {m[0] for m in inline}
@@ -244,3 +246,23 @@ def test_a_message_the_writer_cannot_encode_ends_the_log_with_what_came_before_i
     sentence = str(caught.value)
     assert "the run log's writer could not encode a message (TypeError: " in sentence and "\n" not in sentence
     assert len(_messages(path)) == before  # finished by the writer, everything before the bad message in it
+
+
+def test_a_short_record_keeps_its_log_in_the_run_process(tmp_path, monkeypatch):
+    """Below SEPARATE_WRITER_MIN_S the writer's start-up would cost more than it saves."""
+    started = []
+    monkeypatch.setattr(RemoteWriter, "__init__", lambda self, *a, **k: started.append(1) or 1 / 0)
+    monkeypatch.setattr(runner, "usable_cores", lambda: 2)
+    setup, _ = emulated_setup(procedures.get("record"), load_profile(DEFAULT_PROFILE), tmp_path, seed=5,
+                              options=RecordOptions(duration_s=SEPARATE_WRITER_MIN_S - 1))
+    assert not setup.procedure.separate_log_writer
+    assert execute(setup).outcome.value == "PASS" and not started
+
+
+def test_one_core_keeps_the_log_in_the_run_process(tmp_path, monkeypatch):
+    started = []
+    monkeypatch.setattr(RemoteWriter, "__init__", lambda self, *a, **k: started.append(1) or 1 / 0)
+    monkeypatch.setattr(runner, "usable_cores", lambda: 1)
+    setup, _ = emulated_setup(procedures.get("record"), load_profile(DEFAULT_PROFILE), tmp_path, seed=5,
+                              options=RecordOptions(duration_s=SEPARATE_WRITER_MIN_S))
+    assert execute(setup).outcome.value == "PASS" and not started
