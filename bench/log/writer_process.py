@@ -52,6 +52,7 @@ from bench.log.mcap_writer import McapWriter
 _LENGTH = struct.Struct("<I")
 _ROOT = Path(__file__).resolve().parents[2]  # the folder holding the bench's packages (bench, drivers, ...)
 WRITER_EXITED = "the run log's writer process stopped"  # the words of the OSError when it is gone
+WRITER_STUCK = "the run log's writer process stopped answering"  # ... when it does not take or answer a request
 
 
 def usable_cores() -> int:
@@ -63,19 +64,19 @@ def usable_cores() -> int:
 PIPE_BYTES = 1 << 20  # the pipe to the writer: several shipments (60-80 kB each), so neither waits on the other
 
 
-def _widen(stream) -> None:
-    """Make the pipe under ``stream`` hold PIPE_BYTES where the system lets it (Linux: up to its pipe-max-size);
+def _widen(fd: int) -> None:
+    """Make the pipe of descriptor ``fd`` hold PIPE_BYTES where the system lets it (Linux: up to its pipe-max-size);
     a 64 kB pipe holds less than one shipment, and the run process would wait for the writer at every one."""
     set_size = getattr(fcntl, "F_SETPIPE_SZ", None) if fcntl is not None else None
     if set_size is None:
         return
     try:
-        fcntl.fcntl(stream.fileno(), set_size, PIPE_BYTES)
+        fcntl.fcntl(fd, set_size, PIPE_BYTES)
     except OSError:  # above the system's limit: as large as it allows is still its default
         pass
 
 
-def _send(stream: BinaryIO, message: tuple) -> None:
+def _send(stream: BinaryIO, message: tuple) -> None:  # the writer process's, on its buffered standard streams
     data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
     stream.write(_LENGTH.pack(len(data)) + data)
     stream.flush()
@@ -91,21 +92,50 @@ def _receive(stream: BinaryIO) -> tuple | None:
     return pickle.loads(data) if len(data) == length else None
 
 
-class _Unbuffered:
-    """The writer's replies read straight from the pipe's descriptor, ``read(n)`` giving n bytes or fewer at its
-    end: nothing read ahead waits in a buffer where ``select`` cannot see it (an error frame sent unasked)."""
+class _Pipes:
+    """The run process's ends of the two pipes, read and written straight on their descriptors: nothing read
+    ahead waits in a buffer where ``select`` cannot see it (an error frame the writer sent unasked), and no
+    wait lasts longer than ``patience_s`` (a writer stopped, or stuck on a dead disk, must not hang the run
+    with its stop signals blocked: see bench.signals)."""
 
-    def __init__(self, stream: BinaryIO):
-        self._stream = stream
-        self._fd = stream.fileno()
+    def __init__(self, process: subprocess.Popen, patience_s: float):
+        self._streams = (process.stdin, process.stdout)
+        self._to, self._from = process.stdin.fileno(), process.stdout.fileno()
+        os.set_blocking(self._to, False)
+        self.patience_s = patience_s
 
-    def fileno(self) -> int:
-        return self._fd
+    def _stuck(self) -> OSError:
+        return OSError(errno.ETIMEDOUT, f"{WRITER_STUCK} for {self.patience_s:g} s")
 
-    def read(self, n: int) -> bytes:
+    def send(self, message: tuple) -> None:
+        data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
+        view = memoryview(_LENGTH.pack(len(data)) + data)
+        while view:
+            try:
+                view = view[os.write(self._to, view):]
+            except BlockingIOError:  # the pipe is full: the writer is behind
+                if not select.select([], [self._to], [], self.patience_s)[1]:
+                    raise self._stuck() from None
+
+    def said_something(self) -> bool:
+        """Has the writer sent a frame that nobody asked for (it does only to say it failed)?"""
+        return bool(select.select([self._from], [], [], 0)[0])
+
+    def receive(self) -> tuple | None:
+        """The writer's next frame, or None once its end of the pipe is closed (it is gone)."""
+        head = self._read(_LENGTH.size)
+        if len(head) < _LENGTH.size:
+            return None
+        (length,) = _LENGTH.unpack(head)
+        data = self._read(length)
+        return pickle.loads(data) if len(data) == length else None
+
+    def _read(self, n: int) -> bytes:
         parts, left = [], n
         while left:
-            part = os.read(self._fd, left)
+            if not select.select([self._from], [], [], self.patience_s)[0]:
+                raise self._stuck()
+            part = os.read(self._from, left)
             if not part:
                 break
             parts.append(part)
@@ -113,13 +143,21 @@ class _Unbuffered:
         return b"".join(parts)
 
     def close(self) -> None:
-        self._stream.close()
+        for stream in self._streams:
+            try:
+                stream.close()
+            except OSError:
+                pass
 
 
 class RemoteWriter:
     """The run process's side: what :class:`bench.log.mcap_writer.McapWriter` offers a RunLog (start, schemas,
     channels, batches of messages, metadata, flush, finish), done by the writer process on ``handle``'s file,
     and :meth:`add_encoder` for the messages that are encoded there. Every failure is an OSError."""
+
+    # the longest the run process waits for the writer to take a shipment or answer (s): far beyond its
+    # catching up at a close (a second or two of work), or a busy disk's pause
+    patience_s = 60.0
 
     def __init__(self, handle: BinaryIO, chunk_size: int):
         self._errors = tempfile.TemporaryFile()  # the writer's stderr: its last words, if it dies
@@ -134,9 +172,10 @@ class RemoteWriter:
         except OSError as exc:
             self._errors.close()
             raise OSError(exc.errno, f"the run log's writer process could not start ({exc.strerror})") from None
-        self._to, self._from = self._process.stdin, _Unbuffered(self._process.stdout)
-        _widen(self._to)
+        _widen(self._process.stdin.fileno())
+        self._pipes = _Pipes(self._process, self.patience_s)
         self._encoders = 0
+        self._stuck = False  # a wait ran out of patience: the writer is killed at the close, not waited for
         self.cpu_s: float | None = None  # the writer's CPU time, once it has finished
 
     def _gone(self) -> OSError:
@@ -153,10 +192,18 @@ class RemoteWriter:
     def _call(self, *message) -> Any:
         """Send a request and wait for its reply."""
         self._post(*message)
-        reply = _receive(self._from)
+        reply = self._patiently(self._pipes.receive)
         if reply is None:
             raise self._gone()
         return self._value(reply)
+
+    def _patiently(self, act, *args):
+        try:
+            return act(*args)
+        except OSError as exc:
+            if exc.errno == errno.ETIMEDOUT:
+                self._stuck = True
+            raise
 
     @staticmethod
     def _value(reply: tuple) -> Any:
@@ -166,13 +213,13 @@ class RemoteWriter:
 
     def _post(self, *message) -> None:
         """Send a request without waiting; a failure the writer has already reported is raised first."""
-        if select.select([self._from], [], [], 0)[0]:  # the writer speaks unasked only to say it failed
-            reply = _receive(self._from)
+        if self._pipes.said_something():
+            reply = self._patiently(self._pipes.receive)
             if reply is None:
                 raise self._gone()
             self._value(reply)
         try:
-            _send(self._to, message)
+            self._patiently(self._pipes.send, message)
         except (BrokenPipeError, ValueError):  # ValueError: the pipe was closed on this side already
             raise self._gone() from None
 
@@ -214,14 +261,13 @@ class RemoteWriter:
         self.close()
 
     def close(self) -> None:
-        """Let the writer go: the end of its pipe (it finishes the file unless it has, or has failed)."""
-        for stream in (self._to, self._from):
-            try:
-                stream.close()
-            except OSError:
-                pass
+        """Let the writer go: the end of its pipe (it finishes the file unless it has, or has failed); a writer
+        that stopped answering is killed (what it wrote stays for ``bench log recover``)."""
+        self._pipes.close()
         try:
-            self._process.wait(timeout=30)
+            if self._stuck:
+                raise subprocess.TimeoutExpired(self._process.args, 0)
+            self._process.wait(timeout=self.patience_s)
         except subprocess.TimeoutExpired:
             self._process.kill()
             self._process.wait()

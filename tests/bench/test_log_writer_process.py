@@ -8,6 +8,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from contextlib import suppress
 from pathlib import Path
 
 import numpy as np
@@ -266,3 +267,25 @@ def test_one_core_keeps_the_log_in_the_run_process(tmp_path, monkeypatch):
     setup, _ = emulated_setup(procedures.get("record"), load_profile(DEFAULT_PROFILE), tmp_path, seed=5,
                               options=RecordOptions(duration_s=SEPARATE_WRITER_MIN_S))
     assert execute(setup).outcome.value == "PASS" and not started
+
+
+def test_a_stopped_writer_ends_the_run_in_one_sentence_instead_of_hanging_it(tmp_path, monkeypatch):
+    """A writer that takes nothing (stopped, or stuck on a dead disk) would fill the pipe and hold the run
+    process in a write with its stop signals blocked: every wait is bounded, then the writer is killed."""
+    monkeypatch.setattr(RemoteWriter, "patience_s", 1.0)
+    clock = VirtualClock(1.8e9)
+    log = RunLog(tmp_path / "run.mcap", clock, {}, separate_process=True)
+    process = log._writer._process
+    os.kill(process.pid, signal.SIGSTOP)
+    started = time.monotonic()
+    try:
+        with pytest.raises(OutputError) as caught:
+            _write_some(log, clock, 30000)  # far more than the pipe holds
+            log.close()
+    finally:
+        with suppress(ProcessLookupError):  # (killed and reaped already, as it should be)
+            os.kill(process.pid, signal.SIGCONT)
+    assert time.monotonic() - started < 20
+    sentence = str(caught.value)
+    assert "the run log's writer process stopped answering for 1 s" in sentence and "\n" not in sentence
+    assert process.wait(timeout=10) == -signal.SIGKILL  # killed, not left behind
