@@ -74,8 +74,8 @@ def record_capture(out: Path, seconds: float, path: str = "bypass") -> tuple[flo
     capture = procedure.capture
 
     def timed_capture(ctx):
-        ctx.log.writer_cpu_s  # noqa: B018 - waits for the log's writer process to be up (its 0.2 s start-up, once
-        # per run, overlaps the connect step; at the real bench's pace it is long over before the capture)
+        ctx.log.writer_cpu_time_s()  # waits for the log's writer process to be up (its 0.2 s start-up, once per run,
+        # overlaps the connect step; at the real bench's pace it is long over before the capture)
         t0, wall0, cpu0 = ctx.clock.now(), time.perf_counter(), time.process_time()
         capture(ctx)
         timed["wall"], timed["simulated"] = time.perf_counter() - wall0, ctx.clock.now() - t0

@@ -37,23 +37,9 @@ _FILLER_MAX_ENERGY = 3 * max(v * v for v in FILLER_VALUES)  # the most a filler 
 
 @dataclass(frozen=True)
 class Plausibility:
-    implausible: np.ndarray  # (n,) bool: samples the chip cannot have produced (read-only when none is)
+    implausible: np.ndarray  # (n,) bool: samples the chip cannot have produced
     evidence: str  # the first few, for the log ("" when none)
     count: int  # how many there are
-
-
-def _none_flagged(n: int) -> np.ndarray:
-    """A read-only (n,) array of False: the verdict of nearly every read, made once per length."""
-    flagged = _NONE_FLAGGED.get(n)
-    if flagged is None:
-        if len(_NONE_FLAGGED) >= 256:
-            _NONE_FLAGGED.clear()
-        flagged = _NONE_FLAGGED[n] = np.zeros(n, bool)
-        flagged.flags.writeable = False
-    return flagged
-
-
-_NONE_FLAGGED: dict[int, np.ndarray] = {}  # n -> _none_flagged(n): a cache of constants, never written to
 
 
 def frames_of(accel: np.ndarray, temperature: np.ndarray, gyro: np.ndarray) -> np.ndarray:
@@ -94,8 +80,8 @@ def check_samples(frames: np.ndarray, previous: np.ndarray | None = None, spikes
     ``previous`` is the last plausible sample before them (None right after the FIFO started), so the
     first one is judged against its real neighbour; ``spikes`` False (a DLPF setting outside
     :data:`SPIKE_DLPF_SETTINGS`) keeps only the filler check. Nearly every read steps by far less than
-    ``limit`` everywhere and holds no filler: one difference over the read says the first, a product over one
-    column the second (:func:`_filler`), and the rest is then skipped, the verdict an array of False made once
+    ``limit`` everywhere and holds no filler: one difference over the read says the first, the accelerometer's
+    squares the second (:func:`_filler`), and the rest is then skipped, the verdict an array of False made once
     at the end (a drain every 10 or 20 ms at 1 kHz runs this 50 or 100 times a second).
     """
     if type(frames) is not np.ndarray or frames.dtype != np.int64 or frames.ndim != 2 or frames.shape[1] != 7:
@@ -116,7 +102,7 @@ def check_samples(frames: np.ndarray, previous: np.ndarray | None = None, spikes
             if _edge_jump(x, -1, limit):
                 flagged[-1] = True
     if flagged is None:
-        return Plausibility(_none_flagged(n), "", 0)
+        return Plausibility(np.zeros(n, bool), "", 0)
     return _plausibility(frames, flagged)
 
 
@@ -150,7 +136,7 @@ def last_plausible(frames: np.ndarray, check: Plausibility) -> np.ndarray | None
     """The last sample of a read that passed, to judge the next read's first one against."""
     implausible = check.implausible
     if not check.count and len(implausible):  # the usual case: every one passed, the last with them
-        if type(frames) is np.ndarray and frames.dtype == np.int64 and frames.ndim == 2:
+        if type(frames) is np.ndarray and frames.dtype == np.int64 and frames.shape[1:] == (7,):
             return frames[-1]
         return np.asarray(frames, dtype=np.int64).reshape(-1, 7)[-1]
     if len(implausible) and not implausible[-1]:

@@ -7,33 +7,13 @@ tool's) gets the message encoded here, through its ``write_encoded``.
 
 from __future__ import annotations
 
-import json
-from typing import Any
-
-import numpy as np
-
-
-def plain(value: Any) -> Any:
-    """numpy scalars and arrays as the JSON numbers, booleans and lists they stand for (a field computed with
-    numpy must not be able to stop a run from being logged)."""
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"a {type(value).__name__} cannot go into the run log as JSON")
-
-
-def json_bytes(message: Any) -> bytes:
-    """A message's JSON as every log message is written: compact, numpy values as their plain kin."""
-    return json.dumps(message, separators=(",", ":"), default=plain).encode()
-
 
 def later_writer(log):
     """``(handle, write)`` for ``log``: ``handle(encoder)`` is what ``write(topic, time_s, that, args)`` takes to
     log the message ``encoder.encode(*args)`` of ``time_s``."""
     later = getattr(log, "write_later", None)
     if later is not None:
-        return log.encoder, later
+        return log.handle_for, later
 
     def write(topic, time_s, encoder, args):
         log.write_encoded(topic, (time_s,), (encoder.encode(*args),))

@@ -27,10 +27,10 @@ from typing import Any
 import numpy as np
 
 from bench.log.foxglove import Twin
-from bench.log.later import json_bytes
+from bench.log.json_bytes import json_bytes
 from bench.log.mcap_writer import McapWriter
 from bench.log.schema import ALL_TOPICS, RESULT_METADATA, RUN_METADATA, Topic, with_metadata_crc
-from bench.log.writer_process import RemoteWriter
+from bench.log.writer_process import RemoteWriter, WriterBug, WriterUnavailable
 from bench.safe_files import OutputError, output_error
 from bench.signals import signals_blocked
 
@@ -48,18 +48,23 @@ def _guarded(method):
 
     A stop signal waits until the record is written (see :mod:`bench.signals`). An OSError (a full disk, an
     I/O error) becomes an :class:`OutputError` sentence naming the folder and the file; the log stops writing
-    from then on (``failure`` says why), keeping what reached the disk for ``bench log recover``.
+    from then on (``failure`` says why), keeping what reached the disk for ``bench log recover``. A separate
+    writer's :class:`WriterBug` (a bench software bug) stops the log too (``bug``), the file finished by the
+    writer with what came before, and is raised on: the run ends as a bug does, with its traceback.
     """
 
     @functools.wraps(method)
     def wrapper(self, *args, **kwargs):
-        if getattr(self, "failure", None) is not None:
+        if getattr(self, "failure", None) is not None or getattr(self, "bug", None) is not None:
             return None
         with signals_blocked():
             try:
                 return method(self, *args, **kwargs)
             except OSError as exc:
                 raise self._failed(exc) from None
+            except WriterBug as exc:
+                self._bugged(exc)
+                raise
 
     return wrapper
 
@@ -72,6 +77,8 @@ class RunLog:
     flush and at the close."""
 
     failure: OutputError | None = None  # why the log stopped writing (the disk), if it did
+    bug: WriterBug | None = None  # or the bug that stopped its separate writer
+    writer_fallback = ""  # why a separate writer was asked for and the log is written here instead
 
     @_guarded
     def __init__(self, path: str | Path, clock, metadata: dict[str, str], topics=ALL_TOPICS,
@@ -83,9 +90,15 @@ class RunLog:
         # every CRC on: each chunk's, the summary's and the data section's (``bench log verify`` checks each byte);
         # separate_process: the same writer, in a process of its own (bench.log.writer_process), which also
         # encodes the messages given to write_later
-        self._remote = separate_process
-        self._writer = (RemoteWriter(self._file, CHUNK_BYTES) if separate_process
-                        else McapWriter(self._file, chunk_size=CHUNK_BYTES))
+        self._remote = False
+        self._writer = McapWriter(self._file, chunk_size=CHUNK_BYTES)
+        if separate_process:
+            try:
+                self._writer, self._remote = RemoteWriter(self._file, CHUNK_BYTES), True
+            except WriterUnavailable as exc:  # nothing written yet: the log is written here, as it can be
+                self.writer_fallback = exc.strerror or str(exc)
+                self._file.seek(0)
+                self._file.truncate()
         self._writer.start(profile=PROFILE, library="adcs-bench")
         self._channels: dict[str, int] = {}
         self._sequence: dict[int, int] = {}
@@ -187,22 +200,29 @@ class RunLog:
         if self.message_count >= self._drain_at or time.monotonic() >= self._flush_at:
             self._queued()
 
-    @_guarded
-    def encoder(self, encoder):
+    def handle_for(self, encoder):
         """The handle :meth:`write_later` takes for ``encoder`` (an object whose ``encode(*args)`` gives a message's
-        JSON bytes, picklable with its configuration): the encoder itself, or the number a separate writer
-        process knows its copy by."""
-        return self._writer.add_encoder(encoder) if self._remote else encoder
+        JSON bytes, picklable with its configuration): the number a separate writer process knows its copy by,
+        or the encoder itself (an inline writer, or a log that has stopped writing)."""
+        if self._remote and not self.closed:
+            handle = self._add_encoder(encoder)
+            if handle is not None:
+                return handle
+        return encoder
+
+    @_guarded
+    def _add_encoder(self, encoder) -> int:
+        return self._writer.add_encoder(encoder)
 
     def write_later(self, topic: Topic, time_s: float, encoder, args: tuple) -> None:
         """Log the message ``encode(*args)`` of the encoder whose handle (:meth:`encoder`) is ``encoder``, of
         ``time_s``: encoded now, or by the separate writer process (``args`` then plain values: numbers, text,
         bytes, which pickle quickly), logged at the time of this call either way. (The hot path of every
         transaction and sample: write_one's steps, inline, with the entry's encoding left to the writer.)"""
+        if self.closed:
+            return
         if not self._remote:
             self.write_one(topic, time_s, encoder.encode(*args))
-            return
-        if self.closed:
             return
         channel = self._channels.get(topic.name)
         if channel is None:
@@ -216,11 +236,11 @@ class RunLog:
         if count >= self._drain_at or _monotonic() >= self._flush_at:
             self._queued()
 
-    @property
-    def writer_cpu_s(self) -> float | None:
-        """The CPU time (s) of the separate writer process: so far (it has written what it was sent), or its
-        whole once the log is closed; None for an inline writer, whose time is the run process's own."""
-        if not self._remote or self.failure is not None:
+    def writer_cpu_time_s(self) -> float | None:
+        """The CPU time (s) of the separate writer process: so far (it has written what it was sent, which this
+        waits for), or its whole once the log is closed; None for an inline writer (its time is the run
+        process's own) and for a log that stopped writing."""
+        if not self._remote or self.failure is not None or self.bug is not None:
             return None
         if self.closed:
             return self._writer.cpu_s
@@ -251,7 +271,8 @@ class RunLog:
 
     @_guarded
     def flush(self) -> None:
-        """Everything written so far into the file: the queue, and the open chunk finished."""
+        """Everything written so far into the file: the queue, and the open chunk finished (by a separate writer
+        once it has written what came before: it is never more than about two flushes behind)."""
         if not self.closed:
             self._drain()
             self._writer.flush()
@@ -269,6 +290,12 @@ class RunLog:
         self._writer.finish()
         self._file.close()
         self.closed = True
+
+    def _bugged(self, bug: WriterBug) -> None:
+        """Stop writing after a separate writer's bug: it has finished the file, or will at the end of its pipe."""
+        self.bug = bug
+        self.closed = True
+        self._writer.close()
 
     def _failed(self, exc: OSError) -> OutputError:
         """Stop writing after ``exc``: close the file without finishing it (that would write again)."""

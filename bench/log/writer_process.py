@@ -4,26 +4,29 @@ A streaming capture spends about half of its CPU time on its log (the JSON of ev
 sample, the MCAP records, the compression), work that need not hold up the next transaction. With a
 separate writer the run process only queues each message's time and its raw fields (an encoder, and the
 plain values it encodes: numbers, text, bytes) and ships the queue, pickled, down a pipe about twice a
-second; the writer process turns them into the same JSON with the same encoders
-(:mod:`bench.log.payloads`), and into the same MCAP records with the same :class:`McapWriter`. The file is the
-one an inline writer makes, message for message.
+second; the writer process (:mod:`bench.log.writer_child`) turns them into the same JSON with the same
+encoders (handed over through :mod:`bench.log.later`), and into the same MCAP records with the same
+:class:`~bench.log.mcap_writer.McapWriter`: every message is the one an inline writer writes, byte for byte
+(the chunks' boundaries follow the wall clock, as they do inline).
 
 Why it is safe to lean on:
 
 - The run process opens the file (so a folder that cannot take it fails as before) and hands the writer
-  its descriptor. The writer runs in a session of its own with the stop signals ignored: Ctrl-C, SIGTERM
-  and SIGHUP reach the run process, which finishes the log as it always does.
-- If the run process dies (a crash, SIGKILL), the writer reads the end of its pipe and finishes the file
-  with everything shipped to it: summary, index and footer, where an inline writer leaves the last second
-  unwritten.
+  its descriptor. A writer that cannot start leaves the log to the run process (:class:`WriterUnavailable`).
+- The writer runs in a session of its own with the stop signals ignored: Ctrl-C, SIGTERM and SIGHUP reach
+  the run process, which finishes the log as it always does. If the run process dies (a crash, SIGKILL),
+  the writer reads the end of its pipe and finishes the file with everything shipped to it.
 - A full disk or an I/O error in the writer comes back as the same OSError (its errno and words) at the
-  run process's next shipment or flush, and becomes the same one sentence; a writer that dies is one too.
-- A flush (once a second of wall time) is asked of the writer, which finishes its chunk and flushes the file
-  as soon as it has written what came before; the run process does not wait for it. The close waits until
-  the file is finished.
+  run process's next shipment, flush or question, and becomes the same one sentence; a writer that dies,
+  or stops answering for :attr:`RemoteWriter.patience_s` (then it is killed), is one sentence too.
+- A message the writer cannot encode, or fields that cannot be shipped, are a bug (:class:`WriterBug`,
+  with the writer's traceback): the file is finished with every other message before it.
+- A flush (once a second of wall time) is asked of the writer, and the next flush waits for the writer to
+  have done it: the file on the disk is never more than about two seconds behind the run. The close waits
+  until the file is finished.
 
 Wire format, both ways: frames of a 4-byte little-endian length and a pickle. Requests ``(op, *args)``;
-replies ``("ok", value)`` or ``("error", errno, words)``.
+replies ``("ok", value)``, ``("flushed",)``, ``("error", errno, words)`` or ``("bug", words, traceback)``.
 """
 
 from __future__ import annotations
@@ -32,13 +35,10 @@ import errno
 import os
 import pickle
 import select
-import signal
 import struct
 import subprocess
 import sys
 import tempfile
-import time
-import traceback
 from pathlib import Path
 from typing import Any, BinaryIO
 
@@ -46,8 +46,6 @@ try:
     import fcntl
 except ImportError:  # not a POSIX system: pipes keep their size
     fcntl = None
-
-from bench.log.mcap_writer import McapWriter
 
 _LENGTH = struct.Struct("<I")
 _ROOT = Path(__file__).resolve().parents[2]  # the folder holding the bench's packages (bench, drivers, ...)
@@ -76,20 +74,32 @@ def _widen(fd: int) -> None:
         pass
 
 
-def _send(stream: BinaryIO, message: tuple) -> None:  # the writer process's, on its buffered standard streams
+def frame(message: tuple) -> bytes:
+    """A message as it goes down either pipe: its pickle's length (4 bytes, little-endian), then the pickle."""
     data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
-    stream.write(_LENGTH.pack(len(data)) + data)
-    stream.flush()
+    return _LENGTH.pack(len(data)) + data
 
 
-def _receive(stream: BinaryIO) -> tuple | None:
-    """The next frame, or None at the end of the stream (also a frame cut short: its writer is gone)."""
-    head = stream.read(_LENGTH.size)
+def read_frame(read) -> tuple | None:
+    """The next message from ``read(n)`` (n bytes, or fewer at the stream's end), or None at the end (also a
+    frame cut short: the other side is gone)."""
+    head = read(_LENGTH.size)
     if len(head) < _LENGTH.size:
         return None
     (length,) = _LENGTH.unpack(head)
-    data = stream.read(length)
+    data = read(length)
     return pickle.loads(data) if len(data) == length else None
+
+
+class WriterBug(RuntimeError):
+    """A message the writer process cannot encode, or fields that cannot be shipped to it: a bench software
+    bug, not the disk. The writer's traceback, when it had one, is a note of this exception (traceback.txt
+    holds it)."""
+
+
+class WriterUnavailable(OSError):
+    """The writer process could not be started, or did not answer its first question: nothing is written
+    yet, and the run process can write the log itself."""
 
 
 class _Pipes:
@@ -107,9 +117,9 @@ class _Pipes:
     def _stuck(self) -> OSError:
         return OSError(errno.ETIMEDOUT, f"{WRITER_STUCK} for {self.patience_s:g} s")
 
-    def send(self, message: tuple) -> None:
-        data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
-        view = memoryview(_LENGTH.pack(len(data)) + data)
+    def send(self, data: bytes) -> None:
+        """One framed message down the pipe (:func:`frame`), within the patience."""
+        view = memoryview(data)
         while view:
             try:
                 view = view[os.write(self._to, view):]
@@ -123,12 +133,7 @@ class _Pipes:
 
     def receive(self) -> tuple | None:
         """The writer's next frame, or None once its end of the pipe is closed (it is gone)."""
-        head = self._read(_LENGTH.size)
-        if len(head) < _LENGTH.size:
-            return None
-        (length,) = _LENGTH.unpack(head)
-        data = self._read(length)
-        return pickle.loads(data) if len(data) == length else None
+        return read_frame(self._read)
 
     def _read(self, n: int) -> bytes:
         parts, left = [], n
@@ -143,6 +148,7 @@ class _Pipes:
         return b"".join(parts)
 
     def close(self) -> None:
+        self._to = self._from = -1  # no descriptor of theirs used again (its number may be another file's by then)
         for stream in self._streams:
             try:
                 stream.close()
@@ -153,10 +159,12 @@ class _Pipes:
 class RemoteWriter:
     """The run process's side: what :class:`bench.log.mcap_writer.McapWriter` offers a RunLog (start, schemas,
     channels, batches of messages, metadata, flush, finish), done by the writer process on ``handle``'s file,
-    and :meth:`add_encoder` for the messages that are encoded there. Every failure is an OSError."""
+    and :meth:`add_encoder` for the messages that are encoded there. A failure of the writer or its disk is an
+    OSError; a bug, a :class:`WriterBug`."""
 
     # the longest the run process waits for the writer to take a shipment or answer (s): far beyond its
-    # catching up at a close (a second or two of work), or a busy disk's pause
+    # catching up at a close (a second or two of work) or a busy disk's pause; a disk that stalls for longer
+    # gets the writer killed, its file left for ``bench log recover`` (an inline writer would hang with it)
     patience_s = 60.0
 
     def __init__(self, handle: BinaryIO, chunk_size: int):
@@ -166,17 +174,25 @@ class RemoteWriter:
         # -P: the working folder is not on its path (a folder named like one of the packages cannot stand in)
         try:
             self._process = subprocess.Popen(
-                [sys.executable, "-P", "-m", "bench.log.writer_process", str(handle.fileno()), str(chunk_size)],
+                [sys.executable, "-P", "-m", "bench.log.writer_child", str(handle.fileno()), str(chunk_size)],
                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._errors, pass_fds=(handle.fileno(),),
                 cwd=_ROOT, env=env, start_new_session=True)
         except OSError as exc:
             self._errors.close()
-            raise OSError(exc.errno, f"the run log's writer process could not start ({exc.strerror})") from None
+            raise WriterUnavailable(exc.errno, f"the run log's writer process could not start ({exc.strerror})"
+                                    ) from None
         _widen(self._process.stdin.fileno())
         self._pipes = _Pipes(self._process, self.patience_s)
         self._encoders = 0
+        self._unflushed = 0  # flushes asked whose "flushed" has not come back yet
         self._stuck = False  # a wait ran out of patience: the writer is killed at the close, not waited for
+        self._topics: dict[int, str] = {}  # channel -> topic, to name a message that cannot be shipped
         self.cpu_s: float | None = None  # the writer's CPU time, once it has finished
+        try:
+            self._call("hello")
+        except OSError as exc:
+            self.close()
+            raise WriterUnavailable(exc.errno, exc.strerror or str(exc)) from None
 
     def _gone(self) -> OSError:
         """The OSError for a writer that stopped answering: its exit status and last words in it."""
@@ -189,39 +205,53 @@ class RemoteWriter:
         words = f"{WRITER_EXITED} (exit status {code}{': ' + lines[-1][:200] if lines else ''})"
         return OSError(errno.EPIPE, words)
 
-    def _call(self, *message) -> Any:
-        """Send a request and wait for its reply."""
-        self._post(*message)
-        reply = self._patiently(self._pipes.receive)
-        if reply is None:
-            raise self._gone()
-        return self._value(reply)
-
     def _patiently(self, act, *args):
+        """``act(*args)`` on the pipes; the writer gone (a broken pipe) or stuck raises its OSError."""
         try:
             return act(*args)
+        except (BrokenPipeError, ValueError):  # ValueError: the pipe was closed on this side already
+            raise self._gone() from None
         except OSError as exc:
             if exc.errno == errno.ETIMEDOUT:
                 self._stuck = True
             raise
 
-    @staticmethod
-    def _value(reply: tuple) -> Any:
-        if reply[0] == "error":
-            raise OSError(reply[1], reply[2])
-        return reply[1]
+    def _receive(self) -> tuple:
+        """The writer's next frame, waited for; its end of the pipe closed (it is gone) raises."""
+        got = self._patiently(self._pipes.receive)
+        if got is None:
+            raise self._gone()
+        return got
 
-    def _post(self, *message) -> None:
-        """Send a request without waiting; a failure the writer has already reported is raised first."""
-        if self._pipes.said_something():
-            reply = self._patiently(self._pipes.receive)
-            if reply is None:
-                raise self._gone()
-            self._value(reply)
-        try:
-            self._patiently(self._pipes.send, message)
-        except (BrokenPipeError, ValueError):  # ValueError: the pipe was closed on this side already
-            raise self._gone() from None
+    def _take(self, reply: tuple) -> tuple | None:
+        """A frame from the writer: a flush's acknowledgement counted, a failure raised; an answer returned."""
+        kind = reply[0]
+        if kind == "flushed":
+            self._unflushed -= 1
+            return None
+        if kind == "error":
+            raise OSError(reply[1], reply[2])
+        if kind == "bug":
+            bug = WriterBug(reply[1])
+            bug.add_note(f"the writer process's traceback:\n{reply[2]}")
+            raise bug
+        return reply
+
+    def _call(self, *message) -> Any:
+        """Send a request and wait for its answer (taking the acknowledgements that come before it)."""
+        self._post(*message)
+        while True:
+            answer = self._take(self._receive())
+            if answer is not None:
+                return answer[1]
+
+    def _post(self, *message, data: bytes | None = None) -> None:
+        """Send a request without waiting; what the writer said meanwhile (an acknowledgement, a failure)
+        is taken first."""
+        while self._pipes.said_something():
+            if self._take(self._receive()) is not None:
+                raise WriterBug(f"the run log's writer process answered what was not asked ({message[:1]})")
+        self._patiently(self._pipes.send, frame(message) if data is None else data)
 
     def start(self, profile: str, library: str) -> None:
         self._post("start", profile, library)
@@ -230,7 +260,9 @@ class RemoteWriter:
         return self._call("schema", name, encoding, data)
 
     def register_channel(self, topic: str, message_encoding: str, schema_id: int) -> int:
-        return self._call("channel", topic, message_encoding, schema_id)
+        channel = self._call("channel", topic, message_encoding, schema_id)
+        self._topics[channel] = topic
+        return channel
 
     def add_encoder(self, encoder) -> int:
         """The number the writer knows ``encoder`` by (it gets a copy, with none of its caches)."""
@@ -240,8 +272,18 @@ class RemoteWriter:
 
     def add_batches(self, batches: list[tuple], sequences: dict[int, int]) -> None:
         """As McapWriter's; an entry may also be ``(channel, log ns, publish ns, encoder number, args)``, a
-        message the writer encodes. The writer numbers each channel's messages itself (``sequences`` unused)."""
-        self._post("batches", batches)
+        message the writer encodes. The writer numbers each channel's messages itself (``sequences`` unused).
+        Fields that cannot be pickled (a bug) are a WriterBug naming the message's topic, after every other
+        message has been shipped."""
+        try:
+            data = frame(("batches", batches))
+        except Exception as exc:  # pickle's errors are of many kinds (PicklingError, TypeError, AttributeError)
+            shippable = [entry for entry in batches if _pickles(entry)]
+            self._post("batches", shippable)
+            bad = next((entry for entry in batches if not _pickles(entry)), batches[0])
+            raise WriterBug(f"a {self._topics.get(bad[0], 'log')} message's fields cannot go to the run log's "
+                            f"writer process ({type(exc).__name__}: {exc})") from exc
+        self._post(data=data)
 
     def add_metadata(self, name: str, metadata: dict[str, str]) -> None:
         self._post("metadata", name, metadata)
@@ -251,9 +293,13 @@ class RemoteWriter:
         return self._call("cpu")
 
     def flush(self) -> None:
-        """Asked, not waited for: the writer finishes its chunk and flushes the file once it has written what
-        came before (the run process need not wait for the disk, nor for the writer to catch up)."""
+        """Ask the writer to finish its chunk and flush the file once it has written what came before, after
+        waiting for it to have done the flush asked before this one (so the disk is never more than about two
+        flushes behind, yet the run process does not wait for the disk)."""
+        while self._unflushed:
+            self._take(self._receive())
         self._post("flush")
+        self._unflushed += 1
 
     def finish(self) -> None:
         """The file finished by the writer, which then exits (its CPU time kept in ``cpu_s``)."""
@@ -274,88 +320,9 @@ class RemoteWriter:
         self._errors.close()
 
 
-_ANSWERED = frozenset({"schema", "channel", "cpu", "finish"})  # the requests whose reply the run process waits for
-
-
-def _serve(requests: BinaryIO, replies: BinaryIO, handle: BinaryIO, chunk_size: int) -> None:
-    """The writer process's loop, until the run process says finish or its pipe ends."""
-    writer = McapWriter(handle, chunk_size=chunk_size)
-    encoders: dict[int, Any] = {}
-    sequences: dict[int, int] = {}
-    failure: OSError | None = None
-    finished = False
-
-    def answer(value=None) -> None:
-        if failure is not None:
-            _send(replies, ("error", failure.errno, failure.strerror or str(failure)))
-        else:
-            _send(replies, ("ok", value))
-
-    while True:
-        request = _receive(requests)
-        if request is None:  # the run process is gone: finish what it shipped
-            if failure is None and not finished:
-                try:
-                    writer.finish()
-                except OSError:
-                    pass
-            return
-        op, *args = request
-        if failure is not None:
-            if op in _ANSWERED:
-                answer()
-            continue
-        try:
-            value = None
-            if op == "batches":
-                writer.add_batches([e if len(e) == 4 else (e[0], e[1], e[2], encoders[e[3]].encode(*e[4]))
-                                    for e in args[0]], sequences)
-            elif op == "encoder":
-                encoders[args[0]] = args[1]
-            elif op == "schema":
-                value = writer.register_schema(*args)
-            elif op == "channel":
-                value = writer.register_channel(*args)
-                sequences[value] = 0
-            elif op == "start":
-                writer.start(*args)
-            elif op == "metadata":
-                writer.add_metadata(*args)
-            elif op == "flush":
-                writer.flush()
-            elif op == "cpu":
-                value = time.process_time()
-            elif op == "finish":
-                writer.finish()
-                handle.close()
-                finished = True
-                value = time.process_time()
-        except OSError as exc:
-            failure = exc
-            _send(replies, ("error", exc.errno, exc.strerror or str(exc)))  # said at once, unasked
-            continue
-        except Exception as exc:  # a message it cannot encode (a bug): what came before stays readable
-            traceback.print_exc()  # into the run process's temporary file for the writer's last words
-            failure = OSError(errno.EIO, f"the run log's writer could not encode a message "
-                                         f"({type(exc).__name__}: {exc})")
-            _send(replies, ("error", failure.errno, failure.strerror))
-            try:
-                writer.finish()
-            except OSError:
-                pass
-            continue
-        if op in _ANSWERED:
-            answer(value)
-
-
-def main(argv: list[str]) -> int:
-    for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-        signal.signal(signum, signal.SIG_IGN)  # the run process takes them, and finishes the log
-    fd, chunk_size = int(argv[0]), int(argv[1])
-    with os.fdopen(fd, "wb") as handle:
-        _serve(sys.stdin.buffer, sys.stdout.buffer, handle, chunk_size)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+def _pickles(entry: tuple) -> bool:
+    try:
+        pickle.dumps(entry, protocol=pickle.HIGHEST_PROTOCOL)
+    except Exception:  # as in add_batches
+        return False
+    return True

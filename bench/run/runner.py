@@ -35,7 +35,7 @@ from bench.errors import BenchError, OperatorAbort
 from bench.log.runlog import RunLog
 from bench.log.schema import RESULT
 from bench.log.specs import run_channels
-from bench.log.writer_process import usable_cores
+from bench.log.writer_process import WriterBug, usable_cores
 from bench.reports import write_reports
 from bench.reports.result import build_result
 from bench.run.advice import Advice, RunPlace
@@ -152,6 +152,9 @@ def _execute(setup: RunSetup) -> RunResult:
                   show=False, address=address, attempt=attempt, error=str(exc))
 
     ctx.bus = RetryingBus(recording, clock, on_retry)
+    if log.writer_fallback:
+        ctx.event("log_writer_inline", f"{log.writer_fallback}: the log is written by the run's own process",
+                  level="warning", show=False)
     try:
         _run_steps(ctx, steps, record, run_dir)
     finally:
@@ -215,11 +218,19 @@ def _finish(ctx: RunContext, log: RunLog, record: RunRecord, run_dir: Path, desc
                 ctx.event("calibration_replaced", sentence, level="warning")
         record.calibration = unit_calibration(record.calibration, carried, record.procedure, run_dir, record.ended)
     result = build_result(record, decide_outcome(record))
-    with suppress(OutputError):  # the log's failure, kept in log.failure
+    try:
         log.write(RESULT, result)
         log.close(result_metadata(result))
+    except OutputError:  # the log's failure, kept in log.failure
+        pass
+    except WriterBug:  # a bug met by the log's writer process at the close: the log keeps what came before it
+        _write_traceback(run_dir)
     if log.failure is not None:
         record.error = str(log.failure)
+        result = build_result(record, decide_outcome(record))
+    elif log.bug is not None and not record.error:
+        record.error = (f"{log.bug}: a bench software bug (traceback.txt has its traceback; the log holds what "
+                        "came before it)")
         result = build_result(record, decide_outcome(record))
     outcome = Outcome(result["outcome"])
     result["log"] = {"file": log.path.name, "sha256": sha256_of(log.path)}

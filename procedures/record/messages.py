@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from bench.log.later import json_bytes
+from bench.log.json_bytes import json_bytes
 from drivers.ak8963 import MagReading
 from drivers.tcs34725 import RgbcReading
 

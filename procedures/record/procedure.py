@@ -69,7 +69,8 @@ def drain_interval_for(frame_bytes: int, rate_hz: float) -> float:
 
 def _writer_cpu_s(log) -> float:
     """The CPU time (s) of ``log``'s writer process so far; 0 when it writes in this process."""
-    return getattr(log, "writer_cpu_s", None) or 0.0
+    cpu_time_s = getattr(log, "writer_cpu_time_s", None)
+    return (cpu_time_s() if cpu_time_s is not None else None) or 0.0
 
 
 class RecordCapture:

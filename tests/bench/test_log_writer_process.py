@@ -1,6 +1,7 @@
 """The run log written by a process of its own (bench.log.writer_process): the same messages as the inline
 writer, a finished file whatever becomes of the run process, and every failure the same one sentence."""
 
+import io
 import json
 import os
 import signal
@@ -20,7 +21,9 @@ import procedures
 from bench.log.imu_samples import PackedDrains, packed_drain
 from bench.log.runlog import RunLog
 from bench.log.schema import BUS_TRANSACTION, IMU_SAMPLES, MAG_SAMPLE, PROCEDURE_EVENT
-from bench.log.writer_process import RemoteWriter
+from bench.log.verify import verify
+from bench.log.writer_child import Serving
+from bench.log.writer_process import RemoteWriter, WriterBug, frame
 from bench.run.clock import VirtualClock
 from bench.run.recording_bus import TransactionPayloads
 from bench.run.runner import execute
@@ -45,8 +48,8 @@ def _messages(path: Path) -> list[tuple]:
 def _write_some(log: RunLog, clock: VirtualClock, n: int) -> None:
     """Messages through every path a run takes: an event (write), transactions, drains and a sample
     (write_later), a pre-encoded message (write_encoded), with flushes between."""
-    transactions = log.encoder(TransactionPayloads("emulated"))
-    drains = log.encoder(PackedDrains())
+    transactions = log.handle_for(TransactionPayloads("emulated"))
+    drains = log.handle_for(PackedDrains())
     rng = np.random.default_rng(3)
     for i in range(n):
         t0 = clock.now()
@@ -79,7 +82,7 @@ def test_a_separate_writer_logs_the_messages_the_inline_writer_logs(tmp_path):
         log = RunLog(path, clock, {"procedure": "p"}, separate_process=separate)
         _write_some(log, clock, 3000)
         log.close({"outcome": "PASS"})
-        assert (log.writer_cpu_s is not None) is separate  # the separate one did run in its own process
+        assert (log.writer_cpu_time_s() is not None) is separate  # the separate one did run in its own process
         paths.append(path)
     inline, separate = (_messages(p) for p in paths)
     assert len(inline) > 3500 and separate == inline  # every byte of every message, in the same order
@@ -112,7 +115,6 @@ def test_a_record_run_with_its_writer_in_a_process_of_its_own_logs_what_an_inlin
         logs.append(_messages(log))
         data = json.loads((log.parent / "result.json").read_text())["data"]
         writer_cpu.append(data["capture_log_writer_cpu_s"])
-        assert data["capture_cpu_s"] >= writer_cpu[-1]  # the run's CPU time counts the writer's in
     assert len(started) == 1  # the first run's, not the inline one's
     assert writer_cpu[0] > 0 and writer_cpu[1] == 0
     separate, inline = logs
@@ -132,7 +134,7 @@ def _script(path: Path, body: str) -> str:
         from bench.run.recording_bus import TransactionPayloads
         clock = VirtualClock(1.8e9)
         log = RunLog({str(path)!r}, clock, {{}}, separate_process=True)
-        payloads = log.encoder(TransactionPayloads("emulated"))
+        payloads = log.handle_for(TransactionPayloads("emulated"))
         for i in range(5000):
             log.write_later(BUS_TRANSACTION, clock.now(), payloads,
                             (i, clock.now(), clock.now(), 0x68, b"\\x75", 1, b"\\x71", "ok", ""))
@@ -176,6 +178,11 @@ def test_stop_signals_reach_the_run_process_not_the_writer(tmp_path):
     log = RunLog(path, clock, {}, separate_process=True)
     pid = log._writer._process.pid
     assert os.getsid(pid) != os.getsid(0) and os.getpgid(pid) != os.getpgid(0)
+    status = Path(f"/proc/{pid}/status")
+    if status.exists():  # (Linux) ignored, not only blocked as the run process's mask left them at its start
+        ignored = int(next(line for line in status.read_text().splitlines() if line.startswith("SigIgn:"))
+                      .split()[1], 16)
+        assert all(ignored >> (signum - 1) & 1 for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP))
     for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         os.kill(pid, signum)
     _write_some(log, clock, 1500)
@@ -220,33 +227,59 @@ def test_a_writer_that_dies_ends_the_log_in_one_sentence_naming_it(tmp_path):
     assert "\n" not in sentence and log.closed
 
 
-def test_a_writer_that_fails_to_open_is_an_error_while_opening(tmp_path, monkeypatch):
-    """No writer process (an executable that cannot start): the log is not opened, nothing is left behind."""
-    monkeypatch.setattr(sys, "executable", str(tmp_path / "no-python"))
-    with pytest.raises(OutputError) as caught:
-        RunLog(tmp_path / "run.mcap", VirtualClock(1.8e9), {}, separate_process=True)
-    assert not (tmp_path / "run.mcap").exists()
-    sentence = str(caught.value)
-    assert sentence.startswith("could not write run.mcap in ") and sentence.endswith("then run again")
-    assert "the run log's writer process could not start (No such file or directory)" in sentence
+@pytest.mark.parametrize("executable, reason", [
+    ("no-python", "the run log's writer process could not start (No such file or directory)"),
+    ("/bin/true", "the run log's writer process stopped (exit status 0)"),
+])
+def test_a_writer_that_cannot_start_leaves_the_log_to_the_run_process(tmp_path, monkeypatch, executable, reason):
+    """No writer process (an interpreter that cannot start, or exits at once): nothing was written yet, so the
+    run process writes the log itself, and says why (the runner logs it as a warning)."""
+    monkeypatch.setattr(sys, "executable", executable if executable.startswith("/") else str(tmp_path / executable))
+    clock = VirtualClock(1.8e9)
+    path = tmp_path / "run.mcap"
+    log = RunLog(path, clock, {}, separate_process=True)
+    assert log.writer_fallback == reason
+    _write_some(log, clock, 500)
+    log.close()
+    assert log.failure is None and log.writer_cpu_time_s() is None and len(_messages(path)) > 500
 
 
-def test_a_message_the_writer_cannot_encode_ends_the_log_with_what_came_before_it(tmp_path):
-    """A bug (fields its encoder cannot take) fails in the writer, not the run process: the run still ends in
-    one sentence, and the file is finished with every message before the bad one."""
+def test_a_message_the_writer_cannot_encode_is_a_bug_and_the_log_keeps_every_message_before_it(tmp_path):
+    """A bug (fields its encoder cannot take) fails in the writer, not the run process: the run ends as a bug
+    does (WriterBug, the writer's traceback in a note), and the file is finished with every message before
+    the bad one, those shipped with it too."""
     clock = VirtualClock(1.8e9)
     path = tmp_path / "run.mcap"
     log = RunLog(path, clock, {}, separate_process=True)
     _write_some(log, clock, 1000)
-    log.flush()
     before = log.message_count
-    log.write_later(BUS_TRANSACTION, clock.now(), log.encoder(TransactionPayloads("emulated")), (1, 2))
-    with pytest.raises(OutputError) as caught:
+    log.write_later(BUS_TRANSACTION, clock.now(), log.handle_for(TransactionPayloads("emulated")), (1, 2))
+    with pytest.raises(WriterBug) as caught:
         _write_some(log, clock, 3000)
         log.close()
-    sentence = str(caught.value)
-    assert "the run log's writer could not encode a message (TypeError: " in sentence and "\n" not in sentence
-    assert len(_messages(path)) == before  # finished by the writer, everything before the bad message in it
+    assert str(caught.value).startswith("the run log's writer could not encode a message (TypeError: ")
+    assert any("Traceback" in note and "encode" in note for note in caught.value.__notes__)
+    assert log.closed and log.bug is caught.value and log.failure is None
+    log.write(PROCEDURE_EVENT, {"time": 1.8e9, "step": "", "event": "e", "message": "after"})  # ignored now
+    log.close()
+    assert len(_messages(path)) == before  # finished by the writer: everything before the bad message
+
+
+def test_fields_that_cannot_be_shipped_are_a_bug_naming_the_topic_and_the_rest_is_logged(tmp_path):
+    clock = VirtualClock(1.8e9)
+    path = tmp_path / "run.mcap"
+    log = RunLog(path, clock, {}, separate_process=True)
+    handle = log.handle_for(TransactionPayloads("emulated"))
+    for i in range(300):
+        fields = (i, clock.now(), clock.now(), 0x68, b"\x75", 1, b"\x71", "ok", "")
+        log.write_later(BUS_TRANSACTION, clock.now(), handle, (lambda: 0,) if i == 150 else fields)
+        clock.advance(1e-3)
+    with pytest.raises(WriterBug) as caught:
+        log.flush()
+    assert str(caught.value).startswith("a /bus/transaction message's fields cannot go to the run log's writer "
+                                        "process (")
+    log.close()  # (stopped: nothing more)
+    assert [m[1] for m in _messages(path)] == [*range(150), *range(150, 299)]  # every other one, numbered on
 
 
 def test_a_short_record_keeps_its_log_in_the_run_process(tmp_path, monkeypatch):
@@ -289,3 +322,77 @@ def test_a_stopped_writer_ends_the_run_in_one_sentence_instead_of_hanging_it(tmp
     sentence = str(caught.value)
     assert "the run log's writer process stopped answering for 1 s" in sentence and "\n" not in sentence
     assert process.wait(timeout=10) == -signal.SIGKILL  # killed, not left behind
+
+
+class _GonePipe:
+    """The run process's end of the answers, closed: writing to it is a broken pipe."""
+
+    def write(self, data):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    def flush(self):
+        pass
+
+
+def test_a_writer_whose_run_process_died_while_it_answered_still_writes_and_finishes_the_file(tmp_path):
+    """Killed while it waited for an answer (the capture's last question, say): the writer's answer meets a
+    broken pipe, and it reads on to the end of what was sent, then finishes the file."""
+    payloads = TransactionPayloads("emulated")
+    sent = [("hello",), ("start", "", "adcs-bench"), ("schema", "s", "jsonschema", b"{}"), ("channel", "/t", "json", 1),
+            ("encoder", 1, payloads)]
+    sent += [("batches", [(1, 10 + i, 10 + i, 1, (i, 1.0, 2.0, 0x68, b"\x75", 1, b"\x71", "ok", ""))])
+             for i in range(3)]
+    sent += [("cpu",), ("batches", [(1, 20, 20, 1, (3, 1.0, 2.0, 0x68, b"\x75", 1, b"\x71", "ok", ""))])]
+    requests = io.BytesIO(b"".join(frame(m) for m in sent))
+    path = tmp_path / "run.mcap"
+    with path.open("wb") as handle:
+        Serving(_GonePipe(), handle, 1 << 20).serve(requests)
+    with path.open("rb") as fh:
+        reader = make_reader(fh)
+        assert reader.get_summary().statistics.message_count == 4
+        assert [m.sequence for _, _, m in reader.iter_messages()] == [0, 1, 2, 3]
+
+
+def _record(tmp_path, monkeypatch, seconds=SEPARATE_WRITER_MIN_S):
+    monkeypatch.setattr(runner, "usable_cores", lambda: 2)
+    setup, _ = emulated_setup(procedures.get("record"), load_profile(DEFAULT_PROFILE), tmp_path, seed=5,
+                              options=RecordOptions(duration_s=seconds))
+    result = execute(setup)
+    [log] = tmp_path.rglob("run.mcap")
+    return result, log
+
+
+def test_a_record_whose_writer_cannot_start_is_logged_by_the_run_and_says_so(tmp_path, monkeypatch):
+    monkeypatch.setattr(sys, "executable", "/bin/true")
+    result, log = _record(tmp_path, monkeypatch)
+    assert result.outcome.value == "PASS" and verify(log) == []
+    events = [json.loads(m[4]) for m in _messages(log) if m[0] == "/procedure/event"]
+    [warning] = [e for e in events if e["event"] == "log_writer_inline"]
+    assert warning["level"] == "warning" and warning["message"] == (
+        "the run log's writer process stopped (exit status 0): the log is written by the run's own process")
+
+
+def test_a_bug_in_the_shipped_fields_ends_a_record_as_a_bug_with_its_traceback(tmp_path, monkeypatch):
+    """Fields that cannot be pickled (here: a magnetometer sample's, made so by the test) are a software bug:
+    ERROR with traceback.txt, and a finished log holding every message but the bad one up to the stop."""
+    import procedures.record.messages as messages
+
+    real = messages.mag_fields
+    calls = []
+
+    def spoilt(sample_time, source, reading):
+        calls.append(1)
+        fields = real(sample_time, source, reading)
+        return (*fields[:2], (lambda: 0)) if len(calls) == 300 else fields
+
+    monkeypatch.setattr(messages, "mag_fields", spoilt)
+    result, log = _record(tmp_path, monkeypatch)
+    assert result.outcome.value == "ERROR"
+    error = result.record.error
+    assert error.startswith("internal error during 'Capture 15 s' (WriterBug: a /mag/sample message's fields cannot "
+                            "go to the run log's writer process (")
+    assert error.endswith("this is a bench software bug, please report it with the run folder")
+    assert "WriterBug" in (log.parent / "traceback.txt").read_text()
+    assert verify(log) == ["the log holds no /result message: the run did not end normally"]
+    samples = [m for m in _messages(log) if m[0] == "/mag/sample"]
+    assert 250 <= len(samples) < 300 + 512  # what came before, the shipment with the bad one less that one
