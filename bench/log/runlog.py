@@ -30,9 +30,10 @@ from bench.log.foxglove import Twin
 from bench.log.json_bytes import json_bytes
 from bench.log.mcap_writer import McapWriter
 from bench.log.schema import ALL_TOPICS, RESULT_METADATA, RUN_METADATA, Topic, with_metadata_crc
-from bench.log.writer_process import RemoteWriter, WriterBug, WriterUnavailable
+from bench.log.writer_process import RemoteWriter, WriterBug, WriterGone, WriterUnavailable
 from bench.safe_files import OutputError, output_error
 from bench.signals import signals_blocked
+from bench.text_safety import terminal_safe
 
 FLUSH_INTERVAL_S = 1.0  # wall time between flushes at most (a crash loses no more than this)
 CHUNK_BYTES = 1024 * 1024  # uncompressed bytes of a chunk before it is finished
@@ -300,7 +301,11 @@ class RunLog:
     def _failed(self, exc: OSError) -> OutputError:
         """Stop writing after ``exc``: close the file without finishing it (that would write again)."""
         opening = getattr(self, "message_count", None) is None  # failed while opening: nothing was recorded
-        self.failure = output_error(exc, self.path, "run again" if opening else LOG_THEN)
+        if isinstance(exc, WriterGone):  # not the disk: the writer process, gone while writing
+            self.failure = OutputError(f"{exc.strerror} while writing {terminal_safe(self.path.name)} in "
+                                       f"{terminal_safe(str(self.path.parent))}: {LOG_THEN}")
+        else:
+            self.failure = output_error(exc, self.path, "run again" if opening else LOG_THEN)
         self.closed = True
         writer = getattr(self, "_writer", None)
         if isinstance(writer, RemoteWriter):

@@ -35,11 +35,11 @@ import errno
 import os
 import pickle
 import select
+import signal
 import struct
 import subprocess
 import sys
 import tempfile
-from pathlib import Path
 from typing import Any, BinaryIO
 
 try:
@@ -48,9 +48,8 @@ except ImportError:  # not a POSIX system: pipes keep their size
     fcntl = None
 
 _LENGTH = struct.Struct("<I")
-_ROOT = Path(__file__).resolve().parents[2]  # the folder holding the bench's packages (bench, drivers, ...)
-WRITER_EXITED = "the run log's writer process stopped"  # the words of the OSError when it is gone
-WRITER_STUCK = "the run log's writer process stopped answering"  # ... when it does not take or answer a request
+WRITER = "the run log's writer process"  # how the sentences name it
+MAX_FRAME_BYTES = 1 << 28  # no frame is longer (a shipment is some 80 kB): a longer length is not a frame
 
 
 def usable_cores() -> int:
@@ -87,6 +86,8 @@ def read_frame(read) -> tuple | None:
     if len(head) < _LENGTH.size:
         return None
     (length,) = _LENGTH.unpack(head)
+    if length > MAX_FRAME_BYTES:  # not a frame: something else wrote into the pipe
+        raise OSError(errno.EPROTO, f"{WRITER} sent {length} bytes' worth of a frame, which is no frame")
     data = read(length)
     return pickle.loads(data) if len(data) == length else None
 
@@ -95,6 +96,18 @@ class WriterBug(RuntimeError):
     """A message the writer process cannot encode, or fields that cannot be shipped to it: a bench software
     bug, not the disk. The writer's traceback, when it had one, is a note of this exception (traceback.txt
     holds it)."""
+
+
+class WriterGone(OSError):
+    """The writer process died, or stopped answering: the disk is not to blame, and what it wrote stays for
+    ``bench log recover``."""
+
+
+def _signal_name(signum: int) -> str:
+    try:
+        return signal.Signals(signum).name
+    except ValueError:
+        return f"signal {signum}"
 
 
 class WriterUnavailable(OSError):
@@ -115,7 +128,7 @@ class _Pipes:
         self.patience_s = patience_s
 
     def _stuck(self) -> OSError:
-        return OSError(errno.ETIMEDOUT, f"{WRITER_STUCK} for {self.patience_s:g} s")
+        return WriterGone(errno.ETIMEDOUT, f"{WRITER} stopped answering for {self.patience_s:g} s (it was killed)")
 
     def send(self, data: bytes) -> None:
         """One framed message down the pipe (:func:`frame`), within the patience."""
@@ -166,23 +179,30 @@ class RemoteWriter:
     # catching up at a close (a second or two of work) or a busy disk's pause; a disk that stalls for longer
     # gets the writer killed, its file left for ``bench log recover`` (an inline writer would hang with it)
     patience_s = 60.0
+    start_patience_s = 15.0  # for its first answer (a Python start-up, a second or two on a loaded machine)
 
     def __init__(self, handle: BinaryIO, chunk_size: int):
         self._errors = tempfile.TemporaryFile()  # the writer's stderr: its last words, if it dies
-        env = dict(os.environ)
-        env["PYTHONPATH"] = os.pathsep.join(p for p in (str(_ROOT), env.get("PYTHONPATH", "")) if p)
-        # -P: the working folder is not on its path (a folder named like one of the packages cannot stand in)
+        # the file's descriptor for the writer, 3 or above: a bench started with a standard stream closed opened
+        # the log on 0, 1 or 2, where the writer's pipes and stderr go
+        fd = fcntl.fcntl(handle.fileno(), fcntl.F_DUPFD_CLOEXEC, 3) if fcntl is not None else os.dup(handle.fileno())
+        # the run process's own import path, whole and in its order (the installed packages after the standard
+        # library, as here), its working folder made explicit; -P keeps the writer's own working folder off it
+        path = [os.path.abspath(p) if p else os.getcwd() for p in sys.path]
+        boot = (f"import sys; sys.path[:] = {path!r}; from bench.log.writer_child import main; "
+                "sys.exit(main(sys.argv[1:]))")
         try:
             self._process = subprocess.Popen(
-                [sys.executable, "-P", "-m", "bench.log.writer_child", str(handle.fileno()), str(chunk_size)],
-                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._errors, pass_fds=(handle.fileno(),),
-                cwd=_ROOT, env=env, start_new_session=True)
+                [sys.executable, "-P", "-c", boot, str(fd), str(chunk_size)],
+                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._errors, pass_fds=(fd,),
+                start_new_session=True)
         except OSError as exc:
             self._errors.close()
-            raise WriterUnavailable(exc.errno, f"the run log's writer process could not start ({exc.strerror})"
-                                    ) from None
+            raise WriterUnavailable(exc.errno, f"{WRITER} could not start ({exc.strerror})") from None
+        finally:
+            os.close(fd)  # the writer has its own (pass_fds), or there is none
         _widen(self._process.stdin.fileno())
-        self._pipes = _Pipes(self._process, self.patience_s)
+        self._pipes = _Pipes(self._process, self.start_patience_s)
         self._encoders = 0
         self._unflushed = 0  # flushes asked whose "flushed" has not come back yet
         self._stuck = False  # a wait ran out of patience: the writer is killed at the close, not waited for
@@ -193,6 +213,7 @@ class RemoteWriter:
         except OSError as exc:
             self.close()
             raise WriterUnavailable(exc.errno, exc.strerror or str(exc)) from None
+        self._pipes.patience_s = self.patience_s
 
     def _gone(self) -> OSError:
         """The OSError for a writer that stopped answering: its exit status and last words in it."""
@@ -202,8 +223,9 @@ class RemoteWriter:
             code = None
         self._errors.seek(0)
         lines = self._errors.read().decode(errors="replace").strip().splitlines()
-        words = f"{WRITER_EXITED} (exit status {code}{': ' + lines[-1][:200] if lines else ''})"
-        return OSError(errno.EPIPE, words)
+        how = ("closed its pipe" if code is None else f"was killed by {_signal_name(-code)}" if code < 0
+               else f"exited with status {code}")
+        return WriterGone(errno.EPIPE, f"{WRITER} {how}{' (' + lines[-1][:200] + ')' if lines else ''}")
 
     def _patiently(self, act, *args):
         """``act(*args)`` on the pipes; the writer gone (a broken pipe) or stuck raises its OSError."""
@@ -250,7 +272,7 @@ class RemoteWriter:
         is taken first."""
         while self._pipes.said_something():
             if self._take(self._receive()) is not None:
-                raise WriterBug(f"the run log's writer process answered what was not asked ({message[:1]})")
+                raise WriterBug(f"{WRITER} answered what was not asked ({message[:1]})")
         self._patiently(self._pipes.send, frame(message) if data is None else data)
 
     def start(self, profile: str, library: str) -> None:
@@ -281,8 +303,8 @@ class RemoteWriter:
             shippable = [entry for entry in batches if _pickles(entry)]
             self._post("batches", shippable)
             bad = next((entry for entry in batches if not _pickles(entry)), batches[0])
-            raise WriterBug(f"a {self._topics.get(bad[0], 'log')} message's fields cannot go to the run log's "
-                            f"writer process ({type(exc).__name__}: {exc})") from exc
+            raise WriterBug(f"a {self._topics.get(bad[0], 'log')} message's fields cannot go to {WRITER} "
+                            f"({type(exc).__name__}: {exc})") from exc
         self._post(data=data)
 
     def add_metadata(self, name: str, metadata: dict[str, str]) -> None:

@@ -222,14 +222,14 @@ def test_a_writer_that_dies_ends_the_log_in_one_sentence_naming_it(tmp_path):
         _write_some(log, clock, 3000)
         log.close()
     sentence = str(caught.value)
-    assert "the run log's writer process stopped (exit status -9)" in sentence
-    assert sentence.startswith("could not write run.mcap in ") and "bench log recover" in sentence
+    assert sentence.startswith("the run log's writer process was killed by SIGKILL while writing run.mcap in ")
+    assert sentence.endswith("run again (what was logged before can be salvaged with 'bench log recover')")
     assert "\n" not in sentence and log.closed
 
 
 @pytest.mark.parametrize("executable, reason", [
     ("no-python", "the run log's writer process could not start (No such file or directory)"),
-    ("/bin/true", "the run log's writer process stopped (exit status 0)"),
+    ("/bin/true", "the run log's writer process exited with status 0"),
 ])
 def test_a_writer_that_cannot_start_leaves_the_log_to_the_run_process(tmp_path, monkeypatch, executable, reason):
     """No writer process (an interpreter that cannot start, or exits at once): nothing was written yet, so the
@@ -320,7 +320,8 @@ def test_a_stopped_writer_ends_the_run_in_one_sentence_instead_of_hanging_it(tmp
             os.kill(process.pid, signal.SIGCONT)
     assert time.monotonic() - started < 20
     sentence = str(caught.value)
-    assert "the run log's writer process stopped answering for 1 s" in sentence and "\n" not in sentence
+    assert sentence.startswith("the run log's writer process stopped answering for 1 s (it was killed) while "
+                               "writing run.mcap in ") and "\n" not in sentence
     assert process.wait(timeout=10) == -signal.SIGKILL  # killed, not left behind
 
 
@@ -369,7 +370,7 @@ def test_a_record_whose_writer_cannot_start_is_logged_by_the_run_and_says_so(tmp
     events = [json.loads(m[4]) for m in _messages(log) if m[0] == "/procedure/event"]
     [warning] = [e for e in events if e["event"] == "log_writer_inline"]
     assert warning["level"] == "warning" and warning["message"] == (
-        "the run log's writer process stopped (exit status 0): the log is written by the run's own process")
+        "the run log's writer process exited with status 0: the log is written by the run's own process")
 
 
 def test_a_bug_in_the_shipped_fields_ends_a_record_as_a_bug_with_its_traceback(tmp_path, monkeypatch):
@@ -396,3 +397,32 @@ def test_a_bug_in_the_shipped_fields_ends_a_record_as_a_bug_with_its_traceback(t
     assert verify(log) == ["the log holds no /result message: the run did not end normally"]
     samples = [m for m in _messages(log) if m[0] == "/mag/sample"]
     assert 250 <= len(samples) < 300 + 512  # what came before, the shipment with the bad one less that one
+
+
+def test_a_run_started_with_its_standard_streams_closed_still_gets_its_whole_log(tmp_path):
+    """With 0, 1 and 2 closed the log opens on one of them, where the writer's pipes and stderr go: the writer
+    is given a copy of the descriptor above them (before, its MCAP went into its stderr's temporary file)."""
+    path, said = tmp_path / "run.mcap", tmp_path / "said.txt"
+    script = textwrap.dedent(f"""
+        import os, sys
+        sys.path.insert(0, {str(ROOT)!r})
+        from bench.run.clock import VirtualClock
+        from bench.log.runlog import RunLog
+        from bench.log.schema import BUS_TRANSACTION
+        from bench.run.recording_bus import TransactionPayloads
+        for fd in (0, 1, 2):
+            os.close(fd)
+        clock = VirtualClock(1.8e9)
+        log = RunLog({str(path)!r}, clock, {{}}, separate_process=True)
+        payloads = log.handle_for(TransactionPayloads("emulated"))
+        for i in range(2000):
+            log.write_later(BUS_TRANSACTION, clock.now(), payloads,
+                            (i, clock.now(), clock.now(), 0x68, b"\\x75", 1, b"\\x71", "ok", ""))
+            clock.advance(1e-3)
+        separate = log.writer_cpu_time_s() is not None
+        log.close()
+        open({str(said)!r}, "w").write(repr((separate, log.writer_fallback, str(log.failure))))
+    """)
+    subprocess.run([sys.executable, "-c", script], timeout=120, check=True)
+    assert said.read_text() == repr((True, "", "None"))
+    assert [m[1] for m in _messages(path)] == list(range(2000))
