@@ -124,7 +124,8 @@ def test_a_record_run_with_its_writer_in_a_process_of_its_own_logs_what_an_inlin
     assert [m for m in separate if m[0] != "/result"] == [m for m in inline if m[0] != "/result"]
 
 
-def _script(path: Path, body: str) -> str:
+def _script(path: Path, body: str, first: str = "", transactions: int = 5000) -> str:
+    """A run process of its own: ``first`` (Python), then a log with ``transactions`` transactions, then ``body``."""
     return textwrap.dedent(f"""
         import os, sys, time
         sys.path.insert(0, {str(ROOT)!r})
@@ -132,10 +133,11 @@ def _script(path: Path, body: str) -> str:
         from bench.log.runlog import RunLog
         from bench.log.schema import BUS_TRANSACTION
         from bench.run.recording_bus import TransactionPayloads
+        {first}
         clock = VirtualClock(1.8e9)
         log = RunLog({str(path)!r}, clock, {{}}, separate_process=True)
         payloads = log.handle_for(TransactionPayloads("emulated"))
-        for i in range(5000):
+        for i in range({transactions}):
             log.write_later(BUS_TRANSACTION, clock.now(), payloads,
                             (i, clock.now(), clock.now(), 0x68, b"\\x75", 1, b"\\x71", "ok", ""))
             clock.advance(1e-3)
@@ -403,26 +405,11 @@ def test_a_run_started_with_its_standard_streams_closed_still_gets_its_whole_log
     """With 0, 1 and 2 closed the log opens on one of them, where the writer's pipes and stderr go: the writer
     is given a copy of the descriptor above them (before, its MCAP went into its stderr's temporary file)."""
     path, said = tmp_path / "run.mcap", tmp_path / "said.txt"
-    script = textwrap.dedent(f"""
-        import os, sys
-        sys.path.insert(0, {str(ROOT)!r})
-        from bench.run.clock import VirtualClock
-        from bench.log.runlog import RunLog
-        from bench.log.schema import BUS_TRANSACTION
-        from bench.run.recording_bus import TransactionPayloads
-        for fd in (0, 1, 2):
-            os.close(fd)
-        clock = VirtualClock(1.8e9)
-        log = RunLog({str(path)!r}, clock, {{}}, separate_process=True)
-        payloads = log.handle_for(TransactionPayloads("emulated"))
-        for i in range(2000):
-            log.write_later(BUS_TRANSACTION, clock.now(), payloads,
-                            (i, clock.now(), clock.now(), 0x68, b"\\x75", 1, b"\\x71", "ok", ""))
-            clock.advance(1e-3)
+    script = _script(path, f"""
         separate = log.writer_cpu_time_s() is not None
         log.close()
         open({str(said)!r}, "w").write(repr((separate, log.writer_fallback, str(log.failure))))
-    """)
+    """, first="os.close(0); os.close(1); os.close(2)", transactions=2000)
     subprocess.run([sys.executable, "-c", script], timeout=120, check=True)
     assert said.read_text() == repr((True, "", "None"))
     assert [m[1] for m in _messages(path)] == list(range(2000))
