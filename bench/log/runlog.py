@@ -216,7 +216,7 @@ class RunLog:
         return self._writer.add_encoder(encoder)
 
     def write_later(self, topic: Topic, time_s: float, encoder, args: tuple) -> None:
-        """Log the message ``encode(*args)`` of the encoder whose handle (:meth:`encoder`) is ``encoder``, of
+        """Log the message ``encode(*args)`` of the encoder whose handle (:meth:`handle_for`) is ``encoder``, of
         ``time_s``: encoded now, or by the separate writer process (``args`` then plain values: numbers, text,
         bytes, which pickle quickly), logged at the time of this call either way. (The hot path of every
         transaction and sample: write_one's steps, inline, with the entry's encoding left to the writer.)"""
