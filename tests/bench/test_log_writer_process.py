@@ -284,24 +284,25 @@ def test_fields_that_cannot_be_shipped_are_a_bug_naming_the_topic_and_the_rest_i
     assert [m[1] for m in _messages(path)] == [*range(150), *range(150, 299)]  # every other one, numbered on
 
 
-def test_a_short_record_keeps_its_log_in_the_run_process(tmp_path, monkeypatch):
-    """Below SEPARATE_WRITER_MIN_S the writer's start-up would cost more than it saves."""
+def _no_writer_may_start(monkeypatch) -> list:
+    """A list that a RemoteWriter's start appends to (and then fails): empty afterwards when none was started."""
     started = []
     monkeypatch.setattr(RemoteWriter, "__init__", lambda self, *a, **k: started.append(1) or 1 / 0)
-    monkeypatch.setattr(runner, "usable_cores", lambda: 2)
-    setup, _ = emulated_setup(procedures.get("record"), load_profile(DEFAULT_PROFILE), tmp_path, seed=5,
-                              options=RecordOptions(duration_s=SEPARATE_WRITER_MIN_S - 1))
-    assert not setup.procedure.separate_log_writer
-    assert execute(setup).outcome.value == "PASS" and not started
+    return started
+
+
+def test_a_short_record_keeps_its_log_in_the_run_process(tmp_path, monkeypatch):
+    """Below SEPARATE_WRITER_MIN_S the writer's start-up would cost more than it saves."""
+    assert not RecordCapture(SEPARATE_WRITER_MIN_S - 1).separate_log_writer
+    started = _no_writer_may_start(monkeypatch)
+    result, _ = _record(tmp_path, monkeypatch, SEPARATE_WRITER_MIN_S - 1)
+    assert not result.record.error and result.outcome.value == "PASS" and not started
 
 
 def test_one_core_keeps_the_log_in_the_run_process(tmp_path, monkeypatch):
-    started = []
-    monkeypatch.setattr(RemoteWriter, "__init__", lambda self, *a, **k: started.append(1) or 1 / 0)
-    monkeypatch.setattr(runner, "usable_cores", lambda: 1)
-    setup, _ = emulated_setup(procedures.get("record"), load_profile(DEFAULT_PROFILE), tmp_path, seed=5,
-                              options=RecordOptions(duration_s=SEPARATE_WRITER_MIN_S))
-    assert execute(setup).outcome.value == "PASS" and not started
+    started = _no_writer_may_start(monkeypatch)
+    result, _ = _record(tmp_path, monkeypatch, cores=1)
+    assert result.outcome.value == "PASS" and not started
 
 
 def test_a_stopped_writer_ends_the_run_in_one_sentence_instead_of_hanging_it(tmp_path, monkeypatch):
@@ -356,8 +357,9 @@ def test_a_writer_whose_run_process_died_while_it_answered_still_writes_and_fini
         assert [m.sequence for _, _, m in reader.iter_messages()] == [0, 1, 2, 3]
 
 
-def _record(tmp_path, monkeypatch, seconds=SEPARATE_WRITER_MIN_S):
-    monkeypatch.setattr(runner, "usable_cores", lambda: 2)
+def _record(tmp_path, monkeypatch, seconds=SEPARATE_WRITER_MIN_S, cores=2):
+    """A seeded emulated record of ``seconds`` on a host of ``cores``: (its result, its log)."""
+    monkeypatch.setattr(runner, "usable_cores", lambda: cores)
     setup, _ = emulated_setup(procedures.get("record"), load_profile(DEFAULT_PROFILE), tmp_path, seed=5,
                               options=RecordOptions(duration_s=seconds))
     result = execute(setup)
