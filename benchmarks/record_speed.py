@@ -22,9 +22,10 @@ two rows.
 
 With ``--parts``: the CPU milliseconds each part of the capture takes per simulated second (the IMU's drains,
 and within them the FIFO read with the emulated chip's samples, the plausibility check and the samples' log
-records (their fields queued for the writer process, which makes their JSON); the magnetometer's polls and its
-samples' messages; the faces; the loop's own rest), each measured by timing that part's calls during one
-capture (a few per cent of overhead, spread evenly), in the run process.
+records (their fields queued for the writer process, which makes their JSON); every message's queueing, the
+bus transactions' included; the magnetometer's polls and its samples' messages; the faces; the loop's own
+rest), each measured by timing that part's calls during one capture (a few per cent of overhead, spread
+evenly), in the run process.
 
 With ``--compare CHECKOUT``: the bypass capture of this checkout and of another (an older commit's
 worktree, say), each in a fresh process, alternately, ``--repeats`` times: the best wall ms per simulated
@@ -174,7 +175,7 @@ PARTS = (("IMU drains", "procedures.imu_stream:ImuStream", "read_now"),
          ("  drains: FIFO read, chip twin's samples included", "drivers.mpu9250:MPU9250", "read_fifo"),
          ("  drains: plausibility check", "procedures.imu_stream", "check_samples"),
          ("  drains: samples' log records", "procedures.imu_stream:ImuStream", "_log"),
-         ("  every part: the bus transactions' log records", "bench.run.recording_bus:RecordingBus", "_record"),
+         ("  every part: each message queued for the log (write_later)", "bench.log.runlog:RunLog", "write_later"),
          ("  polls: the samples' messages", "procedures.record.procedure:RecordCapture", "_mag_sample"))
 
 

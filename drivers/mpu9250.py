@@ -162,6 +162,8 @@ class MPU9250:
         self._user_ctrl = _USER_CTRL_ALL_OFF  # USER_CTRL bits kept by every FIFO write: the I2C master's when on
         self._fifo_en = regs.FIFO_EN_ALL_SENSORS  # what the FIFO queues, and slave 0's bytes per frame
         self.fifo_slave_bytes = 0
+        self._divisors_of: tuple | None = None  # the (accel, gyro) ranges ``_divisors`` was made for (physical)
+        self._divisors = np.ones(_SAMPLE.width)
 
     @property
     def fifo_frame_bytes(self) -> int:
@@ -266,6 +268,25 @@ class MPU9250:
     @staticmethod
     def temperature_c(counts: ImuCounts) -> np.ndarray:
         return regs.temperature_c(counts.temperature)
+
+    def physical(self, counts: ImuCounts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(:meth:`accel_g`, :meth:`gyro_dps`, :meth:`temperature_c`) of ``counts``, the same numbers: from its
+        (n, 7) ``frames``, one division by each column's LSB per unit and the temperature's offset added (views of
+        one array, where the three make three; a drain at 1 kHz converts 50 times a simulated second)."""
+        frames = counts.frames
+        if frames is None:
+            return self.accel_g(counts), self.gyro_dps(counts), self.temperature_c(counts)
+        config = self.config
+        key = (config.accel_range_g, config.gyro_range_dps)
+        if self._divisors_of != key:
+            divisors = np.empty(_SAMPLE.width)
+            divisors[_ACCEL_COLUMNS] = config.accel_lsb_per_g
+            divisors[_TEMP_COLUMN] = regs.TEMPERATURE_LSB_PER_C
+            divisors[_GYRO_COLUMNS] = config.gyro_lsb_per_dps
+            self._divisors_of, self._divisors = key, divisors
+        scaled = frames / self._divisors
+        return (scaled[:, _ACCEL_COLUMNS], scaled[:, _GYRO_COLUMNS],
+                scaled[:, _TEMP_COLUMN] + regs.TEMPERATURE_OFFSET_C)
 
     # -- FIFO streaming ----------------------------------------------------------
     def start_fifo(self) -> None:

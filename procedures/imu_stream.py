@@ -222,9 +222,9 @@ class ImuStream:
             self._previous = last_plausible(frames, check)
         link_detail = fifo.detail if fifo.cause == "link" else ""
         evidence = "; ".join(e for e in (link_detail, check.evidence) if e) if link_detail or check.evidence else ""
-        batch = ImuBatch(times, counts.accel, counts.gyro, counts.temperature, self.imu.accel_g(counts),
-                         self.imu.gyro_dps(counts), self.imu.temperature_c(counts), fifo.overflowed,
-                         fifo.cause, check.count, evidence, slave_bytes=counts.slave_bytes)
+        accel_g, gyro_dps, temperature_c = self.imu.physical(counts)
+        batch = ImuBatch(times, counts.accel, counts.gyro, counts.temperature, accel_g, gyro_dps, temperature_c,
+                         fifo.overflowed, fifo.cause, check.count, evidence, slave_bytes=counts.slave_bytes)
         self.samples += n
         self.overflows += int(fifo.overflowed and fifo.cause != "link")
         self.link_faults += int(batch.link_fault)

@@ -22,6 +22,7 @@ does not need to be: it shifts a capture's mean by microg.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,7 +33,7 @@ MIN_CALM_STEPS = 2  # steps besides the edge one needed to call the rest of a ba
 FILLER_VALUES = (-1, 0)  # every channel of a frame reading this (0xFFFF or 0x0000) is filler
 SPIKE_DLPF_SETTINGS = range(2, 7)  # DLPF settings (gyro and accelerometer) under which the spike test holds
 _MAX, _MIN, _ANY = np.maximum, np.minimum, np.logical_or  # their reduce: no ndarray.max's Python wrapper
-_FILLER_MAX_ENERGY = 3 * max(v * v for v in FILLER_VALUES)  # the most a filler frame's accel squares sum to
+_FILLER_ROWS = tuple(np.full(7, v, np.int64).tobytes() for v in FILLER_VALUES)  # a filler frame's bytes, as held
 
 
 @dataclass(frozen=True)
@@ -102,19 +103,32 @@ def check_samples(frames: np.ndarray, previous: np.ndarray | None = None, spikes
             if _edge_jump(x, -1, limit):
                 flagged[-1] = True
     if flagged is None:
-        return Plausibility(np.zeros(n, bool), "", 0)
+        return _clean(n)
     return _plausibility(frames, flagged)
+
+
+@functools.lru_cache(maxsize=64)
+def _clean(n: int) -> Plausibility:
+    """The verdict on ``n`` samples that all passed, made once per count (a drain's count is nearly always one of
+    a few): its array read-only, so that no holder can change it for the others."""
+    implausible = np.zeros(n, bool)
+    implausible.flags.writeable = False
+    return Plausibility(implausible, "", 0)
 
 
 def _filler(frames: np.ndarray) -> np.ndarray | None:
     """(n,) bool: frames whose every channel reads one of FILLER_VALUES, or None when there is none. A filler
-    frame's accelerometer reads at most 1 count on each axis, so the sum of its squares is at most 3, where
-    gravity alone gives any real frame millions (1 g is 2,048 counts even at ±16 g): one einsum over the
-    accelerometer's columns rules nearly every read out, whichever way the unit stands (a test of one column
-    did not when that axis lay level: at rest it reads 0 and -1 often), where the full test costs a
-    comparison and a row reduction per value."""
-    accel = frames[:, :3]
-    if _MIN.reduce(np.einsum("ij,ij->i", accel, accel), axis=None, initial=_FILLER_MAX_ENERGY + 1) > _FILLER_MAX_ENERGY:
+    frame is seven int64 words of 0 or of -1 (``_FILLER_ROWS``), so 56 bytes in a row of 0x00 or of 0xFF in the
+    array's bytes. A measurement cannot give that run: gravity puts thousands of counts on at least one
+    accelerometer axis of every frame (1 g is 2,048 counts even at ±16 g). So two byte searches rule nearly every
+    read out, whichever way the unit stands, and only a read with such a run takes the full test (a comparison
+    and a row reduction per value). The searches cost a quarter of the accelerometer's sum of squares they
+    replace; a drain every 20 ms runs this 50 times a simulated second."""
+    data = frames.tobytes()
+    for row in _FILLER_ROWS:
+        if row in data:
+            break
+    else:
         return None
     flagged = np.zeros(len(frames), bool)
     for value in FILLER_VALUES:

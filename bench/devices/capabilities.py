@@ -60,6 +60,8 @@ class Imu(Identified, Protocol):
 
     def temperature_c(self, counts: ImuCounts) -> np.ndarray: ...  # (n,) °C
 
+    def physical(self, counts: ImuCounts) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...  # the three above at once
+
 
 class MagneticReading(Protocol):
     """One magnetometer sample: the field in the accelerometer (body) frame, the chip's raw counts, its flags."""

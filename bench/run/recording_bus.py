@@ -119,7 +119,10 @@ class RecordingBus(BusWrapper):
             self._record(seq, t, address, write, read_length, b"", status, str(exc))
             self._link_faults(seq, address, faults)
             raise
-        self._record(seq, t, address, write, read_length, data, "ok", "")
+        # _record's message, written out (every transaction comes this way)
+        self._write(BUS_TRANSACTION, t, self._payloads,
+                    (seq, t, self.clock.now(), address, write if type(write) is bytes else bytes(write), read_length,
+                     data if type(data) is bytes else bytes(data), "ok", ""))
         if faults is not None:
             self._link_faults(seq, address, faults)
         return data

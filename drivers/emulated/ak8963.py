@@ -86,6 +86,8 @@ def _block_counts(base: list[float], noise: float, normals: list[list[float]],
 class FieldTruth(Protocol):
     def field_body_uT(self, t: float) -> np.ndarray: ...
 
+    # optional: steady_field_key(t), a key equal wherever field_body_uT gives the same field, None where it may not
+
     def die_temperature_c(self, t_s: float) -> float: ...  # asked only of a unit whose offset has a tempco
 
 
@@ -218,13 +220,18 @@ class EmulatedAK8963(RegisterDevice):
         return _counts(my, mx, -mz, constants)
 
     def _base(self, t: float) -> tuple:
-        """(model, the field's bytes, soft_iron · B_body + hard_iron as floats, whether the offset drifts) at ``t``:
+        """(model, the field's key, soft_iron · B_body + hard_iron as floats, whether the offset drifts) at ``t``:
         worked out once per field and model (the world's field is the same for every measurement while the unit
         rests; a model is replaced, not changed, as the MPU-9250's are), in numpy as ever."""
         model = self.model
-        field = self.world.field_body_uT(t)
-        key = field.tobytes()
+        steady = getattr(self.world, "steady_field_key", None)
+        key = None if steady is None else steady(t)  # a world's key for its field at t, when it gives one
         cached = self._base_cache
+        if key is not None and cached is not None and cached[0] is model and cached[1] == key:
+            return cached  # (the usual case at rest: the field itself neither made nor compared)
+        field = self.world.field_body_uT(t)
+        if key is None:
+            key = field.tobytes()  # (never equal to a world's key: that is a tuple)
         if cached is None or cached[0] is not model or cached[1] != key:
             drifts = offset_drift(model.offset_tempco_uT_per_c, 0.0) is not None  # no tempco: no question asked
             cached = self._base_cache = (model, key, (model.soft_iron @ field + model.hard_iron_uT).tolist(), drifts)

@@ -166,6 +166,22 @@ class EmulatedMPU9250(RegisterDevice):
         if address == _FIFO_R_W_ADDRESS:
             self._push_fifo(bytes([value]))
 
+    def transaction(self, write: bytes, read_length: int, now: float) -> bytes:
+        """A drain's two reads (FIFO_COUNTH:L, then a burst of FIFO_R_W) go straight to what
+        RegisterDevice.transaction makes of them (update, the pointer, the read, the pointer after it); anything
+        else goes through it. A drain every 20 ms at 1 kHz makes them 100 times a second."""
+        if len(write) == 1 and read_length:
+            start = write[0]
+            if start == _FIFO_R_W_ADDRESS:
+                self.update(now)
+                self.pointer = start
+                return self.read_block(read_length)
+            if start == _FIFO_COUNT.address and read_length == _FIFO_COUNT.length:
+                self.update(now)
+                self.pointer = self.next_pointer(start + read_length - 1)
+                return len(self.fifo).to_bytes(_FIFO_COUNT.length, _FIFO_COUNT.byteorder)
+        return super().transaction(write, read_length, now)
+
     def next_pointer(self, address: int) -> int:
         if address == _FIFO_R_W_ADDRESS:
             return address  # burst reads of FIFO_R_W keep popping the FIFO

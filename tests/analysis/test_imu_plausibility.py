@@ -1,6 +1,7 @@
 """Samples the MPU-9250 cannot have produced (a byte corrupted on the link, filler) against real motion."""
 
 import numpy as np
+import pytest
 
 from bench.analysis.imu_plausibility import check_samples, frames_of, last_plausible
 
@@ -78,3 +79,11 @@ def test_the_next_read_is_judged_against_the_last_good_sample():
     bad = corrupt_high_byte(frames, 39, 1)
     check = check_samples(bad)
     assert np.array_equal(last_plausible(bad, check), frames[38])
+
+
+def test_a_clean_verdict_cannot_be_changed_by_whoever_holds_it():
+    frames = np.tile([100, -200, 16384, 1000, 3, -4, 5], (10, 1))
+    first = check_samples(frames)
+    with pytest.raises(ValueError):
+        first.implausible[0] = True  # shared by every clean read of ten samples: read-only
+    assert check_samples(frames).implausible.tolist() == [False] * 10

@@ -15,6 +15,7 @@
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from drivers import mpu9250_registers
 from drivers.emulated.ak8963 import EmulatedAK8963
@@ -128,6 +129,43 @@ def test_the_ak8963_s_measurements_are_the_error_model_with_one_noise_draw_each_
         assert np.frombuffer(got[1:7], "<i2").tolist() == expected.tolist(), k
 
 
+
+class FieldOnly:
+    """A world that gives only the field (no ``steady_field_key``): the twin then compares the field itself."""
+
+    def __init__(self, world: EmulatedWorld):
+        self.world = world
+
+    def field_body_uT(self, t: float) -> np.ndarray:
+        return self.world.field_body_uT(t)
+
+
+def test_the_ak8963_measures_the_world_s_field_whether_or_not_the_world_keys_it():
+    # the same measurements (datasheet §6.4: continuous mode 2, 100 Hz) from a world that says when its field
+    # stays the same and from one that does not, through a turn, a new lab field and one altered in place
+    keyed, plain = ak8963(), ak8963()
+    plain.world = FieldOnly(keyed.world)
+    world = keyed.world
+    world.lab_field_uT = np.array([0.0, 0.0, 40.0])
+    for ak in (keyed, plain):
+        ak.transaction(bytes([CNTL1, CONTINUOUS_100HZ_16BIT]), 0, 0.0)
+    ends, got = [], []  # the last measurement before each change, and the very last
+    for k in range(1, 400):
+        if k in (100, 200, 300):
+            ends.append(np.frombuffer(got[0][1:7], "<i2").astype(int))
+        if k == 100:
+            world.rotate_to(Rotation.from_euler("x", 90, degrees=True), 1.0, 0.5)  # a turn from 1.0 s to 1.5 s
+        elif k == 200:
+            world.lab_field_uT = np.array([10.0, 30.0, -20.0])
+        elif k == 300:
+            world.lab_field_uT[2] = 45.0  # in place
+        got = [ak.transaction(bytes([ST1]), 8, k * 0.01 + 0.0005) for ak in (keyed, plain)]
+        assert got[0] == got[1], k
+    ends.append(np.frombuffer(got[0][1:7], "<i2").astype(int))
+    for before, after in zip(ends, ends[1:], strict=False):  # each change moved the field by tens of µT
+        assert np.abs(after - before).max() > 60, (before, after)
+
+
 def mpu9250(master: bool = False, device=None):
     """An awake MPU-9250 at 1 kHz with its FIFO queueing every sensor, a gyro offset, noise; with the I2C
     master on, slave 0 reading the AK8963's ST1..ST2 every sample into the FIFO, slave 1 a missing address."""
@@ -157,7 +195,9 @@ def test_an_mpu9250_burst_gives_the_bytes_and_side_effects_of_reading_byte_by_by
         data = burst.transaction(bytes([start]), length, 0.0123)
         assert data == byte_by_byte(reference, start, length, 0.0123), length
         assert burst.registers == reference.registers and burst.fifo == reference.fifo
+        assert burst.pointer == reference.pointer
         assert burst.transaction(bytes([FIFO_R_W]), 3, 0.0123) == reference.transaction(bytes([FIFO_R_W]), 3, 0.0123)
+        assert burst.transaction(b"", 2, 0.0123) == reference.transaction(b"", 2, 0.0123)  # on from the pointer
 
 
 class FullCycles:

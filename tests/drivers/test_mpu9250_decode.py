@@ -5,7 +5,7 @@ import pytest
 
 from bench.analysis.imu_plausibility import frames_of
 from drivers import mpu9250_registers as regs
-from drivers.mpu9250 import _decode_frames
+from drivers.mpu9250 import MPU9250, ImuConfig, ImuCounts, _decode_frames
 
 SAMPLE = regs.MAP.SAMPLE
 
@@ -53,3 +53,28 @@ def test_the_counts_do_not_change_with_the_bytes_they_came_from():
 def test_bytes_that_are_not_whole_frames_are_refused():
     with pytest.raises(ValueError, match="not whole frames"):
         _decode_frames(bytes(15))
+
+
+@pytest.mark.parametrize("accel_range_g", [2, 16])
+@pytest.mark.parametrize("gyro_range_dps", [250, 2000])
+def test_the_physical_units_at_once_are_the_three_conversions_bit_for_bit(accel_range_g, gyro_range_dps):
+    """RM §4.17-4.19, §4.21: accel counts / LSB per g, gyro counts / LSB per °/s, TEMP_OUT / 333.87 + 21 °C."""
+    imu = MPU9250(bus=None, clock=None)
+    imu.config = ImuConfig(accel_range_g=accel_range_g, gyro_range_dps=gyro_range_dps)
+    data = np.random.default_rng(accel_range_g + gyro_range_dps).integers(0, 256, 20 * SAMPLE.length,
+                                                                          dtype=np.uint8).tobytes()
+    counts = _decode_frames(data)
+    without_frames = ImuCounts(counts.accel.copy(), counts.gyro.copy(), counts.temperature.copy())
+    want = (imu.accel_g(counts), imu.gyro_dps(counts), imu.temperature_c(counts))
+    assert want[0][0, 0] == counts.accel[0, 0] / regs.ACCEL_SENSITIVITY_LSB_PER_G[accel_range_g]
+    for got in (imu.physical(counts), imu.physical(without_frames)):
+        for g, w in zip(got, want, strict=True):
+            assert g.shape == w.shape and g.dtype == w.dtype and g.tobytes() == w.tobytes()
+
+
+def test_the_physical_units_follow_a_new_range():
+    imu = MPU9250(bus=None, clock=None)
+    counts = _decode_frames(bytes(range(SAMPLE.length)))
+    before = imu.physical(counts)[0].copy()
+    imu.config = ImuConfig(accel_range_g=8)
+    assert np.array_equal(imu.physical(counts)[0], before * 4)  # 4,096 LSB per g, not 16,384
