@@ -56,8 +56,10 @@ class VirtualClock:
             self._now += seconds
 
     def advance(self, seconds: float) -> None:
-        """Time spent by an emulated device or bus (a transaction's bit time)."""
-        self.sleep(seconds)
+        """Time spent by an emulated device or bus (a transaction's bit time): as :meth:`sleep` (written out: every
+        emulated transaction comes this way)."""
+        if seconds > 0:
+            self._now += seconds
 
 
 def iso_time(t: float | None) -> str | None:

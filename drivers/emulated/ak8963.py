@@ -44,6 +44,7 @@ _H_ADDRESSES = _H.addresses
 _DRDY, _DOR = _ST1.DRDY, _ST1.DOR
 _BITM, _HOFL = _ST2.BITM, _ST2.HOFL
 _MODE, _OUTPUT_16_BIT = _CNTL1.MODE, _CNTL1.BIT
+_MODE_AT = _CNTL1.address  # (MODE and BIT share CNTL1)
 _SRST = regs.MAP.CNTL2.SRST
 _SELF = regs.MAP.ASTC.SELF  # the internal magnetic source for the self-test
 
@@ -109,10 +110,10 @@ class EmulatedAK8963(RegisterDevice):
         self.registers[_WIA_ADDRESS] = model.wia
 
     def _mode(self) -> int:
-        return _MODE.get(self.registers)
+        return (self.registers[_MODE_AT] & _MODE.mask) >> _MODE.shift  # _MODE.get, at every measurement
 
     def _bits(self) -> int:
-        return 16 if _OUTPUT_16_BIT.get(self.registers) else 14
+        return 16 if self.registers[_MODE_AT] & _OUTPUT_16_BIT.mask else 14
 
     def write_byte(self, address: int, value: int) -> None:
         super().write_byte(address, value)
@@ -274,7 +275,7 @@ class EmulatedAK8963(RegisterDevice):
         return cached[2]
 
     def _latch(self, raw: tuple[int, ...], st2: int) -> None:
-        drdy = _DRDY.get(self.registers)
+        drdy = self.registers[_ST1_ADDRESS] & _DRDY.mask
         self.registers[_H_BYTES] = _H_PACK.pack(*raw)  # the map's HX, HY, HZ words (raw is within their range)
         self.registers[_ST2_ADDRESS] = st2
         self.registers[_ST1_ADDRESS] = _ST1_OVERRUN if drdy else _ST1_READY

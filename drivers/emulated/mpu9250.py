@@ -62,6 +62,9 @@ _I2C_MST_EN, _FIFO_ON, _FIFO_RST = _USER_CTRL.I2C_MST_EN, _USER_CTRL.FIFO_EN, _U
 _I2C_MST_RST, _SLV_3_FIFO_EN = _USER_CTRL.I2C_MST_RST, regs.MAP.I2C_MST_CTRL.SLV_3_FIFO_EN
 _GYRO_OFFSET, _ACCEL_OFFSET = regs.MAP.GYRO_OFFSET, regs.ACCEL_OFFSET  # X/Y/Z_OFFS_USR; XA, YA, ZA_OFFSET
 _SLEEP, _H_RESET = _PWR_MGMT_1.SLEEP, _PWR_MGMT_1.H_RESET
+# (address, mask) of the bits asked of every transaction (the bypass: each one to the AK8963; SLEEP: each one
+# to this chip), tested in place rather than through Field.get's two calls
+_BYPASS_BIT, _MASTER_BIT, _SLEEP_BIT = ((f.register_address, f.mask) for f in (_BYPASS_EN, _I2C_MST_EN, _SLEEP))
 _RAW_DATA_RDY_INT, _FIFO_OFLOW_INT = _INT_STATUS.RAW_DATA_RDY_INT, _INT_STATUS.FIFO_OFLOW_INT
 _RAW_DATA_RDY_MASK = _RAW_DATA_RDY_INT.encode(1)  # the bit set at each sample, OR'd in directly
 _QUEUE_SLAVES_0_2 = _FIFO_EN.compose(SLV0=1, SLV1=1, SLV2=1)  # slave 3's enable is I2C_MST_CTRL.SLV_3_FIFO_EN
@@ -139,11 +142,12 @@ class EmulatedMPU9250(RegisterDevice):
     @property
     def bypass_enabled(self) -> bool:
         """The AK8963 is on the host bus: INT_PIN_CFG.BYPASS_EN set and the I2C master off."""
-        return bool(_BYPASS_EN.get(self.registers)) and not _I2C_MST_EN.get(self.registers)
+        r = self.registers
+        return bool(r[_BYPASS_BIT[0]] & _BYPASS_BIT[1]) and not r[_MASTER_BIT[0]] & _MASTER_BIT[1]
 
     @property
     def sleeping(self) -> bool:
-        return bool(_SLEEP.get(self.registers))
+        return bool(self.registers[_SLEEP_BIT[0]] & _SLEEP_BIT[1])
 
     # -- register side effects -----------------------------------------------------
     def on_self_clearing(self, field: Field) -> None:

@@ -100,6 +100,7 @@ class RecordCapture:
         self.stream: ImuStream | None = None
         self.mag: Magnetometer | None = None
         self.sensors: list[tuple[FaceWiring, LightSensor]] = []
+        self._light_due: list[float] = []  # each face's next reading's time (s), from the capture's start on
         self.counts = {"imu": 0, "mag": 0, "mag_overflow": 0, "mag_overrun": 0, "light": 0, "fifo_overflows": 0,
                        "link_faults": 0}
         self.expected_imu = 0.0
@@ -150,10 +151,12 @@ class RecordCapture:
         """One face's reading per pass at most: the six come due together, and reading them back to back held
         a slow link (a Bus Pirate: 60 ms) past several of the magnetometer's 10 ms samples."""
         now = ctx.clock.now()
-        for face, sensor in self.sensors:
-            if now < sensor.ready_at:
+        due = self._light_due
+        for i, (face, sensor) in enumerate(self.sensors):
+            if now < due[i]:
                 continue
             reading = sensor.read_continuous()
+            due[i] = sensor.ready_at
             if reading is None:
                 continue
             light = dn40(reading.clear, reading.red, reading.green, reading.blue, reading.atime, reading.gain)
@@ -164,8 +167,9 @@ class RecordCapture:
             return
 
     def _next_light(self) -> float:
-        """When the first face's next reading is due (a face's ``ready_at`` moves only when it is read)."""
-        return min([sensor.ready_at for _, sensor in self.sensors], default=float("inf"))
+        """When the first face's next reading is due: the least of ``_light_due``, each face's ``ready_at`` as it was
+        after its start or its last reading (it moves only then; the loop asks this after every reading)."""
+        return min(self._light_due, default=float("inf"))
 
     def _magnetometer(self, ctx: RunContext) -> bool:
         """Poll the magnetometer (the bypass path): True when it had a new sample."""
@@ -201,6 +205,7 @@ class RecordCapture:
         writer_start = _writer_cpu_s(ctx.log)
         for _, sensor in self.sensors:
             sensor.start()
+        self._light_due = [sensor.ready_at for _, sensor in self.sensors]
         # A full collection of the heap (numpy, scipy, rich...) can stall the loop for >10 ms, a third
         # of the FIFO; freezing what exists now leaves the collector only the capture's own objects, so that
         # any collection during the capture (a full one too) looks at those alone. The freeze is what keeps
