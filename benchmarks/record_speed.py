@@ -32,16 +32,24 @@ worktree, say), each in a fresh process, alternately, ``--repeats`` times: the b
 second of each, with its CPU ms (the run process's, and the log writer process's where it has one), measured
 side by side on the same machine at the same time (its load shared alike).
 
+With ``--instructions`` (and ``--compare CHECKOUT`` for both): the instructions the run process spends per
+simulated second of the capture, counted by valgrind's callgrind (a 45 s capture less a 15 s one), which no load
+or speed of the host moves: the side-by-side figure for a change of a few per cent, which the wall and CPU times
+of a shared machine cannot resolve (some 3 minutes per checkout; the writer process is not counted).
+
     python benchmarks/record_speed.py [--seconds 60] [--repeats 3] [--profile [--path P] | --layers | --parts |
-                                      --compare CHECKOUT]
+                                      --compare CHECKOUT | --instructions [--compare CHECKOUT]]
 """
 
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import dataclasses
 import functools
 import json
+import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -175,7 +183,7 @@ PARTS = (("IMU drains", "procedures.imu_stream:ImuStream", "read_now"),
          ("  drains: FIFO read, chip twin's samples included", "drivers.mpu9250:MPU9250", "read_fifo"),
          ("  drains: plausibility check", "procedures.imu_stream", "check_samples"),
          ("  drains: samples' log records", "procedures.imu_stream:ImuStream", "_log"),
-         ("  every part: each message queued for the log (write_later)", "bench.log.runlog:RunLog", "write_later"),
+         ("  every part: queueing each message (write_later)", "bench.log.runlog:RunLog", "write_later"),
          ("  polls: the samples' messages", "procedures.record.procedure:RecordCapture", "_mag_sample"))
 
 
@@ -247,6 +255,60 @@ def compare(checkouts: list[Path], seconds: float, repeats: int) -> None:
               f"{writer} (best of {repeats} by wall time, {seconds:g} s captures, bypass, run alternately)")
 
 
+# run by --instructions under callgrind, with the checkout to measure first on the path: the set-up and the
+# capture of an emulated bench record, the process ended the moment the capture returns (nothing after it)
+INSTRUCTIONS_CHILD = """
+import dataclasses, os, sys, tempfile
+from pathlib import Path
+sys.path[:0] = [sys.argv[1]]
+import procedures
+from bench.run.runner import execute
+from bench.run.session import emulated_setup
+from fixtures import DEFAULT_PROFILE
+from fixtures.profile import load_profile
+from procedures.record.descriptor import RecordOptions
+profile = dataclasses.replace(load_profile(DEFAULT_PROFILE), magnetometer_path="bypass")
+setup, _ = emulated_setup(procedures.get("record"), profile, Path(tempfile.mkdtemp()) / "run", seed=1,
+                          options=RecordOptions(duration_s=float(sys.argv[2])))
+capture = setup.procedure.capture
+def capture_then_exit(ctx):
+    ctx.log.writer_cpu_time_s()  # the writer process up first, as in the timed capture
+    capture(ctx)
+    os._exit(0)
+setup.procedure.capture = capture_then_exit
+execute(setup)
+"""
+INSTRUCTION_SPANS_S = (15.0, 45.0)  # simulated seconds of the two captures whose difference is counted
+
+
+def _instructions(checkout: Path, seconds: float) -> int:
+    """The instructions callgrind counts in the run process of an emulated ``bench record`` of ``seconds`` up to
+    the end of its capture (its log's writer process, a child, is not counted)."""
+    done = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable, "-c",
+                           INSTRUCTIONS_CHILD, str(checkout), str(seconds)], cwd=checkout, capture_output=True,
+                          text=True, env={**os.environ, "PYTHONHASHSEED": "0"})
+    counted = [line for line in done.stderr.splitlines() if "Collected :" in line]
+    if not counted:
+        raise SystemExit(f"{checkout}: callgrind counted nothing: {done.stderr.strip().splitlines()[-1:]}")
+    return int(counted[-1].split(":")[-1].strip())
+
+
+def instructions(checkouts: list[Path]) -> None:
+    """Instructions per simulated second of the capture, each checkout's: the difference between a 45 s and a 15 s
+    capture (the set-up and the imports cancel out), counted by callgrind, so the host's load and speed do not
+    enter (the wall and CPU figures of this machine move by a fifth within the hour)."""
+    if shutil.which("valgrind") is None:
+        raise SystemExit("--instructions needs valgrind (apt install valgrind): it counts the instructions")
+    jobs = [(checkout, seconds) for checkout in checkouts for seconds in INSTRUCTION_SPANS_S]
+    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:  # each a process; their counts are exact
+        counts = dict(zip(jobs, pool.map(lambda job: _instructions(*job), jobs), strict=True))
+    span = INSTRUCTION_SPANS_S[1] - INSTRUCTION_SPANS_S[0]
+    for checkout in checkouts:
+        per_s = (counts[checkout, INSTRUCTION_SPANS_S[1]] - counts[checkout, INSTRUCTION_SPANS_S[0]]) / span
+        print(f"{checkout}: {per_s / 1e6:.2f} M instructions per simulated second in the run process's capture "
+              f"(bypass; callgrind, a {INSTRUCTION_SPANS_S[1]:g} s capture less a {INSTRUCTION_SPANS_S[0]:g} s one)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0, help="simulated recording time (s)")
@@ -259,7 +321,13 @@ def main() -> None:
     parser.add_argument("--layers", action="store_true", help="print the us per transaction at each layer")
     parser.add_argument("--compare", type=Path, metavar="CHECKOUT",
                         help="the bypass capture of this checkout and of CHECKOUT, alternately, side by side")
+    parser.add_argument("--instructions", action="store_true",
+                        help="the capture's instructions per simulated second (callgrind; with --compare, both)")
     args = parser.parse_args()
+    if args.instructions:
+        here = [Path(__file__).resolve().parents[1]]
+        instructions(here + ([args.compare.resolve()] if args.compare else []))
+        return
     if args.compare:
         compare([Path(__file__).resolve().parents[1], args.compare.resolve()], args.seconds, args.repeats)
         return

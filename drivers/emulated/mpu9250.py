@@ -337,7 +337,7 @@ class EmulatedMPU9250(RegisterDevice):
         """The error model per frame column as configured; worked out again only when a register it depends
         on changed, or the profile."""
         r = self.registers
-        key = bytes(r[_SCALES[0]]) + bytes(r[_SCALES[1]])
+        key = r[_SCALES[0]] + r[_SCALES[1]]  # (a new bytearray: the registers' slices, copied)
         models = (self.profile.accel, self.profile.gyro)
         cached = self._frame_cache
         if cached is None or cached[0] != key or cached[1][0] is not models[0] or cached[1][1] is not models[1]:
