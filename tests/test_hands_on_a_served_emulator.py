@@ -17,10 +17,6 @@ from fixtures import DEFAULT_PROFILE
 from fixtures.profile import load_profile
 from tests.links import Emulator
 
-# Real time, mostly waiting on links and processes: one worker takes these (the suite's --dist loadgroup)
-# while the other runs the CPU-bound tests beside them.
-pytestmark = pytest.mark.xdist_group("real_time")
-
 SETTLE_S = 3.0  # a pose's turn (2 s) and some
 
 

@@ -10,10 +10,6 @@ import pytest
 
 from tests.links import Bench, Emulator
 
-# Real time, mostly waiting on links and processes: one worker takes these (the suite's --dist loadgroup)
-# while the other runs the CPU-bound tests beside them.
-pytestmark = pytest.mark.xdist_group("real_time")
-
 PROFILES = __import__("fixtures").PROFILES_DIR
 
 
