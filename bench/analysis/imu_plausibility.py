@@ -32,7 +32,7 @@ CALM_FRACTION = 0.25  # an edge sample is judged only when the rest of the batch
 MIN_CALM_STEPS = 2  # steps besides the edge one needed to call the rest of a batch calm
 FILLER_VALUES = (-1, 0)  # every channel of a frame reading this (0xFFFF or 0x0000) is filler
 SPIKE_DLPF_SETTINGS = range(2, 7)  # DLPF settings (gyro and accelerometer) under which the spike test holds
-_MAX, _MIN, _ANY = np.maximum, np.minimum, np.logical_or  # their reduce: no ndarray.max's Python wrapper
+_MAX = np.maximum  # its reduce: no ndarray.max's Python wrapper
 _FILLER_ROWS = tuple(np.full(7, v, np.int64).tobytes() for v in FILLER_VALUES)  # a filler frame's bytes, as held
 
 

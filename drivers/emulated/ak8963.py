@@ -44,7 +44,7 @@ _H_ADDRESSES = _H.addresses
 _DRDY, _DOR = _ST1.DRDY, _ST1.DOR
 _BITM, _HOFL = _ST2.BITM, _ST2.HOFL
 _MODE, _OUTPUT_16_BIT = _CNTL1.MODE, _CNTL1.BIT
-_MODE_AT = _CNTL1.address  # (MODE and BIT share CNTL1)
+_MODE_AT, _BIT_AT = _MODE.register_address, _OUTPUT_16_BIT.register_address  # (both CNTL1)
 _SRST = regs.MAP.CNTL2.SRST
 _SELF = regs.MAP.ASTC.SELF  # the internal magnetic source for the self-test
 
@@ -113,7 +113,7 @@ class EmulatedAK8963(RegisterDevice):
         return (self.registers[_MODE_AT] & _MODE.mask) >> _MODE.shift  # _MODE.get, at every measurement
 
     def _bits(self) -> int:
-        return 16 if self.registers[_MODE_AT] & _OUTPUT_16_BIT.mask else 14
+        return 16 if self.registers[_BIT_AT] & _OUTPUT_16_BIT.mask else 14
 
     def write_byte(self, address: int, value: int) -> None:
         super().write_byte(address, value)
