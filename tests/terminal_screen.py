@@ -65,10 +65,21 @@ class Terminal:
         os.write(self.fd, keys.encode())
 
     def finish(self, timeout_s: float = 60.0) -> int:
+        """The command's exit code, once it has exited and its output is read; a command still running after
+        ``timeout_s`` is killed and fails the test (a hung bench must not hang the suite)."""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline and self._read(0.2):
             pass
-        _, status = os.waitpid(self.pid, 0)
+        pid, status = os.waitpid(self.pid, os.WNOHANG)
+        while pid == 0 and time.monotonic() < deadline + 5:  # its output closed, it may still be finishing
+            time.sleep(0.05)
+            pid, status = os.waitpid(self.pid, os.WNOHANG)
+        if pid == 0:
+            os.kill(self.pid, 9)
+            os.waitpid(self.pid, 0)
+            os.close(self.fd)
+            raise AssertionError(f"the bench was still running {timeout_s:g} s on; the screen:\n"
+                                 + "\n".join(self.screen()))
         os.close(self.fd)
         self.returncode = os.waitstatus_to_exitcode(status)
         return self.returncode
