@@ -14,7 +14,7 @@ judged and decoded here and nowhere else (:meth:`AK8963.reading_from`, :meth:`AK
 from __future__ import annotations
 
 import struct
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Protocol
 
 import numpy as np
@@ -22,6 +22,7 @@ import numpy as np
 from drivers import ak8963_registers as regs
 from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper, confirm_identity
 from drivers.i2c import I2CBus, I2CTimeout, read_registers, write_register
+from drivers.readings import frozen_dataclass
 
 # -- every register, field and value used below, bound when the module is imported: a misspelt
 # name fails the import, not the rare path (a garbled status byte) that uses it -----------------
@@ -56,7 +57,7 @@ BYPASS = "bypass"  # the two ways to the chip, as a unit's wiring names them (ma
 I2C_MASTER = "i2c-master"
 
 
-@dataclass(frozen=True)
+@frozen_dataclass  # made quickly: drivers.readings
 class MagReading:
     field_uT: np.ndarray  # (3,) in the accelerometer frame, sensitivity-adjusted
     raw_counts: tuple[int, int, int]  # HX, HY, HZ as the chip reported them (its own axes)

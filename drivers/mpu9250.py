@@ -15,6 +15,7 @@ from drivers import mpu9250_registers as regs
 from drivers import registers
 from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper, confirm_identity
 from drivers.i2c import BusDisconnected, I2CBus, I2CError, I2CNack, I2CTimeout, max_read_bytes, read_registers
+from drivers.readings import frozen_dataclass
 from drivers.registers import Field, Register
 
 # -- every register, field and value used below, bound when the module is imported: a misspelt
@@ -92,7 +93,7 @@ class ImuConfig:
         return regs.sample_rate_hz(self.dlpf_cfg, 0, self.sample_rate_divider)
 
 
-@dataclass(frozen=True)
+@frozen_dataclass  # made quickly: drivers.readings
 class ImuCounts:
     """Raw samples: arrays of shape (n, 3) for accel and gyro, (n,) for temperature, in LSB; from the FIFO, the
     bytes the I2C master's slaves read at each sample too (``slave_bytes``, (n, k) uint8, EXT_SENS_DATA_00 on;
@@ -110,7 +111,7 @@ class ImuCounts:
         return len(self.temperature)
 
 
-@dataclass(frozen=True)
+@frozen_dataclass  # made quickly: drivers.readings
 class FifoRead:
     counts: ImuCounts
     overflowed: bool  # samples were lost since the previous read (see ``cause``); the FIFO was reset

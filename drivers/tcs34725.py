@@ -8,11 +8,11 @@ better gain and integration time.
 from __future__ import annotations
 
 import struct
-from dataclasses import dataclass
 
 from drivers import tcs34725_registers as regs
 from drivers.chip import ChipIdentity, DeviceIdentityError, Sleeper, confirm_identity
 from drivers.i2c import I2CBus, I2CTimeout
+from drivers.readings import frozen_dataclass
 from drivers.registers import BYTE_MASK, Register
 
 # -- every register, field and value used below, bound when the module is imported: a misspelt
@@ -48,7 +48,7 @@ DARK_FLOOR_FRACTION = 0.02  # a clear count below 2 % of full scale is too close
 AVALID_TIMEOUT_FACTOR = 3.0  # wait at most this many integration times for AVALID
 
 
-@dataclass(frozen=True)
+@frozen_dataclass  # made quickly: drivers.readings
 class RgbcReading:
     clear: int
     red: int
@@ -79,7 +79,7 @@ class RgbcReading:
                 "gain": self.gain, "integration_ms": self.integration_ms, "saturated": self.saturated}
 
 
-@dataclass(frozen=True)
+@frozen_dataclass  # made quickly: drivers.readings
 class LuxCct:
     ir: float
     lux: float

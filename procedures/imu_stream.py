@@ -12,8 +12,6 @@ reconstructed from the drain time and the configured output rate.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from bench.analysis.imu_plausibility import SPIKE_DLPF_SETTINGS, check_samples, frames_of, last_plausible
@@ -24,6 +22,7 @@ from bench.log.imu_samples import PackedDrains, packed_drain
 from bench.log.later import later_writer
 from bench.log.schema import IMU_SAMPLES
 from drivers.i2c import LINK_ADVICE, link_name
+from drivers.readings import frozen_dataclass
 
 DRAIN_INTERVAL_S = 0.015
 CADENCE_MIN_WAIT_S = 1e-6
@@ -35,7 +34,7 @@ CADENCE_MIN_WAIT_S = 1e-6
 MIN_STILL_WINDOW_SAMPLES = 40
 
 
-@dataclass(frozen=True)
+@frozen_dataclass  # made quickly: drivers.readings
 class ImuBatch:
     times: np.ndarray  # (n,) s since the epoch
     accel_counts: np.ndarray  # (n, 3)

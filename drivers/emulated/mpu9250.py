@@ -65,6 +65,7 @@ _SLEEP, _H_RESET = _PWR_MGMT_1.SLEEP, _PWR_MGMT_1.H_RESET
 # (address, mask) of the bits asked of every transaction (the bypass: each one to the AK8963; SLEEP: each one
 # to this chip), tested in place rather than through Field.get's two calls
 _BYPASS_BIT, _MASTER_BIT, _SLEEP_BIT = ((f.register_address, f.mask) for f in (_BYPASS_EN, _I2C_MST_EN, _SLEEP))
+_FIFO_ON_BIT, _SLV_3_FIFO_BIT = ((f.register_address, f.mask) for f in (_FIFO_ON, _SLV_3_FIFO_EN))  # every drain
 _RAW_DATA_RDY_INT, _FIFO_OFLOW_INT = _INT_STATUS.RAW_DATA_RDY_INT, _INT_STATUS.FIFO_OFLOW_INT
 _RAW_DATA_RDY_MASK = _RAW_DATA_RDY_INT.encode(1)  # the bit set at each sample, OR'd in directly
 _QUEUE_SLAVES_0_2 = _FIFO_EN.compose(SLV0=1, SLV1=1, SLV2=1)  # slave 3's enable is I2C_MST_CTRL.SLV_3_FIFO_EN
@@ -268,7 +269,8 @@ class EmulatedMPU9250(RegisterDevice):
 
     def _fifo_enabled(self) -> bool:
         r = self.registers
-        return bool(_FIFO_ON.get(r)) and (r[_FIFO_EN_ADDRESS] != 0 or bool(_SLV_3_FIFO_EN.get(r)))
+        return bool(r[_FIFO_ON_BIT[0]] & _FIFO_ON_BIT[1]) and (
+            r[_FIFO_EN_ADDRESS] != 0 or bool(r[_SLV_3_FIFO_BIT[0]] & _SLV_3_FIFO_BIT[1]))
 
     def _fifo_frames_to_fill(self) -> int:
         """More samples than the FIFO could hold: _MAX_FIFO_FRAMES, or twice as many when all it queues is
@@ -279,7 +281,7 @@ class EmulatedMPU9250(RegisterDevice):
         return regs.FIFO_DEPTH_BYTES + 1
 
     def _master_on(self) -> bool:
-        return bool(_I2C_MST_EN.get(self.registers))
+        return bool(self.registers[_MASTER_BIT[0]] & _MASTER_BIT[1])
 
     def _catch_up_master(self, first: int, stop: int) -> None:
         """The master's cycles at samples first..stop-1, whose sensor data nobody will see (FIFO off, or
@@ -314,7 +316,7 @@ class EmulatedMPU9250(RegisterDevice):
         bytes from ``external`` (EXT_SENS_DATA after each sample's master cycle), or with the master off from
         the registers as they stand."""
         fifo_en = self.registers[_FIFO_EN_ADDRESS]
-        queues_slaves = fifo_en & _QUEUE_SLAVES_0_2 or _SLV_3_FIFO_EN.get(self.registers)
+        queues_slaves = fifo_en & _QUEUE_SLAVES_0_2 or self.registers[_SLV_3_FIFO_BIT[0]] & _SLV_3_FIFO_BIT[1]
         offsets = self.master.fifo_offsets() if queues_slaves else ()
         if offsets and external is None:  # the same bytes in every frame
             external = [self.master.ext_sens_data()] * len(frames)
