@@ -51,7 +51,7 @@ class Words:
         if self.signed and self.valid_bits != 16:
             raise ValueError(f"value {self.name}: a signed value uses all 16 bits")
 
-    @property
+    @cached_property
     def length(self) -> int:
         """Bytes on the bus."""
         return WORD_BYTES * self.count
@@ -66,7 +66,7 @@ class Words:
     def dtype(self) -> np.dtype:
         return np.dtype(("<" if self.byteorder == "little" else ">") + ("i2" if self.signed else "u2"))
 
-    @property
+    @cached_property
     def valid_mask(self) -> int:
         return (1 << self.valid_bits) - 1
 
@@ -78,14 +78,15 @@ class Words:
 
     def decode(self, data: bytes | Sequence[int]) -> tuple[int, ...]:
         """The ``count`` values in ``data`` (``length`` bytes as read from the first register on)."""
-        data = bytes(data)
+        if type(data) is not bytes:
+            data = bytes(data)
         if len(data) != self.length:
             raise ValueError(f"value {self.name} takes {self.length} bytes, not {len(data)}")
         words = self._struct.unpack(data)
         if self.signed or self.valid_bits == 16:
             return words
         mask = self.valid_mask
-        return tuple(w & mask for w in words)
+        return tuple([w & mask for w in words])  # (a list made first: quicker than a generator's tuple)
 
     def encode(self, values: Iterable[int]) -> bytes:
         """The bytes the chip holds for ``values``, in register order."""
