@@ -84,6 +84,22 @@ class Terminal:
         self.returncode = os.waitstatus_to_exitcode(status)
         return self.returncode
 
+    def hang_up(self, timeout_s: float = 60.0) -> int:
+        """Close the terminal, as a closed window or a dropped SSH session does (the kernel hangs up the bench's
+        side: SIGHUP, then EIO on every write), and return the bench's exit code."""
+        os.close(self.fd)
+        deadline = time.monotonic() + timeout_s
+        pid, status = os.waitpid(self.pid, os.WNOHANG)
+        while pid == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)
+            pid, status = os.waitpid(self.pid, os.WNOHANG)
+        if pid == 0:
+            os.kill(self.pid, 9)
+            os.waitpid(self.pid, 0)
+            raise AssertionError(f"the bench was still running {timeout_s:g} s after its terminal hung up")
+        self.returncode = os.waitstatus_to_exitcode(status)
+        return self.returncode
+
     def text(self) -> str:
         return self.output.decode("utf-8", "replace")
 

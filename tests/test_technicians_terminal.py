@@ -5,11 +5,14 @@ rewritten without leftovers, Ctrl-C's abort on a line of its own (never ``^CABOR
 closed standard input whole; `bench simulate attitude` shows progress on stderr and nothing of it on stdout.
 """
 
+import json
 import os
 import re
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 from tests.terminal_screen import ROOT, Terminal
 
@@ -73,3 +76,22 @@ def test_ctrl_c_during_a_capture_erases_the_status_line_and_prints_the_abort_on_
     lines = term.screen()
     assert "ABORTED: Ctrl-C pressed." in lines, "\n".join(lines)
     assert not any("^C" in line or "Capturing at" in line for line in lines)  # the status line, ^C and all, gone
+
+
+@pytest.mark.parametrize("when", ["at the first prompt", "during a capture"])
+def test_a_terminal_closed_mid_run_ends_it_aborted_by_sighup_with_the_exit_code_of_its_verdict(tmp_path, when):
+    # before: the run was ABORTED in result.json, but ending the prompt's line on the hung-up terminal raised EIO
+    # and the bench exited 3 (an internal error), against the verdict it had written
+    term = Terminal(["run", "six-position", "--emulate", "--serial", "SN1", "--out", "runs"], tmp_path)
+    term.wait_for("[abort to stop]")
+    if when == "during a capture":
+        term.type("\r")
+        term.wait_for("Capturing at +Z up:")
+    assert term.hang_up() == 4
+    (folder,) = (tmp_path / "runs").glob("*/")
+    result = json.loads((folder / "result.json").read_text())
+    assert result["outcome"] == "ABORTED" and "SIGHUP" in result["aborted"], result.get("aborted")
+    verify = subprocess.run([sys.executable, "-m", "bench", "log", "verify", str(folder / "run.mcap")], env=ENV,
+                            capture_output=True, text=True, timeout=120)
+    assert verify.returncode == 0, verify.stdout + verify.stderr
+    assert not (folder / "traceback.txt").exists()

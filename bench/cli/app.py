@@ -28,6 +28,7 @@ from bench.cli.replay_name import not_a_log_file, with_logged_procedure
 from bench.errors import EXIT_ABORTED, EXIT_ERROR, EXIT_USAGE, BenchError, ConfigError, OperatorAbort
 from bench.run.operator import AutoOperator, ConsoleOperator, Prompt
 from bench.run.records import Outcome
+from bench.run.terminal_keys import hung_up
 from bench.safe_files import output_error, unnamed_or
 from bench.signals import cause_of, signals_live
 from bench.text_safety import decodable, safe_text, terminal_safe, wrap_words
@@ -107,7 +108,12 @@ def _report_run(console: Console, result) -> int:
     # deferred: each command loads only what it runs (a run's numerics and drivers cost ~0.35 s)
     from bench.reports.terminal import print_summary
 
-    print_summary(console, result.result, result.run_dir, result.advice)
+    try:
+        print_summary(console, result.result, result.run_dir, result.advice)
+    except OSError as exc:  # the terminal hung up (SIGHUP ended the run): the reports hold it all
+        if not hung_up(exc, console.file):
+            raise
+        _silence_stdout()  # the interpreter's last flush at exit has nowhere to fail
     err = Console(stderr=True, highlight=False)
     if result.output_error and result.output_error != result.result.get("error"):
         _tell(err, f"error: {result.output_error}")

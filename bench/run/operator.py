@@ -21,7 +21,7 @@ from bench.errors import OperatorAbort
 from bench.run.answers import ABORT_WORDS, Answers, take
 from bench.run.status_grid import StatusGrid, grid_lines
 from bench.run.status_pace import StatusPace
-from bench.run.terminal_keys import Keys
+from bench.run.terminal_keys import Keys, hung_up
 from bench.text_safety import terminal_safe
 
 __all__ = ["ABORT_WORDS", "AutoOperator", "ConsoleOperator", "Operator", "Prompt", "ScriptedOperator", "StatusGrid"]
@@ -112,14 +112,21 @@ class ConsoleOperator:
         return f"\x1b[{self._status_rows - 1}A" if self._status_rows > 1 else ""
 
     def settle(self) -> None:
-        if self._open == "status" and self.console.is_terminal:
-            # below the cursor: a taller status's lines, or those a Ctrl-C left undrawn over an older one
-            self.console.file.write("\r" + self._lines_up() + CLEAR_LINE[1:] + ERASE_BELOW)
-            self._status_rows = 0
-        elif self._open == "prompt":
-            self.console.file.write("\n")
-        self._open = ""
-        self.console.file.flush()
+        """End the open status line or prompt, so that what comes next starts a line of its own; on a terminal
+        that hung up (a closed window: SIGHUP ends the run) there is no line left to end."""
+        try:
+            if self._open == "status" and self.console.is_terminal:
+                # below the cursor: a taller status's lines, or those a Ctrl-C left undrawn over an older one
+                self.console.file.write("\r" + self._lines_up() + CLEAR_LINE[1:] + ERASE_BELOW)
+                self._status_rows = 0
+            elif self._open == "prompt":
+                self.console.file.write("\n")
+            self._open = ""
+            self.console.file.flush()
+        except OSError as exc:
+            if not hung_up(exc, self.console.file):
+                raise
+            self._open = ""
 
     def close(self) -> None:
         """The run is over: end an open line and give the terminal its echo back."""

@@ -12,10 +12,24 @@ bench through the normal exit path): the terminal is never left without echo.
 from __future__ import annotations
 
 import atexit
+import errno
 import os
 import select
+import stat
 import termios
 from typing import TextIO
+
+
+def hung_up(exc: BaseException, stream) -> bool:
+    """Is ``exc`` a write to ``stream`` that failed because its terminal hung up (the pseudo-terminal of a closed
+    terminal window or SSH session: EIO on a character device)? There is nobody left to show anything to, and
+    the run's verdict stands; a disk behind the stream (ENOSPC, or EIO on a file) is an error, said as such."""
+    if not isinstance(exc, OSError) or exc.errno != errno.EIO:
+        return False
+    try:
+        return stat.S_ISCHR(os.fstat(stream.fileno()).st_mode)
+    except (OSError, ValueError, AttributeError):  # no descriptor (closed, or not a file): not a terminal's
+        return False
 
 
 class Keys:
