@@ -219,7 +219,8 @@ class RunLog:
         """Log the message ``encode(*args)`` of the encoder whose handle (:meth:`handle_for`) is ``encoder``, of
         ``time_s``: encoded now, or by the separate writer process (``args`` then plain values: numbers, text,
         bytes, which pickle quickly), logged at the time of this call either way. (The hot path of every
-        transaction and sample: write_one's steps, inline, with the entry's encoding left to the writer.)"""
+        transaction and sample: write_one's steps, inline, with the entry's encoding, and its times' rounding
+        to ns, left to the writer.)"""
         if self.closed:
             return
         if not self._remote:
@@ -228,11 +229,10 @@ class RunLog:
         channel = self._channels.get(topic.name)
         if channel is None:
             channel = self._channel(topic)
-        log_ns = round(self._now() * 1e9)
-        if log_ns < self._log_ns:
-            log_ns = self._log_ns
-        self._log_ns = log_ns
-        self._queue.append((channel, log_ns, round(time_s * 1e9), encoder, args))
+        # the clock's time and the message's as they are: the writer process makes their ns and holds the log
+        # times monotonic in the queue's order, for every entry (bench.log.writer_child.Serving.add), which is
+        # what this process would have made of them (floats pickle in a fraction of what ns-sized ints take)
+        self._queue.append((channel, self._now(), time_s, encoder, args))
         count = self.message_count = self.message_count + 1
         if count >= self._drain_at or _monotonic() >= self._flush_at:
             self._queued()

@@ -32,6 +32,7 @@ class Serving:
         self.writer = McapWriter(handle, chunk_size=chunk_size)
         self.encoders: dict[int, Any] = {}
         self.sequences: dict[int, int] = {}  # channel -> the next message's sequence number
+        self.last_log_ns = 0  # the last log time written: the next is never earlier (as RunLog holds them)
         self.stopped: tuple | None = None
         self.finished = False
         self.orphaned = False  # the run process is gone: nobody to answer
@@ -110,18 +111,42 @@ class Serving:
 
     def add(self, entries: list[tuple]) -> None:
         """A shipment's messages, those the writer encodes encoded here; when one cannot be, every message
-        before it is written first."""
+        before it is written first.
+
+        An entry to encode, ``(channel, log time s, publish time s, encoder, args)``, comes with its times as the
+        run process's clock gave them: its ns are made here as RunLog makes them (``round(s * 1e9)``), and every
+        entry's log time is held from going below the one before it, in the queue's order, which is the order
+        RunLog would have held them in (an entry RunLog made whole, ``(channel, log ns, publish ns, payload)``,
+        was held against the entries it made, not against these: it is held again here, against all)."""
         encoded = []
+        last = self.last_log_ns
         for entry in entries:
             if len(entry) == 4:
+                channel, log_ns, publish_ns, payload = entry
+                if type(log_ns) is int:
+                    if log_ns < last:
+                        entry = (channel, last, publish_ns, payload)
+                    else:
+                        last = log_ns
+                elif log_ns:  # a batch: one log time for all its messages (RunLog.write_encoded, a twin's)
+                    if log_ns[0] < last:
+                        entry = (channel, [last] * len(log_ns), publish_ns, payload)
+                    else:
+                        last = log_ns[-1]
                 encoded.append(entry)
                 continue
-            channel, log_ns, publish_ns, encoder, args = entry
+            channel, log_s, publish_s, encoder, args = entry
+            log_ns = round(log_s * 1e9)
+            if log_ns < last:
+                log_ns = last
+            last = log_ns
             try:
-                encoded.append((channel, log_ns, publish_ns, self.encoders[encoder].encode(*args)))
+                encoded.append((channel, log_ns, round(publish_s * 1e9), self.encoders[encoder].encode(*args)))
             except Exception:
+                self.last_log_ns = last
                 self.writer.add_batches(encoded, self.sequences)
                 raise
+        self.last_log_ns = last
         self.writer.add_batches(encoded, self.sequences)
 
     def bug(self, what: str, exc: Exception) -> None:

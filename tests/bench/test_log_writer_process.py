@@ -88,6 +88,33 @@ def test_a_separate_writer_logs_the_messages_the_inline_writer_logs(tmp_path):
     assert len(inline) > 3500 and separate == inline  # every byte of every message, in the same order
 
 
+def test_a_clock_that_steps_back_gives_the_same_held_log_times_whichever_process_writes(tmp_path):
+    # the separate writer makes the ns of what write_later queued and holds every entry's log time from going
+    # below the one before, as the run process does for an inline log (a real clock steps back: NTP)
+    paths = []
+    for separate in (False, True):
+        clock = VirtualClock(1.8e9)
+        path = tmp_path / f"{'separate' if separate else 'inline'}.mcap"
+        log = RunLog(path, clock, {"procedure": "p"}, separate_process=separate)
+        transactions = log.handle_for(TransactionPayloads("emulated"))
+        for i, step_s in enumerate((1e-3, -0.5, 2e-3, -1e-3, 0.7, -0.2, 1e-4, -3.0, 5.0, -1e-9)):
+            clock._now += step_s
+            log.write_later(BUS_TRANSACTION, clock.now(), transactions,
+                            (i, clock.now(), clock.now(), 0x68, b"\x72", 2, b"\x00\x0e", "ok", ""))
+            if i % 2:
+                log.write(PROCEDURE_EVENT, {"time": clock.now(), "step": "s", "event": "e", "message": f"m{i}"})
+            if i % 3 == 0:
+                log.write_encoded(MAG_SAMPLE, [clock.now(), clock.now() - 1.0], [b'{"a":1}', b'{"b":2}'])
+            clock._now -= step_s / 3  # and back a little between the kinds
+            log.write_encoded(MAG_SAMPLE, [clock.now()], [b'{"c":3}'])
+        log.close({"outcome": "PASS"})
+        paths.append(path)
+    inline, separate = (_messages(p) for p in paths)
+    log_times = [m[2] for m in inline]
+    assert log_times == sorted(log_times) and len(set(log_times)) < len(log_times)  # held, not only increasing
+    assert separate == inline
+
+
 def test_a_record_run_with_its_writer_in_a_process_of_its_own_logs_what_an_inline_one_logs(tmp_path, monkeypatch):
     """A record of SEPARATE_WRITER_MIN_S (15 s) or more asks for a separate writer; the same seeded run with an
     inline writer logs the same messages, byte for byte."""
