@@ -24,7 +24,7 @@ from typing import Protocol
 
 import numpy as np
 
-AHEAD_SAMPLES = 512  # samples made at once: half a second at 1 kHz, fifty drains of ten
+AHEAD_SAMPLES = 2048  # samples made at once: two seconds at 1 kHz, a hundred drains of twenty
 
 
 class FrameSource(Protocol):
