@@ -74,42 +74,45 @@ def _write_some(log: RunLog, clock: VirtualClock, n: int) -> None:
         clock.advance(1e-3)
 
 
-def test_a_separate_writer_logs_the_messages_the_inline_writer_logs(tmp_path):
+def _logged_both_ways(tmp_path: Path, write) -> tuple[list[tuple], list[tuple]]:
+    """The messages of ``write(log, clock)`` logged by an inline writer, then by a separate writer process."""
     paths = []
     for separate in (False, True):
         clock = VirtualClock(1.8e9)
         path = tmp_path / f"{'separate' if separate else 'inline'}.mcap"
         log = RunLog(path, clock, {"procedure": "p"}, separate_process=separate)
-        _write_some(log, clock, 3000)
+        write(log, clock)
         log.close({"outcome": "PASS"})
         assert (log.writer_cpu_time_s() is not None) is separate  # the separate one did run in its own process
         paths.append(path)
     inline, separate = (_messages(p) for p in paths)
+    return inline, separate
+
+
+def test_a_separate_writer_logs_the_messages_the_inline_writer_logs(tmp_path):
+    inline, separate = _logged_both_ways(tmp_path, lambda log, clock: _write_some(log, clock, 3000))
     assert len(inline) > 3500 and separate == inline  # every byte of every message, in the same order
+
+
+def _steps_back(log: RunLog, clock: VirtualClock) -> None:
+    """Every kind of message, the clock stepping back before and between them."""
+    transactions = log.handle_for(TransactionPayloads("emulated"))
+    for i, step_s in enumerate((1e-3, -0.5, 2e-3, -1e-3, 0.7, -0.2, 1e-4, -3.0, 5.0, -1e-9)):
+        clock._now += step_s
+        log.write_later(BUS_TRANSACTION, clock.now(), transactions,
+                        (i, clock.now(), clock.now(), 0x68, b"\x72", 2, b"\x00\x0e", "ok", ""))
+        if i % 2:
+            log.write(PROCEDURE_EVENT, {"time": clock.now(), "step": "s", "event": "e", "message": f"m{i}"})
+        if i % 3 == 0:
+            log.write_encoded(MAG_SAMPLE, [clock.now(), clock.now() - 1.0], [b'{"a":1}', b'{"b":2}'])
+        clock._now -= step_s / 3  # and back a little between the kinds
+        log.write_encoded(MAG_SAMPLE, [clock.now()], [b'{"c":3}'])
 
 
 def test_a_clock_that_steps_back_gives_the_same_held_log_times_whichever_process_writes(tmp_path):
     # the separate writer makes the ns of what write_later queued and holds every entry's log time from going
     # below the one before, as the run process does for an inline log (a real clock steps back: NTP)
-    paths = []
-    for separate in (False, True):
-        clock = VirtualClock(1.8e9)
-        path = tmp_path / f"{'separate' if separate else 'inline'}.mcap"
-        log = RunLog(path, clock, {"procedure": "p"}, separate_process=separate)
-        transactions = log.handle_for(TransactionPayloads("emulated"))
-        for i, step_s in enumerate((1e-3, -0.5, 2e-3, -1e-3, 0.7, -0.2, 1e-4, -3.0, 5.0, -1e-9)):
-            clock._now += step_s
-            log.write_later(BUS_TRANSACTION, clock.now(), transactions,
-                            (i, clock.now(), clock.now(), 0x68, b"\x72", 2, b"\x00\x0e", "ok", ""))
-            if i % 2:
-                log.write(PROCEDURE_EVENT, {"time": clock.now(), "step": "s", "event": "e", "message": f"m{i}"})
-            if i % 3 == 0:
-                log.write_encoded(MAG_SAMPLE, [clock.now(), clock.now() - 1.0], [b'{"a":1}', b'{"b":2}'])
-            clock._now -= step_s / 3  # and back a little between the kinds
-            log.write_encoded(MAG_SAMPLE, [clock.now()], [b'{"c":3}'])
-        log.close({"outcome": "PASS"})
-        paths.append(path)
-    inline, separate = (_messages(p) for p in paths)
+    inline, separate = _logged_both_ways(tmp_path, _steps_back)
     log_times = [m[2] for m in inline]
     assert log_times == sorted(log_times) and len(set(log_times)) < len(log_times)  # held, not only increasing
     assert separate == inline
