@@ -70,25 +70,20 @@ class Terminal:
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline and self._read(0.2):
             pass
-        pid, status = os.waitpid(self.pid, os.WNOHANG)
-        while pid == 0 and time.monotonic() < deadline + 5:  # its output closed, it may still be finishing
-            time.sleep(0.05)
-            pid, status = os.waitpid(self.pid, os.WNOHANG)
-        if pid == 0:
-            os.kill(self.pid, 9)
-            os.waitpid(self.pid, 0)
+        try:
+            return self._exit_code(deadline + 5, f"{timeout_s:g} s on")  # its output closed, it may be finishing
+        finally:
             os.close(self.fd)
-            raise AssertionError(f"the bench was still running {timeout_s:g} s on; the screen:\n"
-                                 + "\n".join(self.screen()))
-        os.close(self.fd)
-        self.returncode = os.waitstatus_to_exitcode(status)
-        return self.returncode
 
     def hang_up(self, timeout_s: float = 60.0) -> int:
         """Close the terminal, as a closed window or a dropped SSH session does (the kernel hangs up the bench's
         side: SIGHUP, then EIO on every write), and return the bench's exit code."""
         os.close(self.fd)
-        deadline = time.monotonic() + timeout_s
+        return self._exit_code(time.monotonic() + timeout_s, f"{timeout_s:g} s after its terminal hung up")
+
+    def _exit_code(self, deadline: float, when: str) -> int:
+        """The bench's exit code once it has exited, by ``deadline`` (monotonic s); still running then, it is
+        killed and the test fails, saying ``when`` and showing the screen."""
         pid, status = os.waitpid(self.pid, os.WNOHANG)
         while pid == 0 and time.monotonic() < deadline:
             time.sleep(0.05)
@@ -96,7 +91,7 @@ class Terminal:
         if pid == 0:
             os.kill(self.pid, 9)
             os.waitpid(self.pid, 0)
-            raise AssertionError(f"the bench was still running {timeout_s:g} s after its terminal hung up")
+            raise AssertionError(f"the bench was still running {when}; the screen:\n" + "\n".join(self.screen()))
         self.returncode = os.waitstatus_to_exitcode(status)
         return self.returncode
 
