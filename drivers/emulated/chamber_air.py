@@ -114,6 +114,11 @@ class ChamberAir:
         or a fault starts a new one). An emulated chip making its samples ahead keeps them while this holds."""
         return self._segments[-1]
 
+    @property
+    def changed_from_s(self) -> float:
+        """The time from which ``air_c`` last changed (the newest segment's start): before it the air is as it was."""
+        return self._segments[-1].t0_s
+
     def set(self, set_point_c: float, t_s: float) -> None:
         """A new set point from ``t_s`` on: a new ramp from the air as it is then (a stuck air stays stuck)."""
         self._segments.append(self._segment(t_s, self.air_c(t_s), set_point_c, self.stuck))

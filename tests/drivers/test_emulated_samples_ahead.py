@@ -70,10 +70,11 @@ CUES = {
 }
 
 
-# the second: slow noise, tempcos, a die lagging behind the chamber's air (whose points the die keeps: nothing is
-# made ahead under it) until the console sets the air (cue 260)
+# the second: slow noise, tempcos, a die lagging behind the chamber's air, made ahead too (the die makes again the
+# points past a change of the air: fixtures.thermal), through the console's air (cue 260) and a chamber's ramp
+# (cue 290) under the lag
 @pytest.mark.parametrize(("profile", "blocks_fraction"), [(DEFAULT_PROFILE, 0.2),
-                                                          (PROFILES_DIR / "characterised.toml", 0.9)],
+                                                          (PROFILES_DIR / "characterised.toml", 0.2)],
                          ids=["default", "characterised"])
 def test_samples_made_ahead_are_the_samples_made_drain_by_drain(profile, blocks_fraction):
     ahead, plain = Drains(profile, ahead=True), Drains(profile, ahead=False)
