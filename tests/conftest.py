@@ -72,10 +72,36 @@ def small_tmpfs(where: Path, options: str):
         subprocess.run(["umount", "-l", str(where)], capture_output=True)
 
 
-REAL_TIME_FIRST = ("test_over_real_links.py",)  # two processes over paced ptys: tens of seconds each, mostly waiting
+# Two processes over paced ptys: tens of seconds each, in wall-clock time and mostly waiting on the links. They
+# run one after another in one worker (pytest-xdist's loadgroup), first, while the other workers take the
+# CPU-bound tests: two of them at once on two cores made four processes racing the links' pace.
+REAL_TIME = ("test_over_real_links.py", "test_hands_on_a_served_emulator.py", "test_chamber_over_a_pty.py")
+REAL_TIME_GROUP = "real-time"
+SHARED_SCOPES = ("module", "class")  # a fixture made once for the tests of a module (a run of minutes, say)
+
+
+def xdist_group_of(item) -> str | None:
+    """The worker group a test belongs to: the real-time one; else its module's, when it uses a fixture of
+    module (or class) scope, so that the fixture is made once rather than once in every worker that runs one of
+    its tests; else none (any worker)."""
+    if item.path.name in REAL_TIME:
+        return REAL_TIME_GROUP
+    info = getattr(item, "_fixtureinfo", None)
+    definitions = info.name2fixturedefs.values() if info is not None else ()
+    if any(d.scope in SHARED_SCOPES for defs in definitions for d in defs):
+        return item.nodeid.split("::", 1)[0]
+    return None
 
 
 def pytest_collection_modifyitems(config, items):
-    """The two-process link tests go first: under pytest-xdist they then overlap the CPU-bound tests on the
-    other worker instead of finishing the run alone (the order of the rest is kept)."""
-    items.sort(key=lambda item: item.path.name not in REAL_TIME_FIRST)
+    """Each test in its worker group (xdist_group_of), and the order of the run: the real-time group first, so
+    that it overlaps the CPU-bound tests instead of finishing the run alone, then the other groups (the modules
+    whose shared fixtures are runs of their own: long units, better started early than left for the end), then
+    the rest, each in its collection order (with --no-loadscope-reorder, pyproject.toml, xdist keeps it)."""
+    rank = {}
+    for item in items:
+        group = xdist_group_of(item)
+        if group is not None:
+            item.add_marker(pytest.mark.xdist_group(group))
+        rank[item.nodeid] = 0 if group == REAL_TIME_GROUP else 1 if group is not None else 2
+    items.sort(key=lambda item: rank[item.nodeid])
