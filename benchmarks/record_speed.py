@@ -35,7 +35,8 @@ side by side on the same machine at the same time (its load shared alike).
 With ``--instructions`` (and ``--compare CHECKOUT`` for both): the instructions the run process spends per
 simulated second of the capture, counted by valgrind's callgrind (a 45 s capture less a 15 s one), which no load
 or speed of the host moves: the side-by-side figure for a change of a few per cent, which the wall and CPU times
-of a shared machine cannot resolve (some 3 minutes per checkout; the writer process is not counted).
+of a shared machine cannot resolve; and the same for the log's writer process, its requests (the capture's
+shipments, kept in a file by a run of its own) replayed to it under callgrind (some 4 minutes per checkout).
 
     python benchmarks/record_speed.py [--seconds 60] [--repeats 3] [--profile [--path P] | --layers | --parts |
                                       --compare CHECKOUT | --instructions [--compare CHECKOUT]]
@@ -280,6 +281,29 @@ execute(setup)
 """
 INSTRUCTION_SPANS_S = (15.0, 45.0)  # simulated seconds of the two captures whose difference is counted
 
+# run by --instructions in a fresh process (not under callgrind), with the checkout first on the path: the
+# capture of an emulated bench record whose shipments to the log's writer process are also kept in a file, for
+# the writer's own count (WRITER_CHILD replays them under callgrind)
+SHIPMENTS_CHILD = """
+import sys, tempfile
+from pathlib import Path
+sys.path[:0] = [sys.argv[1], sys.argv[1] + "/benchmarks"]
+import bench.log.writer_process as writer_process
+kept = open(sys.argv[3], "wb")
+send = writer_process._Pipes.send
+def send_and_keep(self, data):
+    kept.write(data)
+    return send(self, data)
+writer_process._Pipes.send = send_and_keep
+import record_speed
+with tempfile.TemporaryDirectory() as tmp:
+    record_speed.record_capture(Path(tmp) / "run", float(sys.argv[2]), "bypass")
+kept.close()
+"""
+# the log's writer process as bench.log.writer_process starts it, its requests read from a file, its file /dev/null
+WRITER_CHILD = ("import sys; sys.path[:0] = [sys.argv[1]]; from bench.log.writer_child import main; "
+                "from bench.log.runlog import CHUNK_BYTES; sys.exit(main([sys.argv[2], str(CHUNK_BYTES)]))")
+
 
 def _instructions(checkout: Path, seconds: float) -> int:
     """The instructions callgrind counts in the run process of an emulated ``bench record`` of ``seconds`` up to
@@ -293,20 +317,46 @@ def _instructions(checkout: Path, seconds: float) -> int:
     return int(counted[-1].split(":")[-1].strip())
 
 
+def _writer_instructions(checkout: Path, seconds: float) -> int:
+    """The instructions callgrind counts in the log's writer process of an emulated ``bench record`` of ``seconds``
+    (start-up included): the capture's shipments kept in a file by a fresh run, then replayed to a writer
+    process under callgrind (its replies and its file go to /dev/null)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        shipments = Path(tmp) / "shipments"
+        done = subprocess.run([sys.executable, "-c", SHIPMENTS_CHILD, str(checkout), str(seconds), str(shipments)],
+                              cwd=checkout, capture_output=True, text=True)
+        if done.returncode:
+            raise SystemExit(f"{checkout}: the capture failed: {done.stderr.strip().splitlines()[-1:]}")
+        with open(shipments, "rb") as requests, open(os.devnull, "wb") as sink:
+            done = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", sys.executable,
+                                   "-c", WRITER_CHILD, str(checkout), str(sink.fileno())], cwd=checkout,
+                                  stdin=requests, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                  pass_fds=(sink.fileno(),), env={**os.environ, "PYTHONHASHSEED": "0"})
+    counted = [line for line in done.stderr.splitlines() if "Collected :" in line]
+    if not counted:
+        raise SystemExit(f"{checkout}: callgrind counted nothing in the writer: "
+                         f"{done.stderr.strip().splitlines()[-1:]}")
+    return int(counted[-1].split(":")[-1].strip())
+
+
 def instructions(checkouts: list[Path]) -> None:
     """Instructions per simulated second of the capture, each checkout's: the difference between a 45 s and a 15 s
     capture (the set-up and the imports cancel out), counted by callgrind, so the host's load and speed do not
     enter (the wall and CPU figures of this machine move by a fifth within the hour)."""
     if shutil.which("valgrind") is None:
         raise SystemExit("--instructions needs valgrind (apt install valgrind): it counts the instructions")
-    jobs = [(checkout, seconds) for checkout in checkouts for seconds in INSTRUCTION_SPANS_S]
+    jobs = [(count, checkout, seconds) for checkout in checkouts for seconds in INSTRUCTION_SPANS_S
+            for count in (_instructions, _writer_instructions)]
     with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:  # each a process; their counts are exact
-        counts = dict(zip(jobs, pool.map(lambda job: _instructions(*job), jobs), strict=True))
+        counts = dict(zip(jobs, pool.map(lambda job: job[0](*job[1:]), jobs), strict=True))
     span = INSTRUCTION_SPANS_S[1] - INSTRUCTION_SPANS_S[0]
     for checkout in checkouts:
-        per_s = (counts[checkout, INSTRUCTION_SPANS_S[1]] - counts[checkout, INSTRUCTION_SPANS_S[0]]) / span
-        print(f"{checkout}: {per_s / 1e6:.2f} M instructions per simulated second in the run process's capture "
-              f"(bypass; callgrind, a {INSTRUCTION_SPANS_S[1]:g} s capture less a {INSTRUCTION_SPANS_S[0]:g} s one)")
+        run, writer = ((counts[count, checkout, INSTRUCTION_SPANS_S[1]] - counts[count, checkout,
+                                                                                 INSTRUCTION_SPANS_S[0]]) / span
+                       for count in (_instructions, _writer_instructions))
+        print(f"{checkout}: {run / 1e6:.2f} M instructions per simulated second in the run process's capture, "
+              f"{writer / 1e6:.2f} M in the log's writer process (bypass; callgrind, a {INSTRUCTION_SPANS_S[1]:g} s "
+              f"capture less a {INSTRUCTION_SPANS_S[0]:g} s one)")
 
 
 def main() -> None:

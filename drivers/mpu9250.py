@@ -277,6 +277,13 @@ class MPU9250:
         frames = counts.frames
         if frames is None:
             return self.accel_g(counts), self.gyro_dps(counts), self.temperature_c(counts)
+        scaled = self.physical_frames(frames)
+        return scaled[:, _ACCEL_COLUMNS], scaled[:, _GYRO_COLUMNS], scaled[:, _TEMP_COLUMN]
+
+    def physical_frames(self, frames: np.ndarray) -> np.ndarray:
+        """(n, 7) counts in the FIFO's order (accel x, y, z, temperature, gyro x, y, z) as the (n, 7) physical
+        values in the same order (g, °C, °/s): :meth:`physical`'s numbers, in one array (a drain's log message
+        takes them so: bench.log.imu_samples.packed_frames)."""
         config = self.config
         key = (config.accel_range_g, config.gyro_range_dps)
         if self._divisors_of != key:
@@ -286,8 +293,8 @@ class MPU9250:
             divisors[_GYRO_COLUMNS] = config.gyro_lsb_per_dps
             self._divisors_of, self._divisors = key, divisors
         scaled = frames / self._divisors
-        return (scaled[:, _ACCEL_COLUMNS], scaled[:, _GYRO_COLUMNS],
-                scaled[:, _TEMP_COLUMN] + regs.TEMPERATURE_OFFSET_C)
+        scaled[:, _TEMP_COLUMN] += regs.TEMPERATURE_OFFSET_C
+        return scaled
 
     # -- FIFO streaming ----------------------------------------------------------
     def start_fifo(self) -> None:

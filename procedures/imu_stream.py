@@ -18,7 +18,7 @@ from bench.analysis.imu_plausibility import SPIKE_DLPF_SETTINGS, check_samples, 
 from bench.analysis.stillness import StillnessThresholds, check_stillness
 from bench.devices.capabilities import Imu
 from bench.errors import HardwareError
-from bench.log.imu_samples import PackedDrains, packed_drain
+from bench.log.imu_samples import PackedDrains, packed_drain, packed_frames
 from bench.log.later import later_writer
 from bench.log.schema import IMU_SAMPLES
 from drivers.i2c import LINK_ADVICE, link_name
@@ -221,13 +221,19 @@ class ImuStream:
             self._previous = last_plausible(frames, check)
         link_detail = fifo.detail if fifo.cause == "link" else ""
         evidence = "; ".join(e for e in (link_detail, check.evidence) if e) if link_detail or check.evidence else ""
-        accel_g, gyro_dps, temperature_c = self.imu.physical(counts)
+        physical_frames = getattr(self.imu, "physical_frames", None)
+        if physical_frames is not None:  # the values in the frames' order, one array (the drain's log takes both)
+            values = physical_frames(frames)
+            accel_g, gyro_dps, temperature_c = values[:, 0:3], values[:, 4:7], values[:, 3]
+        else:
+            values = None
+            accel_g, gyro_dps, temperature_c = self.imu.physical(counts)
         batch = ImuBatch(times, counts.accel, counts.gyro, counts.temperature, accel_g, gyro_dps, temperature_c,
                          fifo.overflowed, fifo.cause, check.count, evidence, slave_bytes=counts.slave_bytes)
         self.samples += n
         self.overflows += int(fifo.overflowed and fifo.cause != "link")
         self.link_faults += int(batch.link_fault)
-        self._log(batch, phase, position)
+        self._log(batch, phase, position, frames, values)
         return batch
 
     def _ages_s(self, n: int, rate_hz: float) -> np.ndarray:
@@ -241,16 +247,20 @@ class ImuStream:
             ages = self._ages[key] = (n - 1 - np.arange(n)) * (1.0 / rate_hz)
         return ages
 
-    def _log(self, b: ImuBatch, phase: str, position: str) -> None:
+    def _log(self, b: ImuBatch, phase: str, position: str, frames: np.ndarray | None = None,
+             values: np.ndarray | None = None) -> None:
         """One /imu/samples message per drain (schema in bench.log.schema; its JSON made by
         bench.log.imu_samples.BatchEncoder, here or in the log's writer process), published at its first
-        sample's time."""
+        sample's time. ``frames`` and ``values``, when given, are the batch's counts and physical values as
+        (n, 7) arrays in the FIFO's order (packed as they are: the drain's columns are views of them)."""
         if not len(b):
             return
-        self._write(IMU_SAMPLES, float(b.times[0]), self._drains,
-                    ("fifo", position, phase, packed_drain(b.times, b.accel_counts, b.gyro_counts,
-                                                          b.temperature_counts, b.accel_g, b.gyro_dps,
-                                                          b.temperature_c)))
+        if frames is not None and values is not None:
+            packed = packed_frames(b.times, frames, values)
+        else:
+            packed = packed_drain(b.times, b.accel_counts, b.gyro_counts, b.temperature_counts, b.accel_g, b.gyro_dps,
+                                  b.temperature_c)
+        self._write(IMU_SAMPLES, float(b.times[0]), self._drains, ("fifo", position, phase, packed))
 
 
 def still_window_samples(window_s: float, rate_hz: float) -> int:

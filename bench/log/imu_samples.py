@@ -12,7 +12,8 @@ whatever the log's age.
 Why a message per drain: at 1 kHz a message per sample was a third of an emulated recording's CPU time (its
 JSON, the MCAP record, the index entry, each per sample), and most of a log's messages. The batch's JSON is
 made by :class:`BatchEncoder`: the bytes ``json.dumps(message, separators=(",", ":"))`` makes of the same
-dict (its test holds it to that), with each scaled value's repr worked out once (:class:`FloatReprs`).
+dict (its test holds it to that), each count's and scaled value's text looked up, a drain at once
+(:mod:`bench.log.column_texts`).
 """
 
 from __future__ import annotations
@@ -23,6 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from bench.log.column_texts import ScaledTexts, float_text
+
 PER_SAMPLE_TOPIC = "/imu/sample"  # one message per sample: logs written before adcs-bench 0.3
 BATCH_TOPIC = "/imu/samples"  # one message per FIFO drain
 TOPICS = frozenset({PER_SAMPLE_TOPIC, BATCH_TOPIC})
@@ -32,20 +35,6 @@ SCALARS = ("sample_time", "temperature_counts", "temperature_c")  # the plain co
 MAX_BATCH_SAMPLES = 4096  # samples in one message: a FIFO drain holds at most 85 (512 bytes of 6-byte frames)
 
 
-class FloatReprs(dict):
-    """``reprs[x]`` is ``repr(x)``, worked out once per value: a sample's g, °/s and °C are its counts scaled,
-    so a few hundred values recur (at rest, the counts within a few of their mean) and formatting a
-    17-digit float is most of a sample's JSON. Keys compare as floats do, so 0.0 and -0.0 would share one
-    entry: the scaled counts never make -0.0 (an integer 0 divided by a scale is +0.0), and a NaN, which
-    equals nothing, is formatted every time (and never fits JSON anyway). Cleared when it holds ``MOST``."""
-
-    MOST = 1 << 16
-
-    def __missing__(self, x: float) -> str:
-        text = self[x] = repr(x)
-        return text
-
-
 @lru_cache(maxsize=256)
 def _head(source: str, position: str, phase: str) -> str:
     """A batch message's first fields as json.dumps writes them (the same few phases and positions recur)."""
@@ -53,10 +42,11 @@ def _head(source: str, position: str, phase: str) -> str:
 
 
 class BatchEncoder:
-    """The JSON of one ``/imu/samples`` message, made by hand for speed (see the module's docstring)."""
+    """The JSON of one ``/imu/samples`` message, made by hand for speed (see the module's docstring): the counts'
+    and scaled values' texts looked up (bench.log.column_texts), the sample times' reprs made one by one."""
 
     def __init__(self) -> None:
-        self._reprs = FloatReprs()
+        self._texts = ScaledTexts()
 
     def __getstate__(self) -> dict:  # its cache stays behind (a separate writer process makes its own)
         return {}
@@ -68,40 +58,57 @@ class BatchEncoder:
                temperature_counts, accel_g, gyro_dps, temperature_c) -> bytes:
         """The message of one drain: ``times_s`` a list of floats (s since the epoch), the vectors (n, 3) and
         the rest (n,) numpy arrays of the sample's counts and nominal units (g, °/s, °C; sensor frame)."""
-        reprs = self._reprs
-        if len(reprs) > FloatReprs.MOST:
-            reprs.clear()
-        scaled = reprs.__getitem__
+        n = len(times_s)
+        return self.encode_frames(source, position, phase, times_s,
+                                  frames_order(n, accel_counts, temperature_counts, gyro_counts),
+                                  frames_order(n, accel_g, temperature_c, gyro_dps))
 
-        def ints(rows) -> str:
-            x, y, z = rows.T.tolist()
-            return f'{{"x":[{",".join(map(str, x))}],"y":[{",".join(map(str, y))}],"z":[{",".join(map(str, z))}]}}'
+    def encode_frames(self, source: str, position: str, phase: str, times_s: list[float], counts: np.ndarray,
+                      values: np.ndarray) -> bytes:
+        """:meth:`encode`'s message from the drain's counts (n, 7 integers) and values (n, 7 floats), each in the
+        FIFO's order: accel x, y, z, temperature, gyro x, y, z."""
+        looked_up = self._texts.texts(counts, values) if counts.dtype.kind in "iu" else None
+        if looked_up is None:  # counts beyond 16 bits: each formatted on its own
+            looked_up = (list(map(str, c)) for c in counts.T.tolist()), ([float_text(v) for v in c]
+                                                                       for c in values.T.tolist())
+        (ax, ay, az, tc, gx, gy, gz), (fax, fay, faz, ftc, fgx, fgy, fgz) = looked_up
+        j = ",".join
+        return (f'{_head(source, position, phase)},"sample_time":[{j(map(repr, times_s))}],'
+                f'"accel_counts":{{"x":[{j(ax)}],"y":[{j(ay)}],"z":[{j(az)}]}},'
+                f'"gyro_counts":{{"x":[{j(gx)}],"y":[{j(gy)}],"z":[{j(gz)}]}},"temperature_counts":[{j(tc)}],'
+                f'"accel_g":{{"x":[{j(fax)}],"y":[{j(fay)}],"z":[{j(faz)}]}},'
+                f'"gyro_dps":{{"x":[{j(fgx)}],"y":[{j(fgy)}],"z":[{j(fgz)}]}},'
+                f'"temperature_c":[{j(ftc)}]}}').encode()
 
-        def floats(rows) -> str:
-            x, y, z = rows.T.tolist()
-            return (f'{{"x":[{",".join(map(scaled, x))}],"y":[{",".join(map(scaled, y))}],'
-                    f'"z":[{",".join(map(scaled, z))}]}}')
 
-        return (f'{_head(source, position, phase)},"sample_time":[{",".join(map(repr, times_s))}],'
-                f'"accel_counts":{ints(accel_counts)},"gyro_counts":{ints(gyro_counts)},'
-                f'"temperature_counts":[{",".join(map(str, temperature_counts.tolist()))}],'
-                f'"accel_g":{floats(accel_g)},"gyro_dps":{floats(gyro_dps)},'
-                f'"temperature_c":[{",".join(map(scaled, temperature_c.tolist()))}]}}').encode()
+def frames_order(n: int, accel, temperature, gyro) -> np.ndarray:
+    """An accel (n, 3), a temperature (n,) and a gyro (n, 3) column side by side, (n, 7) in the FIFO's order."""
+    return np.concatenate((np.reshape(accel, (n, 3)), np.reshape(temperature, (n, 1)), np.reshape(gyro, (n, 3))),
+                          axis=1)
+
+
+def packed_frames(times_s: np.ndarray, counts: np.ndarray, values: np.ndarray) -> tuple:
+    """A drain as what :class:`PackedDrains` encodes: its sample times (n,), its counts (n, 7 integers) and its
+    physical values (n, 7 floats), each in the FIFO's order (accel x, y, z, temperature, gyro x, y, z), as
+    their bytes, with the counts' dtype. Bytes pickle in a few microseconds where the arrays take tens (a
+    separate log writer process gets them so; a shipment's drains share the dtype object, which pickles once
+    per shipment). Nothing more is done here: this runs in the process that reads the FIFO, the rest in the
+    writer's."""
+    return (np.asarray(times_s, dtype=np.float64).tobytes(), counts.dtype, counts.tobytes(),
+            np.asarray(values, dtype=np.float64).tobytes())
 
 
 def packed_drain(times_s, accel_counts, gyro_counts, temperature_counts, accel_g, gyro_dps,
                  temperature_c) -> tuple:
-    """A drain's columns (numpy arrays, as :meth:`BatchEncoder.encode` takes them, with ``times_s`` an array too)
-    as their dtypes and bytes: what :class:`PackedDrains` encodes, and what pickles in a few microseconds where
-    the arrays take tens (a separate log writer process gets them so; a shipment's drains share the few dtype
-    objects, which pickle once per shipment)."""
-    return (times_s.dtype, times_s.tobytes(), accel_counts.dtype, accel_counts.tobytes(), gyro_counts.dtype,
-            gyro_counts.tobytes(), temperature_counts.dtype, temperature_counts.tobytes(), accel_g.dtype,
-            accel_g.tobytes(), gyro_dps.dtype, gyro_dps.tobytes(), temperature_c.dtype, temperature_c.tobytes())
+    """:func:`packed_frames` of a drain given as its columns (numpy arrays, as :meth:`BatchEncoder.encode` takes
+    them, with ``times_s`` an array too), for a drain whose counts and values are not (n, 7) arrays already."""
+    n = len(times_s)
+    return packed_frames(times_s, frames_order(n, accel_counts, temperature_counts, gyro_counts),
+                         frames_order(n, accel_g, temperature_c, gyro_dps))
 
 
 class PackedDrains:
-    """The ``/imu/samples`` message of a drain given as :func:`packed_drain`'s values: the arrays again, exactly
+    """The ``/imu/samples`` message of a drain given as :func:`packed_frames`'s values: the arrays again, exactly
     (their bytes), through a :class:`BatchEncoder`."""
 
     def __init__(self) -> None:
@@ -114,12 +121,12 @@ class PackedDrains:
         self.__init__()
 
     def encode(self, source: str, position: str, phase: str, columns: tuple) -> bytes:
-        times, accel_counts, gyro_counts, temperature_counts, accel_g, gyro_dps, temperature_c = (
-            np.frombuffer(columns[i + 1], columns[i]) for i in range(0, 14, 2))
+        times, counts_dtype, counts, values = columns
+        times = np.frombuffer(times, np.float64)
         n = len(times)
-        return self._encoder.encode(source, position, phase, times.tolist(), accel_counts.reshape(n, 3),
-                                    gyro_counts.reshape(n, 3), temperature_counts, accel_g.reshape(n, 3),
-                                    gyro_dps.reshape(n, 3), temperature_c)
+        return self._encoder.encode_frames(source, position, phase, times.tolist(),
+                                           np.frombuffer(counts, counts_dtype).reshape(n, 7),
+                                           np.frombuffer(values, np.float64).reshape(n, 7))
 
 
 def column_lengths(message: dict[str, Any]) -> dict[tuple[str, ...], int]:

@@ -40,16 +40,29 @@ def mag_sample_encoded(sample_time: float, source: str, reading) -> bytes | None
     makes field by field are made at once (every float finite: their sum is, unless it overflows, and then
     the plain path is taken), and anything else takes the plain path too."""
     try:
-        x, y, z = field = reading.field_uT.tolist()
-        hx, hy, hz = raw = reading.raw_counts
-    except (ValueError, TypeError, AttributeError):  # not a (3,) array and three counts: encoded() says
-        return encoded(mag_sample(sample_time, source, reading))
-    overflow, overrun = reading.overflow, reading.data_overrun
-    if (type(sample_time) is not float or list(map(type, field)) != _THREE_FLOATS
-            or list(map(type, raw)) != _THREE_INTS or type(overflow) is not bool or type(overrun) is not bool
-            or type(source) is not str or source not in _SOURCES or not math.isfinite(sample_time + x + y + z)):
-        return encoded(mag_sample(sample_time, source, reading))
-    return (f'{{"sample_time":{sample_time!r},"source":"{source}","field_uT":[{x!r},{y!r},{z!r}],'
+        field = reading.field_uT.tolist()
+    except AttributeError:  # not an array: encoded() says
+        field = None
+    data = _mag_fields_encoded(sample_time, source, field, getattr(reading, "raw_counts", None),
+                               getattr(reading, "overflow", None), getattr(reading, "data_overrun", None), repr)
+    return encoded(mag_sample(sample_time, source, reading)) if data is None else data
+
+
+def _mag_fields_encoded(sample_time, source, field, raw, overflow, overrun, text) -> bytes | None:
+    """:func:`mag_sample_encoded`'s bytes from the reading's fields (``field`` a list), each field float's text
+    ``text(x)`` (its repr); None when a field is not plain (three floats, three ints, two bools, a known source,
+    every float finite)."""
+    try:
+        x, y, z = field
+        hx, hy, hz = raw
+    except (ValueError, TypeError):  # not three of each
+        return None
+    if (type(sample_time) is not float or type(x) is not float or type(y) is not float or type(z) is not float
+            or type(hx) is not int or type(hy) is not int or type(hz) is not int or type(overflow) is not bool
+            or type(overrun) is not bool or type(source) is not str or source not in _SOURCES
+            or not math.isfinite(sample_time + x + y + z)):
+        return None
+    return (f'{{"sample_time":{sample_time!r},"source":"{source}","field_uT":[{text(x)},{text(y)},{text(z)}],'
             f'"raw_counts":[{hx},{hy},{hz}],"overflow":{_BOOL[overflow]},"data_overrun":{_BOOL[overrun]}}}'
             ).encode()
 
@@ -72,12 +85,42 @@ def light_reading_encoded(time_s: float, face: str, mux_channel: int, reading, l
             f'"cct_k":{"null" if cct_k is None else repr(cct_k)}}}').encode()
 
 
+class _Reprs(dict):
+    """``reprs[x]`` is ``repr(x)``, made once per value: a field component is its count times a fixed factor, and
+    at rest a few hundred counts recur (keys compare as floats do: 0.0 and -0.0 would share an entry, so a
+    zero is never looked up here). Cleared when it holds ``MOST``."""
+
+    MOST = 1 << 12
+
+    def __missing__(self, x: float) -> str:
+        if len(self) >= self.MOST:
+            self.clear()
+        text = self[x] = repr(x)
+        return text
+
+
 class MagSamples:
     """/mag/sample messages from :func:`mag_fields` (plain values, which a separate log writer process takes at
-    a microsecond's pickling): the bytes :func:`mag_sample_encoded` makes, else json.dumps of the dict."""
+    a microsecond's pickling): the bytes :func:`mag_sample_encoded` makes, else json.dumps of the dict. The
+    fields as :func:`mag_fields` gives them are encoded as they are, without a MagReading made of them."""
+
+    def __init__(self) -> None:
+        self._reprs = _Reprs()
+
+    def __getstate__(self) -> dict:  # its cache stays behind (a separate writer process makes its own)
+        return {}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__init__()
+
+    def _text(self, x: float) -> str:
+        return self._reprs[x] if x else repr(x)  # (0.0 and -0.0: see _Reprs)
 
     def encode(self, sample_time: float, source: str, reading) -> bytes:
         if type(reading) is tuple:
+            data = _mag_fields_encoded(sample_time, source, *reading, self._text)
+            if data is not None:
+                return data
             field, raw, overflow, overrun = reading
             reading = MagReading(np.array(field), raw, overflow, overrun)
         data = mag_sample_encoded(sample_time, source, reading)
@@ -159,7 +202,7 @@ def _light(m: dict) -> str:
             f'"saturated":{_bool(m["saturated"])},"lux":{_float(m["lux"])},"cct_k":{cct}}}')
 
 
-_THREE_FLOATS, _THREE_INTS, _SEVEN_INTS = [float] * 3, [int] * 3, [int] * 7
+_SEVEN_INTS = [int] * 7
 
 _KEYS = {("sample_time", "source", "field_uT", "raw_counts", "overflow", "data_overrun"): _mag,
          ("time", "face", "mux_channel", "phase", "lamp", "clear", "red", "green", "blue", "atime", "gain",

@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 
 from bench.cli.app import main
-from bench.log.imu_samples import BatchEncoder, FloatReprs, batch_length, per_sample
+from bench.log.imu_samples import BatchEncoder, PackedDrains, batch_length, packed_drain, packed_frames, per_sample
 from bench.log.schema import IMU_SAMPLES
 from bench.log.values import LogValueError, validate_message
+from drivers.mpu9250 import MPU9250, ImuConfig
 from tests.conftest import DATA
 from tests.logged import drain_samples, messages
 
@@ -48,15 +49,29 @@ def test_a_drain_s_json_is_what_json_dumps_makes_of_its_message(position, phase)
     assert encoder.encode("fifo", position, phase, *columns) == expected  # every repr from the cache now
 
 
-def test_the_reprs_cache_gives_repr_and_is_cleared_when_full():
-    reprs = FloatReprs()
-    values = [0.1, 1e-7, -2.5, 1.8e9 + 0.123, 0.30000000000000004]
-    assert [reprs[v] for v in values] == [repr(v) for v in values]
+def test_a_drain_after_the_range_changed_is_still_what_json_dumps_makes():
+    # the texts are cached by count: the same counts scaled for another range must not give the old texts
+    times, accel, gyro, temperature, _, _, temperature_c = drain()
     encoder = BatchEncoder()
-    encoder._reprs = FloatReprs((i / 7.0, "x") for i in range(FloatReprs.MOST + 1))
-    encoder.encode("fifo", "", "", [1.0], np.zeros((1, 3), int), np.zeros((1, 3), int), np.zeros(1, int),
-                   np.zeros((1, 3)), np.zeros((1, 3)), np.array([21.0]))
-    assert len(encoder._reprs) == 2  # 0.0 and 21.0: what this sample needed, after the full cache was dropped
+    for lsb_per_g, lsb_per_dps in ((16384.0, 131.0), (2048.0, 16.4), (16384.0, 131.0)):
+        columns = (times, accel, gyro, temperature, accel / lsb_per_g, gyro / lsb_per_dps, temperature_c)
+        expected = json.dumps(as_dict("", "record", *columns), separators=(",", ":")).encode()
+        assert encoder.encode("fifo", "", "record", *columns) == expected
+
+
+def test_counts_beyond_sixteen_bits_are_written_as_they_are():
+    times, accel, gyro, temperature, accel_g, gyro_dps, temperature_c = drain(6)
+    accel[0, 0], gyro[1, 2] = 70000, -40000  # no chip makes them: a reader's validation refuses them, not the writer
+    columns = (times, accel, gyro, temperature, accel_g, gyro_dps, temperature_c)
+    expected = json.dumps(as_dict("", "record", *columns), separators=(",", ":")).encode()
+    assert BatchEncoder().encode("fifo", "", "record", *columns) == expected
+
+
+def test_a_packed_drain_gives_the_drain_s_message_exactly():
+    times, *arrays = drain()
+    packed = packed_drain(np.array(times), *arrays)
+    assert PackedDrains().encode("fifo", "+X up", "capture", packed) == BatchEncoder().encode(
+        "fifo", "+X up", "capture", times, *arrays)
 
 
 def test_read_back_sample_by_sample_a_drain_is_the_older_logs_per_sample_messages():
@@ -133,3 +148,16 @@ def test_a_vector_s_component_is_plotted_by_its_axis_letter_as_by_its_index(tmp_
                      "-o", str(tmp_path / f"{field}.png")]) == 0
     said = capsys.readouterr().out
     assert said.count(f"({len(messages(NEW_LOG, '/imu/sample'))} points)") == 2
+
+
+def test_a_drain_packed_as_the_fifo_s_frames_gives_the_message_of_its_columns():
+    # the stream packs the driver's (n, 7) counts and values as they are (FIFO order: accel, temperature, gyro);
+    # the message must be the one its columns (views of them) make
+    times, accel, gyro, temperature, *_ = drain()
+    frames = np.concatenate((accel, temperature[:, None], gyro), axis=1)
+    imu = MPU9250(bus=None, clock=None)
+    imu.config = ImuConfig(accel_range_g=4, gyro_range_dps=500)
+    values = imu.physical_frames(frames)
+    columns = (times, frames[:, 0:3], frames[:, 4:7], frames[:, 3], values[:, 0:3], values[:, 4:7], values[:, 3])
+    expected = json.dumps(as_dict("", "record", *columns), separators=(",", ":")).encode()
+    assert PackedDrains().encode("fifo", "", "record", packed_frames(np.array(times), frames, values)) == expected

@@ -114,3 +114,26 @@ def test_a_light_reading_of_numpy_numbers_is_left_to_json_dumps():
                                           2000.0) is None
     assert messages.light_reading_encoded(1.0, "+X", 0, RgbcReading(1, 2, 3, 4, *RANGE_LADDER[1]), 1.0,
                                           np.float64(2000.0)) is None
+
+
+# -- the messages as the log's writer process makes them, from the readings' fields -------------------------------
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(st.tuples(any_floats, any_floats, any_floats), st.tuples(counts, counts, counts),
+                          st.booleans(), st.booleans(), any_floats), min_size=1, max_size=6),
+       st.sampled_from(["poll", "fifo"]))
+def test_a_magnetometer_sample_from_its_fields_is_the_reading_s_message(samples, source):
+    # one encoder for all, as in a recording: what its cache of the field's reprs gives must be each value's own
+    encoder = messages.MagSamples()
+    for field, raw, overflow, overrun, sample_time in samples + samples:
+        reading = MagReading(np.array(field), raw, overflow, overrun)
+        expected = messages.mag_sample_encoded(sample_time, source, reading) or dumped(
+            messages.mag_sample(sample_time, source, reading))
+        assert encoder.encode(*messages.mag_fields(sample_time, source, reading)) == expected
+
+
+def test_the_field_s_signed_zeros_are_not_mixed_up_by_the_cache():
+    encoder = messages.MagSamples()
+    for field in ([0.0, -0.0, 1.5], [-0.0, 0.0, 1.5], [0.0, -0.0, 1.5]):
+        reading = MagReading(np.array(field), (0, 0, 1), False, False)
+        assert encoder.encode(*messages.mag_fields(2e9, "poll", reading)) == dumped(
+            messages.mag_sample(2e9, "poll", reading))
