@@ -57,6 +57,13 @@ class ScaledTexts:
         self._texts = np.empty(COLUMNS * _SPAN, dtype=object)
         self._texts.fill("0.0")
 
+    def prepare(self) -> None:
+        """Make the tables now (some 20 ms), not at the first drain: a log's writer process does it as it takes
+        the encoder, before the capture starts."""
+        if self._bits is None:
+            self._tables()
+        count_texts()
+
     def texts(self, counts: np.ndarray, values: np.ndarray) -> tuple[list[list[str]], list[list[str]]] | None:
         """``(count columns, value columns)``: for (n, 7) integer ``counts`` and (n, 7) float64 ``values``, seven
         lists of n texts each (``str`` of the counts, :func:`float_text` of the values); None when a count is

@@ -51,8 +51,9 @@ class BatchEncoder:
     def __getstate__(self) -> dict:  # its cache stays behind (a separate writer process makes its own)
         return {}
 
-    def __setstate__(self, state: dict) -> None:
+    def __setstate__(self, state: dict) -> None:  # (a separate writer process's copy: its tables made now)
         self.__init__()
+        self._texts.prepare()
 
     def encode(self, source: str, position: str, phase: str, times_s: list[float], accel_counts, gyro_counts,
                temperature_counts, accel_g, gyro_dps, temperature_c) -> bytes:
@@ -117,8 +118,9 @@ class PackedDrains:
     def __getstate__(self) -> dict:
         return {}
 
-    def __setstate__(self, state: dict) -> None:
+    def __setstate__(self, state: dict) -> None:  # (a separate writer process's copy: its tables made now)
         self.__init__()
+        self._encoder._texts.prepare()
 
     def encode(self, source: str, position: str, phase: str, columns: tuple) -> bytes:
         times, counts_dtype, counts, values = columns

@@ -8,7 +8,6 @@ they are the run process's to take.
 
 from __future__ import annotations
 
-import gc
 import os
 import signal
 import sys
@@ -87,9 +86,6 @@ class Serving:
             self.add(args[0])
         elif op == "encoder":
             self.encoders[args[0]] = args[1]
-            # its unpickling imported the modules it needs (numpy, a procedure's): frozen with the rest of the
-            # heap, they are not walked again by the full collections the messages' objects set off
-            gc.freeze()
         elif op == "schema":
             return writer.register_schema(*args)
         elif op == "channel":
