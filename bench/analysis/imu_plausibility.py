@@ -43,11 +43,12 @@ class Plausibility:
     count: int  # how many there are
 
 
-def frames_of(accel: np.ndarray, temperature: np.ndarray, gyro: np.ndarray) -> np.ndarray:
+def frames_of(accel: np.ndarray, temperature: np.ndarray, gyro: np.ndarray, dtype=np.int64) -> np.ndarray:
     """(n, 7) counts in the FIFO's order: accel x, y, z, temperature, gyro x, y, z (one concatenation, cast as
-    it goes: a drain's ten rows cost their numpy calls, not their numbers)."""
+    it goes: a drain's ten rows cost their numpy calls, not their numbers); with ``dtype`` float64, the
+    physical values in the same order."""
     return np.concatenate((np.asarray(accel).reshape(-1, 3), np.asarray(temperature).reshape(-1, 1),
-                           np.asarray(gyro).reshape(-1, 3)), axis=1, dtype=np.int64, casting="unsafe")
+                           np.asarray(gyro).reshape(-1, 3)), axis=1, dtype=dtype, casting="unsafe")
 
 
 def _spikes(x: np.ndarray, limit: int) -> np.ndarray:

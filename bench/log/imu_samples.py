@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from bench.analysis.imu_plausibility import frames_of
 from bench.log.column_texts import ScaledTexts, float_text
 
 PER_SAMPLE_TOPIC = "/imu/sample"  # one message per sample: logs written before adcs-bench 0.3
@@ -59,10 +60,9 @@ class BatchEncoder:
                temperature_counts, accel_g, gyro_dps, temperature_c) -> bytes:
         """The message of one drain: ``times_s`` a list of floats (s since the epoch), the vectors (n, 3) and
         the rest (n,) numpy arrays of the sample's counts and nominal units (g, °/s, °C; sensor frame)."""
-        n = len(times_s)
         return self.encode_frames(source, position, phase, times_s,
-                                  frames_order(n, accel_counts, temperature_counts, gyro_counts),
-                                  frames_order(n, accel_g, temperature_c, gyro_dps))
+                                  frames_of(accel_counts, temperature_counts, gyro_counts),
+                                  frames_of(accel_g, temperature_c, gyro_dps, dtype=np.float64))
 
     def encode_frames(self, source: str, position: str, phase: str, times_s: list[float], counts: np.ndarray,
                       values: np.ndarray) -> bytes:
@@ -82,12 +82,6 @@ class BatchEncoder:
                 f'"temperature_c":[{j(ftc)}]}}').encode()
 
 
-def frames_order(n: int, accel, temperature, gyro) -> np.ndarray:
-    """An accel (n, 3), a temperature (n,) and a gyro (n, 3) column side by side, (n, 7) in the FIFO's order."""
-    return np.concatenate((np.reshape(accel, (n, 3)), np.reshape(temperature, (n, 1)), np.reshape(gyro, (n, 3))),
-                          axis=1)
-
-
 def packed_frames(times_s: np.ndarray, counts: np.ndarray, values: np.ndarray) -> tuple:
     """A drain as what :class:`PackedDrains` encodes: its sample times (n,), its counts (n, 7 integers) and its
     physical values (n, 7 floats), each in the FIFO's order (accel x, y, z, temperature, gyro x, y, z), as
@@ -103,9 +97,8 @@ def packed_drain(times_s, accel_counts, gyro_counts, temperature_counts, accel_g
                  temperature_c) -> tuple:
     """:func:`packed_frames` of a drain given as its columns (numpy arrays, as :meth:`BatchEncoder.encode` takes
     them, with ``times_s`` an array too), for a drain whose counts and values are not (n, 7) arrays already."""
-    n = len(times_s)
-    return packed_frames(times_s, frames_order(n, accel_counts, temperature_counts, gyro_counts),
-                         frames_order(n, accel_g, temperature_c, gyro_dps))
+    return packed_frames(times_s, frames_of(accel_counts, temperature_counts, gyro_counts),
+                         frames_of(accel_g, temperature_c, gyro_dps, dtype=np.float64))
 
 
 class PackedDrains:
