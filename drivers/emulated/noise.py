@@ -28,8 +28,6 @@ import functools
 import math
 
 import numpy as np
-from scipy.optimize import nnls
-from scipy.signal import lfilter
 
 WHITE_BLOCK = 4096  # samples of white noise made at once
 SLOW_STEP_S = 0.01  # the flicker's and the random walk's grid (s)
@@ -52,9 +50,20 @@ def gauss_markov_avar(tau_s: np.ndarray, correlation_s: float) -> np.ndarray:
 @functools.cache
 def flicker_bank() -> tuple[np.ndarray, ...]:
     """Each process's variance per unit floor²: Σ_j w_j · gauss_markov_avar(τ, T_j) ≈ 1 over 0.5 s..2000 s."""
+    from scipy.optimize import nnls  # deferred, as lfilter is (see _lfilter)
+
     design = np.column_stack([gauss_markov_avar(_FLAT_TAUS_S, t) for t in FLICKER_TIMES_S])
     weights, _ = nnls(design, np.ones(len(_FLAT_TAUS_S)))
     return tuple(weights)
+
+
+def _lfilter(b, a, x, **options):
+    """scipy.signal.lfilter, imported at the first noise made: every bench command imports this module (the parts
+    registry names the emulated twins, and the log's readers the parts), and scipy.signal's import alone is half
+    a second of a command's start-up, which only an emulated run needs."""
+    from scipy.signal import lfilter
+
+    return lfilter(b, a, x, **options)
 
 
 def flicker_adev(tau_s: np.ndarray, floor: float) -> np.ndarray:
@@ -127,7 +136,7 @@ class WhiteNoise:
                 before = memory_blocks(a)
                 self._keep = max(self._keep, before + 1)
                 x = np.vstack([self._draws(b) for b in range(block - before, block + 1)])
-                found = lfilter([gain], [1.0, -a], x, axis=0)[before * WHITE_BLOCK:]
+                found = _lfilter([gain], [1.0, -a], x, axis=0)[before * WHITE_BLOCK:]
             if len(self._filtered) >= 2:
                 del self._filtered[next(iter(self._filtered))]
             self._filtered[key] = found
@@ -173,8 +182,8 @@ class SlowNoise:
         values = np.zeros((SLOW_BLOCK, 3))
         for column, j in enumerate(active):
             sigma, phi = self._sigma[j], self._phi[j]
-            out = lfilter([sigma * math.sqrt(1 - phi * phi)], [1.0, -phi], w[:, :, column], axis=0,
-                          zi=(phi * self._state[:, j])[None, :])[0]
+            out = _lfilter([sigma * math.sqrt(1 - phi * phi)], [1.0, -phi], w[:, :, column], axis=0,
+                           zi=(phi * self._state[:, j])[None, :])[0]
             values += out
             self._state[:, j] = out[-1]
         if self._walk_step > 0:
