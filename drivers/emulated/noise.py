@@ -50,20 +50,27 @@ def gauss_markov_avar(tau_s: np.ndarray, correlation_s: float) -> np.ndarray:
 @functools.cache
 def flicker_bank() -> tuple[np.ndarray, ...]:
     """Each process's variance per unit floor²: Σ_j w_j · gauss_markov_avar(τ, T_j) ≈ 1 over 0.5 s..2000 s."""
-    from scipy.optimize import nnls  # deferred, as lfilter is (see _lfilter)
-
+    nnls = _scipy_filters()[1]
     design = np.column_stack([gauss_markov_avar(_FLAT_TAUS_S, t) for t in FLICKER_TIMES_S])
     weights, _ = nnls(design, np.ones(len(_FLAT_TAUS_S)))
     return tuple(weights)
 
 
-def _lfilter(b, a, x, **options):
-    """scipy.signal.lfilter, imported at the first noise made: every bench command imports this module (the parts
-    registry names the emulated twins, and the log's readers the parts), and scipy.signal's import alone is half
-    a second of a command's start-up, which only an emulated run needs."""
+@functools.cache
+def _scipy_filters():
+    """(scipy.signal.lfilter, scipy.optimize.nnls), imported once, when an emulated IMU's noise is first set up
+    (:class:`ImuNoise`), not when this module is: every bench command imports this module (the parts registry
+    names the emulated twins, and the log's readers the parts), and scipy.signal's import alone is half a second
+    of a command's start-up, which only an emulated run needs. An emulated IMU is built before its first
+    transaction, so a served emulator pays the imports before it answers, not inside a transaction a link times."""
+    from scipy.optimize import nnls
     from scipy.signal import lfilter
 
-    return lfilter(b, a, x, **options)
+    return lfilter, nnls
+
+
+def _lfilter(b, a, x, **options):
+    return _scipy_filters()[0](b, a, x, **options)
 
 
 def flicker_adev(tau_s: np.ndarray, floor: float) -> np.ndarray:
@@ -259,6 +266,7 @@ class ImuNoise:
     def __init__(self, seed: tuple[int, ...]):
         self.seed = seed
         self._made: tuple | None = None  # ((accel, gyro models), (accel, gyro SensorNoise))
+        _scipy_filters()  # the filters' imports now, with the emulated IMU, not at its first sample
 
     def streams(self, accel, gyro) -> tuple[SensorNoise, SensorNoise]:
         """For error models with noise_density, bias_instability and rate_random_walk (accel, gyro)."""
