@@ -54,6 +54,10 @@ class BatchEncoder:
 
     def __setstate__(self, state: dict) -> None:  # (a separate writer process's copy: its tables made now)
         self.__init__()
+        self.prepare()
+
+    def prepare(self) -> None:
+        """Make the look-up tables now rather than at the first drain (bench.log.column_texts)."""
         self._texts.prepare()
 
     def encode(self, source: str, position: str, phase: str, times_s: list[float], accel_counts, gyro_counts,
@@ -113,7 +117,7 @@ class PackedDrains:
 
     def __setstate__(self, state: dict) -> None:  # (a separate writer process's copy: its tables made now)
         self.__init__()
-        self._encoder._texts.prepare()
+        self._encoder.prepare()
 
     def encode(self, source: str, position: str, phase: str, columns: tuple) -> bytes:
         times, counts_dtype, counts, values = columns
