@@ -32,6 +32,15 @@ worktree, say), each in a fresh process, alternately, ``--repeats`` times: the b
 second of each, with its CPU ms (the run process's, and the log writer process's where it has one), measured
 side by side on the same machine at the same time (its load shared alike).
 
+With ``--against-issue``: the same side by side, the other checkout the code issue 12 was written against
+(ISSUE_COMMIT, the 2026-12-15 code: its record at 22x and its IMU-only loop at 57-60x real time on the issue's
+machine), extracted from this repository's history with ``git archive`` into a temporary folder, with that
+code's IMU-only loop by its own benchmark: the host's speed at the time of the run in the issue's own terms
+(each of those ratios here against the issue's), beside this code's. The default run measures the same
+baselines too, a round of each kind at a time, when the history is there. Checkouts without this benchmark (as
+that one) are timed by a child of their own (ANY_CHECKOUT_CHILD): the capture step of their emulated
+``bench record``, through their own procedure and profile.
+
 With ``--instructions`` (and ``--compare CHECKOUT`` for both): the instructions the run process spends per
 simulated second of the capture, counted by valgrind's callgrind (a 45 s capture less a 15 s one), which no load
 or speed of the host moves: the side-by-side figure for a change of a few per cent, which the wall and CPU times
@@ -39,7 +48,7 @@ of a shared machine cannot resolve; and the same for the log's writer process, i
 shipments, kept in a file by a run of its own) replayed to it under callgrind (some 4 minutes per checkout).
 
     python benchmarks/record_speed.py [--seconds 60] [--repeats 3] [--profile [--path P] | --layers | --parts |
-                                      --compare CHECKOUT | --instructions [--compare CHECKOUT]]
+                                      --compare CHECKOUT | --against-issue | --instructions [--compare CHECKOUT]]
 """
 
 from __future__ import annotations
@@ -48,11 +57,13 @@ import argparse
 import concurrent.futures
 import dataclasses
 import functools
+import io
 import json
 import os
 import shutil
 import subprocess
 import sys
+import tarfile
 import tempfile
 import time
 from pathlib import Path
@@ -237,16 +248,101 @@ print(json.dumps({"cpu_ms_per_s": cpu / simulated * 1e3, "wall_ms_per_s": wall /
 """
 
 
-def compare(checkouts: list[Path], seconds: float, repeats: int) -> None:
-    """The bypass capture of each checkout in a fresh process, alternately; the best of ``repeats`` each."""
+# run by --compare for a checkout without this benchmark (older than it: the code issue 12 measured), with the
+# checkout first on the path: its emulated bench record's capture step timed as record_capture times it (from
+# the capture's start to its end, a log writer process, where there is one, caught up before and after), through
+# that checkout's own procedure and profile: its set-up as this code has it, or as the issue's code had it
+ANY_CHECKOUT_CHILD = """
+import json, sys, tempfile, time
+from pathlib import Path
+sys.path[:0] = [sys.argv[1]]
+from fixtures import DEFAULT_PROFILE
+from fixtures.profile import load_profile
+seconds, out = float(sys.argv[2]), Path(tempfile.mkdtemp()) / "run"
+try:
+    import procedures
+    from bench.run.runner import execute
+    from bench.run.session import emulated_setup
+    from procedures.record.descriptor import RecordOptions
+    setup, _ = emulated_setup(procedures.get("record"), load_profile(DEFAULT_PROFILE), out, seed=1,
+                              options=RecordOptions(duration_s=seconds))
+except ImportError:  # the modules as they were before the restructuring of issue 11
+    from bench.runner import execute
+    from bench.session import ProcedureOptions, emulated_setup
+    setup, _ = emulated_setup("record", load_profile(DEFAULT_PROFILE), out, seed=1,
+                              options=ProcedureOptions(duration_s=seconds))
+capture, spent = setup.procedure.capture, {}
+def timed_capture(ctx):
+    caught_up = getattr(ctx.log, "writer_cpu_time_s", lambda: 0.0)
+    writer0 = caught_up() or 0.0
+    t0, wall0, cpu0 = ctx.clock.now(), time.perf_counter(), time.process_time()
+    capture(ctx)
+    writer = (caught_up() or 0.0) - writer0
+    spent.update(wall=time.perf_counter() - wall0, cpu=time.process_time() - cpu0, writer=writer,
+                 simulated=ctx.clock.now() - t0)
+setup.procedure.capture = timed_capture
+if execute(setup).outcome.value != "PASS":
+    raise SystemExit("the recording did not pass")
+simulated = spent["simulated"]
+print(json.dumps({"cpu_ms_per_s": spent["cpu"] / simulated * 1e3, "wall_ms_per_s": spent["wall"] / simulated * 1e3,
+                  "writer_cpu_ms_per_s": spent["writer"] / simulated * 1e3}))
+"""
+# The code issue 12 was written against (the 2026-12-15 code, before issues 10 and 11), and what the issue measured
+# of it on its own machine: its emulated bench record at 22x real time, its IMU-only loop at 57-60x
+# (benchmarks/six_position_speed.py's acquisition). The same code run here in the same minutes says how fast this
+# host is against that machine.
+ISSUE_COMMIT = "6d50451"
+ISSUE_RECORD_X = 22.0
+ISSUE_IMU_ONLY_X = (57.0, 60.0)
+
+
+def issue_checkout(into: Path, required: bool = True) -> Path | None:
+    """The code issue 12 measured, extracted from this repository's history (``git archive``: no worktree made);
+    without that history, an exit naming it, or None when not ``required``."""
+    root = Path(__file__).resolve().parents[1]
+    try:
+        archive = subprocess.run(["git", "-C", str(root), "archive", ISSUE_COMMIT], capture_output=True)
+    except FileNotFoundError:  # no git
+        archive = None
+    if archive is None or archive.returncode:
+        if not required:
+            return None
+        why = "git is not installed" if archive is None else archive.stderr.decode(errors="replace").strip()
+        raise SystemExit(f"--against-issue needs this repository's history (commit {ISSUE_COMMIT}): {why}")
+    into.mkdir(parents=True, exist_ok=True)
+    with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as files:  # our own history: its paths stay inside
+        files.extractall(into, **({"filter": "data"} if hasattr(tarfile, "data_filter") else {}))
+    return into
+
+
+def fresh_capture(checkout: Path, seconds: float) -> dict:
+    """The bypass capture of ``checkout`` in a fresh process: its wall and CPU ms per simulated second."""
+    child = COMPARE_CHILD if (checkout / "benchmarks" / "record_speed.py").exists() else ANY_CHECKOUT_CHILD
+    done = subprocess.run([sys.executable, "-c", child, str(checkout), str(seconds)], cwd=checkout,
+                          capture_output=True, text=True)
+    if done.returncode:
+        raise SystemExit(f"{checkout}: the capture failed: {done.stderr.strip().splitlines()[-1:]}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def issue_imu_only(checkout: Path, seconds: float) -> float:
+    """The x real time of the IMU-only loop of the issue's code, by its own benchmark (six_position_speed.py's
+    acquisition, as the issue measured it), in a fresh process."""
+    done = subprocess.run([sys.executable, "benchmarks/six_position_speed.py", "--seconds", f"{seconds:g}"],
+                          cwd=checkout, capture_output=True, text=True)
+    line = next((line for line in done.stdout.splitlines() if line.startswith("acquisition")), None)
+    if done.returncode or line is None:
+        raise SystemExit(f"{checkout}: its IMU-only loop failed: {done.stderr.strip().splitlines()[-1:]}")
+    return float(line.split("x real time")[0].rsplit(" ", 1)[-1])
+
+
+def compare(checkouts: list[Path], seconds: float, repeats: int) -> dict[Path, dict]:
+    """The bypass capture of each checkout in a fresh process, alternately; the best of ``repeats`` each (printed
+    and returned)."""
     runs: dict[Path, list[dict]] = {c: [] for c in checkouts}
     for _ in range(repeats):
         for checkout in checkouts:
-            done = subprocess.run([sys.executable, "-c", COMPARE_CHILD, str(checkout), str(seconds)], cwd=checkout,
-                                  capture_output=True, text=True)
-            if done.returncode:
-                raise SystemExit(f"{checkout}: the capture failed: {done.stderr.strip().splitlines()[-1:]}")
-            runs[checkout].append(json.loads(done.stdout.strip().splitlines()[-1]))
+            runs[checkout].append(fresh_capture(checkout, seconds))
     for checkout, measured in runs.items():
         best = min(measured, key=lambda m: m["wall_ms_per_s"])
         writer = (f", the log's writer process {best['writer_cpu_ms_per_s']:.2f} ms beside it"
@@ -254,6 +350,30 @@ def compare(checkouts: list[Path], seconds: float, repeats: int) -> None:
         print(f"{checkout}: {best['wall_ms_per_s']:.2f} ms of wall time per simulated second, "
               f"{1e3 / best['wall_ms_per_s']:.0f}x real time; CPU {best['cpu_ms_per_s']:.2f} ms in the run process"
               f"{writer} (best of {repeats} by wall time, {seconds:g} s captures, bypass, run alternately)")
+    return {checkout: min(measured, key=lambda m: m["wall_ms_per_s"]) for checkout, measured in runs.items()}
+
+
+def against_issue(seconds: float, repeats: int) -> None:
+    """This code beside the code issue 12 measured (its record and its IMU-only loop), run alternately, and what
+    they say of the host (:func:`host_line`)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        here, issue = Path(__file__).resolve().parents[1], issue_checkout(Path(tmp) / ISSUE_COMMIT)
+        best = compare([here, issue], seconds, repeats)
+        imu_only_x = max(issue_imu_only(issue, seconds) for _ in range(repeats))
+    print(f"{issue}: its IMU-only loop {imu_only_x:.0f}x real time (best of {repeats}, its own six_position_speed.py)")
+    print(host_line(1e3 / best[here]["wall_ms_per_s"], 1e3 / best[issue]["wall_ms_per_s"], imu_only_x))
+
+
+def host_line(ours_x: float, issue_x: float, issue_imu_only_x: float) -> str:
+    """What the issue's code measured here says of this host: the issue measured its record at ISSUE_RECORD_X and its
+    IMU-only loop at ISSUE_IMU_ONLY_X on its own machine, so each one's ratio here (measured in the same minutes as
+    ``ours_x``) is this host's speed against that machine's."""
+    low, high = ISSUE_IMU_ONLY_X
+    return (f"the issue's code: its record {issue_x:.1f}x here against {ISSUE_RECORD_X:g}x on the issue's machine, "
+            f"its IMU-only loop {issue_imu_only_x:.0f}x against {low:g}-{high:g}x: this host runs at "
+            f"{issue_x / ISSUE_RECORD_X:.0%} ({issue_imu_only_x / high:.0%}-{issue_imu_only_x / low:.0%}) of that "
+            f"machine's speed; this code's record is {ours_x / issue_x:.1f} times the issue's, {ours_x:.0f}x here "
+            f"(target >= 100x)")
 
 
 # run by --instructions under callgrind, with the checkout to measure first on the path: the set-up and the
@@ -369,6 +489,8 @@ def main() -> None:
                         help="with --profile or --parts: the magnetometer path")
     parser.add_argument("--parts", action="store_true", help="print the CPU ms per simulated second of each part")
     parser.add_argument("--layers", action="store_true", help="print the us per transaction at each layer")
+    parser.add_argument("--against-issue", action="store_true",
+                        help=f"side by side with the code issue 12 measured (commit {ISSUE_COMMIT}, from git history)")
     parser.add_argument("--compare", type=Path, metavar="CHECKOUT",
                         help="the bypass capture of this checkout and of CHECKOUT, alternately, side by side")
     parser.add_argument("--instructions", action="store_true",
@@ -380,6 +502,9 @@ def main() -> None:
         return
     if args.compare:
         compare([Path(__file__).resolve().parents[1], args.compare.resolve()], args.seconds, args.repeats)
+        return
+    if args.against_issue:
+        against_issue(args.seconds, args.repeats)
         return
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -397,9 +522,16 @@ def main() -> None:
                 record_capture(tmp / "profiled", args.seconds, args.path)
             pstats.Stats(prof).sort_stats(args.sort).print_stats(45)
             return
-        records = {path: [record_capture(tmp / f"{path}{i}", args.seconds, path) for i in range(args.repeats)]
-                   for path in ("bypass", "i2c-master")}
-        baselines = [imu_only(tmp, args.seconds) for _ in range(args.repeats)]
+        records: dict[str, list] = {"bypass": [], "i2c-master": []}
+        baselines, issue_runs, issue_imu_only_x = [], [], []
+        issue = issue_checkout(tmp / ISSUE_COMMIT, required=False)
+        for i in range(args.repeats):  # each kind once a round: the host's speed, which drifts, shared alike
+            for path, runs in records.items():
+                runs.append(record_capture(tmp / f"{path}{i}", args.seconds, path))
+            baselines.append(imu_only(tmp, args.seconds))
+            if issue is not None:
+                issue_runs.append(fresh_capture(issue, args.seconds))
+                issue_imu_only_x.append(issue_imu_only(issue, args.seconds))
     for path, runs in records.items():
         simulated, wall, counts, cpu, writer_s = min(runs, key=lambda r: r[1] / r[0])
         writer = ("; the log's writer process, on the other core, "
@@ -414,6 +546,14 @@ def main() -> None:
     print(f"baseline, the IMU-only loop (FIFO into the log every 10 ms, nothing else): simulated {b_sim:.1f} s in "
           f"{b_wall:.2f} s, {b_sim / b_wall:.0f}x real time ({b_sim / b_cpu:.0f}x by CPU time, "
           f"{b_cpu / b_sim * 1e3:.1f} ms of CPU per simulated second)")
+    if issue_runs:
+        best = min(issue_runs, key=lambda m: m["wall_ms_per_s"])
+        simulated, wall, *_ = min(records["bypass"], key=lambda r: r[1] / r[0])
+        print(f"baseline, the code issue 12 measured ({ISSUE_COMMIT}, in fresh processes): its bench record "
+              f"{1e3 / best['wall_ms_per_s']:.1f}x real time, its IMU-only loop {max(issue_imu_only_x):.0f}x")
+        print(host_line(simulated / wall, 1e3 / best["wall_ms_per_s"], max(issue_imu_only_x)))
+    else:
+        print(f"(the code issue 12 measured, commit {ISSUE_COMMIT}, is not in this checkout's history: not run)")
 
 
 if __name__ == "__main__":
