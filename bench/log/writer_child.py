@@ -3,11 +3,13 @@
 It writes the MCAP file open on descriptor FD (chunks of SIZE uncompressed bytes) from the requests the run
 process sends down its standard input, answering on its standard output, until the run process says finish
 or its pipe ends (it died: the file is finished with everything it shipped). The stop signals are ignored:
-they are the run process's to take.
+they are the run process's to take. On Linux the writer is continued (SIGCONT) when the run process dies, so
+that a writer someone had stopped (SIGSTOP) still reads the end of its pipe and finishes the file.
 """
 
 from __future__ import annotations
 
+import ctypes
 import os
 import signal
 import sys
@@ -168,9 +170,30 @@ class Serving:
             pass
 
 
+PR_SET_PDEATHSIG = 1  # prctl(2): the signal this process gets when its parent dies
+
+
+def continue_when_orphaned() -> bool:
+    """Ask Linux for SIGCONT when the run process dies (prctl PR_SET_PDEATHSIG): True when it was set.
+
+    A writer stopped by someone (SIGSTOP; the terminal's Ctrl-Z does not reach it, its session is its own) whose
+    run process is then killed would stay stopped for ever, the file unfinished, for it is the end of its pipe,
+    which a stopped process never reads, that tells it to finish. Continued, it reads that end and finishes
+    the file. SIGCONT does nothing to a writer that runs. If the run process died before this was set, the
+    writer is not stopped (it is running this), and reads the end of its pipe anyway. Elsewhere: False."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGCONT), 0, 0, 0) == 0
+    except (OSError, AttributeError):  # no C library to ask, or no prctl in it
+        return False
+
+
 def main(argv: list[str]) -> int:
     for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(signum, signal.SIG_IGN)  # the run process takes them, and finishes the log
+    continue_when_orphaned()
     fd, chunk_size = int(argv[0]), int(argv[1])
     with os.fdopen(fd, "wb") as handle:
         Serving(sys.stdout.buffer, handle, chunk_size).serve(sys.stdin.buffer)

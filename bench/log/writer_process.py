@@ -15,7 +15,8 @@ Why it is safe to lean on:
   its descriptor. A writer that cannot start leaves the log to the run process (:class:`WriterUnavailable`).
 - The writer runs in a session of its own with the stop signals ignored: Ctrl-C, SIGTERM and SIGHUP reach
   the run process, which finishes the log as it always does. If the run process dies (a crash, SIGKILL),
-  the writer reads the end of its pipe and finishes the file with everything shipped to it.
+  the writer reads the end of its pipe and finishes the file with everything shipped to it; a writer someone
+  had stopped (SIGSTOP) is continued when the run process dies (Linux: SIGCONT is its parent-death signal).
 - A full disk or an I/O error in the writer comes back as the same OSError (its errno and words) at the
   run process's next shipment, flush or question, and becomes the same one sentence; a writer that dies,
   or stops answering for :attr:`RemoteWriter.patience_s` (then it is killed), is one sentence too.

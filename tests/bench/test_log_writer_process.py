@@ -202,6 +202,38 @@ def test_the_writer_finishes_the_file_when_the_run_process_is_killed(tmp_path):
     assert summary.statistics.message_count == 5000 and seqs == list(range(5000))
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the parent-death signal is Linux's (prctl)")
+def test_a_stopped_writer_whose_run_process_is_killed_goes_on_and_finishes_the_file(tmp_path):
+    """Someone stopped the writer (SIGSTOP), then the run process was killed: the writer is continued when its
+    run process dies (SIGCONT as its parent-death signal), reads the end of its pipe and finishes the file
+    with every message shipped to it, instead of staying stopped with the file unfinished."""
+    path = tmp_path / "run.mcap"
+    proc = subprocess.Popen([sys.executable, "-c", _script(path, """
+        log.flush()  # everything so far shipped to the writer
+        writer = log._writer._process.pid
+        print(writer, flush=True)
+        os.kill(writer, 19)  # SIGSTOP
+        while open(f"/proc/{writer}/stat").read().rsplit(")", 1)[1].split()[0] != "T":
+            time.sleep(0.01)  # until it is stopped
+        os.kill(os.getpid(), 9)
+    """)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    writer = None
+    try:
+        out, err = proc.communicate(timeout=120)
+        assert proc.returncode == -9, err
+        writer = int(out.split()[0])
+        _finished(path)
+    finally:
+        if writer is not None:  # never left behind, whatever happened above
+            with suppress(ProcessLookupError):
+                os.kill(writer, signal.SIGKILL)
+    with path.open("rb") as fh:
+        reader = make_reader(fh)
+        summary = reader.get_summary()
+        seqs = [m.sequence for _, _, m in reader.iter_messages()]
+    assert summary.statistics.message_count == 5000 and seqs == list(range(5000))
+
+
 def test_stop_signals_reach_the_run_process_not_the_writer(tmp_path):
     """The writer runs in a session of its own, the stop signals ignored: a Ctrl-C sent to the run's process
     group (a terminal's) or to the writer itself leaves it writing, and the run process closes the log."""
