@@ -39,7 +39,9 @@ Register"): after every RGBC cycle the clear count is compared with AILT and
 AIHT; below AILT or above AIHT for APERS's number of consecutive cycles (APERS
 0: every cycle) sets STATUS.AINT, which stays set until the 0xE6 command.
 AINT is always kept; ENABLE.AIEN only lets it drive the active-low INT pin
-(``interrupt_asserted``).
+(``interrupt_asserted``): "While the interrupt function is always enabled and its status is available in
+the status register (0x13), the output of the interrupt state can be enabled using the RGBC interrupt enable
+(AIEN) field in the enable register (0x00)" (datasheet, "Interrupts").
 """
 
 from __future__ import annotations

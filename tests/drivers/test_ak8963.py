@@ -152,6 +152,26 @@ def test_reading_any_data_register_clears_drdy_and_the_data_stays_held_until_st2
     assert read_register(bus, 0x0C, 0x02) & 0x01
 
 
+def test_reading_one_data_register_clears_dor_as_well_as_drdy():
+    # AK8963 datasheet §8.3.2: "DOR bit turns to 0 when any of ST2 register or measurement data register
+    # (HXL~HZH) is read"; DRDY likewise. Two measurements unread overrun (ST1 = 03H), then HXL alone is read.
+    clock, bus = _continuous()
+    clock.sleep(0.02)  # two more measurements, none read
+    assert read_register(bus, 0x0C, 0x02) == 0x03  # DRDY and DOR
+    read_register(bus, 0x0C, 0x03)  # HXL only: not ST2
+    assert read_register(bus, 0x0C, 0x02) == 0x00
+
+
+def test_an_address_with_no_register_is_acknowledged_reads_zero_and_ignores_writes():
+    # §7.2: the AK8963 acknowledges its address and each byte; the map (§8.1) has no register past ASAZ
+    # (12H): such an address answers 0, and a write to it changes nothing.
+    clock, bus = _continuous()
+    write_register(bus, 0x0C, 0x14, 0x5A)  # acknowledged (no I2CNack)
+    assert read_register(bus, 0x0C, 0x14) == 0x00
+    assert read_registers(bus, 0x0C, 0x13, 3) == bytes(3)
+    assert read_register(bus, 0x0C, 0x00) == 0x48  # the chip answers as before
+
+
 def test_a_multi_byte_read_wraps_within_the_data_area_and_within_the_fuse_rom():
     # AK8963 datasheet §7.2: the register address is incremented by one after each byte; in the data
     # area it goes 0CH -> 00H, in the fuse ROM 12H -> 10H.

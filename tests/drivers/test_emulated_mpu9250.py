@@ -45,6 +45,17 @@ def test_unknown_address_nacks():
     assert info.value.address == 0x51
 
 
+def test_an_address_with_no_register_is_acknowledged_reads_zero_and_ignores_writes():
+    # PS-MPU-9250A-01 §7.4: the MPU-9250 acknowledges each byte of a transfer to its address; RM-MPU-9250A-00
+    # §3 maps no register at 0x7F (after ZA_OFFSET_L, 0x7E) nor at 0x04..0x0C: such an address answers 0
+    # and a write to it changes nothing.
+    _, bus, _ = make()
+    for address in (0x7F, 0x04, 0x0B):
+        write_register(bus, A, address, 0x5A)  # acknowledged (no I2CNack)
+        assert read_register(bus, A, address) == 0x00, hex(address)
+    assert read_register(bus, A, 0x75) == 0x71  # WHO_AM_I, as before
+
+
 def test_h_reset_restores_reset_values_and_clears_itself():
     _, bus, _ = make()
     write_register(bus, A, 0x1C, 0x18)

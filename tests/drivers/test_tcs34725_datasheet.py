@@ -147,8 +147,10 @@ def test_the_high_byte_read_later_is_the_one_latched_with_the_low_byte():
 
 # -- Persistence Register, Status Register, Enable Register: the interrupt -----------------------------
 def test_apers_zero_sets_aint_on_every_cycle_and_only_aien_drives_the_pin():
-    # APERS 0000: "Every RGBC cycle generates an interrupt"; the interrupt status is kept in STATUS
-    # whatever AIEN says; AIEN ("RGBC interrupt enable") lets it out on the INT pin.
+    # APERS 0000: "Every RGBC cycle generates an interrupt"; the datasheet's "Interrupts" section: "While the
+    # interrupt function is always enabled and its status is available in the status register (0x13), the
+    # output of the interrupt state can be enabled using the RGBC interrupt enable (AIEN) field in the enable
+    # register (0x00)": AINT is kept in STATUS whatever AIEN says, and AIEN lets it out on the INT pin.
     clock, light, chip, bus = bench()
     first_end = start_integrating(clock, bus)
     assert status(bus) == 0x00
