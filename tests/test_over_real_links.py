@@ -7,6 +7,7 @@ clock), so they use short captures and a small lamp set.
 import json
 
 import pytest
+from mcap.reader import make_reader
 
 from tests.links import Bench, Emulator
 
@@ -62,6 +63,12 @@ def assert_named_without_traceback(bench, words):
     assert words in text and "Traceback" not in text
 
 
+def procedure_events(run_dir):
+    """The run's /procedure/event messages, decoded, in the log's order."""
+    with open(run_dir / "run.mcap", "rb") as fh:
+        return [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages(topics=["/procedure/event"])]
+
+
 def run_dirs(path):
     return sorted(p for p in path.iterdir() if p.is_dir())
 
@@ -76,6 +83,9 @@ def test_six_position_over_each_bridge_driven_in_two_processes(tmp_path, bridged
     assert result["outcome"] == "PASS" and result["station"]["name"] == "emulated-over-pty"
     z = next(m for m in result["measurements"] if m["name"] == "accel.zero_g_offset.z")
     assert z["value"] == pytest.approx(55.0, abs=1.0)  # the profile's offset, measured through the bridge
+    # the link measured at connect time and the rate chosen from it, logged
+    (budget,) = [e["fields"] for e in procedure_events(run_dir) if e["event"] == "link_budget"]
+    assert 0 < budget["rate_hz"] <= budget["asked_rate_hz"] and budget["link_share"] <= budget["max_link_share"]
 
 
 def test_sun_vector_over_each_bridge_and_the_panel_pty(tmp_path, bridged):
@@ -135,11 +145,8 @@ def test_transient_nacks_are_retried_and_logged(tmp_path):
         assert bench.finish() == 0, "\n".join(bench.out.seen[-20:])
     finally:
         emu.stop()
-    from mcap.reader import make_reader
-
     (run_dir,) = run_dirs(tmp_path / "runs")
-    with open(run_dir / "run.mcap", "rb") as fh:
-        events = [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages(topics=["/procedure/event"])]
+    events = procedure_events(run_dir)
     assert sum(e["event"] == "i2c_retry" for e in events) > 5
 
 
@@ -284,9 +291,6 @@ def test_corrupted_bytes_on_both_links_never_fail_a_good_unit(tmp_path):
     assert code in (0, 3) and "Traceback" not in text and "internal error" not in text, text[-2000:]
     if code == 3:
         assert "link" in text.split("ERROR", 1)[-1], text[-2000:]
-    from mcap.reader import make_reader
-
     (run_dir,) = run_dirs(tmp_path / "runs")
-    with open(run_dir / "run.mcap", "rb") as fh:
-        events = [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages(topics=["/procedure/event"])]
+    events = procedure_events(run_dir)
     assert code == 3 or any(e["event"] == "link_fault" for e in events)  # a pass had corruption to recover from
