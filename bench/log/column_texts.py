@@ -76,12 +76,13 @@ class ScaledTexts:
             self._tables()
         bits = np.ascontiguousarray(values, dtype=np.float64).view(np.int64)
         stale = self._bits[keys] != bits
-        if stale.any():
+        any_stale = stale.any()
+        if any_stale:
             fresh_keys, fresh_bits = keys[stale], bits[stale]
             self._texts[fresh_keys] = [float_text(v) for v in fresh_bits.view(np.float64).tolist()]
             self._bits[fresh_keys] = fresh_bits
         texts = self._texts[keys]
-        if stale.any():  # one count with two values in this drain: the entry holds one; the other is its own
+        if any_stale:  # one count with two values in this drain: the entry holds one; the other is its own
             differs = self._bits[keys] != bits
             if differs.any():
                 texts[differs] = [float_text(v) for v in bits[differs].view(np.float64).tolist()]
